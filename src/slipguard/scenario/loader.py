@@ -1,0 +1,305 @@
+"""Loading and validating scenario files of format v1.
+
+Every rule of the format is checked here; a broken rule raises
+:class:`~slipguard.errors.ScenarioError` with one message that names the file,
+the key and what was expected.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from slipguard.errors import ScenarioError
+from slipguard.scenario.schema import Actuator, Contact, Scenario, Sensor, Truth
+from slipguard.scenario.signals import KINDS, Component, Signal
+
+__all__ = ["load_scenario", "parse_scenario", "builtin_names", "resolve"]
+
+_TOP_KEYS = {"name", "duration", "contact", "sensor", "load", "grip", "base", "mu_scale", "actuator", "truth"}
+_CONTACT_KEYS = ("m", "k", "beta", "M", "sigma0", "sigma1", "sigma2", "mu_s", "mu_d", "nu0", "pad")
+_RIGID_OPTIONAL = {"m", "k", "beta"}
+_SIGNALS = ("load", "grip", "base", "mu_scale")
+
+
+class _Checker:
+    """Validation helpers that prefix every message with the file's name."""
+
+    def __init__(self, source: str) -> None:
+        self.source = source
+
+    def fail(self, key: str, what: str) -> ScenarioError:
+        return ScenarioError(f"{self.source}: {key} {what}")
+
+    def table(self, doc: dict[str, Any], key: str) -> dict[str, Any]:
+        value = doc.get(key, {})
+        if not isinstance(value, dict):
+            raise self.fail(key, f"must be a table [{key}], got {type(value).__name__}")
+        return value
+
+    def unknown(self, table: dict[str, Any], allowed: set[str] | tuple[str, ...], where: str) -> None:
+        for key in table:
+            if key not in allowed:
+                name = f"{where}.{key}" if where else key
+                raise self.fail(name, f"is not a key of the format; expected one of {', '.join(sorted(allowed))}")
+
+    def number(self, table: dict[str, Any], key: str, where: str, default: float | None = None) -> float:
+        name = f"{where}.{key}" if where else key
+        if key not in table:
+            if default is None:
+                raise self.fail(name, "is required")
+            return default
+        value = table[key]
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise self.fail(name, f"= {value!r} must be a number")
+        if not math.isfinite(value) and not (key == "stop" and value == math.inf):
+            raise self.fail(name, f"= {value!r} must be finite")
+        return float(value)
+
+    def integer(self, table: dict[str, Any], key: str, where: str, default: int) -> int:
+        name = f"{where}.{key}"
+        value = table.get(key, default)
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise self.fail(name, f"= {value!r} must be a whole number")
+        if value < 0:
+            raise self.fail(name, f"= {value!r} must be >= 0")
+        return value
+
+    def positive(self, value: float, name: str) -> None:
+        if not value > 0:
+            raise self.fail(name, f"= {value!r} must be > 0")
+
+    def nonnegative(self, value: float, name: str) -> None:
+        if not value >= 0:
+            raise self.fail(name, f"= {value!r} must be >= 0")
+
+
+def _contact(c: _Checker, doc: dict[str, Any]) -> Contact:
+    if "contact" not in doc:
+        raise c.fail("[contact]", "is required")
+    table = c.table(doc, "contact")
+    c.unknown(table, _CONTACT_KEYS, "contact")
+    pad = table.get("pad", "compliant")
+    if pad not in ("compliant", "rigid"):
+        raise c.fail("contact.pad", f"= {pad!r} must be \"compliant\" or \"rigid\"")
+    M = table.get("M")
+    if M is None:
+        raise c.fail("contact.M", "is required")
+    if isinstance(M, str):
+        if M != "fixed":
+            raise c.fail("contact.M", f"= {M!r} must be a number > 0 or \"fixed\"")
+    else:
+        M = c.number(table, "M", "contact")
+        c.positive(M, "contact.M")
+    if pad == "rigid" and M == "fixed":
+        raise c.fail("contact.M", "= \"fixed\" cannot go with contact.pad = \"rigid\": nothing could move")
+    values: dict[str, float] = {}
+    defaults = Contact()
+    for key in ("m", "k", "beta", "sigma0", "sigma1", "sigma2", "mu_s", "mu_d", "nu0"):
+        optional = pad == "rigid" and key in _RIGID_OPTIONAL
+        values[key] = c.number(table, key, "contact", getattr(defaults, key) if optional else None)
+    for key in ("m", "k", "sigma0", "mu_s", "mu_d", "nu0"):
+        c.positive(values[key], f"contact.{key}")
+    for key in ("beta", "sigma1", "sigma2"):
+        c.nonnegative(values[key], f"contact.{key}")
+    if values["mu_d"] > values["mu_s"]:
+        raise c.fail("contact.mu_d", f"= {values['mu_d']!r} must be <= contact.mu_s = {values['mu_s']!r}")
+    return Contact(M=M, pad=pad, **values)
+
+
+def _sensor(c: _Checker, doc: dict[str, Any]) -> Sensor:
+    if "sensor" not in doc:
+        raise c.fail("[sensor]", "is required (with sensor.rate)")
+    table = c.table(doc, "sensor")
+    c.unknown(table, ("rate", "noise_t", "noise_n", "seed", "resolution", "delay", "dropout"), "sensor")
+    rate = c.number(table, "rate", "sensor")
+    c.positive(rate, "sensor.rate")
+    values = {key: c.number(table, key, "sensor", 0.0) for key in ("noise_t", "noise_n", "resolution", "dropout")}
+    for key in ("noise_t", "noise_n", "resolution"):
+        c.nonnegative(values[key], f"sensor.{key}")
+    if not 0.0 <= values["dropout"] < 1.0:
+        raise c.fail("sensor.dropout", f"= {values['dropout']!r} must be in [0, 1)")
+    seed = c.integer(table, "seed", "sensor", 0)
+    delay = c.integer(table, "delay", "sensor", 0)
+    return Sensor(rate=rate, seed=seed, delay=delay, **values)
+
+
+def _component(c: _Checker, item: Any, where: str, signal: str) -> Component:
+    if not isinstance(item, dict):
+        raise c.fail(where, "must be a table with a kind")
+    kind = item.get("kind")
+    if kind is None:
+        raise c.fail(f"{where}.kind", f"is required; expected one of {', '.join(KINDS)}")
+    if kind not in KINDS:
+        raise c.fail(f"{where}.kind", f"= {kind!r} must be one of {', '.join(KINDS)}")
+    if kind == "step" and signal == "base":
+        raise c.fail(f"{where}.kind", "= \"step\" is refused in [[base]]: a position cannot jump")
+    required, optional = KINDS[kind]
+    c.unknown(item, {"kind", *required, *optional}, where)
+    if kind == "table":
+        return Component(kind, _table(c, item, where))
+    params = {key: c.number(item, key, where) for key in required}
+    params.update({key: c.number(item, key, where, default) for key, default in optional.items()})
+    if kind == "ramp" and params["stop"] < params["start"]:
+        raise c.fail(f"{where}.stop", f"= {params['stop']!r} must be >= {where}.start = {params['start']!r}")
+    if kind == "sine":
+        c.nonnegative(params["frequency"], f"{where}.frequency")
+    return Component(kind, params)
+
+
+def _table(c: _Checker, item: dict[str, Any], where: str) -> dict[str, float | tuple[float, ...]]:
+    arrays: dict[str, tuple[float, ...]] = {}
+    for key in ("t", "value"):
+        if key not in item:
+            raise c.fail(f"{where}.{key}", "is required")
+        value = item[key]
+        ok = isinstance(value, list) and value and all(
+            isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in value
+        )
+        if not ok:
+            raise c.fail(f"{where}.{key}", f"= {value!r} must be a non-empty array of finite numbers")
+        arrays[key] = tuple(float(x) for x in value)
+    if len(arrays["t"]) != len(arrays["value"]):
+        raise c.fail(
+            f"{where}.value",
+            f"has {len(arrays['value'])} entries; expected as many as {where}.t ({len(arrays['t'])})",
+        )
+    if any(b <= a for a, b in zip(arrays["t"], arrays["t"][1:])):
+        raise c.fail(f"{where}.t", f"= {list(arrays['t'])!r} must be strictly increasing")
+    return dict(arrays)
+
+
+def _signal(c: _Checker, doc: dict[str, Any], name: str) -> Signal:
+    default = 1.0 if name == "mu_scale" else 0.0
+    items = doc.get(name, [])
+    if isinstance(items, dict):
+        items = [items]
+    if not isinstance(items, list):
+        raise c.fail(f"[[{name}]]", "must be an array of tables")
+    comps = tuple(_component(c, item, f"{name}[{i}]", name) for i, item in enumerate(items))
+    return Signal(comps, default=default)
+
+
+def _actuator(c: _Checker, doc: dict[str, Any]) -> Actuator | None:
+    if "actuator" not in doc:
+        return None
+    table = c.table(doc, "actuator")
+    c.unknown(table, ("tau", "rate_limit", "fn_min", "fn_max"), "actuator")
+    tau = c.number(table, "tau", "actuator", 0.0)
+    c.nonnegative(tau, "actuator.tau")
+    rate_limit = c.number(table, "rate_limit", "actuator", math.inf)
+    c.positive(rate_limit, "actuator.rate_limit")
+    fn_min = c.number(table, "fn_min", "actuator", 0.0)
+    c.nonnegative(fn_min, "actuator.fn_min")
+    fn_max = c.number(table, "fn_max", "actuator", 20.0)
+    if not fn_max > fn_min:
+        raise c.fail("actuator.fn_max", f"= {fn_max!r} must be > actuator.fn_min = {fn_min!r}")
+    return Actuator(tau=tau, rate_limit=rate_limit, fn_min=fn_min, fn_max=fn_max)
+
+
+def _truth(c: _Checker, doc: dict[str, Any]) -> Truth:
+    table = c.table(doc, "truth")
+    defaults = Truth()
+    keys = ("utilisation", "min_sliding_velocity", "min_event", "merge_gap")
+    c.unknown(table, keys, "truth")
+    values = {key: c.number(table, key, "truth", getattr(defaults, key)) for key in keys}
+    if not 0.0 < values["utilisation"] <= 1.0:
+        raise c.fail("truth.utilisation", f"= {values['utilisation']!r} must be in (0, 1]")
+    for key in keys[1:]:
+        c.nonnegative(values[key], f"truth.{key}")
+    return Truth(**values)
+
+
+def parse_scenario(doc: dict[str, Any], source: str = "<scenario>") -> Scenario:
+    """Validate a parsed TOML document and build its :class:`Scenario`.
+
+    Parameters
+    ----------
+    doc : dict
+        The document, as :func:`tomllib.loads` returns it.
+    source : str
+        The name used in error messages.
+
+    Raises
+    ------
+    ScenarioError
+        When the document breaks a rule of format v1.
+    """
+    c = _Checker(source)
+    c.unknown(doc, _TOP_KEYS, "")
+    name = doc.get("name", "")
+    if not isinstance(name, str):
+        raise c.fail("name", f"= {name!r} must be a string")
+    duration = c.number(doc, "duration", "")
+    c.positive(duration, "duration")
+    contact = _contact(c, doc)
+    sensor = _sensor(c, doc)
+    signals = {key: _signal(c, doc, key) for key in _SIGNALS}
+    if contact.fixed_object and signals["load"].components:
+        raise c.fail("[[load]]", "is refused with contact.M = \"fixed\": a fixed object takes no load")
+    return Scenario(
+        duration=duration,
+        contact=contact,
+        sensor=sensor,
+        actuator=_actuator(c, doc),
+        truth=_truth(c, doc),
+        name=name,
+        source=source,
+        **signals,
+    )
+
+
+def builtin_names() -> list[str]:
+    """Names of the built-in scenarios (shipped inside the package)."""
+    folder = resources.files("slipguard") / "data" / "scenarios"
+    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
+
+
+def resolve(path_or_name: str | Path) -> tuple[str, str]:
+    """The text and the source label of a scenario file or built-in name."""
+    path = Path(path_or_name)
+    if path.is_file():
+        try:
+            return path.read_text(encoding="utf-8"), str(path)
+        except (OSError, UnicodeDecodeError) as exc:
+            msg = f"{path}: cannot read the scenario file ({exc})"
+            raise ScenarioError(msg) from exc
+    name = str(path_or_name).removesuffix(".toml")
+    if name in builtin_names():
+        ref = resources.files("slipguard") / "data" / "scenarios" / f"{name}.toml"
+        return ref.read_text(encoding="utf-8"), name
+    if path.suffix == ".toml" or path.parent != Path("."):
+        msg = f"{path}: no such scenario file"
+    else:
+        msg = f"{path_or_name}: neither a scenario file nor a built-in scenario (see `slipguard scenarios`)"
+    raise ScenarioError(msg)
+
+
+def load_scenario(path_or_name: str | Path) -> Scenario:
+    """Load a scenario from a TOML file or a built-in name.
+
+    Parameters
+    ----------
+    path_or_name : str or Path
+        A scenario file, or the name of a built-in scenario (see
+        :func:`builtin_names`).
+
+    Returns
+    -------
+    Scenario
+
+    Raises
+    ------
+    ScenarioError
+        When the file is missing, is not TOML, or breaks a rule of format v1.
+    """
+    text, source = resolve(path_or_name)
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        msg = f"{source}: not valid TOML ({exc})"
+        raise ScenarioError(msg) from exc
+    return parse_scenario(doc, source)

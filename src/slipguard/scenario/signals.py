@@ -1,0 +1,182 @@
+"""Signal components of scenario format v1: the inputs as functions of time.
+
+A signal (``[[load]]``, ``[[grip]]``, ``[[base]]``, ``[[mu_scale]]``) is the sum
+of its components.  Besides evaluating a signal and its time derivative with
+numpy, this module packs a signal into flat float arrays that the compiled
+integrator evaluates without Python (see :func:`pack`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+__all__ = ["Component", "Signal", "KINDS", "pack", "KIND_CODES"]
+
+#: keys of each kind: (required, optional with defaults)
+KINDS: dict[str, tuple[tuple[str, ...], dict[str, float]]] = {
+    "constant": (("value",), {}),
+    "step": (("time", "value"), {}),
+    "ramp": (("rate",), {"start": 0.0, "stop": float("inf")}),
+    "sine": (("amplitude", "frequency"), {"phase": 0.0, "start": 0.0}),
+    "table": (("t", "value"), {}),
+}
+
+#: integer code of each kind in the packed form
+KIND_CODES = {"constant": 0, "step": 1, "ramp": 2, "sine": 3, "table": 4}
+
+
+@dataclass(frozen=True)
+class Component:
+    """One component of a signal.
+
+    Parameters
+    ----------
+    kind : str
+        ``"constant"``, ``"step"``, ``"ramp"``, ``"sine"`` or ``"table"``.
+    params : dict
+        The kind's numbers (see scenario format v1); a table's ``t`` and
+        ``value`` are tuples of floats.
+    """
+
+    kind: str
+    params: dict[str, float | tuple[float, ...]] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.kind not in KINDS:
+            msg = f"unknown signal kind {self.kind!r}; expected one of {', '.join(KINDS)}"
+            raise ValueError(msg)
+        required, optional = KINDS[self.kind]
+        full: dict[str, float | tuple[float, ...]] = dict(optional)
+        full.update(self.params)
+        missing = [key for key in required if key not in full]
+        if missing:
+            msg = f"signal kind {self.kind!r} needs {', '.join(missing)}"
+            raise ValueError(msg)
+        object.__setattr__(self, "params", full)
+
+    def _p(self, key: str) -> float:
+        return float(self.params[key])  # type: ignore[arg-type]
+
+    def value(self, t: ArrayLike) -> NDArray[np.float64]:
+        """The component's value at times ``t`` (s)."""
+        t = np.asarray(t, dtype=float)
+        if self.kind == "constant":
+            return np.full_like(t, self._p("value"))
+        if self.kind == "step":
+            return np.where(t >= self._p("time"), self._p("value"), 0.0)
+        if self.kind == "ramp":
+            start, stop = self._p("start"), self._p("stop")
+            return self._p("rate") * (np.clip(t, start, stop) - start)
+        if self.kind == "sine":
+            start = self._p("start")
+            phase = 2.0 * np.pi * self._p("frequency") * (t - start) + self._p("phase")
+            return np.where(t >= start, self._p("amplitude") * np.sin(phase), 0.0)
+        tt, vv = np.asarray(self.params["t"]), np.asarray(self.params["value"])
+        return np.interp(t, tt, vv)
+
+    def derivative(self, t: ArrayLike) -> NDArray[np.float64]:
+        """The component's time derivative at ``t`` (right-hand side at kinks)."""
+        t = np.asarray(t, dtype=float)
+        if self.kind in ("constant", "step"):
+            return np.zeros_like(t)
+        if self.kind == "ramp":
+            start, stop = self._p("start"), self._p("stop")
+            return np.where((t >= start) & (t < stop), self._p("rate"), 0.0)
+        if self.kind == "sine":
+            start, omega = self._p("start"), 2.0 * np.pi * self._p("frequency")
+            phase = omega * (t - start) + self._p("phase")
+            return np.where(t >= start, self._p("amplitude") * omega * np.cos(phase), 0.0)
+        tt, vv = np.asarray(self.params["t"]), np.asarray(self.params["value"])
+        slopes = np.diff(vv) / np.diff(tt)
+        idx = np.searchsorted(tt, t, side="right") - 1
+        inside = (idx >= 0) & (idx < len(slopes))
+        return np.where(inside, slopes[np.clip(idx, 0, max(len(slopes) - 1, 0))] if len(slopes) else 0.0, 0.0)
+
+    def breakpoints(self) -> tuple[float, ...]:
+        """Times where the component or its derivative jumps."""
+        if self.kind == "step":
+            return (self._p("time"),)
+        if self.kind == "ramp":
+            return tuple(x for x in (self._p("start"), self._p("stop")) if np.isfinite(x))
+        if self.kind == "sine":
+            return (self._p("start"),)
+        if self.kind == "table":
+            return tuple(float(x) for x in self.params["t"])  # type: ignore[union-attr]
+        return ()
+
+
+@dataclass(frozen=True)
+class Signal:
+    """A signal: the sum of its components (zero, or ``default``, when empty).
+
+    Parameters
+    ----------
+    components : tuple of Component
+        The summed components.
+    default : float
+        The value of a signal with no components (1 for ``mu_scale``).
+    """
+
+    components: tuple[Component, ...] = ()
+    default: float = 0.0
+
+    def __call__(self, t: ArrayLike) -> NDArray[np.float64]:
+        t = np.asarray(t, dtype=float)
+        if not self.components:
+            return np.full_like(t, self.default)
+        return np.sum([c.value(t) for c in self.components], axis=0)
+
+    def derivative(self, t: ArrayLike) -> NDArray[np.float64]:
+        """Time derivative of the signal at ``t``."""
+        t = np.asarray(t, dtype=float)
+        if not self.components:
+            return np.zeros_like(t)
+        return np.sum([c.derivative(t) for c in self.components], axis=0)
+
+    def breakpoints(self) -> tuple[float, ...]:
+        """Sorted times where the signal or its derivative jumps."""
+        return tuple(sorted({b for c in self.components for b in c.breakpoints()}))
+
+    @property
+    def is_constant(self) -> bool:
+        """True when the signal does not change with time."""
+        return all(c.kind == "constant" for c in self.components)
+
+
+def pack(signal: Signal) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Pack a signal for the compiled evaluator.
+
+    Returns
+    -------
+    comps : ndarray, shape (n, 6)
+        One row per component: ``[code, p1, p2, p3, p4, p5]``.  An empty signal
+        is packed as one constant component of value ``default``.
+    table : ndarray
+        The tables' ``t`` and ``value`` arrays, concatenated; a table row holds
+        ``[4, offset, length, 0, 0, 0]``.
+    """
+    rows: list[list[float]] = []
+    table: list[float] = []
+    components = signal.components or (Component("constant", {"value": signal.default}),)
+    for c in components:
+        p = c.params
+        code = float(KIND_CODES[c.kind])
+        if c.kind == "constant":
+            rows.append([code, float(p["value"]), 0, 0, 0, 0])  # type: ignore[arg-type]
+        elif c.kind == "step":
+            rows.append([code, float(p["time"]), float(p["value"]), 0, 0, 0])  # type: ignore[arg-type]
+        elif c.kind == "ramp":
+            rows.append([code, float(p["rate"]), float(p["start"]), float(p["stop"]), 0, 0])  # type: ignore[arg-type]
+        elif c.kind == "sine":
+            rows.append(
+                [code, float(p["amplitude"]), float(p["frequency"]), float(p["phase"]), float(p["start"]), 0]  # type: ignore[arg-type]
+            )
+        else:
+            tt, vv = p["t"], p["value"]
+            rows.append([code, float(len(table)), float(len(tt)), 0, 0, 0])  # type: ignore[arg-type]
+            table.extend(float(x) for x in tt)  # type: ignore[union-attr]
+            table.extend(float(x) for x in vv)  # type: ignore[union-attr]
+    return np.asarray(rows, dtype=np.float64), np.asarray(table or [0.0], dtype=np.float64)
