@@ -1,0 +1,1 @@
+"""The ``slipguard`` command line: one module per command, each thin."""

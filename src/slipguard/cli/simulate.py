@@ -1,0 +1,29 @@
+"""``slipguard simulate SCENARIO -o run.csv [--plot run.png]``: one open-loop run."""
+
+from __future__ import annotations
+
+import argparse
+
+from slipguard.io.tables import write_table
+from slipguard.scenario import load_scenario
+from slipguard.sim import simulate
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    p = sub.add_parser("simulate", help="simulate a scenario, write its table", description=__doc__)
+    p.add_argument("scenario", help="scenario file or built-in name")
+    p.add_argument("-o", "--output", required=True, help="output table (.csv, or .parquet)")
+    p.add_argument("--plot", metavar="PNG", help="also draw the run")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    scenario = load_scenario(args.scenario)
+    result = simulate(scenario)
+    write_table(args.output, result.data)
+    if args.plot:
+        result.plot(args.plot)
+    events = result.events()
+    print(f"{scenario.label}: {len(result)} samples, {len(events)} slip event(s), "
+          f"final gross slip {1e3 * result.gross_slip[-1]:.3f} mm -> {args.output}")  # fmt: skip
+    return 0
