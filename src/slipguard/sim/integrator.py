@@ -1,12 +1,12 @@
 """The compiled integrator of the contact model (see docs/model.md).
 
-A linearly implicit Rosenbrock method of order 2 with an embedded order-3
-error estimate and a continuous extension (Shampine & Reichelt, "The MATLAB
-ODE suite", 1997; the scheme of MATLAB's ode23s), with the model's analytic
-Jacobian and time derivative.  It is L-stable, so the stiff bristle-pad modes
-cost no step-size restriction; the step follows the local error, never steps
-over a discontinuity of the inputs (the ``stops``) and reads the outputs off
-the continuous extension.
+RODAS4 (Hairer & Wanner, *Solving ODEs II*, section IV.7): a linearly
+implicit, L-stable, stiffly accurate Rosenbrock method of order 4 with an
+embedded order-3 solution for the error estimate and a continuous extension of
+order 3, fed with the model's analytic Jacobian and time derivative.  Being
+L-stable it pays no step-size restriction for the stiff bristle-pad modes;
+the step follows the local error, never steps over a discontinuity of the
+inputs (the ``stops``), and the outputs are read off the continuous extension.
 
 Everything here is scalar code for numba (``nogil``), so batches run on
 threads.  Packed parameter vector ``p`` (see :func:`pack_contact`)::
@@ -24,10 +24,31 @@ from numpy.typing import NDArray
 
 from slipguard.scenario.schema import Contact
 
-__all__ = ["pack_contact", "integrate", "signal_eval", "rhs_jac", "force_gains"]
+__all__ = ["pack_contact", "pack_inputs", "integrate", "signal_eval", "rhs_jac"]
 
-_D = 1.0 / (2.0 + math.sqrt(2.0))
-_E32 = 6.0 + math.sqrt(2.0)
+# RODAS4 coefficients (Hairer & Wanner 1996, transformed form of rodas.f)
+_GAMMA = 0.25
+_A = np.array([
+    [0.0, 0.0, 0.0, 0.0, 0.0],
+    [1.544, 0.0, 0.0, 0.0, 0.0],
+    [0.9466785280815826, 0.2557011698983284, 0.0, 0.0, 0.0],
+    [3.314825187068521, 2.896124015972201, 0.9986419139977817, 0.0, 0.0],
+    [1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950, 0.0],
+])  # fmt: skip
+_C = np.array([
+    [0.0, 0.0, 0.0, 0.0, 0.0],
+    [-5.6688, 0.0, 0.0, 0.0, 0.0],
+    [-2.430093356833875, -0.2063599157091915, 0.0, 0.0, 0.0],
+    [-0.1073529058151375, -9.594562251023355, -20.47028614809616, 0.0, 0.0],
+    [7.496443313967647, -10.24680431464352, -33.99990352819905, 11.70890893206160, 0.0],
+    [8.083246795921522, -7.981132988064893, -31.52159432874371, 16.31930543123136, -6.058818238834054],
+])  # fmt: skip
+_CT = np.array([0.0, 0.386, 0.21, 0.63, 1.0, 1.0])
+_DT = np.array([0.25, -0.1043, 0.1035, -0.0362, 0.0, 0.0])
+_H = np.array([
+    [10.12623508344586, -7.487995877610167, -34.80091861555747, -7.992771707568823, 1.025137723295662, 0.0],
+    [-0.6762803392801253, 6.087714651680015, 16.43084320892478, 24.76722511418386, -6.594389125716872, 0.0],
+])  # fmt: skip
 _NS = 5  # states
 
 
@@ -52,58 +73,83 @@ def pack_contact(contact: Contact) -> NDArray[np.float64]:
     )
 
 
-def force_gains(p: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Force per unit error of each state, N/m or N s/m: scales the tolerances."""
-    vel = max(p[2] + p[5] + p[6], 1e-3)
-    return np.array([max(p[1], 1e-3), vel, p[4], max(p[5] + p[6], 1e-3), p[4]])
+@nb.njit(cache=True, nogil=True, inline="always")
+def _eval_row(row: NDArray[np.float64], table: NDArray[np.float64], t: float, tseg: float) -> tuple[float, float, float]:
+    """Value, first and second derivative of one packed component at ``t``."""
+    code = int(row[0])
+    if code == 0:
+        return row[1], 0.0, 0.0
+    if code == 1:
+        return (row[2] if tseg >= row[1] else 0.0), 0.0, 0.0
+    if code == 2:
+        rate, start, stop = row[1], row[2], row[3]
+        d1 = rate if start <= tseg < stop else 0.0
+        return rate * (min(max(t, start), stop) - start), d1, 0.0
+    if code == 3:
+        amp, start = row[1], row[4]
+        if tseg < start:
+            return 0.0, 0.0, 0.0
+        w = 2.0 * math.pi * row[2]
+        arg = w * (t - start) + row[3]
+        sa = amp * math.sin(arg)
+        return sa, amp * w * math.cos(arg), -w * w * sa
+    off, n = int(row[1]), int(row[2])
+    tt = table[off : off + n]
+    vv = table[off + n : off + 2 * n]
+    if t <= tt[0]:
+        val = vv[0]
+    elif t >= tt[n - 1]:
+        val = vv[n - 1]
+    else:
+        j = np.searchsorted(tt, t, side="right") - 1
+        val = vv[j] + (vv[j + 1] - vv[j]) * (t - tt[j]) / (tt[j + 1] - tt[j])
+    d1 = 0.0
+    if tt[0] <= tseg < tt[n - 1]:
+        j = np.searchsorted(tt, tseg, side="right") - 1
+        d1 = (vv[j + 1] - vv[j]) / (tt[j + 1] - tt[j])
+    return val, d1, 0.0
 
 
 @nb.njit(cache=True, nogil=True)
 def signal_eval(comps: NDArray[np.float64], table: NDArray[np.float64], t: float, tseg: float) -> tuple[float, float, float]:
     """Value, first and second time derivative of a packed signal at ``t``.
 
-    ``tseg`` is a time inside the current integration segment: steps switch
-    on it, so a step at a segment boundary belongs to the segment after it.
+    ``comps`` and ``table`` are what :func:`slipguard.scenario.signals.pack`
+    returns.  ``tseg`` is a time inside the current integration segment: the
+    derivative and steps switch on it, so a step at a segment boundary belongs
+    to the segment after it.
     """
     val = 0.0
     d1 = 0.0
     d2 = 0.0
     for i in range(comps.shape[0]):
-        code = int(comps[i, 0])
-        if code == 0:
-            val += comps[i, 1]
-        elif code == 1:
-            if tseg >= comps[i, 1]:
-                val += comps[i, 2]
-        elif code == 2:
-            rate, start, stop = comps[i, 1], comps[i, 2], comps[i, 3]
-            tc = min(max(t, start), stop)
-            val += rate * (tc - start)
-            if start <= tseg < stop:
-                d1 += rate
-        elif code == 3:
-            amp, freq, phase, start = comps[i, 1], comps[i, 2], comps[i, 3], comps[i, 4]
-            if tseg >= start:
-                w = 2.0 * math.pi * freq
-                arg = w * (t - start) + phase
-                val += amp * math.sin(arg)
-                d1 += amp * w * math.cos(arg)
-                d2 -= amp * w * w * math.sin(arg)
-        else:
-            off, n = int(comps[i, 1]), int(comps[i, 2])
-            tt = table[off : off + n]
-            vv = table[off + n : off + 2 * n]
-            if t <= tt[0]:
-                val += vv[0]
-            elif t >= tt[n - 1]:
-                val += vv[n - 1]
-            else:
-                j = np.searchsorted(tt, t, side="right") - 1
-                val += vv[j] + (vv[j + 1] - vv[j]) * (t - tt[j]) / (tt[j + 1] - tt[j])
-            if tt[0] <= tseg < tt[n - 1]:
-                j = np.searchsorted(tt, tseg, side="right") - 1
-                d1 += (vv[j + 1] - vv[j]) / (tt[j + 1] - tt[j])
+        a, b, c = _eval_row(comps[i], table, t, tseg)
+        val += a
+        d1 += b
+        d2 += c
     return val, d1, d2
+
+
+def pack_inputs(signals: tuple) -> tuple[NDArray[np.float64], NDArray[np.float64]]:  # type: ignore[type-arg]
+    """Pack the base, load, grip and mu_scale signals into one table for :func:`integrate`.
+
+    Returns ``rows`` of shape (n, 7), ``[slot, code, p1, ..., p5]`` where slot
+    is the position of the signal's value in the input vector ``u`` (0 base,
+    3 load, 5 grip, 7 mu_scale), and the concatenated ``table`` data.
+    """
+    from slipguard.scenario.signals import pack
+
+    rows = []
+    tables = []
+    offset = 0
+    for slot, signal in zip((0, 3, 5, 7), signals):
+        comps, table = pack(signal)
+        comps = comps.copy()
+        comps[comps[:, 0] == 4, 1] += offset
+        rows.append(np.column_stack([np.full(len(comps), float(slot)), comps]))
+        tables.append(table)
+        offset += len(table)
+    return np.vstack(rows), np.concatenate(tables)
 
 
 @nb.njit(cache=True, nogil=True)
@@ -205,21 +251,17 @@ def rhs_jac(
 
 
 @nb.njit(cache=True, nogil=True)
-def _inputs(t, tseg, sig_c, sig_t, u):  # type: ignore[no-untyped-def]
-    """Fill ``u`` (see :func:`rhs_jac`) from the four packed signals."""
-    xb, dxb, ddxb = signal_eval(sig_c[0], sig_t[0], t, tseg)
-    ld, dld, _ = signal_eval(sig_c[1], sig_t[1], t, tseg)
-    fn, dfn, _ = signal_eval(sig_c[2], sig_t[2], t, tseg)
-    sc, dsc, _ = signal_eval(sig_c[3], sig_t[3], t, tseg)
-    u[0] = xb
-    u[1] = dxb
-    u[2] = ddxb
-    u[3] = ld
-    u[4] = dld
-    u[5] = fn
-    u[6] = dfn
-    u[7] = sc
-    u[8] = dsc
+def _inputs(t, tseg, rows, table, u):  # type: ignore[no-untyped-def]
+    """Fill ``u`` (see :func:`rhs_jac`) from the packed inputs of :func:`pack_inputs`."""
+    for i in range(9):
+        u[i] = 0.0
+    for i in range(rows.shape[0]):
+        slot = int(rows[i, 0])
+        a, b, c = _eval_row(rows[i, 1:], table, t, tseg)
+        u[slot] += a
+        u[slot + 1] += b
+        if slot == 0:
+            u[2] += c
 
 
 @nb.njit(cache=True, nogil=True)
@@ -271,12 +313,50 @@ def _solve(a, piv, b):  # type: ignore[no-untyped-def]
 
 
 @nb.njit(cache=True, nogil=True)
+def _rodas4_step(t, h, tseg, y, p, rows, table, f0, jac, tv, u, w, piv, stages, ytmp, ftmp, scratch):  # type: ignore[no-untyped-def]
+    """One RODAS4 step from (t, y): fills ``stages`` (6, n); returns nothing.
+
+    ``f0``, ``jac`` and ``tv`` are f, its Jacobian and its time derivative at
+    (t, y).  The new solution is y + sum_j A[4, j] K_j + K_5 + K_6 and K_6 is
+    the error estimate.
+    """
+    fac = 1.0 / (h * _GAMMA)
+    for i in range(_NS):
+        for j in range(_NS):
+            w[i, j] = -jac[i, j]
+        w[i, i] += fac
+    _lu(w, piv)
+    for s in range(6):
+        if s == 0:
+            for i in range(_NS):
+                ftmp[i] = f0[i]
+        else:
+            for i in range(_NS):
+                acc = y[i]
+                for j in range(min(s, 5)):
+                    acc += _A[min(s, 4), j] * stages[j, i]
+                if s == 5:
+                    acc += stages[4, i]
+                ytmp[i] = acc
+            ts = t + _CT[s] * h
+            if s != 5:  # stages 5 and 6 are both at t + h
+                _inputs(ts, tseg, rows, table, u)
+            rhs_jac(ts, ytmp, p, u, ftmp, jac, scratch, False)
+        for i in range(_NS):
+            acc = ftmp[i] + h * _DT[s] * tv[i]
+            for j in range(s):
+                acc += _C[s, j] / h * stages[j, i]
+            stages[s, i] = acc
+        _solve(w, piv, stages[s])
+
+
+@nb.njit(cache=True, nogil=True)
 def integrate(
     t_out: NDArray[np.float64],
     stops: NDArray[np.float64],
     p: NDArray[np.float64],
-    sig_c: tuple,  # type: ignore[type-arg]
-    sig_t: tuple,  # type: ignore[type-arg]
+    rows: NDArray[np.float64],
+    table: NDArray[np.float64],
     rtol: float,
     atol: NDArray[np.float64],
     h_max: float,
@@ -288,11 +368,11 @@ def integrate(
     t_out : ndarray
         Increasing output times, s.
     stops : ndarray
-        Increasing times the step must land on (input discontinuities); must
-        end at or after ``t_out[-1]``.
+        Increasing times the step must land on (input discontinuities); the
+        last one is at or after ``t_out[-1]``.
     p : ndarray
         Packed contact (:func:`pack_contact`).
-    sig_c, sig_t : tuple of ndarray
+    rows, table : tuple of ndarray
         Packed base, load, grip and mu_scale signals.
     rtol : float
         Relative tolerance.
@@ -312,29 +392,26 @@ def integrate(
     y = np.zeros(_NS)
     ynew = np.zeros(_NS)
     f0 = np.zeros(_NS)
-    f1 = np.zeros(_NS)
-    f2 = np.zeros(_NS)
-    k1 = np.zeros(_NS)
-    k2 = np.zeros(_NS)
-    k3 = np.zeros(_NS)
     tv = np.zeros(_NS)
-    tmp = np.zeros(_NS)
+    ytmp = np.zeros(_NS)
+    ftmp = np.zeros(_NS)
+    scratch = np.zeros(_NS)
+    stages = np.zeros((6, _NS))
     jac = np.zeros((_NS, _NS))
     w = np.zeros((_NS, _NS))
     piv = np.zeros(_NS, dtype=np.int64)
     u = np.zeros(9)
-    d = _D
     t = t_out[0]
-    i_out = 0
+    t_end = t_out[n_out - 1]
     i_stop = 0
     while i_stop < stops.shape[0] and stops[i_stop] <= t:
         i_stop += 1
-    t_end = t_out[n_out - 1]
-    seg_end = stops[i_stop] if i_stop < stops.shape[0] else t_end
     i_out = 1
     h_try = min(1e-5, h_max)
     steps = 0
     rejected = 0
+    fresh = False  # f0, jac, tv hold the values at (t, y) of this segment
+    just_rejected = False
     while i_out < n_out:
         seg_end = stops[i_stop] if i_stop < stops.shape[0] else t_end
         tseg = 0.5 * (t + seg_end)
@@ -343,50 +420,38 @@ def integrate(
         if t + h >= seg_end - 1e-12 * max(1.0, abs(seg_end)):
             h = seg_end - t
             last = True
-        _inputs(t, tseg, sig_c, sig_t, u)
-        rhs_jac(t, y, p, u, f0, jac, tv, True)
-        for i in range(_NS):
-            for j in range(_NS):
-                w[i, j] = -h * d * jac[i, j]
-            w[i, i] += 1.0
-        _lu(w, piv)
-        for i in range(_NS):
-            k1[i] = f0[i] + h * d * tv[i]
-        _solve(w, piv, k1)
-        for i in range(_NS):
-            tmp[i] = y[i] + 0.5 * h * k1[i]
-        _inputs(t + 0.5 * h, tseg, sig_c, sig_t, u)
-        rhs_jac(t + 0.5 * h, tmp, p, u, f1, jac, k3, False)
-        for i in range(_NS):
-            k2[i] = f1[i] - k1[i]
-        _solve(w, piv, k2)
-        for i in range(_NS):
-            k2[i] += k1[i]
-            ynew[i] = y[i] + h * k2[i]
-        _inputs(t + h, tseg, sig_c, sig_t, u)
-        rhs_jac(t + h, ynew, p, u, f2, jac, k3, False)
-        for i in range(_NS):
-            k3[i] = f2[i] - _E32 * (k2[i] - f1[i]) - 2.0 * (k1[i] - f0[i]) + h * d * tv[i]
-        _solve(w, piv, k3)
+        if not fresh:
+            _inputs(t, tseg, rows, table, u)
+            rhs_jac(t, y, p, u, f0, jac, tv, True)
+            fresh = True
+        _rodas4_step(t, h, tseg, y, p, rows, table, f0, jac, tv, u, w, piv, stages, ytmp, ftmp, scratch)
         err = 0.0
         for i in range(_NS):
-            e = h / 6.0 * (k1[i] - 2.0 * k2[i] + k3[i])
+            ynew[i] = ytmp[i] + stages[5, i]
             sc = atol[i] + rtol * max(abs(y[i]), abs(ynew[i]))
-            err = max(err, abs(e) / sc)
+            err = max(err, abs(stages[5, i]) / sc)
         if err <= 1.0 or h <= 1e-14:
             t_new = seg_end if last else t + h
             while i_out < n_out and t_out[i_out] <= t_new + 1e-12 * max(1.0, abs(t_new)):
                 th = (t_out[i_out] - t) / h
-                c1 = th * (1.0 - th) / (1.0 - 2.0 * d)
-                c2 = th * (th - 2.0 * d) / (1.0 - 2.0 * d)
+                th1 = 1.0 - th
                 for i in range(_NS):
-                    out[i_out, i] = y[i] + h * (c1 * k1[i] + c2 * k2[i])
+                    c1 = 0.0
+                    c2 = 0.0
+                    for j in range(6):
+                        c1 += _H[0, j] * stages[j, i]
+                        c2 += _H[1, j] * stages[j, i]
+                    out[i_out, i] = th1 * y[i] + th * (ynew[i] + th1 * (c1 + th * c2))
                 i_out += 1
             t = t_new
             for i in range(_NS):
                 y[i] = ynew[i]
+            fresh = False
             steps += 1
-            fac = 5.0 if err == 0.0 else min(5.0, 0.8 * err ** (-1.0 / 3.0))
+            fac = 6.0 if err == 0.0 else min(6.0, 0.9 * err ** (-0.25))
+            if just_rejected:  # no growth right after a rejection (Hairer & Wanner)
+                fac = min(fac, 1.0)
+            just_rejected = False
             if last:
                 i_stop += 1
                 # a step cut short by a stop says little: keep the proposal
@@ -395,5 +460,6 @@ def integrate(
                 h_try = min(h * max(fac, 0.2), h_max)
         else:
             rejected += 1
-            h_try = h * max(0.2, 0.8 * err ** (-1.0 / 3.0))
+            just_rejected = True
+            h_try = h * max(0.2, 0.9 * err ** (-0.25))
     return out, steps, rejected

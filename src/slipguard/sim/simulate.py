@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass
 from collections.abc import Iterable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -13,18 +14,49 @@ from numpy.typing import NDArray
 from slipguard.model.lugre import friction_force, stribeck
 from slipguard.scenario.loader import load_scenario
 from slipguard.scenario.schema import Scenario
-from slipguard.scenario.signals import pack
-from slipguard.sim.integrator import force_gains, integrate, pack_contact
+from slipguard.sim.integrator import integrate, pack_contact, pack_inputs
 from slipguard.sim.run import Run
 from slipguard.sim.sensor import apply_sensor
 from slipguard.sim.truth import cumulative_trapezoid, sliding_flags, utilisation_and_sliding_velocity
 
-__all__ = ["simulate", "simulate_many", "sample_times", "integrate_states", "DEFAULT_RTOL", "DEFAULT_FORCE_TOL"]
+__all__ = ["simulate", "simulate_many", "sample_times", "integrate_states", "Tolerance", "DEFAULT_TOLERANCE"]
 
-#: relative tolerance of the integrator
-DEFAULT_RTOL = 1e-6
-#: absolute tolerance, in newtons of force per state (scaled by force_gains)
-DEFAULT_FORCE_TOL = 1e-6
+
+@dataclass(frozen=True)
+class Tolerance:
+    """Error tolerances of the integrator (see docs/model.md, "Accuracy").
+
+    A step is accepted when every state's local error is below
+    ``atol + rtol * |state|``, where ``atol`` is the one of the state's kind.
+
+    Parameters
+    ----------
+    rtol : float
+        Relative tolerance.
+    position : float
+        Absolute tolerance of the positions x1, x3, m.
+    velocity : float
+        Absolute tolerance of the velocities x2, x4, m/s.  Tiny on purpose: a
+        contact near break-away creeps at 1e-9 m/s and the instant it breaks
+        away depends on that creep.
+    bristle : float
+        Absolute tolerance of the bristle deflection x5, m.
+    """
+
+    rtol: float = 1e-5
+    position: float = 1e-9
+    velocity: float = 1e-15
+    bristle: float = 1e-13
+
+    def atol(self) -> NDArray[np.float64]:
+        """The absolute tolerance of each state x1..x5."""
+        return np.array([self.position, self.velocity, self.position, self.velocity, self.bristle])
+
+
+#: the tolerance that meets the accuracy of docs/model.md on every built-in scenario
+DEFAULT_TOLERANCE = Tolerance()
+#: the largest step the integrator takes, s
+H_MAX = 0.05
 
 
 def sample_times(scenario: Scenario) -> NDArray[np.float64]:
@@ -40,8 +72,7 @@ def _stops(scenario: Scenario, t_end: float) -> NDArray[np.float64]:
 
 
 def integrate_states(
-    scenario: Scenario, t: NDArray[np.float64] | None = None, rtol: float = DEFAULT_RTOL,
-    force_tol: float = DEFAULT_FORCE_TOL,
+    scenario: Scenario, t: NDArray[np.float64] | None = None, tol: Tolerance = DEFAULT_TOLERANCE
 ) -> tuple[NDArray[np.float64], dict[str, int]]:
     """The model states x1..x5 at the sample times (prescribed states filled in).
 
@@ -51,10 +82,8 @@ def integrate_states(
         What to integrate (open loop).
     t : ndarray, optional
         Output times, s (default: the sample times).
-    rtol : float
-        Relative tolerance of the integrator.
-    force_tol : float
-        Absolute tolerance in newtons, turned into one per state.
+    tol : Tolerance
+        Error tolerances of the integrator.
 
     Returns
     -------
@@ -64,12 +93,9 @@ def integrate_states(
     """
     t = sample_times(scenario) if t is None else np.asarray(t, dtype=float)
     p = pack_contact(scenario.contact)
-    packed = [pack(s) for s in (scenario.base, scenario.load, scenario.grip, scenario.mu_scale)]
-    sig_c = tuple(c for c, _ in packed)
-    sig_t = tuple(tb for _, tb in packed)
-    atol = force_tol / force_gains(p)
-    h_max = 0.05
-    states, steps, rejected = integrate(t, _stops(scenario, float(t[-1])), p, sig_c, sig_t, rtol, atol, h_max)
+    rows, table = pack_inputs((scenario.base, scenario.load, scenario.grip, scenario.mu_scale))
+    stops = _stops(scenario, float(t[-1]))
+    states, steps, rejected = integrate(t, stops, p, rows, table, tol.rtol, tol.atol(), H_MAX)
     if scenario.contact.rigid_pad:
         states[:, 0] = scenario.base(t)
         states[:, 1] = scenario.base.derivative(t)
@@ -104,15 +130,15 @@ def _columns(scenario: Scenario, t: NDArray[np.float64], x: NDArray[np.float64])
     return data
 
 
-def simulate(scenario: Scenario | str | Path, *, rtol: float = DEFAULT_RTOL) -> Run:
+def simulate(scenario: Scenario | str | Path, *, tol: Tolerance = DEFAULT_TOLERANCE) -> Run:
     """Simulate a scenario in open loop.
 
     Parameters
     ----------
     scenario : Scenario, str or Path
         A scenario, a scenario file or a built-in name.
-    rtol : float
-        Relative tolerance of the integrator (the default meets the accuracy
+    tol : Tolerance
+        Error tolerances of the integrator (the default meets the accuracy
         stated in docs/model.md).
 
     Returns
@@ -123,12 +149,12 @@ def simulate(scenario: Scenario | str | Path, *, rtol: float = DEFAULT_RTOL) -> 
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
     t = sample_times(scenario)
-    states, stats = integrate_states(scenario, t, rtol=rtol)
+    states, stats = integrate_states(scenario, t, tol)
     return Run(scenario, _columns(scenario, t, states), stats)
 
 
 def simulate_many(
-    scenarios: Iterable[Scenario | str | Path], *, workers: int | None = None, rtol: float = DEFAULT_RTOL
+    scenarios: Iterable[Scenario | str | Path], *, workers: int | None = None, tol: Tolerance = DEFAULT_TOLERANCE
 ) -> list[Run]:
     """Simulate a batch of scenarios on threads (the integrator releases the GIL).
 
@@ -138,8 +164,8 @@ def simulate_many(
         The scenarios.
     workers : int, optional
         Threads (default: the number of cores).
-    rtol : float
-        Relative tolerance of the integrator.
+    tol : Tolerance
+        Error tolerances of the integrator.
 
     Returns
     -------
@@ -150,6 +176,6 @@ def simulate_many(
     loaded = [s if isinstance(s, Scenario) else load_scenario(s) for s in items]
     workers = workers or os.cpu_count() or 1
     if workers == 1 or len(loaded) <= 1:
-        return [simulate(s, rtol=rtol) for s in loaded]
+        return [simulate(s, tol=tol) for s in loaded]
     with ThreadPoolExecutor(max_workers=workers) as pool:
-        return list(pool.map(lambda s: simulate(s, rtol=rtol), loaded))
+        return list(pool.map(lambda s: simulate(s, tol=tol), loaded))
