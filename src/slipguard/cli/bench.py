@@ -1,0 +1,54 @@
+"""``slipguard bench [--quick] [--only NAME] [--json out.json]``: speed and memory against baselines.
+
+Every figure is printed beside a baseline measured in the same run (scipy's
+Radau for the integrator, one thread for the batch, ...) and the ratio
+between them, with the target it must meet.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+from pathlib import Path
+
+from slipguard.bench.common import BenchRow, format_rows
+from slipguard.io.tables import atomic_path
+
+#: benchmark modules of slipguard.bench, in the order they run
+BENCHES = ("simulator", "detector")
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    p = sub.add_parser("bench", help="measure speed and memory against baselines", description=__doc__)
+    p.add_argument("--quick", action="store_true", help="shorter runs (a smoke test, not the targets)")
+    p.add_argument("--only", choices=BENCHES, help="run one group of benchmarks")
+    p.add_argument("--json", metavar="FILE", help="also write the rows as JSON")
+    p.set_defaults(func=run)
+
+
+def _available() -> list[str]:
+    names = []
+    for name in BENCHES:
+        try:
+            importlib.import_module(f"slipguard.bench.{name}")
+        except ModuleNotFoundError:
+            continue
+        names.append(name)
+    return names
+
+
+def run(args: argparse.Namespace) -> int:
+    rows: list[BenchRow] = []
+    for name in [args.only] if args.only else _available():
+        module = importlib.import_module(f"slipguard.bench.{name}")
+        group = module.run(quick=args.quick)
+        rows.extend(group)
+        print(f"[{name}]\n{format_rows(group)}\n", flush=True)
+    if args.json:
+        with atomic_path(args.json) as tmp:
+            Path(tmp).write_text(json.dumps([r.as_dict() for r in rows], indent=2))
+    missed = [r.name for r in rows if r.met is False]
+    if missed and not args.quick:
+        print("targets missed: " + "; ".join(missed))
+    return 0
