@@ -1,0 +1,273 @@
+"""The demo: every built-in scenario, simulated, drawn and summarised.
+
+:func:`run_demo` runs the demo's steps (:data:`STEPS`) into one folder and
+writes, per step, its figures and a table (``<step.table>.csv``), and one
+report, ``summary.md``, with a section per step.
+
+A step is a function ``step(context) -> StepResult``: it reads the folder and
+the simulated built-in runs from the :class:`DemoContext` (simulated once and
+shared by all steps), writes its figures into ``context.folder`` and returns
+its rows.  To add a section (detection, exploration, control...), write such a
+function and append it to :data:`STEPS`.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import sys
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+from typing import Any, TypeVar
+
+import numpy as np
+
+from slipguard.scenario import builtin_names
+from slipguard.sim import Run, simulate_many
+
+__all__ = [
+    "Column",
+    "DemoContext",
+    "DemoStep",
+    "StepResult",
+    "STEPS",
+    "DEFAULT_FOLDER",
+    "run_demo",
+    "simulation_step",
+    "simulation_row",
+    "SIMULATION_COLUMNS",
+    "markdown_table",
+]
+
+#: where ``slipguard demo`` writes by default
+DEFAULT_FOLDER = Path("demo-output")
+
+T = TypeVar("T")
+
+
+@dataclass(frozen=True)
+class Column:
+    """One column of a step's table.
+
+    Parameters
+    ----------
+    key : str
+        Name in the rows and the CSV header (units in the name: ``_s``, ``_mm``).
+    header : str
+        Header of the Markdown table, with units.
+    fmt : str
+        Format of a number in the Markdown table (the CSV keeps full precision).
+    """
+
+    key: str
+    header: str
+    fmt: str = "{}"
+
+    def show(self, value: Any) -> str:
+        """The value as Markdown text ("–" for a missing one)."""
+        if value is None or (isinstance(value, float) and math.isnan(value)):
+            return "–"
+        return self.fmt.format(value)
+
+
+@dataclass
+class StepResult:
+    """What one demo step produced.
+
+    Parameters
+    ----------
+    title : str
+        Heading of the step's section in ``summary.md``.
+    table : str
+        Stem of the step's CSV file in the folder.
+    columns : sequence of Column
+        The table's columns.
+    rows : list of dict
+        One row per item (scenario), keyed by ``Column.key``.
+    figures : list of Path
+        The figures written.
+    notes : list of str
+        Lines printed under the table (what the numbers mean).
+    """
+
+    title: str
+    table: str
+    columns: Sequence[Column]
+    rows: list[dict[str, Any]] = field(default_factory=list)
+    figures: list[Path] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+
+
+@dataclass
+class DemoContext:
+    """What every step gets: the folder, the built-in runs, a progress bar.
+
+    Parameters
+    ----------
+    folder : Path
+        Where the steps write their figures.
+    progress : bool
+        Whether to show progress bars (on standard error).
+    names : sequence of str
+        The scenarios of the demo (default: every built-in one).
+    """
+
+    folder: Path
+    progress: bool = False
+    names: Sequence[str] = field(default_factory=builtin_names)
+
+    @cached_property
+    def runs(self) -> list[Run]:
+        """The scenarios simulated in open loop (once, shared by the steps)."""
+        return simulate_many(self.names)
+
+    def iterate(self, items: Iterable[T], desc: str, total: int | None = None) -> Iterator[T]:
+        """Iterate with a progress bar (when ``progress`` is set)."""
+        from tqdm.auto import tqdm
+
+        yield from tqdm(items, desc=desc, total=total, unit="scenario", disable=not self.progress,
+                        file=sys.stderr, leave=False)  # fmt: skip
+
+
+#: a demo step: writes its figures into ``context.folder``, returns its rows
+DemoStep = Callable[[DemoContext], StepResult]
+
+
+# --------------------------------------------------------------------------- simulation
+
+#: the columns of the simulation summary
+SIMULATION_COLUMNS = (
+    Column("scenario", "scenario"),
+    Column("duration_s", "duration (s)", "{:g}"),
+    Column("samples", "samples", "{:d}"),
+    Column("slip_events", "slip events", "{:d}"),
+    Column("first_onset_s", "first onset (s)", "{:.3f}"),
+    Column("gross_slip_mm", "gross slip (mm)", "{:.3f}"),
+    Column("slip_disp_mm", "creep slip_disp (mm)", "{:.3f}"),
+    Column("peak_ft_true_N", "peak abs ft_true (N)", "{:.3f}"),
+    Column("mean_fn_N", "mean fn (N)", "{:.3f}"),
+)
+
+
+def simulation_row(run: Run) -> dict[str, Any]:
+    """The summary of one open-loop run.
+
+    Parameters
+    ----------
+    run : Run
+        The run.
+
+    Returns
+    -------
+    dict
+        ``scenario`` (label), ``duration_s`` (s), ``samples``, ``slip_events``,
+        ``first_onset_s`` (s; None without events), ``gross_slip_mm`` and
+        ``slip_disp_mm`` (final values, mm), ``peak_ft_true_N`` (max of
+        |ft_true|, N) and ``mean_fn_N`` (mean of fn_true over the run, N).
+    """
+    events = run.events()
+    return {
+        "scenario": run.scenario.label,
+        "duration_s": float(run.scenario.duration),
+        "samples": len(run),
+        "slip_events": len(events),
+        "first_onset_s": events[0].onset if events else None,
+        "gross_slip_mm": 1e3 * float(run.data["gross_slip"][-1]),
+        "slip_disp_mm": 1e3 * float(run.data["slip_disp"][-1]),
+        "peak_ft_true_N": float(np.max(np.abs(run.data["ft_true"]))),
+        "mean_fn_N": float(np.mean(run.data["fn_true"])),
+    }
+
+
+def simulation_step(context: DemoContext) -> StepResult:
+    """Simulate every scenario, draw each run (``sim-<name>.png``), summarise it."""
+    from slipguard.plotting import plot_run
+
+    result = StepResult("Simulation of the built-in scenarios (open loop)", "summary", SIMULATION_COLUMNS)
+    for run in context.iterate(context.runs, "simulation"):
+        path = context.folder / f"sim-{run.scenario.label}.png"
+        plot_run(run, path)
+        result.figures.append(path)
+        result.rows.append(simulation_row(run))
+    result.notes.append("gross slip: displacement while sliding (scored); creep: all of ∫|w| dt.")
+    return result
+
+
+#: the demo's steps, in order; append a step to add a section
+STEPS: list[DemoStep] = [simulation_step]
+
+
+# --------------------------------------------------------------------------- output
+
+
+def markdown_table(columns: Sequence[Column], rows: Iterable[dict[str, Any]]) -> str:
+    """A Markdown table of rows (numbers formatted by each column's ``fmt``)."""
+    lines = ["| " + " | ".join(c.header for c in columns) + " |",
+             "|" + "|".join("---" if c.key == "scenario" else "---:" for c in columns) + "|"]  # fmt: skip
+    for row in rows:
+        lines.append("| " + " | ".join(c.show(row.get(c.key)) for c in columns) + " |")
+    return "\n".join(lines)
+
+
+def _csv_field(value: Any) -> str:
+    """One CSV field: floats at full precision, an empty field for a missing value."""
+    if value is None:
+        return ""
+    return repr(float(value)) if isinstance(value, float) else str(value)
+
+
+def _write_csv(path: Path, result: StepResult) -> None:
+    """A step's rows as CSV, one column per ``Column.key``."""
+    with path.open("w", newline="", encoding="utf-8") as fh:
+        writer = csv.writer(fh)
+        writer.writerow([c.key for c in result.columns])
+        for row in result.rows:
+            writer.writerow([_csv_field(row.get(c.key)) for c in result.columns])
+
+
+def _section(result: StepResult, folder: Path) -> str:
+    """A step's section of ``summary.md``: heading, table, notes, figures."""
+    parts = [f"## {result.title}", "", markdown_table(result.columns, result.rows), ""]
+    parts += [f"{note}" for note in result.notes]
+    if result.figures:
+        names = ", ".join(p.relative_to(folder).as_posix() if p.is_relative_to(folder) else str(p)
+                          for p in result.figures)  # fmt: skip
+        parts += ["", f"Table: {result.table}.csv. Figures: {names}"]
+    return "\n".join(parts)
+
+
+def run_demo(
+    folder: str | Path = DEFAULT_FOLDER, *, steps: Sequence[DemoStep] | None = None, progress: bool = False,
+    names: Sequence[str] | None = None,
+) -> Path:
+    """Run the demo into a folder.
+
+    Parameters
+    ----------
+    folder : str or Path
+        Output folder (created if needed).
+    steps : sequence of DemoStep, optional
+        The steps (default :data:`STEPS`).
+    progress : bool
+        Show a progress bar over the scenarios of each step (standard error).
+    names : sequence of str, optional
+        Scenarios (built-in names or files; default: every built-in one).
+
+    Returns
+    -------
+    Path
+        The report, ``folder/summary.md`` (one section per step); each step's
+        table is beside it as ``<table>.csv``, the figures too.
+    """
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    context = DemoContext(folder, progress, list(names) if names is not None else builtin_names())
+    results = [step(context) for step in (STEPS if steps is None else steps)]
+    for result in results:
+        _write_csv(folder / f"{result.table}.csv", result)
+    report = folder / "summary.md"
+    sections = [_section(r, folder) for r in results]
+    report.write_text("# slipguard demo\n\n" + "\n\n".join(sections) + "\n", encoding="utf-8")
+    return report

@@ -1,0 +1,113 @@
+"""``slipguard demo``: figures and a summary whose numbers are those of simulate()."""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import io
+import math
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+import slipguard  # noqa: E402
+from slipguard.cli.main import COMMANDS, build_parser, main  # noqa: E402
+from slipguard.demo import SIMULATION_COLUMNS, Column, DemoContext, StepResult, markdown_table, run_demo  # noqa: E402
+
+NAMES = slipguard.builtin_names()
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture(scope="module")
+def demo(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, int, str]:
+    """``slipguard demo -o FOLDER`` run once: the folder, the exit status, what it printed."""
+    folder = tmp_path_factory.mktemp("demo") / "out"
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        status = main(["demo", "-o", str(folder), "--no-progress"])
+    return folder, status, out.getvalue()
+
+
+@pytest.fixture(scope="module")
+def summary(demo: tuple[Path, int, str]) -> dict[str, dict[str, str]]:
+    """summary.csv, one row per scenario, keyed by scenario."""
+    with (demo[0] / "summary.csv").open(newline="") as fh:
+        return {row["scenario"]: row for row in csv.DictReader(fh)}
+
+
+def test_demo_is_a_command() -> None:
+    assert "demo" in COMMANDS
+    args = build_parser().parse_args(["demo"])
+    assert args.output == Path("demo-output")
+
+
+def test_demo_writes_one_figure_per_scenario(demo: tuple[Path, int, str]) -> None:
+    folder, status, _ = demo
+    assert status == 0
+    for name in NAMES:
+        assert (folder / f"sim-{name}.png").read_bytes()[:8] == PNG_MAGIC
+    assert {p.name for p in folder.iterdir()} == {f"sim-{n}.png" for n in NAMES} | {"summary.csv", "summary.md"}
+
+
+def test_summary_has_every_scenario_and_column(summary: dict[str, dict[str, str]]) -> None:
+    assert list(summary) == NAMES
+    assert list(next(iter(summary.values()))) == [c.key for c in SIMULATION_COLUMNS]
+
+
+def _close(text: str, value: float) -> None:
+    assert float(text) == pytest.approx(value, rel=1e-9, abs=1e-12)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_summary_matches_simulate(summary: dict[str, dict[str, str]], name: str) -> None:
+    run = slipguard.simulate(name)
+    row = summary[name]
+    events = run.events()
+    _close(row["duration_s"], run.scenario.duration)
+    assert int(row["samples"]) == len(run)
+    assert int(row["slip_events"]) == len(events)
+    if events:
+        _close(row["first_onset_s"], events[0].onset)
+    else:
+        assert row["first_onset_s"] == ""
+    _close(row["gross_slip_mm"], 1e3 * run.gross_slip[-1])
+    _close(row["slip_disp_mm"], 1e3 * run.slip_disp[-1])
+    _close(row["peak_ft_true_N"], float(np.max(np.abs(run.ft_true))))
+    _close(row["mean_fn_N"], float(np.mean(run.fn_true)))
+
+
+def test_markdown_summary_and_printout(demo: tuple[Path, int, str], summary: dict[str, dict[str, str]]) -> None:
+    folder, _, printed = demo
+    text = (folder / "summary.md").read_text(encoding="utf-8")
+    header = "| " + " | ".join(c.header for c in SIMULATION_COLUMNS) + " |"
+    assert header in text and header in printed
+    for name, row in summary.items():
+        (line,) = [ln for ln in text.splitlines() if ln.startswith(f"| {name} |")]
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        assert cells[2] == row["samples"]
+        assert float(cells[5]) == pytest.approx(float(row["gross_slip_mm"]), abs=6e-4)
+    assert str(folder) in printed
+
+
+def test_steps_add_sections(tmp_path: Path) -> None:
+    """A step appended to the list gets its own table and section."""
+
+    def count_step(context: DemoContext) -> StepResult:
+        result = StepResult("Sample counts", "counts", [Column("scenario", "scenario"), Column("n", "samples", "{:d}")])
+        result.rows = [{"scenario": r.scenario.label, "n": len(r)} for r in context.runs]
+        return result
+
+    report = run_demo(tmp_path, steps=[count_step], names=["ramp-to-slip"])
+    assert report == tmp_path / "summary.md"
+    assert "## Sample counts" in report.read_text(encoding="utf-8")
+    assert (tmp_path / "counts.csv").read_text().splitlines() == ["scenario,n", "ramp-to-slip,3501"]
+
+
+def test_markdown_table_marks_missing_values() -> None:
+    table = markdown_table([Column("a", "A (s)", "{:.1f}")], [{"a": None}, {"a": math.nan}, {"a": 1.25}])
+    assert table.splitlines()[2:] == ["| – |", "| – |", "| 1.2 |"]

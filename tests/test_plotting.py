@@ -1,0 +1,231 @@
+"""Figures of slipguard.plotting: every built-in scenario, closed-loop columns, dropouts, files."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+from matplotlib.patches import Polygon, Rectangle  # noqa: E402
+
+import slipguard  # noqa: E402
+from slipguard import plotting  # noqa: E402
+from slipguard.plotting import new_figure, plot_detection, plot_run, save, shade_events  # noqa: E402
+from slipguard.sim import Run, SlipEvent  # noqa: E402
+
+NAMES = slipguard.builtin_names()
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture(scope="module")
+def runs() -> dict[str, Run]:
+    """Every built-in scenario, simulated once."""
+    return dict(zip(NAMES, slipguard.simulate_many(NAMES)))
+
+
+@pytest.fixture(autouse=True)
+def _no_figures_left():
+    """Every test closes the figures it opens."""
+    plt.close("all")
+    yield
+    plt.close("all")
+
+
+def _panels(fig: Figure) -> tuple[list, object]:
+    """The three stacked panels (by their "(a)".."(c)" titles) and the twin axis."""
+    titled = [ax for ax in fig.axes if ax.get_title(loc="left")]
+    twins = [ax for ax in fig.axes if ax not in titled]
+    return titled, twins[0] if twins else None
+
+
+def _band_count(ax) -> int:
+    """Number of shaded time bands (axvspan patches) on an axis."""
+    return sum(isinstance(p, (Rectangle, Polygon)) for p in ax.patches)
+
+
+def _legend_labels(ax) -> list[str]:
+    return [t.get_text() for t in ax.get_legend().get_texts()]
+
+
+def _closed_loop(run: Run) -> Run:
+    """The run with the columns a closed-loop run adds (made up, for drawing)."""
+    n = len(run)
+    alarm = np.zeros(n)
+    alarm[n // 2 : n // 2 + 50] = 1.0
+    extra = {"fn_cmd": run.data["fn_true"] + 0.2, "residual": np.zeros(n), "alarm": alarm, "mu_hat": np.full(n, 0.6)}
+    return Run(run.scenario, {**run.data, **extra})
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_plot_run_draws_every_builtin_scenario(runs: dict[str, Run], name: str) -> None:
+    run = runs[name]
+    fig = plot_run(run)
+    panels, twin = _panels(fig)
+    assert [ax.get_title(loc="left")[:3] for ax in panels] == ["(a)", "(b)", "(c)"]
+    forces, util, vel = panels
+    assert forces.get_ylabel() == "force (N)"
+    assert "rho" in util.get_ylabel() or r"\rho" in util.get_ylabel()
+    assert vel.get_ylabel() == "velocity (m/s)"
+    assert vel.get_yscale() == "log"
+    assert vel.get_xlabel() == "time t (s)"
+    assert twin is not None and twin.get_ylabel() == "slip (mm)"
+    # shared time axis over the whole run
+    assert forces.get_shared_x_axes().joined(forces, vel)
+    assert vel.get_xlim() == pytest.approx((0.0, run.scenario.duration), abs=1.5 / run.scenario.sensor.rate)
+    # title: label and name
+    title = fig.get_suptitle()
+    assert run.scenario.label in title and run.scenario.name in title
+    # every slip event shaded in every panel
+    events = run.events()
+    for ax in panels:
+        assert _band_count(ax) == len(events)
+    labels = _legend_labels(forces)
+    for expected in ("ft measured", "fn measured", "ft true", "load on object"):
+        assert expected in labels
+    assert any("kinetic limit" in lab for lab in labels)
+    assert ("slip event (truth)" in labels) == bool(events)
+    assert any("threshold" in lab for lab in _legend_labels(util))
+    assert any("gross slip" in lab for lab in _legend_labels(vel))
+    # the truth threshold drawn at the scenario's value
+    thresholds = [ln for ln in util.get_lines() if "threshold" in ln.get_label()]
+    assert thresholds[0].get_ydata()[0] == pytest.approx(run.scenario.truth.utilisation)
+
+
+def test_friction_limits_follow_mu_scale(runs: dict[str, Run]) -> None:
+    run = runs["wet-surface"]
+    fig = plot_run(run)
+    forces = _panels(fig)[0][0]
+    (limit,) = [ln for ln in forces.get_lines() if "kinetic limit" in ln.get_label()]
+    sc = run.scenario
+    expected = sc.contact.mu_d * run.fn_true * sc.mu_scale(run.t)
+    np.testing.assert_allclose(limit.get_ydata(), expected)
+    assert limit.get_ydata()[-1] < 0.5 * limit.get_ydata()[0]  # the surface got slippery
+    assert limit.get_linestyle() == "--"
+
+
+def test_closed_loop_run_draws_the_grip_command(runs: dict[str, Run]) -> None:
+    fig = plot_run(_closed_loop(runs["payload-bump"]))
+    forces, util, _ = _panels(fig)[0]
+    assert "fn command" in _legend_labels(forces)
+    assert "alarm" in _legend_labels(util)
+
+
+def test_open_loop_run_has_no_grip_command(runs: dict[str, Run]) -> None:
+    forces = _panels(plot_run(runs["payload-bump"]))[0][0]
+    assert "fn command" not in _legend_labels(forces)
+
+
+def test_run_with_dropouts_is_drawn(tmp_path: Path) -> None:
+    sc = slipguard.load_scenario("ramp-to-slip")
+    run = slipguard.simulate(sc.replace(sensor=replace(sc.sensor, dropout=0.3)))
+    assert np.isnan(run.ft).any()
+    path = tmp_path / "dropout.png"
+    plot_run(run, path)
+    assert path.read_bytes()[:8] == PNG_MAGIC
+
+
+def test_path_writes_the_file_and_closes_the_figure(runs: dict[str, Run], tmp_path: Path) -> None:
+    path = tmp_path / "run.png"
+    fig = runs["ramp-to-slip"].plot(path)
+    assert path.read_bytes()[:8] == PNG_MAGIC
+    assert fig.number not in plt.get_fignums()
+    assert isinstance(fig, Figure)
+
+
+def test_without_path_the_figure_stays_open(runs: dict[str, Run], tmp_path: Path) -> None:
+    fig = plot_run(runs["ramp-to-slip"])
+    assert fig.number in plt.get_fignums()
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_no_file_when_drawing_fails(runs: dict[str, Run], tmp_path: Path) -> None:
+    run = runs["ramp-to-slip"]
+    broken = Run(run.scenario, {k: v for k, v in run.data.items() if k != "rho"})
+    path = tmp_path / "broken.png"
+    with pytest.raises(KeyError):
+        plot_run(broken, path)
+    assert not path.exists()
+    assert plt.get_fignums() == []
+
+
+def test_no_file_when_rendering_fails(runs: dict[str, Run], tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    def fail(self, fname, **kwargs):
+        fname.write(b"partial")
+        raise RuntimeError("renderer failed")
+
+    monkeypatch.setattr(Figure, "savefig", fail)
+    path = tmp_path / "half.png"
+    with pytest.raises(RuntimeError, match="renderer failed"):
+        plot_run(runs["ramp-to-slip"], path)
+    assert not path.exists()
+    assert plt.get_fignums() == []
+
+
+def test_new_figure_stacks_panels_in_the_style() -> None:
+    fig, axes = new_figure(2, title="two panels")
+    assert len(axes) == 2 and axes[0].get_shared_x_axes().joined(axes[0], axes[1])
+    assert fig.get_figwidth() == pytest.approx(plotting.STYLE.width)
+    assert fig.get_suptitle() == "two panels"
+    _, (one,) = new_figure(1)
+    assert one is not None
+    with pytest.raises(ValueError, match="nrows"):
+        new_figure(0)
+
+
+def test_shade_events_labels_only_the_first_band() -> None:
+    _, (ax,) = new_figure(1)
+    bands = shade_events(ax, [SlipEvent(0.1, 0.2), SlipEvent(0.5, 0.7)])
+    assert len(bands) == 2
+    assert [b.get_label() for b in bands][0] == "slip event (truth)"
+    assert not bands[1].get_label() or bands[1].get_label().startswith("_")
+    assert shade_events(ax, []) == []
+
+
+@pytest.mark.parametrize("suffix", [".png", ".svg", ".pdf"])
+def test_save_writes_the_format_of_the_suffix(tmp_path: Path, suffix: str) -> None:
+    fig, (ax,) = new_figure(1)
+    ax.plot([0, 1], [0, 1])
+    path = save(fig, tmp_path / f"line{suffix}")
+    magic = {".png": PNG_MAGIC, ".svg": b"<?xml", ".pdf": b"%PDF"}[suffix]
+    assert path.read_bytes().startswith(magic)
+    assert fig.number not in plt.get_fignums()
+
+
+def test_import_slipguard_does_not_import_matplotlib() -> None:
+    code = "import sys, slipguard, slipguard.plotting, slipguard.demo; print('matplotlib' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
+
+
+@pytest.mark.parametrize("name", [n for n in NAMES if n.startswith(("ramp", "hold-shake-slip", "canon-stick"))])
+def test_plot_detection_draws_forces_residual_and_alarms(runs: dict[str, Run], name: str, tmp_path: Path) -> None:
+    run = runs[name]
+    residual = np.abs(np.gradient(run.ft_true))
+    alarm = (run.sliding > 0).astype(float)
+    path = tmp_path / "det.png"
+    fig = plot_detection(run, residual, alarm, mu=0.98 * run.scenario.contact.mu_d, threshold=0.01, path=path)
+    assert path.read_bytes()[:8] == PNG_MAGIC
+    (forces, res), _ = _panels(fig)
+    assert [forces.get_title(loc="left")[:3], res.get_title(loc="left")[:3]] == ["(a)", "(b)"]
+    assert res.get_xlabel() == "time t (s)" and res.get_ylabel().startswith("residual")
+    assert {"ft measured", "ft true"} <= set(_legend_labels(forces))
+    assert {"residual", "threshold 0.01", "alarm"} <= set(_legend_labels(res))
+    assert _band_count(forces) == _band_count(res) == len(run.events())
+
+
+def test_plot_detection_refuses_misaligned_arrays(runs: dict[str, Run], tmp_path: Path) -> None:
+    run = runs["ramp-to-slip"]
+    path = tmp_path / "det.png"
+    with pytest.raises(ValueError, match="one value per sample"):
+        plot_detection(run, np.zeros(3), np.zeros(len(run)), path=path)
+    assert not path.exists()
+    assert plt.get_fignums() == []
