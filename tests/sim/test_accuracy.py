@@ -1,0 +1,66 @@
+"""The compiled integrator against a tight-tolerance reference (scipy Radau).
+
+Issue 2's accuracy contract, on every built-in scenario: max |delta ft_true|
+<= 1e-3 N, slip-event onsets within 2 ms, ``sliding`` equal on >= 99.5 % of
+the samples.  The reference (``solve_ivp`` Radau, rtol 1e-9, atol 1e-12) has
+its own right-hand side, written from the equations in numpy.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from slipguard.scenario import builtin_names, load_scenario
+from slipguard.sim.reference import simulate_reference
+from slipguard.sim.simulate import simulate
+
+#: the stick-slip run is cut to its first two slips to keep the reference short
+SHORTER = {"canon-stick-slip": 15.0}
+
+
+def _pair(name: str):  # type: ignore[no-untyped-def]
+    scenario = load_scenario(name)
+    if name in SHORTER:
+        scenario = scenario.replace(duration=SHORTER[name])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # scipy's numerical Jacobian overflows harmlessly
+        ref = simulate_reference(scenario)
+    return simulate(scenario), ref
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", builtin_names())
+def test_matches_radau_reference(name: str) -> None:
+    run, ref = _pair(name)
+    np.testing.assert_allclose(run.ft_true, ref.ft_true, rtol=0, atol=1e-3)
+    assert np.mean(run.sliding == ref.sliding) >= 0.995
+    onsets = np.array([e.onset for e in run.events()])
+    ref_onsets = np.array([e.onset for e in ref.events()])
+    assert len(onsets) == len(ref_onsets)
+    np.testing.assert_allclose(onsets, ref_onsets, rtol=0, atol=2e-3 + 1e-12)
+
+
+def test_short_run_matches_reference_closely() -> None:
+    """A fast check for every test run: ramp to slip, 1.6 s, past the break-away."""
+    scenario = load_scenario("ramp-to-slip").replace(duration=1.6)
+    ref = simulate_reference(scenario)
+    run = simulate(scenario)
+    np.testing.assert_allclose(run.ft_true, ref.ft_true, rtol=0, atol=1e-4)
+    np.testing.assert_allclose(run.x5, ref.x5, rtol=0, atol=1e-9)
+    assert [e.onset for e in run.events()] == pytest.approx([e.onset for e in ref.events()], abs=1e-3)
+
+
+def test_tighter_tolerance_converges() -> None:
+    """Halving nothing but the tolerance moves the result towards the reference."""
+    from slipguard.sim.simulate import Tolerance
+
+    scenario = load_scenario("load-steps-noslip").replace(duration=1.0)
+    ref = simulate_reference(scenario)
+    loose = simulate(scenario, tol=Tolerance(rtol=1e-3, position=1e-6, velocity=1e-9, bristle=1e-9))
+    tight = simulate(scenario, tol=Tolerance(rtol=1e-7))
+    err_loose = np.max(np.abs(loose.ft_true - ref.ft_true))
+    err_tight = np.max(np.abs(tight.ft_true - ref.ft_true))
+    assert err_tight < err_loose / 10
