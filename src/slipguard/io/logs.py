@@ -1,0 +1,841 @@
+"""Reading recorded fingertip force logs: the one reader behind every command.
+
+``detect``, ``explore --log`` and ``fit`` all read a log through
+:func:`read_log` (with the command-line flags of :func:`add_log_arguments`),
+which returns a validated :class:`Log` in SI units.
+
+Formats, chosen by the path:
+
+- **CSV** (``.csv``): a header row, then one row per sample. Columns ``t``,
+  ``ft``, ``fn`` are required, ``base`` is optional, any other column is
+  ignored (so a ``slipguard simulate`` table is a valid log). An empty ``ft``
+  or ``fn`` field is a lost sample.
+- **Parquet** (``.parquet``): the same columns; a null ``ft`` or ``fn`` is a
+  lost sample.
+- **ROS 2 bag** (a directory with ``metadata.yaml``, or one ``.db3`` or
+  ``.mcap`` file; sqlite3 or MCAP storage): a ``geometry_msgs/msg/WrenchStamped``
+  topic. Time is the header stamp (relative to the first message, so ``t``
+  starts at 0); ``normal`` and ``tangential`` name the force axes and signs.
+  An optional base topic (``PointStamped``, ``PoseStamped``,
+  ``Vector3Stamped`` or ``TransformStamped``) is interpolated linearly onto the
+  force stamps. Needs rosbags (``pip install 'slipguard[ros]'``).
+
+Validation rules (each broken rule raises :class:`~slipguard.errors.LogError`
+with one message naming the file, the field, the row where there is one, and
+what was expected). Rows, lines and messages are counted from 1 (CSV: the
+header is line 1); in-memory arrays are named by their 0-based index.
+
+- At least :data:`MIN_SAMPLES` samples; every time finite and strictly
+  increasing (no duplicates). Irregular sampling is kept as it is.
+- A lost sample is NaN in both ``ft`` and ``fn``: NaN in either makes both
+  NaN. Not every sample may be lost. An infinite force is an error, not a
+  lost sample. ``base`` must be finite everywhere.
+- **Negative normal force**: a real sensor's noise makes fn slightly negative
+  near zero, so fn is refused only below ``-tolerance`` with
+  ``tolerance = max(NEG_FN_FLOOR, NEG_FN_SIGMAS * noise)``, i.e.
+  ``max(0.05 N, 5 σ)``, where σ is fn's white-noise std estimated robustly
+  from the log itself (the median absolute deviation of successive
+  differences, ÷ 0.6745 √2; insensitive to steps and slow changes). Values
+  within the tolerance are kept unchanged.
+- **Force unit plausibility**: the peak normal force (99th percentile of
+  |fn|, in N after conversion) must not exceed :data:`MAX_PEAK_FN` (1000 N,
+  far above any fingertip; the usual sign of a mN log read as N), and, with
+  ``force_unit="mN"``, must reach :data:`MIN_PEAK_FN_MILLI` (0.01 N: a whole
+  log below 10 mN is sensor noise; the usual sign of a N log read as mN).
+  The message suggests ``--force-unit``.
+- **Time unit plausibility**: the median time step must give a sampling rate
+  in [:data:`MIN_RATE`, :data:`MAX_RATE`] = [10 Hz, 1 MHz]. The lower bound
+  is 10 Hz, not 1 Hz, because the commonest mistake, a 1 kHz log stamped in
+  ms read as s, lands exactly on 1 Hz; nothing slower than 10 Hz can resolve
+  a slip event. The message suggests ``--time-unit``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from slipguard.errors import LogError
+from slipguard.io.bags import StampedSeries, is_bag, read_bag
+from slipguard.io.tables import write_csv
+
+__all__ = [
+    "Log",
+    "read_log",
+    "write_log_csv",
+    "add_log_arguments",
+    "log_from_args",
+    "FORCE_UNITS",
+    "TIME_UNITS",
+    "MIN_SAMPLES",
+    "MIN_RATE",
+    "MAX_RATE",
+    "MAX_PEAK_FN",
+    "MIN_PEAK_FN_MILLI",
+    "NEG_FN_FLOOR",
+    "NEG_FN_SIGMAS",
+]
+
+#: factor to N of each accepted force unit
+FORCE_UNITS: dict[str, float] = {"N": 1.0, "mN": 1e-3}
+#: factor to s of each accepted time unit (CSV, Parquet and arrays; bag stamps are always s + ns)
+TIME_UNITS: dict[str, float] = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "ns": 1e-9}
+#: fewest samples a log may have
+MIN_SAMPLES = 2
+#: plausible sampling rates, Hz (from the median time step)
+MIN_RATE = 10.0
+MAX_RATE = 1.0e6
+#: the 99th percentile of |fn| may not exceed this, N
+MAX_PEAK_FN = 1000.0
+#: with force_unit="mN", the 99th percentile of |fn| must reach this, N
+MIN_PEAK_FN_MILLI = 0.01
+#: fn may dip below zero by max(NEG_FN_FLOOR, NEG_FN_SIGMAS * noise std), N
+NEG_FN_FLOOR = 0.05
+NEG_FN_SIGMAS = 5.0
+
+_DEFAULT_NORMAL = "-z"
+_DEFAULT_TANGENTIAL = "x"
+_DEFAULT_BASE_AXIS = "x"
+_DEFAULT_BASE_COLUMN = "base"
+_REQUIRED = ("t", "ft", "fn")
+_AXES = "xyz"
+_KIND_NAMES = {"csv": "CSV file", "parquet": "Parquet file", "bag": "ROS 2 bag"}
+
+
+@dataclass(frozen=True, eq=False)
+class Log:
+    """A recorded force log in SI units, validated.
+
+    Build one with :func:`read_log` or :meth:`Log.from_arrays`, which check
+    every rule of the module docstring; the constructor itself only checks
+    shapes and makes read-only float copies.
+
+    Attributes
+    ----------
+    t : ndarray, shape (n,)
+        Sample times, s, strictly increasing (irregular sampling allowed).
+    ft : ndarray, shape (n,)
+        Tangential force, N; NaN at a lost sample.
+    fn : ndarray, shape (n,)
+        Normal force, N; NaN at a lost sample (exactly where ``ft`` is NaN).
+    base : ndarray, shape (n,)
+        Base position, m; zeros when the log has none.
+    source : str
+        Where the log came from (the path), for messages.
+    has_base : bool
+        Whether ``base`` was recorded (False: it is all zeros).
+    """
+
+    t: NDArray[np.float64]
+    ft: NDArray[np.float64]
+    fn: NDArray[np.float64]
+    base: NDArray[np.float64]
+    source: str = "<arrays>"
+    has_base: bool = False
+
+    def __post_init__(self) -> None:
+        for name in ("t", "ft", "fn", "base"):
+            arr = np.array(getattr(self, name), dtype=float)
+            arr.setflags(write=False)
+            object.__setattr__(self, name, arr)
+        _check_shapes(self.t, self.ft, self.fn, self.base, _Context.arrays(self.source))
+
+    @classmethod
+    def from_arrays(
+        cls,
+        t: ArrayLike,
+        ft: ArrayLike,
+        fn: ArrayLike,
+        base: ArrayLike | None = None,
+        *,
+        source: str = "<arrays>",
+        force_unit: str = "N",
+        time_unit: str = "s",
+    ) -> Log:
+        """A validated log from in-memory arrays.
+
+        Parameters
+        ----------
+        t : array_like, shape (n,)
+            Sample times, in ``time_unit``.
+        ft, fn : array_like, shape (n,)
+            Tangential and normal force, in ``force_unit``; NaN marks a lost sample.
+        base : array_like, shape (n,), optional
+            Base position, m. Omitted: zeros, and ``has_base`` is False.
+        source : str
+            Name used in error messages and kept as :attr:`source`.
+        force_unit : {"N", "mN"}
+            Unit of ``ft`` and ``fn``.
+        time_unit : {"s", "ms", "us", "ns"}
+            Unit of ``t``.
+
+        Raises
+        ------
+        LogError
+            When any rule of the module docstring is broken.
+        """
+        return _build(t, ft, fn, base, _Context.arrays(source), force_unit, time_unit)
+
+    def __len__(self) -> int:
+        return int(self.t.size)
+
+    @property
+    def lost(self) -> NDArray[np.bool_]:
+        """True at every lost sample (NaN forces)."""
+        return np.isnan(self.fn)
+
+    @property
+    def rate(self) -> float:
+        """Nominal sampling rate, Hz: 1 / the median time step."""
+        return float(1.0 / np.median(np.diff(self.t)))
+
+
+# ----------------------------------------------------------------------------
+# naming fields and rows in messages
+
+
+@dataclass(frozen=True)
+class _Context:
+    """How one source names itself, its fields and its rows in error messages."""
+
+    source: str
+    row_name: Callable[[int], str]
+    labels: Mapping[str, str] = field(default_factory=dict)
+    fn_hint: str = "check the sign of fn and that the sensor was tared"
+
+    @classmethod
+    def arrays(cls, source: str) -> _Context:
+        return cls(source, lambda i: f"index {i}")
+
+    def label(self, name: str) -> str:
+        return self.labels.get(name, name)
+
+    def fail(self, name: str, what: str, row: int | None = None) -> LogError:
+        where = f"{self.label(name)}" if row is None else f"{self.label(name)}, {self.row_name(row)}"
+        return LogError(f"{self.source}: {where}: {what}")
+
+
+# ----------------------------------------------------------------------------
+# validation (SI arrays)
+
+
+def _build(
+    t: ArrayLike,
+    ft: ArrayLike,
+    fn: ArrayLike,
+    base: ArrayLike | None,
+    ctx: _Context,
+    force_unit: str,
+    time_unit: str,
+) -> Log:
+    """Convert to SI, check every rule, and make the :class:`Log`."""
+    force_scale = _unit_factor(ctx, "force_unit", force_unit, FORCE_UNITS)
+    time_scale = _unit_factor(ctx, "time_unit", time_unit, TIME_UNITS)
+    t_si = np.array(t, dtype=float) * time_scale
+    ft_si = np.array(ft, dtype=float) * force_scale
+    fn_si = np.array(fn, dtype=float) * force_scale
+    has_base = base is not None
+    base_si = np.array(base, dtype=float) if has_base else np.zeros_like(t_si)
+    _check_shapes(t_si, ft_si, fn_si, base_si, ctx)
+    _check_times(t_si, ctx)
+    _check_forces_finite(ft_si, fn_si, ctx)
+    _mark_lost(ft_si, fn_si, ctx)
+    _check_rate(t_si, ctx, time_unit)
+    _check_force_scale(fn_si, ctx, force_unit)
+    _check_negative_fn(fn_si, ctx)
+    if has_base:
+        _check_finite(base_si, "base", ctx, "the base position must be a finite number, m")
+    return Log(t_si, ft_si, fn_si, base_si, ctx.source, has_base)
+
+
+def _unit_factor(ctx: _Context, name: str, unit: str, units: Mapping[str, float]) -> float:
+    """The factor to SI of ``unit``, or a LogError naming the accepted units."""
+    if unit not in units:
+        msg = f"{ctx.source}: {name} = {unit!r} is not a unit slipguard reads; expected one of {', '.join(units)}"
+        raise LogError(msg)
+    return units[unit]
+
+
+def _check_shapes(t: NDArray[Any], ft: NDArray[Any], fn: NDArray[Any], base: NDArray[Any], ctx: _Context) -> None:
+    """1-D arrays of one length, at least MIN_SAMPLES long."""
+    for name, arr in (("t", t), ("ft", ft), ("fn", fn), ("base", base)):
+        if arr.ndim != 1:
+            raise ctx.fail(name, f"expected a 1-D array, got shape {arr.shape}")
+        if arr.size != t.size:
+            raise ctx.fail(name, f"{arr.size} values, but t has {t.size}; expected one value per sample")
+    if t.size < MIN_SAMPLES:
+        msg = f"{ctx.source}: the log has {t.size} sample(s); expected at least {MIN_SAMPLES}"
+        raise LogError(msg)
+
+
+def _check_finite(values: NDArray[np.float64], name: str, ctx: _Context, expected: str) -> None:
+    """Every value finite, else an error at the first bad row."""
+    bad = ~np.isfinite(values)
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise ctx.fail(name, f"{name} = {float(values[i])}; {expected}", i)
+
+
+def _check_times(t: NDArray[np.float64], ctx: _Context) -> None:
+    """Finite and strictly increasing; a duplicate and a step back are told apart."""
+    _check_finite(t, "t", ctx, "every time must be a finite number")
+    steps = np.diff(t)
+    bad = steps <= 0
+    if not bad.any():
+        return
+    i = int(np.argmax(bad)) + 1
+    before = f"{ctx.row_name(i - 1)} (t = {float(t[i - 1])!r} s)"
+    if steps[i - 1] == 0:
+        what = f"t = {float(t[i])!r} s repeats {before}: duplicate timestamp; times must be strictly increasing"
+    else:
+        what = f"t = {float(t[i])!r} s is before {before}; times must be strictly increasing (sort the log by time)"
+    raise ctx.fail("t", what, i)
+
+
+def _check_forces_finite(ft: NDArray[np.float64], fn: NDArray[np.float64], ctx: _Context) -> None:
+    """No infinite force (NaN is a lost sample and allowed)."""
+    for name, values in (("ft", ft), ("fn", fn)):
+        bad = np.isinf(values)
+        if bad.any():
+            i = int(np.argmax(bad))
+            what = f"{name} = {float(values[i])}; a force must be finite (a lost sample is an empty field or NaN)"
+            raise ctx.fail(name, what, i)
+
+
+def _mark_lost(ft: NDArray[np.float64], fn: NDArray[np.float64], ctx: _Context) -> None:
+    """Make a sample lost in both forces when it is lost in either (in place)."""
+    lost = np.isnan(ft) | np.isnan(fn)
+    if lost.all():
+        msg = f"{ctx.source}: every sample is lost (ft or fn is empty or NaN in all {ft.size} rows); expected forces"
+        raise LogError(msg)
+    ft[lost] = np.nan
+    fn[lost] = np.nan
+
+
+def _check_rate(t: NDArray[np.float64], ctx: _Context, time_unit: str) -> None:
+    """The median step gives a sampling rate in [MIN_RATE, MAX_RATE]."""
+    step = float(np.median(np.diff(t)))
+    rate = 1.0 / step
+    if MIN_RATE <= rate <= MAX_RATE:
+        return
+    what = (
+        f"the median time step {step:.6g} s means a sampling rate of {rate:.6g} Hz, outside "
+        f"[{MIN_RATE:.0f} Hz, {MAX_RATE:.0f} Hz], with time unit {time_unit}"
+    )
+    hint = _suggest_time_unit(step / TIME_UNITS.get(time_unit, 1.0), time_unit)
+    raise ctx.fail("t", what + hint)
+
+
+def _suggest_time_unit(raw_step: float, current: str) -> str:
+    """``; if the times are in ms, pass --time-unit ms`` for the unit giving the most usual rate."""
+    candidates = {u: 1.0 / (raw_step * f) for u, f in TIME_UNITS.items() if u != current}
+    plausible = {u: r for u, r in candidates.items() if MIN_RATE <= r <= MAX_RATE}
+    if not plausible:
+        return ""
+    best = min(plausible, key=lambda u: abs(math.log10(plausible[u] / 1000.0)))
+    return f"; if the times are in {best}, pass --time-unit {best}"
+
+
+def _check_force_scale(fn: NDArray[np.float64], ctx: _Context, force_unit: str) -> None:
+    """The peak |fn| is plausible for a fingertip, else the unit is likely 1000x off."""
+    peak = float(np.nanpercentile(np.abs(fn), 99))
+    if peak > MAX_PEAK_FN:
+        what = (
+            f"forces look too large: 99th percentile of |fn| = {peak:.6g} N > {MAX_PEAK_FN:g} N "
+            f"with force unit {force_unit}"
+        )
+        hint = "; if the log is in mN, pass --force-unit mN" if force_unit == "N" else ""
+        raise ctx.fail("fn", what + hint)
+    if force_unit == "mN" and peak < MIN_PEAK_FN_MILLI:
+        what = (
+            f"forces look too small: 99th percentile of |fn| = {peak:.6g} N < {MIN_PEAK_FN_MILLI:g} N "
+            f"with force unit mN (sensor noise level); if the log is in N, pass --force-unit N"
+        )
+        raise ctx.fail("fn", what)
+
+
+def _noise_std(values: NDArray[np.float64]) -> float:
+    """Robust white-noise std of a signal: MAD of successive differences / (0.6745 √2)."""
+    steps = np.diff(values)
+    steps = steps[np.isfinite(steps)]
+    if steps.size < 2:
+        return 0.0
+    mad = float(np.median(np.abs(steps - np.median(steps))))
+    return mad / (0.6745 * math.sqrt(2.0))
+
+
+def _check_negative_fn(fn: NDArray[np.float64], ctx: _Context) -> None:
+    """fn below -max(NEG_FN_FLOOR, NEG_FN_SIGMAS * noise std) is an error."""
+    sigma = _noise_std(fn)
+    tolerance = max(NEG_FN_FLOOR, NEG_FN_SIGMAS * sigma)
+    with np.errstate(invalid="ignore"):
+        bad = fn < -tolerance
+    if not bad.any():
+        return
+    i = int(np.argmax(bad))
+    what = (
+        f"fn = {fn[i]:.6g} N is below -{tolerance:.3g} N (tolerance max({NEG_FN_FLOOR:g} N, "
+        f"{NEG_FN_SIGMAS:g} x noise std {sigma:.3g} N)); a normal force cannot be negative: {ctx.fn_hint}"
+    )
+    raise ctx.fail("fn", what, i)
+
+
+# ----------------------------------------------------------------------------
+# CSV
+
+
+def _read_text(path: Path) -> str:
+    """The file's text (UTF-8, a BOM allowed)."""
+    try:
+        return path.read_text(encoding="utf-8-sig")
+    except UnicodeDecodeError as exc:
+        msg = f"{path}: not a text CSV file ({exc.reason} at byte {exc.start}); expected UTF-8 text"
+        raise LogError(msg) from exc
+
+
+def _csv_header(path: Path, reader: Any, base_column: str) -> tuple[dict[str, int], int]:
+    """Column index of t, ft, fn (and base_column when present), and the header's width."""
+    header = next(reader, None)
+    if header is None:
+        msg = f"{path}: empty file; expected a header row with columns {', '.join(_REQUIRED)}"
+        raise LogError(msg)
+    names = [name.strip() for name in header]
+    seen: set[str] = set()
+    for name in names:
+        if name in seen:
+            msg = f"{path}: line 1: column {name!r} appears twice in the header"
+            raise LogError(msg)
+        seen.add(name)
+    _check_required(path, names)
+    wanted = (*_REQUIRED, base_column)
+    return {name: names.index(name) for name in wanted if name in names}, len(names)
+
+
+def _check_required(path: Path, names: Sequence[str]) -> None:
+    """Every required column is present."""
+    missing = [name for name in _REQUIRED if name not in names]
+    if missing:
+        found = ", ".join(repr(n) for n in names) or "none"
+        msg = (
+            f"{path}: missing column(s) {', '.join(missing)}; expected a header row with columns "
+            f"{', '.join(_REQUIRED)} (base optional), found {found}"
+        )
+        raise LogError(msg)
+
+
+def _csv_cell(path: Path, text: str, column: str, line: int, lost_ok: bool, last: bool) -> float:
+    """One field as a float; empty is NaN (a lost sample) where ``lost_ok``.
+
+    On an unterminated last line an empty field is a cut, not a lost sample.
+    """
+    text = text.strip()
+    if not text:
+        if lost_ok and not last:
+            return math.nan
+        cut = "; the file looks truncated (its last line is incomplete)" if last else ""
+        msg = f"{path}: column {column}, line {line}: empty field; expected a number{cut}"
+        raise LogError(msg)
+    try:
+        return float(text)
+    except ValueError:
+        msg = f"{path}: column {column}, line {line}: {text!r} is not a number"
+        raise LogError(msg) from None
+
+
+def _check_row_length(path: Path, row: list[str], width: int, line: int, last: bool) -> None:
+    """A data row has as many fields as the header."""
+    if len(row) == width:
+        return
+    cut = "; the file looks truncated (its last line is incomplete)" if last else ""
+    msg = f"{path}: line {line}: {len(row)} field(s), expected {width} as in the header{cut}"
+    raise LogError(msg)
+
+
+def _csv_records(path: Path, text: str, base_column: str) -> tuple[dict[str, int], int, list[tuple[int, list[str]]]]:
+    """Column indices, header width and the non-blank data records (with their line)."""
+    reader = csv.reader(io.StringIO(text, newline=""))
+    try:
+        index, width = _csv_header(path, reader, base_column)
+        records = [(reader.line_num, row) for row in reader if any(cell.strip() for cell in row)]
+    except csv.Error as exc:
+        msg = f"{path}: line {reader.line_num}: not valid CSV ({exc})"
+        raise LogError(msg) from exc
+    if not records:
+        msg = f"{path}: no data rows after the header; expected one row per sample"
+        raise LogError(msg)
+    return index, width, records
+
+
+def _read_csv(path: Path, base_column: str) -> tuple[dict[str, NDArray[np.float64]], list[int]]:
+    """Columns t, ft, fn (and base when present) and the file line of each row."""
+    text = _read_text(path)
+    complete = text.endswith(("\n", "\r"))
+    index, width, records = _csv_records(path, text, base_column)
+    for k, (line, row) in enumerate(records):
+        _check_row_length(path, row, width, line, k == len(records) - 1 and not complete)
+    columns = {name: _csv_column(path, records, name, col, complete) for name, col in index.items()}
+    return columns, [line for line, _ in records]
+
+
+def _csv_column(
+    path: Path, records: list[tuple[int, list[str]]], name: str, col: int, complete: bool
+) -> NDArray[np.float64]:
+    """One column as floats: numpy's conversion at once, else cell by cell for the error."""
+    cells = [row[col] for _, row in records]
+    try:
+        return np.array(cells).astype(float)
+    except ValueError:
+        pass  # an empty or non-numeric cell somewhere: find it, and say where
+    last = len(records) - 1
+    lost_ok = name in ("ft", "fn")
+    values = [
+        _csv_cell(path, cell, name, line, lost_ok, k == last and not complete)
+        for k, (cell, (line, _)) in enumerate(zip(cells, records))
+    ]
+    return np.array(values, dtype=float)
+
+
+def _log_from_csv(path: Path, base_column: str, force_unit: str, time_unit: str) -> Log:
+    columns, lines = _read_csv(path, base_column)
+    labels = {name: f"column {name}" for name in _REQUIRED} | {"base": f"column {base_column}"}
+    ctx = _Context(str(path), lambda i: f"line {lines[i]}", labels)
+    base = columns.get(base_column)
+    return _build(columns["t"], columns["ft"], columns["fn"], base, ctx, force_unit, time_unit)
+
+
+# ----------------------------------------------------------------------------
+# Parquet
+
+
+def _parquet_column(path: Path, table: Any, name: str) -> NDArray[np.float64]:
+    """A numeric column as floats, nulls as NaN."""
+    import pyarrow as pa
+    import pyarrow.compute as pc
+
+    column = table.column(name)
+    if not (pa.types.is_integer(column.type) or pa.types.is_floating(column.type)):
+        msg = f"{path}: column {name} has type {column.type}; expected numbers"
+        raise LogError(msg)
+    floats = pc.fill_null(column.cast(pa.float64()), math.nan)
+    return np.asarray(floats.to_numpy(), dtype=float)
+
+
+def _read_parquet(path: Path, base_column: str) -> dict[str, NDArray[np.float64]]:
+    """Columns t, ft, fn (and base when present) of a Parquet file."""
+    try:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+    except ImportError as exc:  # pragma: no cover - depends on the environment
+        msg = f"{path}: reading Parquet needs pyarrow (pip install 'slipguard[parquet]')"
+        raise LogError(msg) from exc
+    try:
+        names = pq.read_schema(path).names
+        _check_required(path, names)
+        wanted = [name for name in (*_REQUIRED, base_column) if name in names]
+        table = pq.read_table(path, columns=wanted)
+    except (pa.ArrowException, OSError) as exc:
+        msg = f"{path}: cannot read the Parquet file ({exc}); is it truncated or not Parquet?"
+        raise LogError(msg) from exc
+    return {name: _parquet_column(path, table, name) for name in wanted}
+
+
+def _log_from_parquet(path: Path, base_column: str, force_unit: str, time_unit: str) -> Log:
+    columns = _read_parquet(path, base_column)
+    labels = {name: f"column {name}" for name in _REQUIRED} | {"base": f"column {base_column}"}
+    ctx = _Context(str(path), lambda i: f"row {i + 1}", labels)
+    base = columns.get(base_column)
+    return _build(columns["t"], columns["ft"], columns["fn"], base, ctx, force_unit, time_unit)
+
+
+# ----------------------------------------------------------------------------
+# ROS 2 bags
+
+
+def _parse_axis(path: Path, name: str, spec: str) -> tuple[int, float, str]:
+    """``"-z"`` -> (2, -1.0, "-z"): axis index, sign and a canonical spelling."""
+    text = spec.strip().lower()
+    sign = -1.0 if text.startswith("-") else 1.0
+    letter = text.lstrip("+-")
+    if len(text) - len(letter) > 1 or letter not in tuple(_AXES):
+        msg = f"{path}: {name} = {spec!r} is not an axis; expected x, y or z with an optional sign, e.g. -z"
+        raise LogError(msg)
+    return _AXES.index(letter), sign, ("-" if sign < 0 else "") + letter
+
+
+def _axis_values(series: StampedSeries, axis: tuple[int, float, str]) -> NDArray[np.float64]:
+    """The signed component of a series' vectors."""
+    return axis[1] * series.xyz[:, axis[0]]
+
+
+def _axis_label(series: StampedSeries, name: str, axis: tuple[int, float, str]) -> str:
+    sign = "-" if axis[1] < 0 else ""
+    return f"topic {series.topic}, {name} (= {sign}{series.field}.{axis[2].lstrip('-')})"
+
+
+def _stamp_text(stamp: int) -> str:
+    return f"stamp {stamp // 1_000_000_000}.{stamp % 1_000_000_000:09d} s"
+
+
+def _check_base_stamps(path: Path, base: StampedSeries) -> None:
+    """Base stamps: at least two, strictly increasing."""
+    if base.stamps.size < 2:
+        msg = f"{path}: topic {base.topic} has {base.stamps.size} message; expected at least 2 to interpolate the base"
+        raise LogError(msg)
+    bad = np.diff(base.stamps) <= 0
+    if bad.any():
+        i = int(np.argmax(bad)) + 1
+        kind = "repeats" if base.stamps[i] == base.stamps[i - 1] else "is before"
+        msg = (
+            f"{path}: topic {base.topic}, header.stamp, message {i + 1}: {_stamp_text(int(base.stamps[i]))} {kind} "
+            f"message {i}; stamps must be strictly increasing"
+        )
+        raise LogError(msg)
+
+
+def _check_base_coverage(path: Path, base: StampedSeries, forces: StampedSeries) -> None:
+    """The base stamps span the force stamps, give or take one base step."""
+    slack = int(np.median(np.diff(base.stamps)))
+    lo, hi = int(base.stamps[0]) - slack, int(base.stamps[-1]) + slack
+    f_lo, f_hi = int(forces.stamps.min()), int(forces.stamps.max())
+    if f_lo < lo or f_hi > hi:
+        msg = (
+            f"{path}: topic {base.topic}: the base stamps ({_stamp_text(int(base.stamps[0]))} to "
+            f"{_stamp_text(int(base.stamps[-1]))}) do not cover the force stamps of {forces.topic} "
+            f"({_stamp_text(f_lo)} to {_stamp_text(f_hi)}); expected the base recorded over the whole log"
+        )
+        raise LogError(msg)
+
+
+def _interpolate_base(
+    path: Path, base: StampedSeries, forces: StampedSeries, axis: tuple[int, float, str]
+) -> NDArray[np.float64]:
+    """The base position, m, linearly interpolated onto the force stamps."""
+    _check_base_stamps(path, base)
+    _check_base_coverage(path, base, forces)
+    values = _axis_values(base, axis)
+    bad = ~np.isfinite(values)
+    if bad.any():
+        i = int(np.argmax(bad))
+        label = _axis_label(base, "base", axis)
+        msg = f"{path}: {label}, message {i + 1}: {float(values[i])}; the base position must be finite, m"
+        raise LogError(msg)
+    origin = forces.stamps[0]
+    return np.interp((forces.stamps - origin).astype(float), (base.stamps - origin).astype(float), values)
+
+
+def _log_from_bag(
+    path: Path,
+    *,
+    topic: str | None,
+    normal: str,
+    tangential: str,
+    base_topic: str | None,
+    base_axis: str,
+    force_unit: str,
+) -> Log:
+    n_axis = _parse_axis(path, "normal", normal)
+    t_axis = _parse_axis(path, "tangential", tangential)
+    b_axis = _parse_axis(path, "base_axis", base_axis)
+    if n_axis[0] == t_axis[0]:
+        msg = f"{path}: normal = {normal!r} and tangential = {tangential!r} are the same axis; expected two axes"
+        raise LogError(msg)
+    forces, base_series = read_bag(path, topic=topic, base_topic=base_topic)
+    base = None if base_series is None else _interpolate_base(path, base_series, forces, b_axis)
+    stamps = forces.stamps
+    labels = {
+        "t": f"topic {forces.topic}, header.stamp",
+        "fn": _axis_label(forces, "fn", n_axis),
+        "ft": _axis_label(forces, "ft", t_axis),
+    }
+    if base_series is not None:
+        labels["base"] = _axis_label(base_series, "base", b_axis) + " interpolated"
+    hint = "is the normal axis or its sign wrong (--normal), or the sensor not tared?"
+    ctx = _Context(str(path), lambda i: f"message {i + 1} ({_stamp_text(int(stamps[i]))})", labels, hint)
+    t = (stamps - stamps[0]).astype(float) * 1e-9
+    return _build(t, _axis_values(forces, t_axis), _axis_values(forces, n_axis), base, ctx, force_unit, "s")
+
+
+# ----------------------------------------------------------------------------
+# the public reader
+
+
+def _format_of(path: Path) -> str:
+    """``"csv"``, ``"parquet"`` or ``"bag"``, from the path; checks it exists."""
+    if not path.exists():
+        msg = f"{path}: no such file or directory"
+        raise LogError(msg)
+    if is_bag(path):
+        return "bag"
+    if path.is_dir():
+        msg = f"{path}: a directory without metadata.yaml; expected a ROS 2 bag directory or a log file"
+        raise LogError(msg)
+    suffix = path.suffix.lower()
+    if suffix in (".csv", ".parquet"):
+        if path.stat().st_size == 0:
+            msg = f"{path}: empty file; expected a header row with columns {', '.join(_REQUIRED)}"
+            raise LogError(msg)
+        return suffix[1:]
+    msg = (
+        f"{path}: unknown log format {suffix or '(no extension)'!r}; expected .csv, .parquet, "
+        f"a .db3 or .mcap file, or a ROS 2 bag directory"
+    )
+    raise LogError(msg)
+
+
+def _check_options(path: Path, kind: str, options: Mapping[str, Any]) -> None:
+    """Refuse options that do not apply to this format (a silent no-op would mislead)."""
+    bag_only = ("topic", "normal", "tangential", "base_topic", "base_axis")
+    table_only = ("base_column",)
+    ignored = table_only if kind == "bag" else bag_only
+    for name in ignored:
+        if options[name] is not None:
+            what = "CSV and Parquet logs" if kind == "bag" else "ROS 2 bags"
+            flag = "--" + name.replace("_", "-")
+            msg = f"{path}: {name} ({flag}) applies only to {what}, and this is a {_KIND_NAMES[kind]}"
+            raise LogError(msg)
+    if kind == "bag" and options["time_unit"] != "s":
+        msg = f"{path}: time_unit (--time-unit) does not apply to a ROS 2 bag (header stamps are s + ns)"
+        raise LogError(msg)
+
+
+def read_log(
+    path: str | Path,
+    *,
+    topic: str | None = None,
+    normal: str | None = None,
+    tangential: str | None = None,
+    base_topic: str | None = None,
+    base_axis: str | None = None,
+    base_column: str | None = None,
+    force_unit: str = "N",
+    time_unit: str = "s",
+) -> Log:
+    """Read and validate a force log: CSV, Parquet or ROS 2 bag.
+
+    Parameters
+    ----------
+    path : str or Path
+        ``.csv``, ``.parquet``, a ``.db3`` or ``.mcap`` file, or a bag directory.
+    topic : str, optional
+        Bags: the ``geometry_msgs/msg/WrenchStamped`` topic; default the bag's only one.
+    normal : str, optional
+        Bags: force axis giving fn and its sign, e.g. ``"-z"`` (the default:
+        a sensor whose z axis points out of the pad reads pressing as -z).
+    tangential : str, optional
+        Bags: force axis giving ft, default ``"x"``.
+    base_topic : str, optional
+        Bags: topic of the base position, m (PointStamped, PoseStamped,
+        Vector3Stamped or TransformStamped), interpolated onto the force stamps.
+    base_axis : str, optional
+        Bags: component of the base message that is the base position, default ``"x"``.
+    base_column : str, optional
+        CSV and Parquet: column of the base position, m; default ``"base"`` (optional column).
+    force_unit : {"N", "mN"}
+        Unit of the forces in the file.
+    time_unit : {"s", "ms", "us", "ns"}
+        CSV and Parquet: unit of ``t``. Bags use their header stamps (must stay ``"s"``).
+
+    Returns
+    -------
+    Log
+        The validated log, SI units; bag times start at 0 at the first message.
+
+    Raises
+    ------
+    LogError
+        Any rule of the module docstring broken, an unreadable file, or an
+        option that does not apply to the file's format.
+    """
+    p = Path(path)
+    kind = _format_of(p)
+    options = {
+        "topic": topic, "normal": normal, "tangential": tangential, "base_topic": base_topic,
+        "base_axis": base_axis, "base_column": base_column, "time_unit": time_unit,
+    }  # fmt: skip
+    _check_options(p, kind, options)
+    if kind == "bag":
+        return _log_from_bag(
+            p,
+            topic=topic,
+            normal=normal or _DEFAULT_NORMAL,
+            tangential=tangential or _DEFAULT_TANGENTIAL,
+            base_topic=base_topic,
+            base_axis=base_axis or _DEFAULT_BASE_AXIS,
+            force_unit=force_unit,
+        )
+    reader = _log_from_csv if kind == "csv" else _log_from_parquet
+    return reader(p, base_column or _DEFAULT_BASE_COLUMN, force_unit, time_unit)
+
+
+def write_log_csv(
+    path: str | Path,
+    t: ArrayLike,
+    ft: ArrayLike,
+    fn: ArrayLike,
+    base: ArrayLike | None = None,
+) -> None:
+    """Write a log as CSV that :func:`read_log` reads back exactly (atomically).
+
+    Parameters
+    ----------
+    path : str or Path
+        The CSV file to write.
+    t : array_like
+        Times, s.
+    ft, fn : array_like
+        Tangential and normal force, N; NaN is written as an empty field (lost sample).
+    base : array_like, optional
+        Base position, m; the column is left out when None.
+    """
+    data = {"t": np.asarray(t, dtype=float), "ft": np.asarray(ft, dtype=float), "fn": np.asarray(fn, dtype=float)}
+    if base is not None:
+        data["base"] = np.asarray(base, dtype=float)
+    write_csv(path, data)
+
+
+# ----------------------------------------------------------------------------
+# command line
+
+
+def add_log_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the flags that say how to read a log (shared by every command taking one).
+
+    Adds ``--topic``, ``--normal``, ``--tangential``, ``--base-topic``,
+    ``--base-axis`` (bags), ``--base-column`` (CSV/Parquet), ``--force-unit``
+    and ``--time-unit``; :func:`log_from_args` reads them back.
+    """
+    group = parser.add_argument_group("reading the log", "CSV, Parquet or ROS 2 bag (see slipguard.io.logs)")
+    add = group.add_argument
+    add("--topic", help="bag: the geometry_msgs/msg/WrenchStamped topic (default: the bag's only one)")
+    add("--normal", metavar="AXIS",
+        help="bag: force axis and sign giving fn, e.g. --normal=-z (the default; a value starting with - needs =)")
+    add("--tangential", metavar="AXIS", help="bag: force axis and sign giving ft, e.g. --tangential=-x (default x)")
+    add("--base-topic", metavar="TOPIC", help="bag: base position topic (PointStamped, PoseStamped, ...), m")
+    add("--base-axis", metavar="AXIS", help="bag: component of the base message, e.g. --base-axis=-y (default x)")
+    add("--base-column", metavar="NAME", help="CSV/Parquet: base position column, m (default base, optional)")
+    add("--force-unit", choices=tuple(FORCE_UNITS), default="N", help="unit of the forces (default N)")
+    add("--time-unit", choices=tuple(TIME_UNITS), default="s", help="CSV/Parquet: unit of t (default s)")
+
+
+def log_from_args(path: str | Path, args: argparse.Namespace) -> Log:
+    """:func:`read_log` with the flags of :func:`add_log_arguments` (missing ones take their defaults)."""
+    return read_log(
+        path,
+        topic=getattr(args, "topic", None),
+        normal=getattr(args, "normal", None),
+        tangential=getattr(args, "tangential", None),
+        base_topic=getattr(args, "base_topic", None),
+        base_axis=getattr(args, "base_axis", None),
+        base_column=getattr(args, "base_column", None),
+        force_unit=getattr(args, "force_unit", "N"),
+        time_unit=getattr(args, "time_unit", "s"),
+    )
