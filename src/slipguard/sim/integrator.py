@@ -73,6 +73,32 @@ def pack_contact(contact: Contact) -> NDArray[np.float64]:
     )
 
 
+@nb.njit(cache=True, nogil=True)
+def _actuator_row(row: NDArray[np.float64], t: float) -> tuple[float, float, float]:
+    """The actuator's normal force on one sample interval (code 5).
+
+    ``row = [5, t0, fn0, c, tau, rate_limit]``: from ``fn0`` at ``t0`` the
+    force follows the held command ``c`` through a first-order lag ``tau``
+    whose rate is capped at ``rate_limit`` (see docs/model.md, "Actuator").
+    """
+    t0, fn0, c, tau, rate = row[1], row[2], row[3], row[4], row[5]
+    dt = max(t - t0, 0.0)
+    e0 = c - fn0
+    sg = 1.0 if e0 > 0.0 else -1.0
+    if tau <= 0.0:
+        if not rate < math.inf:
+            return c, 0.0, 0.0
+        if rate * dt < abs(e0):
+            return fn0 + sg * rate * dt, sg * rate, 0.0
+        return c, 0.0, 0.0
+    t_sat = (abs(e0) - rate * tau) / rate if rate < math.inf else -1.0
+    if dt < t_sat:
+        return fn0 + sg * rate * dt, sg * rate, 0.0
+    e = e0 if t_sat <= 0.0 else sg * rate * tau
+    decay = math.exp(-(dt - max(t_sat, 0.0)) / tau)
+    return c - e * decay, e / tau * decay, -e / (tau * tau) * decay
+
+
 @nb.njit(cache=True, nogil=True, inline="always")
 def _eval_row(row: NDArray[np.float64], table: NDArray[np.float64], t: float, tseg: float) -> tuple[float, float, float]:
     """Value, first and second derivative of one packed component at ``t``."""
@@ -93,6 +119,8 @@ def _eval_row(row: NDArray[np.float64], table: NDArray[np.float64], t: float, ts
         arg = w * (t - start) + row[3]
         sa = amp * math.sin(arg)
         return sa, amp * w * math.cos(arg), -w * w * sa
+    if code == 5:
+        return _actuator_row(row, t)
     off, n = int(row[1]), int(row[2])
     tt = table[off : off + n]
     vv = table[off + n : off + 2 * n]
@@ -360,8 +388,10 @@ def integrate(
     rtol: float,
     atol: NDArray[np.float64],
     h_max: float,
-) -> tuple[NDArray[np.float64], int, int]:
-    """Integrate from rest at ``t_out[0]`` and return the states at ``t_out``.
+    y0: NDArray[np.float64],
+    h0: float,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], float, int, int]:
+    """Integrate from ``y0`` at ``t_out[0]`` and return the states at ``t_out``.
 
     Parameters
     ----------
@@ -380,16 +410,25 @@ def integrate(
         Absolute tolerance per state.
     h_max : float
         Largest step, s.
+    y0 : ndarray
+        The states at ``t_out[0]``.
+    h0 : float
+        First step to try, s (the ``h_end`` of a previous call continues it).
 
     Returns
     -------
     states : ndarray, shape (len(t_out), 5)
+    y_end : ndarray
+        The states at ``t_out[-1]``.
+    h_end : float
+        The step proposed for continuing, s.
     steps, rejected : int
         Accepted and rejected steps.
     """
     n_out = t_out.shape[0]
     out = np.zeros((n_out, _NS))
-    y = np.zeros(_NS)
+    y = y0.copy()
+    out[0, :] = y
     ynew = np.zeros(_NS)
     f0 = np.zeros(_NS)
     tv = np.zeros(_NS)
@@ -407,7 +446,7 @@ def integrate(
     while i_stop < stops.shape[0] and stops[i_stop] <= t:
         i_stop += 1
     i_out = 1
-    h_try = min(1e-5, h_max)
+    h_try = min(h0, h_max)
     steps = 0
     rejected = 0
     fresh = False  # f0, jac, tv hold the values at (t, y) of this segment
@@ -462,4 +501,4 @@ def integrate(
             rejected += 1
             just_rejected = True
             h_try = h * max(0.2, 0.9 * err ** (-0.25))
-    return out, steps, rejected
+    return out, y, h_try, steps, rejected

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from collections.abc import Iterable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -16,6 +17,9 @@ from slipguard.scenario.loader import load_scenario
 from slipguard.scenario.schema import Scenario
 from slipguard.sim.integrator import integrate, pack_contact, pack_inputs
 from slipguard.sim.run import Run
+
+if TYPE_CHECKING:  # pragma: no cover
+    from slipguard.sim.closed_loop import Controller
 from slipguard.sim.sensor import apply_sensor
 from slipguard.sim.truth import cumulative_trapezoid, sliding_flags, utilisation_and_sliding_velocity
 
@@ -95,7 +99,8 @@ def integrate_states(
     p = pack_contact(scenario.contact)
     rows, table = pack_inputs((scenario.base, scenario.load, scenario.grip, scenario.mu_scale))
     stops = _stops(scenario, float(t[-1]))
-    states, steps, rejected = integrate(t, stops, p, rows, table, tol.rtol, tol.atol(), H_MAX)
+    y0 = np.zeros(5)
+    states, _, _, steps, rejected = integrate(t, stops, p, rows, table, tol.rtol, tol.atol(), H_MAX, y0, 1e-5)
     if scenario.contact.rigid_pad:
         states[:, 0] = scenario.base(t)
         states[:, 1] = scenario.base.derivative(t)
@@ -104,17 +109,24 @@ def integrate_states(
     return states, {"steps": int(steps), "rejected": int(rejected)}
 
 
-def _columns(scenario: Scenario, t: NDArray[np.float64], x: NDArray[np.float64]) -> dict[str, NDArray]:
+def _columns(
+    scenario: Scenario,
+    t: NDArray[np.float64],
+    x: NDArray[np.float64],
+    fn_true: NDArray[np.float64] | None = None,
+    measured: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
+) -> dict[str, NDArray]:
+    """The output columns of format v1 from the states (and, in closed loop, fn and the measurements)."""
     c = scenario.contact
     base = scenario.base(t)
-    fn_true = scenario.grip(t)
+    fn_true = scenario.grip(t) if fn_true is None else fn_true
     v = x[:, 1] - x[:, 3]
     s = np.where(fn_true > 0, stribeck(v, fn_true * scenario.mu_scale(t), c.mu_s, c.mu_d, c.nu0), 0.0)
     if c.rigid_pad:
         ft_true = -friction_force(v, x[:, 4], s, c.sigma0, c.sigma1, c.sigma2)
     else:
         ft_true = c.k * (x[:, 0] - base) + c.beta * (x[:, 1] - scenario.base.derivative(t))
-    ft, fn = apply_sensor(ft_true, fn_true, scenario.sensor)
+    ft, fn = apply_sensor(ft_true, fn_true, scenario.sensor) if measured is None else measured
     rho, w = utilisation_and_sliding_velocity(v, x[:, 4], s, c.sigma0)
     sliding = sliding_flags(rho, w, scenario.truth)
     data: dict[str, NDArray] = {"t": t, "ft": ft, "fn": fn, "ft_true": ft_true, "fn_true": fn_true,
@@ -130,13 +142,19 @@ def _columns(scenario: Scenario, t: NDArray[np.float64], x: NDArray[np.float64])
     return data
 
 
-def simulate(scenario: Scenario | str | Path, *, tol: Tolerance = DEFAULT_TOLERANCE) -> Run:
-    """Simulate a scenario in open loop.
+def simulate(
+    scenario: Scenario | str | Path, *, controller: Controller | None = None, tol: Tolerance = DEFAULT_TOLERANCE
+) -> Run:
+    """Simulate a scenario, in open loop or with a grip controller in the loop.
 
     Parameters
     ----------
     scenario : Scenario, str or Path
         A scenario, a scenario file or a built-in name.
+    controller : Controller, optional
+        A grip controller, stepped at the sensor rate on the measured forces
+        (see :func:`slipguard.sim.closed_loop.simulate_closed_loop`); its
+        command passes through the scenario's ``[actuator]``.
     tol : Tolerance
         Error tolerances of the integrator (the default meets the accuracy
         stated in docs/model.md).
@@ -148,6 +166,10 @@ def simulate(scenario: Scenario | str | Path, *, tol: Tolerance = DEFAULT_TOLERA
     """
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
+    if controller is not None:
+        from slipguard.sim.closed_loop import simulate_closed_loop
+
+        return simulate_closed_loop(scenario, controller, tol=tol)
     t = sample_times(scenario)
     states, stats = integrate_states(scenario, t, tol)
     return Run(scenario, _columns(scenario, t, states), stats)

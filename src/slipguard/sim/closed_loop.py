@@ -1,0 +1,192 @@
+"""Closed-loop simulation: a grip controller stepped at the sensor rate.
+
+At each sample the controller reads the measured forces (the sensor effects
+of the scenario applied, so it sees the same noise, delay and dropouts as an
+open-loop run with the same seed) and the base position, and returns a normal
+force command.  The command is held until the next sample and passes through
+the scenario's ``[actuator]``: a first-order lag ``tau`` with its rate capped
+at ``rate_limit`` and its value kept in ``[fn_min, fn_max]`` (docs/model.md,
+"Closed loop").  The contact is integrated between samples by the same
+compiled integrator as in open loop, the actuator's force entering it as an
+input known in closed form.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+from numpy.typing import NDArray
+
+from slipguard.errors import SlipguardError
+from slipguard.scenario.schema import Actuator, Scenario
+from slipguard.sim.integrator import integrate, pack_contact, pack_inputs
+from slipguard.sim.run import Run
+from slipguard.sim.simulate import DEFAULT_TOLERANCE, H_MAX, Tolerance, _columns, _stops, sample_times
+
+__all__ = ["Controller", "simulate_closed_loop", "actuator_force"]
+
+_GRIP_SLOT = 5.0
+_ACTUATOR_CODE = 5.0
+
+
+@runtime_checkable
+class Controller(Protocol):
+    """What the closed loop needs of a grip controller.
+
+    ``update`` takes the measured tangential and normal force (N; NaN for a
+    lost sample) and the base position (m) and returns the normal force
+    command (N).  Attributes ``residual`` (N), ``alarm`` (bool) and ``mu_hat``
+    are recorded after each update when the controller has them.
+    """
+
+    def update(self, ft: float, fn: float, base: float = 0.0) -> float: ...  # pragma: no cover
+
+
+def actuator_force(fn0: float, command: float, dt: float, actuator: Actuator) -> float:
+    """The normal force ``dt`` seconds after the command changed (numpy twin of the compiled one).
+
+    Parameters
+    ----------
+    fn0 : float
+        Normal force when the command was given, N.
+    command : float
+        The held command, N (already clipped to the actuator's bounds).
+    dt : float
+        Time since the command was given, s.
+    actuator : Actuator
+        Lag, rate limit and bounds.
+    """
+    e0 = command - fn0
+    sg = 1.0 if e0 > 0 else -1.0
+    rate, tau = actuator.rate_limit, actuator.tau
+    if tau <= 0:
+        return command if rate * dt >= abs(e0) else fn0 + sg * rate * dt
+    t_sat = (abs(e0) - rate * tau) / rate if math.isfinite(rate) else -1.0
+    if dt < t_sat:
+        return fn0 + sg * rate * dt
+    e = e0 if t_sat <= 0 else sg * rate * tau
+    return command - e * math.exp(-(dt - max(t_sat, 0.0)) / tau)
+
+
+class _Sensor:
+    """The sensor effects applied online, drawing the same numbers as :func:`apply_sensor`."""
+
+    def __init__(self, scenario: Scenario) -> None:
+        s, n = scenario.sensor, scenario.n_samples
+        rng = np.random.default_rng(s.seed)
+        self.noise_t = s.noise_t * rng.standard_normal(n) if s.noise_t > 0 else np.zeros(n)
+        self.noise_n = s.noise_n * rng.standard_normal(n) if s.noise_n > 0 else np.zeros(n)
+        self.lost = rng.random(n) < s.dropout if s.dropout > 0 else np.zeros(n, dtype=bool)
+        self.delay, self.resolution = s.delay, s.resolution
+
+    def read(self, i: int, ft_true: NDArray[np.float64], fn_true: NDArray[np.float64]) -> tuple[float, float]:
+        """The measured (ft, fn) of sample ``i`` from the true forces so far."""
+        if self.lost[i]:
+            return math.nan, math.nan
+        j = max(i - self.delay, 0)
+        ft = float(ft_true[j] + self.noise_t[i])
+        fn = float(fn_true[j] + self.noise_n[i])
+        if self.resolution > 0:
+            ft = round(ft / self.resolution) * self.resolution
+            fn = round(fn / self.resolution) * self.resolution
+        return ft, fn
+
+
+class _Inputs:
+    """The known inputs at every sample time, evaluated once."""
+
+    def __init__(self, scenario: Scenario, t: NDArray[np.float64]) -> None:
+        self.base = scenario.base(t)
+        self.dbase = scenario.base.derivative(t)
+        self.scale = scenario.mu_scale(t)
+
+
+def _ft_true(scenario: Scenario, x: NDArray[np.float64], i: int, fn: float, inputs: _Inputs) -> float:
+    """The true tangential force of one state at sample ``i`` (scenario.md's sensor force)."""
+    c = scenario.contact
+    if not c.rigid_pad:
+        return c.k * (x[0] - inputs.base[i]) + c.beta * (x[1] - inputs.dbase[i])
+    v = inputs.dbase[i] - x[3]
+    f_lim = fn * inputs.scale[i]
+    if f_lim <= 0:
+        return 0.0
+    s = f_lim * (c.mu_d + (c.mu_s - c.mu_d) * math.exp(-((v / c.nu0) ** 2)))
+    dz = v - c.sigma0 * abs(v) * x[4] / s
+    return -(c.sigma0 * x[4] + c.sigma1 * dz + c.sigma2 * v)
+
+
+def _command(value: float, i: int, actuator: Actuator) -> float:
+    if not math.isfinite(value):
+        msg = f"the controller returned a normal force command of {value!r} at sample {i}; expected a finite number"
+        raise SlipguardError(msg)
+    return min(max(value, actuator.fn_min), actuator.fn_max)
+
+
+def simulate_closed_loop(scenario: Scenario, controller: Controller, *, tol: Tolerance = DEFAULT_TOLERANCE) -> Run:
+    """Simulate a scenario with ``controller`` commanding the normal force.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario; its ``[[grip]]`` gives only fn at t = 0, its
+        ``[actuator]`` (default: ideal, bounds 0-20 N) how fn follows the command.
+    controller : Controller
+        Stepped once per sensor sample.
+    tol : Tolerance
+        Error tolerances of the integrator.
+
+    Returns
+    -------
+    Run
+        The columns of format v1 plus ``fn_cmd``, ``residual``, ``alarm`` and ``mu_hat``.
+    """
+    act = scenario.actuator or Actuator()
+    t = sample_times(scenario)
+    n = len(t)
+    p = pack_contact(scenario.contact)
+    rows, table = pack_inputs((scenario.base, scenario.load, scenario.grip, scenario.mu_scale))
+    rows = np.vstack([rows[rows[:, 0] != _GRIP_SLOT], np.zeros((1, 7))])
+    rows[-1, :2] = (_GRIP_SLOT, _ACTUATOR_CODE)
+    breaks = _stops(scenario, float(t[-1]))
+    sensor = _Sensor(scenario)
+    x = np.zeros((n, 5))
+    ft_true, fn_true = np.zeros(n), np.zeros(n)
+    ft_meas, fn_meas = np.zeros(n), np.zeros(n)
+    record = {key: np.full(n, np.nan) for key in ("fn_cmd", "residual", "mu_hat")}
+    alarm = np.zeros(n, dtype=np.int8)
+    fn_true[0] = min(max(float(scenario.grip(0.0)), act.fn_min), act.fn_max)
+    y, h, steps, rejected = np.zeros(5), 1e-5, 0, 0
+    atol = tol.atol()
+    inputs = _Inputs(scenario, t)
+    k_break = 0
+    for i in range(n):
+        ft_true[i] = _ft_true(scenario, y, i, fn_true[i], inputs)
+        ft_meas[i], fn_meas[i] = sensor.read(i, ft_true, fn_true)
+        command = _command(float(controller.update(ft_meas[i], fn_meas[i], float(inputs.base[i]))), i, act)
+        record["fn_cmd"][i] = command
+        record["residual"][i] = float(getattr(controller, "residual", math.nan))
+        record["mu_hat"][i] = float(getattr(controller, "mu_hat", math.nan))
+        alarm[i] = bool(getattr(controller, "alarm", False))
+        if i == n - 1:
+            break
+        rows[-1, 2:] = (t[i], fn_true[i], command, act.tau, act.rate_limit)
+        while k_break < len(breaks) and breaks[k_break] <= t[i]:
+            k_break += 1
+        stops = t[i + 1 : i + 2]
+        if k_break < len(breaks) and breaks[k_break] < t[i + 1]:
+            stops = np.append(breaks[k_break : np.searchsorted(breaks, t[i + 1])], t[i + 1])
+        _, y, h, st, rj = integrate(t[i : i + 2], stops, p, rows, table, tol.rtol, atol, H_MAX, y, h)
+        steps, rejected = steps + st, rejected + rj
+        x[i + 1] = y
+        fn_true[i + 1] = actuator_force(fn_true[i], command, t[i + 1] - t[i], act)
+    if scenario.contact.rigid_pad:
+        x[:, 0] = scenario.base(t)
+        x[:, 1] = scenario.base.derivative(t)
+    data = _columns(scenario, t, x, fn_true=fn_true, measured=(ft_meas, fn_meas))
+    data["fn_cmd"] = record["fn_cmd"]
+    data["residual"] = record["residual"]
+    data["alarm"] = alarm
+    data["mu_hat"] = record["mu_hat"]
+    return Run(scenario, data, {"steps": steps, "rejected": rejected})
