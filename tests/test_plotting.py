@@ -119,6 +119,31 @@ def test_closed_loop_run_draws_the_grip_command(runs: dict[str, Run]) -> None:
     assert "alarm" in _legend_labels(util)
 
 
+class _ProportionalGrip:
+    """A toy grip law with the attributes a closed-loop run records."""
+
+    def __init__(self) -> None:
+        self.residual, self.alarm, self.mu_hat = 0.0, False, 0.6
+
+    def update(self, ft: float, fn: float, base: float = 0.0) -> float:
+        if np.isnan(ft):
+            return 2.0
+        self.residual = ft - 0.8
+        self.alarm = abs(ft) > 1.1
+        return max(2.0, 1.3 * abs(ft) / self.mu_hat)
+
+
+def test_simulated_closed_loop_run_is_drawn(tmp_path: Path) -> None:
+    run = slipguard.simulate("lift-and-shake", controller=_ProportionalGrip())
+    assert {"fn_cmd", "alarm"} <= set(run.columns)
+    path = tmp_path / "closed.png"
+    fig = plot_run(run, path)
+    assert path.read_bytes()[:8] == PNG_MAGIC
+    forces, util, _ = _panels(fig)[0]
+    assert "fn command" in _legend_labels(forces)
+    assert "alarm" in _legend_labels(util)
+
+
 def test_open_loop_run_has_no_grip_command(runs: dict[str, Run]) -> None:
     forces = _panels(plot_run(runs["payload-bump"]))[0][0]
     assert "fn command" not in _legend_labels(forces)
