@@ -55,7 +55,8 @@ class _Checker:
         value = table[key]
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise self.fail(name, f"= {value!r} must be a number")
-        if not math.isfinite(value) and not (key == "stop" and value == math.inf):
+        # +inf means "none" where the format has no bound: a ramp's stop, an actuator's rate_limit
+        if not math.isfinite(value) and not (key in ("stop", "rate_limit") and value == math.inf):
             raise self.fail(name, f"= {value!r} must be finite")
         return float(value)
 
@@ -93,7 +94,8 @@ def _contact(c: _Checker, doc: dict[str, Any]) -> Contact:
             raise c.fail("contact.M", f"= {M!r} must be a number > 0 or \"fixed\"")
     else:
         M = c.number(table, "M", "contact")
-        c.positive(M, "contact.M")
+        if not M > 0:
+            raise c.fail("contact.M", f"= {M!r} must be > 0 or \"fixed\"")
     if pad == "rigid" and M == "fixed":
         raise c.fail("contact.M", "= \"fixed\" cannot go with contact.pad = \"rigid\": nothing could move")
     values: dict[str, float] = {}
@@ -133,7 +135,7 @@ def _component(c: _Checker, item: Any, where: str, signal: str) -> Component:
     kind = item.get("kind")
     if kind is None:
         raise c.fail(f"{where}.kind", f"is required; expected one of {', '.join(KINDS)}")
-    if kind not in KINDS:
+    if not isinstance(kind, str) or kind not in KINDS:
         raise c.fail(f"{where}.kind", f"= {kind!r} must be one of {', '.join(KINDS)}")
     if kind == "step" and signal == "base":
         raise c.fail(f"{where}.kind", "= \"step\" is refused in [[base]]: a position cannot jump")

@@ -83,12 +83,15 @@ def slip_events(t: NDArray[np.float64], sliding: NDArray[np.integer], truth: Tru
     edges = np.diff(np.concatenate(([0], flags.astype(np.int8), [0])))
     starts = np.flatnonzero(edges == 1)
     ends = np.flatnonzero(edges == -1) - 1
+    # ties (a gap or a duration of exactly merge_gap or min_event samples) must not
+    # depend on the rounding of t = i / rate: compare with a tolerance
+    tol = 1e-12 * max(1.0, float(np.max(np.abs(t))))
     merged: list[list[int]] = [[int(starts[0]), int(ends[0])]]
     for a, b in zip(starts[1:], ends[1:]):
         # gap: time from the last sliding sample to the next first one
-        if t[a] - t[merged[-1][1]] < truth.merge_gap:
+        if t[a] - t[merged[-1][1]] < truth.merge_gap - tol:
             merged[-1][1] = int(b)
         else:
             merged.append([int(a), int(b)])
     events = [SlipEvent(float(t[a]), float(t[b])) for a, b in merged]
-    return [e for e in events if e.duration >= truth.min_event - 1e-12]
+    return [e for e in events if e.duration >= truth.min_event - tol]
