@@ -9,9 +9,11 @@ Formats, chosen by the path:
 - **CSV** (``.csv``): a header row, then one row per sample. Columns ``t``,
   ``ft``, ``fn`` are required, ``base`` is optional, any other column is
   ignored (so a ``slipguard simulate`` table is a valid log). An empty ``ft``
-  or ``fn`` field is a lost sample.
-- **Parquet** (``.parquet``): the same columns; a null ``ft`` or ``fn`` is a
-  lost sample.
+  or ``fn`` field is a lost sample. An optional ``load`` column (the external
+  tangential force on the object, in the force unit; finite everywhere) is
+  kept for ``fit``.
+- **Parquet** (``.parquet``): the same columns (``load`` too); a null ``ft``
+  or ``fn`` is a lost sample.
 - **ROS 2 bag** (a directory with ``metadata.yaml``, or one ``.db3`` or
   ``.mcap`` file; sqlite3 or MCAP storage): a ``geometry_msgs/msg/WrenchStamped``
   topic. Time is the header stamp (relative to the first message, so ``t``
@@ -106,6 +108,7 @@ _DEFAULT_NORMAL = "-z"
 _DEFAULT_TANGENTIAL = "x"
 _DEFAULT_BASE_AXIS = "x"
 _DEFAULT_BASE_COLUMN = "base"
+_LOAD_COLUMN = "load"
 _REQUIRED = ("t", "ft", "fn")
 _AXES = "xyz"
 _KIND_NAMES = {"csv": "CSV file", "parquet": "Parquet file", "bag": "ROS 2 bag"}
@@ -133,6 +136,9 @@ class Log:
         Where the log came from (the path), for messages.
     has_base : bool
         Whether ``base`` was recorded (False: it is all zeros).
+    load : ndarray, shape (n,), or None
+        External tangential load on the object, N, when the log has a ``load``
+        column (CSV, Parquet); None otherwise.
     """
 
     t: NDArray[np.float64]
@@ -141,13 +147,18 @@ class Log:
     base: NDArray[np.float64]
     source: str = "<arrays>"
     has_base: bool = False
+    load: NDArray[np.float64] | None = None
 
     def __post_init__(self) -> None:
-        for name in ("t", "ft", "fn", "base"):
+        names = ("t", "ft", "fn", "base") + (() if self.load is None else ("load",))
+        for name in names:
             arr = np.array(getattr(self, name), dtype=float)
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
         _check_shapes(self.t, self.ft, self.fn, self.base, _Context.arrays(self.source))
+        if self.load is not None and self.load.shape != self.t.shape:
+            msg = f"{self.source}: load: {self.load.shape} values, but t has {self.t.size}; expected one per sample"
+            raise LogError(msg)
 
     @classmethod
     def from_arrays(
@@ -160,6 +171,7 @@ class Log:
         source: str = "<arrays>",
         force_unit: str = "N",
         time_unit: str = "s",
+        load: ArrayLike | None = None,
     ) -> Log:
         """A validated log from in-memory arrays.
 
@@ -177,16 +189,23 @@ class Log:
             Unit of ``ft`` and ``fn``.
         time_unit : {"s", "ms", "us", "ns"}
             Unit of ``t``.
+        load : array_like, shape (n,), optional
+            External tangential load on the object, in ``force_unit``; finite.
 
         Raises
         ------
         LogError
             When any rule of the module docstring is broken.
         """
-        return _build(t, ft, fn, base, _Context.arrays(source), force_unit, time_unit)
+        return _build(t, ft, fn, base, _Context.arrays(source), force_unit, time_unit, load)
 
     def __len__(self) -> int:
         return int(self.t.size)
+
+    @property
+    def has_load(self) -> bool:
+        """Whether the log carries the external load (a ``load`` column)."""
+        return self.load is not None
 
     @property
     def lost(self) -> NDArray[np.bool_]:
@@ -236,6 +255,7 @@ def _build(
     ctx: _Context,
     force_unit: str,
     time_unit: str,
+    load: ArrayLike | None = None,
 ) -> Log:
     """Convert to SI, check every rule, and make the :class:`Log`."""
     force_scale = _unit_factor(ctx, "force_unit", force_unit, FORCE_UNITS)
@@ -254,7 +274,12 @@ def _build(
     _check_negative_fn(fn_si, ctx)
     if has_base:
         _check_finite(base_si, "base", ctx, "the base position must be a finite number, m")
-    return Log(t_si, ft_si, fn_si, base_si, ctx.source, has_base)
+    load_si = None if load is None else np.array(load, dtype=float) * force_scale
+    if load_si is not None:
+        if load_si.shape != t_si.shape:
+            raise ctx.fail("load", f"{load_si.size} values, but t has {t_si.size}; expected one value per sample")
+        _check_finite(load_si, "load", ctx, "the load must be a finite number")
+    return Log(t_si, ft_si, fn_si, base_si, ctx.source, has_base, load_si)
 
 
 def _unit_factor(ctx: _Context, name: str, unit: str, units: Mapping[str, float]) -> float:
@@ -416,7 +441,7 @@ def _csv_header(path: Path, reader: Any, base_column: str) -> tuple[dict[str, in
             raise LogError(msg)
         seen.add(name)
     _check_required(path, names)
-    wanted = (*_REQUIRED, base_column)
+    wanted = (*_REQUIRED, base_column, _LOAD_COLUMN)
     return {name: names.index(name) for name in wanted if name in names}, len(names)
 
 
@@ -506,10 +531,11 @@ def _csv_column(
 
 def _log_from_csv(path: Path, base_column: str, force_unit: str, time_unit: str) -> Log:
     columns, lines = _read_csv(path, base_column)
-    labels = {name: f"column {name}" for name in _REQUIRED} | {"base": f"column {base_column}"}
+    labels = {name: f"column {name}" for name in (*_REQUIRED, _LOAD_COLUMN)} | {"base": f"column {base_column}"}
     ctx = _Context(str(path), lambda i: f"line {lines[i]}", labels)
     base = columns.get(base_column)
-    return _build(columns["t"], columns["ft"], columns["fn"], base, ctx, force_unit, time_unit)
+    load = columns.get(_LOAD_COLUMN)
+    return _build(columns["t"], columns["ft"], columns["fn"], base, ctx, force_unit, time_unit, load)
 
 
 # ----------------------------------------------------------------------------
@@ -540,7 +566,7 @@ def _read_parquet(path: Path, base_column: str) -> dict[str, NDArray[np.float64]
     try:
         names = pq.read_schema(path).names
         _check_required(path, names)
-        wanted = [name for name in (*_REQUIRED, base_column) if name in names]
+        wanted = [name for name in (*_REQUIRED, base_column, _LOAD_COLUMN) if name in names]
         table = pq.read_table(path, columns=wanted)
     except (pa.ArrowException, OSError) as exc:
         msg = f"{path}: cannot read the Parquet file ({exc}); is it truncated or not Parquet?"
@@ -550,10 +576,11 @@ def _read_parquet(path: Path, base_column: str) -> dict[str, NDArray[np.float64]
 
 def _log_from_parquet(path: Path, base_column: str, force_unit: str, time_unit: str) -> Log:
     columns = _read_parquet(path, base_column)
-    labels = {name: f"column {name}" for name in _REQUIRED} | {"base": f"column {base_column}"}
+    labels = {name: f"column {name}" for name in (*_REQUIRED, _LOAD_COLUMN)} | {"base": f"column {base_column}"}
     ctx = _Context(str(path), lambda i: f"row {i + 1}", labels)
     base = columns.get(base_column)
-    return _build(columns["t"], columns["ft"], columns["fn"], base, ctx, force_unit, time_unit)
+    load = columns.get(_LOAD_COLUMN)
+    return _build(columns["t"], columns["ft"], columns["fn"], base, ctx, force_unit, time_unit, load)
 
 
 # ----------------------------------------------------------------------------
@@ -782,6 +809,7 @@ def write_log_csv(
     ft: ArrayLike,
     fn: ArrayLike,
     base: ArrayLike | None = None,
+    load: ArrayLike | None = None,
 ) -> None:
     """Write a log as CSV that :func:`read_log` reads back exactly (atomically).
 
@@ -795,10 +823,14 @@ def write_log_csv(
         Tangential and normal force, N; NaN is written as an empty field (lost sample).
     base : array_like, optional
         Base position, m; the column is left out when None.
+    load : array_like, optional
+        External tangential load on the object, N; the column is left out when None.
     """
     data = {"t": np.asarray(t, dtype=float), "ft": np.asarray(ft, dtype=float), "fn": np.asarray(fn, dtype=float)}
     if base is not None:
         data["base"] = np.asarray(base, dtype=float)
+    if load is not None:
+        data["load"] = np.asarray(load, dtype=float)
     write_csv(path, data)
 
 
