@@ -1,0 +1,40 @@
+"""``slipguard evaluate SUITE... [--methods kf,cone,highpass,innovation] [--json metrics.json]``.
+
+Simulate each scenario (files, folders, built-in names, or ``builtin`` for all
+of them), give the detectors only ``t, ft, fn, base``, score them against the
+ground truth (scenario.md) and print one table per setting: with the
+stand-in friction estimate (mu_d lowered by 2 %) and force only.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from slipguard.errors import EstimationError
+from slipguard.evaluation.suite import SETTINGS, evaluate, format_table
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    p = sub.add_parser("evaluate", help="score the slip detectors on simulated scenarios", description=__doc__,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    p.add_argument("suite", nargs="+", help="scenario files, folders, built-in names, or 'builtin'")
+    p.add_argument("--methods", default="kf,cone,highpass,innovation", help="comma-separated methods")
+    p.add_argument("--setting", choices=(*SETTINGS, "both"), default="both",
+                   help="with the stand-in mu_hat, force only, or both (default)")  # fmt: skip
+    p.add_argument("--json", metavar="PATH", help="also write the scores as JSON")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    methods = [m.strip() for m in args.methods.split(",") if m.strip()]
+    if not methods:
+        msg = "--methods is empty"
+        raise EstimationError(msg)
+    settings = SETTINGS if args.setting == "both" else (args.setting,)
+    rows = evaluate(args.suite, methods, settings)
+    print("\n\n".join(format_table(rows, s) for s in settings))
+    if args.json:
+        Path(args.json).write_text(json.dumps(rows, indent=1) + "\n", encoding="utf-8")
+    return 0

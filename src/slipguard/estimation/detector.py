@@ -1,0 +1,494 @@
+"""The Kalman-filter slip detector: streaming (:class:`SlipDetector`) and batch (:func:`detect`).
+
+The detector runs two Kalman filters on the linear stick model of the contact
+(:mod:`slipguard.estimation.stick_model`), one that lets the unknown load move
+as fast as a grasp's load events (its residual is what a stuck contact cannot
+produce at all) and one that holds the load to a slow trend (its residual is
+any departure from steady loading, trusted only near the friction limit
+``mu_hat * fn``).  Each residual, normalised by its predicted standard
+deviation, feeds a two-sided CUSUM whose threshold comes from a chosen
+false-alarm rate; the alarm latches with hysteresis.  The derivation, and how
+every constant is chosen, is docs/detection.md.
+
+Inputs, as a robot has them: the measured ``ft`` and ``fn`` at the sensor
+rate, the base position when the robot knows its own motion (0 otherwise),
+the contact's model parameters and, optionally, a friction estimate
+``mu_hat``.  Never the ground truth.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from slipguard.errors import EstimationError
+from slipguard.estimation import _kernel
+from slipguard.estimation.kalman import steady_state
+from slipguard.estimation.stick_model import StickModel, discretise, stick_model
+from slipguard.scenario.schema import Contact
+
+if TYPE_CHECKING:  # pragma: no cover
+    from matplotlib.figure import Figure
+
+__all__ = ["DetectorSettings", "SlipDetector", "DetectionResult", "detect", "estimate_noise",
+           "cusum_threshold", "METHODS"]  # fmt: skip
+
+#: the detection methods: the Kalman-filter detector and the three baselines
+METHODS = ("kf", "cone", "highpass", "innovation")
+
+
+@dataclass(frozen=True)
+class DetectorSettings:
+    """Tuning constants of the Kalman-filter detector (docs/detection.md, section 4).
+
+    Parameters
+    ----------
+    q_fast : (float, float)
+        Spectral densities of the fast-load filter's load noise, N^2/s, and
+        load-rate noise, N^2/s^3.
+    q_slow : (float, float)
+        The same for the slow-load filter.
+    slide : float
+        Load variance added per second while the alarm is on, N^2/s: a
+        sliding contact's load is unknown, so both filters re-anchor on the
+        force once it sticks again.
+    kappa : float
+        CUSUM drift, in standard deviations of the normalised residual (half
+        the smallest shift to be detected quickly).
+    false_alarm_rate : float
+        Design false-alarm rate of each CUSUM on white residuals, per minute;
+        sets the thresholds (:func:`cusum_threshold`).
+    near : float
+        Utilisation ``|ft| / (mu_hat fn)`` from which the slow filter's CUSUM
+        may raise the alarm.
+    release : float
+        Utilisation below which a latched alarm may release.
+    off : float
+        Fraction of the fast threshold below which its CUSUM releases.
+    noise_floor : float
+        Smallest noise standard deviation used, N (a noise-free log).
+    init_load : float
+        Standard deviation of the initial load, N.
+    init_rate : float
+        Standard deviation of the initial load rate, N/s.
+    init_velocity : float
+        Standard deviation of the initial pad and object velocities, m/s.
+    tv_tol : float
+        Relative distance of the covariance to its steady state at which the
+        time-varying filter hands back to the steady-state gain.
+    """
+
+    q_fast: tuple[float, float] = (10.0, 10.0)
+    q_slow: tuple[float, float] = (1.0e-5, 1.0e-2)
+    slide: float = 100.0
+    kappa: float = 1.0
+    false_alarm_rate: float = 1.0e-3
+    near: float = 0.95
+    release: float = 0.9
+    off: float = 0.5
+    noise_floor: float = 1.0e-3
+    init_load: float = 1.0
+    init_rate: float = 1.0
+    init_velocity: float = 0.05
+    tv_tol: float = 1.0e-6
+
+
+def cusum_threshold(false_alarm_rate: float, rate: float, kappa: float) -> float:
+    """Threshold of a two-sided CUSUM on unit white Gaussian residuals.
+
+    Siegmund's approximation of the one-sided average run length,
+    ``ARL(h) = (exp(2 kappa b) - 2 kappa b - 1) / (2 kappa^2)`` with
+    ``b = h + 1.166``, solved for the ``h`` whose two-sided run length is one
+    false alarm per ``1 / false_alarm_rate`` minutes.
+
+    Parameters
+    ----------
+    false_alarm_rate : float
+        False alarms per minute, > 0.
+    rate : float
+        Samples per second.
+    kappa : float
+        Drift, standard deviations, > 0.
+
+    Returns
+    -------
+    float
+        The threshold h, standard deviations.
+    """
+    if not (false_alarm_rate > 0 and rate > 0 and kappa > 0):
+        msg = "the false-alarm rate, the sample rate and the drift must be > 0"
+        raise EstimationError(msg)
+    arl = 2.0 * 60.0 * rate / false_alarm_rate  # one side: half the alarms
+    lo, hi = 0.0, 200.0
+    for _ in range(200):
+        b = 0.5 * (lo + hi)
+        x = 2.0 * kappa * b
+        value = (math.expm1(x) - x) / (2.0 * kappa**2) if x < 700 else math.inf
+        lo, hi = (b, hi) if value < arl else (lo, b)
+    return max(0.5 * (lo + hi) - 1.166, kappa)
+
+
+def estimate_noise(ft: ArrayLike, floor: float = 1.0e-3) -> float:
+    """Standard deviation of the white noise on a force, N, from the data.
+
+    The median absolute second difference, which a smooth force barely moves:
+    for white noise of standard deviation s it is ``0.6745 * sqrt(6) * s``.
+
+    Parameters
+    ----------
+    ft : array_like
+        The measured force, N (lost samples NaN).
+    floor : float
+        Smallest value returned, N.
+    """
+    x = np.asarray(ft, dtype=float)
+    x = x[np.isfinite(x)]
+    if x.size < 3:
+        return floor
+    d2 = np.diff(x, 2)
+    return max(float(np.median(np.abs(d2))) / (0.6744897501960817 * math.sqrt(6.0)), floor)
+
+
+class _Design:
+    """The packed matrices of both filters for one contact, rate and noise."""
+
+    def __init__(self, contact: Contact, rate: float, noise: float, mu: float | None,
+                 settings: DetectorSettings) -> None:  # fmt: skip
+        if not rate > 0:
+            msg = f"the sample rate must be > 0 Hz, got {rate!r}"
+            raise EstimationError(msg)
+        if mu is not None and not mu > 0:
+            msg = f"the friction estimate mu must be > 0, got {mu!r}"
+            raise EstimationError(msg)
+        self.model: StickModel = stick_model(contact)
+        self.rate = float(rate)
+        self.dt = 1.0 / self.rate
+        self.noise = max(float(noise), settings.noise_floor)
+        self.settings = settings
+        self.qs = (settings.q_fast, settings.q_slow)
+        n = self.model.n
+        self.n = n
+        self.cst = np.zeros((2, n, 2 * n + 6))
+        eq = np.column_stack([self.model.equilibrium(1.0, 0.0), self.model.equilibrium(0.0, 1.0)])
+        R = self.noise**2
+        for f, q in enumerate(self.qs):
+            dm = discretise(self.model, self.dt, np.asarray(q))
+            P, K, S = steady_state(dm.F, dm.C, dm.Q, R)
+            post = P - np.outer(K, K) * S
+            c = self.cst[f]
+            c[:, :n], c[:, n : 2 * n] = P, 0.5 * (post + post.T)
+            c[:, 2 * n], c[:, 2 * n + 1] = dm.C, K
+            c[:4, 2 * n + 2] = [dm.D[0], dm.D[1], S, R]
+            c[:, 2 * n + 3 : 2 * n + 5] = eq
+            c[:, 2 * n + 5] = self._startup_variance(settings)
+        self.par = np.zeros(_kernel.N_PAR)
+        s = settings
+        self.par[:] = [s.kappa, cusum_threshold(s.false_alarm_rate, rate, s.kappa),
+                       cusum_threshold(s.false_alarm_rate, rate, s.kappa), 0.0 if mu is None else float(mu),
+                       s.near, s.release, s.slide * self.dt, s.tv_tol, s.off, s.init_load**2,
+                       s.init_rate**2, float(self.model.load_index)]  # fmt: skip
+
+    def _startup_variance(self, settings: DetectorSettings) -> NDArray[np.float64]:
+        """Variance added at start to the velocity states, (m/s)^2, and the load rate, (N/s)^2."""
+        v = np.zeros(self.n)
+        for i, name in enumerate(self.model.states):
+            if name in ("x2", "x4"):
+                v[i] = settings.init_velocity**2
+            elif name == "load_rate":
+                v[i] = settings.init_rate**2
+        return v
+
+    @property
+    def thresholds(self) -> tuple[float, float]:
+        """The CUSUM thresholds of the fast and slow filters, standard deviations."""
+        return float(self.par[1]), float(self.par[2])
+
+    def mats(self, dts: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``F | Q | B`` of both filters for each interval in ``dts``, s."""
+        n = self.n
+        out = np.zeros((2, len(dts), n, 2 * n + 2))
+        for k, dt in enumerate(dts):
+            for f, q in enumerate(self.qs):
+                dm = discretise(self.model, float(dt), np.asarray(q))
+                out[f, k] = np.hstack([dm.F, dm.Q, dm.B])
+        return out
+
+    def fresh_state(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Zeroed filter states and scalars (the first sample starts them)."""
+        return np.zeros((2, self.n, self.n + 1)), np.zeros(_kernel.N_SC)
+
+
+class _KFEngine:
+    """The streaming Kalman-filter detector's state."""
+
+    def __init__(self, design: _Design) -> None:
+        self.design = design
+        self.mats = design.mats(np.array([design.dt, design.dt]))
+        self.st, self.sc = design.fresh_state()
+        self.t_prev = math.nan
+        self.dt_slot = math.nan
+        cst, par, st, sc, mats, step = design.cst, design.par, self.st, self.sc, self.mats, _kernel.step
+        dt = design.dt
+
+        def update(ft: float, fn: float, base: float = 0.0, t: float | None = None) -> tuple[float, float, bool]:
+            if t is None:
+                return step(mats, cst, par, st, sc, ft, fn, base, 0, dt)
+            return self._timed(ft, fn, base, float(t))
+
+        self.update = update
+
+    def _timed(self, ft: float, fn: float, base: float, t: float) -> tuple[float, float, bool]:
+        d = self.design
+        prev, self.t_prev = self.t_prev, t
+        if math.isnan(prev):
+            return _kernel.step(self.mats, d.cst, d.par, self.st, self.sc, ft, fn, base, 0, d.dt)
+        dt = t - prev
+        if not dt > 0:
+            self.t_prev = prev
+            msg = f"sample times must increase: got t = {t!r} after {prev!r}"
+            raise EstimationError(msg)
+        if abs(dt - d.dt) <= 1e-6 * d.dt:
+            return _kernel.step(self.mats, d.cst, d.par, self.st, self.sc, ft, fn, base, 0, d.dt)
+        if dt != self.dt_slot:
+            self.mats[:, 1] = d.mats(np.array([dt]))[:, 0]
+            self.dt_slot = dt
+        return _kernel.step(self.mats, d.cst, d.par, self.st, self.sc, ft, fn, base, 1, dt)
+
+
+class SlipDetector:
+    """A streaming slip detector for a control loop: one :meth:`update` per sample.
+
+    Parameters
+    ----------
+    contact : Contact
+        The contact's model parameters (a scenario's ``[contact]``), as
+        identified: they may be off by tens of percent.
+    rate : float
+        Sensor rate, Hz.
+    method : {"kf", "cone", "highpass", "innovation"}
+        The Kalman-filter detector or one of the baselines
+        (:mod:`slipguard.estimation.baselines`).
+    mu : float, optional
+        Friction estimate mu_hat (from exploration).  ``cone`` needs it.
+    noise : float, optional
+        Standard deviation of the noise on ft, N.  Without it the detector
+        estimates it from its first 0.1 s of samples (:func:`estimate_noise`),
+        raising no alarm meanwhile, and then replays them.
+    settings : DetectorSettings, optional
+        Tuning constants of ``kf``.
+
+    Notes
+    -----
+    ``update(ft, fn, base=0.0, t=None)`` takes the measured forces (N) and the
+    base position (m) of one sample and returns ``(residual, statistic,
+    alarm)``: the residual in newtons, the detection statistic (the alarm
+    rises at 1) and the alarm.  Without ``t`` the samples are taken as
+    ``1 / rate`` apart (the steady-state path); with ``t`` (s) an irregular
+    interval runs the time-varying filter.  A NaN sample is lost: the filters
+    predict and do not update, it raises no alarm and the detector goes on.
+    """
+
+    def __init__(self, contact: Contact, rate: float, method: str = "kf", mu: float | None = None,
+                 noise: float | None = None, settings: DetectorSettings | None = None) -> None:  # fmt: skip
+        if method not in METHODS:
+            msg = f"unknown detection method {method!r}; expected one of {', '.join(METHODS)}"
+            raise EstimationError(msg)
+        self.contact, self.rate, self.method, self.mu = contact, float(rate), method, mu
+        self.settings = settings or DetectorSettings()
+        self._buffer: list[tuple[float, float, float, float | None]] | None = None
+        if noise is None:
+            self._buffer = []
+            self._warmup = max(int(round(0.1 * rate)), 8)
+            self.update = self._buffered  # type: ignore[method-assign]
+        else:
+            self._build(float(noise))
+
+    def _build(self, noise: float) -> None:
+        self.noise = noise
+        if self.method == "kf":
+            self.engine: Any = _KFEngine(_Design(self.contact, self.rate, noise, self.mu, self.settings))
+        else:
+            from slipguard.estimation.baselines import streaming_baseline
+
+            self.engine = streaming_baseline(self.method, self.contact, self.rate, self.mu, noise)
+        self.update = self.engine.update  # type: ignore[method-assign]
+
+    def _buffered(self, ft: float, fn: float, base: float = 0.0, t: float | None = None) -> tuple[float, float, bool]:
+        assert self._buffer is not None  # noqa: S101 - internal state, not validation
+        self._buffer.append((ft, fn, base, t))
+        if len(self._buffer) < self._warmup:
+            return math.nan, 0.0, False
+        samples, self._buffer = self._buffer, None
+        self._build(estimate_noise([s[0] for s in samples], self.settings.noise_floor))
+        out: tuple[float, float, bool] = (math.nan, 0.0, False)
+        for s in samples:
+            out = self.update(*s)
+        return out
+
+    def update(self, ft: float, fn: float, base: float = 0.0, t: float | None = None) -> tuple[float, float, bool]:
+        """One sample: ``(residual N, statistic, alarm)`` (see the class notes)."""
+        raise NotImplementedError  # replaced per instance in __init__  # pragma: no cover
+
+    @property
+    def threshold(self) -> float:
+        """The statistic at which the alarm rises (1 for every method)."""
+        return 1.0
+
+
+@dataclass(frozen=True, eq=False)
+class DetectionResult:
+    """What a detector says about a whole log.
+
+    It unpacks as ``residual, statistic, alarm = result``.
+
+    Parameters
+    ----------
+    t : ndarray
+        Sample times, s.
+    residual : ndarray
+        The residual, N (NaN at lost samples).
+    statistic : ndarray
+        The detection statistic; the alarm rises where it reaches ``threshold``.
+    alarm : ndarray of bool
+        The alarm per sample.
+    method : str
+        The method that produced it.
+    threshold : float
+        The statistic's alarm level.
+    ft, fn : ndarray
+        The measured forces it was computed from, N (for the figure).
+    noise : float
+        The noise standard deviation used, N.
+    """
+
+    t: NDArray[np.float64]
+    residual: NDArray[np.float64]
+    statistic: NDArray[np.float64]
+    alarm: NDArray[np.bool_]
+    method: str = "kf"
+    threshold: float = 1.0
+    ft: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+    fn: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+    noise: float = 0.0
+
+    def __iter__(self) -> Iterator[NDArray[Any]]:
+        return iter((self.residual, self.statistic, self.alarm))
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    def plot(self, path: str | Path | None = None) -> Figure:
+        """Forces; residual; statistic with its threshold; alarms shaded."""
+        from slipguard.estimation.plot import plot_detection
+
+        return plot_detection(self, path)
+
+
+def _column(log: Any, name: str) -> NDArray[np.float64] | None:
+    if isinstance(log, dict):
+        value = log.get(name)
+    else:
+        value = getattr(log, name, None)
+        if value is None and hasattr(log, "data"):
+            value = log.data.get(name)
+    return None if value is None else np.asarray(value, dtype=float)
+
+
+def _arrays(log: Any) -> tuple[NDArray[np.float64], ...]:
+    cols = {name: _column(log, name) for name in ("t", "ft", "fn")}
+    for name, value in cols.items():
+        if value is None:
+            msg = f"the log has no column {name!r}"
+            raise EstimationError(msg)
+    t, ft, fn = cols["t"], cols["ft"], cols["fn"]
+    assert t is not None and ft is not None and fn is not None  # noqa: S101 - narrowing for typing
+    base = _column(log, "base")
+    base = np.zeros_like(t) if base is None else np.where(np.isfinite(base), base, np.nan)
+    if not (t.ndim == ft.ndim == fn.ndim == base.ndim == 1 and len(t) == len(ft) == len(fn) == len(base)):
+        msg = "the log's columns t, ft, fn, base must be 1-D and of one length"
+        raise EstimationError(msg)
+    if len(t) == 0:
+        msg = "the log is empty"
+        raise EstimationError(msg)
+    if not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
+        msg = "the log's times t must be finite and strictly increasing"
+        raise EstimationError(msg)
+    return t, ft, fn, base
+
+
+def _intervals(t: NDArray[np.float64], dt0: float) -> tuple[NDArray[np.intp], NDArray[np.float64]]:
+    """Per sample, an index into a table of intervals (0: the nominal one)."""
+    dt = np.diff(t, prepend=t[0] - dt0)
+    regular = np.abs(dt - dt0) <= 1e-6 * dt0
+    odd = np.unique(dt[~regular])
+    table = np.concatenate(([dt0], odd))
+    kidx = np.zeros(len(t), dtype=np.intp)
+    if odd.size:
+        kidx[~regular] = np.searchsorted(odd, dt[~regular]) + 1
+    return kidx, table
+
+
+def nominal_rate(t: NDArray[np.float64]) -> float:
+    """The sample rate of a log, Hz: one over its median interval."""
+    if len(t) < 2:
+        return 1.0
+    return 1.0 / float(np.median(np.diff(t)))
+
+
+def detect(log: Any, contact: Contact, method: str = "kf", mu: float | None = None, *,
+           noise: float | None = None, rate: float | None = None,
+           settings: DetectorSettings | None = None) -> DetectionResult:  # fmt: skip
+    """Run a slip detector over a whole log.
+
+    Parameters
+    ----------
+    log : Log, Run or mapping
+        Anything with columns ``t`` (s), ``ft``, ``fn`` (N) and optionally
+        ``base`` (m; 0 when absent).  Other columns are ignored.
+    contact : Contact
+        The contact's model parameters.
+    method : {"kf", "cone", "highpass", "innovation"}
+        The detector.
+    mu : float, optional
+        Friction estimate mu_hat.
+    noise : float, optional
+        Noise standard deviation on ft, N (default: estimated from the whole
+        log with :func:`estimate_noise`).
+    rate : float, optional
+        Nominal sample rate, Hz (default: from the median interval of t).
+    settings : DetectorSettings, optional
+        Tuning constants of ``kf``.
+
+    Returns
+    -------
+    DetectionResult
+        The same residuals (to 1e-9 N) and alarms as feeding a
+        :class:`SlipDetector` built with the same noise sample by sample
+        (with ``t``).
+    """
+    t, ft, fn, base = _arrays(log)
+    if method not in METHODS:
+        msg = f"unknown detection method {method!r}; expected one of {', '.join(METHODS)}"
+        raise EstimationError(msg)
+    settings = settings or DetectorSettings()
+    rate = nominal_rate(t) if rate is None else float(rate)
+    sigma = estimate_noise(ft, settings.noise_floor) if noise is None else max(float(noise), settings.noise_floor)
+    if method != "kf":
+        from slipguard.estimation.baselines import batch_baseline
+
+        res, stat, alarm = batch_baseline(method, t, ft, fn, contact, rate, mu, sigma)
+        return DetectionResult(t, res, stat, alarm, method, 1.0, ft, fn, sigma)
+    design = _Design(contact, rate, sigma, mu, settings)
+    kidx, table = _intervals(t, design.dt)
+    mats = design.mats(table)
+    st, sc = design.fresh_state()
+    residual, statistic = np.empty(len(t)), np.empty(len(t))
+    alarm = np.zeros(len(t), dtype=np.bool_)
+    _kernel.run(mats, design.cst, design.par, st, sc, ft, fn, base, kidx, table, residual, statistic, alarm)
+    return DetectionResult(t, residual, statistic, alarm, method, 1.0, ft, fn, design.noise)

@@ -1,0 +1,134 @@
+"""Linear Kalman filter steps: steady-state gain, predict, Joseph-form update.
+
+The filter is ``x[k+1] = F x[k] + B u[k] + w``, ``y[k] = C x[k] + D u[k] + v``
+with one scalar measurement (the tangential force, N), ``cov w = Q`` and
+``var v = R``.  The steady-state gain comes from the discrete algebraic Riccati
+equation; the time-varying form (for lost samples, irregular sampling and
+start-up) updates the covariance in Joseph form, which stays symmetric and
+positive semi-definite in floating point.  See docs/detection.md, section 2.
+
+The compiled steps work in place on 1-D state arrays and 2-D covariances.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+from numpy.typing import NDArray
+from scipy.linalg import solve_discrete_are
+
+from slipguard.errors import EstimationError
+
+__all__ = ["steady_state", "predict", "update_joseph", "update_steady", "gain"]
+
+
+def steady_state(
+    F: NDArray[np.float64], C: NDArray[np.float64], Q: NDArray[np.float64], R: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64], float]:
+    """The steady-state prior covariance, gain and innovation variance.
+
+    Solves the filter's discrete algebraic Riccati equation
+    ``P = F P F' - F P C' (C P C' + R)^-1 C P F' + Q`` for the prior
+    (predicted) covariance ``P``.
+
+    Parameters
+    ----------
+    F : ndarray, shape (n, n)
+        State transition.
+    C : ndarray, shape (n,)
+        Measurement row.
+    Q : ndarray, shape (n, n)
+        Process-noise covariance.
+    R : float
+        Measurement-noise variance, N^2, > 0.
+
+    Returns
+    -------
+    P : ndarray, shape (n, n)
+        Prior covariance.
+    K : ndarray, shape (n,)
+        Gain ``P C' / S``.
+    S : float
+        Innovation variance ``C P C' + R``, N^2.
+    """
+    if not R > 0:
+        msg = f"the measurement-noise variance must be > 0, got {R!r}"
+        raise EstimationError(msg)
+    try:
+        P = solve_discrete_are(F.T, C[:, None], Q, np.array([[R]]))
+    except (ValueError, np.linalg.LinAlgError) as exc:
+        msg = f"the Riccati equation of the filter has no stabilising solution ({exc})"
+        raise EstimationError(msg) from exc
+    P = 0.5 * (P + P.T)
+    S = float(C @ P @ C + R)
+    return P, P @ C / S, S
+
+
+@numba.njit(cache=True)
+def predict(
+    x: NDArray[np.float64], P: NDArray[np.float64], F: NDArray[np.float64], Bu: NDArray[np.float64],
+    Q: NDArray[np.float64],
+) -> None:
+    """Time update in place: ``x <- F x + Bu``, ``P <- F P F' + Q``."""
+    n = x.shape[0]
+    xn = F @ x + Bu
+    Pn = F @ P @ F.T + Q
+    for i in range(n):
+        x[i] = xn[i]
+        for j in range(n):
+            P[i, j] = 0.5 * (Pn[i, j] + Pn[j, i])
+
+
+@numba.njit(cache=True)
+def gain(P: NDArray[np.float64], C: NDArray[np.float64], R: float) -> tuple[NDArray[np.float64], float]:
+    """The gain ``K = P C' / S`` and innovation variance ``S = C P C' + R``."""
+    PC = P @ C
+    S = C @ PC + R
+    return PC / S, S
+
+
+@numba.njit(cache=True)
+def update_joseph(
+    x: NDArray[np.float64], P: NDArray[np.float64], y: float, yhat: float, C: NDArray[np.float64], R: float
+) -> tuple[float, float]:
+    """Measurement update in place, Joseph form.
+
+    ``P <- (I - K C) P (I - K C)' + K R K'``.
+
+    Parameters
+    ----------
+    x, P : ndarray
+        Prior state and covariance, overwritten by the posterior.
+    y, yhat : float
+        Measurement and its prediction ``C x + D u``, N.
+    C : ndarray
+        Measurement row.
+    R : float
+        Measurement-noise variance, N^2.
+
+    Returns
+    -------
+    innovation : float
+        ``y - yhat``, N.
+    S : float
+        Its predicted variance, N^2.
+    """
+    n = x.shape[0]
+    K, S = gain(P, C, R)
+    e = y - yhat
+    IKC = np.eye(n) - np.outer(K, C)
+    Pn = IKC @ P @ IKC.T + R * np.outer(K, K)
+    for i in range(n):
+        x[i] += K[i] * e
+        for j in range(n):
+            P[i, j] = 0.5 * (Pn[i, j] + Pn[j, i])
+    return e, S
+
+
+@numba.njit(cache=True)
+def update_steady(x: NDArray[np.float64], y: float, yhat: float, K: NDArray[np.float64]) -> float:
+    """Measurement update with a fixed gain, in place; returns the innovation, N."""
+    e = y - yhat
+    for i in range(x.shape[0]):
+        x[i] += K[i] * e
+    return e

@@ -1,0 +1,7 @@
+"""Evaluation: slip-detection scores (scenario.md) and suites of scenarios."""
+
+from slipguard.evaluation.scores import DetectionScore, rising_edges, score_detection
+from slipguard.evaluation.suite import evaluate, evaluate_runs, expand_suite, format_table, summarise
+
+__all__ = ["DetectionScore", "evaluate", "evaluate_runs", "expand_suite", "format_table", "rising_edges",
+           "score_detection", "summarise"]  # fmt: skip

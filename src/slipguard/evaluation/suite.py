@@ -1,0 +1,149 @@
+"""Scoring detectors over a suite of scenarios (``slipguard evaluate``).
+
+Each scenario is simulated; the detectors see only ``t, ft, fn, base`` (what a
+robot has) and the contact's parameters; their alarms are scored against the
+run's ground truth exactly as scenario.md defines (:mod:`.scores`).
+
+Two settings:
+
+- ``mu``: every method is given the same friction estimate, the contact's
+  ``mu_d`` lowered by :data:`MU_FACTOR` (standing in for exploration);
+- ``force``: no friction estimate.  ``cone`` then uses the file's ``mu_d``
+  and is labelled ``cone (oracle)``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from slipguard.errors import EstimationError, ScenarioError
+from slipguard.estimation.detector import METHODS, DetectorSettings, detect
+from slipguard.evaluation.scores import DetectionScore, score_detection
+from slipguard.scenario import Contact, Scenario, builtin_names, load_scenario
+from slipguard.sim import Run, simulate_many
+
+__all__ = ["MU_FACTOR", "SETTINGS", "expand_suite", "evaluate_runs", "evaluate", "summarise", "format_table"]
+
+#: the stand-in friction estimate is mu_d times this (2 % low)
+MU_FACTOR = 0.98
+#: the evaluation settings
+SETTINGS = ("mu", "force")
+
+
+def expand_suite(items: Iterable[str | Path]) -> list[Scenario]:
+    """Scenarios from files, folders (their ``*.toml``, sorted) and built-in names."""
+    out: list[Scenario] = []
+    for item in items:
+        path = Path(item)
+        if path.is_dir():
+            files = sorted(path.glob("*.toml"))
+            if not files:
+                msg = f"{path}: no scenario files (*.toml) in this folder"
+                raise ScenarioError(msg)
+            out.extend(load_scenario(f) for f in files)
+        elif str(item) == "builtin":
+            out.extend(load_scenario(n) for n in builtin_names())
+        else:
+            out.append(load_scenario(item))
+    if not out:
+        msg = "no scenarios to evaluate"
+        raise ScenarioError(msg)
+    return out
+
+
+def _label(method: str, setting: str) -> str:
+    return "cone (oracle)" if method == "cone" and setting == "force" else method
+
+
+def evaluate_runs(
+    runs: Sequence[Run], methods: Sequence[str] = METHODS, setting: str = "mu",
+    contact_of: Callable[[Contact], Contact] | None = None, settings: DetectorSettings | None = None,
+) -> list[dict[str, object]]:
+    """Score every method on every run.
+
+    Parameters
+    ----------
+    runs : sequence of Run
+        Simulated runs (their ground truth scores the alarms).
+    methods : sequence of str
+        Methods among :data:`~slipguard.estimation.detector.METHODS`.
+    setting : {"mu", "force"}
+        With the stand-in friction estimate, or force only.
+    contact_of : callable, optional
+        Maps the true contact to the one the detectors are given (to study
+        parameter errors); default: the true one.
+    settings : DetectorSettings, optional
+        Tuning of ``kf``.
+
+    Returns
+    -------
+    list of dict
+        Per scenario and method: ``scenario, method, setting, events,
+        detected, delays (s), false_alarms, minutes``.
+    """
+    if setting not in SETTINGS:
+        msg = f"unknown setting {setting!r}; expected one of {', '.join(SETTINGS)}"
+        raise EstimationError(msg)
+    rows: list[dict[str, object]] = []
+    for run in runs:
+        contact = run.scenario.contact
+        given = contact if contact_of is None else contact_of(contact)
+        log = {"t": run.t, "ft": run.ft, "fn": run.fn, "base": run.base}
+        mu = MU_FACTOR * contact.mu_d if setting == "mu" else None
+        events = run.events()
+        for method in methods:
+            result = detect(log, given, method, mu, settings=settings)
+            score = score_detection(run.t, result.alarm, events)
+            rows.append({"scenario": run.scenario.label, "method": _label(method, setting), "setting": setting,
+                         **score.as_dict()})  # fmt: skip
+    return rows
+
+
+def evaluate(
+    suite: Iterable[str | Path], methods: Sequence[str] = METHODS, settings_list: Sequence[str] = SETTINGS,
+) -> list[dict[str, object]]:
+    """Simulate a suite and score every method in every setting (see :func:`evaluate_runs`)."""
+    for m in methods:
+        if m not in METHODS:
+            msg = f"unknown method {m!r}; expected some of {', '.join(METHODS)}"
+            raise EstimationError(msg)
+    runs = simulate_many(expand_suite(suite))
+    rows: list[dict[str, object]] = []
+    for setting in settings_list:
+        rows.extend(evaluate_runs(runs, methods, setting))
+    return rows
+
+
+def summarise(rows: Sequence[dict[str, object]]) -> DetectionScore:
+    """One score summed over rows (delays pooled)."""
+    delays: list[float] = [d for r in rows for d in r["delays"]]  # type: ignore[attr-defined]
+    return DetectionScore(sum(int(r["events"]) for r in rows), sum(int(r["detected"]) for r in rows),  # type: ignore[call-overload]
+                          delays, sum(int(r["false_alarms"]) for r in rows),  # type: ignore[call-overload]
+                          sum(float(r["minutes"]) for r in rows))  # type: ignore[arg-type]  # fmt: skip
+
+
+def _ms(delays: Sequence[float], q: float) -> str:
+    return f"{1e3 * float(np.percentile(delays, q)):.0f}" if len(delays) else "-"
+
+
+def _line(name: str, method: str, s: DetectionScore) -> str:
+    return (f"{name:24s} {method:14s} {s.events:6d} {s.detected:5d} {_ms(s.delays, 50):>7s} "
+            f"{_ms(s.delays, 95):>7s} {s.false_alarm_rate:8.2f}")  # fmt: skip
+
+
+def format_table(rows: Sequence[dict[str, object]], setting: str) -> str:
+    """The table of one setting: per scenario and method, then a total per method."""
+    rows = [r for r in rows if r["setting"] == setting]
+    title = "with mu_hat = 0.98 mu_d" if setting == "mu" else "force only (no mu_hat)"
+    head = f"{'scenario':24s} {'method':14s} {'events':>6s} {'found':>5s} {'med ms':>7s} {'p95 ms':>7s} {'FA/min':>8s}"
+    lines = [f"# {title}", head, "-" * len(head)]
+    methods = list(dict.fromkeys(str(r["method"]) for r in rows))
+    for r in rows:
+        lines.append(_line(str(r["scenario"]), str(r["method"]), summarise([r])))
+    lines.append("-" * len(head))
+    for m in methods:
+        lines.append(_line("TOTAL", m, summarise([r for r in rows if r["method"] == m])))
+    return "\n".join(lines)
