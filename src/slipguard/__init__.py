@@ -9,6 +9,7 @@ slip-avoidance grip control and model identification.
 from slipguard.errors import EstimationError, LogError, ScenarioError, SlipguardError
 from slipguard.scenario import Contact, Scenario, builtin_names, load_scenario
 from slipguard.sim import Run, simulate, simulate_many
+from slipguard.estimation import SlipDetector, detect
 
 __version__ = "0.1.0"
 
@@ -19,8 +20,10 @@ __all__ = [
     "Run",
     "Scenario",
     "ScenarioError",
+    "SlipDetector",
     "SlipguardError",
     "builtin_names",
+    "detect",
     "load_scenario",
     "simulate",
     "simulate_many",
