@@ -159,6 +159,12 @@ CASES: list[tuple[str, list[tuple[str, Any]], str, tuple[str, ...]]] = [
      "load[1].frequency", ("is required",)),
     ("step-in-base", [("base", [{"kind": "step", "time": 0.1, "value": 1e-3}])], "base[0].kind", ("[[base]]",)),
     ("load-on-fixed", [("contact.M", "fixed")], "[[load]]", ("fixed",)),
+    ("base-starts-off-zero", [("base", [{"kind": "constant", "value": 1e-3}])], "[[base]]", ("expected 0",)),
+    ("base-sine-phase-at-0", [("base", [{"kind": "sine", "amplitude": 1e-3, "frequency": 1.0, "phase": 1.0}])],
+     "[[base]]", ("expected 0",)),
+    ("base-sine-jumps-at-start", [("base", [{"kind": "sine", "amplitude": 1e-3, "frequency": 1.0,
+                                             "phase": 1.5707963267948966, "start": 0.2}])],
+     "base[0].phase", ("jump", "sin(phase) = 0")),
     # --- actuator ---------------------------------------------------------------------------
     ("tau-negative", [("actuator.tau", -0.01)], "actuator.tau = -0.01", ("must be >= 0",)),
     ("rate_limit-zero", [("actuator.rate_limit", 0.0)], "actuator.rate_limit = 0.0", ("must be > 0",)),
@@ -193,6 +199,13 @@ def test_spec_example_message_verbatim(valid_doc, write_scenario):
     with pytest.raises(ScenarioError) as info:
         load_scenario(path)
     assert str(info.value) == f"{path}: contact.mu_d = 0.9 must be <= contact.mu_s = 0.8"
+
+
+def test_signal_as_single_table_is_refused(write_scenario):
+    """``[load]`` (one table) instead of ``[[load]]`` must not pass silently as one component."""
+    text = 'duration = 1.0\n[contact]\nM = 0.1\nm = 0.002\nk = 2000.0\nbeta = 2.0\nsigma0 = 1e4\nsigma1 = 10.0\n' \
+        'sigma2 = 0.1\nmu_s = 0.8\nmu_d = 0.6\nnu0 = 1e-3\n[sensor]\nrate = 1000.0\n[load]\nkind = "ramp"\nrate = 1.0\n'
+    expect_error(write_scenario(text, "single.toml"), "[[load]]", "array of tables")
 
 
 def test_invalid_toml(write_scenario):

@@ -221,20 +221,11 @@ def test_seed_reproducibility(s, other):
     assert np.mean(a.fn[kept] != c.fn[kept]) > 0.99
 
 
-@pytest.mark.parametrize(
-    "fn",
-    [
-        1e-12,
-        1e-16,
-        pytest.param(1e-18, marks=pytest.mark.xfail(strict=True, reason="integrator: NaN states for 0 < fn < ~1e-17 N under a load")),
-        pytest.param(1e-30, marks=pytest.mark.xfail(strict=True, reason="integrator: NaN states for 0 < fn < ~1e-17 N under a load")),
-        pytest.param(1e-170, marks=pytest.mark.xfail(strict=True, reason="integrator: ZeroDivisionError (s * s underflows) for fn < ~1e-160 N")),
-    ],
-)
-def test_tiny_positive_normal_force_gives_finite_outputs(fn):
-    """A vanishing grip (e.g. a released object, fn decaying to 0) is a valid scenario: outputs must be finite.
+@pytest.mark.parametrize("fn", [1e-6, 1e-8])
+def test_vanishing_grip_leaves_only_viscous_friction(fn):
+    """A vanishing grip (a released object, fn decaying to 0) is a valid scenario.
 
-    With fn -> 0+ the friction limit s -> 0, the object is nearly free and should accelerate
+    With fn -> 0+ the friction limit s -> 0, the object is nearly free and accelerates
     under the load held back only by the viscous term sigma2 v (which does not scale
     with fn): x3 = (L / sigma2) (t - tau (1 - exp(-t / tau))), tau = M / sigma2.
     """
@@ -245,3 +236,19 @@ def test_tiny_positive_normal_force_gives_finite_outputs(fn):
         assert np.all(np.isfinite(col)), name
     tau = s.contact.object_mass / s.contact.sigma2
     assert_allclose(r.x3[-1], 1.0 / s.contact.sigma2 * (0.5 - tau * (1 - math.exp(-0.5 / tau))), rtol=1e-3)
+
+
+@pytest.mark.parametrize("fn", [1e-10, 1e-18, 1e-30, 1e-170, 0.0, -1.0])
+def test_grip_below_contact_floor_is_no_contact(fn):
+    """At or below CONTACT_FORCE_MIN there is no contact: g = 0, the object flies free (x3 = L t^2 / 2M)."""
+    from slipguard.model.lugre import CONTACT_FORCE_MIN
+
+    assert fn <= CONTACT_FORCE_MIN
+    s = Scenario(duration=0.5, sensor=Sensor(rate=250.0), grip=Signal((Component("constant", {"value": fn}),)),
+                 load=Signal((Component("constant", {"value": 1.0}),)))  # fmt: skip
+    r = simulate(s)
+    for name, col in r.data.items():
+        assert np.all(np.isfinite(col)), name
+    assert_allclose(r.x3, r.t**2 / (2 * s.contact.object_mass), rtol=1e-9, atol=1e-12)
+    assert_allclose(r.rho, 1.0)
+    assert r.sliding[1:].all()

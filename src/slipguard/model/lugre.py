@@ -10,7 +10,12 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["stribeck", "friction_force", "bristle_rate", "steady_state_friction"]
+__all__ = ["stribeck", "friction_force", "bristle_rate", "steady_state_friction", "CONTACT_FORCE_MIN"]
+
+#: below this normal force (times mu_scale), N, there is no contact: g = 0.
+#: The format says fn <= 0; the floor keeps s(v) and s**2 far from underflow
+#: (a nanonewton is far below any sensor's resolution).
+CONTACT_FORCE_MIN = 1e-9
 
 
 def stribeck(v: ArrayLike, fn: ArrayLike, mu_s: float, mu_d: float, nu0: float) -> NDArray[np.float64]:
@@ -46,9 +51,10 @@ def friction_force(
     Where ``s <= 0`` (no contact) the force is zero.
     """
     v, z, s = (np.asarray(a, dtype=float) for a in (v, z, s))
-    safe = np.where(s > 0, s, 1.0)
+    contact = s > 0
+    safe = np.where(contact, s, 1.0)
     g = sigma0 * z + sigma1 * bristle_rate(v, z, safe, sigma0) + sigma2 * v
-    return np.where(s > 0, g, 0.0)
+    return np.where(contact, g, 0.0)
 
 
 def steady_state_friction(

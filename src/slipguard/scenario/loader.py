@@ -177,12 +177,29 @@ def _table(c: _Checker, item: dict[str, Any], where: str) -> dict[str, float | t
 def _signal(c: _Checker, doc: dict[str, Any], name: str) -> Signal:
     default = 1.0 if name == "mu_scale" else 0.0
     items = doc.get(name, [])
-    if isinstance(items, dict):
-        items = [items]
     if not isinstance(items, list):
-        raise c.fail(f"[[{name}]]", "must be an array of tables")
+        raise c.fail(f"[[{name}]]", f"must be an array of tables, written [[{name}]] (got [{name}])")
     comps = tuple(_component(c, item, f"{name}[{i}]", name) for i, item in enumerate(items))
-    return Signal(comps, default=default)
+    signal = Signal(comps, default=default)
+    if name == "base":
+        _check_base_continuous(c, signal)
+    return signal
+
+
+def _check_base_continuous(c: _Checker, base: Signal) -> None:
+    """The pad starts at the base at rest position 0, and a position cannot jump."""
+    x0 = float(base(0.0))
+    if abs(x0) > 1e-12:
+        raise c.fail("[[base]]", f"starts at {x0!r} m; expected 0 (all states start at 0, the pad at the base)")
+    for i, comp in enumerate(base.components):
+        if comp.kind == "sine" and float(comp.params["start"]) > 0:  # type: ignore[arg-type]
+            jump = float(comp.params["amplitude"]) * math.sin(float(comp.params["phase"]))  # type: ignore[arg-type]
+            if abs(jump) > 1e-12:
+                raise c.fail(
+                    f"base[{i}].phase",
+                    f"= {comp.params['phase']!r} makes the base jump by {jump!r} m at its start; "
+                    "expected a phase with sin(phase) = 0 (a position cannot jump)",
+                )
 
 
 def _actuator(c: _Checker, doc: dict[str, Any]) -> Actuator | None:

@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 
 from slipguard.errors import SlipguardError
 from slipguard.scenario.schema import Actuator, Scenario
+from slipguard.model.lugre import CONTACT_FORCE_MIN
 from slipguard.sim.integrator import integrate, pack_contact, pack_inputs
 from slipguard.sim.run import Run
 from slipguard.sim.simulate import DEFAULT_TOLERANCE, H_MAX, Tolerance, _columns, _stops, sample_times
@@ -110,7 +111,7 @@ def _ft_true(scenario: Scenario, x: NDArray[np.float64], i: int, fn: float, inpu
         return c.k * (x[0] - inputs.base[i]) + c.beta * (x[1] - inputs.dbase[i])
     v = inputs.dbase[i] - x[3]
     f_lim = fn * inputs.scale[i]
-    if f_lim <= 0:
+    if f_lim <= CONTACT_FORCE_MIN:
         return 0.0
     s = f_lim * (c.mu_d + (c.mu_s - c.mu_d) * math.exp(-((v / c.nu0) ** 2)))
     dz = v - c.sigma0 * abs(v) * x[4] / s

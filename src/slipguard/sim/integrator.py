@@ -22,6 +22,7 @@ import numba as nb
 import numpy as np
 from numpy.typing import NDArray
 
+from slipguard.model.lugre import CONTACT_FORCE_MIN
 from slipguard.scenario.schema import Contact
 
 __all__ = ["pack_contact", "pack_inputs", "integrate", "signal_eval", "rhs_jac"]
@@ -219,7 +220,7 @@ def rhs_jac(
             for j in range(_NS):
                 jac[i, j] = 0.0
     # friction g(v, z, t) with its partial derivatives
-    if F > 0.0:
+    if F > CONTACT_FORCE_MIN:
         e = math.exp(-((v / nu0) ** 2))
         s = F * (mud + (mus - mud) * e)
         ds_dv = F * (mus - mud) * e * (-2.0 * v / (nu0 * nu0))
@@ -235,7 +236,7 @@ def rhs_jac(
         dn_dz = -s0 / max(s1, 1e-6 * s0)
         dn_dv = 0.0
         dn_dt = 0.0
-    if F > 0.0:
+    if F > CONTACT_FORCE_MIN:
         g = s0 * z + s1 * n + s2 * v
         dg_dz = s0 + s1 * dn_dz
         dg_dv = s2 + s1 * dn_dv

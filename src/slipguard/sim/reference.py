@@ -11,7 +11,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.integrate import solve_ivp
 
-from slipguard.model.lugre import bristle_rate, friction_force, stribeck
+from slipguard.model.lugre import CONTACT_FORCE_MIN, bristle_rate, friction_force, stribeck
 from slipguard.scenario.schema import Scenario
 from slipguard.scenario.signals import Signal
 from slipguard.sim.simulate import _columns, _stops, sample_times
@@ -43,7 +43,7 @@ def _rhs(scenario: Scenario, t_mid: float):  # type: ignore[no-untyped-def]
         v = x2 - x4
         dy = np.zeros(5)
         g = 0.0
-        if fn > 0:
+        if fn > CONTACT_FORCE_MIN:
             s = float(stribeck(v, fn, c.mu_s, c.mu_d, c.nu0))
             dy[4] = float(bristle_rate(v, z, s, c.sigma0))
             g = float(friction_force(v, z, s, c.sigma0, c.sigma1, c.sigma2))

@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from slipguard.model.lugre import friction_force, stribeck
+from slipguard.model.lugre import CONTACT_FORCE_MIN, friction_force, stribeck
 from slipguard.scenario.loader import load_scenario
 from slipguard.scenario.schema import Scenario
 from slipguard.sim.integrator import integrate, pack_contact, pack_inputs
@@ -121,7 +121,8 @@ def _columns(
     base = scenario.base(t)
     fn_true = scenario.grip(t) if fn_true is None else fn_true
     v = x[:, 1] - x[:, 3]
-    s = np.where(fn_true > 0, stribeck(v, fn_true * scenario.mu_scale(t), c.mu_s, c.mu_d, c.nu0), 0.0)
+    f_lim = fn_true * scenario.mu_scale(t)
+    s = np.where(f_lim > CONTACT_FORCE_MIN, stribeck(v, f_lim, c.mu_s, c.mu_d, c.nu0), 0.0)
     if c.rigid_pad:
         ft_true = -friction_force(v, x[:, 4], s, c.sigma0, c.sigma1, c.sigma2)
     else:
