@@ -24,7 +24,7 @@ from slipguard.scenario.schema import Actuator, Scenario
 from slipguard.model.lugre import CONTACT_FORCE_MIN
 from slipguard.sim.integrator import integrate, pack_contact, pack_inputs
 from slipguard.sim.run import Run
-from slipguard.sim.simulate import DEFAULT_TOLERANCE, H_MAX, Tolerance, _columns, _stops, sample_times
+from slipguard.sim.simulate import DEFAULT_TOLERANCE, H_MAX, Tolerance, input_breakpoints, output_columns, sample_times
 
 __all__ = ["Controller", "simulate_closed_loop", "actuator_force"]
 
@@ -150,7 +150,7 @@ def simulate_closed_loop(scenario: Scenario, controller: Controller, *, tol: Tol
     rows, table = pack_inputs((scenario.base, scenario.load, scenario.grip, scenario.mu_scale))
     rows = np.vstack([rows[rows[:, 0] != _GRIP_SLOT], np.zeros((1, 7))])
     rows[-1, :2] = (_GRIP_SLOT, _ACTUATOR_CODE)
-    breaks = _stops(scenario, float(t[-1]))
+    breaks = input_breakpoints(scenario, float(t[-1]))
     sensor = _Sensor(scenario)
     x = np.zeros((n, 5))
     ft_true, fn_true = np.zeros(n), np.zeros(n)
@@ -185,7 +185,7 @@ def simulate_closed_loop(scenario: Scenario, controller: Controller, *, tol: Tol
     if scenario.contact.rigid_pad:
         x[:, 0] = scenario.base(t)
         x[:, 1] = scenario.base.derivative(t)
-    data = _columns(scenario, t, x, fn_true=fn_true, measured=(ft_meas, fn_meas))
+    data = output_columns(scenario, t, x, fn_true=fn_true, measured=(ft_meas, fn_meas))
     data["fn_cmd"] = record["fn_cmd"]
     data["residual"] = record["residual"]
     data["alarm"] = alarm

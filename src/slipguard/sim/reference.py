@@ -14,7 +14,7 @@ from scipy.integrate import solve_ivp
 from slipguard.model.lugre import CONTACT_FORCE_MIN, bristle_rate, friction_force, stribeck
 from slipguard.scenario.schema import Scenario
 from slipguard.scenario.signals import Signal
-from slipguard.sim.simulate import _columns, _stops, sample_times
+from slipguard.sim.simulate import input_breakpoints, output_columns, sample_times
 from slipguard.sim.run import Run
 
 __all__ = ["reference_states", "simulate_reference"]
@@ -75,7 +75,7 @@ def reference_states(
         Tolerances of ``solve_ivp``.
     """
     t = sample_times(scenario) if t is None else np.asarray(t, dtype=float)
-    stops = np.concatenate(([t[0]], _stops(scenario, float(t[-1]))))
+    stops = np.concatenate(([t[0]], input_breakpoints(scenario, float(t[-1]))))
     out = np.zeros((len(t), 5))
     y = np.zeros(5)
     for a, b in zip(stops[:-1], stops[1:]):
@@ -98,4 +98,4 @@ def reference_states(
 def simulate_reference(scenario: Scenario, rtol: float = 1e-9, atol: float = 1e-12) -> Run:
     """The full output table of a scenario from the Radau reference (noise as in :func:`simulate`)."""
     t = sample_times(scenario)
-    return Run(scenario, _columns(scenario, t, reference_states(scenario, t, rtol, atol)))
+    return Run(scenario, output_columns(scenario, t, reference_states(scenario, t, rtol, atol)))

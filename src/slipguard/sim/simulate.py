@@ -23,7 +23,8 @@ if TYPE_CHECKING:  # pragma: no cover
 from slipguard.sim.sensor import apply_sensor
 from slipguard.sim.truth import cumulative_trapezoid, sliding_flags, utilisation_and_sliding_velocity
 
-__all__ = ["simulate", "simulate_many", "sample_times", "integrate_states", "Tolerance", "DEFAULT_TOLERANCE"]
+__all__ = ["simulate", "simulate_many", "sample_times", "integrate_states", "input_breakpoints", "output_columns",
+           "Tolerance", "DEFAULT_TOLERANCE"]
 
 
 @dataclass(frozen=True)
@@ -68,7 +69,8 @@ def sample_times(scenario: Scenario) -> NDArray[np.float64]:
     return np.arange(scenario.n_samples) / scenario.sensor.rate
 
 
-def _stops(scenario: Scenario, t_end: float) -> NDArray[np.float64]:
+def input_breakpoints(scenario: Scenario, t_end: float) -> NDArray[np.float64]:
+    """Sorted times in (0, t_end] where an input or its derivative jumps, and t_end: the integrator's stops."""
     points = {t_end}
     for sig in (scenario.base, scenario.load, scenario.grip, scenario.mu_scale):
         points.update(b for b in sig.breakpoints() if 0.0 < b < t_end)
@@ -98,7 +100,7 @@ def integrate_states(
     t = sample_times(scenario) if t is None else np.asarray(t, dtype=float)
     p = pack_contact(scenario.contact)
     rows, table = pack_inputs((scenario.base, scenario.load, scenario.grip, scenario.mu_scale))
-    stops = _stops(scenario, float(t[-1]))
+    stops = input_breakpoints(scenario, float(t[-1]))
     y0 = np.zeros(5)
     states, _, _, steps, rejected = integrate(t, stops, p, rows, table, tol.rtol, tol.atol(), H_MAX, y0, 1e-5)
     if scenario.contact.rigid_pad:
@@ -109,7 +111,7 @@ def integrate_states(
     return states, {"steps": int(steps), "rejected": int(rejected)}
 
 
-def _columns(
+def output_columns(
     scenario: Scenario,
     t: NDArray[np.float64],
     x: NDArray[np.float64],
@@ -173,7 +175,7 @@ def simulate(
         return simulate_closed_loop(scenario, controller, tol=tol)
     t = sample_times(scenario)
     states, stats = integrate_states(scenario, t, tol)
-    return Run(scenario, _columns(scenario, t, states), stats)
+    return Run(scenario, output_columns(scenario, t, states), stats)
 
 
 def simulate_many(
