@@ -235,16 +235,27 @@ def test_import_slipguard_does_not_import_matplotlib() -> None:
 def test_plot_detection_draws_forces_residual_and_alarms(runs: dict[str, Run], name: str, tmp_path: Path) -> None:
     run = runs[name]
     residual = np.abs(np.gradient(run.ft_true))
-    alarm = (run.sliding > 0).astype(float)
+    alarm = run.sliding > 0
     path = tmp_path / "det.png"
     fig = plot_detection(run, residual, alarm, mu=0.98 * run.scenario.contact.mu_d, threshold=0.01, path=path)
     assert path.read_bytes()[:8] == PNG_MAGIC
     (forces, res), _ = _panels(fig)
     assert [forces.get_title(loc="left")[:3], res.get_title(loc="left")[:3]] == ["(a)", "(b)"]
-    assert res.get_xlabel() == "time t (s)" and res.get_ylabel().startswith("residual")
-    assert {"ft measured", "ft true"} <= set(_legend_labels(forces))
+    assert res.get_xlabel() == "time t (s)" and res.get_ylabel() == "residual (N)"
+    assert {"ft measured", "ft true", "fn measured"} <= set(_legend_labels(forces))
     assert {"residual", "threshold 0.01", "alarm"} <= set(_legend_labels(res))
     assert _band_count(forces) == _band_count(res) == len(run.events())
+
+
+def test_plot_detection_with_a_statistic_has_a_third_panel(runs: dict[str, Run]) -> None:
+    run = runs["hold-shake-slip"]
+    n = len(run)
+    fig = plot_detection(run, np.zeros(n), np.zeros(n), statistic=np.linspace(0, 2, n), threshold=1.0)
+    panels, _ = _panels(fig)
+    assert [ax.get_title(loc="left")[:3] for ax in panels] == ["(a)", "(b)", "(c)"]
+    assert "threshold 1" in _legend_labels(panels[2])
+    assert not any("threshold" in lab for lab in _legend_labels(panels[1]))
+    assert panels[2].get_xlabel() == "time t (s)"
 
 
 def test_plot_detection_refuses_misaligned_arrays(runs: dict[str, Run], tmp_path: Path) -> None:
@@ -252,5 +263,7 @@ def test_plot_detection_refuses_misaligned_arrays(runs: dict[str, Run], tmp_path
     path = tmp_path / "det.png"
     with pytest.raises(ValueError, match="one value per sample"):
         plot_detection(run, np.zeros(3), np.zeros(len(run)), path=path)
+    with pytest.raises(ValueError, match="statistic"):
+        plot_detection(run, np.zeros(len(run)), np.zeros(len(run)), statistic=np.zeros(2), path=path)
     assert not path.exists()
     assert plt.get_fignums() == []

@@ -1,4 +1,4 @@
-"""The demo: every built-in scenario, simulated, drawn and summarised.
+"""The demo: every built-in scenario, simulated, drawn and summarised; slips detected.
 
 :func:`run_demo` runs the demo's steps (:data:`STEPS`) into one folder and
 writes, per step, its figures and a table (``<step.table>.csv``), and one
@@ -38,6 +38,9 @@ __all__ = [
     "simulation_step",
     "simulation_row",
     "SIMULATION_COLUMNS",
+    "detection_step",
+    "detection_row",
+    "DETECTION_COLUMNS",
     "markdown_table",
 ]
 
@@ -195,8 +198,82 @@ def simulation_step(context: DemoContext) -> StepResult:
     return result
 
 
+# --------------------------------------------------------------------------- detection
+
+#: the columns of the detection summary
+DETECTION_COLUMNS = (
+    Column("scenario", "scenario"),
+    Column("slip_events", "slip events", "{:d}"),
+    Column("detected", "detected", "{:d}"),
+    Column("first_delay_ms", "first delay (ms)", "{:.0f}"),
+    Column("mean_delay_ms", "mean delay (ms)", "{:.1f}"),
+    Column("false_alarms", "false alarms", "{:d}"),
+    Column("false_alarms_per_min", "false alarms (/min)", "{:.2f}"),
+)
+
+#: the friction estimate the demo's detector gets, as a fraction of the contact's mu_d
+DETECTION_MU_FRACTION = 0.98
+
+
+def detection_row(run: Run, alarm: Any) -> dict[str, Any]:
+    """The detection scores of one run (scenario.md, "Slip events and scores").
+
+    Parameters
+    ----------
+    run : Run
+        The run, with its ground-truth events.
+    alarm : array_like
+        The detector's alarm, one value per sample.
+
+    Returns
+    -------
+    dict
+        ``scenario``, ``slip_events``, ``detected``, ``first_delay_ms`` and
+        ``mean_delay_ms`` (ms; None when nothing was detected),
+        ``false_alarms`` and ``false_alarms_per_min``.
+    """
+    from slipguard.evaluation.scores import score_detection
+
+    score = score_detection(run.data["t"], alarm, run.events())
+    delays = [1e3 * d for d in score.delays]
+    return {
+        "scenario": run.scenario.label,
+        "slip_events": score.events,
+        "detected": score.detected,
+        "first_delay_ms": delays[0] if delays else None,
+        "mean_delay_ms": float(np.mean(delays)) if delays else None,
+        "false_alarms": score.false_alarms,
+        "false_alarms_per_min": float(score.false_alarm_rate),
+    }
+
+
+def detection_step(context: DemoContext) -> StepResult:
+    """Run the Kalman-filter detector on every run with slip events (``det-<name>.png``).
+
+    The detector (method ``"kf"``) gets the contact of the scenario and
+    mu = 0.98 mu_d; the figure shows the forces, the residual, the statistic
+    and the alarms with the ground-truth slip events shaded.
+    """
+    from slipguard.estimation.detector import detect
+    from slipguard.plotting import plot_detection
+
+    result = StepResult("Slip detection (Kalman filter, method kf)", "detection", DETECTION_COLUMNS)
+    slipping = [run for run in context.runs if run.events()]
+    for run in context.iterate(slipping, "detection"):
+        mu = DETECTION_MU_FRACTION * run.scenario.contact.mu_d
+        found = detect(run, run.scenario.contact, method="kf", mu=mu)
+        path = context.folder / f"det-{run.scenario.label}.png"
+        plot_detection(run, found.residual, found.alarm, statistic=found.statistic, threshold=found.threshold,
+                       mu=mu, path=path)  # fmt: skip
+        result.figures.append(path)
+        result.rows.append(detection_row(run, found.alarm))
+    result.notes.append(f"mu given to the detector: {DETECTION_MU_FRACTION:g} mu_d of each contact; "
+                        "delay: first alarm minus onset (negative: announced early).")  # fmt: skip
+    return result
+
+
 #: the demo's steps, in order; append a step to add a section
-STEPS: list[DemoStep] = [simulation_step]
+STEPS: list[DemoStep] = [simulation_step, detection_step]
 
 
 # --------------------------------------------------------------------------- output

@@ -13,8 +13,8 @@ shaded band, in every figure of the project.  Helpers for new figures:
 - :func:`legend_right` puts a panel's legend beside it, outside the data;
 - :func:`save` writes a figure and closes it, leaving no file if drawing fails.
 
-Figures of a run: :func:`plot_run`; of a detector on a run: :func:`plot_detection`.  matplotlib is imported only inside the
-functions, so that ``import slipguard`` stays light.
+Figures of a run: :func:`plot_run`; of a detector on a run:
+:func:`plot_detection`.  matplotlib is imported only inside the functions, so that ``import slipguard`` stays light.
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, ParamSpec, TypeVar
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
@@ -478,62 +478,76 @@ def _draw_detection_forces(ax: Axes, run: Run, mu: float | None) -> None:
     ax.set_ylabel("force (N)")
 
 
-def _draw_residual(ax: Axes, t: NDArray[np.float64], residual: NDArray[Any], alarm: NDArray[Any],
-                   threshold: float | None, unit: str) -> None:  # fmt: skip
-    """The detector's residual or statistic, its threshold, and the alarms."""
-    ax.plot(t, residual, color=STYLE.color("residual"), lw=1.0, label="residual")
+def _draw_signal(ax: Axes, t: NDArray[np.float64], values: NDArray[Any], alarm: NDArray[Any], *, label: str,
+                 ylabel: str, threshold: float | None) -> None:  # fmt: skip
+    """A detector's residual or statistic, its threshold, and the alarm strip."""
+    ax.plot(t, values, color=STYLE.color("residual"), lw=1.0, label=label)
     if threshold is not None:
         ax.axhline(threshold, color=STYLE.color("threshold"), lw=1.0, ls="--", label=f"threshold {threshold:g}")
     _draw_alarms(ax, t, alarm)
-    ax.set_ylabel(f"residual ({unit})")
+    ax.set_ylabel(ylabel)
+
+
+def _check_lengths(n: int, **arrays: NDArray[Any] | None) -> None:
+    """Every array given has one value per sample."""
+    for name, values in arrays.items():
+        if values is not None and len(values) != n:
+            msg = f"{name} has {len(values)} values; it needs one value per sample ({n})"
+            raise ValueError(msg)
 
 
 @styled
-def _draw_detection(run: Run, residual: NDArray[Any], alarm: NDArray[Any], mu: float | None,
-                    threshold: float | None, unit: str, title: str | None) -> Figure:  # fmt: skip
+def _draw_detection(run: Run, residual: NDArray[Any], alarm: NDArray[Any], statistic: NDArray[Any] | None,
+                    mu: float | None, threshold: float | None, unit: str, title: str | None) -> Figure:  # fmt: skip
     t = run.data["t"]
-    if len(residual) != len(t) or len(alarm) != len(t):
-        msg = f"residual ({len(residual)}) and alarm ({len(alarm)}) need one value per sample ({len(t)})"
-        raise ValueError(msg)
-    fig, (forces, res) = new_figure(2, title=title or f"{run.scenario.label}: slip detection")
-    _draw_detection_forces(forces, run, mu)
-    _draw_residual(res, t, residual, alarm, threshold, unit)
+    _check_lengths(len(t), residual=residual, alarm=alarm, statistic=statistic)
+    fig, axes = new_figure(2 if statistic is None else 3, title=title or f"{run.scenario.label}: slip detection")
+    _draw_detection_forces(axes[0], run, mu)
+    texts = ["forces", "residual and alarms"]
+    _draw_signal(axes[1], t, residual, alarm, label="residual", ylabel=f"residual ({unit})",
+                 threshold=threshold if statistic is None else None)  # fmt: skip
+    if statistic is not None:
+        _draw_signal(axes[2], t, statistic, alarm, label="statistic", ylabel="statistic (–)", threshold=threshold)
+        texts.append("detection statistic and alarms")
     events = run.events()
-    for i, (ax, text) in enumerate(((forces, "forces"), (res, "residual and alarms"))):
+    for i, (ax, text) in enumerate(zip(axes, texts)):
         shade_events(ax, events, label="slip event (truth)" if i == 0 else None)
         label_panel(ax, i, text)
         legend_right(ax)
-    res.set_xlabel("time t (s)")
-    res.set_xlim(float(t[0]), float(t[-1]))
+    axes[-1].set_xlabel("time t (s)")
+    axes[-1].set_xlim(float(t[0]), float(t[-1]))
     return fig
 
 
 def plot_detection(
-    run: Run, residual: Sequence[float] | NDArray[Any], alarm: Sequence[float] | NDArray[Any], *,
-    mu: float | None = None, threshold: float | None = None, unit: str = "–", title: str | None = None,
+    run: Run, residual: ArrayLike, alarm: ArrayLike, *, statistic: ArrayLike | None = None,
+    threshold: float | None = None, mu: float | None = None, unit: str = "N", title: str | None = None,
     path: str | Path | None = None,
 ) -> Figure:
     """Draw a detector's output on a run, the ground-truth slip events shaded.
 
-    Two panels share the time axis (s): (a) the measured and true tangential
+    Panels sharing the time axis (s): (a) the measured and true tangential
     force, the normal force and, given ``mu``, the limits ±mu·fn_true (N);
-    (b) the residual (or detection statistic) with its threshold and the
-    alarm samples as a red strip.
+    (b) the residual with the alarm samples as a red strip; (c), given a
+    ``statistic``, the detection statistic with its threshold and the alarms.
 
     Parameters
     ----------
     run : Run
         The run the detector saw.
     residual : array_like
-        One value per sample, in ``unit``.
+        The residual, one value per sample, in ``unit`` (NaN: lost sample).
     alarm : array_like
-        One 0/1 value per sample.
+        The alarm, one 0/1 (or bool) value per sample.
+    statistic : array_like, optional
+        The detection statistic, one value per sample.
+    threshold : float, optional
+        The alarm level: of the statistic when one is given, else of the
+        residual (in ``unit``).
     mu : float, optional
         The friction coefficient the detector was given.
-    threshold : float, optional
-        The detector's threshold on the residual, in ``unit``.
     unit : str
-        Unit of the residual (for the axis label; "–" for a normalised one).
+        Unit of the residual, for its axis label.
     title : str, optional
         Title (default: the scenario's label).
     path : str or Path, optional
@@ -542,7 +556,13 @@ def plot_detection(
     Returns
     -------
     Figure
+
+    Raises
+    ------
+    ValueError
+        If an array does not have one value per sample of the run.
     """
     res = np.asarray(residual, dtype=float)
     on = np.asarray(alarm, dtype=float)
-    return _drawn(lambda: _draw_detection(run, res, on, mu, threshold, unit, title), path)
+    stat = None if statistic is None else np.asarray(statistic, dtype=float)
+    return _drawn(lambda: _draw_detection(run, res, on, stat, mu, threshold, unit, title), path)

@@ -17,10 +17,23 @@ import pytest  # noqa: E402
 
 import slipguard  # noqa: E402
 from slipguard.cli.main import COMMANDS, build_parser, main  # noqa: E402
-from slipguard.demo import SIMULATION_COLUMNS, Column, DemoContext, StepResult, markdown_table, run_demo  # noqa: E402
+from slipguard.demo import (  # noqa: E402
+    SIMULATION_COLUMNS,
+    Column,
+    DemoContext,
+    StepResult,
+    markdown_table,
+    run_demo,
+)
 
 NAMES = slipguard.builtin_names()
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+def _read_csv(path: Path) -> dict[str, dict[str, str]]:
+    """A demo table, one row per scenario, keyed by scenario."""
+    with path.open(newline="") as fh:
+        return {row["scenario"]: row for row in csv.DictReader(fh)}
 
 
 @pytest.fixture(scope="module")
@@ -36,8 +49,7 @@ def demo(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, int, str]:
 @pytest.fixture(scope="module")
 def summary(demo: tuple[Path, int, str]) -> dict[str, dict[str, str]]:
     """summary.csv, one row per scenario, keyed by scenario."""
-    with (demo[0] / "summary.csv").open(newline="") as fh:
-        return {row["scenario"]: row for row in csv.DictReader(fh)}
+    return _read_csv(demo[0] / "summary.csv")
 
 
 def test_demo_is_a_command() -> None:
@@ -46,12 +58,21 @@ def test_demo_is_a_command() -> None:
     assert args.output == Path("demo-output")
 
 
-def test_demo_writes_one_figure_per_scenario(demo: tuple[Path, int, str]) -> None:
+@pytest.fixture(scope="module")
+def slipping() -> list[str]:
+    """The built-in scenarios with ground-truth slip events."""
+    return [run.scenario.label for run in slipguard.simulate_many(NAMES) if run.events()]
+
+
+def test_demo_writes_one_figure_per_scenario(demo: tuple[Path, int, str], slipping: list[str]) -> None:
     folder, status, _ = demo
     assert status == 0
     for name in NAMES:
         assert (folder / f"sim-{name}.png").read_bytes()[:8] == PNG_MAGIC
-    assert {p.name for p in folder.iterdir()} == {f"sim-{n}.png" for n in NAMES} | {"summary.csv", "summary.md"}
+    for name in slipping:
+        assert (folder / f"det-{name}.png").read_bytes()[:8] == PNG_MAGIC
+    expected = {f"sim-{n}.png" for n in NAMES} | {f"det-{n}.png" for n in slipping}
+    assert {p.name for p in folder.iterdir()} == expected | {"summary.csv", "summary.md", "detection.csv"}
 
 
 def test_summary_has_every_scenario_and_column(summary: dict[str, dict[str, str]]) -> None:
@@ -81,9 +102,31 @@ def test_summary_matches_simulate(summary: dict[str, dict[str, str]], name: str)
     _close(row["mean_fn_N"], float(np.mean(run.fn_true)))
 
 
+def test_detection_table_matches_detect(demo: tuple[Path, int, str], slipping: list[str]) -> None:
+    from slipguard.estimation.detector import detect
+    from slipguard.evaluation.scores import score_detection
+
+    table = _read_csv(demo[0] / "detection.csv")
+    assert list(table) == slipping and "canon-presliding" not in table
+    for name in slipping:
+        run = slipguard.simulate(name)
+        found = detect(run, run.scenario.contact, method="kf", mu=0.98 * run.scenario.contact.mu_d)
+        score = score_detection(run.t, found.alarm, run.events())
+        row = table[name]
+        assert int(row["slip_events"]) == score.events == len(run.events())
+        assert int(row["detected"]) == score.detected
+        assert int(row["false_alarms"]) == score.false_alarms
+        if score.delays:
+            _close(row["first_delay_ms"], 1e3 * score.delays[0])
+        else:
+            assert row["first_delay_ms"] == ""
+    text = (demo[0] / "summary.md").read_text(encoding="utf-8")
+    assert "## Slip detection" in text
+
+
 def test_markdown_summary_and_printout(demo: tuple[Path, int, str], summary: dict[str, dict[str, str]]) -> None:
     folder, _, printed = demo
-    text = (folder / "summary.md").read_text(encoding="utf-8")
+    text = (folder / "summary.md").read_text(encoding="utf-8").split("## Slip detection")[0]
     header = "| " + " | ".join(c.header for c in SIMULATION_COLUMNS) + " |"
     assert header in text and header in printed
     for name, row in summary.items():
