@@ -281,11 +281,37 @@ def rhs_jac(
 
 @nb.njit(cache=True, nogil=True)
 def _inputs(t, tseg, rows, table, u):  # type: ignore[no-untyped-def]
-    """Fill ``u`` (see :func:`rhs_jac`) from the packed inputs of :func:`pack_inputs`."""
+    """Fill ``u`` (see :func:`rhs_jac`) from the packed inputs of :func:`pack_inputs`.
+
+    Constants, ramps and sines, the common components, are evaluated inline;
+    the rest through :func:`_eval_row`.
+    """
     for i in range(9):
         u[i] = 0.0
     for i in range(rows.shape[0]):
         slot = int(rows[i, 0])
+        code = rows[i, 1]
+        if code == 0.0:
+            u[slot] += rows[i, 2]
+            continue
+        if code == 2.0:
+            rate, start, stop = rows[i, 2], rows[i, 3], rows[i, 4]
+            u[slot] += rate * (min(max(t, start), stop) - start)
+            if start <= tseg < stop:
+                u[slot + 1] += rate
+            continue
+        if code == 3.0:
+            start = rows[i, 5]
+            if tseg >= start:
+                amp = rows[i, 2]
+                w = 2.0 * math.pi * rows[i, 3]
+                arg = w * (t - start) + rows[i, 4]
+                sa = amp * math.sin(arg)
+                u[slot] += sa
+                u[slot + 1] += amp * w * math.cos(arg)
+                if slot == 0:
+                    u[2] -= w * w * sa
+            continue
         a, b, c = _eval_row(rows[i, 1:], table, t, tseg)
         u[slot] += a
         u[slot + 1] += b
