@@ -69,7 +69,13 @@ class Contact:
         return math.inf if self.fixed_object else float(self.M)
 
     def replace(self, **changes: float | str) -> Contact:
-        """A copy with some parameters changed."""
+        """A copy with some parameters changed.
+
+        Parameters
+        ----------
+        **changes : float or str
+            New values, by field name (``mu_s=0.9``).
+        """
         return replace(self, **changes)  # type: ignore[arg-type]
 
 
@@ -194,5 +200,11 @@ class Scenario:
         return self.name or "scenario"
 
     def replace(self, **changes: object) -> Scenario:
-        """A copy with some fields changed (see :func:`dataclasses.replace`)."""
+        """A copy with some fields changed (see :func:`dataclasses.replace`).
+
+        Parameters
+        ----------
+        **changes : object
+            New values, by field name (``duration=1.0``, ``contact=...``).
+        """
         return replace(self, **changes)  # type: ignore[arg-type]

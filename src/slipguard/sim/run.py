@@ -85,19 +85,41 @@ class Run:
         return pd.DataFrame(self.data)
 
     def to_csv(self, path: str | Path) -> None:
-        """Write the table as CSV (a lost sample is an empty field)."""
+        """Write the table as CSV (a lost sample is an empty field).
+
+        Parameters
+        ----------
+        path : str or Path
+            The file; written whole or not at all.
+        """
         from slipguard.io.tables import write_csv
 
         write_csv(path, self.data)
 
     def to_parquet(self, path: str | Path) -> None:
-        """Write the table as Parquet (needs pyarrow)."""
+        """Write the table as Parquet (needs pyarrow).
+
+        Parameters
+        ----------
+        path : str or Path
+            The file; written whole or not at all.
+        """
         from slipguard.io.tables import write_parquet
 
         write_parquet(path, self.data)
 
     def plot(self, path: str | Path | None = None) -> Figure:
-        """Draw forces and load, utilisation and sliding velocity, slip events shaded."""
+        """Draw forces and load, utilisation and sliding velocity, slip events shaded.
+
+        Parameters
+        ----------
+        path : str or Path, optional
+            Where to save the figure (PNG, SVG or PDF by its suffix).
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
         from slipguard.plotting import plot_run
 
         return plot_run(self, path)
