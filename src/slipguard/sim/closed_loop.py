@@ -24,7 +24,15 @@ from slipguard.scenario.schema import Actuator, Scenario
 from slipguard.model.lugre import CONTACT_FORCE_MIN
 from slipguard.sim.integrator import integrate, pack_contact, pack_inputs
 from slipguard.sim.run import Run
-from slipguard.sim.simulate import DEFAULT_TOLERANCE, H_MAX, Tolerance, input_breakpoints, output_columns, sample_times
+from slipguard.sim.simulate import (
+    DEFAULT_TOLERANCE,
+    H_MAX,
+    Tolerance,
+    fill_prescribed,
+    input_breakpoints,
+    output_columns,
+    sample_times,
+)
 
 __all__ = ["Controller", "simulate_closed_loop", "actuator_force"]
 
@@ -182,9 +190,7 @@ def simulate_closed_loop(scenario: Scenario, controller: Controller, *, tol: Tol
         steps, rejected = steps + st, rejected + rj
         x[i + 1] = y
         fn_true[i + 1] = actuator_force(fn_true[i], command, t[i + 1] - t[i], act)
-    if scenario.contact.rigid_pad:
-        x[:, 0] = scenario.base(t)
-        x[:, 1] = scenario.base.derivative(t)
+    fill_prescribed(scenario, t, x)
     data = output_columns(scenario, t, x, fn_true=fn_true, measured=(ft_meas, fn_meas))
     data["fn_cmd"] = record["fn_cmd"]
     data["residual"] = record["residual"]

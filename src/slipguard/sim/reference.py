@@ -14,7 +14,7 @@ from scipy.integrate import solve_ivp
 from slipguard.model.lugre import CONTACT_FORCE_MIN, bristle_rate, friction_force, stribeck
 from slipguard.scenario.schema import Scenario
 from slipguard.scenario.signals import Signal
-from slipguard.sim.simulate import input_breakpoints, output_columns, sample_times
+from slipguard.sim.simulate import fill_prescribed, input_breakpoints, output_columns, sample_times
 from slipguard.sim.run import Run
 
 __all__ = ["reference_states", "simulate_reference"]
@@ -87,11 +87,7 @@ def reference_states(
             raise RuntimeError(msg)
         out[mask] = sol.y[:, np.isin(t_eval, t[mask])].T
         y = sol.y[:, -1]
-    if scenario.contact.rigid_pad:
-        out[:, 0] = scenario.base(t)
-        out[:, 1] = scenario.base.derivative(t)
-    if scenario.contact.fixed_object:
-        out[:, 2:4] = 0.0
+    fill_prescribed(scenario, t, out)
     return out
 
 

@@ -23,7 +23,7 @@ if TYPE_CHECKING:  # pragma: no cover
 from slipguard.sim.sensor import apply_sensor
 from slipguard.sim.truth import cumulative_trapezoid, sliding_flags, utilisation_and_sliding_velocity
 
-__all__ = ["simulate", "simulate_many", "sample_times", "integrate_states", "input_breakpoints", "output_columns",
+__all__ = ["simulate", "simulate_many", "sample_times", "integrate_states", "input_breakpoints", "output_columns", "fill_prescribed",
            "Tolerance", "DEFAULT_TOLERANCE"]
 
 
@@ -69,6 +69,15 @@ def sample_times(scenario: Scenario) -> NDArray[np.float64]:
     return np.arange(scenario.n_samples) / scenario.sensor.rate
 
 
+def fill_prescribed(scenario: Scenario, t: NDArray[np.float64], states: NDArray[np.float64]) -> None:
+    """Write the prescribed states in place: a rigid pad's x1, x2 = xb, xb'; a fixed object's x3, x4 = 0."""
+    if scenario.contact.rigid_pad:
+        states[:, 0] = scenario.base(t)
+        states[:, 1] = scenario.base.derivative(t)
+    if scenario.contact.fixed_object:
+        states[:, 2:4] = 0.0
+
+
 def input_breakpoints(scenario: Scenario, t_end: float) -> NDArray[np.float64]:
     """Sorted times in (0, t_end] where an input or its derivative jumps, and t_end: the integrator's stops."""
     points = {t_end}
@@ -103,11 +112,7 @@ def integrate_states(
     stops = input_breakpoints(scenario, float(t[-1]))
     y0 = np.zeros(5)
     states, _, _, steps, rejected = integrate(t, stops, p, rows, table, tol.rtol, tol.atol(), H_MAX, y0, 1e-5)
-    if scenario.contact.rigid_pad:
-        states[:, 0] = scenario.base(t)
-        states[:, 1] = scenario.base.derivative(t)
-    if scenario.contact.fixed_object:
-        states[:, 2:4] = 0.0
+    fill_prescribed(scenario, t, states)
     return states, {"steps": int(steps), "rejected": int(rejected)}
 
 
