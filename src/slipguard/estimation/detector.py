@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterator
+from functools import lru_cache
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -30,7 +31,7 @@ from numpy.typing import ArrayLike, NDArray
 from slipguard.errors import EstimationError
 from slipguard.estimation import _kernel
 from slipguard.estimation.kalman import steady_state
-from slipguard.estimation.stick_model import StickModel, discretise, stick_model
+from slipguard.estimation.stick_model import DiscreteModel, StickModel, discretise, stick_model
 from slipguard.scenario.schema import Contact
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -172,31 +173,56 @@ class _Design:
         self.noise = max(float(noise), settings.noise_floor)
         self.settings = settings
         self.qs = (settings.q_fast, settings.q_slow)
-        n = self.model.n
-        self.n = n
-        self.cst = np.zeros((2, n, 2 * n + 6))
-        eq = np.column_stack([self.model.equilibrium(1.0, 0.0), self.model.equilibrium(0.0, 1.0)])
+        m = self.model.n
+        n = self.n = _kernel.NMAX  # the model's states, then zeros
+        self.cst = np.zeros((2, _kernel.N_CST, n))
         R = self.noise**2
-        for f, q in enumerate(self.qs):
-            dm = discretise(self.model, self.dt, np.asarray(q))
+        self._cache: dict[tuple[float, int], DiscreteModel] = {}
+        for f in range(2):
+            dm = self._sampled(self.dt, f)
             P, K, S = steady_state(dm.F, dm.C, dm.Q, R)
             post = P - np.outer(K, K) * S
             c = self.cst[f]
-            c[:, :n], c[:, n : 2 * n] = P, 0.5 * (post + post.T)
-            c[:, 2 * n], c[:, 2 * n + 1] = dm.C, K
-            c[:4, 2 * n + 2] = [dm.D[0], dm.D[1], S, R]
-            c[:, 2 * n + 3 : 2 * n + 5] = eq
-            c[:, 2 * n + 5] = self._startup_variance(settings)
+            c[:m, :m], c[n : n + m, :m] = P, 0.5 * (post + post.T)
+            c[2 * n, :m], c[2 * n + 1, :m] = dm.C, K
+            c[2 * n + 2, :4] = [dm.D[0], dm.D[1], S, R]
+            c[2 * n + 3, :m] = self.model.equilibrium(1.0, 0.0)
+            c[2 * n + 4, :m] = self.model.equilibrium(0.0, 1.0)
+            c[2 * n + 5, :m] = self._startup_variance(settings)
+            self._recursion(c, dm.F, dm.B, dm.C, dm.D, K)
         self.par = np.zeros(_kernel.N_PAR)
         s = settings
         self.par[:] = [s.kappa, cusum_threshold(s.false_alarm_rate, rate, s.kappa),
                        cusum_threshold(s.false_alarm_rate, rate, s.kappa), 0.0 if mu is None else float(mu),
                        s.near, s.release, s.slide * self.dt, s.tv_tol, s.off, s.init_load**2,
-                       s.init_rate**2, float(self.model.load_index)]  # fmt: skip
+                       s.init_rate**2, float(self.model.load_index), 0.0, 0.0, 0.0, 0.0]  # fmt: skip
+        self.par[12:14] = 1.0 / self.par[1:3]
+        self.par[14:16] = 1.0 / np.sqrt(self.cst[:, 2 * n + 2, 2])
+
+    def _sampled(self, dt: float, f: int) -> DiscreteModel:
+        """Filter f's model sampled at ``dt`` (s), memoised."""
+        key = (dt, f)
+        if key not in self._cache:
+            if len(self._cache) > 64:
+                self._cache.clear()
+            self._cache[key] = discretise(self.model, dt, np.asarray(self.qs[f]))
+        return self._cache[key]
+
+    def _recursion(self, c: NDArray[np.float64], F: NDArray[np.float64], B: NDArray[np.float64],
+                   C: NDArray[np.float64], D: NDArray[np.float64], K: NDArray[np.float64]) -> None:  # fmt: skip
+        """The steady-state filter as one recursion of the posterior state (see ``_kernel``)."""
+        m = len(K)
+        IKC = np.eye(m) - np.outer(K, C)
+        c[_kernel.ROW_PHI : _kernel.ROW_PHI + m, :m] = (IKC @ F).T
+        c[_kernel.ROW_G0, :m] = IKC @ B[:, 0]
+        c[_kernel.ROW_G1, :m] = IKC @ B[:, 1] - K * D[1]
+        c[_kernel.ROW_GX, :m] = -K * D[0]
+        c[_kernel.ROW_H, :m] = C @ F
+        c[_kernel.ROW_HB, :2] = C @ B
 
     def _startup_variance(self, settings: DetectorSettings) -> NDArray[np.float64]:
         """Variance added at start to the velocity states, (m/s)^2, and the load rate, (N/s)^2."""
-        v = np.zeros(self.n)
+        v = np.zeros(self.model.n)
         for i, name in enumerate(self.model.states):
             if name in ("x2", "x4"):
                 v[i] = settings.init_velocity**2
@@ -211,17 +237,25 @@ class _Design:
 
     def mats(self, dts: NDArray[np.float64]) -> NDArray[np.float64]:
         """``F | Q | B`` of both filters for each interval in ``dts``, s."""
-        n = self.n
-        out = np.zeros((2, len(dts), n, 2 * n + 2))
+        n, m = self.n, self.model.n
+        out = np.zeros((2, len(dts), 2 * n + 2, n))
         for k, dt in enumerate(dts):
             for f, q in enumerate(self.qs):
-                dm = discretise(self.model, float(dt), np.asarray(q))
-                out[f, k] = np.hstack([dm.F, dm.Q, dm.B])
+                dm = self._sampled(float(dt), f)
+                o = out[f, k]
+                o[:m, :m], o[n : n + m, :m] = dm.F.T, dm.Q
+                o[2 * n, :m], o[2 * n + 1, :m] = dm.B[:, 0], dm.B[:, 1]
         return out
 
     def fresh_state(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Zeroed filter states and scalars (the first sample starts them)."""
-        return np.zeros((2, self.n, self.n + 1)), np.zeros(_kernel.N_SC)
+        return np.zeros((2, self.n + 2, self.n)), np.zeros(_kernel.N_SC)
+
+
+@lru_cache(maxsize=32)
+def _design(contact: Contact, rate: float, noise: float, mu: float | None, settings: DetectorSettings) -> _Design:
+    """A memoised :class:`_Design` (building one solves Riccati equations)."""
+    return _Design(contact, rate, noise, mu, settings)
 
 
 class _KFEngine:
@@ -312,7 +346,7 @@ class SlipDetector:
     def _build(self, noise: float) -> None:
         self.noise = noise
         if self.method == "kf":
-            self.engine: Any = _KFEngine(_Design(self.contact, self.rate, noise, self.mu, self.settings))
+            self.engine: Any = _KFEngine(_design(self.contact, self.rate, noise, self.mu, self.settings))
         else:
             from slipguard.estimation.baselines import streaming_baseline
 
@@ -409,36 +443,39 @@ def _arrays(log: Any) -> tuple[NDArray[np.float64], ...]:
     t, ft, fn = cols["t"], cols["ft"], cols["fn"]
     assert t is not None and ft is not None and fn is not None  # noqa: S101 - narrowing for typing
     base = _column(log, "base")
-    base = np.zeros_like(t) if base is None else np.where(np.isfinite(base), base, np.nan)
+    base = np.zeros_like(t) if base is None else base
     if not (t.ndim == ft.ndim == fn.ndim == base.ndim == 1 and len(t) == len(ft) == len(fn) == len(base)):
         msg = "the log's columns t, ft, fn, base must be 1-D and of one length"
         raise EstimationError(msg)
     if len(t) == 0:
         msg = "the log is empty"
         raise EstimationError(msg)
-    if not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
+    dt = np.diff(t)
+    if not (np.isfinite(t[0]) and np.isfinite(t[-1]) and dt.min(initial=1.0) > 0):
         msg = "the log's times t must be finite and strictly increasing"
         raise EstimationError(msg)
-    return t, ft, fn, base
+    return t, ft, fn, base, dt
 
 
-def _intervals(t: NDArray[np.float64], dt0: float) -> tuple[NDArray[np.intp], NDArray[np.float64]]:
-    """Per sample, an index into a table of intervals (0: the nominal one)."""
-    dt = np.diff(t, prepend=t[0] - dt0)
+def _intervals(dt: NDArray[np.float64], dt0: float) -> tuple[NDArray[np.int32], NDArray[np.float64]]:
+    """Per sample, an index into a table of intervals (0: the nominal one).
+
+    ``dt`` holds the intervals before samples 1, 2, ... (sample 0 has none).
+    """
+    kidx = np.zeros(len(dt) + 1, dtype=np.int32)
+    if len(dt) == 0 or (dt.max() - dt0 <= 1e-6 * dt0 and dt0 - dt.min() <= 1e-6 * dt0):
+        return kidx, np.array([dt0])
     regular = np.abs(dt - dt0) <= 1e-6 * dt0
     odd = np.unique(dt[~regular])
-    table = np.concatenate(([dt0], odd))
-    kidx = np.zeros(len(t), dtype=np.intp)
-    if odd.size:
-        kidx[~regular] = np.searchsorted(odd, dt[~regular]) + 1
-    return kidx, table
+    kidx[1:][~regular] = np.searchsorted(odd, dt[~regular]) + 1
+    return kidx, np.concatenate(([dt0], odd))
 
 
-def nominal_rate(t: NDArray[np.float64]) -> float:
-    """The sample rate of a log, Hz: one over its median interval."""
-    if len(t) < 2:
+def nominal_rate(dt: NDArray[np.float64]) -> float:
+    """The sample rate of a log, Hz: one over the median of its intervals ``dt`` (s)."""
+    if len(dt) == 0:
         return 1.0
-    return 1.0 / float(np.median(np.diff(t)))
+    return 1.0 / float(np.median(dt[: 100_000]))
 
 
 def detect(log: Any, contact: Contact, method: str = "kf", mu: float | None = None, *,
@@ -472,20 +509,20 @@ def detect(log: Any, contact: Contact, method: str = "kf", mu: float | None = No
         :class:`SlipDetector` built with the same noise sample by sample
         (with ``t``).
     """
-    t, ft, fn, base = _arrays(log)
+    t, ft, fn, base, dt = _arrays(log)
     if method not in METHODS:
         msg = f"unknown detection method {method!r}; expected one of {', '.join(METHODS)}"
         raise EstimationError(msg)
     settings = settings or DetectorSettings()
-    rate = nominal_rate(t) if rate is None else float(rate)
+    rate = nominal_rate(dt) if rate is None else float(rate)
     sigma = estimate_noise(ft, settings.noise_floor) if noise is None else max(float(noise), settings.noise_floor)
     if method != "kf":
         from slipguard.estimation.baselines import batch_baseline
 
         res, stat, alarm = batch_baseline(method, t, ft, fn, contact, rate, mu, sigma)
         return DetectionResult(t, res, stat, alarm, method, 1.0, ft, fn, sigma)
-    design = _Design(contact, rate, sigma, mu, settings)
-    kidx, table = _intervals(t, design.dt)
+    design = _design(contact, rate, sigma, mu, settings)
+    kidx, table = _intervals(dt, design.dt)
     mats = design.mats(table)
     st, sc = design.fresh_state()
     residual, statistic = np.empty(len(t)), np.empty(len(t))
