@@ -7,6 +7,7 @@ slip-avoidance grip control and model identification.
 """
 
 from slipguard.errors import EstimationError, LogError, ScenarioError, SlipguardError
+from slipguard.estimation.identification import FitResult, fit
 from slipguard.scenario import Contact, Scenario, builtin_names, load_scenario
 from slipguard.sim import Run, simulate, simulate_many
 from slipguard.estimation import SlipDetector, detect
@@ -16,6 +17,7 @@ __version__ = "0.1.0"
 __all__ = [
     "Contact",
     "EstimationError",
+    "FitResult",
     "LogError",
     "Run",
     "Scenario",
@@ -23,6 +25,7 @@ __all__ = [
     "SlipDetector",
     "SlipguardError",
     "builtin_names",
+    "fit",
     "detect",
     "load_scenario",
     "simulate",
