@@ -178,7 +178,8 @@ class DiscreteModel:
     F : ndarray, shape (n, n)
         State transition.
     B : ndarray, shape (n, 2)
-        Input matrix for ``u = (xb, vb)``.
+        Input matrix for ``u = (xb, vb)``: the base position at the start of
+        the interval and its velocity over it.
     Q : ndarray, shape (n, n)
         Process-noise covariance of one interval.
     C, D : ndarray
@@ -196,7 +197,11 @@ class DiscreteModel:
 
 
 def discretise(model: StickModel, dt: float, q: NDArray[np.float64] | float) -> DiscreteModel:
-    """Exact zero-order-hold sampling, with Van Loan's process-noise integral.
+    """Exact sampling, with Van Loan's process-noise integral.
+
+    Over an interval the base moves at constant velocity ``vb`` from ``xb``
+    (its position is held to first order, its velocity to zero order), so
+    ``x[k+1] = F x[k] + B (xb[k], vb)`` exactly for a stuck contact.
 
     Parameters
     ----------
@@ -218,6 +223,7 @@ def discretise(model: StickModel, dt: float, q: NDArray[np.float64] | float) -> 
     big = np.zeros((n + 2, n + 2))
     big[:n, :n] = model.A
     big[:n, n:] = model.B
+    big[n, n + 1] = 1.0  # the base moves at vb over the interval: xb(t) = xb0 + vb t
     e = expm(big * dt)
     F, Bd = e[:n, :n], e[:n, n:]
     qc = model.G @ np.diag(np.atleast_1d(np.asarray(q, dtype=float))) @ model.G.T
