@@ -1,0 +1,49 @@
+"""``slipguard control SCENARIO (--mu X | --explore SCENARIO...) [--controller C] -o run.csv [--plot run.png]``.
+
+Simulate a closed-loop scenario with a grip controller (docs/control.md):
+``kf`` (the residual law) or a baseline (``constant``, ``increase-only``,
+``cone``).  mu_hat is given, or estimated by exploring the given exploration
+scenarios first.  Writes the run (format v1 plus ``fn_cmd, residual, alarm,
+mu_hat``) and prints its control scores.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from slipguard.control import CONTROLLERS
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    p = sub.add_parser("control", help="simulate a scenario with a grip controller in the loop", description=__doc__,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    p.add_argument("scenario", help="a closed-loop scenario file or built-in name (with [actuator])")
+    g = p.add_mutually_exclusive_group(required=True)
+    g.add_argument("--mu", type=float, help="friction estimate mu_hat")
+    g.add_argument("--explore", nargs="+", metavar="SCENARIO", help="exploration scenarios that give mu_hat")
+    p.add_argument("--controller", choices=tuple(CONTROLLERS), default="kf", help="controller (default kf)")
+    p.add_argument("-o", "--output", required=True, help="output table (.csv or .parquet)")
+    p.add_argument("--plot", metavar="PNG", help="also draw the run (forces, grip command, utilisation, slip)")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from slipguard.evaluation.control_scores import closed_loop_run, control_score, friction_estimate
+    from slipguard.scenario import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    mu = friction_estimate(args.mu, args.explore) if args.mu is not None else friction_estimate(None, args.explore)
+    run_ = closed_loop_run(scenario, args.controller, mu)
+    out = str(args.output)
+    if out.endswith(".parquet"):
+        run_.to_parquet(out)
+    else:
+        run_.to_csv(out)
+    if args.plot:
+        run_.plot(args.plot)
+    s = control_score(run_, args.controller)
+    note = "" if scenario.actuator is not None else " (no [actuator]: ideal actuator, 0-20 N)"
+    print(f"{scenario.label}: controller {args.controller}, mu_hat {mu:.4f}{note}: gross slip {s['slip_mm']:.3f} mm, "
+          f"creep {s['creep_mm']:.3f} mm, fn mean {s['fn_mean']:.3f} N, peak {s['fn_peak']:.3f} N, "
+          f"efficiency {s['efficiency']:.2f}, {'LOST' if s['lost'] else 'held'} -> {out}")  # fmt: skip
+    return 0

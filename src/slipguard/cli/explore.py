@@ -1,0 +1,64 @@
+"""``slipguard explore SCENARIO... [--log LOG ...] [--contact SCENARIO] [--json out.json] [--plot out.png]``.
+
+Estimate the friction coefficient by exploration (docs/exploration.md): each
+exploration scenario is simulated (or each log read: columns ``t, ft, fn`` and
+optionally ``base``), the break-away is found after the detector announces the
+slip, and the least-squares slopes through the origin of |ft| against fn give
+mu_hat (break-away) and mu_hat_d (sliding plateau) with standard errors.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+
+from slipguard.errors import EstimationError
+from slipguard.io.logs import add_log_arguments, log_from_args
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    p = sub.add_parser("explore", help="estimate the friction coefficient by exploration", description=__doc__,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    p.add_argument("scenarios", nargs="*", metavar="SCENARIO", help="exploration scenario files or built-in names")
+    p.add_argument("--log", nargs="+", default=[], metavar="LOG", help="recorded exploration logs instead (or as well)")
+    p.add_argument("--contact", metavar="SCENARIO",
+                   help="scenario giving [contact] for the logs' detector (default: the first scenario's; "
+                        "without any, the force alone confirms the slip)")  # fmt: skip
+    p.add_argument("--json", metavar="PATH", help="write mu, mu_std, mu_d, mu_d_std and the points as JSON")
+    p.add_argument("--plot", metavar="PNG", help="draw each run's forces with its break-away and the fitted lines")
+    add_log_arguments(p)
+    p.set_defaults(func=run)
+
+
+def _fmt(x: float) -> str:
+    return "n/a (one run)" if not math.isfinite(x) else f"{x:.4f}"
+
+
+def run(args: argparse.Namespace) -> int:
+    from slipguard.estimation.exploration import explore
+    from slipguard.scenario import load_scenario
+    from slipguard.sim import simulate
+
+    if not args.scenarios and not args.log:
+        msg = "no exploration points: give exploration scenarios or --log LOG.csv ..."
+        raise EstimationError(msg)
+    scenarios = [load_scenario(s) for s in args.scenarios]
+    contact = load_scenario(args.contact).contact if args.contact else None
+    items: list[object] = [simulate(s) for s in scenarios]
+    items += [log_from_args(path, args) for path in args.log]
+    if contact is None and args.log and scenarios:
+        contact = scenarios[0].contact
+    est = explore(items, contact)
+    for p in est.points:
+        print(f"{p.source}: slip announced at t = {p.t_alarm:.3f} s (|ft|/fn = {p.ratio_alarm:.4f}), break-away at "
+              f"t = {p.t:.3f} s: |ft| = {p.ft:.4f} N, fn = {p.fn:.4f} N, |ft|/fn = {p.ratio:.4f}; "
+              f"plateau {p.ratio_d:.4f}")  # fmt: skip
+    print(f"mu   = {est.mu:.4f} +- {_fmt(est.mu_std)}  (break-away, {len(est.points)} run(s))")
+    print(f"mu_d = {est.mu_d:.4f} +- {_fmt(est.mu_d_std)}  (sliding plateau)")
+    if args.json:
+        Path(args.json).write_text(json.dumps(est.as_dict(), indent=1) + "\n", encoding="utf-8")
+    if args.plot:
+        est.plot(args.plot)
+    return 0

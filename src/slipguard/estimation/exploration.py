@@ -1,0 +1,497 @@
+"""Friction coefficient by exploration (method.md section 3; docs/exploration.md).
+
+The finger presses an unknown object with a known normal force and is slid
+(or loaded) tangentially until the contact slips.  At the break-away the ratio
+|ft|/fn is the friction coefficient the contact sustains; the sliding plateau
+that follows gives the kinetic one.  Repeated at several normal forces, the
+least-squares slopes through the origin of the break-away |ft| against fn, and
+of the plateau |ft| against fn, are mu_hat and mu_hat_d, with their standard
+errors.
+
+How one run is read (every step from the measured ``t, ft, fn[, base]`` only):
+
+1. The ratio ``s = |ft| / fn`` is smoothed by a centred moving mean of
+   ``smooth`` seconds (lost samples skipped).
+2. **Announcement.** The slip detector (:func:`slipguard.estimation.detect`)
+   runs over the log; its first alarm announces the slip.  The announcement
+   must be **confirmed** by the force itself: the ratio stops climbing, i.e.
+   over ``hold`` seconds it stays within a band of
+   ``max(flat * s, 6 noise)`` while at the top of what it has reached, and,
+   where the base position is known and moving, it rises by less than a third
+   of what a stuck pad would have transmitted for that motion
+   (``k_s = k sigma0 / (k + sigma0)`` times the base's travel).  Without the
+   detector's alarm the confirmation alone announces the slip.  Neither: the
+   log shows no break-away, an :class:`~slipguard.errors.EstimationError`.
+3. **Follow-through.** At the alarm the force is still climbing (LuGre's
+   bristles approach the sliding limit asymptotically: about 5 % below the
+   plateau on the default contact), so the break-away is not read at the
+   alarm.  The slip event is followed from the announcement until the ratio
+   collapses below ``release`` times its peak (the tangential drive removed)
+   or the log ends; the break-away point is the peak of ``s`` over it (the
+   Stribeck peak where there is one, the plateau where there is none) and the
+   kinetic ratio is the mean of ``s`` over the last half of it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from slipguard.errors import EstimationError
+from slipguard.scenario.schema import Contact
+
+if TYPE_CHECKING:  # pragma: no cover
+    from matplotlib.figure import Figure
+
+__all__ = ["BreakAway", "FrictionEstimate", "ExplorationSettings", "explore", "read_breakaway",
+           "slope_through_origin", "moving_mean", "plot_exploration"]  # fmt: skip
+
+
+@dataclass(frozen=True)
+class ExplorationSettings:
+    """Tuning of the break-away reading (module docstring).
+
+    Parameters
+    ----------
+    smooth : float
+        Width of the centred moving mean of |ft|/fn, s.
+    hold : float
+        How long the ratio must stay flat to confirm a slip, s.
+    flat : float
+        Relative width of the flat band.
+    near_top : float
+        The flat ratio must be at least this fraction of its running maximum.
+    follow : float
+        Fraction of what a stuck pad would transmit for the base's travel
+        below which the force no longer follows the base.
+    release : float
+        The slip event ends where the ratio falls below this fraction of its peak.
+    min_force : float
+        Smallest |ft| of a break-away, in noise standard deviations.
+    min_fn : float
+        Smallest normal force at which the ratio is read, N.
+    method : str or None
+        Detector that announces the slip (None: the confirmation alone).
+    """
+
+    smooth: float = 0.015
+    hold: float = 0.05
+    flat: float = 0.03
+    near_top: float = 0.9
+    follow: float = 1.0 / 3.0
+    release: float = 0.5
+    min_force: float = 20.0
+    min_fn: float = 0.05
+    method: str | None = "kf"
+
+
+@dataclass(frozen=True)
+class BreakAway:
+    """One run's break-away point and sliding plateau.
+
+    Parameters
+    ----------
+    t : float
+        Time of the break-away (the peak of |ft|/fn), s.
+    ft : float
+        |ft| there (smoothed), N.
+    fn : float
+        fn there (smoothed), N.
+    t_alarm : float
+        When the slip was announced, s.
+    ratio_alarm : float
+        |ft|/fn (smoothed) at the announcement.
+    ft_d, fn_d : float
+        Mean |ft| and fn over the last half of the slip event, N.
+    t_end : float
+        End of the slip event, s.
+    source : str
+        Which run or log it came from.
+    """
+
+    t: float
+    ft: float
+    fn: float
+    t_alarm: float
+    ratio_alarm: float
+    ft_d: float
+    fn_d: float
+    t_end: float
+    source: str = ""
+
+    @property
+    def ratio(self) -> float:
+        """|ft|/fn at the break-away."""
+        return self.ft / self.fn
+
+    @property
+    def ratio_d(self) -> float:
+        """Mean |ft| over mean fn on the sliding plateau."""
+        return self.ft_d / self.fn_d
+
+
+@dataclass(frozen=True)
+class FrictionEstimate:
+    """The friction coefficients found by exploration.
+
+    Parameters
+    ----------
+    mu, mu_std : float
+        Break-away friction coefficient and its standard error.
+    mu_d, mu_d_std : float
+        Kinetic (sliding plateau) coefficient and its standard error.
+    points : list of BreakAway
+        One per run, in the order given.
+    traces : list of dict
+        Per run, ``t, ft, fn`` and the smoothed ratio (for the figure).
+    """
+
+    mu: float
+    mu_std: float
+    mu_d: float
+    mu_d_std: float
+    points: list[BreakAway]
+    traces: list[dict[str, Any]] = field(default_factory=list, repr=False)
+
+    def as_dict(self) -> dict[str, Any]:
+        """``mu, mu_std, mu_d, mu_d_std`` and ``points`` (each ``t, ft, fn``), plain floats (NaN as None)."""
+        def num(x: float) -> float | None:
+            return None if not math.isfinite(x) else float(x)
+
+        return {"mu": num(self.mu), "mu_std": num(self.mu_std), "mu_d": num(self.mu_d),
+                "mu_d_std": num(self.mu_d_std),
+                "points": [{"t": p.t, "ft": p.ft, "fn": p.fn, "t_alarm": p.t_alarm, "ft_d": p.ft_d, "fn_d": p.fn_d,
+                            "source": p.source} for p in self.points]}  # fmt: skip
+
+    def plot(self, path: str | Path | None = None) -> Figure:
+        """Each run's forces with its break-away, and the fitted lines (:func:`plot_exploration`)."""
+        return plot_exploration(self, path)
+
+
+# --------------------------------------------------------------------------- pure pieces
+
+
+def moving_mean(x: NDArray[np.float64], width: int) -> NDArray[np.float64]:
+    """Centred moving mean over ``width`` samples, NaNs skipped (NaN where a window has none).
+
+    Parameters
+    ----------
+    x : ndarray
+        The signal.
+    width : int
+        Window length, samples (>= 1; an even width is made odd).
+    """
+    width = max(int(width), 1) | 1
+    ok = np.isfinite(x)
+    kernel = np.ones(width)
+    num = np.convolve(np.where(ok, x, 0.0), kernel, mode="same")
+    den = np.convolve(ok.astype(float), kernel, mode="same")
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(den > 0, num / np.maximum(den, 1.0), np.nan)
+
+
+def slope_through_origin(x: Sequence[float], y: Sequence[float]) -> tuple[float, float]:
+    """Least-squares slope of y = b x and its standard error.
+
+    ``b = sum(x y) / sum(x^2)``; ``se = sqrt(sum((y - b x)^2) / (n - 1) / sum(x^2))``
+    (NaN for a single point).
+
+    Parameters
+    ----------
+    x, y : sequence of float
+        The points.
+
+    Returns
+    -------
+    (float, float)
+        Slope and standard error.
+    """
+    xa, ya = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    if xa.size == 0 or xa.shape != ya.shape:
+        msg = "no exploration points to fit (each run must show a break-away)"
+        raise EstimationError(msg)
+    sxx = float(np.sum(xa * xa))
+    if not sxx > 0:
+        msg = "the exploration points all have zero normal force"
+        raise EstimationError(msg)
+    b = float(np.sum(xa * ya)) / sxx
+    if xa.size < 2:
+        return b, math.nan
+    return b, math.sqrt(float(np.sum((ya - b * xa) ** 2)) / (xa.size - 1) / sxx)
+
+
+def _stuck_stiffness(contact: Contact | None) -> float:
+    """Tangential stiffness of a stuck contact, N/m: the pad in series with the bristles."""
+    if contact is None:
+        return math.nan
+    if contact.rigid_pad:
+        return float(contact.sigma0)
+    return float(contact.k * contact.sigma0 / (contact.k + contact.sigma0))
+
+
+def _confirm(s: NDArray[np.float64], aft: NDArray[np.float64], base: NDArray[np.float64] | None, start: int,
+             n_hold: int, noise_s: NDArray[np.float64], ks: float, st: ExplorationSettings,
+             min_ft: float) -> int | None:  # fmt: skip
+    """First index >= ``start`` where the ratio is flat at its top for ``n_hold`` samples (None: never)."""
+    n = len(s)
+    if n <= n_hold:
+        return None
+    filled = np.where(np.isfinite(s), s, -np.inf)
+    top = np.maximum.accumulate(filled)
+    for i in range(max(start, 0), n - n_hold):
+        si = s[i]
+        if not (np.isfinite(si) and aft[i] >= min_ft and si >= st.near_top * top[i + n_hold]):
+            continue
+        win = s[i : i + n_hold + 1]
+        win = win[np.isfinite(win)]
+        band = max(st.flat * si, 6.0 * noise_s[i])
+        if win.size < n_hold // 2 or float(win.max() - win.min()) > band:
+            continue
+        if base is not None and math.isfinite(ks):
+            travel = abs(float(base[i + n_hold] - base[i]))
+            if travel * ks > 3.0 * band * max(aft[i] / si, 1e-9):
+                rise = float(np.nanmax(aft[i : i + n_hold + 1]) - np.nanmin(aft[i : i + n_hold + 1]))
+                if rise >= st.follow * ks * travel:
+                    continue
+        return i
+    return None
+
+
+def _columns(log: Any) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
+                                  NDArray[np.float64] | None]:  # fmt: skip
+    def col(name: str) -> NDArray[np.float64] | None:
+        value = log.get(name) if isinstance(log, dict) else getattr(log, name, None)
+        if value is None and hasattr(log, "data") and isinstance(log.data, dict):
+            value = log.data.get(name)
+        return None if value is None else np.asarray(value, dtype=float)
+
+    t, ft, fn = col("t"), col("ft"), col("fn")
+    for name, value in (("t", t), ("ft", ft), ("fn", fn)):
+        if value is None:
+            msg = f"the exploration log has no column {name!r} (needs t, ft, fn and optionally base)"
+            raise EstimationError(msg)
+    assert t is not None and ft is not None and fn is not None  # noqa: S101 - narrowing for typing
+    if not (t.ndim == ft.ndim == fn.ndim == 1 and len(t) == len(ft) == len(fn)):
+        msg = "the exploration log's columns t, ft, fn must be 1-D and of one length"
+        raise EstimationError(msg)
+    if len(t) < 3 or not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
+        msg = "the exploration log's times must be finite, strictly increasing and at least 3"
+        raise EstimationError(msg)
+    base = col("base")
+    if base is not None and (base.shape != t.shape or not np.all(np.isfinite(base))):
+        base = None
+    if getattr(log, "has_base", True) is False:
+        base = None
+    return t, ft, fn, base
+
+
+def _noise(x: NDArray[np.float64]) -> float:
+    """White-noise std of a signal from its second differences (robust to smooth trends), N."""
+    d2 = np.diff(x[np.isfinite(x)], 2)
+    if d2.size == 0:
+        return 0.0
+    return float(np.median(np.abs(d2))) / (0.6744897501960817 * math.sqrt(6.0))
+
+
+def _announcement(log: Any, t: NDArray[np.float64], contact: Contact | None,
+                  st: ExplorationSettings) -> int | None:  # fmt: skip
+    """Index of the detector's first alarm (None: none, or no detector)."""
+    if st.method is None or contact is None:
+        return None
+    from slipguard.estimation.detector import detect
+
+    data = {"t": t, "ft": log["ft"], "fn": log["fn"], "base": log["base"]}
+    alarm = np.asarray(detect(data, contact, st.method).alarm, dtype=bool)
+    hits = np.flatnonzero(alarm)
+    return int(hits[0]) if hits.size else None
+
+
+def read_breakaway(log: Any, contact: Contact | None = None, settings: ExplorationSettings | None = None,
+                   source: str = "") -> tuple[BreakAway, dict[str, Any]]:  # fmt: skip
+    """The break-away point and sliding plateau of one exploration run.
+
+    Parameters
+    ----------
+    log : Run, Log or mapping
+        Columns ``t`` (s), ``ft``, ``fn`` (N) and optionally ``base`` (m).
+    contact : Contact, optional
+        The contact's model parameters (for the detector and the stuck
+        stiffness); without it only the force confirms the slip.
+    settings : ExplorationSettings, optional
+        Tuning.
+    source : str
+        Name used in messages.
+
+    Returns
+    -------
+    BreakAway, dict
+        The point, and the trace ``t, ft, fn, ratio`` for the figure.
+
+    Raises
+    ------
+    EstimationError
+        When the run shows no break-away.
+    """
+    st = settings or ExplorationSettings()
+    t, ft, fn, base = _columns(log)
+    name = source or str(getattr(log, "source", "") or "log")
+    dt = float(np.median(np.diff(t)))
+    aft, fnc = np.abs(ft), np.where(fn > st.min_fn, fn, np.nan)
+    width = max(int(round(st.smooth / dt)), 1)
+    ft_s, fn_s = moving_mean(aft, width), moving_mean(fnc, width)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        s = ft_s / fn_s
+    sigma_t, sigma_n = _noise(ft), _noise(fn)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        noise_s = np.sqrt(sigma_t**2 + (s * sigma_n) ** 2) / np.abs(fn_s) / math.sqrt(width | 1)
+    noise_s = np.where(np.isfinite(noise_s), noise_s, 0.0)
+    min_ft = st.min_force * max(sigma_t, 1e-4) / math.sqrt(width | 1)
+    n_hold = max(int(round(st.hold / dt)), 2)
+    moving = base is not None and float(np.ptp(base)) > 0
+    alarm = _announcement({"ft": ft, "fn": fn, "base": base if base is not None else np.zeros_like(t)}, t, contact, st)
+    ks = _stuck_stiffness(contact)
+    confirmed = _confirm(s, ft_s, base if moving else None, 0 if alarm is None else alarm, n_hold, noise_s, ks, st,
+                         min_ft)  # fmt: skip
+    if confirmed is None:
+        when = "" if alarm is None else f" after the detector's alarm at t = {t[alarm]:.3f} s"
+        msg = (f"{name}: no break-away: |ft|/fn never stops climbing{when} (the contact did not slip; "
+               f"slide further, or load harder)")  # fmt: skip
+        raise EstimationError(msg)
+    i_a = confirmed if alarm is None else min(alarm, confirmed)
+    sw = np.where(np.isfinite(s), s, -np.inf)
+    peak_so_far = np.maximum.accumulate(sw[i_a:])
+    collapsed = np.flatnonzero(sw[i_a:] < st.release * peak_so_far)
+    i_end = i_a + int(collapsed[0]) - 1 if collapsed.size else len(t) - 1
+    i_end = max(i_end, i_a)
+    i_peak = i_a + int(np.argmax(sw[i_a : i_end + 1]))
+    half = slice((i_a + i_end + 1) // 2, i_end + 1)
+    point = BreakAway(t=float(t[i_peak]), ft=float(ft_s[i_peak]), fn=float(fn_s[i_peak]), t_alarm=float(t[i_a]),
+                      ratio_alarm=float(s[i_a]), ft_d=float(np.nanmean(aft[half])), fn_d=float(np.nanmean(fnc[half])),
+                      t_end=float(t[i_end]), source=name)  # fmt: skip
+    trace = {"t": t, "ft": ft, "fn": fn, "ratio": s, "source": name}
+    return point, trace
+
+
+def _items(runs_or_logs: Any) -> list[Any]:
+    if isinstance(runs_or_logs, (str, Path, dict)) or hasattr(runs_or_logs, "ft"):
+        return [runs_or_logs]
+    return list(runs_or_logs)
+
+
+def _as_log(item: Any) -> tuple[Any, Contact | None, str]:
+    """A log (a Run for scenarios, which are simulated), its contact and its name."""
+    from slipguard.scenario.schema import Scenario
+
+    if isinstance(item, (str, Path, Scenario)):
+        from slipguard.sim import simulate
+
+        item = simulate(item)
+    scenario = getattr(item, "scenario", None)
+    contact = scenario.contact if scenario is not None else None
+    name = scenario.label if scenario is not None else str(getattr(item, "source", "") or "log")
+    return item, contact, name
+
+
+def explore(runs_or_logs: Iterable[Any] | Any, contact: Contact | None = None, *,
+            settings: ExplorationSettings | None = None) -> FrictionEstimate:  # fmt: skip
+    """Estimate the friction coefficients from exploration runs.
+
+    Parameters
+    ----------
+    runs_or_logs : Run, Log, mapping, Scenario, str, or an iterable of them
+        Exploration runs at one or several normal forces: simulated runs,
+        recorded logs (columns ``t, ft, fn[, base]``), or scenarios (files or
+        built-in names, simulated here).  Only the measured ``t, ft, fn,
+        base`` are read.
+    contact : Contact, optional
+        The contact's model parameters (default: a run's own scenario's, for
+        simulated runs).  The detector and the stuck-stiffness test need it.
+    settings : ExplorationSettings, optional
+        Tuning of the break-away reading.
+
+    Returns
+    -------
+    FrictionEstimate
+        mu (break-away) and mu_d (plateau), each the least-squares slope
+        through the origin over the runs, with standard errors (NaN for one
+        run), and the break-away points.
+
+    Raises
+    ------
+    EstimationError
+        No runs, a run without a break-away, or unusable columns.
+    """
+    items = _items(runs_or_logs)
+    if not items:
+        msg = "no exploration runs or logs given: at least one is needed"
+        raise EstimationError(msg)
+    points: list[BreakAway] = []
+    traces: list[dict[str, Any]] = []
+    for k, item in enumerate(items):
+        log, own, name = _as_log(item)
+        point, trace = read_breakaway(log, contact if contact is not None else own, settings,
+                                      name if name != "log" else f"log {k + 1}")  # fmt: skip
+        points.append(point)
+        traces.append(trace)
+    mu, mu_std = slope_through_origin([p.fn for p in points], [p.ft for p in points])
+    mu_d, mu_d_std = slope_through_origin([p.fn_d for p in points], [p.ft_d for p in points])
+    return FrictionEstimate(mu, mu_std, mu_d, mu_d_std, points, traces)
+
+
+# --------------------------------------------------------------------------- figure
+
+
+def _draw_exploration(est: FrictionEstimate) -> Figure:
+    from slipguard.plotting import STYLE, label_panel, legend_right, new_figure
+
+    fig, (ax_t, ax_fit) = new_figure(2, title="Friction by exploration", sharex=False)
+    c = STYLE.color
+    for k, (tr, p) in enumerate(zip(est.traces, est.points, strict=True)):
+        alpha = 1.0 if k == 0 else 0.75
+        ax_t.plot(tr["t"], np.abs(tr["ft"]), color=c("ft"), lw=0.6, alpha=0.6 * alpha,
+                  label="|ft| measured" if k == 0 else None)  # fmt: skip
+        ax_t.plot(tr["t"], tr["fn"], color=c("fn"), lw=0.6, alpha=0.6 * alpha, label="fn measured" if k == 0 else None)
+        ax_t.axvline(p.t_alarm, color=c("alarm"), lw=0.8, ls=":", label="slip announced" if k == 0 else None)
+        ax_t.plot([p.t], [p.ft], "o", color=c("limit"), ms=5, label="break-away (peak)" if k == 0 else None)
+        ax_t.annotate(f"{p.ratio:.3f}", (p.t, p.ft), textcoords="offset points", xytext=(4, 4), fontsize=7)
+    ax_t.set_xlabel("time (s)")
+    ax_t.set_ylabel("force (N)")
+    label_panel(ax_t, 0, "each run's forces and its break-away")
+    legend_right(ax_t)
+    fn = np.array([p.fn for p in est.points])
+    x = np.linspace(0.0, 1.15 * float(fn.max()), 50)
+    ax_fit.plot([p.fn for p in est.points], [p.ft for p in est.points], "o", color=c("limit"), label="break-away")
+    ax_fit.plot([p.fn_d for p in est.points], [p.ft_d for p in est.points], "s", color=c("ft"), mfc="none",
+                label="sliding plateau")  # fmt: skip
+    std = "" if not math.isfinite(est.mu_std) else f" ± {est.mu_std:.3f}"
+    std_d = "" if not math.isfinite(est.mu_d_std) else f" ± {est.mu_d_std:.3f}"
+    ax_fit.plot(x, est.mu * x, color=c("limit"), lw=1.0, label=rf"$\hat\mu$ = {est.mu:.3f}{std}")
+    ax_fit.plot(x, est.mu_d * x, color=c("ft"), lw=1.0, ls="--", label=rf"$\hat\mu_d$ = {est.mu_d:.3f}{std_d}")
+    ax_fit.set_xlabel("normal force fn (N)")
+    ax_fit.set_ylabel("|ft| (N)")
+    ax_fit.set_xlim(left=0.0)
+    ax_fit.set_ylim(bottom=0.0)
+    label_panel(ax_fit, 1, "least squares through the origin")
+    legend_right(ax_fit)
+    return fig
+
+
+def plot_exploration(estimate: FrictionEstimate, path: str | Path | None = None) -> Figure:
+    """Draw an exploration: each run's forces with its break-away; the fitted lines.
+
+    Parameters
+    ----------
+    estimate : FrictionEstimate
+        What :func:`explore` returned (with its traces).
+    path : str or Path, optional
+        Write the figure there (and close it).
+    """
+    from slipguard.plotting import _drawn, styled
+
+    return _drawn(styled(lambda: _draw_exploration(estimate)), path)

@@ -1,0 +1,248 @@
+"""Control scores of scenario.md and the grip efficiency (``slipguard evaluate --control``).
+
+Per closed-loop run: the final ``gross_slip`` (mm; scored) with the final
+``slip_disp`` beside it as the creep, the mean and peak of fn (N), whether the
+object was lost (``gross_slip`` > 5 mm), and the **efficiency**: the mean fn
+over the mean of the least grip that would hold the force the contact
+transmits, ``|ft_true(t)| / (mu_d * mu_scale(t))``.  The controllers see only
+what a robot has; the scores read the ground truth.
+
+:func:`oracle_slip` bounds from below the slip of any force-only causal
+controller with the same grip before the slip: it replays the KF controller
+until the ground truth says the contact starts sliding, then commands
+``fn_max`` (the fastest the actuator can raise the grip), which no controller
+that learns of a slip from the forces can beat.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from slipguard.errors import EstimationError, ScenarioError
+from slipguard.scenario import Scenario
+from slipguard.sim import Run
+
+__all__ = ["LOST_MM", "EXPLORATION", "least_grip", "control_score", "closed_loop_run", "evaluate_control",
+           "oracle_slip", "format_control_table", "friction_estimate", "add_control_arguments", "run_control_cli"]  # fmt: skip
+
+#: the object is lost when the final gross slip exceeds this, mm (scenario.md)
+LOST_MM = 5.0
+#: the public exploration scenarios that give mu_hat by default
+EXPLORATION = ("explore-fn1.5", "explore-fn3", "explore-fn4.5")
+
+
+def least_grip(run: Run) -> NDArray[np.float64]:
+    """The least normal force that holds the transmitted force, ``|ft_true| / (mu_d mu_scale(t))``, N."""
+    sc = run.scenario
+    return np.abs(np.asarray(run.data["ft_true"], dtype=float)) / (sc.contact.mu_d * sc.mu_scale(run.data["t"]))
+
+
+def control_score(run: Run, controller: str) -> dict[str, Any]:
+    """The control scores of one closed-loop run.
+
+    Parameters
+    ----------
+    run : Run
+        A closed-loop run (its ground-truth columns are read).
+    controller : str
+        The controller's name, for the row.
+
+    Returns
+    -------
+    dict
+        ``scenario, controller, slip_mm, creep_mm, fn_mean (N), fn_peak (N),
+        efficiency, lost``.
+    """
+    fn = np.asarray(run.data["fn_true"], dtype=float)
+    slip = 1e3 * float(run.data["gross_slip"][-1])
+    least = float(np.mean(least_grip(run)))
+    return {"scenario": run.scenario.label, "controller": controller, "slip_mm": slip,
+            "creep_mm": 1e3 * float(run.data["slip_disp"][-1]), "fn_mean": float(np.mean(fn)),
+            "fn_peak": float(np.max(fn)), "efficiency": float(np.mean(fn)) / least if least > 0 else math.inf,
+            "lost": bool(slip > LOST_MM)}  # fmt: skip
+
+
+def friction_estimate(mu: float | None = None, explore_items: Sequence[str | Path] | None = None) -> float:
+    """mu_hat: the given one, or the exploration of ``explore_items`` (default :data:`EXPLORATION`)."""
+    from slipguard.control.grip import check_mu
+
+    if mu is not None:
+        return check_mu(mu, "--mu")
+    from slipguard.estimation.exploration import explore
+
+    return check_mu(explore(list(explore_items or EXPLORATION)).mu, "the exploration's mu")
+
+
+def closed_loop_run(scenario: Scenario | str | Path, controller: str, mu: float, **kwargs: Any) -> Run:
+    """Simulate a scenario with a named controller (knowing the actuator, as a robot does).
+
+    Parameters
+    ----------
+    scenario : Scenario, str or Path
+        The scenario (should have an ``[actuator]``).
+    controller : {"kf", "constant", "increase-only", "cone"}
+        The controller.
+    mu : float
+        Friction estimate mu_hat.
+    **kwargs
+        Passed to the controller.
+    """
+    from slipguard.control import make_controller
+    from slipguard.scenario import load_scenario
+    from slipguard.sim import simulate
+
+    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    ctl = make_controller(controller, sc.contact, sc.sensor.rate, mu, actuator=sc.actuator, **kwargs)
+    return simulate(sc, controller=ctl)
+
+
+class _Oracle:
+    """The KF controller until sample ``switch``, then ``fn_max``."""
+
+    def __init__(self, inner: Any, switch: int, fn_max: float) -> None:
+        self.inner, self.switch, self.fn_max, self.i = inner, switch, fn_max, 0
+        self.residual, self.alarm, self.mu_hat = math.nan, False, inner.mu_hat
+
+    def update(self, ft: float, fn: float, base: float = 0.0) -> float:
+        cmd = self.inner.update(ft, fn, base)
+        self.residual, self.alarm, self.mu_hat = self.inner.residual, self.inner.alarm, self.inner.mu_hat
+        i, self.i = self.i, self.i + 1
+        return self.fn_max if i >= self.switch else cmd
+
+
+def oracle_slip(scenario: Scenario | str | Path, mu: float) -> dict[str, Any]:
+    """The least slip of a force-only causal controller with the KF law's grip before the slip.
+
+    Runs the KF controller; at the first sample the ground truth marks
+    sliding, the contact's state, and so the run up to there, is the same
+    for every controller that has gripped like it (none can see a friction
+    change before the contact slides); from that sample the oracle commands
+    ``fn_max``, the fastest rise the actuator allows.
+
+    Parameters
+    ----------
+    scenario : Scenario, str or Path
+        A closed-loop scenario.
+    mu : float
+        Friction estimate mu_hat.
+
+    Returns
+    -------
+    dict
+        ``scenario``, ``onset`` (s; None without sliding), ``slip_mm`` (the
+        oracle's final gross slip) and ``kf_slip_mm``.
+    """
+    from slipguard.control import GripController
+    from slipguard.scenario import Actuator, load_scenario
+    from slipguard.sim import simulate
+
+    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    act = sc.actuator or Actuator()
+    first = closed_loop_run(sc, "kf", mu)
+    sliding = np.flatnonzero(np.asarray(first.data["sliding"]) > 0)
+    kf = 1e3 * float(first.data["gross_slip"][-1])
+    if sliding.size == 0:
+        return {"scenario": sc.label, "onset": None, "slip_mm": 0.0, "kf_slip_mm": kf}
+    i0 = int(sliding[0])
+    oracle = _Oracle(GripController(sc.contact, sc.sensor.rate, mu, actuator=act), i0, act.fn_max)
+    run = simulate(sc, controller=oracle)
+    return {"scenario": sc.label, "onset": float(first.data["t"][i0]), "slip_mm": 1e3 * float(run.data["gross_slip"][-1]),
+            "kf_slip_mm": kf}  # fmt: skip
+
+
+def _closed_loop(scenarios: Iterable[Scenario]) -> list[Scenario]:
+    out = [s for s in scenarios if s.actuator is not None]
+    if not out:
+        msg = "no closed-loop scenario (one with an [actuator] table) in the suite"
+        raise ScenarioError(msg)
+    return out
+
+
+def evaluate_control(suite: Iterable[str | Path | Scenario], controllers: Sequence[str] = ("kf", "increase-only",
+                     "cone", "constant"), mu: float | None = None,
+                     explore_items: Sequence[str | Path] | None = None) -> list[dict[str, Any]]:  # fmt: skip
+    """Score every controller on every closed-loop scenario of a suite.
+
+    Parameters
+    ----------
+    suite : iterable
+        Scenario files, folders, built-in names, ``builtin`` or Scenarios;
+        those without ``[actuator]`` are skipped.
+    controllers : sequence of str
+        Controller names (:data:`slipguard.control.CONTROLLERS`).
+    mu : float, optional
+        Friction estimate (default: from the exploration).
+    explore_items : sequence, optional
+        Exploration scenarios or logs (default :data:`EXPLORATION`).
+
+    Returns
+    -------
+    list of dict
+        One row per scenario and controller (:func:`control_score`), with ``mu_hat``.
+    """
+    from slipguard.control import CONTROLLERS
+    from slipguard.evaluation.suite import expand_suite
+
+    for c in controllers:
+        if c not in CONTROLLERS:
+            msg = f"unknown controller {c!r}; expected some of {', '.join(CONTROLLERS)}"
+            raise EstimationError(msg)
+    items = list(suite)
+    scenarios = [s for s in items if isinstance(s, Scenario)]
+    names = [s for s in items if not isinstance(s, Scenario)]
+    scenarios += expand_suite(names) if names else []
+    mu_hat = friction_estimate(mu, explore_items)
+    rows = []
+    for sc in _closed_loop(scenarios):
+        for c in controllers:
+            row = control_score(closed_loop_run(sc, c, mu_hat), c)
+            row["mu_hat"] = mu_hat
+            rows.append(row)
+    return rows
+
+
+def format_control_table(rows: Sequence[dict[str, Any]]) -> str:
+    """Per scenario and controller: slip, creep, mean and peak fn, efficiency, lost."""
+    head = (f"{'scenario':18s} {'controller':14s} {'slip mm':>8s} {'creep mm':>9s} {'fn mean':>8s} "
+            f"{'fn peak':>8s} {'effic.':>7s} {'lost':>5s}")  # fmt: skip
+    lines = [head, "-" * len(head)]
+    for r in rows:
+        lines.append(f"{r['scenario']:18s} {r['controller']:14s} {r['slip_mm']:8.3f} {r['creep_mm']:9.3f} "
+                     f"{r['fn_mean']:8.3f} {r['fn_peak']:8.3f} {r['efficiency']:7.2f} {'yes' if r['lost'] else 'no':>5s}")  # fmt: skip
+    if rows:
+        lines.append(f"mu_hat = {rows[0].get('mu_hat', math.nan):.4f}; slip = final gross slip (scored), creep = "
+                     f"final slip_disp; efficiency = mean fn / mean |ft_true|/(mu_d mu_scale)")  # fmt: skip
+    return "\n".join(lines)
+
+
+def add_control_arguments(parser: argparse.ArgumentParser) -> None:
+    """The flags of ``evaluate --control`` (the mode itself: :func:`run_control_cli`)."""
+    g = parser.add_argument_group("grip control (--control)")
+    g.add_argument("--control", action="store_true", help="score the grip controllers on the closed-loop scenarios")
+    g.add_argument("--controllers", default="kf,increase-only,cone,constant", help="comma-separated controllers")
+    g.add_argument("--mu", type=float, help="friction estimate mu_hat (default: from the exploration)")
+    g.add_argument("--explore", nargs="+", metavar="SCENARIO", help="exploration scenarios giving mu_hat "
+                   f"(default: {' '.join(EXPLORATION)})")  # fmt: skip
+
+
+def run_control_cli(args: argparse.Namespace) -> int:
+    """``slipguard evaluate --control SUITE... [--json out.json]``: print the table, write the rows."""
+    controllers = [c.strip() for c in str(args.controllers).split(",") if c.strip()]
+    if not controllers:
+        msg = "--controllers is empty"
+        raise EstimationError(msg)
+    rows = evaluate_control(args.suite, controllers, args.mu, args.explore)
+    print(format_control_table(rows))
+    if getattr(args, "json", None):
+        keys = ("scenario", "controller", "slip_mm", "creep_mm", "fn_mean", "fn_peak", "efficiency", "lost", "mu_hat")
+        Path(args.json).write_text(json.dumps([{k: r[k] for k in keys} for r in rows], indent=1) + "\n",
+                                   encoding="utf-8")  # fmt: skip
+    return 0
