@@ -11,12 +11,16 @@ from slipguard.estimation.identification import FitResult, fit
 from slipguard.scenario import Contact, Scenario, builtin_names, load_scenario
 from slipguard.sim import Run, simulate, simulate_many
 from slipguard.estimation import SlipDetector, detect
+from slipguard.estimation.exploration import FrictionEstimate, explore
+from slipguard.control import GripController
 
 __version__ = "0.1.0"
 
 __all__ = [
     "Contact",
     "EstimationError",
+    "FrictionEstimate",
+    "GripController",
     "FitResult",
     "LogError",
     "Run",
@@ -27,6 +31,7 @@ __all__ = [
     "builtin_names",
     "fit",
     "detect",
+    "explore",
     "load_scenario",
     "simulate",
     "simulate_many",

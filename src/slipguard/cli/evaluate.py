@@ -13,6 +13,7 @@ import json
 from pathlib import Path
 
 from slipguard.errors import EstimationError
+from slipguard.evaluation.control_scores import add_control_arguments, run_control_cli
 from slipguard.evaluation.suite import SETTINGS, evaluate, format_table
 
 
@@ -24,10 +25,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.add_argument("--setting", choices=(*SETTINGS, "both"), default="both",
                    help="with the stand-in mu_hat, force only, or both (default)")  # fmt: skip
     p.add_argument("--json", metavar="PATH", help="also write the scores as JSON")
+    add_control_arguments(p)
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    if getattr(args, "control", False):
+        return run_control_cli(args)
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
     if not methods:
         msg = "--methods is empty"
