@@ -276,6 +276,47 @@ def detection_step(context: DemoContext) -> StepResult:
 STEPS: list[DemoStep] = [simulation_step, detection_step]
 
 
+# --------------------------------------------------------------------------- exploration and control
+
+#: the columns of the control summary
+CONTROL_COLUMNS = (
+    Column("scenario", "scenario"),
+    Column("controller", "controller"),
+    Column("slip_mm", "gross slip (mm)", "{:.3f}"),
+    Column("creep_mm", "creep (mm)", "{:.3f}"),
+    Column("fn_mean", "mean fn (N)", "{:.3f}"),
+    Column("fn_peak", "peak fn (N)", "{:.3f}"),
+    Column("efficiency", "efficiency", "{:.2f}"),
+)
+
+
+def control_step(context: DemoContext) -> StepResult:
+    """Explore the public exploration scenarios (``explore.png``), then hold a lifted object through a
+    shake with the KF grip controller and the cone baseline (``control-lift-and-shake.png``: the grip
+    rising and falling with the load)."""
+    from slipguard.evaluation.control_scores import EXPLORATION, closed_loop_run, control_score
+    from slipguard.estimation.exploration import explore
+
+    result = StepResult("Friction by exploration, then grip control (closed loop)", "control", CONTROL_COLUMNS)
+    est = explore(list(EXPLORATION))
+    path = context.folder / "explore.png"
+    est.plot(path)
+    result.figures.append(path)
+    for controller in ("kf", "cone"):
+        run = closed_loop_run("lift-and-shake", controller, est.mu)
+        if controller == "kf":
+            path = context.folder / "control-lift-and-shake.png"
+            run.plot(path)
+            result.figures.append(path)
+        result.rows.append(control_score(run, controller))
+    result.notes.append(f"mu_hat = {est.mu:.4f} +- {est.mu_std:.4f}, mu_hat_d = {est.mu_d:.4f} from "
+                        f"{', '.join(EXPLORATION)}; efficiency = mean fn / mean least grip |ft_true|/mu_d.")  # fmt: skip
+    return result
+
+
+STEPS.append(control_step)
+
+
 # --------------------------------------------------------------------------- output
 
 
