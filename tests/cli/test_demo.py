@@ -72,7 +72,8 @@ def test_demo_writes_one_figure_per_scenario(demo: tuple[Path, int, str], slippi
     for name in slipping:
         assert (folder / f"det-{name}.png").read_bytes()[:8] == PNG_MAGIC
     expected = {f"sim-{n}.png" for n in NAMES} | {f"det-{n}.png" for n in slipping}
-    assert {p.name for p in folder.iterdir()} == expected | {"summary.csv", "summary.md", "detection.csv"}
+    control = {"explore.png", "control-lift-and-shake.png", "control.csv"}  # the exploration and control step
+    assert {p.name for p in folder.iterdir()} == expected | {"summary.csv", "summary.md", "detection.csv"} | control
 
 
 def test_summary_has_every_scenario_and_column(summary: dict[str, dict[str, str]]) -> None:
