@@ -194,7 +194,7 @@ class _Design:
         s = settings
         self.par[:] = [s.kappa, cusum_threshold(s.false_alarm_rate, rate, s.kappa),
                        cusum_threshold(s.false_alarm_rate, rate, s.kappa), 0.0 if mu is None else float(mu),
-                       s.near, s.release, s.slide * self.dt, s.tv_tol, s.off, s.init_load**2,
+                       s.near, s.release, s.slide, s.tv_tol, s.off, s.init_load**2,
                        s.init_rate**2, float(self.model.load_index), 0.0, 0.0, 0.0, 0.0]  # fmt: skip
         self.par[12:14] = 1.0 / self.par[1:3]
         self.par[14:16] = 1.0 / np.sqrt(self.cst[:, 2 * n + 2, 2])
@@ -238,13 +238,15 @@ class _Design:
     def mats(self, dts: NDArray[np.float64]) -> NDArray[np.float64]:
         """``F | Q | B`` of both filters for each interval in ``dts``, s."""
         n, m = self.n, self.model.n
-        out = np.zeros((2, len(dts), 2 * n + 2, n))
+        out = np.zeros((2, len(dts), 3 * n + 2, n))
         for k, dt in enumerate(dts):
-            for f, q in enumerate(self.qs):
+            slide = discretise(self.model, float(dt), np.array([self.settings.slide, 0.0])).Q
+            for f in range(2):
                 dm = self._sampled(float(dt), f)
                 o = out[f, k]
                 o[:m, :m], o[n : n + m, :m] = dm.F.T, dm.Q
                 o[2 * n, :m], o[2 * n + 1, :m] = dm.B[:, 0], dm.B[:, 1]
+                o[2 * n + 2 : 2 * n + 2 + m, :m] = slide
         return out
 
     def fresh_state(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -312,7 +314,7 @@ class SlipDetector:
         Friction estimate mu_hat (from exploration).  ``cone`` needs it.
     noise : float, optional
         Standard deviation of the noise on ft, N.  Without it the detector
-        estimates it from its first 0.1 s of samples (:func:`estimate_noise`),
+        estimates it from its first 0.25 s of samples (:func:`estimate_noise`),
         raising no alarm meanwhile, and then replays them.
     settings : DetectorSettings, optional
         Tuning constants of ``kf``.
@@ -338,7 +340,7 @@ class SlipDetector:
         self._buffer: list[tuple[float, float, float, float | None]] | None = None
         if noise is None:
             self._buffer = []
-            self._warmup = max(int(round(0.1 * rate)), 8)
+            self._warmup = max(int(round(0.25 * rate)), 8)
             self.update = self._buffered  # type: ignore[method-assign]
         else:
             self._build(float(noise))

@@ -1,0 +1,130 @@
+"""Layout of the detector kernel's packed arrays, and the generator of its unrolled steps.
+
+The steady-state path of the detector is unrolled (every coefficient a named
+local, no loops) so that the compiler keeps it in registers;
+:func:`generated_module` writes that code, which lives in
+:mod:`slipguard.estimation._unrolled` (a test checks that the two agree).
+Regenerate with ``python -m slipguard.estimation._layout``.
+"""
+
+from __future__ import annotations
+
+__all__ = ["N_SC", "N_PAR", "NMAX", "N_CST", "ROW_PHI", "ROW_G0", "ROW_G1", "ROW_GX", "ROW_H", "ROW_HB",
+           "generated_module"]  # fmt: skip
+
+N_SC = 11
+N_PAR = 16
+
+#: every model is padded to this many states (the padding states stay 0)
+NMAX = 6
+#: rows of ``cst[f]`` that hold the steady-state recursion of the posterior
+#: state, ``x+ = Phi x + g0 xb_prev + g1 vb + gx xb + K ft`` and the
+#: innovation ``e = ft - (h x + hb0 xb_prev + hb1 vb + D0 xb + D1 vb)``
+ROW_PHI = 2 * NMAX + 6  # NMAX rows: Phi transposed
+ROW_G0, ROW_G1, ROW_GX, ROW_H, ROW_HB = (ROW_PHI + NMAX + i for i in range(5))
+N_CST = ROW_HB + 1
+
+
+def _predict_source(n: int) -> str:
+    """Source of an unrolled prediction ``xp = F x + B u`` and ``C xp + D u``."""
+    lines = ["def _predict(m, c, x, xp, xb_prev, xb, vb):"]
+    lines += [f"    x{j} = x[{j}]" for j in range(n)]
+    for i in range(n):
+        terms = " + ".join(f"m[{j}, {i}] * x{j}" for j in range(n))
+        lines.append(f"    p{i} = m[{2 * n}, {i}] * xb_prev + m[{2 * n + 1}, {i}] * vb + {terms}")
+    lines += [f"    xp[{i}] = p{i}" for i in range(n)]
+    terms = " + ".join(f"c[{2 * n}, {i}] * p{i}" for i in range(n))
+    lines.append(f"    return c[{2 * n + 2}, 0] * xb + c[{2 * n + 2}, 1] * vb + {terms}")
+    return "\n".join(lines) + "\n"
+
+
+def _steady_source(n: int, filters: tuple[str, ...]) -> str:
+    """Source of the unrolled steady-state step of the given filters (indices as text)."""
+    name = "_steady2" if len(filters) == 2 else "_steady1"
+    args = "cst, st, ft, xb_prev, xb, vb" if len(filters) == 2 else "cst, st, f, ft, xb_prev, xb, vb"
+    lines = [f"def {name}({args}):"]
+    out = []
+    for a, f in enumerate(filters):
+        lines += [f"    s{a}_{j} = st[{f}, {n}, {j}]" for j in range(n)]
+        terms = " + ".join(f"cst[{f}, {ROW_H}, {j}] * s{a}_{j}" for j in range(n))
+        lines.append(f"    e{a} = ft - ({terms} + cst[{f}, {ROW_HB}, 0] * xb_prev + cst[{f}, {ROW_HB}, 1] * vb"
+                     f" + cst[{f}, {2 * n + 2}, 0] * xb + cst[{f}, {2 * n + 2}, 1] * vb)")
+        for i in range(n):
+            terms = " + ".join(f"cst[{f}, {ROW_PHI + j}, {i}] * s{a}_{j}" for j in range(n))
+            lines.append(f"    st[{f}, {n}, {i}] = {terms} + cst[{f}, {ROW_G0}, {i}] * xb_prev"
+                         f" + cst[{f}, {ROW_G1}, {i}] * vb + cst[{f}, {ROW_GX}, {i}] * xb"
+                         f" + cst[{f}, {2 * n + 1}, {i}] * ft")
+        out.append(f"e{a}")
+    lines.append(f"    return {', '.join(out)}")
+    return "\n".join(lines) + "\n"
+
+
+def _loop_source(n: int) -> str:
+    """Source of the batch loop over steady-state samples, coefficients held in locals.
+
+    It computes exactly what :func:`step` computes on its steady-state path
+    (the same expressions in the same order) and stops after the first sample
+    that leaves it (an alarm), or before one that cannot take it (a lost
+    sample, an irregular interval).  Returns the index of the next sample.
+    """
+    L = ["def _steady_loop(cst, par, st, sc, ft, fn, xb, kidx, dt, i0, residual, statistic, alarm):"]
+    for a in range(2):
+        L += [f"    s{a}_{j} = st[{a}, {n}, {j}]" for j in range(n)]
+        L += [f"    H{a}_{j} = cst[{a}, {ROW_H}, {j}]" for j in range(n)]
+        L += [f"    HB{a}_{j} = cst[{a}, {ROW_HB}, {j}]" for j in range(2)]
+        L += [f"    D{a}_{j} = cst[{a}, {2 * n + 2}, {j}]" for j in range(2)]
+        for i in range(n):
+            L += [f"    P{a}_{j}_{i} = cst[{a}, {ROW_PHI + j}, {i}]" for j in range(n)]
+            L += [f"    G0{a}_{i} = cst[{a}, {ROW_G0}, {i}]", f"    G1{a}_{i} = cst[{a}, {ROW_G1}, {i}]",
+                  f"    GX{a}_{i} = cst[{a}, {ROW_GX}, {i}]", f"    K{a}_{i} = cst[{a}, {2 * n + 1}, {i}]"]
+    L += ["    kappa = par[0]", "    capf = 2.0 * par[1]", "    caps = 2.0 * par[2]",
+          "    iz0 = par[14]", "    iz1 = par[15]",
+          "    gp0 = sc[2]", "    gm0 = sc[3]", "    gp1 = sc[4]", "    gm1 = sc[5]", "    xb_prev = sc[0]",
+          "    i = i0", "    N = ft.shape[0]", "    stat = sc[10]",
+          "    while i < N:",
+          "        f_t = ft[i]", "        f_n = fn[i]", "        x_b = xb[i]",
+          "        if kidx[i] != 0 or math.isnan(f_t) or math.isnan(f_n) or math.isnan(x_b):",
+          "            break",
+          "        vb = (x_b - xb_prev) / dt"]
+    for a in range(2):
+        terms = " + ".join(f"H{a}_{j} * s{a}_{j}" for j in range(n))
+        L.append(f"        e{a} = f_t - ({terms} + HB{a}_0 * xb_prev + HB{a}_1 * vb + D{a}_0 * x_b + D{a}_1 * vb)")
+        for i in range(n):
+            terms = " + ".join(f"P{a}_{j}_{i} * s{a}_{j}" for j in range(n))
+            L.append(f"        t{a}_{i} = {terms} + G0{a}_{i} * xb_prev + G1{a}_{i} * vb + GX{a}_{i} * x_b + K{a}_{i} * f_t")
+        L += [f"        s{a}_{i} = t{a}_{i}" for i in range(n)]
+    L += ["        xb_prev = x_b",
+          "        z0 = e0 * iz0", "        z1 = e1 * iz1",
+          "        gp0 = min(max(0.0, gp0 + z0 - kappa), capf)", "        gm0 = min(max(0.0, gm0 - z0 - kappa), capf)",
+          "        gp1 = min(max(0.0, gp1 + z1 - kappa), caps)", "        gm1 = min(max(0.0, gm1 - z1 - kappa), caps)",
+          "        stat, on = _alarm(par, f_t, f_n, max(gp0, gm0), max(gp1, gm1), False)",
+          "        residual[i] = e1", "        statistic[i] = stat", "        alarm[i] = on",
+          "        i += 1",
+          "        if on:", "            sc[6] = 1.0", "            break"]
+    for a in range(2):
+        L += [f"    st[{a}, {n}, {j}] = s{a}_{j}" for j in range(n)]
+    L += ["    sc[2] = gp0", "    sc[3] = gm0", "    sc[4] = gp1", "    sc[5] = gm1", "    sc[0] = xb_prev",
+          "    sc[10] = stat", "    return i"]
+    return "\n".join(L) + "\n"
+
+
+
+
+def generated_module() -> str:
+    """The text of :mod:`slipguard.estimation._unrolled`."""
+    head = (
+        '"""Unrolled steady-state steps of the detector: GENERATED by ``python -m slipguard.estimation._layout``.\n\n'
+        'Do not edit; see :mod:`slipguard.estimation._layout`.\n"""\n\n'
+        "# ruff: noqa\n# fmt: off\nimport math\n\nimport numba\n\nfrom slipguard.estimation._logic import alarm as _alarm\n\n"
+    )
+    parts = [("@numba.njit(cache=True)\n", _predict_source(NMAX)),
+             ('@numba.njit(cache=True, inline="always")\n', _steady_source(NMAX, ("0", "1"))),
+             ("@numba.njit(cache=True)\n", _steady_source(NMAX, ("f",))),
+             ("@numba.njit(cache=True)\n", _loop_source(NMAX))]
+    return head + "\n\n".join(deco + src for deco, src in parts)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    from pathlib import Path
+
+    Path(__file__).with_name("_unrolled.py").write_text(generated_module(), encoding="utf-8")

@@ -1,0 +1,34 @@
+"""The detection statistic and the alarm latch of the detector (compiled).
+
+See docs/detection.md, section 5.
+"""
+
+from __future__ import annotations
+
+import numba
+
+__all__ = ["cusum", "alarm"]
+
+
+@numba.njit(cache=True, inline="always")
+def cusum(sc, i, z, kappa, cap):  # type: ignore[no-untyped-def]
+    gp = min(max(0.0, sc[i] + z - kappa), cap)
+    gm = min(max(0.0, sc[i + 1] - z - kappa), cap)
+    sc[i] = gp
+    sc[i + 1] = gm
+    return max(gp, gm)
+
+
+@numba.njit(cache=True, inline="always")
+def alarm(par, ft, fn, gf, gs, alarmed):  # type: ignore[no-untyped-def]
+    """The statistic (alarm level 1) and the latched alarm."""
+    mu = par[3]
+    limit = mu * max(fn, 0.0)  # mu_hat fn, N
+    stat = gf * par[12]
+    if mu > 0.0 and abs(ft) >= par[4] * limit:
+        stat = max(stat, gs * par[13])
+    if not alarmed:
+        alarmed = stat >= 1.0
+    else:
+        alarmed = gf >= par[8] * par[1] or (mu > 0.0 and abs(ft) >= par[5] * limit)
+    return stat, alarmed

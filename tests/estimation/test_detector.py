@@ -1,0 +1,154 @@
+"""The slip detector: streaming equals batch, lost samples, irregular time, thresholds, scores."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from slipguard.errors import EstimationError
+from slipguard.estimation.detector import (DetectorSettings, SlipDetector, cusum_threshold, detect,
+                                           estimate_noise)  # fmt: skip
+from slipguard.scenario import load_scenario
+from slipguard.sim import simulate
+
+
+@pytest.fixture(scope="module")
+def shaken():
+    """A run with base motion, slip events, 2 % lost samples."""
+    sc = load_scenario("hold-shake-slip")
+    sc = sc.replace(sensor=sc.sensor.__class__(rate=1000.0, noise_t=0.004, noise_n=0.004, seed=5, dropout=0.02))
+    return simulate(sc)
+
+
+def _stream(run, mu, noise, times=False, method="kf"):
+    det = SlipDetector(run.scenario.contact, run.scenario.sensor.rate, method=method, mu=mu, noise=noise)
+    out = [det.update(f, n, b, t) if times else det.update(f, n, b)
+           for f, n, b, t in zip(run.ft.tolist(), run.fn.tolist(), run.base.tolist(), run.t.tolist())]  # fmt: skip
+    r, s, a = (np.array(x) for x in zip(*out))
+    return r, s, a.astype(bool)
+
+
+@pytest.mark.parametrize("method", ["kf", "cone", "highpass", "innovation"])
+def test_streaming_equals_batch(shaken, method: str) -> None:
+    mu = 0.588
+    result = detect(shaken, shaken.scenario.contact, method, mu, noise=0.004)
+    r, s, a = _stream(shaken, mu, 0.004, method=method)
+    np.testing.assert_allclose(r, result.residual, rtol=0, atol=1e-9, equal_nan=True)
+    np.testing.assert_array_equal(a, result.alarm)
+    assert a.any() and not a.all()
+
+
+def test_batch_unpacks_and_ignores_ground_truth(shaken) -> None:
+    log = {"t": shaken.t, "ft": shaken.ft, "fn": shaken.fn, "base": shaken.base}
+    residual, statistic, alarm = detect(log, shaken.scenario.contact, mu=0.588, noise=0.004)
+    full = detect(shaken, shaken.scenario.contact, mu=0.588, noise=0.004)
+    np.testing.assert_array_equal(alarm, full.alarm)
+    np.testing.assert_array_equal(residual, full.residual)
+
+
+def test_lost_sample_predicts_and_raises_no_alarm(shaken) -> None:
+    result = detect(shaken, shaken.scenario.contact, mu=0.588, noise=0.004)
+    lost = np.isnan(shaken.ft)
+    assert lost.sum() > 20
+    assert np.isnan(result.residual[lost]).all()
+    assert np.isfinite(result.residual[~lost]).all()
+    # a lost sample never turns the alarm on
+    rises = np.flatnonzero(result.alarm[1:] & ~result.alarm[:-1]) + 1
+    assert not lost[rises].any()
+
+
+def test_a_dropped_sample_is_the_same_as_a_lost_one() -> None:
+    # without base motion, skipping a sample (irregular t) and marking it NaN
+    # give the same filter: exact sampling composes
+    run = simulate("ramp-to-slip")
+    keep = np.ones(len(run), dtype=bool)
+    keep[[300, 301, 1000, 1500, 1501, 1502]] = False
+    gaps = {"t": run.t[keep], "ft": run.ft[keep], "fn": run.fn[keep]}
+    nans = {"t": run.t, "ft": np.where(keep, run.ft, np.nan), "fn": np.where(keep, run.fn, np.nan)}
+    a = detect(gaps, run.scenario.contact, mu=0.588, noise=0.004, rate=1000.0)
+    b = detect(nans, run.scenario.contact, mu=0.588, noise=0.004, rate=1000.0)
+    np.testing.assert_allclose(a.residual, b.residual[keep], rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(a.alarm, b.alarm[keep])
+
+
+def test_streaming_with_irregular_times_equals_batch() -> None:
+    run = simulate("payload-bump")
+    rng = np.random.default_rng(2)
+    t = run.t + rng.uniform(-2e-4, 2e-4, len(run)) * (rng.random(len(run)) < 0.1)
+    log = {"t": t, "ft": run.ft, "fn": run.fn, "base": run.base}
+    batch = detect(log, run.scenario.contact, mu=0.588, noise=0.004, rate=1000.0)
+    det = SlipDetector(run.scenario.contact, 1000.0, mu=0.588, noise=0.004)
+    out = [det.update(f, n, 0.0, tt) for f, n, tt in zip(run.ft.tolist(), run.fn.tolist(), t.tolist())]
+    np.testing.assert_allclose([o[0] for o in out], batch.residual, rtol=0, atol=1e-9)
+    np.testing.assert_array_equal([o[2] for o in out], batch.alarm)
+
+
+def test_time_going_backwards_is_refused() -> None:
+    det = SlipDetector(load_scenario("ramp-to-slip").contact, 1000.0, noise=0.004)
+    det.update(0.1, 2.0, 0.0, 0.0)
+    det.update(0.1, 2.0, 0.0, 0.001)
+    with pytest.raises(EstimationError, match="increase"):
+        det.update(0.1, 2.0, 0.0, 0.001)
+
+
+def test_streaming_without_noise_estimates_it_then_replays() -> None:
+    run = simulate("ramp-to-slip")
+    det = SlipDetector(run.scenario.contact, 1000.0, mu=0.588)
+    out = [det.update(f, n) for f, n in zip(run.ft.tolist(), run.fn.tolist())]
+    assert math.isnan(out[0][0])
+    assert det.noise == pytest.approx(0.004, rel=0.2)
+    assert any(o[2] for o in out)
+
+
+def test_noise_estimate_ignores_smooth_signals() -> None:
+    rng = np.random.default_rng(0)
+    t = np.arange(20000) / 1000.0
+    x = 0.8 * np.sin(2 * np.pi * 2 * t) + 0.5 * (t > 7) + 0.003 * rng.standard_normal(t.size)
+    assert estimate_noise(x) == pytest.approx(0.003, rel=0.05)
+    assert estimate_noise(np.zeros(100)) == DetectorSettings().noise_floor
+
+
+def test_cusum_threshold_gives_the_false_alarm_rate() -> None:
+    # Monte-Carlo run length of the two-sided CUSUM on white noise
+    rate, kappa, per_minute = 1000.0, 0.5, 60.0 * 1000.0 / 400.0  # one alarm per 400 samples
+    h = cusum_threshold(per_minute, rate, kappa)
+    rng = np.random.default_rng(1)
+    z = rng.standard_normal(400_000)
+    gp = gm = 0.0
+    alarms = 0
+    for v in z.tolist():
+        gp, gm = max(0.0, gp + v - kappa), max(0.0, gm - v - kappa)
+        if gp >= h or gm >= h:
+            alarms += 1
+            gp = gm = 0.0
+    assert len(z) / alarms == pytest.approx(400.0, rel=0.25)
+
+
+def test_unknown_method_and_bad_mu_are_refused() -> None:
+    contact = load_scenario("ramp-to-slip").contact
+    with pytest.raises(EstimationError, match="unknown detection method"):
+        SlipDetector(contact, 1000.0, method="magic", noise=0.004)
+    with pytest.raises(EstimationError, match="mu"):
+        SlipDetector(contact, 1000.0, mu=-1.0, noise=0.004)
+
+
+@pytest.mark.parametrize("bad", [
+    {"t": [0.0, 0.002, 0.001], "ft": [0, 0, 0], "fn": [1, 1, 1]},
+    {"t": [0.0, 0.001, 0.001], "ft": [0, 0, 0], "fn": [1, 1, 1]},
+    {"t": [], "ft": [], "fn": []},
+    {"t": [0.0, 0.001], "ft": [0, 0]},
+])  # fmt: skip
+def test_bad_logs_are_refused(bad) -> None:
+    with pytest.raises(EstimationError):
+        detect(bad, load_scenario("ramp-to-slip").contact)
+
+
+def test_unrolled_module_is_what_the_generator_writes() -> None:
+    from pathlib import Path
+
+    import slipguard.estimation._unrolled as unrolled
+    from slipguard.estimation._layout import generated_module
+
+    assert Path(unrolled.__file__).read_text(encoding="utf-8") == generated_module()
