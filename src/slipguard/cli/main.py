@@ -16,7 +16,7 @@ from collections.abc import Sequence
 from slipguard.errors import SlipguardError
 
 #: the command modules, in the order ``--help`` lists them
-COMMANDS = ("scenarios", "simulate", "demo", "bench", "detect", "evaluate", "fit", "explore", "control")
+COMMANDS = ("scenarios", "simulate", "demo", "bench", "detect", "evaluate", "sweep", "fit", "explore", "control")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,0 +1,86 @@
+"""``slipguard sweep SCENARIO --vary NAME=LO:HI:N ... [--controller C] [--method M] [--json out.json]``.
+
+Vary some numbers of a scenario over a grid (the product of
+``linspace(LO, HI, N)`` over every ``--vary``) or over ``--samples N`` random
+draws uniform in ``[LO, HI]`` (seeded by ``--seed``), simulate every point
+on a Dask cluster, and print one row of scores per point: detection runs by
+default (events, found, median delay, false alarms per minute), closed-loop
+runs with ``--controller`` (slip_mm, fn_mean, fn_peak, efficiency, lost).
+
+Names: bare fields of [contact], [sensor], [actuator], [truth] (mu_s, sigma0,
+noise_t, rate, tau, ...), dotted (contact.mu_s), or duration.  A point whose
+mu_s falls below the scenario's mu_d runs with mu_d clamped to mu_s (unless
+mu_d is varied too: then it is an error).  See docs/sweeps.md.
+
+Dask is the optional extra ``slipguard[sweep]``; without it the sweep runs
+serially in this process (with a note).  ``--workers 0`` runs serially too.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from slipguard.errors import SlipguardError
+from slipguard.estimation.detector import METHODS
+from slipguard.evaluation.sweep import parse_vary, sweep
+
+#: the controllers ``--controller`` accepts
+CONTROLLERS = ("kf", "constant", "increase-only", "cone")
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    p = sub.add_parser("sweep", help="run a grid of scenario variations on Dask and tabulate the scores",
+                       description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    p.add_argument("scenario", help="scenario file or built-in name")
+    p.add_argument("--vary", action="append", default=[], metavar="NAME=LO:HI:N",
+                   help="a varied parameter and its range (repeat for a product grid); NAME=VALUE fixes one")
+    p.add_argument("--controller", choices=CONTROLLERS, help="closed-loop runs with this grip controller")
+    p.add_argument("--method", choices=METHODS, default="kf", help="detection method (default kf)")
+    p.add_argument("--samples", type=int, metavar="N", help="N random draws uniform in each range instead of the grid")
+    p.add_argument("--seed", type=int, default=0, help="seed of the draws and of each point's noise (default 0)")
+    p.add_argument("--common-noise", action="store_true",
+                   help="every point keeps the scenario's own sensor seed (same noise realisation)")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="a running Dask scheduler, e.g. tcp://host:8786")
+    p.add_argument("--workers", type=int, metavar="N",
+                   help="worker processes of the local cluster (default: cores; 0: serially, no Dask)")
+    p.add_argument("--timeout", type=float, metavar="S", help="give up after S seconds of waiting for results")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--json", metavar="PATH", help="also write the result as JSON")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    if not args.vary:
+        msg = "give at least one --vary NAME=LO:HI:N, e.g. --vary mu_s=0.5:1.0:6"
+        raise SlipguardError(msg)
+    if args.scheduler is not None and args.workers is not None:
+        msg = "--workers applies to the local cluster; with --scheduler the cluster's workers run the sweep"
+        raise SlipguardError(msg)
+    vary = [parse_vary(v, samples=args.samples is not None) for v in args.vary]
+    result = sweep(args.scenario, vary, samples=args.samples, seed=args.seed, controller=args.controller,
+                   method=args.method, scheduler=args.scheduler, workers=args.workers,
+                   progress=not args.no_progress, common_noise=args.common_noise, timeout=args.timeout)  # fmt: skip
+    for note in _short_notes(result.notes):
+        print(f"note: {note}", file=sys.stderr)
+    m = result.meta
+    what = f"controller {m['controller']}" if m["controller"] else f"method {m['method']}"
+    print(f"# {m['scenario']}: {m['points']} points, {what}, {m['backend']} ({m['workers']} workers): "
+          f"{_timing(m)}")  # fmt: skip
+    print(result.table())
+    if args.json:
+        result.to_json(args.json)
+    return 0
+
+
+def _timing(meta: dict[str, object]) -> str:
+    text = f"{meta['compute_seconds']:.2f} s"
+    if "startup_seconds" in meta:
+        text += f" (+ {meta['startup_seconds']:.2f} s cluster start, {meta['warmup_seconds']:.2f} s worker warm-up)"
+    return text
+
+
+def _short_notes(notes: list[str], keep: int = 3) -> list[str]:
+    if len(notes) <= keep:
+        return notes
+    return [*notes[:keep], f"... and {len(notes) - keep} more (see --json)"]
