@@ -368,7 +368,26 @@ class SlipDetector:
         return out
 
     def update(self, ft: float, fn: float, base: float = 0.0, t: float | None = None) -> tuple[float, float, bool]:
-        """One sample: ``(residual N, statistic, alarm)`` (see the class notes)."""
+        """Process one sample (see the class notes).
+
+        Parameters
+        ----------
+        ft, fn : float
+            Measured tangential and normal force, N (NaN: a lost sample).
+        base : float
+            Base position, m (0 when the robot does not know its motion).
+        t : float, optional
+            Sample time, s; without it samples are ``1 / rate`` apart.
+
+        Returns
+        -------
+        residual : float
+            The residual, N (NaN for a lost sample).
+        statistic : float
+            The detection statistic; the alarm rises at 1.
+        alarm : bool
+            The alarm.
+        """
         raise NotImplementedError  # replaced per instance in __init__  # pragma: no cover
 
     @property

@@ -1,0 +1,86 @@
+"""``slipguard detect``: a good log gives the table, every bad one a clear error and exit 2."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from slipguard.cli.main import main
+from slipguard.sim import simulate
+
+
+@pytest.fixture(scope="module")
+def log_csv(tmp_path_factory) -> Path:
+    path = tmp_path_factory.mktemp("logs") / "ramp.csv"
+    simulate("ramp-to-slip").to_csv(path)
+    return path
+
+
+def _write(path: Path, rows: list[list[object]]) -> Path:
+    with path.open("w", newline="") as fh:
+        csv.writer(fh).writerows(rows)
+    return path
+
+
+def _rows(n: int = 200) -> list[list[object]]:
+    return [["t", "ft", "fn"]] + [[i / 1000, 0.1, 2.0] for i in range(n)]
+
+
+def test_detect_writes_the_table_and_the_figure(log_csv: Path, tmp_path: Path, capsys) -> None:
+    out, png = tmp_path / "out.csv", tmp_path / "out.png"
+    code = main(["detect", str(log_csv), "--contact", "ramp-to-slip", "--mu", "0.588", "-o", str(out),
+                 "--plot", str(png)])  # fmt: skip
+    assert code == 0
+    with out.open() as fh:
+        reader = csv.reader(fh)
+        assert next(reader) == ["t", "residual", "statistic", "alarm"]
+        rows = np.array([[float(x) for x in r] for r in reader])
+    assert len(rows) == 3501
+    alarm_t = rows[rows[:, 3] == 1, 0]
+    # the ground truth onset of this run is at 1.264 s
+    assert 1.214 <= alarm_t.min() <= 1.274
+    assert png.stat().st_size > 10_000
+    assert "alarm" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("method", ["cone", "highpass", "innovation"])
+def test_detect_runs_every_baseline(log_csv: Path, tmp_path: Path, method: str) -> None:
+    assert main(["detect", str(log_csv), "--contact", "ramp-to-slip", "--method", method, "-o",
+                 str(tmp_path / "o.csv")]) == 0  # fmt: skip
+
+
+def _bad_cases(tmp_path: Path) -> dict[str, tuple[Path, str]]:
+    rows = _rows()
+    unsorted = [rows[0], *rows[1:50], rows[60], *rows[50:60], *rows[61:]]
+    duplicate = [rows[0], *rows[1:50], rows[49], *rows[50:]]
+    negative = [rows[0]] + [[r[0], r[1], -1.0 if i == 30 else r[2]] for i, r in enumerate(rows[1:])]
+    text = [rows[0]] + [[r[0], "abc" if i == 10 else r[1], r[2]] for i, r in enumerate(rows[1:])]
+    return {
+        "missing": (_write(tmp_path / "missing.csv", [[r[0], r[1]] for r in rows]), "fn"),
+        "non-numeric": (_write(tmp_path / "text.csv", text), "ft"),
+        "unsorted": (_write(tmp_path / "unsorted.csv", unsorted), "t"),
+        "duplicate": (_write(tmp_path / "duplicate.csv", duplicate), "t"),
+        "negative fn": (_write(tmp_path / "negative.csv", negative), "fn"),
+        "empty": (_write(tmp_path / "empty.csv", []), "empty"),
+    }
+
+
+@pytest.mark.parametrize("case", ["missing", "non-numeric", "unsorted", "duplicate", "negative fn", "empty"])
+def test_bad_logs_exit_2_with_a_clear_message(tmp_path: Path, capsys, case: str) -> None:
+    path, word = _bad_cases(tmp_path)[case]
+    out = tmp_path / "out.csv"
+    code = main(["detect", str(path), "--contact", "ramp-to-slip", "-o", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert path.name in err and word in err.lower()
+    assert not out.exists()
+
+
+def test_bad_contact_and_mu_exit_2(log_csv: Path, tmp_path: Path, capsys) -> None:
+    out = str(tmp_path / "o.csv")
+    assert main(["detect", str(log_csv), "--contact", "no-such-scenario", "-o", out]) == 2
+    assert main(["detect", str(log_csv), "--contact", "ramp-to-slip", "--mu", "-0.5", "-o", out]) == 2
+    assert "--mu" in capsys.readouterr().err
