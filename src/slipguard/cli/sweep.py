@@ -45,7 +45,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.add_argument("--workers", type=int, metavar="N",
                    help="worker processes of the local cluster (default: cores; 0: serially, no Dask)")
     p.add_argument("--timeout", type=float, metavar="S", help="give up after S seconds of waiting for results")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar (drawn only on a terminal anyway)")
     p.add_argument("--json", metavar="PATH", help="also write the result as JSON")
     p.set_defaults(func=run)
 
@@ -58,18 +58,19 @@ def run(args: argparse.Namespace) -> int:
         msg = "--workers applies to the local cluster; with --scheduler the cluster's workers run the sweep"
         raise SlipguardError(msg)
     vary = [parse_vary(v, samples=args.samples is not None) for v in args.vary]
+    progress = not args.no_progress and sys.stderr.isatty()
     result = sweep(args.scenario, vary, samples=args.samples, seed=args.seed, controller=args.controller,
-                   method=args.method, scheduler=args.scheduler, workers=args.workers,
-                   progress=not args.no_progress, common_noise=args.common_noise, timeout=args.timeout)  # fmt: skip
+                   method=args.method, scheduler=args.scheduler, workers=args.workers, progress=progress,
+                   common_noise=args.common_noise, timeout=args.timeout)  # fmt: skip
     for note in _short_notes(result.notes):
         print(f"note: {note}", file=sys.stderr)
     m = result.meta
     what = f"controller {m['controller']}" if m["controller"] else f"method {m['method']}"
     print(f"# {m['scenario']}: {m['points']} points, {what}, {m['backend']} ({m['workers']} workers): "
           f"{_timing(m)}")  # fmt: skip
-    print(result.table())
     if args.json:
         result.to_json(args.json)
+    print(result.table())
     return 0
 
 
