@@ -59,6 +59,12 @@ class DetectorSettings:
         Load variance added per second while the alarm is on, N^2/s: a
         sliding contact's load is unknown, so both filters re-anchor on the
         force once it sticks again.
+    slide_speed : float
+        On a fixed object the unknown force on the pad holds ``sigma0`` times
+        the point where the pad stuck; while alarmed that point may move as
+        fast as this, m/s, for ``slide_time``.
+    slide_time : float
+        See ``slide_speed``, s.
     kappa : float
         CUSUM drift, in standard deviations of the normalised residual (half
         the smallest shift to be detected quickly).
@@ -88,6 +94,8 @@ class DetectorSettings:
     q_fast: tuple[float, float] = (10.0, 10.0)
     q_slow: tuple[float, float] = (1.0e-5, 1.0e-2)
     slide: float = 100.0
+    slide_speed: float = 0.1
+    slide_time: float = 0.01
     kappa: float = 1.0
     false_alarm_rate: float = 1.0e-3
     near: float = 0.95
@@ -168,6 +176,7 @@ class _Design:
             msg = f"the friction estimate mu must be > 0, got {mu!r}"
             raise EstimationError(msg)
         self.model: StickModel = stick_model(contact)
+        self.contact = contact
         self.rate = float(rate)
         self.dt = 1.0 / self.rate
         self.noise = max(float(noise), settings.noise_floor)
@@ -199,6 +208,14 @@ class _Design:
         self.par[12:14] = 1.0 / self.par[1:3]
         self.par[14:16] = 1.0 / np.sqrt(self.cst[:, 2 * n + 2, 2])
 
+    def _slide_noise(self) -> float:
+        """Spectral density of the load's noise while alarmed, N^2/s."""
+        s = self.settings
+        if self.contact.fixed_object:
+            # the stick point moves: a ramp of sigma0 * speed over slide_time
+            return max(s.slide, (self.contact.sigma0 * s.slide_speed) ** 2 * s.slide_time)
+        return s.slide
+
     def _sampled(self, dt: float, f: int) -> DiscreteModel:
         """Filter f's model sampled at ``dt`` (s), memoised."""
         key = (dt, f)
@@ -221,13 +238,19 @@ class _Design:
         c[_kernel.ROW_HB, :2] = C @ B
 
     def _startup_variance(self, settings: DetectorSettings) -> NDArray[np.float64]:
-        """Variance added at start to the velocity states, (m/s)^2, and the load rate, (N/s)^2."""
+        """Variance added at start to the velocity states, (m/s)^2, and the load rate, (N/s)^2.
+
+        The load rate's is ``init_rate`` in newtons per second *of ft*: a
+        load that reaches the sensor attenuated (a force on the pad of a
+        fixed object, mostly carried by the bristles) gets a wider one.
+        """
+        to_load = self.model.equilibrium(1.0, 0.0)[self.model.load_index]  # load per newton of ft
         v = np.zeros(self.model.n)
         for i, name in enumerate(self.model.states):
             if name in ("x2", "x4"):
                 v[i] = settings.init_velocity**2
             elif name == "load_rate":
-                v[i] = settings.init_rate**2
+                v[i] = (settings.init_rate * to_load) ** 2
         return v
 
     @property
@@ -240,7 +263,7 @@ class _Design:
         n, m = self.n, self.model.n
         out = np.zeros((2, len(dts), 3 * n + 2, n))
         for k, dt in enumerate(dts):
-            slide = discretise(self.model, float(dt), np.array([self.settings.slide, 0.0])).Q
+            slide = discretise(self.model, float(dt), np.array([self._slide_noise(), 0.0])).Q
             for f in range(2):
                 dm = self._sampled(float(dt), f)
                 o = out[f, k]
