@@ -170,7 +170,13 @@ class FrictionEstimate:
                             "source": p.source} for p in self.points]}  # fmt: skip
 
     def plot(self, path: str | Path | None = None) -> Figure:
-        """Each run's forces with its break-away, and the fitted lines (:func:`plot_exploration`)."""
+        """Each run's forces with its break-away, and the fitted lines (:func:`plot_exploration`).
+
+        Parameters
+        ----------
+        path : str or Path, optional
+            Where to save the figure.
+        """
         return plot_exploration(self, path)
 
 

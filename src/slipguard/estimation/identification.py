@@ -194,11 +194,25 @@ class FitResult:
         return self.inputs.replace(contact=self.contact, sensor=sensor)
 
     def to_scenario_toml(self, template: Scenario | None = None) -> str:
-        """The scenario of :meth:`to_scenario` as format-v1 TOML (loadable by ``load_scenario``)."""
+        """The scenario of :meth:`to_scenario` as format-v1 TOML (loadable by ``load_scenario``).
+
+        Parameters
+        ----------
+        template : Scenario, optional
+            The scenario whose sensor, inputs and truth are kept (see :meth:`to_scenario`).
+        """
         return scenario_toml(self.to_scenario(template))
 
     def write_scenario(self, path: str | Path, template: Scenario | None = None) -> Path:
-        """Write :meth:`to_scenario_toml` to ``path`` atomically (no partial file on error)."""
+        """Write :meth:`to_scenario_toml` to ``path`` atomically (no partial file on error).
+
+        Parameters
+        ----------
+        path : str or Path
+            The scenario file to write.
+        template : Scenario, optional
+            The scenario whose sensor, inputs and truth are kept (see :meth:`to_scenario`).
+        """
         text = self.to_scenario_toml(template)
         path = Path(path)
         with atomic_path(path) as tmp:
