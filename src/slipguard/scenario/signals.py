@@ -90,10 +90,12 @@ class Component:
             phase = omega * (t - start) + self._p("phase")
             return np.where(t >= start, self._p("amplitude") * omega * np.cos(phase), 0.0)
         tt, vv = np.asarray(self.params["t"]), np.asarray(self.params["value"])
+        if len(tt) < 2:  # a one-point table is a constant
+            return np.zeros_like(t)
         slopes = np.diff(vv) / np.diff(tt)
         idx = np.searchsorted(tt, t, side="right") - 1
         inside = (idx >= 0) & (idx < len(slopes))
-        return np.where(inside, slopes[np.clip(idx, 0, max(len(slopes) - 1, 0))] if len(slopes) else 0.0, 0.0)
+        return np.where(inside, slopes[np.clip(idx, 0, len(slopes) - 1)], 0.0)
 
     def breakpoints(self) -> tuple[float, ...]:
         """Times where the component or its derivative jumps."""
