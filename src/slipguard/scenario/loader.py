@@ -130,6 +130,7 @@ def _sensor(c: _Checker, doc: dict[str, Any]) -> Sensor:
 
 
 def _component(c: _Checker, item: Any, where: str, signal: str) -> Component:
+    """One validated signal component ``item`` of ``[[signal]]``."""
     if not isinstance(item, dict):
         raise c.fail(where, "must be a table with a kind")
     kind = item.get("kind")
@@ -149,7 +150,7 @@ def _component(c: _Checker, item: Any, where: str, signal: str) -> Component:
         raise c.fail(f"{where}.stop", f"= {params['stop']!r} must be >= {where}.start = {params['start']!r}")
     if kind == "sine":
         c.nonnegative(params["frequency"], f"{where}.frequency")
-    return Component(kind, params)
+    return Component(kind, dict(params))
 
 
 def _table(c: _Checker, item: dict[str, Any], where: str) -> dict[str, float | tuple[float, ...]]:
