@@ -152,3 +152,47 @@ def test_unrolled_module_is_what_the_generator_writes() -> None:
     from slipguard.estimation._layout import generated_module
 
     assert Path(unrolled.__file__).read_text(encoding="utf-8") == generated_module()
+
+
+def test_predictive_cone_rows_extrapolate_the_stuck_model_at_constant_jerk() -> None:
+    # the rows equal integrating the stick model with the base on the cubic
+    # through its last four samples (section 5.1)
+    from scipy.integrate import solve_ivp
+
+    from slipguard.estimation.detector import _design
+
+    contact = load_scenario("hold-shake-slip").contact
+    design = _design(contact, 1000.0, 0.004, 0.588, DetectorSettings())
+    model, dt = design.model, design.dt
+    px, pb = design.prediction_rows(0.01)
+    rng = np.random.default_rng(3)
+    x0 = model.equilibrium(0.7, 0.001) + 1e-4 * rng.standard_normal(model.n)
+    c = np.array([0.001, 0.05, -3.0, 40.0])  # xb(s) = c0 + c1 s + c2 s^2 + c3 s^3, s from sample i
+    xb = lambda s: c[0] + c[1] * s + c[2] * s**2 + c[3] * s**3  # noqa: E731
+    vb = lambda s: c[1] + 2 * c[2] * s + 3 * c[3] * s**2  # noqa: E731
+    b = np.array([xb(-j * dt) for j in range(4)])
+    for h, T in enumerate(0.01 * np.arange(1, 5) / 4):
+        sol = solve_ivp(lambda s, x: model.A @ x + model.B @ np.array([xb(s), vb(s)]), (0.0, T), x0,
+                        rtol=1e-11, atol=1e-13)  # fmt: skip
+        ft = model.C @ sol.y[:, -1] + model.D @ np.array([xb(T), vb(T)])
+        assert px[h] @ x0 + pb[h] @ b == pytest.approx(ft, abs=1e-6)
+
+
+def test_predictive_cone_is_off_for_a_fixed_object_and_without_mu() -> None:
+    from slipguard.estimation.detector import _design
+
+    fixed = load_scenario("canon-stick-slip").contact
+    assert fixed.fixed_object
+    assert _design(fixed, 1000.0, 0.004, 0.588, DetectorSettings()).par[16] == 0.0
+    free = load_scenario("hold-shake-slip").contact
+    assert _design(free, 1000.0, 0.004, None, DetectorSettings()).par[16] == 0.0
+    assert _design(free, 1000.0, 0.004, 0.588, DetectorSettings()).par[16] > 0.0
+
+
+def test_predictive_cone_announces_the_shaken_slips_earlier() -> None:
+    run = simulate("hold-shake-slip")
+    on = detect(run, run.scenario.contact, mu=0.588).alarm
+    off = detect(run, run.scenario.contact, mu=0.588, settings=DetectorSettings(predict_horizon=0.0)).alarm
+    first = lambda a: [float(run.t[np.flatnonzero(a & (run.t >= e.onset - 0.05))[0]] - e.onset)  # noqa: E731
+                       for e in run.events()]  # fmt: skip
+    assert np.median(first(on)) < np.median(first(off)) - 0.01

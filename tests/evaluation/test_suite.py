@@ -46,6 +46,23 @@ def test_kf_with_mu_is_never_beaten_on_found_or_false_alarms(with_mu) -> None:
         assert (k.detected, -k.false_alarms) > (o.detected, -o.false_alarms), base
 
 
+def test_kf_with_mu_is_not_later_where_it_ties_on_found_and_false_alarms(with_mu) -> None:
+    # where a baseline also finds every event with as few false alarms, the KF
+    # must not announce later (hold-shake-slip: the predictive cone, section 5.1)
+    by = {(r["scenario"], r["method"]): r for r in with_mu}
+    compared = 0
+    for name in {r["scenario"] for r in with_mu}:
+        kf = by[(name, "kf")]
+        if kf["events"] == 0:
+            continue
+        for base in ("cone", "highpass", "innovation"):
+            other = by[(name, base)]
+            if kf["detected"] == other["detected"] == kf["events"] and kf["false_alarms"] == other["false_alarms"]:
+                compared += 1
+                assert np.median(kf["delays"]) <= np.median(other["delays"]), (name, base)
+    assert compared >= 6  # explore-* and payload-bump (cone), hold-shake-slip, lift-and-shake, grip-release, ...
+
+
 def test_force_only_finds_the_abrupt_slips(runs) -> None:
     rows = evaluate_runs(runs, ("kf",), "force")
     found = {r["scenario"]: r["detected"] for r in rows}

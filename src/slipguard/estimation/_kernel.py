@@ -19,13 +19,24 @@ that the steady-state path reads contiguous rows:
   ``[D0, D1, S, R]``, ``E0``, ``E1`` (the stuck equilibrium is
   ``E0 ft + E1 xb``), ``V0`` (start-up variance of the velocities and the
   load rate), then the steady-state recursion (``ROW_PHI`` on);
+  and, in ``cst[1]`` only, the predictive cone's coefficients, horizon h
+  in column h (``ROW_PX``: n rows, one per state, ``ROW_PB``: 4 rows, one
+  per base sample ``xb[i], .., xb[i-3]``);
 - ``par``: kappa, h_fast, h_slow, mu_hat (0: none), near, release, slide
   (unused here: its noise is in ``mats``), tv tolerance, off
   fraction, initial-load variance (N^2), unused, load index, 1 / h_fast,
-  1 / h_slow, 1 / sqrt(S) of both filters at steady state (1/N);
+  1 / h_slow, 1 / sqrt(S) of both filters at steady state (1/N), the
+  acceleration gate's ``M / dt^2`` (kg/s^2; 0: the predictive cone is off)
+  and ``gate * mu_hat``;
 - ``st[f]`` (n + 2, n): rows ``P`` (n rows), ``x``, predicted ``x``;
-- ``sc``: xb_prev, started, g+ and g- of both filters, alarm, tv flags,
-  last statistic.
+- ``sc``: xb_prev, started, g+ and g- of both filters, alarm (the latch of
+  the two CUSUM terms), tv flags, last statistic, the two base samples
+  before xb_prev, how many consecutive regular base samples ``sc[0], sc[11],
+  sc[12]`` hold (0-3).
+
+The predictive cone (docs/detection.md, section 5.1) is the third alarm
+term: it does not latch and does not touch the filters; the alarm returned
+is the latch OR it.
 """
 
 from __future__ import annotations
@@ -35,12 +46,14 @@ import math
 import numba
 import numpy as np
 
-__all__ = ["step", "run", "N_SC", "N_PAR", "NMAX", "N_CST", "ROW_PHI", "ROW_G0", "ROW_G1", "ROW_GX", "ROW_H", "ROW_HB"]
+__all__ = ["step", "run", "N_SC", "N_PAR", "NMAX", "N_CST", "NPRED", "ROW_PHI", "ROW_G0", "ROW_G1", "ROW_GX",
+           "ROW_H", "ROW_HB", "ROW_PX", "ROW_PB"]  # fmt: skip
 
-from slipguard.estimation._layout import N_CST, N_PAR, N_SC, NMAX, ROW_G0, ROW_G1, ROW_GX, ROW_H, ROW_HB, ROW_PHI
+from slipguard.estimation._layout import (N_CST, N_PAR, N_SC, NMAX, NPRED, ROW_G0, ROW_G1, ROW_GX, ROW_H, ROW_HB,
+                                          ROW_PB, ROW_PHI, ROW_PX)  # fmt: skip
 from slipguard.estimation._logic import alarm as _alarm
 from slipguard.estimation._logic import cusum as _cusum
-from slipguard.estimation._unrolled import _predict, _steady1, _steady2, _steady_loop
+from slipguard.estimation._unrolled import _gate, _predict, _predictive, _steady1, _steady2, _steady_loop
 
 @numba.njit(cache=True)
 def _start(cst, par, st, f, ft, xb):  # type: ignore[no-untyped-def]
@@ -129,10 +142,13 @@ def step(mats, cst, par, st, sc, ft, fn, xb, k, dt):  # type: ignore[no-untyped-
         sc[1] = 1.0
         sc[7] = 1.0
         sc[8] = 1.0
+        sc[13] = 1.0
         return 0.0, 0.0, False
     if lost:
         ft = math.nan
         xb = sc[0]
+    b1 = sc[0]
+    b2 = sc[11]
     vb = (xb - sc[0]) / dt
     alarmed = sc[6] != 0.0
     if k == 0 and not lost and not alarmed and sc[7] == 0.0 and sc[8] == 0.0:
@@ -145,6 +161,7 @@ def step(mats, cst, par, st, sc, ft, fn, xb, k, dt):  # type: ignore[no-untyped-
         e1, s1 = _filter(mats, cst, par, st, sc, 1, k, ft, xb, vb, alarmed, dt)
         sc[0] = xb
         if lost:
+            sc[13] = 0.0  # the base history restarts after a lost sample
             return math.nan, sc[10], alarmed
         z0 = e0 / math.sqrt(s0)
         z1 = e1 / math.sqrt(s1)
@@ -153,8 +170,21 @@ def step(mats, cst, par, st, sc, ft, fn, xb, k, dt):  # type: ignore[no-untyped-
     gs = _cusum(sc, 4, z1, kappa, 2.0 * par[2])
     stat, alarmed = _alarm(par, ft, fn, gf, gs, alarmed)
     sc[6] = 1.0 if alarmed else 0.0
+    # the predictive cone: four regularly spaced base samples, the slow filter's posterior
+    pred = 0.0
+    if par[16] > 0.0 and k == 0 and sc[13] >= 3.0 and _gate(par[16], par[17], fn, xb, b1, b2, sc[12]):
+        n = st.shape[2]
+        pred = _predictive(cst, par, ft, fn, xb, b1, b2, sc[12],
+                           st[1, n, 0], st[1, n, 1], st[1, n, 2], st[1, n, 3], st[1, n, 4], st[1, n, 5])  # fmt: skip
+    if k == 0:
+        sc[12] = b2
+        sc[11] = b1
+        sc[13] = min(sc[13] + 1.0, 3.0)
+    else:
+        sc[13] = 1.0  # an irregular interval: the history restarts from this sample
+    stat = max(stat, pred)
     sc[10] = stat
-    return e1, stat, alarmed
+    return e1, stat, alarmed or pred >= 1.0
 
 
 @numba.njit(cache=True)

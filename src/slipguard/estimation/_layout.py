@@ -10,10 +10,10 @@ Regenerate with ``python -m slipguard.estimation._layout``.
 from __future__ import annotations
 
 __all__ = ["N_SC", "N_PAR", "NMAX", "N_CST", "ROW_PHI", "ROW_G0", "ROW_G1", "ROW_GX", "ROW_H", "ROW_HB",
-           "generated_module"]  # fmt: skip
+           "ROW_PX", "ROW_PB", "NPRED", "generated_module"]  # fmt: skip
 
-N_SC = 11
-N_PAR = 16
+N_SC = 14
+N_PAR = 18
 
 #: every model is padded to this many states (the padding states stay 0)
 NMAX = 6
@@ -22,7 +22,14 @@ NMAX = 6
 #: innovation ``e = ft - (h x + hb0 xb_prev + hb1 vb + D0 xb + D1 vb)``
 ROW_PHI = 2 * NMAX + 6  # NMAX rows: Phi transposed
 ROW_G0, ROW_G1, ROW_GX, ROW_H, ROW_HB = (ROW_PHI + NMAX + i for i in range(5))
-N_CST = ROW_HB + 1
+#: horizons of the predictive cone (docs/detection.md, section 5.1): T/NPRED, 2T/NPRED, ..., T
+NPRED = 4
+#: rows of ``cst[1]`` (the slow filter) that predict ft at each horizon h (column h),
+#: ``ft(t + h) = px[:, h] . x + pb[:, h] . (xb[i], xb[i-1], xb[i-2], xb[i-3])``:
+#: NMAX rows of state coefficients, then 4 rows of base-sample ones
+ROW_PX = ROW_HB + 1
+ROW_PB = ROW_PX + NMAX
+N_CST = ROW_PB + 4
 
 
 def _predict_source(n: int) -> str:
@@ -59,13 +66,42 @@ def _steady_source(n: int, filters: tuple[str, ...]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _predictive_source(n: int) -> str:
+    """Source of the predictive cone (docs/detection.md, section 5.1): its gate and its statistic.
+
+    ``_gate`` is open when the base's acceleration puts more force on the
+    object than the cone's margin, ``M |a_base| >= gate mu_hat fn``, with
+    ``a_base`` the second derivative at sample i of the cubic through the
+    base samples ``b0..b3 = xb[i], xb[i-1], xb[i-2], xb[i-3]`` (``par[16]``
+    is ``M / dt^2``, ``par[17]`` is ``gate mu_hat``).  ``_predictive``, called
+    only while it is open, is the largest of ``|ft|`` and the predicted
+    ``|ft|`` at the NPRED horizons, over ``near mu_hat fn`` (the alarm level
+    is 1); ``x0..`` is the slow filter's posterior state.
+    """
+    xs = ", ".join(f"x{j}" for j in range(n))
+    L = ["def _gate(pg, pl, fn, b0, b1, b2, b3):",
+         "    return fn > 0.0 and pg * abs(2.0 * b0 - 5.0 * b1 + 4.0 * b2 - b3) >= pl * fn",
+         "", "",
+         '@numba.njit(cache=True, inline="always")',
+         f"def _predictive(cst, par, ft, fn, b0, b1, b2, b3, {xs}):",
+         "    u = abs(ft)"]
+    for h in range(NPRED):  # horizon h in column h: the compiler may pack the NPRED sums
+        terms = " + ".join(f"cst[1, {ROW_PX + j}, {h}] * x{j}" for j in range(n))
+        bterms = " + ".join(f"cst[1, {ROW_PB + j}, {h}] * b{j}" for j in range(4))
+        L.append(f"    p{h} = {terms} + {bterms}")
+    L += [f"    u = max(u, abs(p{h}))" for h in range(NPRED)]
+    L.append("    return u / (par[4] * (par[3] * fn))")
+    return "\n".join(L) + "\n"
+
+
 def _loop_source(n: int) -> str:
     """Source of the batch loop over steady-state samples, coefficients held in locals.
 
     It computes exactly what :func:`step` computes on its steady-state path
     (the same expressions in the same order) and stops after the first sample
-    that leaves it (an alarm), or before one that cannot take it (a lost
-    sample, an irregular interval).  Returns the index of the next sample.
+    that leaves it (an alarm of the latch), or before one that cannot take it
+    (a lost sample, an irregular interval).  The predictive cone's alarm does
+    not latch, so it stays on this path.  Returns the index of the next sample.
     """
     L = ["def _steady_loop(cst, par, st, sc, ft, fn, xb, kidx, dt, i0, residual, statistic, alarm):"]
     for a in range(2):
@@ -80,6 +116,8 @@ def _loop_source(n: int) -> str:
     L += ["    kappa = par[0]", "    capf = 2.0 * par[1]", "    caps = 2.0 * par[2]",
           "    iz0 = par[14]", "    iz1 = par[15]",
           "    gp0 = sc[2]", "    gm0 = sc[3]", "    gp1 = sc[4]", "    gm1 = sc[5]", "    xb_prev = sc[0]",
+          "    b2 = sc[11]", "    b3 = sc[12]", "    nb = sc[13]",
+          "    pg = par[16]", "    pl = par[17]", "    pon = pg > 0.0",
           "    i = i0", "    N = ft.shape[0]", "    stat = sc[10]",
           "    while i < N:",
           "        f_t = ft[i]", "        f_n = fn[i]", "        x_b = xb[i]",
@@ -93,17 +131,23 @@ def _loop_source(n: int) -> str:
             terms = " + ".join(f"P{a}_{j}_{i} * s{a}_{j}" for j in range(n))
             L.append(f"        t{a}_{i} = {terms} + G0{a}_{i} * xb_prev + G1{a}_{i} * vb + GX{a}_{i} * x_b + K{a}_{i} * f_t")
         L += [f"        s{a}_{i} = t{a}_{i}" for i in range(n)]
-    L += ["        xb_prev = x_b",
-          "        z0 = e0 * iz0", "        z1 = e1 * iz1",
+    s1 = ", ".join(f"s1_{j}" for j in range(n))
+    L += ["        z0 = e0 * iz0", "        z1 = e1 * iz1",
           "        gp0 = min(max(0.0, gp0 + z0 - kappa), capf)", "        gm0 = min(max(0.0, gm0 - z0 - kappa), capf)",
           "        gp1 = min(max(0.0, gp1 + z1 - kappa), caps)", "        gm1 = min(max(0.0, gm1 - z1 - kappa), caps)",
           "        stat, on = _alarm(par, f_t, f_n, max(gp0, gm0), max(gp1, gm1), False)",
-          "        residual[i] = e1", "        statistic[i] = stat", "        alarm[i] = on",
+          "        pred = 0.0",
+          "        if pon and nb >= 3.0 and _gate(pg, pl, f_n, x_b, xb_prev, b2, b3):",
+          f"            pred = _predictive(cst, par, f_t, f_n, x_b, xb_prev, b2, b3, {s1})",
+          "        b3 = b2", "        b2 = xb_prev", "        xb_prev = x_b", "        nb = min(nb + 1.0, 3.0)",
+          "        stat = max(stat, pred)",
+          "        residual[i] = e1", "        statistic[i] = stat", "        alarm[i] = on or pred >= 1.0",
           "        i += 1",
           "        if on:", "            sc[6] = 1.0", "            break"]
     for a in range(2):
         L += [f"    st[{a}, {n}, {j}] = s{a}_{j}" for j in range(n)]
     L += ["    sc[2] = gp0", "    sc[3] = gm0", "    sc[4] = gp1", "    sc[5] = gm1", "    sc[0] = xb_prev",
+          "    sc[11] = b2", "    sc[12] = b3", "    sc[13] = nb",
           "    sc[10] = stat", "    return i"]
     return "\n".join(L) + "\n"
 
@@ -118,6 +162,7 @@ def generated_module() -> str:
         "# ruff: noqa\n# fmt: off\nimport math\n\nimport numba\n\nfrom slipguard.estimation._logic import alarm as _alarm\n\n"
     )
     parts = [("@numba.njit(cache=True)\n", _predict_source(NMAX)),
+             ('@numba.njit(cache=True, inline="always")\n', _predictive_source(NMAX)),
              ('@numba.njit(cache=True, inline="always")\n', _steady_source(NMAX, ("0", "1"))),
              ("@numba.njit(cache=True)\n", _steady_source(NMAX, ("f",))),
              ("@numba.njit(cache=True)\n", _loop_source(NMAX))]

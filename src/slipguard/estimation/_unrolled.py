@@ -35,6 +35,25 @@ def _predict(m, c, x, xp, xb_prev, xb, vb):
 
 
 @numba.njit(cache=True, inline="always")
+def _gate(pg, pl, fn, b0, b1, b2, b3):
+    return fn > 0.0 and pg * abs(2.0 * b0 - 5.0 * b1 + 4.0 * b2 - b3) >= pl * fn
+
+
+@numba.njit(cache=True, inline="always")
+def _predictive(cst, par, ft, fn, b0, b1, b2, b3, x0, x1, x2, x3, x4, x5):
+    u = abs(ft)
+    p0 = cst[1, 29, 0] * x0 + cst[1, 30, 0] * x1 + cst[1, 31, 0] * x2 + cst[1, 32, 0] * x3 + cst[1, 33, 0] * x4 + cst[1, 34, 0] * x5 + cst[1, 35, 0] * b0 + cst[1, 36, 0] * b1 + cst[1, 37, 0] * b2 + cst[1, 38, 0] * b3
+    p1 = cst[1, 29, 1] * x0 + cst[1, 30, 1] * x1 + cst[1, 31, 1] * x2 + cst[1, 32, 1] * x3 + cst[1, 33, 1] * x4 + cst[1, 34, 1] * x5 + cst[1, 35, 1] * b0 + cst[1, 36, 1] * b1 + cst[1, 37, 1] * b2 + cst[1, 38, 1] * b3
+    p2 = cst[1, 29, 2] * x0 + cst[1, 30, 2] * x1 + cst[1, 31, 2] * x2 + cst[1, 32, 2] * x3 + cst[1, 33, 2] * x4 + cst[1, 34, 2] * x5 + cst[1, 35, 2] * b0 + cst[1, 36, 2] * b1 + cst[1, 37, 2] * b2 + cst[1, 38, 2] * b3
+    p3 = cst[1, 29, 3] * x0 + cst[1, 30, 3] * x1 + cst[1, 31, 3] * x2 + cst[1, 32, 3] * x3 + cst[1, 33, 3] * x4 + cst[1, 34, 3] * x5 + cst[1, 35, 3] * b0 + cst[1, 36, 3] * b1 + cst[1, 37, 3] * b2 + cst[1, 38, 3] * b3
+    u = max(u, abs(p0))
+    u = max(u, abs(p1))
+    u = max(u, abs(p2))
+    u = max(u, abs(p3))
+    return u / (par[4] * (par[3] * fn))
+
+
+@numba.njit(cache=True, inline="always")
 def _steady2(cst, st, ft, xb_prev, xb, vb):
     s0_0 = st[0, 6, 0]
     s0_1 = st[0, 6, 1]
@@ -247,6 +266,12 @@ def _steady_loop(cst, par, st, sc, ft, fn, xb, kidx, dt, i0, residual, statistic
     gp1 = sc[4]
     gm1 = sc[5]
     xb_prev = sc[0]
+    b2 = sc[11]
+    b3 = sc[12]
+    nb = sc[13]
+    pg = par[16]
+    pl = par[17]
+    pon = pg > 0.0
     i = i0
     N = ft.shape[0]
     stat = sc[10]
@@ -283,7 +308,6 @@ def _steady_loop(cst, par, st, sc, ft, fn, xb, kidx, dt, i0, residual, statistic
         s1_3 = t1_3
         s1_4 = t1_4
         s1_5 = t1_5
-        xb_prev = x_b
         z0 = e0 * iz0
         z1 = e1 * iz1
         gp0 = min(max(0.0, gp0 + z0 - kappa), capf)
@@ -291,9 +315,17 @@ def _steady_loop(cst, par, st, sc, ft, fn, xb, kidx, dt, i0, residual, statistic
         gp1 = min(max(0.0, gp1 + z1 - kappa), caps)
         gm1 = min(max(0.0, gm1 - z1 - kappa), caps)
         stat, on = _alarm(par, f_t, f_n, max(gp0, gm0), max(gp1, gm1), False)
+        pred = 0.0
+        if pon and nb >= 3.0 and _gate(pg, pl, f_n, x_b, xb_prev, b2, b3):
+            pred = _predictive(cst, par, f_t, f_n, x_b, xb_prev, b2, b3, s1_0, s1_1, s1_2, s1_3, s1_4, s1_5)
+        b3 = b2
+        b2 = xb_prev
+        xb_prev = x_b
+        nb = min(nb + 1.0, 3.0)
+        stat = max(stat, pred)
         residual[i] = e1
         statistic[i] = stat
-        alarm[i] = on
+        alarm[i] = on or pred >= 1.0
         i += 1
         if on:
             sc[6] = 1.0
@@ -315,5 +347,8 @@ def _steady_loop(cst, par, st, sc, ft, fn, xb, kidx, dt, i0, residual, statistic
     sc[4] = gp1
     sc[5] = gm1
     sc[0] = xb_prev
+    sc[11] = b2
+    sc[12] = b3
+    sc[13] = nb
     sc[10] = stat
     return i

@@ -7,8 +7,12 @@ produce at all) and one that holds the load to a slow trend (its residual is
 any departure from steady loading, trusted only near the friction limit
 ``mu_hat * fn``).  Each residual, normalised by its predicted standard
 deviation, feeds a two-sided CUSUM whose threshold comes from a chosen
-false-alarm rate; the alarm latches with hysteresis.  The derivation, and how
-every constant is chosen, is docs/detection.md.
+false-alarm rate; the alarm latches with hysteresis.  A third, non-latching
+term, the predictive cone, raises the alarm on an object the robot shakes
+when the slow filter predicts ``|ft|`` to reach ``near * mu_hat * fn`` within
+``predict_horizon`` (only while the base's acceleration times the object's
+mass exceeds ``accel_gate * mu_hat * fn``).  The derivation, and how every
+constant is chosen, is docs/detection.md.
 
 Inputs, as a robot has them: the measured ``ft`` and ``fn`` at the sensor
 rate, the base position when the robot knows its own motion (0 otherwise),
@@ -27,6 +31,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.linalg import expm
 
 from slipguard.errors import EstimationError
 from slipguard.estimation import _kernel
@@ -89,6 +94,16 @@ class DetectorSettings:
     tv_tol : float
         Relative distance of the covariance to its steady state at which the
         time-varying filter hands back to the steady-state gain.
+    predict_horizon : float
+        T_pred of the predictive cone (docs/detection.md, section 5.1), s:
+        with ``mu_hat``, the alarm also rises when ``|ft|`` now or the slow
+        filter's prediction of it at ``T_pred / 4, T_pred / 2, 3 T_pred / 4,
+        T_pred`` reaches ``near mu_hat fn``, while the acceleration gate is
+        open.  0 turns the term off.
+    accel_gate : float
+        The gate: the object's inertial force from the base's acceleration,
+        ``M |a_base|``, must reach this fraction of ``mu_hat fn``.  Never
+        open on a fixed object.
     """
 
     q_fast: tuple[float, float] = (10.0, 10.0)
@@ -106,6 +121,8 @@ class DetectorSettings:
     init_rate: float = 1.0
     init_velocity: float = 0.05
     tv_tol: float = 1.0e-6
+    predict_horizon: float = 0.005
+    accel_gate: float = 0.05
 
 
 def cusum_threshold(false_alarm_rate: float, rate: float, kappa: float) -> float:
@@ -201,12 +218,58 @@ class _Design:
             self._recursion(c, dm.F, dm.B, dm.C, dm.D, K)
         self.par = np.zeros(_kernel.N_PAR)
         s = settings
-        self.par[:] = [s.kappa, cusum_threshold(s.false_alarm_rate, rate, s.kappa),
-                       cusum_threshold(s.false_alarm_rate, rate, s.kappa), 0.0 if mu is None else float(mu),
-                       s.near, s.release, s.slide, s.tv_tol, s.off, s.init_load**2,
-                       s.init_rate**2, float(self.model.load_index), 0.0, 0.0, 0.0, 0.0]  # fmt: skip
+        self.par[:16] = [s.kappa, cusum_threshold(s.false_alarm_rate, rate, s.kappa),
+                         cusum_threshold(s.false_alarm_rate, rate, s.kappa), 0.0 if mu is None else float(mu),
+                         s.near, s.release, s.slide, s.tv_tol, s.off, s.init_load**2,
+                         s.init_rate**2, float(self.model.load_index), 0.0, 0.0, 0.0, 0.0]  # fmt: skip
         self.par[12:14] = 1.0 / self.par[1:3]
         self.par[14:16] = 1.0 / np.sqrt(self.cst[:, 2 * n + 2, 2])
+        # the predictive cone (section 5.1): off without mu_hat, on a fixed object, or with no horizon
+        on = mu is not None and not contact.fixed_object and s.predict_horizon > 0
+        self.par[16:18] = [contact.object_mass * self.rate**2 if on else 0.0, s.accel_gate * (mu or 0.0)]
+        if on:
+            px, pb = self.prediction_rows(s.predict_horizon)
+            self.cst[1, _kernel.ROW_PX : _kernel.ROW_PX + m, : _kernel.NPRED] = px.T
+            self.cst[1, _kernel.ROW_PB : _kernel.ROW_PB + 4, : _kernel.NPRED] = pb.T
+
+    def prediction_rows(self, horizon: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The stuck contact's ft at ``horizon * (1..NPRED) / NPRED`` ahead, as rows.
+
+        The base is extrapolated at constant jerk: the cubic through its last
+        four samples ``b = (xb[i], xb[i-1], xb[i-2], xb[i-3])``.  The model,
+        augmented with the base's position, velocity, acceleration and jerk as
+        states, is sampled exactly over each horizon, so
+        ``ft(t_i + h) = px[h] . x[i] + pb[h] . b``.
+
+        Parameters
+        ----------
+        horizon : float
+            T_pred, s.
+
+        Returns
+        -------
+        px : ndarray, shape (NPRED, n)
+            Coefficients of the state (the model's n states).
+        pb : ndarray, shape (NPRED, 4)
+            Coefficients of the four base samples, N/m.
+        """
+        model, dt = self.model, self.dt
+        m = model.n
+        big = np.zeros((m + 4, m + 4))
+        big[:m, :m] = model.A
+        big[:m, m : m + 2] = model.B
+        big[m, m + 1] = big[m + 1, m + 2] = big[m + 2, m + 3] = 1.0  # xb' = vb, vb' = ab, ab' = jb
+        out = np.concatenate([model.C, model.D, [0.0, 0.0]])
+        # (xb, vb, ab, jb) at sample i of the cubic through the last four samples (backward differences)
+        w = np.array([[1.0, 0.0, 0.0, 0.0],
+                      [11.0 / 6.0 / dt, -3.0 / dt, 1.5 / dt, -1.0 / 3.0 / dt],
+                      [2.0 / dt**2, -5.0 / dt**2, 4.0 / dt**2, -1.0 / dt**2],
+                      [1.0 / dt**3, -3.0 / dt**3, 3.0 / dt**3, -1.0 / dt**3]])  # fmt: skip
+        px, pb = np.zeros((_kernel.NPRED, m)), np.zeros((_kernel.NPRED, 4))
+        for h in range(_kernel.NPRED):
+            row = out @ expm(big * (horizon * (h + 1) / _kernel.NPRED))
+            px[h], pb[h] = row[:m], row[m:] @ w
+        return px, pb
 
     def _slide_noise(self) -> float:
         """Spectral density of the load's noise while alarmed, N^2/s."""
