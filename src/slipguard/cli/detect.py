@@ -3,11 +3,18 @@
 Run a slip detector over a recorded log (columns ``t, ft, fn`` and optionally
 ``base``; other columns are ignored) with the contact parameters of a scenario
 file's ``[contact]``; write ``t, residual, statistic, alarm``.
+
+A long CSV or Parquet log (more than about 4 million rows, or any length with
+``--chunk-rows N``) is read in chunks of N rows: it is checked whole first,
+then streamed through the detector, whose state carries from chunk to chunk
+(the output is the same as reading it at once), and the table is written as
+it goes, to a temporary file renamed into place at the end.
 """
 
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
 from slipguard.errors import EstimationError
 from slipguard.estimation.detector import METHODS, detect
@@ -15,6 +22,9 @@ from slipguard.evaluation.scores import rising_edges
 from slipguard.io.logs import add_log_arguments, log_from_args
 from slipguard.io.tables import write_table
 from slipguard.scenario import load_scenario
+
+#: logs of more rows than this are read in chunks unless --chunk-rows says otherwise
+AUTO_CHUNK_ROWS = 4_000_000
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -27,6 +37,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.add_argument("--noise", type=float, help="noise std on ft, N (default: estimated from the log)")
     p.add_argument("-o", "--output", required=True, help="output table (.csv or .parquet)")
     p.add_argument("--plot", metavar="PNG", help="also draw forces, residual, statistic and alarms")
+    p.add_argument("--chunk-rows", type=int, metavar="N",
+                   help="read the log N rows at a time (default: in chunks of 1000000 above about "
+                        f"{AUTO_CHUNK_ROWS} rows; 0: always whole)")  # fmt: skip
     add_log_arguments(p)
     p.set_defaults(func=run)
 
@@ -36,6 +49,9 @@ def run(args: argparse.Namespace) -> int:
         msg = f"--mu must be > 0, got {args.mu}"
         raise EstimationError(msg)
     contact = load_scenario(args.contact).contact
+    chunk_rows = _chunk_rows(args)
+    if chunk_rows:
+        return _run_chunked(args, contact, chunk_rows)
     log = log_from_args(args.log, args)
     result = detect(log, contact, args.method, args.mu, noise=args.noise)
     write_table(args.output, {"t": result.t, "residual": result.residual, "statistic": result.statistic,
@@ -46,4 +62,56 @@ def run(args: argparse.Namespace) -> int:
     first = f", first at t = {result.t[edges[0]]:.3f} s" if edges.size else ""
     print(f"{args.log}: {len(result)} samples, method {args.method}, noise {1e3 * result.noise:.2f} mN, "
           f"{edges.size} alarm(s){first} -> {args.output}")  # fmt: skip
+    return 0
+
+
+def _chunk_rows(args: argparse.Namespace) -> int:
+    """Rows per chunk for this log, or 0 to read it whole."""
+    from slipguard.io.logs import CHUNK_ROWS, estimated_rows
+
+    rows = getattr(args, "chunk_rows", None)
+    if rows is not None:
+        if rows < 0:
+            msg = f"--chunk-rows must be >= 0 (0: read the log whole), got {rows}"
+            raise EstimationError(msg)
+        if rows and args.plot:
+            msg = "--plot draws the whole log, which needs it in memory: leave out --chunk-rows or --plot"
+            raise EstimationError(msg)
+        return rows
+    if args.plot or estimated_rows(args.log) <= AUTO_CHUNK_ROWS:
+        return 0
+    return CHUNK_ROWS
+
+
+def _run_chunked(args: argparse.Namespace, contact: Any, chunk_rows: int) -> int:
+    """The detector over the log chunk by chunk, the table written as it goes."""
+    import sys
+
+    import numpy as np
+    from tqdm import tqdm
+
+    from slipguard.estimation.detector import DetectorSettings, SlipDetector, estimate_noise_blocks, nominal_rate
+    from slipguard.io.logs import stream_from_args
+    from slipguard.io.tables import TableWriter
+
+    stream = stream_from_args(args.log, args, chunk_rows).scan()
+    floor = DetectorSettings().noise_floor
+    noise = estimate_noise_blocks(stream.ft_blocks, floor) if args.noise is None else max(float(args.noise), floor)
+    detector = SlipDetector(contact, nominal_rate(np.diff(stream.first_t)), args.method, args.mu, noise=noise)
+    edges, first, before = 0, None, False
+    bar = tqdm(total=stream.n, unit="sample", unit_scale=True, file=sys.stderr, leave=False,
+               disable=not sys.stderr.isatty(), desc="detect")  # fmt: skip
+    with bar, TableWriter(args.output) as out:
+        for chunk in stream.chunks():
+            residual, statistic, alarm = detector.update_many(chunk.ft, chunk.fn, chunk.base, chunk.t)
+            out.write({"t": chunk.t, "residual": residual, "statistic": statistic, "alarm": alarm.astype("int8")})
+            rising = np.flatnonzero(alarm & ~np.concatenate(([before], alarm[:-1])))
+            if rising.size and first is None:
+                first = float(chunk.t[rising[0]])
+            edges += rising.size
+            before = bool(alarm[-1])
+            bar.update(len(chunk))
+    at = f", first at t = {first:.3f} s" if first is not None else ""
+    print(f"{args.log}: {stream.n} samples in chunks of {chunk_rows}, method {args.method}, "
+          f"noise {1e3 * noise:.2f} mN, {edges} alarm(s){at} -> {args.output}")  # fmt: skip
     return 0

@@ -23,7 +23,7 @@ the contact's model parameters and, optionally, a friction estimate
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from functools import lru_cache
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -37,12 +37,13 @@ from slipguard.errors import EstimationError
 from slipguard.estimation import _kernel
 from slipguard.estimation.kalman import steady_state
 from slipguard.estimation.stick_model import DiscreteModel, StickModel, discretise, stick_model
+from slipguard.io.subsample import blocks_of
 from slipguard.scenario.schema import Contact
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
 
-__all__ = ["DetectorSettings", "SlipDetector", "DetectionResult", "detect", "estimate_noise",
+__all__ = ["DetectorSettings", "SlipDetector", "DetectionResult", "detect", "estimate_noise", "estimate_noise_blocks",
            "cusum_threshold", "METHODS"]  # fmt: skip
 
 #: the detection methods: the Kalman-filter detector and the three baselines
@@ -165,6 +166,11 @@ def estimate_noise(ft: ArrayLike, floor: float = 1.0e-3) -> float:
 
     The median absolute second difference, which a smooth force barely moves:
     for white noise of standard deviation s it is ``0.6745 * sqrt(6) * s``.
+    A log longer than :data:`slipguard.io.subsample.MAX_SAMPLES` (200 000)
+    samples is estimated on its bounded subsample: evenly spaced blocks of
+    10 000 samples (:func:`slipguard.io.subsample.block_ranges`), which cost
+    a fixed time however long the log; on a stationary noise it agrees with
+    the whole-log figure to well under 1 % (tests/estimation/test_noise_subsample.py).
 
     Parameters
     ----------
@@ -172,13 +178,42 @@ def estimate_noise(ft: ArrayLike, floor: float = 1.0e-3) -> float:
         The measured force, N (lost samples NaN).
     floor : float
         Smallest value returned, N.
+
+    Returns
+    -------
+    float
+        The noise standard deviation, N, at least ``floor``.
     """
-    x = np.asarray(ft, dtype=float)
-    x = x[np.isfinite(x)]
-    if x.size < 3:
+    return estimate_noise_blocks(blocks_of(ft), floor)
+
+
+def estimate_noise_blocks(blocks: Sequence[ArrayLike], floor: float = 1.0e-3) -> float:
+    """:func:`estimate_noise` from the blocks of a subsample (a log read in chunks).
+
+    Parameters
+    ----------
+    blocks : sequence of array_like
+        Runs of consecutive samples of the force, N (lost samples NaN), e.g.
+        :meth:`slipguard.io.subsample.BlockSampler.blocks`; second differences
+        are taken within each block.
+    floor : float
+        Smallest value returned, N.
+
+    Returns
+    -------
+    float
+        The noise standard deviation, N, at least ``floor``.
+    """
+    d2 = []
+    for block in blocks:
+        x = np.asarray(block, dtype=float)
+        x = x[np.isfinite(x)]
+        if x.size >= 3:
+            d2.append(np.diff(x, 2))
+    if not d2:
         return floor
-    d2 = np.diff(x, 2)
-    return max(float(np.median(np.abs(d2))) / (0.6744897501960817 * math.sqrt(6.0)), floor)
+    steps = np.concatenate(d2)
+    return max(float(np.median(np.abs(steps))) / (0.6744897501960817 * math.sqrt(6.0)), floor)
 
 
 class _Design:
@@ -365,6 +400,33 @@ class _KFEngine:
 
         self.update = update
 
+    def block(self, ft: NDArray[np.float64], fn: NDArray[np.float64], xb: NDArray[np.float64],
+              t: NDArray[np.float64] | None) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:  # fmt: skip
+        """:func:`_kernel.run` over a block, carrying this engine's state (as ``update`` per sample)."""
+        d = self.design
+        n = len(ft)
+        if t is None:
+            kidx, table = np.zeros(n, dtype=np.int32), np.array([d.dt])
+        else:
+            first = math.isnan(self.t_prev)
+            steps = np.diff(t) if first else np.diff(t, prepend=self.t_prev)
+            bad = ~(steps > 0)
+            if bad.any():
+                i = int(np.argmax(bad)) + (1 if first else 0)
+                before = t[i - 1] if i > 0 else self.t_prev
+                msg = f"sample times must increase: got t = {float(t[i])!r} after {float(before)!r}"
+                raise EstimationError(msg)
+            kidx, table = _intervals(steps, d.dt)
+            if not first:
+                kidx = np.ascontiguousarray(kidx[1:])
+            self.t_prev = float(t[-1])
+        mats = self.mats[:, :1] if table.size == 1 else np.concatenate([self.mats[:, :1], d.mats(table[1:])], axis=1)
+        residual, statistic = np.empty(n), np.empty(n)
+        alarm = np.zeros(n, dtype=np.bool_)
+        _kernel.run(np.ascontiguousarray(mats), d.cst, d.par, self.st, self.sc, ft, fn, xb, kidx, table,
+                    residual, statistic, alarm)  # fmt: skip
+        return residual, statistic, alarm
+
     def _timed(self, ft: float, fn: float, base: float, t: float) -> tuple[float, float, bool]:
         d = self.design
         prev, self.t_prev = self.t_prev, t
@@ -475,6 +537,58 @@ class SlipDetector:
             The alarm.
         """
         raise NotImplementedError  # replaced per instance in __init__  # pragma: no cover
+
+    def update_many(self, ft: ArrayLike, fn: ArrayLike, base: ArrayLike | None = None,
+                    t: ArrayLike | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:  # fmt: skip
+        """Process a block of consecutive samples, carrying the state to the next call.
+
+        The outputs equal calling :meth:`update` on each sample in turn, so a
+        log fed block by block (a file read in chunks) gives the same residuals
+        and alarms as the whole log at once; ``kf`` runs the whole block in
+        the compiled kernel, the baselines sample by sample.
+
+        Parameters
+        ----------
+        ft, fn : array_like, shape (n,)
+            Measured tangential and normal force, N (NaN: a lost sample).
+        base : array_like, shape (n,), optional
+            Base position, m (default zeros).
+        t : array_like, shape (n,), optional
+            Sample times, s, increasing across calls too; without them the
+            samples are ``1 / rate`` apart.  Use one convention for a whole log.
+
+        Returns
+        -------
+        residual : ndarray, shape (n,)
+            The residuals, N (NaN at lost samples).
+        statistic : ndarray, shape (n,)
+            The detection statistic; the alarm rises at 1.
+        alarm : ndarray of bool, shape (n,)
+            The alarm.
+
+        Raises
+        ------
+        EstimationError
+            When the columns differ in length or the times do not increase.
+        """
+        cols = [np.require(np.asarray(v, dtype=float), requirements="CW") for v in (ft, fn)]
+        n = cols[0].size
+        xb = np.zeros(n) if base is None else np.require(np.asarray(base, dtype=float), requirements="CW")
+        tt = None if t is None else np.require(np.asarray(t, dtype=float), requirements="CW")
+        if any(v.ndim != 1 or v.size != n for v in (*cols, xb, *(() if tt is None else (tt,)))):
+            msg = "update_many: ft, fn, base and t must be 1-D arrays of one length"
+            raise EstimationError(msg)
+        residual, statistic = np.empty(n), np.empty(n)
+        alarm = np.zeros(n, dtype=np.bool_)
+        i = 0
+        while i < n and (self._buffer is not None or self.method != "kf"):
+            residual[i], statistic[i], alarm[i] = self.update(cols[0][i], cols[1][i], xb[i],
+                                                              None if tt is None else tt[i])  # fmt: skip
+            i += 1
+        if i < n:
+            rest = self.engine.block(cols[0][i:], cols[1][i:], xb[i:], None if tt is None else tt[i:])
+            residual[i:], statistic[i:], alarm[i:] = rest
+        return residual, statistic, alarm
 
     @property
     def threshold(self) -> float:

@@ -55,11 +55,11 @@ header is line 1); in-memory arrays are named by their 0-based index.
 from __future__ import annotations
 
 import argparse
+import codecs
 import csv
-import io
 import math
-from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -68,6 +68,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from slipguard.errors import LogError
 from slipguard.io.bags import StampedSeries, is_bag, read_bag
+from slipguard.io.subsample import BlockSampler, blocks_of
 from slipguard.io.tables import write_csv
 
 __all__ = [
@@ -85,6 +86,11 @@ __all__ = [
     "MIN_PEAK_FN_MILLI",
     "NEG_FN_FLOOR",
     "NEG_FN_SIGMAS",
+    "LogStream",
+    "LogChunk",
+    "stream_from_args",
+    "estimated_rows",
+    "CHUNK_ROWS",
 ]
 
 #: factor to N of each accepted force unit
@@ -161,6 +167,20 @@ class Log:
             raise LogError(msg)
 
     @classmethod
+    def _owned(cls, t: NDArray[np.float64], ft: NDArray[np.float64], fn: NDArray[np.float64],
+               base: NDArray[np.float64], source: str, has_base: bool,
+               load: NDArray[np.float64] | None) -> Log:  # fmt: skip
+        """A log of float arrays the caller hands over (made read-only, not copied)."""
+        log = object.__new__(cls)
+        for name, value in (("t", t), ("ft", ft), ("fn", fn), ("base", base), ("load", load)):
+            if value is not None:
+                value.setflags(write=False)
+            object.__setattr__(log, name, value)
+        object.__setattr__(log, "source", source)
+        object.__setattr__(log, "has_base", has_base)
+        return log
+
+    @classmethod
     def from_arrays(
         cls,
         t: ArrayLike,
@@ -235,6 +255,11 @@ class _Context:
     def arrays(cls, source: str) -> _Context:
         return cls(source, lambda i: f"index {i}")
 
+    def shifted(self, offset: int) -> _Context:
+        """The same context for a chunk whose row 0 is row ``offset`` of the log."""
+        name = self.row_name
+        return replace(self, row_name=lambda i: name(i + offset))
+
     def label(self, name: str) -> str:
         return self.labels.get(name, name)
 
@@ -256,30 +281,46 @@ def _build(
     force_unit: str,
     time_unit: str,
     load: ArrayLike | None = None,
+    owned: bool = False,
 ) -> Log:
-    """Convert to SI, check every rule, and make the :class:`Log`."""
+    """Convert to SI, check every rule, and make the :class:`Log`.
+
+    With ``owned`` the float arrays are the caller's to give away (a reader's
+    fresh columns): they are converted in place instead of copied.
+    """
     force_scale = _unit_factor(ctx, "force_unit", force_unit, FORCE_UNITS)
     time_scale = _unit_factor(ctx, "time_unit", time_unit, TIME_UNITS)
-    t_si = np.array(t, dtype=float) * time_scale
-    ft_si = np.array(ft, dtype=float) * force_scale
-    fn_si = np.array(fn, dtype=float) * force_scale
+    t_si = _si(t, time_scale, owned)
+    ft_si = _si(ft, force_scale, owned)
+    fn_si = _si(fn, force_scale, owned)
     has_base = base is not None
-    base_si = np.array(base, dtype=float) if has_base else np.zeros_like(t_si)
+    base_si = _si(base, 1.0, owned) if has_base else np.zeros_like(t_si)
     _check_shapes(t_si, ft_si, fn_si, base_si, ctx)
     _check_times(t_si, ctx)
     _check_forces_finite(ft_si, fn_si, ctx)
     _mark_lost(ft_si, fn_si, ctx)
-    _check_rate(t_si, ctx, time_unit)
-    _check_force_scale(fn_si, ctx, force_unit)
-    _check_negative_fn(fn_si, ctx)
+    t_blocks, fn_blocks = blocks_of(t_si), blocks_of(fn_si)
+    _check_rate(_median_step(t_blocks), ctx, time_unit)
+    _check_force_scale(_peak_fn(fn_blocks), ctx, force_unit)
+    _check_negative_fn(fn_si, _noise_std(fn_blocks), ctx)
     if has_base:
         _check_finite(base_si, "base", ctx, "the base position must be a finite number, m")
-    load_si = None if load is None else np.array(load, dtype=float) * force_scale
+    load_si = None if load is None else _si(load, force_scale, owned)
     if load_si is not None:
         if load_si.shape != t_si.shape:
             raise ctx.fail("load", f"{load_si.size} values, but t has {t_si.size}; expected one value per sample")
         _check_finite(load_si, "load", ctx, "the load must be a finite number")
-    return Log(t_si, ft_si, fn_si, base_si, ctx.source, has_base, load_si)
+    return Log._owned(t_si, ft_si, fn_si, base_si, ctx.source, has_base, load_si)
+
+
+def _si(values: ArrayLike, scale: float, owned: bool) -> NDArray[np.float64]:
+    """A float array in SI units: a fresh copy, or ``values`` itself scaled in place when ``owned``."""
+    arr = np.asarray(values, dtype=float) if owned else np.array(values, dtype=float)
+    if not arr.flags.writeable:
+        arr = np.array(arr)
+    if scale != 1.0:
+        arr *= scale
+    return arr
 
 
 def _unit_factor(ctx: _Context, name: str, unit: str, units: Mapping[str, float]) -> float:
@@ -346,9 +387,13 @@ def _mark_lost(ft: NDArray[np.float64], fn: NDArray[np.float64], ctx: _Context) 
     fn[lost] = np.nan
 
 
-def _check_rate(t: NDArray[np.float64], ctx: _Context, time_unit: str) -> None:
+def _median_step(t_blocks: Sequence[NDArray[np.float64]]) -> float:
+    """The median time step, s, of a log's subsample (steps within each block)."""
+    return float(np.median(np.concatenate([np.diff(b) for b in t_blocks])))
+
+
+def _check_rate(step: float, ctx: _Context, time_unit: str) -> None:
     """The median step gives a sampling rate in [MIN_RATE, MAX_RATE]."""
-    step = float(np.median(np.diff(t)))
     rate = 1.0 / step
     if MIN_RATE <= rate <= MAX_RATE:
         return
@@ -370,9 +415,15 @@ def _suggest_time_unit(raw_step: float, current: str) -> str:
     return f"; if the times are in {best}, pass --time-unit {best}"
 
 
-def _check_force_scale(fn: NDArray[np.float64], ctx: _Context, force_unit: str) -> None:
+def _peak_fn(fn_blocks: Sequence[NDArray[np.float64]]) -> float:
+    """The 99th percentile of |fn|, N, over a log's subsample (lost samples left out)."""
+    values = np.abs(np.concatenate(fn_blocks))
+    values = values[np.isfinite(values)]
+    return float(np.percentile(values, 99)) if values.size else 0.0
+
+
+def _check_force_scale(peak: float, ctx: _Context, force_unit: str) -> None:
     """The peak |fn| is plausible for a fingertip, else the unit is likely 1000x off."""
-    peak = float(np.nanpercentile(np.abs(fn), 99))
     if peak > MAX_PEAK_FN:
         what = (
             f"forces look too large: 99th percentile of |fn| = {peak:.6g} N > {MAX_PEAK_FN:g} N "
@@ -388,9 +439,13 @@ def _check_force_scale(fn: NDArray[np.float64], ctx: _Context, force_unit: str) 
         raise ctx.fail("fn", what)
 
 
-def _noise_std(values: NDArray[np.float64]) -> float:
-    """Robust white-noise std of a signal: MAD of successive differences / (0.6745 √2)."""
-    steps = np.diff(values)
+def _noise_std(blocks: Sequence[NDArray[np.float64]]) -> float:
+    """Robust white-noise std of a signal: MAD of successive differences / (0.6745 √2).
+
+    Taken over a log's subsample (:mod:`slipguard.io.subsample`): differences
+    within each block.
+    """
+    steps = np.concatenate([np.diff(b) for b in blocks])
     steps = steps[np.isfinite(steps)]
     if steps.size < 2:
         return 0.0
@@ -398,24 +453,46 @@ def _noise_std(values: NDArray[np.float64]) -> float:
     return mad / (0.6745 * math.sqrt(2.0))
 
 
-def _check_negative_fn(fn: NDArray[np.float64], ctx: _Context) -> None:
+def _fn_tolerance(sigma: float) -> float:
+    """How far below zero fn may go, N, given its noise std ``sigma``."""
+    return max(NEG_FN_FLOOR, NEG_FN_SIGMAS * sigma)
+
+
+def _negative_fn_error(value: float, i: int, sigma: float, ctx: _Context) -> LogError:
+    tolerance = _fn_tolerance(sigma)
+    what = (
+        f"fn = {value:.6g} N is below -{tolerance:.3g} N (tolerance max({NEG_FN_FLOOR:g} N, "
+        f"{NEG_FN_SIGMAS:g} x noise std {sigma:.3g} N)); a normal force cannot be negative: {ctx.fn_hint}"
+    )
+    return ctx.fail("fn", what, i)
+
+
+def _check_negative_fn(fn: NDArray[np.float64], sigma: float, ctx: _Context) -> None:
     """fn below -max(NEG_FN_FLOOR, NEG_FN_SIGMAS * noise std) is an error."""
-    sigma = _noise_std(fn)
-    tolerance = max(NEG_FN_FLOOR, NEG_FN_SIGMAS * sigma)
     with np.errstate(invalid="ignore"):
-        bad = fn < -tolerance
+        bad = fn < -_fn_tolerance(sigma)
     if not bad.any():
         return
     i = int(np.argmax(bad))
-    what = (
-        f"fn = {fn[i]:.6g} N is below -{tolerance:.3g} N (tolerance max({NEG_FN_FLOOR:g} N, "
-        f"{NEG_FN_SIGMAS:g} x noise std {sigma:.3g} N)); a normal force cannot be negative: {ctx.fn_hint}"
-    )
-    raise ctx.fail("fn", what, i)
+    raise _negative_fn_error(float(fn[i]), i, sigma, ctx)
 
 
 # ----------------------------------------------------------------------------
 # CSV
+#
+# pyarrow's CSV reader parses the file (fast, in blocks); whenever it cannot
+# take a file as the rules allow (a field it will not parse, a short row, an
+# empty time, a cut last line), the file goes through Python's csv module
+# instead, which either reads it or finds the precise error.  Rows are
+# counted as Python's csv module counts them (blank lines are skipped; the
+# line of a row is where it ends), which is what messages quote.
+
+#: bytes pyarrow parses at a time when a CSV log is streamed
+_CSV_BLOCK = 1 << 23
+
+
+class _Fallback(Exception):  # noqa: N818 - a signal, not an error
+    """pyarrow cannot read this CSV as the rules allow: use the Python reader."""
 
 
 def _read_text(path: Path) -> str:
@@ -425,6 +502,33 @@ def _read_text(path: Path) -> str:
     except UnicodeDecodeError as exc:
         msg = f"{path}: not a text CSV file ({exc.reason} at byte {exc.start}); expected UTF-8 text"
         raise LogError(msg) from exc
+
+
+def _check_utf8(path: Path) -> None:
+    """The whole file is UTF-8 text, checked block by block (ASCII blocks cost almost nothing)."""
+    decoder = codecs.getincrementaldecoder("utf-8")()
+    offset = 0
+    with path.open("rb") as fh:
+        while block := fh.read(1 << 24):
+            try:
+                if not block.isascii() or decoder.getstate()[0]:
+                    decoder.decode(block)
+            except UnicodeDecodeError as exc:
+                msg = f"{path}: not a text CSV file ({exc.reason} at byte {offset + exc.start}); expected UTF-8 text"
+                raise LogError(msg) from exc
+            offset += len(block)
+        try:
+            decoder.decode(b"", final=True)
+        except UnicodeDecodeError as exc:
+            msg = f"{path}: not a text CSV file ({exc.reason} at byte {offset}); expected UTF-8 text"
+            raise LogError(msg) from exc
+
+
+def _ends_complete(path: Path) -> bool:
+    """Whether the file's last line is terminated (else it may have been cut while writing)."""
+    with path.open("rb") as fh:
+        fh.seek(-1, 2)
+        return fh.read(1) in (b"\n", b"\r")
 
 
 def _csv_header(path: Path, reader: Any, base_column: str) -> tuple[dict[str, int], int]:
@@ -443,6 +547,17 @@ def _csv_header(path: Path, reader: Any, base_column: str) -> tuple[dict[str, in
     _check_required(path, names)
     wanted = (*_REQUIRED, base_column, _LOAD_COLUMN)
     return {name: names.index(name) for name in wanted if name in names}, len(names)
+
+
+def _csv_header_of(path: Path, base_column: str) -> tuple[dict[str, int], int]:
+    """:func:`_csv_header` of a file, reading only its first row."""
+    with path.open(encoding="utf-8-sig", newline="") as fh:
+        reader = csv.reader(fh)
+        try:
+            return _csv_header(path, reader, base_column)
+        except csv.Error as exc:
+            msg = f"{path}: line {reader.line_num}: not valid CSV ({exc})"
+            raise LogError(msg) from exc
 
 
 def _check_required(path: Path, names: Sequence[str]) -> None:
@@ -485,30 +600,42 @@ def _check_row_length(path: Path, row: list[str], width: int, line: int, last: b
     raise LogError(msg)
 
 
-def _csv_records(path: Path, text: str, base_column: str) -> tuple[dict[str, int], int, list[tuple[int, list[str]]]]:
-    """Column indices, header width and the non-blank data records (with their line)."""
-    reader = csv.reader(io.StringIO(text, newline=""))
-    try:
-        index, width = _csv_header(path, reader, base_column)
-        records = [(reader.line_num, row) for row in reader if any(cell.strip() for cell in row)]
-    except csv.Error as exc:
-        msg = f"{path}: line {reader.line_num}: not valid CSV ({exc})"
-        raise LogError(msg) from exc
-    if not records:
-        msg = f"{path}: no data rows after the header; expected one row per sample"
-        raise LogError(msg)
-    return index, width, records
-
-
-def _read_csv(path: Path, base_column: str) -> tuple[dict[str, NDArray[np.float64]], list[int]]:
-    """Columns t, ft, fn (and base when present) and the file line of each row."""
-    text = _read_text(path)
-    complete = text.endswith(("\n", "\r"))
-    index, width, records = _csv_records(path, text, base_column)
+def _python_group(
+    path: Path, index: Mapping[str, int], width: int, records: list[tuple[int, list[str]]], complete: bool
+) -> tuple[dict[str, NDArray[np.float64]], list[int]]:
+    """Rows (with their lines) as columns: row lengths first, then each column's first bad cell."""
     for k, (line, row) in enumerate(records):
         _check_row_length(path, row, width, line, k == len(records) - 1 and not complete)
     columns = {name: _csv_column(path, records, name, col, complete) for name, col in index.items()}
     return columns, [line for line, _ in records]
+
+
+def _python_csv_chunks(
+    path: Path, base_column: str, rows: int | None
+) -> Iterator[tuple[dict[str, NDArray[np.float64]], list[int]]]:
+    """The CSV through Python's csv module, ``rows`` rows at a time (None: all at once)."""
+    complete = _ends_complete(path)
+    with path.open(encoding="utf-8-sig", newline="") as fh:
+        reader = csv.reader(fh)
+        try:
+            index, width = _csv_header(path, reader, base_column)
+            pending: list[tuple[int, list[str]]] = []
+            seen = False
+            for row in reader:
+                if not any(cell.strip() for cell in row):
+                    continue
+                pending.append((reader.line_num, row))
+                seen = True
+                if rows is not None and len(pending) > rows:  # one row held back: is the group the last?
+                    group, pending = pending[:rows], pending[rows:]
+                    yield _python_group(path, index, width, group, True)
+        except csv.Error as exc:
+            msg = f"{path}: line {reader.line_num}: not valid CSV ({exc})"
+            raise LogError(msg) from exc
+    if not seen:
+        msg = f"{path}: no data rows after the header; expected one row per sample"
+        raise LogError(msg)
+    yield _python_group(path, index, width, pending, complete)
 
 
 def _csv_column(
@@ -529,58 +656,198 @@ def _csv_column(
     return np.array(values, dtype=float)
 
 
+class _CsvLines:
+    """The file line of a data row, found (only when a message needs it) as Python's csv module counts."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+
+    def __call__(self, i: int) -> int:
+        with self.path.open(encoding="utf-8-sig", newline="") as fh:
+            reader = csv.reader(fh)
+            next(reader, None)
+            k = -1
+            for row in reader:
+                if any(cell.strip() for cell in row):
+                    k += 1
+                    if k == i:
+                        return reader.line_num
+        return i + 2  # pragma: no cover - every row a message names was read from the file
+
+
+def _arrow_options(index: Mapping[str, int], width: int, block_size: int | None) -> tuple[Any, Any, Any]:
+    """pyarrow's read, parse and convert options for the wanted columns, as floats, empty fields null."""
+    import pyarrow as pa
+    import pyarrow.csv as pcsv
+
+    names = [f"c{k}" for k in range(width)]
+    read = pcsv.ReadOptions(column_names=names, skip_rows=1, **({} if block_size is None else {"block_size": block_size}))
+    parse = pcsv.ParseOptions()
+    wanted = [f"c{index[name]}" for name in index]
+    convert = pcsv.ConvertOptions(include_columns=wanted, column_types={c: pa.float64() for c in wanted},
+                                  null_values=[""], strings_can_be_null=False,
+                                  quoted_strings_can_be_null=False)  # fmt: skip
+    return read, parse, convert
+
+
+def _arrow_columns(data: Any, index: Mapping[str, int]) -> dict[str, NDArray[np.float64]]:
+    """Float columns of a pyarrow table or batch: nulls NaN in ft and fn, nowhere else (else the Python reader)."""
+    import pyarrow.compute as pc
+
+    out = {}
+    for name, col in index.items():
+        column = data.column(f"c{col}")
+        if column.null_count:
+            if name not in ("ft", "fn"):
+                raise _Fallback
+            column = pc.fill_null(column, math.nan)
+        out[name] = np.array(column.to_numpy(), dtype=float)
+    return out
+
+
+def _last_row_has_null(columns: Mapping[str, NDArray[np.float64]]) -> bool:
+    return any(math.isnan(values[-1]) for values in columns.values() if values.size)
+
+
+def _arrow_csv(path: Path, index: Mapping[str, int], width: int) -> dict[str, NDArray[np.float64]]:
+    """The wanted columns of the whole CSV through pyarrow (raises :class:`_Fallback`)."""
+    import pyarrow as pa
+    import pyarrow.csv as pcsv
+
+    read, parse, convert = _arrow_options(index, width, None)
+    try:
+        table = pcsv.read_csv(path, read_options=read, parse_options=parse, convert_options=convert)
+    except (pa.ArrowException, OSError):
+        raise _Fallback from None
+    if table.num_rows == 0:
+        raise _Fallback
+    columns = _arrow_columns(table, index)
+    if not _ends_complete(path) and _last_row_has_null(columns):
+        raise _Fallback
+    return columns
+
+
+def _arrow_csv_batches(path: Path, index: Mapping[str, int], width: int) -> Iterator[dict[str, NDArray[np.float64]]]:
+    """The wanted columns of the CSV through pyarrow's streaming reader, batch by batch (raises :class:`_Fallback`)."""
+    import pyarrow as pa
+    import pyarrow.csv as pcsv
+
+    read, parse, convert = _arrow_options(index, width, _CSV_BLOCK)
+    complete = _ends_complete(path)
+    previous: dict[str, NDArray[np.float64]] | None = None
+    try:
+        reader = pcsv.open_csv(path, read_options=read, parse_options=parse, convert_options=convert)
+        for batch in reader:
+            if batch.num_rows == 0:
+                continue
+            if previous is not None:
+                yield previous
+            previous = _arrow_columns(batch, index)
+    except (pa.ArrowException, OSError):
+        raise _Fallback from None
+    if previous is None or (not complete and _last_row_has_null(previous)):
+        raise _Fallback
+    yield previous
+
+
+def _read_csv(path: Path, base_column: str) -> tuple[dict[str, NDArray[np.float64]], Callable[[int], str]]:
+    """Columns t, ft, fn (and base, load when present) and how to name a row (its file line)."""
+    _check_utf8(path)
+    index, width = _csv_header_of(path, base_column)
+    try:
+        columns = _arrow_csv(path, index, width)
+    except _Fallback:
+        columns, lines = next(_python_csv_chunks(path, base_column, None))
+        return columns, lambda i: f"line {lines[i]}"
+    find = _CsvLines(path)
+    return columns, lambda i: f"line {find(i)}"
+
+
+def _table_labels(base_column: str) -> dict[str, str]:
+    return {name: f"column {name}" for name in (*_REQUIRED, _LOAD_COLUMN)} | {"base": f"column {base_column}"}
+
+
 def _log_from_csv(path: Path, base_column: str, force_unit: str, time_unit: str) -> Log:
-    columns, lines = _read_csv(path, base_column)
-    labels = {name: f"column {name}" for name in (*_REQUIRED, _LOAD_COLUMN)} | {"base": f"column {base_column}"}
-    ctx = _Context(str(path), lambda i: f"line {lines[i]}", labels)
+    columns, row_name = _read_csv(path, base_column)
+    ctx = _Context(str(path), row_name, _table_labels(base_column))
     base = columns.get(base_column)
     load = columns.get(_LOAD_COLUMN)
-    return _build(columns["t"], columns["ft"], columns["fn"], base, ctx, force_unit, time_unit, load)
+    return _build(columns["t"], columns["ft"], columns["fn"], base, ctx, force_unit, time_unit, load, owned=True)
 
 
 # ----------------------------------------------------------------------------
 # Parquet
 
 
-def _parquet_column(path: Path, table: Any, name: str) -> NDArray[np.float64]:
+def _parquet_floats(path: Path, column: Any, name: str) -> NDArray[np.float64]:
     """A numeric column as floats, nulls as NaN."""
     import pyarrow as pa
     import pyarrow.compute as pc
 
-    column = table.column(name)
     if not (pa.types.is_integer(column.type) or pa.types.is_floating(column.type)):
         msg = f"{path}: column {name} has type {column.type}; expected numbers"
         raise LogError(msg)
     floats = pc.fill_null(column.cast(pa.float64()), math.nan)
-    return np.asarray(floats.to_numpy(), dtype=float)
+    return np.array(floats.to_numpy(), dtype=float)
 
 
-def _read_parquet(path: Path, base_column: str) -> dict[str, NDArray[np.float64]]:
-    """Columns t, ft, fn (and base when present) of a Parquet file."""
+def _parquet_column(path: Path, table: Any, name: str) -> NDArray[np.float64]:
+    """A numeric column of a table as floats, nulls as NaN."""
+    return _parquet_floats(path, table.column(name), name)
+
+
+def _parquet_modules(path: Path) -> tuple[Any, Any]:
     try:
         import pyarrow as pa
         import pyarrow.parquet as pq
     except ImportError as exc:  # pragma: no cover - depends on the environment
-        msg = f"{path}: reading Parquet needs pyarrow (pip install 'slipguard[parquet]')"
+        msg = f"{path}: reading Parquet needs pyarrow (pip install pyarrow)"
         raise LogError(msg) from exc
+    return pa, pq
+
+
+def _parquet_unreadable(path: Path, exc: Exception) -> LogError:
+    return LogError(f"{path}: cannot read the Parquet file ({exc}); is it truncated or not Parquet?")
+
+
+def _read_parquet(path: Path, base_column: str) -> dict[str, NDArray[np.float64]]:
+    """Columns t, ft, fn (and base when present) of a Parquet file."""
+    pa, pq = _parquet_modules(path)
     try:
         names = pq.read_schema(path).names
         _check_required(path, names)
         wanted = [name for name in (*_REQUIRED, base_column, _LOAD_COLUMN) if name in names]
         table = pq.read_table(path, columns=wanted)
     except (pa.ArrowException, OSError) as exc:
-        msg = f"{path}: cannot read the Parquet file ({exc}); is it truncated or not Parquet?"
-        raise LogError(msg) from exc
+        raise _parquet_unreadable(path, exc) from exc
     return {name: _parquet_column(path, table, name) for name in wanted}
+
+
+def _parquet_batches(path: Path, base_column: str, rows: int) -> Iterator[dict[str, NDArray[np.float64]]]:
+    """Columns t, ft, fn (and base, load when present) of a Parquet file, ``rows`` rows at a time."""
+    pa, pq = _parquet_modules(path)
+    try:
+        file = pq.ParquetFile(path)
+        schema = file.schema_arrow
+        _check_required(path, schema.names)
+        wanted = [name for name in (*_REQUIRED, base_column, _LOAD_COLUMN) if name in schema.names]
+        for name in wanted:
+            kind = schema.field(name).type
+            if not (pa.types.is_integer(kind) or pa.types.is_floating(kind)):
+                msg = f"{path}: column {name} has type {kind}; expected numbers"
+                raise LogError(msg)
+        for batch in file.iter_batches(batch_size=rows, columns=wanted):
+            yield {name: _parquet_floats(path, batch.column(name), name) for name in wanted}
+    except (pa.ArrowException, OSError) as exc:
+        raise _parquet_unreadable(path, exc) from exc
 
 
 def _log_from_parquet(path: Path, base_column: str, force_unit: str, time_unit: str) -> Log:
     columns = _read_parquet(path, base_column)
-    labels = {name: f"column {name}" for name in (*_REQUIRED, _LOAD_COLUMN)} | {"base": f"column {base_column}"}
-    ctx = _Context(str(path), lambda i: f"row {i + 1}", labels)
+    ctx = _Context(str(path), lambda i: f"row {i + 1}", _table_labels(base_column))
     base = columns.get(base_column)
     load = columns.get(_LOAD_COLUMN)
-    return _build(columns["t"], columns["ft"], columns["fn"], base, ctx, force_unit, time_unit, load)
+    return _build(columns["t"], columns["ft"], columns["fn"], base, ctx, force_unit, time_unit, load, owned=True)
 
 
 # ----------------------------------------------------------------------------
@@ -801,6 +1068,342 @@ def read_log(
         )
     reader = _log_from_csv if kind == "csv" else _log_from_parquet
     return reader(p, base_column or _DEFAULT_BASE_COLUMN, force_unit, time_unit)
+
+
+# ----------------------------------------------------------------------------
+# logs read in chunks
+
+
+#: rows per chunk when a log is read in chunks, by default
+CHUNK_ROWS = 1_000_000
+#: intervals from the start of a log that give its nominal rate (as :func:`slipguard.detect` takes it)
+_RATE_INTERVALS = 100_000
+
+
+@dataclass(frozen=True, eq=False)
+class LogChunk:
+    """Consecutive samples of a log read in chunks, SI units, validated.
+
+    Attributes
+    ----------
+    start : int
+        Index in the whole log of the chunk's first sample.
+    t : ndarray, shape (n,)
+        Sample times, s.
+    ft, fn : ndarray, shape (n,)
+        Tangential and normal force, N; NaN at a lost sample (in both).
+    base : ndarray, shape (n,), or None
+        Base position, m, when the log has one.
+    load : ndarray, shape (n,), or None
+        External tangential load, N, when the log has a ``load`` column.
+    """
+
+    start: int
+    t: NDArray[np.float64]
+    ft: NDArray[np.float64]
+    fn: NDArray[np.float64]
+    base: NDArray[np.float64] | None
+    load: NDArray[np.float64] | None
+
+    def __len__(self) -> int:
+        return int(self.t.size)
+
+
+class _StreamCheck:
+    """Every rule of the module docstring, chunk by chunk, with what the whole log needs carried over.
+
+    Per chunk: finite, strictly increasing times (across chunk boundaries
+    too), finite forces, lost samples marked in both forces, finite base and
+    load.  At the end: enough samples, not all lost, and the rate, force-unit
+    and negative-fn rules on the bounded subsample (:mod:`slipguard.io.subsample`),
+    the same one a whole-log read uses, so both accept and refuse the same
+    logs.  A negative fn is found exactly: the first sample below the
+    tolerance is always a new running minimum, so the running minima below
+    ``-NEG_FN_FLOOR`` are all that is kept.
+    """
+
+    def __init__(self, ctx: _Context, force_unit: str, time_unit: str) -> None:
+        self.ctx, self.force_unit, self.time_unit = ctx, force_unit, time_unit
+        self.n = 0
+        self.t_last = math.nan
+        self.kept = False
+        self.low = -NEG_FN_FLOOR
+        self.lows: list[tuple[NDArray[np.intp], NDArray[np.float64]]] = []
+        self.sampler = BlockSampler(("t", "ft", "fn"))
+        self.first_t: list[NDArray[np.float64]] = []
+        self._first = 0
+
+    def add(self, chunk: LogChunk) -> None:
+        ctx = self.ctx.shifted(self.n)
+        t, ft, fn = chunk.t, chunk.ft, chunk.fn
+        if self.n == 0:
+            _check_times(t, ctx)
+        else:
+            _check_times(np.concatenate(([self.t_last], t)), self.ctx.shifted(self.n - 1))
+        _check_forces_finite(ft, fn, ctx)
+        lost = np.isnan(ft) | np.isnan(fn)
+        ft[lost] = np.nan
+        fn[lost] = np.nan
+        self.kept = self.kept or not bool(lost.all())
+        if chunk.base is not None:
+            _check_finite(chunk.base, "base", ctx, "the base position must be a finite number, m")
+        if chunk.load is not None:
+            _check_finite(chunk.load, "load", ctx, "the load must be a finite number")
+        with np.errstate(invalid="ignore"):
+            idx = np.flatnonzero(fn < self.low)
+        if idx.size:
+            values = fn[idx]
+            before = np.minimum.accumulate(np.concatenate(([self.low], values)))[:-1]
+            record = values < before
+            self.lows.append((idx[record] + self.n, values[record]))
+            self.low = float(values.min())
+        self.sampler.add({"t": t, "ft": ft, "fn": fn})
+        if self._first <= _RATE_INTERVALS:
+            head = t[: _RATE_INTERVALS + 1 - self._first]
+            self.first_t.append(head.copy())
+            self._first += head.size
+        self.t_last = float(t[-1])
+        self.n += t.size
+
+    def finish(self) -> None:
+        if self.n < MIN_SAMPLES:
+            msg = f"{self.ctx.source}: the log has {self.n} sample(s); expected at least {MIN_SAMPLES}"
+            raise LogError(msg)
+        if not self.kept:
+            msg = (
+                f"{self.ctx.source}: every sample is lost (ft or fn is empty or NaN in all {self.n} rows); "
+                f"expected forces"
+            )
+            raise LogError(msg)
+        _check_rate(_median_step(self.sampler.blocks("t")), self.ctx, self.time_unit)
+        _check_force_scale(_peak_fn(self.sampler.blocks("fn")), self.ctx, self.force_unit)
+        sigma = _noise_std(self.sampler.blocks("fn"))
+        tolerance = _fn_tolerance(sigma)
+        for idx, values in self.lows:
+            bad = values < -tolerance
+            if bad.any():
+                k = int(np.argmax(bad))
+                raise _negative_fn_error(float(values[k]), int(idx[k]), sigma, self.ctx)
+
+
+class LogStream:
+    """A CSV or Parquet log read in chunks, for logs too long to hold in memory.
+
+    :meth:`scan` reads the whole file once and checks every rule of the
+    module docstring (the rules that need the whole log with state carried
+    from chunk to chunk, or on the bounded subsample of
+    :mod:`slipguard.io.subsample`, as :func:`read_log` does), so a bad log is
+    refused before any output is written; :meth:`chunks` then reads it again,
+    chunk by chunk.  Memory stays a few chunks' worth whatever the length.
+
+    Parameters
+    ----------
+    path : str or Path
+        A ``.csv`` or ``.parquet`` log (a ROS 2 bag is read whole, by :func:`read_log`).
+    chunk_rows : int
+        Samples per chunk, >= 1.
+    base_column : str, optional
+        Column of the base position, m; default ``"base"`` (optional column).
+    force_unit : {"N", "mN"}
+        Unit of the forces in the file.
+    time_unit : {"s", "ms", "us", "ns"}
+        Unit of ``t``.
+
+    Attributes
+    ----------
+    n : int
+        Samples in the log (after :meth:`scan`).
+    has_base, has_load : bool
+        Whether the log has a base and a load column.
+    first_t : ndarray
+        The first ``100 001`` sample times, s (after :meth:`scan`): the
+        intervals that give the nominal rate.
+    ft_blocks : list of ndarray
+        The subsample of ft, N (after :meth:`scan`), for
+        :func:`slipguard.estimation.detector.estimate_noise_blocks`.
+
+    Raises
+    ------
+    LogError
+        A bag or unknown format, a missing file, a bad unit or chunk size
+        (and, from :meth:`scan` and :meth:`chunks`, any broken rule).
+    """
+
+    def __init__(self, path: str | Path, *, chunk_rows: int = CHUNK_ROWS, base_column: str | None = None,
+                 force_unit: str = "N", time_unit: str = "s") -> None:  # fmt: skip
+        self.path = Path(path)
+        self.kind = _format_of(self.path)
+        if self.kind == "bag":
+            msg = f"{self.path}: reading in chunks applies to CSV and Parquet logs; a ROS 2 bag is read whole"
+            raise LogError(msg)
+        if not (isinstance(chunk_rows, int) and chunk_rows >= 1):
+            msg = f"{self.path}: chunk_rows = {chunk_rows!r}; expected a whole number of rows >= 1"
+            raise LogError(msg)
+        self.chunk_rows = chunk_rows
+        self.base_column = base_column or _DEFAULT_BASE_COLUMN
+        self.force_unit, self.time_unit = force_unit, time_unit
+        row_name: Callable[[int], str]
+        if self.kind == "csv":
+            find = _CsvLines(self.path)
+            row_name = lambda i: f"line {find(i)}"  # noqa: E731
+        else:
+            row_name = lambda i: f"row {i + 1}"  # noqa: E731
+        self.ctx = _Context(str(self.path), row_name, _table_labels(self.base_column))
+        self.force_scale = _unit_factor(self.ctx, "force_unit", force_unit, FORCE_UNITS)
+        self.time_scale = _unit_factor(self.ctx, "time_unit", time_unit, TIME_UNITS)
+        self._python = False
+        self.n = -1
+        self.has_base = self.has_load = False
+        self.first_t = np.zeros(0)
+        self.ft_blocks: list[NDArray[np.float64]] = []
+
+    def _raw(self) -> Iterator[dict[str, NDArray[np.float64]]]:
+        """The file's columns in chunks of ``chunk_rows`` rows, file units."""
+        if self.kind == "parquet":
+            yield from _parquet_batches(self.path, self.base_column, self.chunk_rows)
+        elif self._python:
+            for columns, _ in _python_csv_chunks(self.path, self.base_column, self.chunk_rows):
+                yield columns
+        else:
+            _check_utf8(self.path)
+            index, width = _csv_header_of(self.path, self.base_column)
+            yield from _rechunk(_arrow_csv_batches(self.path, index, width), self.chunk_rows)
+
+    def _chunks(self, check: _StreamCheck) -> Iterator[LogChunk]:
+        for raw in self._raw():
+            t = _si(raw["t"], self.time_scale, True)
+            ft = _si(raw["ft"], self.force_scale, True)
+            fn = _si(raw["fn"], self.force_scale, True)
+            base = raw.get(self.base_column)
+            load = raw.get(_LOAD_COLUMN)
+            load = None if load is None else _si(load, self.force_scale, True)
+            chunk = LogChunk(check.n, t, ft, fn, None if base is None else _si(base, 1.0, True), load)
+            check.add(chunk)
+            yield chunk
+
+    def scan(self) -> LogStream:
+        """Read the whole log once and check every rule; returns the stream itself.
+
+        Raises
+        ------
+        LogError
+            Any rule of the module docstring broken, or an unreadable file.
+        """
+        while True:
+            check = _StreamCheck(self.ctx, self.force_unit, self.time_unit)
+            try:
+                for chunk in self._chunks(check):
+                    self.has_base, self.has_load = chunk.base is not None, chunk.load is not None
+            except _Fallback:
+                self._python = True  # pyarrow cannot take it: Python's csv module reads it or says why
+                continue
+            break
+        check.finish()
+        self.n = check.n
+        self.first_t = np.concatenate(check.first_t)
+        self.ft_blocks = check.sampler.blocks("ft")
+        return self
+
+    def chunks(self) -> Iterator[LogChunk]:
+        """The validated chunks, in order (after :meth:`scan`), each checked again as it is read.
+
+        Raises
+        ------
+        LogError
+            Before :meth:`scan`, or when the file changed since it was scanned.
+        """
+        if self.n < 0:
+            msg = f"{self.path}: scan() the log before reading its chunks"
+            raise LogError(msg)
+        check = _StreamCheck(self.ctx, self.force_unit, self.time_unit)
+        try:
+            yield from self._chunks(check)
+        except _Fallback:
+            check.n = -1
+        if check.n != self.n:
+            msg = f"{self.path}: the file changed while it was read ({check.n} rows now, {self.n} when scanned)"
+            raise LogError(msg)
+
+
+def _rechunk(parts: Iterator[dict[str, NDArray[np.float64]]], rows: int) -> Iterator[dict[str, NDArray[np.float64]]]:
+    """Batches of any size as chunks of exactly ``rows`` rows (the last one shorter)."""
+    buffer: list[dict[str, NDArray[np.float64]]] = []
+    count = 0
+    for part in parts:
+        buffer.append(part)
+        count += len(next(iter(part.values())))
+        while count >= rows:
+            joined = {name: np.concatenate([p[name] for p in buffer]) for name in buffer[0]}
+            yield {name: values[:rows].copy() for name, values in joined.items()}
+            buffer = [{name: values[rows:] for name, values in joined.items()}]
+            count -= rows
+    if count:
+        yield {name: np.concatenate([p[name] for p in buffer]) for name in buffer[0]}
+
+
+def stream_from_args(path: str | Path, args: argparse.Namespace, chunk_rows: int = CHUNK_ROWS) -> LogStream:
+    """A :class:`LogStream` with the flags of :func:`add_log_arguments` (bag-only flags refused).
+
+    Parameters
+    ----------
+    path : str or Path
+        The CSV or Parquet log.
+    args : argparse.Namespace
+        Parsed flags (missing ones take their defaults).
+    chunk_rows : int
+        Samples per chunk.
+
+    Returns
+    -------
+    LogStream
+        Not yet scanned.
+    """
+    p = Path(path)
+    options = {name: getattr(args, name, None) for name in
+               ("topic", "normal", "tangential", "base_topic", "base_axis", "base_column")}  # fmt: skip
+    options["time_unit"] = getattr(args, "time_unit", "s")
+    kind = _format_of(p)
+    _check_options(p, kind, options)
+    return LogStream(p, chunk_rows=chunk_rows, base_column=options["base_column"],
+                     force_unit=getattr(args, "force_unit", "N"), time_unit=options["time_unit"])  # fmt: skip
+
+
+def estimated_rows(path: str | Path) -> int:
+    """About how many samples a CSV or Parquet log holds, without reading it (0 for a bag).
+
+    Parquet: from its metadata.  CSV: the file's size over the mean length of
+    its first lines (up to 64 KiB of them).
+
+    Parameters
+    ----------
+    path : str or Path
+        The log.
+
+    Returns
+    -------
+    int
+        The estimate, rows.
+    """
+    p = Path(path)
+    try:
+        kind = _format_of(p)
+    except LogError:
+        return 0
+    if kind == "parquet":
+        try:
+            import pyarrow.parquet as pq
+
+            return int(pq.ParquetFile(p).metadata.num_rows)
+        except Exception:  # noqa: BLE001 - an unreadable file is reported by the reader itself
+            return 0
+    if kind == "bag":
+        return 0
+    with p.open("rb") as fh:
+        head = fh.read(1 << 16)
+    lines = head.count(b"\n")
+    if lines < 2:
+        return 0
+    return int(p.stat().st_size / (len(head) / lines))
 
 
 def write_log_csv(
