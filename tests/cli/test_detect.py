@@ -84,3 +84,66 @@ def test_bad_contact_and_mu_exit_2(log_csv: Path, tmp_path: Path, capsys) -> Non
     assert main(["detect", str(log_csv), "--contact", "no-such-scenario", "-o", out]) == 2
     assert main(["detect", str(log_csv), "--contact", "ramp-to-slip", "--mu", "-0.5", "-o", out]) == 2
     assert "--mu" in capsys.readouterr().err
+
+
+# ---------------------------------------------------------------- long logs, in chunks
+
+
+def _table(path: Path) -> dict[str, np.ndarray]:
+    import pyarrow.csv as pcsv
+    import pyarrow.parquet as pq
+
+    table = pq.read_table(path) if path.suffix == ".parquet" else pcsv.read_csv(path)
+    return {name: table.column(name).to_numpy(zero_copy_only=False).astype(float) for name in table.column_names}
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".parquet"])
+def test_chunked_detect_writes_the_one_shot_table(log_csv: Path, tmp_path: Path, capsys, suffix: str) -> None:
+    whole, parts = tmp_path / f"whole{suffix}", tmp_path / f"parts{suffix}"
+    args = ["detect", str(log_csv), "--contact", "ramp-to-slip", "--mu", "0.588"]
+    assert main([*args, "-o", str(whole), "--chunk-rows", "0"]) == 0
+    first = capsys.readouterr().out
+    assert main([*args, "-o", str(parts), "--chunk-rows", "1264"]) == 0  # a boundary at the onset
+    second = capsys.readouterr().out
+    a, b = _table(whole), _table(parts)
+    assert list(a) == list(b) == ["t", "residual", "statistic", "alarm"]
+    np.testing.assert_array_equal(a["t"], b["t"])
+    np.testing.assert_allclose(b["residual"], a["residual"], rtol=0, atol=1e-12, equal_nan=True)
+    np.testing.assert_array_equal(a["alarm"], b["alarm"])
+    assert a["alarm"].any()
+    assert "in chunks of 1264" in second
+    assert first.split("method")[1].split("->")[0] == second.split("method")[1].split("->")[0]  # noise, alarms
+    if suffix == ".csv":
+        assert whole.read_bytes() == parts.read_bytes()
+
+
+def test_long_logs_go_in_chunks_by_themselves(log_csv: Path, tmp_path: Path, capsys, monkeypatch) -> None:
+    import slipguard.cli.detect as cli
+
+    monkeypatch.setattr(cli, "AUTO_CHUNK_ROWS", 1000)
+    assert main(["detect", str(log_csv), "--contact", "ramp-to-slip", "-o", str(tmp_path / "o.csv")]) == 0
+    assert "in chunks of 1000000" in capsys.readouterr().out
+    assert main(["detect", str(log_csv), "--contact", "ramp-to-slip", "-o", str(tmp_path / "o.csv"),
+                 "--plot", str(tmp_path / "o.png")]) == 0  # fmt: skip
+    assert "in chunks" not in capsys.readouterr().out
+
+
+def test_chunked_bad_log_leaves_no_output(tmp_path: Path, capsys) -> None:
+    rows = _rows(500)
+    rows[-1] = [rows[-3][0], 0.1, 2.0]  # time goes back in the last chunk
+    path = _write(tmp_path / "late.csv", rows)
+    out = tmp_path / "out.parquet"
+    assert main(["detect", str(path), "--contact", "ramp-to-slip", "-o", str(out), "--chunk-rows", "100"]) == 2
+    err = capsys.readouterr().err
+    assert "late.csv: column t, line 501" in err and "strictly increasing" in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["late.csv"]
+
+
+def test_chunked_flag_checks(log_csv: Path, tmp_path: Path, capsys) -> None:
+    out = str(tmp_path / "o.csv")
+    base = ["detect", str(log_csv), "--contact", "ramp-to-slip", "-o", out]
+    assert main([*base, "--chunk-rows", "-1"]) == 2
+    assert main([*base, "--chunk-rows", "10", "--plot", str(tmp_path / "p.png")]) == 2
+    err = capsys.readouterr().err
+    assert "--chunk-rows must be >= 0" in err and "--plot draws the whole log" in err
+    assert not (tmp_path / "o.csv").exists()
