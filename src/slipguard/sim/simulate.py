@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from slipguard.errors import ScenarioError
 from slipguard.model.lugre import CONTACT_FORCE_MIN, friction_force, stribeck
 from slipguard.scenario.loader import load_scenario
 from slipguard.scenario.schema import Scenario
@@ -23,7 +24,7 @@ if TYPE_CHECKING:  # pragma: no cover
 from slipguard.sim.sensor import apply_sensor
 from slipguard.sim.truth import cumulative_trapezoid, sliding_flags, utilisation_and_sliding_velocity
 
-__all__ = ["simulate", "simulate_many", "sample_times", "integrate_states", "input_breakpoints", "output_columns", "fill_prescribed",
+__all__ = ["ENGINES", "check_engine", "simulate", "simulate_many", "sample_times", "integrate_states", "input_breakpoints", "output_columns", "fill_prescribed",
            "Tolerance", "DEFAULT_TOLERANCE"]
 
 
@@ -150,8 +151,27 @@ def output_columns(
     return data
 
 
+#: the simulation engines: slipguard's LuGre integrator, or MuJoCo's contact (``pip install "slipguard[mujoco]"``)
+ENGINES = ("lugre", "mujoco")
+
+
+def check_engine(engine: str) -> str:
+    """The engine's name, or a :class:`~slipguard.errors.ScenarioError` naming the choices.
+
+    Parameters
+    ----------
+    engine : str
+        ``"lugre"`` or ``"mujoco"``.
+    """
+    if engine not in ENGINES:
+        msg = f"unknown simulation engine {engine!r}; expected one of {', '.join(ENGINES)}"
+        raise ScenarioError(msg)
+    return engine
+
+
 def simulate(
-    scenario: Scenario | str | Path, *, controller: Controller | None = None, tol: Tolerance = DEFAULT_TOLERANCE
+    scenario: Scenario | str | Path, *, controller: Controller | None = None, tol: Tolerance = DEFAULT_TOLERANCE,
+    engine: str = "lugre",
 ) -> Run:
     """Simulate a scenario, in open loop or with a grip controller in the loop.
 
@@ -165,15 +185,25 @@ def simulate(
         command passes through the scenario's ``[actuator]``.
     tol : Tolerance
         Error tolerances of the integrator (the default meets the accuracy
-        stated in docs/model.md).
+        stated in docs/model.md; not used by the MuJoCo engine).
+    engine : {"lugre", "mujoco"}
+        ``"lugre"``: slipguard's own model and integrator.  ``"mujoco"``: the
+        same inputs, sensor and ground-truth columns on MuJoCo's contact
+        (:func:`slipguard.sim.mujoco.simulate_mujoco`, its default settings;
+        docs/foreign-contacts.md), with ``x5`` NaN.
 
     Returns
     -------
     Run
         The output table of format v1, one row per sensor sample.
     """
+    check_engine(engine)
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
+    if engine == "mujoco":
+        from slipguard.sim.mujoco import simulate_mujoco
+
+        return simulate_mujoco(scenario, controller=controller)
     if controller is not None:
         from slipguard.sim.closed_loop import simulate_closed_loop
 
@@ -184,7 +214,8 @@ def simulate(
 
 
 def simulate_many(
-    scenarios: Iterable[Scenario | str | Path], *, workers: int | None = None, tol: Tolerance = DEFAULT_TOLERANCE
+    scenarios: Iterable[Scenario | str | Path], *, workers: int | None = None, tol: Tolerance = DEFAULT_TOLERANCE,
+    engine: str = "lugre",
 ) -> list[Run]:
     """Simulate a batch of scenarios on threads (the integrator releases the GIL).
 
@@ -196,14 +227,20 @@ def simulate_many(
         Threads (default: the number of cores).
     tol : Tolerance
         Error tolerances of the integrator.
+    engine : {"lugre", "mujoco"}
+        The simulation engine (see :func:`simulate`).  MuJoCo runs are
+        stepped from Python, so they run one after the other.
 
     Returns
     -------
     list of Run
         In the order of ``scenarios``.
     """
+    check_engine(engine)
     items: Sequence[Scenario | str | Path] = list(scenarios)
     loaded = [s if isinstance(s, Scenario) else load_scenario(s) for s in items]
+    if engine == "mujoco":
+        return [simulate(s, engine=engine) for s in loaded]
     workers = workers or os.cpu_count() or 1
     if workers == 1 or len(loaded) <= 1:
         return [simulate(s, tol=tol) for s in loaded]
