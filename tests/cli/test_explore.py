@@ -39,4 +39,32 @@ def test_explore_errors_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str
     log = tmp_path / "ramp.csv"
     log.write_text("t,ft,fn\n" + "".join(f"{a},{0.5 * a},2.0\n" for a in t))
     assert main(["explore", "--log", str(log)]) == 2
-    assert "no break-away" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "no break-away" in err or "not an exploration" in err
+
+
+@pytest.mark.parametrize(("scenario", "needle"), [("hold-shake-noslip", "nothing shows the contact sliding"),
+                                                  ("ramp-to-slip", "never settles on a sliding plateau")])  # fmt: skip
+def test_runs_that_are_not_explorations_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str], scenario: str,
+                                               needle: str) -> None:  # fmt: skip
+    out = tmp_path / "mu.json"
+    assert main(["explore", scenario, "--json", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("slipguard explore: error:") and needle in err and err.count("\n") == 1
+    assert not out.exists()
+
+
+def test_the_sliding_evidence_is_printed(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["explore", "explore-fn3"]) == 0
+    assert "sliding: the base travelled" in capsys.readouterr().out
+
+
+def test_implausible_mu_is_warned(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    run = sg.simulate("explore-fn3")
+    log = tmp_path / "x.csv"
+    run.to_csv(log)
+    assert main(["detect", str(log), "--contact", "explore-fn3", "--mu", "5", "-o", str(tmp_path / "d.csv")]) == 0
+    err = capsys.readouterr().err
+    assert "slipguard detect: warning: --mu = 5 is far outside plausible friction" in err
+    assert main(["detect", str(log), "--contact", "explore-fn3", "--mu", "0.6", "-o", str(tmp_path / "d.csv")]) == 0
+    assert "warning" not in capsys.readouterr().err

@@ -10,6 +10,7 @@ mu_hat``) and prints its control scores.
 from __future__ import annotations
 
 import argparse
+import sys
 
 from slipguard.control import CONTROLLERS
 
@@ -33,6 +34,10 @@ def run(args: argparse.Namespace) -> int:
 
     scenario = load_scenario(args.scenario)
     mu = friction_estimate(args.mu, args.explore) if args.mu is not None else friction_estimate(None, args.explore)
+    from slipguard.estimation.exploration import mu_warning
+
+    if warning := mu_warning(mu, "--mu" if args.mu is not None else "the exploration's mu_hat"):
+        print(f"slipguard control: warning: {warning}", file=sys.stderr)
     run_ = closed_loop_run(scenario, args.controller, mu)
     out = str(args.output)
     if out.endswith(".parquet"):

@@ -14,6 +14,7 @@ it goes, to a temporary file renamed into place at the end.
 from __future__ import annotations
 
 import argparse
+import sys
 from typing import Any
 
 from slipguard.errors import EstimationError
@@ -48,6 +49,10 @@ def run(args: argparse.Namespace) -> int:
     if args.mu is not None and not args.mu > 0:
         msg = f"--mu must be > 0, got {args.mu}"
         raise EstimationError(msg)
+    from slipguard.estimation.exploration import mu_warning
+
+    if warning := mu_warning(args.mu, "--mu"):
+        print(f"slipguard detect: warning: {warning}", file=sys.stderr)
     contact = load_scenario(args.contact).contact
     chunk_rows = _chunk_rows(args)
     if chunk_rows:

@@ -5,6 +5,8 @@ exploration scenario is simulated (or each log read: columns ``t, ft, fn`` and
 optionally ``base``), the break-away is found after the detector announces the
 slip, and the least-squares slopes through the origin of |ft| against fn give
 mu_hat (break-away) and mu_hat_d (sliding plateau) with standard errors.
+A run that reached no sliding plateau (nothing slid, a shake, a slip that
+accelerates) is refused with the reason, exit status 2.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 from pathlib import Path
 
 from slipguard.errors import EstimationError
@@ -37,7 +40,7 @@ def _fmt(x: float) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from slipguard.estimation.exploration import explore
+    from slipguard.estimation.exploration import explore, mu_warning
     from slipguard.scenario import load_scenario
     from slipguard.sim import simulate
 
@@ -55,8 +58,13 @@ def run(args: argparse.Namespace) -> int:
         print(f"{p.source}: slip announced at t = {p.t_alarm:.3f} s (|ft|/fn = {p.ratio_alarm:.4f}), break-away at "
               f"t = {p.t:.3f} s: |ft| = {p.ft:.4f} N, fn = {p.fn:.4f} N, |ft|/fn = {p.ratio:.4f}; "
               f"plateau {p.ratio_d:.4f}")  # fmt: skip
+        print(f"  sliding: {p.evidence}")
     print(f"mu   = {est.mu:.4f} +- {_fmt(est.mu_std)}  (break-away, {len(est.points)} run(s))")
     print(f"mu_d = {est.mu_d:.4f} +- {_fmt(est.mu_d_std)}  (sliding plateau)")
+    for value, what in ((est.mu, "mu_hat"), (est.mu_d, "mu_hat_d")):
+        warning = mu_warning(value, what)
+        if warning:
+            print(f"slipguard explore: warning: {warning}", file=sys.stderr)
     if args.json:
         Path(args.json).write_text(json.dumps(est.as_dict(), indent=1) + "\n", encoding="utf-8")
     if args.plot:

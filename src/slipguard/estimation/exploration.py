@@ -30,6 +30,12 @@ How one run is read (every step from the measured ``t, ft, fn[, base]`` only):
    or the log ends; the break-away point is the peak of ``s`` over it (the
    Stribeck peak where there is one, the plateau where there is none) and the
    kinetic ratio is the mean of ``s`` over the last half of it.
+4. **Plateau.** That last half must be a sliding plateau
+   (:func:`check_plateau`): a steady ratio, and the contact shown to slide
+   over it (the base travelling one way far beyond what a stuck pad could
+   take while the force stays flat, or the detector's alarm).  Otherwise the
+   run is not an exploration (nothing slid, a shake, a slip that
+   accelerates) and is refused with the reason.
 """
 
 from __future__ import annotations
@@ -50,7 +56,35 @@ if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
 
 __all__ = ["BreakAway", "FrictionEstimate", "ExplorationSettings", "explore", "read_breakaway",
-           "slope_through_origin", "moving_mean", "plot_exploration"]  # fmt: skip
+           "slope_through_origin", "moving_mean", "plot_exploration", "check_plateau", "MU_PLAUSIBLE",
+           "mu_warning"]  # fmt: skip
+
+#: friction coefficients outside this range are implausible for a fingertip on an object (warned about)
+MU_PLAUSIBLE = (0.05, 2.5)
+
+
+def mu_warning(mu: float | None, what: str = "mu") -> str | None:
+    """A warning when a friction coefficient is far outside plausible friction, else None.
+
+    Parameters
+    ----------
+    mu : float or None
+        The friction coefficient (dimensionless); None: nothing to check.
+    what : str
+        How to name it in the message (``"--mu"``, ``"mu_hat"``).
+
+    Returns
+    -------
+    str or None
+        The warning, or None when ``mu`` lies in :data:`MU_PLAUSIBLE`.
+    """
+    lo, hi = MU_PLAUSIBLE
+    if mu is None or not math.isfinite(mu) or lo <= mu <= hi:
+        return None
+    side = ("too high: the grip controller will grip too lightly and the cone will alarm too late" if mu > hi
+            else "too low: the grip controller will grip far too hard")  # fmt: skip
+    return (f"{what} = {mu:g} is far outside plausible friction ({lo:g} to {hi:g}); {side}. "
+            f"Check it (an exploration of a run that never slid, or a typo)")  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -78,6 +112,21 @@ class ExplorationSettings:
         Smallest normal force at which the ratio is read, N.
     method : str or None
         Detector that announces the slip (None: the confirmation alone).
+    plateau : float
+        Shortest sliding plateau (the last half of the slip event), s.
+    steady : float
+        Largest drift of the ratio over the plateau (mean of its last third
+        minus mean of its first third), relative to its mean.
+    monotonic : float
+        Over the plateau the base's net travel must be at least this
+        fraction of the path it covered (a slide, not a shake).
+    beyond : float
+        ... and at least this fraction of the pad's elastic deflection at the
+        plateau force, ``|ft| / k_s`` (so that a stuck pad would have raised
+        |ft| by a clear amount; it must not have).
+    alarmed : float
+        Without kinematic evidence, the detector's alarm must be on over at
+        least this fraction of the plateau.
     """
 
     smooth: float = 0.015
@@ -89,6 +138,11 @@ class ExplorationSettings:
     min_force: float = 20.0
     min_fn: float = 0.05
     method: str | None = "kf"
+    plateau: float = 0.1
+    steady: float = 0.05
+    monotonic: float = 0.8
+    beyond: float = 0.25
+    alarmed: float = 0.5
 
 
 @dataclass(frozen=True)
@@ -113,6 +167,9 @@ class BreakAway:
         End of the slip event, s.
     source : str
         Which run or log it came from.
+    evidence : str
+        What shows that the contact slid over the plateau (see
+        :func:`check_plateau`).
     """
 
     t: float
@@ -124,6 +181,7 @@ class BreakAway:
     fn_d: float
     t_end: float
     source: str = ""
+    evidence: str = ""
 
     @property
     def ratio(self) -> float:
@@ -167,7 +225,7 @@ class FrictionEstimate:
         return {"mu": num(self.mu), "mu_std": num(self.mu_std), "mu_d": num(self.mu_d),
                 "mu_d_std": num(self.mu_d_std),
                 "points": [{"t": p.t, "ft": p.ft, "fn": p.fn, "t_alarm": p.t_alarm, "ft_d": p.ft_d, "fn_d": p.fn_d,
-                            "source": p.source} for p in self.points]}  # fmt: skip
+                            "source": p.source, "evidence": p.evidence} for p in self.points]}  # fmt: skip
 
     def plot(self, path: str | Path | None = None) -> Figure:
         """Each run's forces with its break-away, and the fitted lines (:func:`plot_exploration`).
@@ -306,16 +364,142 @@ def _noise(x: NDArray[np.float64]) -> float:
 
 
 def _announcement(log: Any, t: NDArray[np.float64], contact: Contact | None,
-                  st: ExplorationSettings) -> int | None:  # fmt: skip
-    """Index of the detector's first alarm (None: none, or no detector)."""
+                  st: ExplorationSettings) -> tuple[int | None, NDArray[np.bool_] | None]:  # fmt: skip
+    """Index of the detector's first alarm (None: none, or no detector), and its alarm (None: no detector)."""
     if st.method is None or contact is None:
-        return None
+        return None, None
     from slipguard.estimation.detector import detect
 
     data = {"t": t, "ft": log["ft"], "fn": log["fn"], "base": log["base"]}
     alarm = np.asarray(detect(data, contact, st.method).alarm, dtype=bool)
     hits = np.flatnonzero(alarm)
-    return int(hits[0]) if hits.size else None
+    return (int(hits[0]) if hits.size else None), alarm
+
+
+def _thirds(x: NDArray[np.float64]) -> tuple[float, float]:
+    """Means of the first and the last third of ``x`` (NaN skipped)."""
+    k = max(len(x) // 3, 1)
+    return float(np.nanmean(x[:k])), float(np.nanmean(x[-k:]))
+
+
+def _log_stiffness(aft: NDArray[np.float64], base: NDArray[np.float64], stop: int, top: float) -> float:
+    """The stuck stiffness seen in the log, N/m: slope of |ft| against the base while |ft| rose to half ``top``.
+
+    Read over the samples before ``stop`` where |ft| lies between 10 % and
+    50 % of ``top`` (the loading, far from the break-away); NaN when the base
+    did not move there.
+    """
+    idx = np.flatnonzero((aft[:stop] > 0.1 * top) & (aft[:stop] < 0.5 * top))
+    if idx.size < 5:
+        return math.nan
+    b, f = base[idx], aft[idx]
+    ok = np.isfinite(f)
+    b, f = b[ok], f[ok]
+    db = b - b.mean()
+    sbb = float(db @ db)
+    if f.size < 5 or not sbb > 0:
+        return math.nan
+    return abs(float(db @ (f - f.mean())) / sbb)
+
+
+def check_plateau(s: NDArray[np.float64], aft: NDArray[np.float64], base: NDArray[np.float64] | None,
+                  window: slice, dt: float, noise_s: float, ks: float, fixed: bool | None,
+                  alarm: NDArray[np.bool_] | None, st: ExplorationSettings, name: str) -> str:  # fmt: skip
+    """Check that the contact reached a sliding plateau over ``window``; say what shows it.
+
+    A plateau is a ratio that is steady over at least ``st.plateau`` s (no
+    drift above ``st.steady``), with the contact shown to slide over it:
+    kinematically (a fixed or unknown object, the base travelling one way,
+    net travel at least ``st.monotonic`` of its path and ``st.beyond`` times
+    the elastic deflection ``|ft| / k_s``, while |ft| rises by less than
+    ``st.follow`` of what a stuck pad would transmit), or, lacking that, by
+    the detector's alarm over at least ``st.alarmed`` of the plateau.
+
+    Parameters
+    ----------
+    s, aft : ndarray
+        Smoothed |ft|/fn, and smoothed |ft| (N).
+    base : ndarray or None
+        Base position, m (None: not recorded or not moving).
+    window : slice
+        The plateau's samples (the last half of the slip event).
+    dt : float
+        Sample interval, s.
+    noise_s : float
+        Noise standard deviation of the smoothed ratio on the plateau.
+    ks : float
+        Stuck tangential stiffness, N/m (NaN: unknown).
+    fixed : bool or None
+        Whether the object is fixed (None: unknown, no contact given).
+    alarm : ndarray of bool or None
+        The detector's alarm (None: no detector ran).
+    st : ExplorationSettings
+        The thresholds.
+    name : str
+        The run, for messages.
+
+    Returns
+    -------
+    str
+        What shows the slide (stored as :attr:`BreakAway.evidence`).
+
+    Raises
+    ------
+    EstimationError
+        The run reached no sliding plateau (the reason says why).
+    """
+    seg = s[window]
+    n = int(np.isfinite(seg).sum())
+    length = n * dt
+    if length < st.plateau:
+        msg = (f"{name}: not an exploration: the slip lasts {length:.3f} s after it is announced, "
+               f"shorter than a sliding plateau of {st.plateau:g} s (slide longer)")  # fmt: skip
+        raise EstimationError(msg)
+    first, last = _thirds(seg)
+    mean = float(np.nanmean(seg))
+    if abs(last - first) > max(st.steady * mean, 6.0 * noise_s):
+        how = "rises" if last > first else "falls"
+        msg = (f"{name}: not an exploration: |ft|/fn never settles on a sliding plateau; over the slip's last "
+               f"{length:.2f} s it {how} from {first:.3f} to {last:.3f} (more than {100 * st.steady:g} %). "
+               f"A slip that accelerates (a load ramped to gross slip: the sliding speed, and with it the viscous "
+               f"friction, grows) gives no friction coefficient; slide the finger at a steady speed, or fit mu_d "
+               f"and sigma2 to the log (slipguard fit LOG --free mu_d,sigma2)")  # fmt: skip
+        raise EstimationError(msg)
+    kin = ""
+    if base is not None and fixed is not False:
+        b = base[window]
+        net, path = abs(float(b[-1] - b[0])), float(np.sum(np.abs(np.diff(b))))
+        f_first, f_last = _thirds(aft[window])
+        force = float(np.nanmean(aft[window]))
+        if path > 0 and net < st.monotonic * path:
+            kin = (f"the base moved back and forth over the plateau (net travel {1e3 * net:.3g} mm of a "
+                   f"{1e3 * path:.3g} mm path): a shake, not a slide")  # fmt: skip
+        elif not math.isfinite(ks):
+            kin = "the pad's stuck stiffness is unknown (no contact given and no loading seen in the log)"
+        elif ks * net < st.beyond * force:
+            kin = (f"the base travelled {1e3 * net:.3g} mm over the plateau, less than {st.beyond:g} of the "
+                   f"pad's elastic deflection at {force:.3g} N ({1e3 * force / ks:.3g} mm at {ks:.4g} N/m)")  # fmt: skip
+        elif abs(f_last - f_first) >= st.follow * ks * net:
+            kin = (f"|ft| follows the base over the plateau ({abs(f_last - f_first):.3g} N for "
+                   f"{1e3 * net:.3g} mm): the pad is stuck")  # fmt: skip
+        else:
+            return (f"the base travelled {1e3 * net:.3g} mm over the {length:.2f} s plateau (a stuck pad would have "
+                    f"added {ks * net:.3g} N) with |ft| flat and |ft|/fn steady at {mean:.4f}")  # fmt: skip
+    elif base is None:
+        kin = "no base motion is recorded"
+    else:
+        kin = "the object is free, so the base's motion says nothing of sliding"
+    if alarm is not None:
+        on = float(np.mean(alarm[window]))
+        if on >= st.alarmed:
+            return f"the detector's alarm is on over {100 * on:.0f} % of the {length:.2f} s plateau"
+        det = f"; the detector's alarm is on over only {100 * on:.0f} % of it"
+    else:
+        det = "; no detector ran (give the contact)"
+    msg = (f"{name}: not an exploration: nothing shows the contact sliding over the plateau where |ft|/fn = "
+           f"{mean:.4f}: {kin}{det}. A steady ratio alone may be a held load (nothing slid); an exploration "
+           f"slides the finger over a fixed object with the base position recorded")  # fmt: skip
+    raise EstimationError(msg)
 
 
 def read_breakaway(log: Any, contact: Contact | None = None, settings: ExplorationSettings | None = None,
@@ -342,7 +526,8 @@ def read_breakaway(log: Any, contact: Contact | None = None, settings: Explorati
     Raises
     ------
     EstimationError
-        When the run shows no break-away.
+        When the run shows no break-away, or no sliding plateau after it
+        (:func:`check_plateau`).
     """
     st = settings or ExplorationSettings()
     t, ft, fn, base = _columns(log)
@@ -360,10 +545,14 @@ def read_breakaway(log: Any, contact: Contact | None = None, settings: Explorati
     min_ft = st.min_force * max(sigma_t, 1e-4) / math.sqrt(width | 1)
     n_hold = max(int(round(st.hold / dt)), 2)
     moving = base is not None and float(np.ptp(base)) > 0
-    alarm = _announcement({"ft": ft, "fn": fn, "base": base if base is not None else np.zeros_like(t)}, t, contact, st)
+    alarm, alarms = _announcement({"ft": ft, "fn": fn, "base": base if base is not None else np.zeros_like(t)}, t,
+                                  contact, st)  # fmt: skip
     ks = _stuck_stiffness(contact)
     confirmed = _confirm(s, ft_s, base if moving else None, 0 if alarm is None else alarm, n_hold, noise_s, ks, st,
                          min_ft)  # fmt: skip
+    if confirmed is None and alarm is not None:
+        # a Stribeck drop: after the alarm the ratio falls from its peak, so the flat top came before it
+        confirmed = _confirm(s, ft_s, base if moving else None, 0, n_hold, noise_s, ks, st, min_ft)
     if confirmed is None:
         when = "" if alarm is None else f" after the detector's alarm at t = {t[alarm]:.3f} s"
         msg = (f"{name}: no break-away: |ft|/fn never stops climbing{when} (the contact did not slip; "
@@ -377,9 +566,15 @@ def read_breakaway(log: Any, contact: Contact | None = None, settings: Explorati
     i_end = max(i_end, i_a)
     i_peak = i_a + int(np.argmax(sw[i_a : i_end + 1]))
     half = slice((i_a + i_end + 1) // 2, i_end + 1)
+    if moving and contact is None:
+        assert base is not None  # noqa: S101 - narrowing for typing
+        ks = _log_stiffness(ft_s, base, i_a, float(np.nanmean(ft_s[half])))
+    fixed = None if contact is None else contact.fixed_object
+    evidence = check_plateau(s, ft_s, base if moving else None, half, dt, float(np.nanmedian(noise_s[half])), ks,
+                             fixed, alarms, st, name)  # fmt: skip
     point = BreakAway(t=float(t[i_peak]), ft=float(ft_s[i_peak]), fn=float(fn_s[i_peak]), t_alarm=float(t[i_a]),
                       ratio_alarm=float(s[i_a]), ft_d=float(np.nanmean(aft[half])), fn_d=float(np.nanmean(fnc[half])),
-                      t_end=float(t[i_end]), source=name)  # fmt: skip
+                      t_end=float(t[i_end]), source=name, evidence=evidence)  # fmt: skip
     trace = {"t": t, "ft": ft, "fn": fn, "ratio": s, "source": name}
     return point, trace
 
