@@ -198,3 +198,47 @@ def test_a_missing_mujoco_is_named_with_its_install_command(monkeypatch: pytest.
     with pytest.raises(smj.MujocoUnavailable, match=r'pip install "slipguard\[mujoco\]"'):
         slipguard.simulate("ramp-to-slip", engine="mujoco")
     assert math.isfinite(1.0)
+
+
+def test_too_old_a_mujoco_is_refused(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(mujoco, "__version__", "3.0.0")
+    with pytest.raises(smj.MujocoUnavailable, match=r"3\.0\.0 is too old.*>= 3\.1\.6"):
+        smj.require_mujoco()
+
+
+def test_evaluate_scores_detectors_and_controllers_on_mujoco_runs(tmp_path: Path,
+                                                                  capsys: pytest.CaptureFixture[str]) -> None:  # fmt: skip
+    import json
+
+    out = tmp_path / "scores.json"
+    assert main(["evaluate", "explore-fn3", "--engine", "mujoco", "--methods", "kf,cone", "--setting", "mu",
+                 "--json", str(out)]) == 0  # fmt: skip
+    rows = json.loads(out.read_text())
+    assert [r["method"] for r in rows] == ["kf", "cone"]
+    assert all(r["events"] == 1 for r in rows)  # the finger slides once over the fixed surface
+    from slipguard.evaluation.control_scores import evaluate_control
+
+    sc = slipguard.load_scenario("payload-bump").replace(duration=1.0)
+    ctl = evaluate_control([sc], ("kf",), mu=0.6, engine="mujoco")
+    assert ctl[0]["slip_mm"] == 0.0 and not ctl[0]["lost"]
+    assert capsys.readouterr().out
+
+
+def test_the_example_runs_the_detector_inside_a_users_mujoco_scene(capsys: pytest.CaptureFixture[str]) -> None:
+    import importlib.util
+    import sys
+
+    path = Path(__file__).resolve().parents[2] / "examples" / "mujoco_detector.py"
+    spec = importlib.util.spec_from_file_location("mujoco_detector", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules["mujoco_detector"] = module
+    spec.loader.exec_module(module)
+    assert module.main(["--seconds", "3.6"]) == 0
+    out = capsys.readouterr().out
+    # the box is held down to M g / mu = 1.635 N, which the released grip reaches at 3.23 s
+    assert "held down to 1.635 N, reached at 3.230 s" in out
+    onset = float(out.split("slid from t = ")[1].split(" s")[0])
+    alarm = float(out.split("first alarm at t = ")[1].split(" s")[0])
+    assert 3.23 <= onset < 3.3
+    assert onset - 0.05 <= alarm < onset + 0.2

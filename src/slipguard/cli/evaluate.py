@@ -15,6 +15,7 @@ from pathlib import Path
 from slipguard.errors import EstimationError
 from slipguard.evaluation.control_scores import add_control_arguments, run_control_cli
 from slipguard.evaluation.suite import SETTINGS, evaluate, format_table
+from slipguard.sim.simulate import ENGINES
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -25,6 +26,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.add_argument("--setting", choices=(*SETTINGS, "both"), default="both",
                    help="with the stand-in mu_hat, force only, or both (default)")  # fmt: skip
     p.add_argument("--json", metavar="PATH", help="also write the scores as JSON")
+    p.add_argument("--engine", choices=ENGINES, default="lugre",
+                   help="simulate on slipguard's LuGre model (default) or on MuJoCo's contact (slipguard[mujoco]); "
+                        "with --control, MuJoCo's pressing motor is what the controller commands")  # fmt: skip
     add_control_arguments(p)
     p.set_defaults(func=run)
 
@@ -37,7 +41,7 @@ def run(args: argparse.Namespace) -> int:
         msg = "--methods is empty"
         raise EstimationError(msg)
     settings = SETTINGS if args.setting == "both" else (args.setting,)
-    rows = evaluate(args.suite, methods, settings)
+    rows = evaluate(args.suite, methods, settings, engine=args.engine)
     print("\n\n".join(format_table(rows, s) for s in settings))
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=1) + "\n", encoding="utf-8")

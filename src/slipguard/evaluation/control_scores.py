@@ -70,18 +70,35 @@ def control_score(run: Run, controller: str) -> dict[str, Any]:
             "lost": bool(slip > LOST_MM)}  # fmt: skip
 
 
-def friction_estimate(mu: float | None = None, explore_items: Sequence[str | Path] | None = None) -> float:
-    """mu_hat: the given one, or the exploration of ``explore_items`` (default :data:`EXPLORATION`)."""
+def friction_estimate(mu: float | None = None, explore_items: Sequence[str | Path] | None = None,
+                      engine: str = "lugre") -> float:  # fmt: skip
+    """mu_hat: the given one, or the exploration of ``explore_items`` (default :data:`EXPLORATION`).
+
+    Parameters
+    ----------
+    mu : float, optional
+        A given friction estimate.
+    explore_items : sequence, optional
+        Exploration scenarios or logs.
+    engine : {"lugre", "mujoco"}
+        The simulator of the exploration scenarios (logs are read as they are).
+    """
     from slipguard.control.grip import check_mu
 
     if mu is not None:
         return check_mu(mu, "--mu")
     from slipguard.estimation.exploration import explore
 
-    return check_mu(explore(list(explore_items or EXPLORATION)).mu, "the exploration's mu")
+    items: list[Any] = list(explore_items or EXPLORATION)
+    if engine != "lugre":
+        from slipguard.sim import simulate
+
+        items = [simulate(i, engine=engine) if isinstance(i, (str, Path, Scenario)) else i for i in items]
+    return check_mu(explore(items).mu, "the exploration's mu")
 
 
-def closed_loop_run(scenario: Scenario | str | Path, controller: str, mu: float, **kwargs: Any) -> Run:
+def closed_loop_run(scenario: Scenario | str | Path, controller: str, mu: float, *, engine: str = "lugre",
+                    **kwargs: Any) -> Run:  # fmt: skip
     """Simulate a scenario with a named controller (knowing the actuator, as a robot does).
 
     Parameters
@@ -92,6 +109,8 @@ def closed_loop_run(scenario: Scenario | str | Path, controller: str, mu: float,
         The controller.
     mu : float
         Friction estimate mu_hat.
+    engine : {"lugre", "mujoco"}
+        The simulator the controller commands (:func:`slipguard.simulate`).
     **kwargs
         Passed to the controller.
     """
@@ -101,7 +120,7 @@ def closed_loop_run(scenario: Scenario | str | Path, controller: str, mu: float,
 
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     ctl = make_controller(controller, sc.contact, sc.sensor.rate, mu, actuator=sc.actuator, **kwargs)
-    return simulate(sc, controller=ctl)
+    return simulate(sc, controller=ctl, engine=engine)
 
 
 class _Oracle:
@@ -168,7 +187,8 @@ def _closed_loop(scenarios: Iterable[Scenario]) -> list[Scenario]:
 
 def evaluate_control(suite: Iterable[str | Path | Scenario], controllers: Sequence[str] = ("kf", "increase-only",
                      "cone", "constant"), mu: float | None = None,
-                     explore_items: Sequence[str | Path] | None = None) -> list[dict[str, Any]]:  # fmt: skip
+                     explore_items: Sequence[str | Path] | None = None,
+                     engine: str = "lugre") -> list[dict[str, Any]]:  # fmt: skip
     """Score every controller on every closed-loop scenario of a suite.
 
     Parameters
@@ -182,6 +202,8 @@ def evaluate_control(suite: Iterable[str | Path | Scenario], controllers: Sequen
         Friction estimate (default: from the exploration).
     explore_items : sequence, optional
         Exploration scenarios or logs (default :data:`EXPLORATION`).
+    engine : {"lugre", "mujoco"}
+        The simulator of the closed loop and of the exploration scenarios.
 
     Returns
     -------
@@ -199,11 +221,11 @@ def evaluate_control(suite: Iterable[str | Path | Scenario], controllers: Sequen
     scenarios = [s for s in items if isinstance(s, Scenario)]
     names = [s for s in items if not isinstance(s, Scenario)]
     scenarios += expand_suite(names) if names else []
-    mu_hat = friction_estimate(mu, explore_items)
+    mu_hat = friction_estimate(mu, explore_items, engine)
     rows = []
     for sc in _closed_loop(scenarios):
         for c in controllers:
-            row = control_score(closed_loop_run(sc, c, mu_hat), c)
+            row = control_score(closed_loop_run(sc, c, mu_hat, engine=engine), c)
             row["mu_hat"] = mu_hat
             rows.append(row)
     return rows
@@ -239,7 +261,7 @@ def run_control_cli(args: argparse.Namespace) -> int:
     if not controllers:
         msg = "--controllers is empty"
         raise EstimationError(msg)
-    rows = evaluate_control(args.suite, controllers, args.mu, args.explore)
+    rows = evaluate_control(args.suite, controllers, args.mu, args.explore, getattr(args, "engine", "lugre"))
     print(format_control_table(rows))
     if getattr(args, "json", None):
         keys = ("scenario", "controller", "slip_mm", "creep_mm", "fn_mean", "fn_peak", "efficiency", "lost", "mu_hat")

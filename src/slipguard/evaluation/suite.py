@@ -104,13 +104,32 @@ def evaluate_runs(
 
 def evaluate(
     suite: Iterable[str | Path], methods: Sequence[str] = METHODS, settings_list: Sequence[str] = SETTINGS,
+    engine: str = "lugre",
 ) -> list[dict[str, object]]:
-    """Simulate a suite and score every method in every setting (see :func:`evaluate_runs`)."""
+    """Simulate a suite and score every method in every setting (see :func:`evaluate_runs`).
+
+    Parameters
+    ----------
+    suite : iterable of str or Path
+        Scenario files, folders, built-in names, or ``builtin``.
+    methods : sequence of str
+        Methods among :data:`~slipguard.estimation.detector.METHODS`.
+    settings_list : sequence of str
+        Settings among :data:`SETTINGS`.
+    engine : {"lugre", "mujoco"}
+        The simulator of the runs (:func:`slipguard.simulate`); the detectors
+        are given the scenario's contact either way.
+
+    Returns
+    -------
+    list of dict
+        The rows of :func:`evaluate_runs`, setting after setting.
+    """
     for m in methods:
         if m not in METHODS:
             msg = f"unknown method {m!r}; expected some of {', '.join(METHODS)}"
             raise EstimationError(msg)
-    runs = simulate_many(expand_suite(suite))
+    runs = simulate_many(expand_suite(suite), engine=engine)
     rows: list[dict[str, object]] = []
     for setting in settings_list:
         rows.extend(evaluate_runs(runs, methods, setting))

@@ -55,6 +55,7 @@ pad's normal inertia and the soft contact's settling, a few mN.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
@@ -76,8 +77,9 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["MujocoSettings", "DEFAULT_SETTINGS", "MIN_VERSION", "require_mujoco", "build_mjcf", "build_model",
            "pad_forces", "simulate_mujoco"]  # fmt: skip
 
-#: the oldest MuJoCo this module is tested with (noslip with elliptic cones, pair solreffriction, MjData.contact)
-MIN_VERSION = "3.2"
+#: the oldest MuJoCo this module's tests pass with (3.1.6, 3.2.0 and 4.1.0 pass; 3.0.0 and 3.1.0 do not:
+#: their contact forces read back as zero)
+MIN_VERSION = "3.1.6"
 #: an armature that makes a prescribed joint immovable to the contact solver, kg
 _RIGID_ARMATURE = 1.0e6
 #: half sizes of the object's box, m: long enough that a pad never slides off it
@@ -90,6 +92,10 @@ _SETTLE = 0.05
 
 class MujocoUnavailable(SlipguardError, ImportError):
     """MuJoCo is not installed (``pip install "slipguard[mujoco]"``)."""
+
+
+def _version(text: str) -> tuple[int, ...]:
+    return tuple(int(x) for x in re.findall(r"\d+", text)[:3])
 
 
 def require_mujoco() -> ModuleType:
@@ -111,9 +117,7 @@ def require_mujoco() -> ModuleType:
     except ImportError as exc:
         msg = f'the MuJoCo engine needs the mujoco package (>= {MIN_VERSION}): pip install "slipguard[mujoco]" ({exc})'
         raise MujocoUnavailable(msg) from exc
-    major, minor = (int(x) for x in mujoco.__version__.split(".")[:2])
-    want = tuple(int(x) for x in MIN_VERSION.split("."))
-    if (major, minor) < want:
+    if _version(mujoco.__version__) < _version(MIN_VERSION):
         msg = f'mujoco {mujoco.__version__} is too old; the MuJoCo engine needs >= {MIN_VERSION}: pip install "slipguard[mujoco]"'
         raise MujocoUnavailable(msg)
     return mujoco
