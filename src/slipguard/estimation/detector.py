@@ -36,7 +36,7 @@ from scipy.linalg import expm
 from slipguard.errors import EstimationError
 from slipguard.estimation import _kernel
 from slipguard.estimation.kalman import steady_state
-from slipguard.estimation.stick_model import DiscreteModel, StickModel, discretise, stick_model
+from slipguard.estimation.stick_model import DiscreteModel, StickModel, discretise, reduce_fast, stick_model
 from slipguard.io.subsample import blocks_of
 from slipguard.scenario.schema import Contact
 
@@ -227,10 +227,11 @@ class _Design:
         if mu is not None and not mu > 0:
             msg = f"the friction estimate mu must be > 0, got {mu!r}"
             raise EstimationError(msg)
-        self.model: StickModel = stick_model(contact)
         self.contact = contact
         self.rate = float(rate)
         self.dt = 1.0 / self.rate
+        #: the stick model, with the modes faster than the sampling resolves made quasi-static
+        self.model: StickModel = reduce_fast(stick_model(contact), self.dt)
         self.noise = max(float(noise), settings.noise_floor)
         self.settings = settings
         self.qs = (settings.q_fast, settings.q_slow)

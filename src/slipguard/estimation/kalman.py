@@ -15,7 +15,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 from numpy.typing import NDArray
-from scipy.linalg import solve_discrete_are
+from scipy.linalg import matrix_balance, solve_discrete_are
 
 from slipguard.errors import EstimationError
 
@@ -54,14 +54,44 @@ def steady_state(
     if not R > 0:
         msg = f"the measurement-noise variance must be > 0, got {R!r}"
         raise EstimationError(msg)
-    try:
-        P = solve_discrete_are(F.T, C[:, None], Q, np.array([[R]]))
-    except (ValueError, np.linalg.LinAlgError) as exc:
-        msg = f"the Riccati equation of the filter has no stabilising solution ({exc})"
-        raise EstimationError(msg) from exc
-    P = 0.5 * (P + P.T)
+    # first as posed; then, if that fails its check, in a balanced realisation
+    # (a diagonal similarity that evens out the states' units: metres, m/s, N)
+    P = _solve(F, C, Q, R, np.ones(len(C)))
+    if P is None:
+        _, (scale, _) = matrix_balance(F, permute=False, separate=True)
+        P = _solve(F, C, Q, R, scale)
+    if P is None:
+        msg = ("the Riccati equation of the filter has no stabilising solution: the model sampled at this rate "
+               "is not detectable from ft")
+        raise EstimationError(msg)
     S = float(C @ P @ C + R)
     return P, P @ C / S, S
+
+
+def _solve(F: NDArray[np.float64], C: NDArray[np.float64], Q: NDArray[np.float64], R: float,
+           d: NDArray[np.float64]) -> NDArray[np.float64] | None:  # fmt: skip
+    """The stabilising prior covariance in the realisation ``x = diag(d) z``, checked; None if it fails."""
+    Fz, Cz, Qz = F * d[None, :] / d[:, None], C * d, Q / np.outer(d, d)
+    Qz = 0.5 * (Qz + Qz.T)
+    try:
+        with np.errstate(all="ignore"):
+            Pz = solve_discrete_are(Fz.T, Cz[:, None], Qz, np.array([[R]]))
+    except (ValueError, np.linalg.LinAlgError):
+        return None
+    Pz = 0.5 * (Pz + Pz.T)
+    if not np.isfinite(Pz).all():
+        return None
+    Sz = float(Cz @ Pz @ Cz + R)
+    Kz = Pz @ Cz / Sz
+    # the Riccati equation holds and the filter's error dynamics are stable
+    res = Fz @ (Pz - np.outer(Kz, Kz) * Sz) @ Fz.T + Qz - Pz
+    scale = max(float(np.abs(Pz).max()), float(np.abs(Qz).max()), 1e-300)
+    closed = Fz - Fz @ np.outer(Kz, Cz)
+    if not (np.abs(res).max() <= 1e-8 * scale and np.abs(np.linalg.eigvals(closed)).max() < 1.0 + 1e-12):
+        return None
+    if np.linalg.eigvalsh(Pz).min() < -1e-9 * scale:
+        return None
+    return Pz * np.outer(d, d)
 
 
 @numba.njit(cache=True)

@@ -13,16 +13,21 @@ sample interval, and the measured tangential force ``ft = C x + D u``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.linalg import expm
+from scipy.linalg import expm, matrix_balance, qr, schur, solve_sylvester
 
 from slipguard.errors import EstimationError
 from slipguard.scenario.schema import Contact
 
-__all__ = ["StickModel", "stick_model", "discretise", "DiscreteModel"]
+__all__ = ["StickModel", "stick_model", "discretise", "DiscreteModel", "reduce_fast", "FAST_LIMIT"]
+
+#: a mode decaying by more than ``exp(-FAST_LIMIT)`` within one sample is
+#: faster than the sampling resolves: :func:`reduce_fast` makes it quasi-static
+FAST_LIMIT = 12.0
 
 
 @dataclass(frozen=True)
@@ -45,6 +50,9 @@ class StickModel:
         Names of the states.
     load_index : int
         Index of the unknown-load state (N).
+    fast : tuple of complex
+        Eigenvalues, 1/s, of the modes :func:`reduce_fast` made quasi-static
+        (empty for the full model).
     """
 
     A: NDArray[np.float64]
@@ -54,6 +62,7 @@ class StickModel:
     D: NDArray[np.float64]
     states: tuple[str, ...]
     load_index: int
+    fast: tuple[complex, ...] = ()
 
     @property
     def n(self) -> int:
@@ -196,19 +205,57 @@ class DiscreteModel:
     dt: float
 
 
+def _van_loan(model: StickModel, dt: float, qc: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
+    """F, B and Q over ``dt`` (s) from two exponentials (safe while ``|lambda| dt`` is moderate)."""
+    n = model.n
+    big = np.zeros((n + 2, n + 2))
+    big[:n, :n] = model.A
+    big[:n, n:] = model.B
+    big[n, n + 1] = 1.0  # the base moves at vb over the interval: xb(t) = xb0 + vb t
+    e = expm(big * dt)
+    van = np.zeros((2 * n, 2 * n))
+    van[:n, :n] = -model.A
+    van[:n, n:] = qc
+    van[n:, n:] = model.A.T
+    ev = expm(van * dt)
+    return e[:n, :n], e[:n, n:], ev[n:, n:].T @ ev[:n, n:]
+
+
+def _compose(a: tuple[NDArray[np.float64], ...], b: tuple[NDArray[np.float64], ...],
+             ta: float) -> tuple[NDArray[np.float64], ...]:  # fmt: skip
+    """The sampled model over ``ta + tb`` from those over ``ta`` (first) and ``tb``.
+
+    ``F = Fb Fa``, ``B = Fb Ba + Bb [[1, ta], [0, 1]]`` (the base has moved
+    ``vb ta`` when the second interval starts) and ``Q = Fb Qa Fb' + Qb``;
+    each of ``a``, ``b`` is ``(F, B, Q...)`` with any number of Q's.
+    """
+    Fa, Ba, *Qa = a
+    Fb, Bb, *Qb = b
+    B = Fb @ Ba + np.column_stack([Bb[:, 0], ta * Bb[:, 0] + Bb[:, 1]])
+    return (Fb @ Fa, B, *(Fb @ qa @ Fb.T + qb for qa, qb in zip(Qa, Qb)))
+
+
+#: the direct (two-exponential) sampling is used while ``max |lambda| dt`` stays below this
+_DIRECT = 6.0
+
+
 def discretise(model: StickModel, dt: float, q: NDArray[np.float64] | float) -> DiscreteModel:
     """Exact sampling, with Van Loan's process-noise integral.
 
     Over an interval the base moves at constant velocity ``vb`` from ``xb``
     (its position is held to first order, its velocity to zero order), so
-    ``x[k+1] = F x[k] + B (xb[k], vb)`` exactly for a stuck contact.
+    ``x[k+1] = F x[k] + B (xb[k], vb)`` exactly for a stuck contact.  An
+    interval long against the model's fastest mode (a gap of seconds) is
+    sampled over ``dt / 2^s`` and composed ``s`` times, so that the result
+    stays finite for any ``dt`` (Van Loan's exponential of ``-A`` alone would
+    overflow).
 
     Parameters
     ----------
     model : StickModel
         The continuous model.
     dt : float
-        Sample interval, s, > 0.
+        Sample interval, s, > 0 and finite.
     q : float or ndarray, shape (p,)
         Spectral densities of the process noise ``w``, N^2/s.
 
@@ -216,22 +263,81 @@ def discretise(model: StickModel, dt: float, q: NDArray[np.float64] | float) -> 
     -------
     DiscreteModel
     """
-    if not dt > 0:
-        msg = f"the sample interval must be > 0 s, got {dt!r}"
+    if not (dt > 0 and math.isfinite(dt)):
+        msg = f"the sample interval must be > 0 s and finite, got {dt!r}"
         raise EstimationError(msg)
-    n = model.n
-    big = np.zeros((n + 2, n + 2))
-    big[:n, :n] = model.A
-    big[:n, n:] = model.B
-    big[n, n + 1] = 1.0  # the base moves at vb over the interval: xb(t) = xb0 + vb t
-    e = expm(big * dt)
-    F, Bd = e[:n, :n], e[:n, n:]
     qc = model.G @ np.diag(np.atleast_1d(np.asarray(q, dtype=float))) @ model.G.T
-    van = np.zeros((2 * n, 2 * n))
-    van[:n, :n] = -model.A
-    van[:n, n:] = qc
-    van[n:, n:] = model.A.T
-    ev = expm(van * dt)
-    Q = ev[n:, n:].T @ ev[:n, n:]
+    fastest = float(np.max(np.abs(np.linalg.eigvals(model.A)), initial=0.0))
+    s = 0 if fastest * dt <= _DIRECT else math.ceil(math.log2(fastest * dt / _DIRECT))
+    h = dt / 2.0**s
+    F, Bd, Q = _van_loan(model, h, qc)
+    for _ in range(s):
+        F, Bd, Q = _compose((F, Bd, Q), (F, Bd, Q), h)
+        h *= 2.0
     Q = 0.5 * (Q + Q.T)
     return DiscreteModel(F, Bd, Q, model.C.copy(), model.D.copy(), float(dt))
+
+
+def reduce_fast(model: StickModel, dt: float, limit: float = FAST_LIMIT) -> StickModel:
+    """Make the modes faster than the sampling resolves quasi-static (singular perturbation).
+
+    A mode with ``Re(lambda) dt < -limit`` decays by more than
+    ``exp(-limit)`` within one sample: the data cannot see it, and keeping
+    it makes the filter's Riccati equation numerically singular.  The model
+    is block-diagonalised (a real Schur form of the balanced ``A``, decoupled
+    by a Sylvester equation) into slow and fast parts; the fast part is
+    replaced by its quasi-static response to the base, exact for a base
+    moving at constant velocity, so the DC gains (the stuck equilibrium, the
+    static force per metre of base and per newton of load) are those of the
+    full model.  The slow part is expressed in a subset of the physical
+    states (always the load and its rate), chosen by a pivoted QR of the
+    slow subspace, so the reduced states keep their names.
+
+    Parameters
+    ----------
+    model : StickModel
+        The full continuous model.
+    dt : float
+        Sample interval, s.
+    limit : float
+        Decay per sample, in e-folds, beyond which a mode is fast.
+
+    Returns
+    -------
+    StickModel
+        ``model`` itself when no mode is fast, else the reduced model, whose
+        ``fast`` holds the eliminated eigenvalues (1/s).
+    """
+    lam = np.linalg.eigvals(model.A)
+    is_fast = lam.real * dt < -limit
+    if not is_fast.any():
+        return model
+    n = model.n
+    Ab, (scale, _) = matrix_balance(model.A, permute=False, separate=True)
+    T, U, r = schur(Ab, output="real", sort=lambda re, im: re * dt >= -limit)
+    A11, A12, A22 = T[:r, :r], T[:r, r:], T[r:, r:]
+    X = solve_sylvester(A11, -A22, -A12)  # A11 X - X A22 = -A12 decouples the blocks
+    Vs = scale[:, None] * U[:, :r]
+    Vf = scale[:, None] * (U[:, :r] @ X + U[:, r:])
+    Ws = (U[:, :r].T - X @ U[:, r:].T) / scale[None, :]
+    Wf = U[:, r:].T / scale[None, :]
+    keep = [model.load_index, model.states.index("load_rate")]
+    others = [i for i in range(n) if i not in keep]
+    if r > len(keep):
+        # the physical states that best span the slow subspace
+        _, _, piv = qr((Vs[others] / np.linalg.norm(Vs[others], axis=1, keepdims=True)).T, pivoting=True)
+        keep += [others[i] for i in piv[: r - len(keep)]]
+    keep = sorted(keep)
+    M = Vs[keep]  # slow coordinates -> the kept physical states
+    Minv = np.linalg.inv(M)
+    A22i = np.linalg.inv(A22)
+    WfB = Wf @ model.B
+    # the fast part's quasi-static response to u = (xb, vb) with xb' = vb:
+    # z_f = -A22^-1 Wf B u - A22^-2 Wf B (vb, 0)
+    shift = np.column_stack([np.zeros(n - r), WfB[:, 0]])
+    D = model.D - model.C @ Vf @ (A22i @ WfB + A22i @ A22i @ shift)
+    A = M @ A11 @ Minv
+    states = tuple(model.states[i] for i in keep)
+    return StickModel(A, M @ Ws @ model.B, M @ Ws @ model.G, model.C @ Vs @ Minv, D, states,
+                      states.index(model.states[model.load_index]), tuple(complex(v) for v in lam[is_fast]))
+
