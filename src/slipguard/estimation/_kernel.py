@@ -45,6 +45,7 @@ import math
 
 import numba
 import numpy as np
+from numba import types as nt
 
 __all__ = ["step", "run", "N_SC", "N_PAR", "NMAX", "N_CST", "NPRED", "ROW_PHI", "ROW_G0", "ROW_G1", "ROW_GX",
            "ROW_H", "ROW_HB", "ROW_PX", "ROW_PB"]  # fmt: skip
@@ -53,9 +54,24 @@ from slipguard.estimation._layout import (N_CST, N_PAR, N_SC, NMAX, NPRED, ROW_G
                                           ROW_PB, ROW_PHI, ROW_PX)  # fmt: skip
 from slipguard.estimation._logic import alarm as _alarm
 from slipguard.estimation._logic import cusum as _cusum
-from slipguard.estimation._unrolled import _gate, _predict, _predictive, _steady1, _steady2, _steady_loop
+from slipguard.estimation._unrolled import _gate, _predict, _predictive, _steady1, _steady_loop
 
-@numba.njit(cache=True)
+# One explicit signature per function: each compiles once (at import, or loads
+# from the cache), whether the streaming detector or the batch loop calls it.
+_F8 = nt.float64
+_I8 = nt.int64
+_V = nt.float64[::1]
+_VA = nt.float64[:]
+_A3 = nt.float64[:, :, ::1]
+_A4 = nt.float64[:, :, :, ::1]
+# read only here (a writable array converts to these; logs read from files may be read only)
+_RV = nt.Array(nt.float64, 1, "C", readonly=True)
+_R3 = nt.Array(nt.float64, 3, "C", readonly=True)
+_R4 = nt.Array(nt.float64, 4, "C", readonly=True)
+_RVA = nt.Array(nt.float64, 1, "A", readonly=True)
+
+
+@numba.njit((_R3, _RV, _A3, _I8, _F8, _F8), cache=True)
 def _start(cst, par, st, f, ft, xb):  # type: ignore[no-untyped-def]
     n = st.shape[2]
     for i in range(n):
@@ -68,7 +84,7 @@ def _start(cst, par, st, f, ft, xb):  # type: ignore[no-untyped-def]
         st[f, i, i] += cst[f, 2 * n + 5, i]
 
 
-@numba.njit(cache=True)
+@numba.njit((_R4, _R3, _RV, _A3, _I8, _I8, _F8, nt.boolean, _F8, _F8), cache=True)
 def _tv_update(mats, cst, par, st, f, k, ft, alarmed, e, dt):  # type: ignore[no-untyped-def]
     """Time-varying covariance: predict, then a Joseph-form update when ft is finite.
 
@@ -76,22 +92,64 @@ def _tv_update(mats, cst, par, st, f, k, ft, alarmed, e, dt):  # type: ignore[no
     converged back to its steady state).
     """
     n = st.shape[2]
-    C = cst[f, 2 * n].copy()
+    m = mats[f, k]  # m[j, i] = F[i, j]
+    C = cst[f, 2 * n]
     R = cst[f, 2 * n + 2, 3]
-    F = mats[f, k, :n].T.copy()
-    Pn = F @ st[f, :n].copy() @ F.T + mats[f, k, n : 2 * n]
-    if alarmed:
-        Pn += mats[f, k, 2 * n + 2 : 3 * n + 2]
-    P = 0.5 * (Pn + Pn.T)
-    PC = P @ C
-    S = C @ PC + R
+    # Pn = F P F' + Q (+ the extra noise while alarmed), symmetrised; written
+    # as loops: numpy's @, outer and eye would compile their shape checks
+    FP = np.empty((n, n))
+    for i in range(n):
+        for j in range(n):
+            acc = 0.0
+            for q in range(n):
+                acc += m[q, i] * st[f, q, j]
+            FP[i, j] = acc
+    Pn = np.empty((n, n))
+    for i in range(n):
+        for j in range(n):
+            acc = 0.0
+            for q in range(n):
+                acc += FP[i, q] * m[q, j]
+            Pn[i, j] = acc + m[n + i, j] + (m[2 * n + 2 + i, j] if alarmed else 0.0)
+    P = np.empty((n, n))
+    for i in range(n):
+        for j in range(n):
+            P[i, j] = 0.5 * (Pn[i, j] + Pn[j, i])
+    PC = np.empty(n)
+    S = R
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc += P[i, j] * C[j]
+        PC[i] = acc
+    for i in range(n):
+        S += C[i] * PC[i]
     if math.isnan(ft):
-        st[f, :n] = P
-        st[f, n] = st[f, n + 1]
+        for i in range(n):
+            for j in range(n):
+                st[f, i, j] = P[i, j]
+            st[f, n, i] = st[f, n + 1, i]
         return S
+    # Joseph form: Pu = (I - K C) P (I - K C)' + R K K'
     K = PC / S
-    IKC = np.eye(n) - np.outer(K, C)
-    Pu = IKC @ P @ IKC.T + R * np.outer(K, K)
+    IKC = np.empty((n, n))
+    for i in range(n):
+        for j in range(n):
+            IKC[i, j] = (1.0 if i == j else 0.0) - K[i] * C[j]
+    T = np.empty((n, n))
+    for i in range(n):
+        for j in range(n):
+            acc = 0.0
+            for q in range(n):
+                acc += IKC[i, q] * P[q, j]
+            T[i, j] = acc
+    Pu = np.empty((n, n))
+    for i in range(n):
+        for j in range(n):
+            acc = 0.0
+            for q in range(n):
+                acc += T[i, q] * IKC[j, q]
+            Pu[i, j] = acc + R * K[i] * K[j]
     err = 0.0
     ref = 0.0
     for i in range(n):
@@ -106,7 +164,7 @@ def _tv_update(mats, cst, par, st, f, k, ft, alarmed, e, dt):  # type: ignore[no
     return S
 
 
-@numba.njit(cache=True)
+@numba.njit((_R4, _R3, _RV, _A3, _V, _I8, _I8, _F8, _F8, _F8, nt.boolean, _F8), cache=True)
 def _filter(mats, cst, par, st, sc, f, k, ft, xb, vb, alarmed, dt):  # type: ignore[no-untyped-def]
     """Predict and update filter f; returns (innovation N, its variance N^2)."""
     n = st.shape[2]
@@ -126,7 +184,7 @@ def _filter(mats, cst, par, st, sc, f, k, ft, xb, vb, alarmed, dt):  # type: ign
     return e, S
 
 
-@numba.njit(cache=True)
+@numba.njit((_R4, _R3, _RV, _A3, _V, _F8, _F8, _F8, _I8, _F8), cache=True)
 def step(mats, cst, par, st, sc, ft, fn, xb, k, dt):  # type: ignore[no-untyped-def]
     """One sample: returns (residual N, statistic, alarm).
 
@@ -152,7 +210,9 @@ def step(mats, cst, par, st, sc, ft, fn, xb, k, dt):  # type: ignore[no-untyped-
     vb = (xb - sc[0]) / dt
     alarmed = sc[6] != 0.0
     if k == 0 and not lost and not alarmed and sc[7] == 0.0 and sc[8] == 0.0:
-        e0, e1 = _steady2(cst, st, ft, sc[0], xb, vb)
+        # the two filters' steady steps (one compiled function; the compiler inlines both calls)
+        e0 = _steady1(cst, st, 0, ft, sc[0], xb, vb)
+        e1 = _steady1(cst, st, 1, ft, sc[0], xb, vb)
         sc[0] = xb
         z0 = e0 * par[14]
         z1 = e1 * par[15]
@@ -187,7 +247,8 @@ def step(mats, cst, par, st, sc, ft, fn, xb, k, dt):  # type: ignore[no-untyped-
     return e1, stat, alarmed or pred >= 1.0
 
 
-@numba.njit(cache=True)
+@numba.njit((_R4, _R3, _RV, _A3, _V, _RVA, _RVA, _RVA, nt.Array(nt.int32, 1, "A", readonly=True), _RVA, _VA, _VA,
+             nt.boolean[:]), cache=True)
 def run(mats, cst, par, st, sc, ft, fn, xb, kidx, dts, residual, statistic, alarm):  # type: ignore[no-untyped-def]
     """:func:`step` over whole arrays; writes the three outputs in place.
 

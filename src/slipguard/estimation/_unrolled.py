@@ -8,10 +8,23 @@ Do not edit; see :mod:`slipguard.estimation._layout`.
 import math
 
 import numba
+from numba import types as nt
 
 from slipguard.estimation._logic import alarm as _alarm
 
-@numba.njit(cache=True)
+# one explicit signature each (compiled once, at import, or loaded from the cache);
+# no inline="always": LLVM inlines the small callees when it links them
+# ("R": read only here; a writable array converts to it)
+_F8 = nt.float64
+_V = nt.float64[::1]
+_A3 = nt.float64[:, :, ::1]
+_VA = nt.float64[:]
+_RV = nt.Array(nt.float64, 1, "C", readonly=True)
+_RM = nt.Array(nt.float64, 2, "C", readonly=True)
+_R3 = nt.Array(nt.float64, 3, "C", readonly=True)
+_RVA = nt.Array(nt.float64, 1, "A", readonly=True)
+
+@numba.njit((_RM, _RM, _V, _V, _F8, _F8, _F8), cache=True)
 def _predict(m, c, x, xp, xb_prev, xb, vb):
     x0 = x[0]
     x1 = x[1]
@@ -34,12 +47,12 @@ def _predict(m, c, x, xp, xb_prev, xb, vb):
     return c[14, 0] * xb + c[14, 1] * vb + c[12, 0] * p0 + c[12, 1] * p1 + c[12, 2] * p2 + c[12, 3] * p3 + c[12, 4] * p4 + c[12, 5] * p5
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit((_F8,) * 7, cache=True)
 def _gate(pg, pl, fn, b0, b1, b2, b3):
     return fn > 0.0 and pg * abs(2.0 * b0 - 5.0 * b1 + 4.0 * b2 - b3) >= pl * fn
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit((_R3, _RV) + (_F8,) * 12, cache=True)
 def _predictive(cst, par, ft, fn, b0, b1, b2, b3, x0, x1, x2, x3, x4, x5):
     u = abs(ft)
     p0 = cst[1, 29, 0] * x0 + cst[1, 30, 0] * x1 + cst[1, 31, 0] * x2 + cst[1, 32, 0] * x3 + cst[1, 33, 0] * x4 + cst[1, 34, 0] * x5 + cst[1, 35, 0] * b0 + cst[1, 36, 0] * b1 + cst[1, 37, 0] * b2 + cst[1, 38, 0] * b3
@@ -53,38 +66,7 @@ def _predictive(cst, par, ft, fn, b0, b1, b2, b3, x0, x1, x2, x3, x4, x5):
     return u / (par[4] * (par[3] * fn))
 
 
-@numba.njit(cache=True, inline="always")
-def _steady2(cst, st, ft, xb_prev, xb, vb):
-    s0_0 = st[0, 6, 0]
-    s0_1 = st[0, 6, 1]
-    s0_2 = st[0, 6, 2]
-    s0_3 = st[0, 6, 3]
-    s0_4 = st[0, 6, 4]
-    s0_5 = st[0, 6, 5]
-    e0 = ft - (cst[0, 27, 0] * s0_0 + cst[0, 27, 1] * s0_1 + cst[0, 27, 2] * s0_2 + cst[0, 27, 3] * s0_3 + cst[0, 27, 4] * s0_4 + cst[0, 27, 5] * s0_5 + cst[0, 28, 0] * xb_prev + cst[0, 28, 1] * vb + cst[0, 14, 0] * xb + cst[0, 14, 1] * vb)
-    st[0, 6, 0] = cst[0, 18, 0] * s0_0 + cst[0, 19, 0] * s0_1 + cst[0, 20, 0] * s0_2 + cst[0, 21, 0] * s0_3 + cst[0, 22, 0] * s0_4 + cst[0, 23, 0] * s0_5 + cst[0, 24, 0] * xb_prev + cst[0, 25, 0] * vb + cst[0, 26, 0] * xb + cst[0, 13, 0] * ft
-    st[0, 6, 1] = cst[0, 18, 1] * s0_0 + cst[0, 19, 1] * s0_1 + cst[0, 20, 1] * s0_2 + cst[0, 21, 1] * s0_3 + cst[0, 22, 1] * s0_4 + cst[0, 23, 1] * s0_5 + cst[0, 24, 1] * xb_prev + cst[0, 25, 1] * vb + cst[0, 26, 1] * xb + cst[0, 13, 1] * ft
-    st[0, 6, 2] = cst[0, 18, 2] * s0_0 + cst[0, 19, 2] * s0_1 + cst[0, 20, 2] * s0_2 + cst[0, 21, 2] * s0_3 + cst[0, 22, 2] * s0_4 + cst[0, 23, 2] * s0_5 + cst[0, 24, 2] * xb_prev + cst[0, 25, 2] * vb + cst[0, 26, 2] * xb + cst[0, 13, 2] * ft
-    st[0, 6, 3] = cst[0, 18, 3] * s0_0 + cst[0, 19, 3] * s0_1 + cst[0, 20, 3] * s0_2 + cst[0, 21, 3] * s0_3 + cst[0, 22, 3] * s0_4 + cst[0, 23, 3] * s0_5 + cst[0, 24, 3] * xb_prev + cst[0, 25, 3] * vb + cst[0, 26, 3] * xb + cst[0, 13, 3] * ft
-    st[0, 6, 4] = cst[0, 18, 4] * s0_0 + cst[0, 19, 4] * s0_1 + cst[0, 20, 4] * s0_2 + cst[0, 21, 4] * s0_3 + cst[0, 22, 4] * s0_4 + cst[0, 23, 4] * s0_5 + cst[0, 24, 4] * xb_prev + cst[0, 25, 4] * vb + cst[0, 26, 4] * xb + cst[0, 13, 4] * ft
-    st[0, 6, 5] = cst[0, 18, 5] * s0_0 + cst[0, 19, 5] * s0_1 + cst[0, 20, 5] * s0_2 + cst[0, 21, 5] * s0_3 + cst[0, 22, 5] * s0_4 + cst[0, 23, 5] * s0_5 + cst[0, 24, 5] * xb_prev + cst[0, 25, 5] * vb + cst[0, 26, 5] * xb + cst[0, 13, 5] * ft
-    s1_0 = st[1, 6, 0]
-    s1_1 = st[1, 6, 1]
-    s1_2 = st[1, 6, 2]
-    s1_3 = st[1, 6, 3]
-    s1_4 = st[1, 6, 4]
-    s1_5 = st[1, 6, 5]
-    e1 = ft - (cst[1, 27, 0] * s1_0 + cst[1, 27, 1] * s1_1 + cst[1, 27, 2] * s1_2 + cst[1, 27, 3] * s1_3 + cst[1, 27, 4] * s1_4 + cst[1, 27, 5] * s1_5 + cst[1, 28, 0] * xb_prev + cst[1, 28, 1] * vb + cst[1, 14, 0] * xb + cst[1, 14, 1] * vb)
-    st[1, 6, 0] = cst[1, 18, 0] * s1_0 + cst[1, 19, 0] * s1_1 + cst[1, 20, 0] * s1_2 + cst[1, 21, 0] * s1_3 + cst[1, 22, 0] * s1_4 + cst[1, 23, 0] * s1_5 + cst[1, 24, 0] * xb_prev + cst[1, 25, 0] * vb + cst[1, 26, 0] * xb + cst[1, 13, 0] * ft
-    st[1, 6, 1] = cst[1, 18, 1] * s1_0 + cst[1, 19, 1] * s1_1 + cst[1, 20, 1] * s1_2 + cst[1, 21, 1] * s1_3 + cst[1, 22, 1] * s1_4 + cst[1, 23, 1] * s1_5 + cst[1, 24, 1] * xb_prev + cst[1, 25, 1] * vb + cst[1, 26, 1] * xb + cst[1, 13, 1] * ft
-    st[1, 6, 2] = cst[1, 18, 2] * s1_0 + cst[1, 19, 2] * s1_1 + cst[1, 20, 2] * s1_2 + cst[1, 21, 2] * s1_3 + cst[1, 22, 2] * s1_4 + cst[1, 23, 2] * s1_5 + cst[1, 24, 2] * xb_prev + cst[1, 25, 2] * vb + cst[1, 26, 2] * xb + cst[1, 13, 2] * ft
-    st[1, 6, 3] = cst[1, 18, 3] * s1_0 + cst[1, 19, 3] * s1_1 + cst[1, 20, 3] * s1_2 + cst[1, 21, 3] * s1_3 + cst[1, 22, 3] * s1_4 + cst[1, 23, 3] * s1_5 + cst[1, 24, 3] * xb_prev + cst[1, 25, 3] * vb + cst[1, 26, 3] * xb + cst[1, 13, 3] * ft
-    st[1, 6, 4] = cst[1, 18, 4] * s1_0 + cst[1, 19, 4] * s1_1 + cst[1, 20, 4] * s1_2 + cst[1, 21, 4] * s1_3 + cst[1, 22, 4] * s1_4 + cst[1, 23, 4] * s1_5 + cst[1, 24, 4] * xb_prev + cst[1, 25, 4] * vb + cst[1, 26, 4] * xb + cst[1, 13, 4] * ft
-    st[1, 6, 5] = cst[1, 18, 5] * s1_0 + cst[1, 19, 5] * s1_1 + cst[1, 20, 5] * s1_2 + cst[1, 21, 5] * s1_3 + cst[1, 22, 5] * s1_4 + cst[1, 23, 5] * s1_5 + cst[1, 24, 5] * xb_prev + cst[1, 25, 5] * vb + cst[1, 26, 5] * xb + cst[1, 13, 5] * ft
-    return e0, e1
-
-
-@numba.njit(cache=True)
+@numba.njit((_R3, _A3, nt.int64, _F8, _F8, _F8, _F8), cache=True)
 def _steady1(cst, st, f, ft, xb_prev, xb, vb):
     s0_0 = st[f, 6, 0]
     s0_1 = st[f, 6, 1]
@@ -102,7 +84,7 @@ def _steady1(cst, st, f, ft, xb_prev, xb, vb):
     return e0
 
 
-@numba.njit(cache=True)
+@numba.njit((_R3, _RV, _A3, _V, _RVA, _RVA, _RVA, nt.Array(nt.int32, 1, "A", readonly=True), _F8, nt.int64, _VA, _VA, nt.boolean[:]), cache=True)
 def _steady_loop(cst, par, st, sc, ft, fn, xb, kidx, dt, i0, residual, statistic, alarm):
     s0_0 = st[0, 6, 0]
     s0_1 = st[0, 6, 1]

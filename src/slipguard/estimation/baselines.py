@@ -19,6 +19,7 @@ import math
 
 import numba
 import numpy as np
+from numba import types as nt
 from numpy.typing import NDArray
 from scipy.special import ndtri
 
@@ -44,7 +45,11 @@ def band(rate: float, false_alarm_rate: float = BASELINE_RATE) -> float:
     return float(-ndtri(0.5 * alpha))
 
 
-@numba.njit(cache=True)
+# one explicit signature each (compiled once, at import, or loaded from the cache)
+_RVA = nt.Array(nt.float64, 1, "A", readonly=True)  # read only here (a writable array converts to it)
+
+
+@numba.njit((nt.float64[::1],) + (nt.float64,) * 4, cache=True)
 def _cone_step(sc, ft, fn, mu, sigma):  # type: ignore[no-untyped-def]
     if math.isnan(ft) or math.isnan(fn):
         return math.nan, sc[1], sc[0] != 0.0
@@ -60,7 +65,7 @@ def _cone_step(sc, ft, fn, mu, sigma):  # type: ignore[no-untyped-def]
     return abs(ft) - limit, stat, on
 
 
-@numba.njit(cache=True)
+@numba.njit((nt.float64[::1],) + (nt.float64,) * 4, cache=True)
 def _highpass_step(sc, ft, a, h, s_hp):  # type: ignore[no-untyped-def]
     # sc: alarm, statistic, y, previous ft, started
     if math.isnan(ft):
@@ -79,7 +84,7 @@ def _highpass_step(sc, ft, a, h, s_hp):  # type: ignore[no-untyped-def]
     return y, stat, on
 
 
-@numba.njit(cache=True)
+@numba.njit((nt.float64[::1],) + (nt.float64,) * 4, cache=True)
 def _innovation_step(sc, ft, K, S, h):  # type: ignore[no-untyped-def]
     # sc: alarm, statistic, estimate, started
     if math.isnan(ft):
@@ -145,21 +150,21 @@ def streaming_baseline(method: str, contact: Contact, rate: float, mu: float | N
     return _Baseline(method, contact, rate, mu, sigma)
 
 
-@numba.njit(cache=True)
+@numba.njit((_RVA, _RVA, nt.float64, nt.float64, nt.float64[:], nt.float64[:], nt.boolean[:]), cache=True)
 def _run_cone(ft, fn, mu, sigma, res, stat, alarm):  # type: ignore[no-untyped-def]
     sc = np.zeros(5)
     for i in range(ft.shape[0]):
         res[i], stat[i], alarm[i] = _cone_step(sc, ft[i], fn[i], mu, sigma)
 
 
-@numba.njit(cache=True)
+@numba.njit((_RVA, nt.float64, nt.float64, nt.float64, nt.float64[:], nt.float64[:], nt.boolean[:]), cache=True)
 def _run_highpass(ft, a, h, s_hp, res, stat, alarm):  # type: ignore[no-untyped-def]
     sc = np.zeros(5)
     for i in range(ft.shape[0]):
         res[i], stat[i], alarm[i] = _highpass_step(sc, ft[i], a, h, s_hp)
 
 
-@numba.njit(cache=True)
+@numba.njit((_RVA, nt.float64, nt.float64, nt.float64, nt.float64[:], nt.float64[:], nt.boolean[:]), cache=True)
 def _run_innovation(ft, K, S, h, res, stat, alarm):  # type: ignore[no-untyped-def]
     sc = np.zeros(5)
     for i in range(ft.shape[0]):

@@ -20,6 +20,7 @@ import math
 
 import numba as nb
 import numpy as np
+from numba import types as nt
 from numpy.typing import NDArray
 
 from slipguard.model.lugre import CONTACT_FORCE_MIN
@@ -52,6 +53,19 @@ _H = np.array([
 ])  # fmt: skip
 _NS = 5  # states
 
+# One explicit signature per compiled function: each compiles once (at import,
+# or loads from the cache).  Arrays that come from the caller take any layout
+# (``_VA``, ``_MA``); the integrator's own scratch arrays are contiguous.
+_F8 = nt.float64
+_V = nt.float64[::1]
+_VA = nt.float64[:]
+_M = nt.float64[:, ::1]
+_MA = nt.float64[:, :]
+_IV = nt.int64[::1]
+# read only here (a writable array converts to these)
+_RVA = nt.Array(nt.float64, 1, "A", readonly=True)
+_RMA = nt.Array(nt.float64, 2, "A", readonly=True)
+
 
 def pack_contact(contact: Contact) -> NDArray[np.float64]:
     """The contact's parameters as the compiled code's vector ``p``."""
@@ -74,7 +88,7 @@ def pack_contact(contact: Contact) -> NDArray[np.float64]:
     )
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit((_RVA, _F8), cache=True, nogil=True)
 def _actuator_row(row: NDArray[np.float64], t: float) -> tuple[float, float, float]:
     """The actuator's normal force on one sample interval (code 5).
 
@@ -100,7 +114,21 @@ def _actuator_row(row: NDArray[np.float64], t: float) -> tuple[float, float, flo
     return c - e * decay, e / tau * decay, -e / (tau * tau) * decay
 
 
-@nb.njit(cache=True, nogil=True, inline="always")
+@nb.njit((_RVA, _F8), cache=True, nogil=True)
+def _after(tt, t):  # type: ignore[no-untyped-def]
+    """The number of entries of the increasing ``tt`` that are <= ``t`` (``searchsorted`` side right)."""
+    lo = 0
+    hi = tt.shape[0]
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if tt[mid] <= t:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo
+
+
+@nb.njit((_RVA, _RVA, _F8, _F8), cache=True, nogil=True)
 def _eval_row(row: NDArray[np.float64], table: NDArray[np.float64], t: float, tseg: float) -> tuple[float, float, float]:
     """Value, first and second derivative of one packed component at ``t``."""
     code = int(row[0])
@@ -130,16 +158,16 @@ def _eval_row(row: NDArray[np.float64], table: NDArray[np.float64], t: float, ts
     elif t >= tt[n - 1]:
         val = vv[n - 1]
     else:
-        j = np.searchsorted(tt, t, side="right") - 1
+        j = _after(tt, t) - 1
         val = vv[j] + (vv[j + 1] - vv[j]) * (t - tt[j]) / (tt[j + 1] - tt[j])
     d1 = 0.0
     if tt[0] <= tseg < tt[n - 1]:
-        j = np.searchsorted(tt, tseg, side="right") - 1
+        j = _after(tt, tseg) - 1
         d1 = (vv[j + 1] - vv[j]) / (tt[j + 1] - tt[j])
     return val, d1, 0.0
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit((_RMA, _RVA, _F8, _F8), cache=True, nogil=True)
 def signal_eval(comps: NDArray[np.float64], table: NDArray[np.float64], t: float, tseg: float) -> tuple[float, float, float]:
     """Value, first and second time derivative of a packed signal at ``t``.
 
@@ -181,7 +209,7 @@ def pack_inputs(signals: tuple) -> tuple[NDArray[np.float64], NDArray[np.float64
     return np.vstack(rows), np.concatenate(tables)
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit((_F8, _RVA, _RVA, _RVA, _VA, _MA, _VA, nt.boolean), cache=True, nogil=True)
 def rhs_jac(
     t: float,
     y: NDArray[np.float64],
@@ -279,7 +307,7 @@ def rhs_jac(
                 jac[3, 1] = dg_dv / M
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit((_F8, _F8, _RMA, _RVA, _V), cache=True, nogil=True)
 def _inputs(t, tseg, rows, table, u):  # type: ignore[no-untyped-def]
     """Fill ``u`` (see :func:`rhs_jac`) from the packed inputs of :func:`pack_inputs`.
 
@@ -319,7 +347,7 @@ def _inputs(t, tseg, rows, table, u):  # type: ignore[no-untyped-def]
             u[2] += c
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit((_M, _IV), cache=True, nogil=True)
 def _lu(a, piv):  # type: ignore[no-untyped-def]
     """In-place LU with partial pivoting of a small matrix."""
     n = a.shape[0]
@@ -345,7 +373,7 @@ def _lu(a, piv):  # type: ignore[no-untyped-def]
                     a[i, j] -= li * a[c, j]
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit((_M, _IV, _V), cache=True, nogil=True)
 def _solve(a, piv, b):  # type: ignore[no-untyped-def]
     """Solve with the factors of :func:`_lu`, ``b`` in place."""
     n = a.shape[0]
@@ -367,7 +395,7 @@ def _solve(a, piv, b):  # type: ignore[no-untyped-def]
         b[i] = acc / a[i, i]
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit((_F8, _F8, _F8, _V, _RVA, _RMA, _RVA, _V, _M, _V, _V, _M, _IV, _M, _V, _V, _V), cache=True, nogil=True)
 def _rodas4_step(t, h, tseg, y, p, rows, table, f0, jac, tv, u, w, piv, stages, ytmp, ftmp, scratch):  # type: ignore[no-untyped-def]
     """One RODAS4 step from (t, y): fills ``stages`` (6, n); returns nothing.
 
@@ -405,7 +433,7 @@ def _rodas4_step(t, h, tseg, y, p, rows, table, f0, jac, tv, u, w, piv, stages, 
         _solve(w, piv, stages[s])
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit((_RVA, _RVA, _RVA, _RMA, _RVA, _F8, _RVA, _F8, _RVA, _F8), cache=True, nogil=True)
 def integrate(
     t_out: NDArray[np.float64],
     stops: NDArray[np.float64],
@@ -455,7 +483,8 @@ def integrate(
     n_out = t_out.shape[0]
     out = np.zeros((n_out, _NS))
     y = y0.copy()
-    out[0, :] = y
+    for i in range(_NS):  # a loop: a slice assignment compiles its shape-mismatch message
+        out[0, i] = y[i]
     ynew = np.zeros(_NS)
     f0 = np.zeros(_NS)
     tv = np.zeros(_NS)
