@@ -122,7 +122,7 @@ def test_long_logs_go_in_chunks_by_themselves(log_csv: Path, tmp_path: Path, cap
 
     monkeypatch.setattr(cli, "AUTO_CHUNK_ROWS", 1000)
     assert main(["detect", str(log_csv), "--contact", "ramp-to-slip", "-o", str(tmp_path / "o.csv")]) == 0
-    assert "in chunks of 1000000" in capsys.readouterr().out
+    assert "in chunks of 250000" in capsys.readouterr().out
     assert main(["detect", str(log_csv), "--contact", "ramp-to-slip", "-o", str(tmp_path / "o.csv"),
                  "--plot", str(tmp_path / "o.png")]) == 0  # fmt: skip
     assert "in chunks" not in capsys.readouterr().out

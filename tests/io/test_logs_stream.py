@@ -259,3 +259,18 @@ def test_negative_fn_tolerance_on_the_subsample_agrees_with_the_whole_log() -> N
     sub = _noise_std(blocks_of(f))
     full = _noise_std([f])
     assert abs(sub / full - 1.0) < 0.02
+
+
+def test_ordinary_files_take_the_pyarrow_path(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Python's csv module is the fallback only: a well-formed file never reaches it (it is 50x slower)."""
+    import slipguard.io.logs as logs
+
+    def refuse(*args: object, **kwargs: object) -> None:
+        raise AssertionError("the Python CSV reader was used for a well-formed file")
+
+    path = tmp_path / "log.csv"
+    write_csv(path, _columns(30_000))  # several pyarrow blocks
+    monkeypatch.setattr(logs, "_python_csv_chunks", refuse)
+    assert len(read_log(path)) == 30_000
+    _, got = _stream(path, 4096)
+    assert got["t"].size == 30_000

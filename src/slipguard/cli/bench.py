@@ -16,7 +16,7 @@ from slipguard.bench.common import BenchRow, format_rows
 from slipguard.io.tables import atomic_path
 
 #: benchmark modules of slipguard.bench, in the order they run
-BENCHES = ("simulator", "detector", "identification")
+BENCHES = ("simulator", "detector", "identification", "logs")
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]

@@ -39,7 +39,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.add_argument("-o", "--output", required=True, help="output table (.csv or .parquet)")
     p.add_argument("--plot", metavar="PNG", help="also draw forces, residual, statistic and alarms")
     p.add_argument("--chunk-rows", type=int, metavar="N",
-                   help="read the log N rows at a time (default: in chunks of 1000000 above about "
+                   help="read the log N rows at a time (default: in chunks of 250000 above about "
                         f"{AUTO_CHUNK_ROWS} rows; 0: always whole)")  # fmt: skip
     add_log_arguments(p)
     p.set_defaults(func=run)

@@ -488,7 +488,7 @@ def _check_negative_fn(fn: NDArray[np.float64], sigma: float, ctx: _Context) -> 
 # line of a row is where it ends), which is what messages quote.
 
 #: bytes pyarrow parses at a time when a CSV log is streamed
-_CSV_BLOCK = 1 << 23
+_CSV_BLOCK = 1 << 20
 
 
 class _Fallback(Exception):  # noqa: N818 - a signal, not an error
@@ -509,7 +509,7 @@ def _check_utf8(path: Path) -> None:
     decoder = codecs.getincrementaldecoder("utf-8")()
     offset = 0
     with path.open("rb") as fh:
-        while block := fh.read(1 << 24):
+        while block := fh.read(1 << 20):
             try:
                 if not block.isascii() or decoder.getstate()[0]:
                     decoder.decode(block)
@@ -692,17 +692,37 @@ def _arrow_options(index: Mapping[str, int], width: int, block_size: int | None)
 
 def _arrow_columns(data: Any, index: Mapping[str, int]) -> dict[str, NDArray[np.float64]]:
     """Float columns of a pyarrow table or batch: nulls NaN in ft and fn, nowhere else (else the Python reader)."""
-    import pyarrow.compute as pc
+    return _to_numpy({name: data.column(f"c{col}") for name, col in index.items()})
 
+
+def _to_numpy(pending: dict[str, Any]) -> dict[str, NDArray[np.float64]]:
+    """pyarrow float columns as writable numpy arrays, each released (popped) as soon as it is converted."""
     out = {}
-    for name, col in index.items():
-        column = data.column(f"c{col}")
-        if column.null_count:
-            if name not in ("ft", "fn"):
-                raise _Fallback
-            column = pc.fill_null(column, math.nan)
-        out[name] = np.array(column.to_numpy(), dtype=float)
+    for name in list(pending):
+        column = pending.pop(name)
+        if column.null_count and name not in ("ft", "fn"):
+            raise _Fallback
+        values = column.to_numpy(zero_copy_only=False)  # a null float is NaN
+        del column
+        out[name] = values if values.flags.writeable else values.copy()
     return out
+
+
+def _pool() -> Any:
+    """The pyarrow memory pool for reading logs: jemalloc returning freed memory at once, else the system's.
+
+    pyarrow's default pool keeps freed memory for reuse by pyarrow, while the
+    columns are numpy's: with it, a read would hold the table and its numpy
+    copy at once.
+    """
+    import pyarrow as pa
+
+    try:
+        pool = pa.jemalloc_memory_pool()
+        pa.jemalloc_set_decay_ms(0)
+    except (NotImplementedError, pa.ArrowNotImplementedError):  # pragma: no cover - a build without jemalloc
+        return pa.system_memory_pool()
+    return pool
 
 
 def _last_row_has_null(columns: Mapping[str, NDArray[np.float64]]) -> bool:
@@ -716,12 +736,15 @@ def _arrow_csv(path: Path, index: Mapping[str, int], width: int) -> dict[str, ND
 
     read, parse, convert = _arrow_options(index, width, None)
     try:
-        table = pcsv.read_csv(path, read_options=read, parse_options=parse, convert_options=convert)
+        table = pcsv.read_csv(path, read_options=read, parse_options=parse, convert_options=convert,
+                              memory_pool=_pool())
     except (pa.ArrowException, OSError):
         raise _Fallback from None
     if table.num_rows == 0:
         raise _Fallback
-    columns = _arrow_columns(table, index)
+    pending = {name: table.column(f"c{col}") for name, col in index.items()}
+    del table  # each column's memory goes as soon as it is converted
+    columns = _to_numpy(pending)
     if not _ends_complete(path) and _last_row_has_null(columns):
         raise _Fallback
     return columns
@@ -736,7 +759,8 @@ def _arrow_csv_batches(path: Path, index: Mapping[str, int], width: int) -> Iter
     complete = _ends_complete(path)
     previous: dict[str, NDArray[np.float64]] | None = None
     try:
-        reader = pcsv.open_csv(path, read_options=read, parse_options=parse, convert_options=convert)
+        reader = pcsv.open_csv(path, read_options=read, parse_options=parse, convert_options=convert,
+                                memory_pool=_pool())
         for batch in reader:
             if batch.num_rows == 0:
                 continue
@@ -1075,7 +1099,7 @@ def read_log(
 
 
 #: rows per chunk when a log is read in chunks, by default
-CHUNK_ROWS = 1_000_000
+CHUNK_ROWS = 250_000
 #: intervals from the start of a log that give its nominal rate (as :func:`slipguard.detect` takes it)
 _RATE_INTERVALS = 100_000
 
@@ -1334,8 +1358,9 @@ def _rechunk(parts: Iterator[dict[str, NDArray[np.float64]]], rows: int) -> Iter
         count += len(next(iter(part.values())))
         while count >= rows:
             joined = {name: np.concatenate([p[name] for p in buffer]) for name in buffer[0]}
-            yield {name: values[:rows].copy() for name, values in joined.items()}
             buffer = [{name: values[rows:] for name, values in joined.items()}]
+            yield {name: values[:rows] for name, values in joined.items()}
+            del joined
             count -= rows
     if count:
         yield {name: np.concatenate([p[name] for p in buffer]) for name in buffer[0]}
