@@ -136,7 +136,8 @@ def run(quick: bool = False) -> list[BenchRow]:
         write_log(small, 1000)
         columns_mb = 4 * 8 * n / 2**20
         out = folder / "out.csv"
-        _measure(_detect(small, out, "0"))  # compiled code loaded or compiled once, outside the timings
+        for chunk in ("0", "300"):  # each path's compiled code loaded (or compiled) once, outside the timings
+            _measure(_detect(small, out, chunk))
         base = _net(_measure(["-c", _BASELINE, str(big), str(out)]),
                     _measure(["-c", _BASELINE, str(small), str(out)]))  # fmt: skip
         for label, chunk in (("read whole", "0"), ("in chunks of 250 000 rows", "250000")):
