@@ -572,10 +572,10 @@ class SlipDetector:
         EstimationError
             When the columns differ in length or the times do not increase.
         """
-        cols = [np.require(np.asarray(v, dtype=float), requirements="CW") for v in (ft, fn)]
+        cols = [np.require(np.asarray(v, dtype=float), requirements="C") for v in (ft, fn)]
         n = cols[0].size
-        xb = np.zeros(n) if base is None else np.require(np.asarray(base, dtype=float), requirements="CW")
-        tt = None if t is None else np.require(np.asarray(t, dtype=float), requirements="CW")
+        xb = np.zeros(n) if base is None else np.require(np.asarray(base, dtype=float), requirements="C")
+        tt = None if t is None else np.require(np.asarray(t, dtype=float), requirements="C")
         if any(v.ndim != 1 or v.size != n for v in (*cols, xb, *(() if tt is None else (tt,)))):
             msg = "update_many: ft, fn, base and t must be 1-D arrays of one length"
             raise EstimationError(msg)
