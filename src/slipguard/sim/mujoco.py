@@ -161,6 +161,14 @@ class MujocoSettings:
     friction : {"mu_d", "mu_s"}
         Which coefficient of the scenario's contact MuJoCo's single Coulomb
         coefficient takes (times ``mu_scale(t)``).
+    damper : {"explicit", "joint"}
+        The pad's damper ``beta``: ``"explicit"``, a generalised force
+        ``-beta (x2 - xb')`` on ``pad_x`` set at every step, with the
+        ``Euler`` integrator; ``"joint"``, MuJoCo's joint damping, which the
+        ``implicitfast`` integrator integrates implicitly.  An implicit
+        damper makes the noslip solver's contact forces act on a different
+        mass matrix than the one they were solved for, and a stuck contact
+        slips by mm/s after a load change (docs/foreign-contacts.md).
     """
 
     timestep: float = 1.0e-4
@@ -172,7 +180,16 @@ class MujocoSettings:
     noslip_iterations: int = 10
     noslip_tolerance: float = 1.0e-8
     friction: str = "mu_d"
-    normal_armature: float = 0.0
+    damper: str = "explicit"
+
+    def check(self) -> None:
+        """Refuse settings the bench cannot run, with the field that is wrong."""
+        if self.damper not in ("explicit", "joint"):
+            msg = f"MujocoSettings.damper is {self.damper!r}; expected 'explicit' or 'joint'"
+            raise ScenarioError(msg)
+        if not (self.timestep > 0 and self.friction_timeconst > 0 and self.friction_reference > 0):
+            msg = "MujocoSettings: timestep, friction_timeconst and friction_reference must be > 0"
+            raise ScenarioError(msg)
 
     def mu(self, scenario: Scenario) -> float:
         """The Coulomb coefficient the scene uses (before ``mu_scale``).
@@ -218,8 +235,12 @@ def build_mjcf(scenario: Scenario, settings: MujocoSettings = DEFAULT_SETTINGS, 
     mu = settings.mu(scenario)
     dt = settings.timestep if timestep is None else timestep
     rigid = c.rigid_pad
+    settings.check()
+    joint_damper = settings.damper == "joint"
+    damping = f' damping="{c.beta:.12g}"' if joint_damper else ""
+    integrator = "implicitfast" if joint_damper else "Euler"
     pad_x = (f'<joint name="pad_x" type="slide" axis="1 0 0" armature="{_RIGID_ARMATURE:g}"/>' if rigid else
-             f'<joint name="pad_x" type="slide" axis="1 0 0" stiffness="{c.k:.12g}"/>')  # fmt: skip
+             f'<joint name="pad_x" type="slide" axis="1 0 0" stiffness="{c.k:.12g}"{damping}/>')  # fmt: skip
     hx, hy, hz = _OBJECT_HALF
     surface = f'type="box" size="{hx:g} {hy:g} {hz:g}" pos="0 0 {-hz:g}"'
     if c.fixed_object:
@@ -230,14 +251,14 @@ def build_mjcf(scenario: Scenario, settings: MujocoSettings = DEFAULT_SETTINGS, 
                f'<geom name="object" {surface} contype="0" conaffinity="0"/></body>')  # fmt: skip
     pad_mass = 1.0e-3 if rigid else c.m
     return f"""<mujoco model="slipguard-{scenario.label}">
-  <option timestep="{dt:.12g}" gravity="0 0 0" integrator="Euler" cone="elliptic"
+  <option timestep="{dt:.12g}" gravity="0 0 0" integrator="{integrator}" cone="elliptic"
           impratio="{settings.impratio:.12g}" noslip_iterations="{settings.noslip_iterations:d}"
           noslip_tolerance="{settings.noslip_tolerance:.12g}"/>
   <worldbody>
     {obj}
     <body name="pad" pos="0 0 {_PAD_RADIUS:g}">
       {pad_x}
-      <joint name="pad_z" type="slide" axis="0 0 1" armature="{settings.normal_armature:.12g}"/>
+      <joint name="pad_z" type="slide" axis="0 0 1"/>
       <geom name="pad" type="sphere" size="{_PAD_RADIUS:g}" mass="{pad_mass:.12g}" contype="0" conaffinity="0"/>
     </body>
   </worldbody>
@@ -356,6 +377,7 @@ class _Scene:
             self.obj_q, self.obj_v = int(m.joint("object_x").qposadr[0]), int(m.joint("object_x").dofadr[0])
         self.pad_geom = int(m.geom("pad").id)
         self.beta = 0.0 if self.rigid else float(scenario.contact.beta)
+        self.joint_damper = settings.damper == "joint"
         self.tau_f = float(settings.friction_timeconst)
         c = scenario.contact
         m_pad = math.inf if self.rigid else float(c.m)
@@ -372,7 +394,8 @@ class _Scene:
             d.qvel[self.pad_x_v] = dbase
         else:
             m.qpos_spring[self.pad_x_q] = base
-            d.qfrc_applied[self.pad_x_v] = -self.beta * (d.qvel[self.pad_x_v] - dbase)
+            v_pad = 0.0 if self.joint_damper else d.qvel[self.pad_x_v]  # MuJoCo's joint damper: -beta x2
+            d.qfrc_applied[self.pad_x_v] = -self.beta * (v_pad - dbase)
         if not self.fixed:
             d.qfrc_applied[self.obj_v] = load
         m.pair_friction[0, 0] = m.pair_friction[0, 1] = max(mu, 1e-5)
