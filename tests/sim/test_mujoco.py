@@ -242,3 +242,21 @@ def test_the_example_runs_the_detector_inside_a_users_mujoco_scene(capsys: pytes
     alarm = float(out.split("first alarm at t = ")[1].split(" s")[0])
     assert 3.23 <= onset < 3.3
     assert onset - 0.05 <= alarm < onset + 0.2
+
+
+def test_a_heavy_contact_that_glides_below_its_limit_is_flagged() -> None:
+    # canon-stick-slip: a 1 kg pad at 1 N grip.  The friction reference MuJoCo may use without lifting
+    # the pad is 0.05 m/s^2 there, so after break-away the pad glides with its friction below the limit
+    sc = slipguard.load_scenario("canon-stick-slip").replace(duration=8.0)
+    with pytest.warns(RuntimeWarning, match="friction below the limit"):
+        run = smj.simulate_mujoco(sc)
+    assert run.stats["glide_um"] > 1e3 * smj.GLIDE_LIMIT * 1e3
+
+
+def test_a_fingertip_contact_does_not_glide() -> None:
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        run = smj.simulate_mujoco(slipguard.load_scenario("hold-shake-slip").replace(duration=1.0))
+    assert run.stats["glide_um"] <= 5

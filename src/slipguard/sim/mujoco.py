@@ -56,6 +56,7 @@ from __future__ import annotations
 
 import math
 import re
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
@@ -74,7 +75,7 @@ from slipguard.sim.truth import cumulative_trapezoid, sliding_flags
 if TYPE_CHECKING:  # pragma: no cover
     from slipguard.sim.closed_loop import Controller
 
-__all__ = ["MujocoSettings", "DEFAULT_SETTINGS", "MIN_VERSION", "require_mujoco", "build_mjcf", "build_model",
+__all__ = ["MujocoSettings", "DEFAULT_SETTINGS", "GLIDE_LIMIT", "MIN_VERSION", "require_mujoco", "build_mjcf", "build_model",
            "pad_forces", "simulate_mujoco"]  # fmt: skip
 
 #: the oldest MuJoCo this module's tests pass with (3.1.6, 3.2.0 and 4.1.0 pass; 3.0.0 and 3.1.0 do not:
@@ -456,8 +457,11 @@ def simulate_mujoco(scenario: Scenario | str | Path, *, controller: Controller |
     Returns
     -------
     Run
-        One row per sensor sample; ``stats`` holds ``steps`` (MuJoCo steps)
-        and ``substeps`` (steps per sample).
+        One row per sensor sample; ``stats`` holds ``steps`` (MuJoCo steps),
+        ``substeps`` (steps per sample) and ``glide_um``: the relative
+        motion, um, while the contact moved with its friction below the limit,
+        which Coulomb friction cannot do.  Over :data:`GLIDE_LIMIT` the run
+        is flagged with a ``RuntimeWarning``.
     """
     from slipguard.sim.closed_loop import _Sensor, _command, actuator_force
     from slipguard.sim.simulate import sample_times
@@ -519,7 +523,26 @@ def simulate_mujoco(scenario: Scenario | str | Path, *, controller: Controller |
         data["residual"] = record["residual"]
         data["alarm"] = alarm
         data["mu_hat"] = record["mu_hat"]
-    return Run(sc, data, {"steps": n * n_sub, "substeps": n_sub})
+    glide = _glide(data, sc)
+    if glide > GLIDE_LIMIT:
+        cap = settings.friction_reference * scene.mu0 * fn0 / scene.m_t
+        warnings.warn(f"{sc.source}: on MuJoCo the contact moved {1e3 * glide:.3g} mm with its friction below the "
+                      f"limit (rho < {sc.truth.utilisation:g}), which a Coulomb contact cannot: MuJoCo's friction "
+                      f"reference was capped at about {cap:.3g} m/s^2 (friction_reference * mu fn / m_t) to keep "
+                      "the normal force, too little for this contact's masses to stop a slide; its slip figures "
+                      "are not those of Coulomb friction (docs/foreign-contacts.md)", RuntimeWarning, stacklevel=2)  # fmt: skip
+    return Run(sc, data, {"steps": n * n_sub, "substeps": n_sub, "glide_um": int(round(1e6 * glide))})
+
+
+#: relative motion with the friction below its limit beyond which a run is flagged, m
+GLIDE_LIMIT = 1.0e-4
+
+
+def _glide(data: dict[str, NDArray[Any]], sc: Scenario) -> float:
+    """The relative motion while the contact moves (|v_rel| >= 1 mm/s) with rho below its utilisation, m."""
+    v = np.abs(np.asarray(data["v_rel"], dtype=float))
+    gliding = (np.asarray(data["rho"]) < sc.truth.utilisation) & (v >= sc.truth.min_sliding_velocity)
+    return float(cumulative_trapezoid(v * gliding, np.asarray(data["t"], dtype=float))[-1])
 
 
 def _columns(sc: Scenario, t: NDArray[np.float64], x: NDArray[np.float64], ft_true: NDArray[np.float64],
