@@ -26,9 +26,12 @@ FN = 2.0
 MU = 0.6
 
 
-def _held(load: Signal, duration: float, **sensor: float) -> Scenario:
-    """The default contact (pad on its mount, a free 100 g object), grip 2 N, mu_d 0.6, base at rest."""
-    return Scenario(duration=duration, contact=Contact(), sensor=Sensor(**sensor),  # type: ignore[arg-type]
+def _held(load: Signal, duration: float, pad: str = "compliant", **sensor: float) -> Scenario:
+    """The default contact (pad on its mount, a free 100 g object), grip 2 N, mu_d 0.6, base at rest.
+
+    With ``pad="rigid"`` the pad does not move tangentially: a block on a fixed plane, pressed by 2 N.
+    """
+    return Scenario(duration=duration, contact=Contact(pad=pad), sensor=Sensor(**sensor),  # type: ignore[arg-type]
                     grip=Signal((Component("constant", {"value": FN}),)), load=load, name="test")  # fmt: skip
 
 
@@ -36,10 +39,11 @@ def _ramp_hold(value: float, ramp: float = 0.2) -> Signal:
     return Signal((Component("ramp", {"rate": value / ramp, "stop": ramp}),))
 
 
-def test_below_the_friction_limit_the_object_sticks_without_creep() -> None:
+@pytest.mark.parametrize("pad", ["compliant", "rigid"])
+def test_below_the_friction_limit_the_object_sticks_without_creep(pad: str) -> None:
     # ramped to 0.9 mu fn and held: the contact must stick (no sliding sample), and over the
     # hold the pad and the object must not move apart: creep bound 1e-9 m, 1e-9 m/s
-    run = smj.simulate_mujoco(_held(_ramp_hold(0.9 * MU * FN), 0.8))
+    run = smj.simulate_mujoco(_held(_ramp_hold(0.9 * MU * FN), 0.8, pad))
     assert not run.sliding.any()
     assert not run.events()
     hold = run.t >= 0.3
@@ -61,13 +65,13 @@ def test_while_stuck_the_measured_force_equals_the_applied_load() -> None:
     np.testing.assert_allclose(run.rho[late], load / (MU * FN), atol=2e-4)
 
 
-@pytest.mark.parametrize("factor", [1.2, 2.0])
-def test_above_the_limit_a_free_object_slides_by_newtons_law(factor: float) -> None:
+@pytest.mark.parametrize(("factor", "pad"), [(1.2, "compliant"), (2.0, "compliant"), (1.5, "rigid")])
+def test_above_the_limit_a_free_object_slides_by_newtons_law(factor: float, pad: str) -> None:
     # a constant load above mu fn: after the pad's transient the object accelerates at
-    # (L - mu fn) / M, and the pad's mount holds the kinetic friction mu fn
+    # (L - mu fn) / M, and the pad (its mount, or the plane) holds the kinetic friction mu fn
     load = factor * MU * FN
     m_obj = 0.1
-    run = smj.simulate_mujoco(_held(Signal((Component("constant", {"value": load}),)), 0.6))
+    run = smj.simulate_mujoco(_held(Signal((Component("constant", {"value": load}),)), 0.6, pad))
     late = run.t >= 0.3
     accel = np.polyfit(run.t[late], run.x4[late], 1)[0]
     assert accel == pytest.approx((load - MU * FN) / m_obj, rel=2e-3)
@@ -91,7 +95,7 @@ def test_the_threshold_is_mu_fn() -> None:
 
 
 def test_the_sensor_samples_and_noise_are_the_scenarios() -> None:
-    sc = _held(_ramp_hold(0.5), 0.3, rate=300.0, noise_t=0.01, noise_n=0.02, seed=7)
+    sc = _held(_ramp_hold(0.5), 0.3, rate=300.0, noise_t=0.01, noise_n=0.02, seed=7)  # type: ignore[arg-type]
     run = smj.simulate_mujoco(sc)
     assert len(run) == sc.n_samples == 91
     np.testing.assert_allclose(run.t, np.arange(91) / 300.0)
@@ -260,3 +264,25 @@ def test_a_fingertip_contact_does_not_glide() -> None:
         warnings.simplefilter("error", RuntimeWarning)
         run = smj.simulate_mujoco(slipguard.load_scenario("hold-shake-slip").replace(duration=1.0))
     assert run.stats["glide_um"] <= 5
+
+
+@pytest.mark.slow
+@pytest.mark.filterwarnings("ignore:.*friction below the limit:RuntimeWarning")  # the variants without noslip glide
+def test_the_settings_table_shows_noslip_is_what_sticks(capsys: pytest.CaptureFixture[str]) -> None:
+    import importlib.util
+    import sys
+
+    path = Path(__file__).resolve().parents[2] / "examples" / "mujoco_contact_settings.py"
+    spec = importlib.util.spec_from_file_location("mujoco_contact_settings", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules["mujoco_contact_settings"] = module
+    spec.loader.exec_module(module)
+    default = module.measure(smj.DEFAULT_SETTINGS)
+    assert default["stick_v"] < 1e-12 and default["drift"] < 1e-12
+    assert default["slide_fn_err"] < 1e-6 and default["creep_after"] < 1e-5
+    assert default["onset"] == pytest.approx(1.2, abs=0.02)  # the load reaches mu fn at 1.2 s
+    off = module.measure(smj.MujocoSettings(noslip_iterations=0))
+    assert off["stick_v"] > 1e-2  # without noslip the soft friction creeps at cm/s
+    joint = module.measure(smj.MujocoSettings(damper="joint"))
+    assert joint["stick_v"] > 1e-4  # the implicit damper leaves noslip a slip of mm/s

@@ -42,6 +42,8 @@ def run(args: argparse.Namespace) -> int:
         raise EstimationError(msg)
     settings = SETTINGS if args.setting == "both" else (args.setting,)
     rows = evaluate(args.suite, methods, settings, engine=args.engine)
+    if args.engine != "lugre":
+        print(f"# runs simulated on {args.engine} (docs/foreign-contacts.md)\n")
     print("\n\n".join(format_table(rows, s) for s in settings))
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=1) + "\n", encoding="utf-8")

@@ -525,13 +525,21 @@ def simulate_mujoco(scenario: Scenario | str | Path, *, controller: Controller |
         data["mu_hat"] = record["mu_hat"]
     glide = _glide(data, sc)
     if glide > GLIDE_LIMIT:
-        cap = settings.friction_reference * scene.mu0 * fn0 / scene.m_t
-        warnings.warn(f"{sc.source}: on MuJoCo the contact moved {1e3 * glide:.3g} mm with its friction below the "
-                      f"limit (rho < {sc.truth.utilisation:g}), which a Coulomb contact cannot: MuJoCo's friction "
-                      f"reference was capped at about {cap:.3g} m/s^2 (friction_reference * mu fn / m_t) to keep "
-                      "the normal force, too little for this contact's masses to stop a slide; its slip figures "
-                      "are not those of Coulomb friction (docs/foreign-contacts.md)", RuntimeWarning, stacklevel=2)  # fmt: skip
+        warnings.warn(f"{sc.label}: on MuJoCo the contact moved {1e3 * glide:.3g} mm with its friction below the "
+                      f"limit (rho < {sc.truth.utilisation:g}), which a Coulomb contact cannot: {_glide_cause(settings, scene)}; "
+                      "its slip figures are not those of Coulomb friction (docs/foreign-contacts.md)",
+                      RuntimeWarning, stacklevel=2)  # fmt: skip
     return Run(sc, data, {"steps": n * n_sub, "substeps": n_sub, "glide_um": int(round(1e6 * glide))})
+
+
+def _glide_cause(settings: MujocoSettings, scene: _Scene) -> str:
+    if settings.noslip_iterations <= 0:
+        return "with the noslip solver off, MuJoCo's soft friction lets a contact below its limit slide"
+    if settings.damper == "joint":
+        return "the implicitly integrated joint damper leaves the noslip solver a slip"
+    cap = settings.friction_reference * scene.mu0 * float(scene.sc.grip(0.0)) / scene.m_t
+    return (f"MuJoCo's friction reference was capped at about {cap:.3g} m/s^2 (friction_reference * mu fn / m_t) "
+            "to keep the normal force, too little for this contact's masses to stop a slide")
 
 
 #: relative motion with the friction below its limit beyond which a run is flagged, m
