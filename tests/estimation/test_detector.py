@@ -78,8 +78,9 @@ def test_streaming_with_irregular_times_equals_batch() -> None:
     rng = np.random.default_rng(2)
     t = run.t + rng.uniform(-2e-4, 2e-4, len(run)) * (rng.random(len(run)) < 0.1)
     log = {"t": t, "ft": run.ft, "fn": run.fn, "base": run.base}
-    batch = detect(log, run.scenario.contact, mu=0.588, noise=0.004, rate=1000.0)
-    det = SlipDetector(run.scenario.contact, 1000.0, mu=0.588, noise=0.004)
+    batch = detect(log, run.scenario.contact, mu=0.588, noise=0.004, rate=1000.0, timing="stamps")
+    assert batch.clock == "irregular"
+    det = SlipDetector(run.scenario.contact, 1000.0, mu=0.588, noise=0.004, timing="stamps")
     out = [det.update(f, n, 0.0, tt) for f, n, tt in zip(run.ft.tolist(), run.fn.tolist(), t.tolist())]
     np.testing.assert_allclose([o[0] for o in out], batch.residual, rtol=0, atol=1e-9)
     np.testing.assert_array_equal([o[2] for o in out], batch.alarm)

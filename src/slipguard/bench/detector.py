@@ -4,7 +4,12 @@ Each figure is measured against a baseline timed in the same run on the same
 data: a plain numpy predict/update loop of the same filter (streaming) and
 filterpy's KalmanFilter (streaming and batch). ``slipguard bench`` calls
 :func:`run`. Targets (issue 3): <= 1 us per streaming call, >= 20 M samples/s
-for the batch steady-state path.
+for the batch steady-state path.  The "jittered/regular" rows time the same
+log with irregular time stamps against its regular times, batch and
+streaming (issue 11: at most a few times the regular path): stamping noise
+(every stamp up to 20 % of a period late, which the detector maps back to
+its grid), a clock whose intervals really vary by +-20 %, and occasional
+long intervals (1 % of the samples lost from the log).
 """
 
 from __future__ import annotations
@@ -90,6 +95,68 @@ def _batch(d: dict[str, np.ndarray], contact: Contact, repeat: int) -> float:
     return len(d["t"]) / best
 
 
+def _clocks(d: dict[str, np.ndarray], seed: int = 1) -> dict[str, np.ndarray]:
+    """Time stamps for the same samples: stamping noise, irregular intervals, occasional long intervals."""
+    rng = np.random.default_rng(seed)
+    n = len(d["t"])
+    irregular = np.concatenate(([0.0], np.cumsum(1e-3 * (1.0 + 0.2 * rng.uniform(-1.0, 1.0, n - 1)))))
+    # occasional long intervals: 1 % of the samples dropped, in runs of 1-5 (the rest regular)
+    keep = np.ones(n, dtype=bool)
+    for start in rng.choice(n - 10, size=n // 300, replace=False):
+        keep[start + 1 : start + 1 + int(rng.integers(1, 6))] = False
+    return {"stamping noise +-20 %": d["t"] + rng.uniform(0.0, 2e-4, n), "irregular +-20 %": irregular,
+            "long intervals (1 % lost)": np.where(keep, d["t"], np.nan)}  # fmt: skip
+
+
+def _timed_batch(d: dict[str, np.ndarray], contact: Contact, repeat: int) -> float:
+    keep = np.isfinite(d["t"])
+    log = {k: v[keep] for k, v in d.items()}
+    detect(log, contact, mu=0.588, noise=0.004, rate=1000.0)
+    best = np.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        detect(log, contact, mu=0.588, noise=0.004, rate=1000.0)
+        best = min(best, time.perf_counter() - t0)
+    return best / keep.sum()
+
+
+def _timed_streaming(d: dict[str, np.ndarray], contact: Contact, repeat: int) -> float:
+    keep = np.isfinite(d["t"])
+    ft, fn, xb, t = (d[k][keep].tolist() for k in ("ft", "fn", "base", "t"))
+    best = np.inf
+    for _ in range(repeat):
+        det = SlipDetector(contact, 1000.0, mu=0.588, noise=0.004)
+        update = det.update
+        t0 = time.perf_counter()
+        for i in range(len(ft)):
+            update(ft[i], fn[i], xb[i], t[i])
+        best = min(best, (time.perf_counter() - t0) / len(ft))
+    return best
+
+
+def jitter_rows(quick: bool = False) -> list[BenchRow]:
+    """Irregular time stamps against regular ones, batch and streaming, same data, same run.
+
+    Parameters
+    ----------
+    quick : bool
+        Fewer samples and repeats (a smoke run).
+    """
+    contact = Contact()
+    repeat = 2 if quick else 3
+    rows = []
+    for mode, n, timer in (("batch", 50_000 if quick else 500_000, _timed_batch),
+                           ("streaming", 5_000 if quick else 50_000, _timed_streaming)):  # fmt: skip
+        d = _data(n)
+        regular = timer(d, contact, repeat)
+        for name, t in _clocks(d).items():
+            slow = timer(dict(d, t=t), contact, repeat) / regular
+            rows.append(BenchRow(f"detector {mode} jittered/regular, {name}", slow, "x regular", 1e6 * regular,
+                                 f"same log, regular t ({1e6 * regular:.3g} us/sample)", 1.0 / slow,
+                                 "<= 5x regular", slow <= 5.0))  # fmt: skip
+    return rows
+
+
 def run(quick: bool = False) -> list[BenchRow]:
     """Streaming and batch speed of the detector against baselines measured here.
 
@@ -109,6 +176,7 @@ def run(quick: bool = False) -> list[BenchRow]:
         BenchRow("detector streaming update", s_us, "us/call", numpy_us, "numpy predict/update loop",
                  numpy_us / s_us, "<= 1 us/call", s_us <= 1.0),
     ]  # fmt: skip
+    rows += jitter_rows(quick)
     try:
         fp_us = 1e6 * _filterpy(_data(5_000 if quick else 20_000), contact)
     except ImportError:  # filterpy is a test-only dependency

@@ -38,6 +38,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.add_argument("--noise", type=float, help="noise std on ft, N (default: estimated from the log)")
     p.add_argument("-o", "--output", required=True, help="output table (.csv or .parquet)")
     p.add_argument("--plot", metavar="PNG", help="also draw forces, residual, statistic and alarms")
+    p.add_argument("--timing", choices=("auto", "grid", "stamps"), default="auto",
+                   help="time stamps that jitter: auto uses the regular grid they jitter around when they fit one "
+                        "(stamping noise), else the stamps; grid requires it; stamps takes them as they are")  # fmt: skip
     p.add_argument("--chunk-rows", type=int, metavar="N",
                    help="read the log N rows at a time (default: in chunks of 250000 above about "
                         f"{AUTO_CHUNK_ROWS} rows; 0: always whole)")  # fmt: skip
@@ -58,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
     if chunk_rows:
         return _run_chunked(args, contact, chunk_rows)
     log = log_from_args(args.log, args)
-    result = detect(log, contact, args.method, args.mu, noise=args.noise)
+    result = detect(log, contact, args.method, args.mu, noise=args.noise, timing=args.timing)
     write_table(args.output, {"t": result.t, "residual": result.residual, "statistic": result.statistic,
                               "alarm": result.alarm.astype("int8")})  # fmt: skip
     if args.plot:
@@ -67,7 +70,17 @@ def run(args: argparse.Namespace) -> int:
     first = f", first at t = {result.t[edges[0]]:.3f} s" if edges.size else ""
     print(f"{args.log}: {len(result)} samples, method {args.method}, noise {1e3 * result.noise:.2f} mN, "
           f"{edges.size} alarm(s){first} -> {args.output}")  # fmt: skip
+    _print_clock(args.log, result.clock, result.jitter)
     return 0
+
+
+def _print_clock(log: str, clock: str, jitter: float) -> None:
+    """Say how the sample times were taken, unless they were regular."""
+    if clock == "grid":
+        print(f"{log}: clock grid: the time stamps jitter around a regular grid by up to {1e6 * jitter:.0f} us "
+              "(stamping noise); the grid's times were used (--timing stamps takes the stamps as they are)")
+    elif clock == "irregular":
+        print(f"{log}: clock irregular: the sample times fit no regular grid and were taken as they are")
 
 
 def _chunk_rows(args: argparse.Namespace) -> int:
@@ -102,7 +115,8 @@ def _run_chunked(args: argparse.Namespace, contact: Any, chunk_rows: int) -> int
     stream = stream_from_args(args.log, args, chunk_rows).scan()
     floor = DetectorSettings().noise_floor
     noise = estimate_noise_blocks(stream.ft_blocks, floor) if args.noise is None else max(float(args.noise), floor)
-    detector = SlipDetector(contact, nominal_rate(np.diff(stream.first_t)), args.method, args.mu, noise=noise)
+    detector = SlipDetector(contact, nominal_rate(np.diff(stream.first_t)), args.method, args.mu, noise=noise,
+                            timing=args.timing)  # fmt: skip
     edges, first, before = 0, None, False
     bar = tqdm(total=stream.n, unit="sample", unit_scale=True, file=sys.stderr, leave=False,
                disable=not sys.stderr.isatty(), desc="detect")  # fmt: skip
@@ -119,4 +133,7 @@ def _run_chunked(args: argparse.Namespace, contact: Any, chunk_rows: int) -> int
     at = f", first at t = {first:.3f} s" if first is not None else ""
     print(f"{args.log}: {stream.n} samples in chunks of {chunk_rows}, method {args.method}, "
           f"noise {1e3 * noise:.2f} mN, {edges} alarm(s){at} -> {args.output}")  # fmt: skip
+    if detector.clock != "regular":  # chunks are timed online: the grid is taken once 32 stamps in a row fit it
+        print(f"{args.log}: clock {detector.clock} at the last sample (online: the grid is used once the stamps "
+              "stay on it)")  # fmt: skip
     return 0

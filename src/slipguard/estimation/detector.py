@@ -34,9 +34,10 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import expm
 
 from slipguard.errors import EstimationError
-from slipguard.estimation import _kernel
+from slipguard.estimation import _kernel, _sampling
 from slipguard.estimation.kalman import steady_state
-from slipguard.estimation.stick_model import DiscreteModel, StickModel, discretise, reduce_fast, stick_model
+from slipguard.estimation.stick_model import (DiscreteModel, SampledTable, StickModel, discretise, reduce_fast,
+                                              stick_model)  # fmt: skip
 from slipguard.io.subsample import blocks_of
 from slipguard.scenario.schema import Contact
 
@@ -44,7 +45,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
 
 __all__ = ["DetectorSettings", "SlipDetector", "DetectionResult", "detect", "estimate_noise", "estimate_noise_blocks",
-           "cusum_threshold", "METHODS"]  # fmt: skip
+           "cusum_threshold", "METHODS", "fit_grid", "Grid", "TIMINGS"]  # fmt: skip
 
 #: the detection methods: the Kalman-filter detector and the three baselines
 METHODS = ("kf", "cone", "highpass", "innovation")
@@ -240,6 +241,11 @@ class _Design:
         self.cst = np.zeros((2, _kernel.N_CST, n))
         R = self.noise**2
         self._cache: dict[tuple[float, int], DiscreteModel] = {}
+        self._table: SampledTable | None = None
+        self._nominal: NDArray[np.float64] | None = None
+        self._table_args: tuple[Any, ...] = ()
+        # spectral densities per noise channel (load, load rate) of each filter, and while alarmed
+        self.weights = np.array([settings.q_fast, settings.q_slow, (self._slide_noise(), 0.0)], dtype=float)
         for f in range(2):
             dm = self._sampled(self.dt, f)
             P, K, S = steady_state(dm.F, dm.C, dm.Q, R)
@@ -357,19 +363,47 @@ class _Design:
         """The CUSUM thresholds of the fast and slow filters, standard deviations."""
         return float(self.par[1]), float(self.par[2])
 
+    @property
+    def table(self) -> SampledTable:
+        """The sampled model for any interval (built on first use: a regular log never needs it)."""
+        if self._table is None:
+            self._table = SampledTable(self.model, self.dt)
+            self._table_args = self._table.args()
+        return self._table
+
     def mats(self, dts: NDArray[np.float64]) -> NDArray[np.float64]:
-        """``F | Q | B`` of both filters for each interval in ``dts``, s."""
+        """``F | Q | B`` of both filters for each interval in ``dts``, s.
+
+        The nominal interval is sampled exactly; any other from
+        :attr:`table` (within about 1e-12 of the exact exponential, finite
+        for any interval).
+        """
         n, m = self.n, self.model.n
+        dts = np.ascontiguousarray(dts, dtype=float)
         out = np.zeros((2, len(dts), 3 * n + 2, n))
-        for k, dt in enumerate(dts):
-            slide = discretise(self.model, float(dt), np.array([self._slide_noise(), 0.0])).Q
-            for f in range(2):
-                dm = self._sampled(float(dt), f)
-                o = out[f, k]
-                o[:m, :m], o[n : n + m, :m] = dm.F.T, dm.Q
-                o[2 * n, :m], o[2 * n + 1, :m] = dm.B[:, 0], dm.B[:, 1]
-                o[2 * n + 2 : 2 * n + 2 + m, :m] = slide
+        nominal = dts == self.dt
+        if not nominal.all():
+            self.fill(out, 0, dts)
+        if nominal.any():
+            if self._nominal is None:
+                slide = discretise(self.model, self.dt, np.array([self._slide_noise(), 0.0])).Q
+                self._nominal = np.zeros((2, 3 * n + 2, n))
+                for f in range(2):
+                    dm = self._sampled(self.dt, f)
+                    o = self._nominal[f]
+                    o[:m, :m], o[n : n + m, :m] = dm.F.T, dm.Q
+                    o[2 * n, :m], o[2 * n + 1, :m] = dm.B[:, 0], dm.B[:, 1]
+                    o[2 * n + 2 : 2 * n + 2 + m, :m] = slide
+            out[:, nominal] = self._nominal[:, None]
         return out
+
+    def fill(self, out: NDArray[np.float64], k0: int, dts: NDArray[np.float64]) -> None:
+        """Write the packed matrices of the intervals ``dts`` (s) into ``out[:, k0:]``, from :attr:`table`."""
+        table = self.table
+        if not (np.all(dts > 0) and np.all(dts <= table.longest)):
+            msg = f"sample intervals must be > 0 s and at most {table.longest:.3g} s"
+            raise EstimationError(msg)
+        _sampling.fill(out, k0, dts, self.weights, *self._table_args)
 
     def fresh_state(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Zeroed filter states and scalars (the first sample starts them)."""
@@ -385,12 +419,21 @@ def _design(contact: Contact, rate: float, noise: float, mu: float | None, setti
 class _KFEngine:
     """The streaming Kalman-filter detector's state."""
 
-    def __init__(self, design: _Design) -> None:
+    def __init__(self, design: _Design, timing: str = "auto") -> None:
+        if timing not in TIMINGS:
+            msg = f"unknown timing {timing!r}; expected one of {', '.join(TIMINGS)}"
+            raise EstimationError(msg)
         self.design = design
         self.mats = design.mats(np.array([design.dt, design.dt]))
         self.st, self.sc = design.fresh_state()
         self.t_prev = math.nan
         self.dt_slot = math.nan
+        self._one = np.zeros(1)
+        # the online grid (see _interval): anchor time, index of the last sample, consistent samples in a row
+        self.timing = timing
+        self.anchor, self.k_prev, self.consistent = math.nan, 0, 0
+        #: how the last timed sample's interval was taken: "regular", "grid" or "irregular"
+        self.clock = "regular"
         cst, par, st, sc, mats, step = design.cst, design.par, self.st, self.sc, self.mats, _kernel.step
         dt = design.dt
 
@@ -400,6 +443,59 @@ class _KFEngine:
             return self._timed(ft, fn, base, float(t))
 
         self.update = update
+
+    def _intervals_of(self, t: NDArray[np.float64], dt: NDArray[np.float64]) -> NDArray[np.float64]:
+        """:meth:`_interval` over a block (stamps ``t``, each ``dt`` after the one before), s."""
+        d0 = self.design.dt
+        if t.size == 0:
+            return dt
+        regular = bool(np.all(np.abs(dt - d0) <= 1e-6 * d0))
+        if self.timing == "stamps" or math.isnan(self.anchor):
+            if self.timing != "stamps":
+                self.anchor, self.k_prev, self.consistent = float(t[0] - dt[0]), 0, 0
+        if regular and self.timing != "stamps":
+            # every stamp one step on, on the grid: the same as stepping through them
+            k = self.k_prev + np.arange(1, t.size + 1)
+            if np.all(np.abs(t - self.anchor - k * d0) <= GRID_TOLERANCE * d0):
+                self.k_prev, self.consistent = int(k[-1]), self.consistent + t.size
+                self.clock = "regular"
+                return dt
+        if regular and self.timing == "stamps":
+            self.clock = "regular"
+            return dt
+        return np.array([self._interval(float(a), float(b)) for a, b in zip(t, dt)])
+
+    def _interval(self, t: float, dt: float) -> float:
+        """The interval the filters take before the sample at ``t`` (s), ``dt`` after the previous stamp.
+
+        Online, the stamps are compared with the grid ``anchor + k / rate``
+        anchored at a stamp: while each stamp stays within ``GRID_TOLERANCE``
+        of a step of it, after ``GRID_RUN`` such stamps in a row the
+        interval is taken from the grid (a whole number of steps: stamping
+        noise); a stamp off the grid re-anchors it there and the stamps are
+        taken as they are until the grid holds again.
+        """
+        d0 = self.design.dt
+        if self.timing == "stamps":
+            self.clock = "regular" if abs(dt - d0) <= 1e-6 * d0 else "irregular"
+            return dt
+        if math.isnan(self.anchor):
+            self.anchor, self.k_prev, self.consistent = t - dt, 0, 0
+        k = round((t - self.anchor) / d0)
+        if k > self.k_prev and abs(t - self.anchor - k * d0) <= GRID_TOLERANCE * d0:
+            steps, self.k_prev = k - self.k_prev, k
+            self.consistent += 1
+            if self.consistent >= GRID_RUN or self.timing == "grid":
+                self.clock = "grid" if abs(dt - steps * d0) > 1e-6 * d0 else "regular"
+                return steps * d0
+        else:
+            if self.timing == "grid":
+                msg = (f"sample time t = {t!r} is off the regular grid by more than {GRID_TOLERANCE:g} of a step; "
+                       "use timing='stamps' to take the stamps as they are")
+                raise EstimationError(msg)
+            self.anchor, self.k_prev, self.consistent = t, 0, 0
+        self.clock = "regular" if abs(dt - d0) <= 1e-6 * d0 else "irregular"
+        return dt
 
     def block(self, ft: NDArray[np.float64], fn: NDArray[np.float64], xb: NDArray[np.float64],
               t: NDArray[np.float64] | None) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:  # fmt: skip
@@ -417,6 +513,7 @@ class _KFEngine:
                 before = t[i - 1] if i > 0 else self.t_prev
                 msg = f"sample times must increase: got t = {float(t[i])!r} after {float(before)!r}"
                 raise EstimationError(msg)
+            steps = self._intervals_of(t[1:] if first else t, steps)
             kidx, table = _intervals(steps, d.dt)
             if not first:
                 kidx = np.ascontiguousarray(kidx[1:])
@@ -438,10 +535,12 @@ class _KFEngine:
             self.t_prev = prev
             msg = f"sample times must increase: got t = {t!r} after {prev!r}"
             raise EstimationError(msg)
+        dt = self._interval(t, dt)
         if abs(dt - d.dt) <= 1e-6 * d.dt:
             return _kernel.step(self.mats, d.cst, d.par, self.st, self.sc, ft, fn, base, 0, d.dt)
         if dt != self.dt_slot:
-            self.mats[:, 1] = d.mats(np.array([dt]))[:, 0]
+            self._one[0] = dt
+            d.fill(self.mats, 1, self._one)
             self.dt_slot = dt
         return _kernel.step(self.mats, d.cst, d.par, self.st, self.sc, ft, fn, base, 1, dt)
 
@@ -467,6 +566,13 @@ class SlipDetector:
         raising no alarm meanwhile, and then replays them.
     settings : DetectorSettings, optional
         Tuning constants of ``kf``.
+    timing : {"auto", "grid", "stamps"}
+        Sample times passed as ``t`` that jitter: ``"auto"`` takes the
+        intervals from the regular grid at ``rate`` once 32 stamps in a row
+        stayed within 0.3 of a step of it (stamping noise), and the stamps
+        as they are otherwise; ``"grid"`` always from the grid (a stamp off
+        it is refused); ``"stamps"`` always as they are.  :attr:`clock` says
+        which the last sample got.
 
     Notes
     -----
@@ -480,10 +586,15 @@ class SlipDetector:
     """
 
     def __init__(self, contact: Contact, rate: float, method: str = "kf", mu: float | None = None,
-                 noise: float | None = None, settings: DetectorSettings | None = None) -> None:  # fmt: skip
+                 noise: float | None = None, settings: DetectorSettings | None = None,
+                 timing: str = "auto") -> None:  # fmt: skip
         if method not in METHODS:
             msg = f"unknown detection method {method!r}; expected one of {', '.join(METHODS)}"
             raise EstimationError(msg)
+        if timing not in TIMINGS:
+            msg = f"unknown timing {timing!r}; expected one of {', '.join(TIMINGS)}"
+            raise EstimationError(msg)
+        self.timing = timing
         self.contact, self.rate, self.method, self.mu = contact, float(rate), method, mu
         self.settings = settings or DetectorSettings()
         self._buffer: list[tuple[float, float, float, float | None]] | None = None
@@ -497,7 +608,7 @@ class SlipDetector:
     def _build(self, noise: float) -> None:
         self.noise = noise
         if self.method == "kf":
-            self.engine: Any = _KFEngine(_design(self.contact, self.rate, noise, self.mu, self.settings))
+            self.engine: Any = _KFEngine(_design(self.contact, self.rate, noise, self.mu, self.settings), self.timing)
         else:
             from slipguard.estimation.baselines import streaming_baseline
 
@@ -596,6 +707,11 @@ class SlipDetector:
         """The statistic at which the alarm rises (1 for every method)."""
         return 1.0
 
+    @property
+    def clock(self) -> str:
+        """How the last sample's time was taken: "regular", "grid" (stamping noise) or "irregular"."""
+        return str(getattr(getattr(self, "engine", None), "clock", "regular"))
+
 
 @dataclass(frozen=True, eq=False)
 class DetectionResult:
@@ -621,6 +737,13 @@ class DetectionResult:
         The measured forces it was computed from, N (for the figure).
     noise : float
         The noise standard deviation used, N.
+    clock : {"regular", "grid", "irregular"}
+        The sample times: regular; stamps jittering around a regular grid,
+        which the filters used instead (stamping noise); or irregular, used
+        as they are.
+    jitter : float
+        With ``clock == "grid"``: the largest distance of a stamp from its
+        grid time, s.
     """
 
     t: NDArray[np.float64]
@@ -632,6 +755,8 @@ class DetectionResult:
     ft: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
     fn: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
     noise: float = 0.0
+    clock: str = "regular"
+    jitter: float = 0.0
 
     def __iter__(self) -> Iterator[NDArray[Any]]:
         return iter((self.residual, self.statistic, self.alarm))
@@ -700,9 +825,144 @@ def nominal_rate(dt: NDArray[np.float64]) -> float:
     return 1.0 / float(np.median(dt[: 100_000]))
 
 
+#: stamps whose residuals from a fitted regular grid all stay within this fraction of its step are
+#: stamping noise around that grid (see :func:`fit_grid`)
+GRID_TOLERANCE = 0.3
+#: largest spread of the grid residuals' medians over eighths of a log, in steps (see :func:`fit_grid`)
+GRID_DRIFT = 0.05
+#: a grid whose step is within this fraction of ``1 / rate`` runs at the given rate
+GRID_RATE = 1.0e-3
+#: consecutive stamps on the grid after which streaming takes its intervals from it
+GRID_RUN = 32
+
+
+@dataclass(frozen=True)
+class Grid:
+    """A regular grid ``t0 + k step`` fitted to a log's time stamps (:func:`fit_grid`).
+
+    Parameters
+    ----------
+    t0 : float
+        Time of grid index 0, s.
+    step : float
+        The grid's interval, s.
+    k : ndarray of int
+        Grid index of each sample (increasing; a jump of more than 1 is a
+        gap of lost samples).
+    jitter : float
+        Largest distance of a stamp from its grid time, s.
+    """
+
+    t0: float
+    step: float
+    k: NDArray[np.int64]
+    jitter: float
+
+
+def fit_grid(t: ArrayLike, tolerance: float = GRID_TOLERANCE) -> Grid | None:
+    """Tell stamping noise from irregular sampling: the regular grid the stamps jitter around, if any.
+
+    A driver that stamps each sample a little late gives times ``t0 + k
+    step + e_k`` with small, bounded ``e_k``: the samples were taken on a
+    regular grid.  A clock that really samples irregularly gives intervals
+    that vary independently, and its times wander away from any grid (a
+    random walk).  The grid index of each sample is counted from the
+    intervals (rounded to multiples of the median one, so gaps are kept),
+    the grid is fitted to the stamps by least squares and refitted without
+    the stamps beyond 5 median absolute deviations; it fits when every
+    stamp is within ``tolerance * step`` of its grid time (so each sample's
+    index is unambiguous), the indices increase and the residuals do not
+    drift (their medians over eighths of the log agree within
+    ``GRID_DRIFT`` steps).
+
+    Parameters
+    ----------
+    t : array_like
+        Sample times, s, strictly increasing.
+    tolerance : float
+        Largest residual, in grid steps.
+
+    Returns
+    -------
+    Grid or None
+        None when the stamps do not fit a regular grid (or there are fewer
+        than 20 of them).
+    """
+    t = np.asarray(t, dtype=float)
+    if t.size < 20:
+        return None
+    dt = np.diff(t)
+    med = float(np.median(dt))
+    if not med > 0:
+        return None
+    k = np.concatenate(([0], np.cumsum(np.maximum(np.rint(dt / med), 1.0)))).astype(np.int64)
+    keep = np.ones(t.size, dtype=bool)
+    t0 = step = 0.0
+    for _ in range(2):
+        kk, tt = k[keep].astype(float), t[keep]
+        km, tm = kk.mean(), tt.mean()
+        step = float(np.sum((kk - km) * (tt - tm)) / np.sum((kk - km) ** 2))
+        t0 = float(tm - step * km)
+        res = t - (t0 + step * k)
+        mad = float(np.median(np.abs(res - np.median(res))))
+        keep = np.abs(res - np.median(res)) <= max(5.0 * mad, 1e-12 * step)
+        if keep.sum() < 10:
+            return None
+    # re-index on the fitted grid and check
+    k = np.rint((t - t0) / step).astype(np.int64)
+    res = t - (t0 + step * k)
+    jitter = float(np.abs(res).max())
+    if not (step > 0 and np.all(np.diff(k) > 0) and jitter <= tolerance * step):
+        return None
+    # no drift: stamping noise is stationary, so the residuals' medians over eighths of the log agree;
+    # a clock that wanders, or a step in its phase (a real irregular interval), does not
+    medians = [float(np.median(part)) for part in np.array_split(res, 8)]
+    if max(medians) - min(medians) > GRID_DRIFT * step:
+        return None
+    return Grid(t0, step, k, jitter)
+
+
+def _clock(t: NDArray[np.float64], dt: NDArray[np.float64], timing: str,
+           rate: float | None) -> tuple[NDArray[np.float64], str, float]:  # fmt: skip
+    """The intervals the filters use, what the clock is ("regular", "grid", "irregular") and the jitter, s.
+
+    On a grid the intervals are whole numbers of its step, or of ``1 / rate``
+    when a rate is given and the step is within ``GRID_RATE`` of it (the
+    fitted step of a few thousand jittered stamps is uncertain to about
+    1e-6 of itself; a crystal clock is within 1e-4 of its nominal rate).
+    """
+    if timing not in TIMINGS:
+        msg = f"unknown timing {timing!r}; expected one of {', '.join(TIMINGS)}"
+        raise EstimationError(msg)
+    if len(dt) == 0:
+        return dt, "regular", 0.0
+    med = float(np.median(dt))
+    if np.abs(dt - med).max() <= 1e-6 * med:
+        return dt, "regular", 0.0
+    if timing == "stamps":
+        return dt, "irregular", 0.0
+    grid = fit_grid(t)
+    if grid is None:
+        if timing == "grid":
+            msg = (f"the log's times t do not fit a regular grid (within {GRID_TOLERANCE:g} of a step): "
+                   "use timing='stamps' to take them as they are")
+            raise EstimationError(msg)
+        return dt, "irregular", 0.0
+    step = grid.step
+    if rate is not None and abs(step * rate - 1.0) <= GRID_RATE:
+        step = 1.0 / rate
+    return np.diff(grid.k).astype(float) * step, "grid", grid.jitter
+
+
+#: what detect does with time stamps that are not regular (see :func:`detect`)
+TIMINGS = ("auto", "grid", "stamps")
+#: samples per run of the kernel when the intervals vary
+_CHUNK = 16384
+
+
 def detect(log: Any, contact: Contact, method: str = "kf", mu: float | None = None, *,
            noise: float | None = None, rate: float | None = None,
-           settings: DetectorSettings | None = None) -> DetectionResult:  # fmt: skip
+           settings: DetectorSettings | None = None, timing: str = "auto") -> DetectionResult:  # fmt: skip
     """Run a slip detector over a whole log.
 
     Parameters
@@ -723,31 +983,45 @@ def detect(log: Any, contact: Contact, method: str = "kf", mu: float | None = No
         Nominal sample rate, Hz (default: from the median interval of t).
     settings : DetectorSettings, optional
         Tuning constants of ``kf``.
+    timing : {"auto", "grid", "stamps"}
+        Time stamps that are not regular: ``"auto"`` uses the regular grid
+        they jitter around when they fit one (:func:`fit_grid`: stamping
+        noise, such as a driver stamping each sample a little late) and
+        else the stamps as they are (irregular sampling); ``"grid"``
+        requires the grid; ``"stamps"`` always takes the stamps.  The result
+        says which (``clock``).
 
     Returns
     -------
     DetectionResult
         The same residuals (to 1e-9 N) and alarms as feeding a
         :class:`SlipDetector` built with the same noise sample by sample
-        (with ``t``).
+        (with ``t``; with the grid's times where ``clock`` is ``"grid"``).
     """
     t, ft, fn, base, dt = _arrays(log)
     if method not in METHODS:
         msg = f"unknown detection method {method!r}; expected one of {', '.join(METHODS)}"
         raise EstimationError(msg)
     settings = settings or DetectorSettings()
+    dt, clock, jitter = _clock(t, dt, timing, rate)
     rate = nominal_rate(dt) if rate is None else float(rate)
     sigma = estimate_noise(ft, settings.noise_floor) if noise is None else max(float(noise), settings.noise_floor)
     if method != "kf":
         from slipguard.estimation.baselines import batch_baseline
 
         res, stat, alarm = batch_baseline(method, t, ft, fn, contact, rate, mu, sigma)
-        return DetectionResult(t, res, stat, alarm, method, 1.0, ft, fn, sigma)
+        return DetectionResult(t, res, stat, alarm, method, 1.0, ft, fn, sigma, clock, jitter)
     design = _design(contact, rate, sigma, mu, settings)
-    kidx, table = _intervals(dt, design.dt)
-    mats = design.mats(table)
     st, sc = design.fresh_state()
     residual, statistic = np.empty(len(t)), np.empty(len(t))
     alarm = np.zeros(len(t), dtype=np.bool_)
-    _kernel.run(mats, design.cst, design.par, st, sc, ft, fn, base, kidx, table, residual, statistic, alarm)
-    return DetectionResult(t, residual, statistic, alarm, method, 1.0, ft, fn, design.noise)
+    # at most _CHUNK distinct intervals at a time: the packed matrices of each take 2 kB
+    for a in range(0, len(t), _CHUNK):
+        b = min(a + _CHUNK, len(t))
+        kidx, table = _intervals(dt[max(a - 1, 0) : b - 1], design.dt)
+        if a > 0:
+            kidx = np.ascontiguousarray(kidx[1:])
+        mats = design.mats(table)
+        _kernel.run(mats, design.cst, design.par, st, sc, ft[a:b], fn[a:b], base[a:b], kidx, table, residual[a:b],
+                    statistic[a:b], alarm[a:b])  # fmt: skip
+    return DetectionResult(t, residual, statistic, alarm, method, 1.0, ft, fn, design.noise, clock, jitter)

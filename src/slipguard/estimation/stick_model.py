@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -23,7 +24,7 @@ from scipy.linalg import expm, matrix_balance, qr, schur, solve_sylvester
 from slipguard.errors import EstimationError
 from slipguard.scenario.schema import Contact
 
-__all__ = ["StickModel", "stick_model", "discretise", "DiscreteModel", "reduce_fast", "FAST_LIMIT"]
+__all__ = ["StickModel", "stick_model", "discretise", "DiscreteModel", "reduce_fast", "FAST_LIMIT", "SampledTable"]
 
 #: a mode decaying by more than ``exp(-FAST_LIMIT)`` within one sample is
 #: faster than the sampling resolves: :func:`reduce_fast` makes it quasi-static
@@ -341,3 +342,126 @@ def reduce_fast(model: StickModel, dt: float, limit: float = FAST_LIMIT) -> Stic
     return StickModel(A, M @ Ws @ model.B, M @ Ws @ model.G, model.C @ Vs @ Minv, D, states,
                       states.index(model.states[model.load_index]), tuple(complex(v) for v in lam[is_fast]))
 
+
+class SampledTable:
+    """The sampled model ``(F, B, Q)`` as a function of the interval, cheap for any ``dt``.
+
+    Exact sampling needs matrix exponentials per interval; a log whose
+    intervals all differ would need them per sample.  The table instead
+    holds the exact entries over multiples of a fine step ``h`` and a coarse
+    step ``H = J2 h`` (spanning ``span * dt0``), and over ``2^i`` times that
+    span (for long intervals, up to ``2^48`` spans); an interval is split as
+    ``dt = q T + j1 H + j2 h + eps`` and its entry composed exactly from the
+    tables and from a Taylor polynomial of order ``ORDER`` over the rest
+    ``0 <= eps < h`` (see :mod:`slipguard.estimation._sampling`).
+
+    Error bound.  In the balanced realisation ``A~ = D^-1 A D`` the step is
+    ``h = THETA / (2 ||A~||_2)``, so the truncated terms of ``F(eps)`` and
+    of the noise integral ``Q(eps) = sum_k eps^(k+1) / (k+1)! L^k(G q G')``,
+    ``L(X) = A X + X A'`` (``||L|| <= 2 ||A~||``), are bounded relative to
+    the leading ones by ``THETA^(ORDER+1) / (ORDER+1)! * e^THETA``
+    (:attr:`bound`, about 1e-15).  The compositions are exact algebra; they
+    add rounding only.  Every entry is finite for any finite ``dt``: no
+    exponential of ``-A`` is formed.
+
+    Parameters
+    ----------
+    model : StickModel
+        The continuous model.
+    dt0 : float
+        Nominal interval, s.
+    span : float
+        The direct tables cover ``(0, span * dt0]``.
+    """
+
+    #: order of the Taylor polynomial over the rest of an interval
+    ORDER = 12
+    #: 2 ||A~|| h
+    THETA = 0.25
+
+    def __init__(self, model: StickModel, dt0: float, span: float = 2.0) -> None:
+        m, c = model.n, model.G.shape[1]
+        Ab, (scale, _) = matrix_balance(model.A, permute=False, separate=True)
+        norm = max(float(np.linalg.norm(Ab, 2)), 1e-300)
+        steps = max(math.ceil(span * dt0 * 2.0 * norm / self.THETA), 1)  # fine steps in span * dt0
+        J2 = max(math.ceil(math.sqrt(steps)), 1)
+        J1 = max(math.ceil(steps / J2), 1)
+        self.h = span * dt0 / (J1 * J2)
+        self.dt0, self.scale = float(dt0), scale
+        self.bound = self.THETA ** (self.ORDER + 1) / math.factorial(self.ORDER + 1) * math.exp(self.THETA)
+        p = self.ORDER
+        # Taylor coefficients of the entry over eps
+        Z = np.zeros((m + 2, m + 2))
+        Z[:m, :m], Z[:m, m:], Z[m, m + 1] = model.A, model.B, 1.0
+        X = np.stack([np.outer(model.G[:, i], model.G[:, i]) for i in range(c)])
+        poly = (np.zeros((p + 1, m, m)), np.zeros((p + 1, m, 2)), np.zeros((p + 1, c, m, m)))
+        Zk, Lk, fact = np.eye(m + 2), X.copy(), 1.0
+        for k in range(p + 1):
+            poly[0][k], poly[1][k] = Zk[:m, :m] / fact, Zk[:m, m:] / fact
+            if k + 1 <= p:
+                poly[2][k + 1] = Lk / (fact * (k + 1))
+                Lk = model.A @ Lk + Lk @ model.A.T
+            Zk, fact = Zk @ Z, fact * (k + 1)
+        # the exact entry over h, then its multiples
+        step = self._exact(model, self.h)
+        fine = [self._identity(m, c)]
+        for _ in range(J2 - 1):
+            fine.append(_compose(fine[-1], step, (len(fine) - 1) * self.h))
+        big = _compose(fine[-1], step, (J2 - 1) * self.h)
+        H = J2 * self.h
+        coarse = [self._identity(m, c)]
+        for _ in range(J1):
+            coarse.append(_compose(coarse[-1], big, (len(coarse) - 1) * H))
+        powers = [coarse[-1]]
+        T = J1 * H
+        for i in range(47):
+            powers.append(_compose(powers[-1], powers[-1], T * 2.0**i))
+        self.fine, self.coarse, self.powers = (np.ascontiguousarray(np.stack([_pack(e) for e in entries]))
+                                               for entries in (fine, coarse, powers))  # fmt: skip
+        self.poly = np.ascontiguousarray(np.stack([_pack(e) for e in zip(*poly)]))
+        self.longest = T * (2.0**48 - 1.0)
+        self.m, self.channels = m, c
+
+    @staticmethod
+    def _identity(m: int, c: int) -> tuple[NDArray[np.float64], ...]:
+        return np.eye(m), np.zeros((m, 2)), np.zeros((c, m, m))
+
+    @staticmethod
+    def _exact(model: StickModel, h: float) -> tuple[NDArray[np.float64], ...]:
+        F = B = None
+        Qs = []
+        for i in range(model.G.shape[1]):
+            q = np.zeros(model.G.shape[1])
+            q[i] = 1.0
+            dm = discretise(model, h, q)
+            F, B = dm.F, dm.B
+            Qs.append(dm.Q)
+        return F, B, np.stack(Qs)  # type: ignore[return-value]
+
+    def args(self) -> tuple[Any, ...]:
+        """``h`` and the packed arrays, as :func:`slipguard.estimation._sampling.sampled` takes them after ``dt``."""
+        return (self.h, self.poly, self.fine, self.coarse, self.powers)
+
+    def __call__(self, dt: float) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """``(F, B, Q)`` over ``dt`` (s), ``Q`` of shape ``(c, n, n)`` (one per noise channel, unit density).
+
+        Parameters
+        ----------
+        dt : float
+            Interval, s, > 0 and at most :attr:`longest`.
+        """
+        from slipguard.estimation._sampling import sampled
+
+        if not (dt > 0 and dt <= self.longest):
+            msg = f"the sample interval must be > 0 s and at most {self.longest:.3g} s, got {dt!r}"
+            raise EstimationError(msg)
+        E = sampled(float(dt), *self.args())
+        m = self.m
+        return E[:, :m], E[:, m : m + 2], np.stack([E[:, m + 2 + i * m : m + 2 + (i + 1) * m]
+                                                     for i in range(self.channels)])  # fmt: skip
+
+
+def _pack(entry: tuple[NDArray[np.float64], ...]) -> NDArray[np.float64]:
+    """``(F, B, Q)`` as one array ``F | B | Q_0 | Q_1 ..``."""
+    F, B, Q = entry
+    return np.concatenate([F, B, *Q], axis=1)

@@ -1,0 +1,152 @@
+"""Compiled evaluation of a sampled stick model for any interval, from a table.
+
+:class:`slipguard.estimation.stick_model.SampledTable` builds the arrays; the
+functions here combine them (see its docstring for the method and the error
+bound).  An entry ``E`` (m, m + 2 + c m) packs ``F | B | Q_0 | .. | Q_c-1``:
+the transition, the input matrix for ``(xb, vb)`` and one process-noise
+covariance per noise channel (unit spectral density).  Two entries over
+``ta`` and ``tb`` compose exactly into the entry over ``ta + tb``::
+
+    F = Fb Fa,   B = Fb Ba + Bb [[1, ta], [0, 1]],   Q = Fb Qa Fb' + Qb.
+
+The time-invariant model's entries commute, so the order is free.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+__all__ = ["compose", "sampled", "fill"]
+
+
+@numba.njit(cache=True)
+def compose(Ea, ta, Eb, E, tmp):  # type: ignore[no-untyped-def]
+    """Write into ``E`` the entry over ``ta + tb`` from ``Ea`` (over ``ta``) and ``Eb`` (over ``tb``).
+
+    ``E`` must not alias the inputs; ``tmp`` is an (m, m) work array.
+    """
+    m = Ea.shape[0]
+    nc = (Ea.shape[1] - m - 2) // m
+    for i in range(m):
+        for j in range(m):
+            v = 0.0
+            for k in range(m):
+                v += Eb[i, k] * Ea[k, j]
+            E[i, j] = v
+        b0 = Eb[i, m]
+        b1 = ta * Eb[i, m] + Eb[i, m + 1]
+        for k in range(m):
+            b0 += Eb[i, k] * Ea[k, m]
+            b1 += Eb[i, k] * Ea[k, m + 1]
+        E[i, m] = b0
+        E[i, m + 1] = b1
+    for c in range(nc):
+        o = m + 2 + c * m
+        for i in range(m):
+            for j in range(m):
+                v = 0.0
+                for k in range(m):
+                    v += Eb[i, k] * Ea[k, o + j]
+                tmp[i, j] = v
+        for i in range(m):
+            for j in range(i + 1):
+                v = Eb[i, o + j]
+                for k in range(m):
+                    v += tmp[i, k] * Eb[j, k]
+                E[i, o + j] = v
+                E[j, o + i] = v
+
+
+@numba.njit(cache=True)
+def sampled_into(dt, h, poly, fine, coarse, powers, E, E2, tmp):  # type: ignore[no-untyped-def]
+    """The entry over ``dt`` (s) into ``E`` (``E2``, ``tmp``: work arrays).
+
+    ``dt = q T + j1 H + j2 h + eps`` with ``h`` the fine table's step,
+    ``H = J2 h`` the coarse table's, ``T = J1 H`` its span and
+    ``0 <= eps < h`` (to rounding): the entry over ``eps`` is the Taylor
+    polynomial ``poly``, the others are read from the tables, and bit ``i``
+    of ``q`` adds the entry over ``2^i T``.
+    """
+    J2 = fine.shape[0]
+    J1 = coarse.shape[0] - 1
+    H = J2 * h
+    T = J1 * H
+    q = int(np.floor(dt / T))
+    if q < 0:
+        q = 0
+    r = dt - q * T
+    j1 = min(max(int(np.floor(r / H)), 0), J1)
+    r -= j1 * H
+    j2 = min(max(int(np.floor(r / h)), 0), J2 - 1)
+    eps = r - j2 * h
+    p = poly.shape[0] - 1
+    m, w = poly.shape[1], poly.shape[2]
+    for i in range(m):  # Horner in eps
+        for j in range(w):
+            v = poly[p, i, j]
+            for k in range(p - 1, -1, -1):
+                v = v * eps + poly[k, i, j]
+            E2[i, j] = v
+    compose(E2, eps, fine[j2], E, tmp)
+    done = eps + j2 * h
+    compose(E, done, coarse[j1], E2, tmp)
+    done += j1 * H
+    i = 0
+    in2 = True  # the result is in E2
+    while q > 0:
+        if q & 1:
+            if in2:
+                compose(E2, done, powers[i], E, tmp)
+            else:
+                compose(E, done, powers[i], E2, tmp)
+            in2 = not in2
+            done += T * 2.0**i
+        q >>= 1
+        i += 1
+    if in2:
+        E[:, :] = E2
+
+
+@numba.njit(cache=True)
+def sampled(dt, h, poly, fine, coarse, powers):  # type: ignore[no-untyped-def]
+    """The packed entry ``F | B | Q_0 | ..`` over ``dt`` (s) (see :func:`sampled_into`)."""
+    m, w = poly.shape[1], poly.shape[2]
+    E = np.empty((m, w))
+    sampled_into(dt, h, poly, fine, coarse, powers, E, np.empty((m, w)), np.empty((m, m)))
+    return E
+
+
+@numba.njit(cache=True)
+def fill(mats, k0, dts, weights, h, poly, fine, coarse, powers):  # type: ignore[no-untyped-def]
+    """Write the packed ``F' | Q | B | slide Q`` of both filters for ``dts`` into ``mats[:, k0:]``.
+
+    ``weights[f, c]`` is filter f's spectral density on noise channel c
+    (``f = 2``: the extra noise while alarmed), N^2/s; the layout is the
+    detector kernel's (``mats[f, k]``, n rows per block, the model's m
+    states first).
+    """
+    n = mats.shape[3]
+    m, w = poly.shape[1], poly.shape[2]
+    nc = (w - m - 2) // m
+    E = np.empty((m, w))
+    E2 = np.empty((m, w))
+    tmp = np.empty((m, m))
+    for a in range(dts.shape[0]):
+        sampled_into(dts[a], h, poly, fine, coarse, powers, E, E2, tmp)
+        k = k0 + a
+        for f in range(2):
+            o = mats[f, k]
+            for i in range(m):
+                o[2 * n, i] = E[i, m]
+                o[2 * n + 1, i] = E[i, m + 1]
+                for j in range(m):
+                    o[j, i] = E[i, j]
+                    v = 0.0
+                    s = 0.0
+                    for c in range(nc):
+                        q = E[i, m + 2 + c * m + j]
+                        v += weights[f, c] * q
+                        s += weights[2, c] * q
+                    o[n + i, j] = v
+                    o[2 * n + 2 + i, j] = s

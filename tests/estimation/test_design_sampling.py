@@ -1,0 +1,216 @@
+"""The sampled model for any interval, and stamping noise told from irregular sampling (issue 11, item 2).
+
+The table's (F, B, Q) are checked against the exact exponentials (scipy's
+expm, Van Loan's integral) at a tight tolerance, long intervals stay finite,
+and the grid fit keeps a driver's late stamps apart from a clock that
+really samples irregularly.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.linalg import expm
+
+from slipguard.errors import EstimationError
+from slipguard.estimation.detector import (GRID_RUN, DetectorSettings, SlipDetector, _Design, detect,
+                                           fit_grid)  # fmt: skip
+from slipguard.estimation.stick_model import SampledTable, discretise, reduce_fast, stick_model
+from slipguard.scenario import Contact
+from slipguard.sim import simulate
+
+CONTACTS = [Contact(), Contact(M="fixed"), Contact(pad="rigid"), Contact(sigma0=1e7, sigma1=0.0, m=5e-4, M=1.0),
+            Contact(sigma1=100.0)]  # fmt: skip
+
+
+def _exact(model, dt: float) -> tuple[np.ndarray, ...]:  # type: ignore[no-untyped-def]
+    """F and B from one exponential of the augmented matrix, Q from Van Loan's, per noise channel."""
+    n = model.n
+    big = np.zeros((n + 2, n + 2))
+    big[:n, :n], big[:n, n:], big[n, n + 1] = model.A, model.B, 1.0
+    e = expm(big * dt)
+    Qs = []
+    for i in range(model.G.shape[1]):
+        van = np.zeros((2 * n, 2 * n))
+        van[:n, :n], van[:n, n:], van[n:, n:] = -model.A, np.outer(model.G[:, i], model.G[:, i]), model.A.T
+        ev = expm(van * dt)
+        Qs.append(ev[n:, n:].T @ ev[:n, n:])
+    return e[:n, :n], e[:n, n:], np.stack(Qs)
+
+
+def _close(a: np.ndarray, b: np.ndarray, scale: np.ndarray, tol: float) -> None:
+    """``a`` and ``b`` agree to ``tol`` of the largest entry, in the balanced realisation ``diag(scale)``."""
+    d = np.ones(a.shape[-1]) if a.shape[-1] != len(scale) else scale
+    an, bn = a / scale[:, None] * d[None, :], b / scale[:, None] * d[None, :]
+    assert np.abs(an - bn).max() <= tol * max(np.abs(bn).max(), 1e-300)
+
+
+@pytest.mark.parametrize("contact", CONTACTS)
+def test_table_matches_the_exact_exponential(contact: Contact) -> None:
+    dt0 = 1e-3
+    model = reduce_fast(stick_model(contact), dt0)
+    table = SampledTable(model, dt0)
+    assert table.bound < 1e-14
+    # jitter of +-20 %, a lost sample, and intervals of the fine step's size and below (longer ones:
+    # Van Loan's exponential of -A loses the digits there, see the next test)
+    for dt in [0.8e-3, 0.93e-3, 1.0e-3, 1.07e-3, 1.2e-3, 2e-3, table.h, 0.37 * table.h]:
+        F, B, Q = table(dt)
+        Fx, Bx, Qx = _exact(model, dt)
+        _close(F, Fx, table.scale, 1e-11)
+        _close(B, Bx, table.scale, 1e-11)
+        for c in range(Q.shape[0]):
+            assert np.abs(Q[c] - Qx[c]).max() <= 1e-10 * np.abs(Qx[c]).max()
+            assert np.allclose(Q[c], Q[c].T, rtol=0, atol=0)
+
+
+@pytest.mark.parametrize("contact", CONTACTS)
+def test_long_intervals_stay_finite_and_compose(contact: Contact) -> None:
+    dt0 = 1e-3
+    model = reduce_fast(stick_model(contact), dt0)
+    table = SampledTable(model, dt0)
+    for gap in [0.3, 2.7, 60.0, 3600.0]:
+        F, B, Q = table(gap)
+        assert np.isfinite(F).all() and np.isfinite(B).all() and np.isfinite(Q).all()
+        # the transition is the exact exponential (no -A block: expm of A alone is stable)
+        _close(F, expm(model.A * gap), table.scale, 1e-9)
+        # two halves make the whole: Q(2h) = F(h) Q(h) F(h)' + Q(h)
+        Fh, Bh, Qh = table(gap / 2)
+        for c in range(Q.shape[0]):
+            np.testing.assert_allclose(Fh @ Qh[c] @ Fh.T + Qh[c], Q[c], rtol=1e-8, atol=1e-12 * np.abs(Q[c]).max())
+        # discretise (composed half intervals) agrees
+        dm = discretise(model, gap, np.array([1.0, 0.0]))
+        assert np.isfinite(dm.Q).all() and np.isfinite(dm.F).all()
+        np.testing.assert_allclose(Q[0], dm.Q, rtol=1e-7, atol=1e-10 * np.abs(dm.Q).max())
+    with pytest.raises(EstimationError, match="interval"):
+        table(-1e-3)
+
+
+def test_detector_matrices_nominal_exact_others_from_the_table() -> None:
+    design = _Design(Contact(), 1000.0, 0.004, 0.588, DetectorSettings())
+    dts = np.array([1e-3, 1.13e-3, 0.87e-3, 5e-3, 1e-3])
+    mats = design.mats(dts)
+    assert np.isfinite(mats).all()
+    n, m = design.n, design.model.n
+    for k, dt in enumerate(dts):
+        slide = discretise(design.model, dt, np.array([design._slide_noise(), 0.0])).Q
+        for f, q in enumerate(design.qs):
+            dm = discretise(design.model, dt, np.array(q))
+            o = mats[f, k]
+            if dt == 1e-3:  # the nominal interval is today's exact sampling, to the bit
+                np.testing.assert_array_equal(o[:m, :m], dm.F.T)
+                np.testing.assert_array_equal(o[n : n + m, :m], dm.Q)
+            np.testing.assert_allclose(o[:m, :m], dm.F.T, rtol=1e-10, atol=1e-12 * np.abs(dm.F).max())
+            np.testing.assert_allclose(o[n : n + m, :m], dm.Q, rtol=1e-9, atol=1e-9 * np.abs(dm.Q).max())
+            np.testing.assert_allclose(o[2 * n, :m], dm.B[:, 0], rtol=1e-10, atol=1e-13)
+            np.testing.assert_allclose(o[2 * n + 1, :m], dm.B[:, 1], rtol=1e-10, atol=1e-16)
+            np.testing.assert_allclose(o[2 * n + 2 : 2 * n + 2 + m, :m], slide, rtol=1e-9,
+                                       atol=1e-9 * np.abs(slide).max())  # fmt: skip
+
+
+def _late(n: int, rng: np.random.Generator, dt: float = 1e-3, late: float = 0.2) -> np.ndarray:
+    return np.arange(n) * dt + rng.uniform(0.0, late * dt, n)
+
+
+def test_grid_fit_tells_stamping_noise_from_irregular_sampling() -> None:
+    rng = np.random.default_rng(11)
+    n = 3000
+    # a driver stamping each sample up to 20 % of a period late: a grid
+    g = fit_grid(_late(n, rng))
+    assert g is not None and g.jitter <= 0.2e-3 and abs(g.step - 1e-3) < 1e-8
+    np.testing.assert_array_equal(np.diff(g.k), 1)
+    # the same with samples missing: the grid keeps the gaps
+    keep = np.ones(n, dtype=bool)
+    keep[[100, 101, 102, 2000]] = False
+    g = fit_grid(_late(n, rng)[keep])
+    assert g is not None and sorted(set(np.diff(g.k))) == [1, 2, 4]
+    # a clock 300 ppm fast, stamped late: a grid at its own step
+    g = fit_grid(np.arange(n) / 1000.3 + rng.normal(0.0, 2e-5, n))
+    assert g is not None and abs(g.step - 1 / 1000.3) < 1e-9
+    # intervals that really vary by +-20 %: the times wander off any grid
+    assert fit_grid(np.cumsum(1e-3 * (1.0 + 0.2 * rng.uniform(-1.0, 1.0, n)))) is None
+    # intervals that vary by +-2 %, independently: still a random walk, caught by the drift test
+    assert fit_grid(np.cumsum(1e-3 * (1.0 + 0.02 * rng.uniform(-1.0, 1.0, n)))) is None
+    # one real irregular interval (a step of 0.4 periods in the phase)
+    t = np.arange(n) * 1e-3
+    t[2500:] += 0.4e-3
+    assert fit_grid(t) is None
+    assert fit_grid(t[:10]) is None  # too few stamps to tell
+
+
+def test_detect_uses_the_grid_for_stamping_noise_and_says_so() -> None:
+    run = simulate("payload-bump")
+    rng = np.random.default_rng(4)
+    c = run.scenario.contact
+    regular = detect(run, c, mu=0.588, noise=0.004)
+    assert regular.clock == "regular"
+    stamped = {"t": _late(len(run), rng), "ft": run.ft, "fn": run.fn, "base": run.base}
+    res = detect(stamped, c, mu=0.588, noise=0.004, rate=1000.0)
+    assert res.clock == "grid" and 0 < res.jitter <= 0.2e-3
+    # the grid is the regular one: the same filter, to rounding
+    np.testing.assert_allclose(res.residual, regular.residual, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(res.alarm, regular.alarm)
+    # without the rate, the grid's own step (within 1e-8 of 1 ms here) sets it
+    own = detect(stamped, c, mu=0.588, noise=0.004)
+    assert own.clock == "grid"
+    np.testing.assert_allclose(own.residual, regular.residual, rtol=0, atol=1e-5)
+    np.testing.assert_array_equal(own.alarm, regular.alarm)
+    # the stamps as they are: a different (time-varying) filter, flagged irregular
+    raw = detect(stamped, c, mu=0.588, noise=0.004, timing="stamps")
+    assert raw.clock == "irregular" and np.isfinite(raw.residual).all()
+    irregular = dict(stamped, t=np.cumsum(1e-3 * (1.0 + 0.2 * rng.uniform(-1.0, 1.0, len(run)))))
+    assert detect(irregular, c, mu=0.588, noise=0.004).clock == "irregular"
+    with pytest.raises(EstimationError, match="regular grid"):
+        detect(irregular, c, mu=0.588, noise=0.004, timing="grid")
+    with pytest.raises(EstimationError, match="timing"):
+        detect(stamped, c, mu=0.588, timing="late")
+
+
+def test_streaming_takes_the_grid_after_a_run_of_stamps_on_it() -> None:
+    run = simulate("payload-bump")
+    rng = np.random.default_rng(5)
+    c = run.scenario.contact
+    t = run.t + rng.uniform(-2e-5, 2e-5, len(run))
+    ref = SlipDetector(c, 1000.0, mu=0.588, noise=0.004)
+    want = np.array([ref.update(f, n) for f, n in zip(run.ft.tolist(), run.fn.tolist())])
+    det = SlipDetector(c, 1000.0, mu=0.588, noise=0.004)
+    got, clocks = [], []
+    for f, n, tt in zip(run.ft.tolist(), run.fn.tolist(), t.tolist()):
+        got.append(det.update(f, n, 0.0, tt))
+        clocks.append(det.clock)
+    got = np.array(got)
+    assert set(clocks[1 : GRID_RUN - 1]) == {"irregular"} and set(clocks[GRID_RUN + 1 :]) == {"grid"}
+    # after the run the filter forgets the jittered start: the same residuals and alarms as regular times
+    late = slice(500, None)
+    np.testing.assert_allclose(got[late, 0], want[late, 0], rtol=0, atol=1e-6)
+    np.testing.assert_array_equal(got[:, 2], want[:, 2])
+    # and the block API takes the same intervals
+    blocks = SlipDetector(c, 1000.0, mu=0.588, noise=0.004)
+    parts = [blocks.update_many(run.ft[a : a + 700], run.fn[a : a + 700], None, t[a : a + 700])
+             for a in range(0, len(run), 700)]  # fmt: skip
+    np.testing.assert_allclose(np.concatenate([p[0] for p in parts]), got[:, 0], rtol=0, atol=1e-12)
+    # a stamp far off the grid: taken as it is, and the grid anchored again there
+    det.update(0.8, 2.0, 0.0, t[-1] + 1.45e-3)
+    assert det.clock == "irregular"
+    strict = SlipDetector(c, 1000.0, mu=0.588, noise=0.004, timing="grid")
+    strict.update(0.8, 2.0, 0.0, 0.0)
+    strict.update(0.8, 2.0, 0.0, 1.01e-3)
+    assert strict.clock == "grid"
+    with pytest.raises(EstimationError, match="off the regular grid"):
+        strict.update(0.8, 2.0, 0.0, 2.5e-3)
+
+
+def test_cli_says_when_it_used_the_grid(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
+    from slipguard.cli.main import main
+
+    run = simulate("ramp-to-slip")
+    rng = np.random.default_rng(6)
+    path = tmp_path / "late.csv"
+    t = _late(len(run), rng)
+    np.savetxt(path, np.column_stack([t, run.ft, run.fn]), delimiter=",", header="t,ft,fn", comments="")
+    out = tmp_path / "alarms.csv"
+    assert main(["detect", str(path), "--contact", "ramp-to-slip", "--mu", "0.588", "-o", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "clock grid" in text and "stamping noise" in text
+    assert main(["detect", str(path), "--contact", "ramp-to-slip", "--mu", "0.588", "-o", str(out),
+                 "--timing", "stamps"]) == 0  # fmt: skip
+    assert "clock irregular" in capsys.readouterr().out
