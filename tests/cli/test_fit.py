@@ -104,3 +104,51 @@ def test_missing_output_folder(files: dict[str, Path], tmp_path: Path, capsys: p
     rc = main(["fit", str(files["explore"]), "--contact", str(files["initial"]), "--free", "mu_d",
                "-o", str(tmp_path / "nope" / "o.toml")])  # fmt: skip
     assert rc == 2 and "does not exist" in capsys.readouterr().err
+
+
+def test_keep_determined_writes_only_the_determined(files: dict[str, Path], tmp_path: Path,
+                                                    capsys: pytest.CaptureFixture[str]) -> None:  # fmt: skip
+    """sigma1 is poorly determined on the exploration: the file keeps INITIAL's 10.0; --keep all writes it."""
+    out = tmp_path / "fitted.toml"
+    rc = main(["fit", str(files["explore"]), "--contact", str(files["initial"]), "--free", "sigma0,sigma1,mu_d",
+               "-o", str(out), "--starts", "1"])  # fmt: skip
+    assert rc == 0
+    text = capsys.readouterr().out
+    assert "sigma1" in text and "NOT written: kept at its start 10" in text and "elapsed" in text
+    fitted = load_scenario(out).contact
+    assert fitted.sigma1 == 10.0 and fitted.mu_d == pytest.approx(0.6, rel=0.01) and fitted.M == "fixed"
+    rc = main(["fit", str(files["explore"]), "--contact", str(files["initial"]), "--free", "sigma0,sigma1,mu_d",
+               "-o", str(out), "--starts", "1", "--keep", "all"])  # fmt: skip
+    assert rc == 0 and load_scenario(out).contact.sigma1 != 10.0
+
+
+@pytest.mark.parametrize("flag", [["--object-mass", "0.1"], ["--object", "hold-shake-slip"]])
+def test_object_for_detection(files: dict[str, Path], tmp_path: Path, flag: list[str]) -> None:
+    """The contact fitted on the held object, written for a free one of 0.1 kg: detect accepts it."""
+    out = tmp_path / "fitted.toml"
+    rc = main(["fit", str(files["explore"]), "--contact", str(files["initial"]), "--free", "mu_d", "-o", str(out),
+               "--starts", "1", *flag])  # fmt: skip
+    assert rc == 0
+    assert load_scenario(out).contact.M == 0.1
+    assert main(["detect", str(files["explore"]), "--contact", str(out), "-o", str(tmp_path / "d.csv")]) == 0
+
+
+def test_wrong_family_exit_2_nothing_written(files: dict[str, Path], tmp_path: Path,
+                                            capsys: pytest.CaptureFixture[str]) -> None:  # fmt: skip
+    """A held-object exploration fitted from a free-object contact: exit 2, the reason and a hint."""
+    out, report = tmp_path / "fitted.toml", tmp_path / "fit.png"
+    rc = main(["fit", str(files["explore"]), "--contact", "ramp-to-slip", "--free", "mu_d", "-o", str(out),
+               "--report", str(report), "--starts", "1"])  # fmt: skip
+    captured = capsys.readouterr()
+    assert rc == 2
+    assert captured.err.startswith("slipguard fit: error:") and captured.err.count("\n") == 1
+    assert "does not reproduce the log" in captured.err and 'M = "fixed"' in captured.err
+    assert "REFUSED, nothing written" in captured.out
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_bad_object_mass(files: dict[str, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    rc = main(["fit", str(files["explore"]), "--contact", str(files["initial"]), "--free", "mu_d",
+               "--object-mass", "-1", "-o", str(tmp_path / "o.toml")])  # fmt: skip
+    assert rc == 2 and "--object-mass must be a mass > 0 kg" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []

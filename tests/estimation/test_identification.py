@@ -22,7 +22,13 @@ import pytest
 from slipguard import FitResult, fit
 from slipguard.bench.identification import perturbed
 from slipguard.errors import EstimationError
-from slipguard.estimation.identification import DEFAULT_FREE, _covariance, scenario_toml
+from slipguard.estimation.identification import (
+    DEFAULT_FREE,
+    MISFIT_REFUSE,
+    FitRefusedError,
+    _covariance,
+    scenario_toml,
+)
 from slipguard.io.logs import Log
 from slipguard.scenario import builtin_names, load_scenario, parse_scenario
 from slipguard.scenario.schema import Contact
@@ -87,10 +93,13 @@ def test_summary_names_every_parameter_and_verdict(explore_fit: FitResult) -> No
 @pytest.mark.slow
 def test_load_ramp_determines_only_mu_d(ramp: tuple[Log, Contact]) -> None:
     log, truth = ramp
-    result = fit(log, perturbed(truth, DEFAULT_FREE, seed=0), DEFAULT_FREE)
+    result = fit(log, perturbed(truth, DEFAULT_FREE, seed=0), DEFAULT_FREE, keep="all")
     assert result.well_determined["mu_d"] and _error(result, truth, "mu_d") < 0.05
     for name in ("sigma0", "sigma1", "mu_s", "nu0"):
         assert not result.well_determined[name], (name, result.estimates[name], result.reasons[name])
+    # the four set the break-away together: mu_d alone, with them back at the start 20-30 % off, misfits
+    with pytest.raises(FitRefusedError, match="the log needs what it cannot pin down"):
+        fit(log, perturbed(truth, DEFAULT_FREE, seed=0), DEFAULT_FREE)
 
 
 def test_load_ramp_sliding_parameters(ramp: tuple[Log, Contact]) -> None:
@@ -150,9 +159,13 @@ def test_zero_start_refused(explore: tuple[Log, Contact]) -> None:
 
 
 def test_mu_d_alone_stays_below_a_fixed_mu_s(explore: tuple[Log, Contact]) -> None:
+    """The log's mu_d (0.6) is above the fixed mu_s (0.55): mu_d runs to that bound and misfits: refused."""
     log, truth = explore
-    result = fit(log, truth.replace(mu_s=0.55, mu_d=0.5), ("mu_d",), starts=1)
-    assert result.contact.mu_d <= 0.55 + 1e-12
+    with pytest.raises(FitRefusedError, match="does not reproduce the log|none of the free parameters") as info:
+        fit(log, truth.replace(mu_s=0.55, mu_d=0.5), ("mu_d",), starts=1)
+    result = info.value.result
+    assert result is not None and result.estimates["mu_d"] <= 0.55 + 1e-12
+    assert "ran to its bound mu_d <= mu_s" in result.reasons["mu_d"]
 
 
 def test_null_jacobian_column_is_infinite_error() -> None:
@@ -188,3 +201,133 @@ def test_plot_writes_a_report(explore_fit: FitResult, tmp_path: Path) -> None:
     path = tmp_path / "fit.png"
     explore_fit.plot(path)
     assert path.stat().st_size > 10_000
+
+
+# ----------------------------------------------------------------------------
+# what is handed over
+
+
+def test_keep_determined_writes_only_the_determined(explore_fit: FitResult) -> None:
+    """sigma1 is poorly determined: it stays at its start; the others are written as refitted."""
+    assert explore_fit.keep == "determined"
+    assert "sigma1" not in explore_fit.written and not explore_fit.well_determined["sigma1"]
+    assert explore_fit.contact.sigma1 == explore_fit.start.sigma1
+    for name in ("sigma0", "mu_s", "mu_d", "nu0"):
+        assert name in explore_fit.written
+        assert getattr(explore_fit.contact, name) == explore_fit.estimates[name]
+    assert "NOT written: kept at its start" in explore_fit.summary()
+
+
+def test_keep_all_writes_every_estimate(explore: tuple[Log, Contact]) -> None:
+    log, truth = explore
+    result = fit(log, perturbed(truth, DEFAULT_FREE, seed=1), DEFAULT_FREE, keep="all", starts=1)
+    assert result.written == DEFAULT_FREE
+    for name in DEFAULT_FREE:
+        assert getattr(result.contact, name) == result.estimates[name]
+
+
+def test_the_written_model_builds_a_detector(explore: tuple[Log, Contact], explore_fit: FitResult) -> None:
+    from slipguard.estimation.detector import detect
+
+    log, _ = explore
+    assert "the model written builds a slip detector (checked)" in explore_fit.notes
+    detect(log, explore_fit.contact, "kf", explore_fit.contact.mu_d)  # does not raise
+
+
+def test_a_model_without_a_detector_is_refused(explore: tuple[Log, Contact], monkeypatch: pytest.MonkeyPatch) -> None:
+    """The check before handing over: a design that fails refuses the fit with the design's reason."""
+    import slipguard.estimation.detector as detector
+
+    def no_design(*args: object) -> None:
+        msg = "the Riccati equation of the filter has no stabilising solution (test)"
+        raise EstimationError(msg)
+
+    monkeypatch.setattr(detector, "_design", no_design)
+    log, truth = explore
+    with pytest.raises(FitRefusedError, match="builds no slip detector .the Riccati equation"):
+        fit(log, truth.replace(mu_d=0.5), ("mu_d",), starts=1)
+
+
+def test_wrong_model_family_is_refused(explore: tuple[Log, Contact]) -> None:
+    """A held-object exploration fitted from a free-object contact (M = 0.1 kg): refused, with the hint."""
+    log, _ = explore
+    with pytest.raises(FitRefusedError, match="does not reproduce the log") as info:
+        fit(log, load_scenario("ramp-to-slip").contact, DEFAULT_FREE)
+    text = str(info.value)
+    assert 'M = "fixed"' in text and "free object" in text
+    result = info.value.result
+    assert result is not None and result.rms_all > MISFIT_REFUSE * result.noise  # measured: 390 x
+
+
+def test_wrong_family_flagged_without_refusal(explore: tuple[Log, Contact]) -> None:
+    log, _ = explore
+    result = fit(log, load_scenario("ramp-to-slip").contact, ("mu_d",), starts=1, refuse=False)
+    assert any("does not reproduce the log" in w for w in result.warnings)
+
+
+def test_object_mass_for_detection(explore: tuple[Log, Contact]) -> None:
+    """The contact fitted on a held object, handed over for a free one (M = 0.1 kg)."""
+    log, truth = explore
+    result = fit(log, truth.replace(mu_d=0.5), ("mu_d",), starts=1, object_mass=0.1)
+    assert result.contact.M == 0.1 and result.start.M == "fixed"
+    assert result.contact.mu_d == pytest.approx(0.6, rel=0.005)
+    assert any("object set for detection" in n for n in result.notes)
+
+
+def test_mu_starts_from_the_plateau(explore: tuple[Log, Contact]) -> None:
+    log, truth = explore
+    result = fit(log, truth.replace(mu_d=0.4), ("mu_d",), starts=1)
+    assert result.start.mu_d == pytest.approx(0.6, rel=0.01)  # the exploration's plateau, not the 0.4 given
+    assert any("from the log's sliding plateau" in n for n in result.notes)
+
+
+def test_unknown_keep_is_an_error(explore: tuple[Log, Contact]) -> None:
+    log, truth = explore
+    with pytest.raises(EstimationError, match="keep = 'some'"):
+        fit(log, truth, ("mu_d",), keep="some")
+
+
+def _at_a_bound(result: FitResult) -> list[str]:
+    """Free parameters written within a relative 1 % of the fit's box bounds (1e-3, 1e3 times the start)."""
+    out = []
+    for name in result.written:
+        ratio = getattr(result.contact, name) / getattr(result.start, name)
+        if not 1.01e-3 < ratio < 0.99e3:
+            out.append(name)
+    return out
+
+
+def test_foreign_coulomb_log() -> None:
+    """Coulomb + viscous (no bristles, no Stribeck): what it cannot determine is flagged, not written."""
+    from foreign_logs import coulomb_exploration
+
+    log, _ = coulomb_exploration(3.0)
+    result = fit(log, load_scenario("explore-fn3").contact, DEFAULT_FREE)
+    assert result.estimates["mu_d"] == pytest.approx(0.5 + 0.5 * 0.003 / 3.0, rel=0.002)
+    assert result.well_determined["mu_d"]
+    assert not result.well_determined["sigma1"] and not result.well_determined["nu0"]  # measured: 270 %, 23 %
+    for name in DEFAULT_FREE:
+        if name not in result.written:
+            assert getattr(result.contact, name) == getattr(result.start, name)
+    assert not _at_a_bound(result)
+    assert result.rms < 1.2 * result.noise
+
+
+@pytest.mark.slow
+def test_foreign_mujoco_log_the_users_case() -> None:
+    """MuJoCo's explore-fn3: the fit drives sigma0 to its bound (1e7, a contact stiffer than LuGre's bristles).
+
+    Kept at its start the model misfits (0.13 N): refused, with the reason. With keep="all" sigma0 is moved
+    off the bound to the first decade that fits (1e6), and the model written builds a detector.
+    """
+    pytest.importorskip("mujoco")
+    run = simulate(load_scenario("explore-fn3"), engine="mujoco")
+    log = Log.from_arrays(run.t, run.ft, run.fn, run.base, source="mujoco explore-fn3")
+    start = load_scenario("explore-fn3").contact
+    with pytest.raises(FitRefusedError, match="the log needs what it cannot pin down") as info:
+        fit(log, start, DEFAULT_FREE)
+    assert "sigma0: ran to its upper bound" in str(info.value)
+    result = fit(log, start, DEFAULT_FREE, keep="all")
+    assert not _at_a_bound(result) and result.contact.sigma0 < 0.99e3 * start.sigma0
+    assert result.rms < 1.2 * max(result.rms_all, result.noise)
+    assert "the model written builds a slip detector (checked)" in result.notes

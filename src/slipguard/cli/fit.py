@@ -7,6 +7,16 @@ parameters (its ``[sensor]`` rate does not matter, the log's times are used).
 Prints each estimate with its standard error and whether the log determines
 it; writes INITIAL with the fitted ``[contact]`` (or, with ``--replay``, a
 scenario that replays the log's inputs) atomically.
+
+By default only the determined parameters are written (``--keep
+determined``): the others, poorly determined or run to a bound, stay at their
+start and the determined ones are refitted with them there.  The model
+written must build a slip detector and reproduce the log: a residual RMS
+above 5 x the noise of ft and above 5 % of the RMS of ft (a wrong model
+family, free or fixed object, or a wrong mass) is refused with the reason
+and a hint, exit status 2, nothing written.  ``--object-mass KG`` or
+``--object FILE`` set the object (M) of the model written, for detecting on
+another object than the one explored.
 """
 
 from __future__ import annotations
@@ -14,10 +24,11 @@ from __future__ import annotations
 import argparse
 import os
 import tempfile
+import time
 from pathlib import Path
 
 from slipguard.errors import SlipguardError
-from slipguard.estimation.identification import DEFAULT_FREE, FITTABLE, FN_CUTOFF, fit
+from slipguard.estimation.identification import DEFAULT_FREE, FITTABLE, FN_CUTOFF, KEEP, FitRefusedError, fit
 from slipguard.io.logs import add_log_arguments, log_from_args
 from slipguard.io.tables import atomic_path
 from slipguard.scenario import load_scenario
@@ -38,7 +49,18 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.add_argument("--report", metavar="PNG", help="draw measured and simulated ft, and the residual")
     p.add_argument("--fn-cutoff", type=float, default=FN_CUTOFF, metavar="HZ",
                    help=f"zero-phase low-pass on the measured fn, Hz; 0: raw samples (default {FN_CUTOFF:g})")
-    p.add_argument("--starts", type=int, default=3, help="starting points (default 3; see docs/identification.md)")
+    p.add_argument("--starts", type=int, default=3,
+                   help="most starting points (default 3, the others only when the first does not reach the "
+                        "noise; see docs/identification.md)")  # fmt: skip
+    p.add_argument("--keep", choices=KEEP, default="determined",
+                   help="write only the determined parameters, the others at their start (default), or all")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--object-mass", type=float, metavar="KG",
+                   help="the object's mass M of the model written (the fit uses INITIAL's M): to detect on a free "
+                        "object with the contact fitted on a held one")  # fmt: skip
+    g.add_argument("--object", metavar="CONTACT_FILE",
+                   help="scenario file or built-in name whose [contact] M (a mass or \"fixed\") the model "
+                        "written takes")  # fmt: skip
     add_log_arguments(p)
     p.set_defaults(func=run)
 
@@ -54,12 +76,34 @@ def _check_outputs(args: argparse.Namespace) -> None:
             raise SlipguardError(msg)
 
 
+def _object(args: argparse.Namespace) -> float | str | None:
+    """The object (M) of the model written, from --object-mass or --object; None: INITIAL's."""
+    if args.object_mass is not None:
+        if not (args.object_mass > 0 and args.object_mass < float("inf")):
+            msg = f"--object-mass must be a mass > 0 kg, got {args.object_mass}"
+            raise SlipguardError(msg)
+        return float(args.object_mass)
+    if args.object is not None:
+        return load_scenario(args.object).contact.M
+    return None
+
+
 def run(args: argparse.Namespace) -> int:
+    t0 = time.perf_counter()
     _check_outputs(args)
     initial = load_scenario(args.contact)
+    target = _object(args)
     log = log_from_args(args.log, args)
     cutoff = args.fn_cutoff if args.fn_cutoff and args.fn_cutoff > 0 else None
-    result = fit(log, initial.contact, args.free, fn_cutoff=cutoff, starts=args.starts)
+    try:
+        result = fit(log, initial.contact, args.free, fn_cutoff=cutoff, starts=args.starts, keep=args.keep,
+                     object_mass=target)  # fmt: skip
+    except FitRefusedError as exc:
+        if exc.result is not None:
+            print(f"{log.source}: fit of {', '.join(exc.result.free)} REFUSED, nothing written")
+            print(exc.result.summary())
+            print(f"elapsed {time.perf_counter() - t0:.2f} s")
+        raise
     text = result.to_scenario_toml(None if args.replay else initial)
     report_tmp = None
     if args.report:  # drawn first, beside the target, so that a failure leaves neither file
@@ -83,4 +127,5 @@ def run(args: argparse.Namespace) -> int:
         print(f"fitted scenario -> {args.output}")
     if args.report:
         print(f"report -> {args.report}")
+    print(f"elapsed {time.perf_counter() - t0:.2f} s (the command: reading, fitting, checking, writing)")
     return 0

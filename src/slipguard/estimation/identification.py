@@ -48,6 +48,10 @@ __all__ = [
     "MISFIT_RATIO",
     "START_SPREAD",
     "FN_CUTOFF",
+    "MISFIT_REFUSE",
+    "MISFIT_SIGNAL",
+    "KEEP",
+    "FitRefusedError",
 ]
 
 #: parameters that may be fitted (M is fixed, a number or "fixed")
@@ -62,6 +66,19 @@ CORR_LIMIT = 0.999
 FOLLOW_CORR = 0.95
 #: a residual RMS above this multiple of ft's noise level (estimated from the log) gets a warning
 MISFIT_RATIO = 1.2
+#: a residual RMS above this multiple of ft's noise level ...
+MISFIT_REFUSE = 5.0
+#: ... and above this fraction of the RMS of the measured ft is a fit refused (the model cannot reproduce the log)
+MISFIT_SIGNAL = 0.05
+#: what a fit writes: only the determined parameters (the others at their start), or all of them
+KEEP = ("determined", "all")
+#: the optimiser's stopping tolerances: a relative change of the cost below _FTOL changes chi^2 by less
+#: than 1e-6 n, a relative step below _XTOL is far below the smallest relative standard error measured (6e-5)
+_FTOL, _XTOL, _GTOL = 1e-6, 1e-6, 1e-8
+#: the integrator tolerance of the search (the polish and the verdicts use the one asked for)
+_ROUGH = Tolerance(rtol=1e-4, velocity=1e-13, bristle=1e-12)
+#: an estimate this close to a bound (in the log coordinates, i.e. a relative 1 %) ran to it
+_AT_BOUND = 0.01
 #: extra starting points are drawn within this factor of the given one
 START_SPREAD = 1.5
 #: default cut-off of the zero-phase low-pass applied to the measured fn, Hz
@@ -130,6 +147,18 @@ class FitResult:
     warnings : tuple of str
         What makes the whole fit suspect (a residual far above the noise:
         a local minimum, or a model that cannot reproduce the log).
+    written : tuple of str
+        The free parameters whose fitted values are in ``contact`` (with
+        ``keep="determined"``, the well determined ones, refitted with the
+        others at their start; with ``keep="all"``, every one).
+    keep : str
+        ``"determined"`` or ``"all"`` (see :func:`fit`).
+    rms_all : float
+        Residual RMS of the fit with every free parameter at its estimate, N
+        (``rms`` is that of ``contact``, the model handed over).
+    notes : tuple of str
+        How the start was set from the log, what was refitted, the object
+        set for detection, the detector check.
     """
 
     contact: Contact
@@ -153,6 +182,10 @@ class FitResult:
     source: str = "<log>"
     noise: float = 0.0
     warnings: tuple[str, ...] = ()
+    written: tuple[str, ...] = ()
+    keep: str = "all"
+    rms_all: float = math.nan
+    notes: tuple[str, ...] = ()
 
     @property
     def relative_errors(self) -> dict[str, float]:
@@ -168,9 +201,20 @@ class FitResult:
             rel = _relative(se, value)
             rel_text = f"{100 * rel:.2g} %" if math.isfinite(rel) else "inf"
             verdict = "determined" if self.well_determined[name] else f"POORLY DETERMINED ({self.reasons[name]})"
-            lines.append(f"{name:<{width}} = {value:.6g} +/- {se:.3g} ({rel_text})  {verdict}")
-        lines.append(f"residual RMS {self.rms:.4g} N (ft noise level {self.noise:.3g} N) over {self.n_samples} "
+            written = getattr(self.contact, name)
+            if name in self.written and not math.isclose(written, value, rel_tol=1e-9):
+                fate = f"-> written at {written:.6g}, moved off its bound (see the notes)"
+            elif name in self.written and not self.well_determined[name]:
+                fate = f"-> written (--keep all): {written:.6g}"
+            elif name in self.written:
+                fate = f"-> written: {getattr(self.contact, name):.6g}"
+            else:
+                fate = f"-> NOT written: kept at its start {getattr(self.contact, name):.6g}"
+            lines.append(f"{name:<{width}} = {value:.6g} +/- {se:.3g} ({rel_text})  {verdict}  {fate}")
+        lines.append(f"residual RMS {self.rms:.4g} N of the model written (all free parameters at their "
+                     f"estimates: {self.rms_all:.4g} N), ft noise level {self.noise:.3g} N, over {self.n_samples} "
                      f"samples; {self.nfev} simulations, {self.elapsed:.2f} s")  # fmt: skip
+        lines += [f"note: {n}" for n in self.notes]
         lines += [f"warning: {w}" for w in self.warnings]
         return "\n".join(lines)
 
@@ -254,6 +298,22 @@ class FitResult:
 
 def _relative(se: float, value: float) -> float:
     return se / abs(value) if value != 0 else math.inf
+
+
+class FitRefusedError(EstimationError):
+    """A fit whose model cannot be handed over: it does not reproduce the log, or builds no detector.
+
+    Parameters
+    ----------
+    message : str
+        The reason, with a hint.
+    result : FitResult, optional
+        The fit that was refused (for diagnosis: its summary and figure).
+    """
+
+    def __init__(self, message: str, result: FitResult | None = None) -> None:
+        super().__init__(message)
+        self.result = result
 
 
 # ----------------------------------------------------------------------------
@@ -604,6 +664,10 @@ def fit(
     workers: int | None = None,
     starts: int = 3,
     seed: int = 0,
+    keep: str = "determined",
+    object_mass: float | str | None = None,
+    mu_from_log: bool = True,
+    refuse: bool = True,
 ) -> FitResult:
     """Fit the free parameters of a contact to a recorded log by nonlinear least squares.
 
@@ -634,14 +698,28 @@ def fit(
     workers : int, optional
         Threads computing the Jacobian's columns (default: the cores).
     starts : int
-        Fits from this many starting points: the given one, then others
-        within a factor :data:`START_SPREAD` of it.  The best fit is kept; a
-        parameter on which another fit, as good within the 95 % confidence
-        region (Delta chi^2), disagrees by more than two standard errors is
-        poorly determined (a nonlinear non-identifiability that the
-        Jacobian alone does not show).
+        Most starting points: the given one, then others within a factor
+        :data:`START_SPREAD` of it, tried only when the first fit does not
+        reach the noise.  The best fit is kept; a parameter on which another
+        fit, as good within the 95 % confidence region (Delta chi^2),
+        disagrees by more than two standard errors is poorly determined.
     seed : int
         Seed of the extra starting points.
+    keep : {"determined", "all"}
+        What the returned ``contact`` holds: ``"determined"`` (default) the
+        well determined parameters, refitted with the others (poorly
+        determined, or run to a bound) at their start values; ``"all"``
+        every estimate.
+    object_mass : float or "fixed", optional
+        The object of the returned contact (its ``M``, kg), for detection
+        on another object than the log's (a held-object exploration used on
+        a free object); the fit itself uses ``contact.M``.
+    mu_from_log : bool
+        Start mu_d (and mu_s, scaled alike) from the log's sliding plateau,
+        where the log is an exploration (:func:`~slipguard.estimation.exploration.read_breakaway`).
+    refuse : bool
+        Raise :class:`FitRefusedError` for a model that cannot be handed
+        over (see Raises).  False: return it with the reason in ``warnings``.
 
     Returns
     -------
@@ -652,23 +730,164 @@ def fit(
     EstimationError
         An unknown or empty free set, a log lacking the needed columns, or a
         fit that fails.
+    FitRefusedError
+        The residual RMS of the model written stays above
+        :data:`MISFIT_REFUSE` times ft's noise and above
+        :data:`MISFIT_SIGNAL` of the RMS of ft (the model cannot reproduce
+        the log: a wrong model family, free or fixed object, or a wrong
+        mass); no free parameter is determined; or the model written builds
+        no slip detector.
     """
+    t_start = time.perf_counter()
+    if keep not in KEEP:
+        msg = f"keep = {keep!r}; expected one of {', '.join(KEEP)}"
+        raise EstimationError(msg)
     names = _check_free(free, contact)
-    replay = fit_scenario(log, contact, fn_cutoff=fn_cutoff)
     measured = np.asarray(log.ft, dtype=float)
     n = int(np.isfinite(measured).sum())
     if n <= len(names):
         msg = f"{log.source}: {n} samples for {len(names)} free parameters; expected more samples than parameters"
         raise EstimationError(msg)
+    replay = fit_scenario(log, contact, fn_cutoff=fn_cutoff)
+    notes: list[str] = []
+    if mu_from_log:
+        contact = _mu_start(log, contact, names, notes)
     coords = _Coordinates.build(names, contact)
     workers = max(1, min(workers or os.cpu_count() or 1, len(names)))
     problem = _Problem(replay, coords, measured, tol, workers)
-    t0 = time.perf_counter()
-    # the extra starts only probe for rival minima: half the evaluations each
-    sols = [_solve(problem, coords, max_nfev if k == 0 else max(1, max_nfev // 2), _sliding_stage(problem, coords, x0))
-            for k, x0 in enumerate(_starts(coords, starts, seed))]  # fmt: skip
-    elapsed = time.perf_counter() - t0
-    return _result(log, problem, coords, sols, elapsed)
+    # the search runs at a looser integrator tolerance (half the time of a stiff contact's simulation, 1e-7 N
+    # off); the best fit is then polished, and its Jacobian taken, at the tolerance asked for
+    rough = _Problem(replay, coords, measured, _ROUGH, workers) if tol == DEFAULT_TOLERANCE else problem
+    noise = _noise_level(measured)
+    sols = []
+    for k, x0 in enumerate(_starts(coords, starts, seed)):
+        # the first fit gets the whole budget; the extra starts probe for rival minima, only when it
+        # does not reach the noise, with half of it each
+        sols.append(_solve(rough, coords, max_nfev if k == 0 else max(1, max_nfev // 2),
+                           _sliding_stage(rough, coords, x0)))  # fmt: skip
+        if k == 0 and _reached_noise(sols[0], n, noise) and starts > 1:
+            notes.append(f"the first start reached the noise (RMS {_rms(sols[0], n):.3g} N): the "
+                         f"{starts - 1} other start(s) were not needed")  # fmt: skip
+            break
+    if rough is not problem:
+        best = min(range(len(sols)), key=lambda i: float(sols[i].cost))
+        polished = _solve(problem, coords, max_nfev, sols[best].x)
+        sols[best] = polished if polished.status != 0 or sols[best].status == 0 else _keep_status(polished)
+    full = _assess(problem, coords, sols)
+    nfev = problem.nfev + (rough.nfev if rough is not problem else 0)
+    written, sub, limits = names, full, {}
+    if keep == "determined":
+        written, sub, extra = _refit_determined(replay, measured, tol, workers, coords, full, max_nfev, notes)
+        nfev += extra
+    else:
+        written, sub, limits, extra = _bound_scan(replay, measured, tol, workers, coords, full, max_nfev, noise,
+                                                  notes)  # fmt: skip
+        nfev += extra
+    result = _result(log, problem, coords, full, sub, written, keep, nfev, noise, notes, object_mass, limits)
+    result = _with_elapsed(result, time.perf_counter() - t_start)
+    return _handover_checks(log, result, refuse)
+
+
+def _misfit(rms: float, noise: float, measured: NDArray[np.float64]) -> bool:
+    """A residual RMS far above the noise and a visible part of ft (:data:`MISFIT_REFUSE`, :data:`MISFIT_SIGNAL`)."""
+    signal = float(np.sqrt(np.nanmean(measured**2)))
+    return bool(noise > 0 and rms > MISFIT_REFUSE * noise and rms > MISFIT_SIGNAL * signal)
+
+
+def _bound_scan(replay: Scenario, measured: NDArray[np.float64], tol: Tolerance, workers: int,
+                coords: _Coordinates, full: _Assessed, max_nfev: int, noise: float,
+                notes: list[str]) -> tuple[tuple[str, ...], _Assessed, dict[str, float], int]:  # fmt: skip
+    """With ``keep="all"``: the parameters that ran to a bound moved off it, a decade at a time from their start.
+
+    The log bounds such a parameter from one side only (sigma0 at 1e3 times
+    its start: a contact stiffer than the model can tell), and a model at
+    the bound may build no detector.  It is moved from its start a decade at
+    a time towards its estimate, the other parameters refitted each time
+    (from their estimates), and written at the first decade whose residual
+    is within 20 % of the full fit's (or of the noise).  None fits: the
+    written set leaves them out (they are at their start) and the misfit
+    check refuses the model.  Returns the names written, the last refit,
+    the values so set and the simulations it took.
+    """
+    start = coords.start
+    at = [n for n in coords.free if full.why[n].startswith(("ran to its upper", "ran to its lower"))]
+    rest = tuple(n for n in coords.free if n not in at)
+    if not at:
+        return coords.free, full, {}, 0
+    direction = {n: math.copysign(1.0, math.log(full.est[n] / getattr(start, n))) for n in at}
+    target = 1.2 * max(full.rms, noise)
+    nfev, tried = 0, []
+    trial = full
+    for decade in range(1, int(round(-math.log10(_TINY)))):
+        limits = {n: float(getattr(start, n)) * 10.0 ** (direction[n] * decade) for n in at}
+        base = start.replace(**{n: full.est[n] for n in rest}, **limits)
+        if base.mu_d > base.mu_s:
+            base = base.replace(mu_s=base.mu_d)
+        if rest:
+            sub_coords = _Coordinates.build(rest, base)
+            problem = _Problem(replay.replace(contact=base), sub_coords, measured, tol, max(1, min(workers, len(rest))))
+            trial = _assess(problem, sub_coords, [_solve(problem, sub_coords, max(1, max_nfev // 3),
+                                                         sub_coords.x0())])  # fmt: skip
+            nfev += problem.nfev
+            rms = trial.rms
+        else:
+            r = simulate_ft(replay.replace(contact=base), np.asarray(replay.grip.components[0].params["t"]), tol)
+            rms = float(np.sqrt(np.nanmean((r - measured) ** 2)))
+            nfev += 1
+        tried.append(f"{', '.join(f'{n} = {v:.3g}' for n, v in limits.items())}: RMS {rms:.3g} N")
+        if rms <= target:
+            notes.append(f"{', '.join(at)} ran to a bound: moved from the start a decade at a time towards the "
+                         f"estimate, {', '.join(rest) or 'nothing'} refitted ({'; '.join(tried)}), written at the "
+                         f"first that fits to within 20 % of the full fit ({full.rms:.3g} N); the log bounds it "
+                         f"from one side only")  # fmt: skip
+            return coords.free, trial, limits, nfev
+    notes.append(f"{', '.join(at)} ran to a bound and no decade short of it fits ({'; '.join(tried)}): "
+                 f"left at the start")  # fmt: skip
+    return rest, full, {}, nfev
+
+
+def _keep_status(sol):  # type: ignore[no-untyped-def]
+    """A polish that used its whole budget from a converged search: converged all the same (status 2)."""
+    sol.status = 2
+    return sol
+
+
+def _with_elapsed(result: FitResult, elapsed: float) -> FitResult:
+    from dataclasses import replace
+
+    return replace(result, elapsed=elapsed)
+
+
+def _rms(sol, n: int) -> float:  # type: ignore[no-untyped-def]
+    return math.sqrt(2.0 * float(sol.cost) / n)
+
+
+def _reached_noise(sol, n: int, noise: float) -> bool:  # type: ignore[no-untyped-def]
+    """The fit converged (not at its evaluation limit) to a residual at the noise level."""
+    return bool(sol.status > 0 and noise > 0 and _rms(sol, n) <= MISFIT_RATIO * noise)
+
+
+def _mu_start(log: Log, contact: Contact, names: tuple[str, ...], notes: list[str]) -> Contact:
+    """The start with mu_d from the log's sliding plateau (mu_s scaled alike), where the log is an exploration."""
+    if "mu_d" not in names:
+        return contact
+    from slipguard.estimation.exploration import read_breakaway
+
+    data = {"t": log.t, "ft": log.ft, "fn": log.fn, "base": log.base if log.has_base else None}
+    try:
+        point, _ = read_breakaway(data, contact, source=log.source)
+    except EstimationError:
+        return contact  # not an exploration: the given start
+    mu_d = float(point.ratio_d)
+    if not (math.isfinite(mu_d) and mu_d > 0):
+        return contact
+    mu_s = contact.mu_s
+    if "mu_s" in names:
+        mu_s = max(mu_d * contact.mu_s / contact.mu_d, float(point.ratio))
+    mu_d = min(mu_d, mu_s)
+    notes.append(f"start: mu_d = {mu_d:.4g} from the log's sliding plateau (given {contact.mu_d:.4g})"
+                 + (f", mu_s = {mu_s:.4g} (given {contact.mu_s:.4g})" if "mu_s" in names else ""))  # fmt: skip
+    return contact.replace(mu_d=mu_d, mu_s=mu_s)
 
 
 def _starts(coords: _Coordinates, starts: int, seed: int) -> list[NDArray[np.float64]]:
@@ -725,7 +944,7 @@ def _solve(problem: _Problem, coords: _Coordinates, max_nfev: int, start: NDArra
     x0 = np.clip(start, lo, hi)
     try:
         sol = least_squares(problem.residuals, x0, jac=problem.jacobian, bounds=(lo, hi), method="trf",
-                            x_scale=1.0, max_nfev=max_nfev, xtol=1e-8, ftol=1e-10, gtol=1e-10)  # fmt: skip
+                            x_scale=1.0, max_nfev=max_nfev, xtol=_XTOL, ftol=_FTOL, gtol=_GTOL)  # fmt: skip
     except (ValueError, np.linalg.LinAlgError) as exc:
         msg = f"the fit failed: {exc}"
         raise EstimationError(msg) from exc
@@ -758,12 +977,29 @@ def _rivals(problem: _Problem, coords: _Coordinates, sols: list, best, s2: float
     return found
 
 
-def _result(log: Log, problem: _Problem, coords: _Coordinates, sols: list, elapsed: float) -> FitResult:  # type: ignore[type-arg]
+@dataclass
+class _Assessed:
+    """One fit's solution, standard errors, correlation and verdicts."""
+
+    sol: object
+    x: NDArray[np.float64]
+    est: dict[str, float]
+    se: dict[str, float]
+    corr: NDArray[np.float64]
+    good: dict[str, bool]
+    why: dict[str, str]
+    rms: float
+    warnings: list[str]
+    fell: dict[str, str] = field(default_factory=dict)  # determined in the full fit, not in the refit
+
+
+def _assess(problem: _Problem, coords: _Coordinates, sols: list) -> _Assessed:  # type: ignore[type-arg]
+    """The best of ``sols`` with its uncertainties and the verdict per parameter (rules 1-5, and bounds)."""
     names = coords.free
     sol = min(sols, key=lambda s: float(s.cost))
     r = problem.residuals(sol.x)
     n, p = r.size, len(names)
-    s2 = float(r @ r) / (n - p)
+    s2 = float(r @ r) / max(n - p, 1)
     # the Jacobian with respect to the physical parameters (mu_d, not the ratio)
     jac = np.asarray(sol.jac, dtype=float) @ np.linalg.inv(coords.dtheta_dx(sol.x))
     cov = _covariance(jac, s2)
@@ -778,24 +1014,186 @@ def _result(log: Log, problem: _Problem, coords: _Coordinates, sols: list, elaps
     for name, reason in _rivals(problem, coords, sols, sol, s2, se).items():
         if good[name]:
             good[name], why[name] = False, reason
-    contact = coords.contact(sol.x)
-    simulated = problem.simulate(sol.x)
-    rms = math.sqrt(float(r @ r) / n)
-    noise = _noise_level(np.asarray(log.ft, dtype=float))
+    for name, reason in _at_bounds(coords, sol.x).items():
+        good[name], why[name] = False, reason
     warnings = []
+    if sol.status == 0:
+        warnings.append(f"the optimiser stopped at its evaluation limit ({sol.message})")
+    return _Assessed(sol, np.asarray(sol.x, dtype=float), {k: est[k] for k in names}, se, corr, good, why,
+                     math.sqrt(float(r @ r) / n), warnings)  # fmt: skip
+
+
+def _at_bounds(coords: _Coordinates, x: NDArray[np.float64]) -> dict[str, str]:
+    """Parameters whose estimate ran to a bound of the fit (a relative 1 % from it)."""
+    lo, hi = coords.bounds()
+    values = coords.values(x)
+    out: dict[str, str] = {}
+    for i, name in enumerate(coords.free):
+        if coords.ratio and name == "mu_d" and hi[i] - x[i] < _AT_BOUND:
+            # mu_d = mu_s: no Stribeck drop in the log; it is mu_s that the log then does not determine
+            out.setdefault("mu_s", f"ran to its bound mu_s = mu_d ({values['mu_d']:.4g}): the log shows no "
+                                   f"Stribeck drop")  # fmt: skip
+        elif name == "mu_d" and hi[i] - x[i] < _AT_BOUND:
+            out[name] = f"ran to its bound mu_d <= mu_s (the fixed mu_s = {coords.start.mu_s:.4g}): free mu_s too"
+        elif name == "mu_s" and "mu_d" not in coords.free and x[i] - lo[i] < _AT_BOUND:
+            out[name] = f"ran to its bound mu_s >= mu_d (the fixed mu_d = {coords.start.mu_d:.4g}): free mu_d too"
+        elif hi[i] - x[i] < _AT_BOUND or x[i] - lo[i] < _AT_BOUND:
+            side, bound = ("upper", hi[i]) if hi[i] - x[i] < _AT_BOUND else ("lower", lo[i])
+            limit = coords._origin(name) * math.exp(float(bound))
+            out[name] = (f"ran to its {side} bound {limit:.4g} (the fit allows {_TINY:g} to {1 / _TINY:g} times "
+                         f"its start): the log does not hold it")  # fmt: skip
+    return out
+
+
+def _refit_determined(replay: Scenario, measured: NDArray[np.float64], tol: Tolerance, workers: int,
+                      coords: _Coordinates, full: _Assessed, max_nfev: int,
+                      notes: list[str]) -> tuple[tuple[str, ...], _Assessed, int]:  # fmt: skip
+    """The determined parameters refitted with the others at their start, until no more fall out.
+
+    Returns the names written, their assessment and the simulations it took.
+    """
+    names = coords.free
+    kept = tuple(n for n in names if full.good[n])
+    if kept == names:
+        return names, full, 0
+    fell = full.fell
+    nfev = 0
+    sub = full
+    values = full.est
+    for _ in range(len(names)):
+        if not kept:
+            return (), sub, nfev
+        dropped = [n for n in names if n not in kept]
+        base = coords.start.replace(**{n: values[n] for n in kept})
+        if "mu_d" in kept and base.mu_d > base.mu_s:  # mu_s kept at a start below the fitted mu_d
+            base = base.replace(mu_s=base.mu_d)
+            notes.append(f"mu_s raised from its start to mu_d = {base.mu_d:.4g} (mu_d <= mu_s)")
+        sub_coords = _Coordinates.build(kept, base)
+        problem = _Problem(replay.replace(contact=base), sub_coords, measured, tol, max(1, min(workers, len(kept))))
+        sol = _solve(problem, sub_coords, max_nfev, sub_coords.x0())
+        sub = _assess(problem, sub_coords, [sol])
+        nfev += problem.nfev
+        notes.append(f"refitted {', '.join(kept)} with {', '.join(dropped)} at the start: RMS {sub.rms:.4g} N")
+        newly = tuple(n for n in kept if not sub.good[n])
+        if not newly:
+            break
+        for name in newly:
+            fell[name] = f"determined with the others free, but not with them at the start: {sub.why[name]}"
+        values = sub.est
+        kept = tuple(n for n in kept if sub.good[n])
+    return kept, sub, nfev
+
+
+def _result(log: Log, problem: _Problem, coords: _Coordinates, full: _Assessed, sub: _Assessed,
+            written: tuple[str, ...], keep: str, nfev: int, noise: float, notes: list[str],
+            object_mass: float | str | None, limits: dict[str, float]) -> FitResult:  # fmt: skip
+    names = coords.free
+    est, se, good, why = dict(full.est), dict(full.se), dict(full.good), dict(full.why)
+    for name, reason in full.fell.items():
+        good[name], why[name] = False, reason
+    for name in written:  # the values written come from the refit (the same fit with keep="all")
+        if name in sub.est:
+            est[name], se[name], good[name], why[name] = sub.est[name], sub.se[name], sub.good[name], sub.why[name]
+    contact = coords.start.replace(**{n: est[n] for n in written if n not in limits}, **limits)
+    if contact.mu_d > contact.mu_s:
+        contact = contact.replace(mu_s=contact.mu_d)
+    simulated = simulate_ft(problem.replay.replace(contact=contact), problem.t, problem.tol)
+    r = simulated[problem.valid] - problem.target
+    rms = math.sqrt(float(r @ r) / r.size)
+    if object_mass is not None:
+        contact = contact.replace(M=object_mass)
+        notes.append(f"object set for detection: M = {object_mass!r} (the fit used M = {coords.start.M!r})")
+    corr = full.corr
+    warnings = list(full.warnings) + [w for w in sub.warnings if w not in full.warnings]
     if noise > 0 and rms > MISFIT_RATIO * noise:
         warnings.append(f"the residual RMS {rms:.3g} N is {rms / noise:.2g} x the noise of ft ({noise:.3g} N): a "
                         f"local minimum (start elsewhere) or a model that cannot reproduce this log; "
                         f"the standard errors are not to be trusted")  # fmt: skip
-    if sol.status == 0:
-        warnings.append(f"the optimiser stopped at its evaluation limit ({sol.message})")
     return FitResult(
         contact=contact, estimates={k: est[k] for k in names}, std_errors=se, well_determined=good,
-        rms=rms, n_samples=n, simulated=simulated, t=np.asarray(log.t, dtype=float),
+        rms=rms, n_samples=int(problem.valid.sum()), simulated=simulated, t=np.asarray(log.t, dtype=float),
         measured=np.asarray(log.ft, dtype=float), fn=problem.replay.grip(problem.t), start=coords.start,
-        correlation=corr, reasons=why, free=names, nfev=problem.nfev, elapsed=elapsed, message=str(sol.message),
+        correlation=corr, reasons=why, free=names, nfev=nfev, elapsed=0.0, message=str(getattr(full.sol, "message", "")),
         inputs=problem.replay.replace(contact=contact), source=log.source, noise=noise, warnings=tuple(warnings),
+        written=written, keep=keep, rms_all=full.rms, notes=tuple(notes),
     )  # fmt: skip
+
+
+def _family_hint(log: Log, start: Contact) -> str:
+    """Why a model might not reproduce the log, and what to try."""
+    has_load = log.load is not None and bool(np.any(np.nan_to_num(log.load) != 0))
+    if start.fixed_object:
+        return ("the start's object is fixed (M = \"fixed\"): if the object was free (held, lifted, loaded), "
+                "start from a contact with its mass M and give the log's load")  # fmt: skip
+    if log.has_base and not has_load:
+        return (f"the start's object is free (M = {start.M:g} kg) but the log has a base and no load: if the "
+                f"finger slid over a fixed (held) object, start from a contact with M = \"fixed\" "
+                f"(e.g. --contact explore-fn3; use --object-mass to detect on a free object later)")  # fmt: skip
+    return (f"check the object's mass (M = {start.M:g} kg in the start) and the load's sign and units; "
+            f"an object held fixed needs M = \"fixed\"")  # fmt: skip
+
+
+def _handover_checks(log: Log, result: FitResult, refuse: bool) -> FitResult:
+    """Refuse (or, with ``refuse=False``, flag) a model that cannot be handed over."""
+    problems: list[str] = []
+    ft = np.asarray(log.ft, dtype=float)
+    signal = float(np.sqrt(np.nanmean(ft**2)))
+    rule = (f"refused above {MISFIT_REFUSE:g} x the noise and {100 * MISFIT_SIGNAL:g} % of the RMS of ft "
+            f"({signal:.3g} N)")  # fmt: skip
+    if _misfit(result.rms_all, result.noise, ft):
+        problems.append(
+            f"{log.source}: the fit does not reproduce the log: residual RMS {result.rms_all:.3g} N, "
+            f"{result.rms_all / result.noise:.3g} x the noise of ft ({result.noise:.3g} N), "
+            f"{100 * result.rms_all / signal:.2g} % of ft; {rule}. A wrong model family (a free object fitted as "
+            f"fixed or the reverse) or a wrong object mass: {_family_hint(log, result.start)}")  # fmt: skip
+    elif _misfit(result.rms, result.noise, ft):
+        dropped = [n for n in result.free if n not in result.written]
+        problems.append(
+            f"{log.source}: with only the determined parameters ({', '.join(result.written) or 'none'}) fitted and "
+            f"{', '.join(dropped)} at the start, the model misfits the log (residual RMS {result.rms:.3g} N, "
+            f"{result.rms / result.noise:.3g} x the noise; {rule}), while all the estimates fit to "
+            f"{result.rms_all:.3g} N: the log needs what it cannot pin down ("
+            + "; ".join(f"{n}: {result.reasons[n]}" for n in dropped)
+            + "). Start from a contact nearer those estimates, fix them at values you trust (leave them out of "
+              "--free), or --keep all (writes every estimate, one that ran to a bound moved off it to the first "
+              "decade from its start that fits)")  # fmt: skip
+    elif not result.written:
+        problems.append(f"{log.source}: none of the free parameters ({', '.join(result.free)}) is determined by "
+                        f"this log, so there is nothing to write; the reasons: "
+                        + "; ".join(f"{n}: {result.reasons[n]}" for n in result.free)
+                        + " (--keep all writes the estimates anyway)")  # fmt: skip
+    else:
+        failure = _detector_failure(result.contact, log)
+        if failure:
+            problems.append(f"{log.source}: the fitted model builds no slip detector ({failure}); "
+                            f"fix the parameters it names, free fewer, or --keep determined")  # fmt: skip
+    if not problems:
+        return _with_notes(result, "the model written builds a slip detector (checked)")
+    if refuse:
+        raise FitRefusedError(problems[0], result)
+    return _with_notes(result, warnings=problems)
+
+
+def _with_notes(result: FitResult, note: str | None = None, warnings: list[str] | None = None) -> FitResult:
+    from dataclasses import replace
+
+    return replace(result, notes=result.notes + ((note,) if note else ()),
+                   warnings=result.warnings + tuple(warnings or ()))  # fmt: skip
+
+
+def _detector_failure(contact: Contact, log: Log) -> str:
+    """Why a slip detector cannot be built on ``contact`` for this log ("" when it can)."""
+    from slipguard.estimation.detector import DetectorSettings, _design, estimate_noise
+
+    settings = DetectorSettings()
+    rate = float(log.rate)
+    noise = estimate_noise(np.asarray(log.ft, dtype=float), settings.noise_floor)
+    try:
+        for mu in (None, float(contact.mu_d)):
+            _design(contact, rate, noise, mu, settings)
+    except (EstimationError, ValueError, np.linalg.LinAlgError) as exc:
+        return str(exc)
+    return ""
 
 
 # ----------------------------------------------------------------------------
