@@ -147,3 +147,18 @@ def test_chunked_flag_checks(log_csv: Path, tmp_path: Path, capsys) -> None:
     err = capsys.readouterr().err
     assert "--chunk-rows must be >= 0" in err and "--plot draws the whole log" in err
     assert not (tmp_path / "o.csv").exists()
+
+
+def test_chunked_detect_reads_parquet_in_chunks(log_csv: Path, tmp_path: Path, capsys) -> None:
+    from slipguard.io.logs import read_log
+    from slipguard.io.tables import write_parquet
+
+    log = read_log(log_csv)
+    source = tmp_path / "log.parquet"
+    write_parquet(source, {"t": log.t, "ft": log.ft, "fn": log.fn})
+    whole, parts = tmp_path / "whole.csv", tmp_path / "parts.csv"
+    args = ["detect", str(source), "--contact", "ramp-to-slip", "--mu", "0.588"]
+    assert main([*args, "-o", str(whole), "--chunk-rows", "0"]) == 0
+    assert main([*args, "-o", str(parts), "--chunk-rows", "999"]) == 0
+    assert "in chunks of 999" in capsys.readouterr().out
+    assert whole.read_bytes() == parts.read_bytes()
