@@ -8,6 +8,10 @@
 - :class:`ConeGrip`: the static friction cone ``(1 + delta) |ft| / mu_hat``
   on the same tracked |ft| as the KF law, without the residual, the lead and
   the reaction to slip.
+
+A lost sample (a non-finite force) leaves each baseline's command as it was;
+like the KF law, :class:`IncreaseOnlyGrip` gives its detector only the
+samples that arrived, with their times.
 """
 
 from __future__ import annotations
@@ -94,15 +98,18 @@ class IncreaseOnlyGrip:
         self.residual = math.nan
         self.alarm = False
         self._cmd = math.nan
+        self._tick = 0
 
     def update(self, ft: float, fn: float, base: float = 0.0) -> float:
         """The command, N: the initial grip plus one step per alarm so far."""
-        residual, _, alarm = self.detector.update(ft, fn, base)
+        now, self._tick = self._tick / self.rate, self._tick + 1
+        if not (math.isfinite(ft) and math.isfinite(fn) and math.isfinite(base)):
+            self.residual = math.nan
+            return float(self.actuator.fn_max) if math.isnan(self._cmd) else self._cmd
+        residual, _, alarm = self.detector.update(ft, fn, base, now)
         onset = bool(alarm) and not self.alarm
         self.residual, self.alarm = float(residual), bool(alarm)
         if math.isnan(self._cmd):
-            if not math.isfinite(fn):
-                return float(self.actuator.fn_max)
             self._cmd = min(max(fn, self.actuator.fn_min), self.actuator.fn_max)
         if onset:
             self._cmd = min(self._cmd + self.step, self.actuator.fn_max)
@@ -144,9 +151,9 @@ class ConeGrip:
     def update(self, ft: float, fn: float, base: float = 0.0) -> float:
         """The command, N."""
         act, s = self.actuator, self.settings
+        if not (math.isfinite(ft) and math.isfinite(fn)):
+            return float(act.fn_max) if math.isnan(self._cmd) else self._cmd  # lost: hold
         if math.isnan(self._level):
-            if not math.isfinite(ft):
-                return float(act.fn_max)
             self._level = abs(ft)
         else:
             self._level, self._rate = track(self._level, self._rate, abs(ft), self.dt, *self.gains)

@@ -42,12 +42,16 @@ from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass
 from statistics import median
+from typing import Any
+
+import numpy as np
 
 from slipguard.errors import EstimationError
 from slipguard.scenario.schema import Actuator, Contact
 
 __all__ = ["GripSettings", "GripController", "lead_time", "tracker_gains", "track", "demand", "grip_target",
-           "release_limit", "mu_on_slip", "sliding_ratio", "is_stuck", "speed_up_command", "WindowMax", "peak_hold", "check_mu"]  # fmt: skip
+           "release_limit", "mu_on_slip", "sliding_ratio", "is_stuck", "speed_up_command", "WindowMax", "peak_hold",
+           "check_mu", "blind_command", "resume_tracker", "fn_plausible", "ft_plausible"]  # fmt: skip
 
 
 # --------------------------------------------------------------------------- pure pieces
@@ -193,7 +197,10 @@ def sliding_ratio(ft: Sequence[float], fn: Sequence[float], steady: float, excit
     by more than ``excite`` (relative) while |ft|/fn stayed within ``steady``
     (relative) of its mean, with ft of one sign, the mean ratio is the
     friction coefficient of the sliding contact (method.md: ft = a + b fn,
-    b = mu while sliding, b = 0 stuck).
+    b = mu while sliding, b = 0 stuck).  So |ft| must also move with fn: the
+    least-squares slope of log|ft| on log fn over the window must be nearer
+    1 (sliding) than 0 (stuck under a steady load, the ratio then spreading
+    only as much as fn changed, which ``steady`` alone lets through).
 
     Parameters
     ----------
@@ -223,6 +230,14 @@ def sliding_ratio(ft: Sequence[float], fn: Sequence[float], steady: float, excit
     mean = sum(mags) / n
     lo, hi = min(fn), max(fn)
     if hi - lo < excite * hi or max(mags) - min(mags) > 2.0 * steady * mean:
+        return math.nan
+    # |ft| must move with fn: the slope of log|ft| on log fn is 1 sliding, 0 stuck (a steady load);
+    # nearer 0 is a stuck contact whose grip changed a little, not a reading
+    lf = [math.log(abs(a)) for a in ft]
+    ln = [math.log(b) for b in fn]
+    mf, mn = sum(lf) / n, sum(ln) / n
+    var = sum((b - mn) ** 2 for b in ln)
+    if sum((a - mf) * (b - mn) for a, b in zip(lf, ln, strict=True)) < 0.5 * var:
         return math.nan
     return mean
 
@@ -308,6 +323,112 @@ def peak_hold(peak: float, value: float, decay: float, dt: float) -> float:
     return max(value, peak - decay * dt)
 
 
+def blind_command(previous: float, safe: float, blind: float, bridge: float, release_rate: float, dt: float) -> float:
+    """The command while no usable sample arrives, N.
+
+    For ``blind <= bridge`` seconds the last command is held: it already
+    asks for the grip the load needs ``T_lead`` ahead (the lead), so a bridge
+    of about ``T_lead`` is covered by what the law knew.  Beyond it the
+    command goes to ``safe`` (the grip for the largest load of the recent
+    past, :meth:`GripController.safe_grip`): up at once, down no faster than
+    ``release_rate``.  Missing data never raise it beyond that.
+
+    Parameters
+    ----------
+    previous : float
+        The command of the previous sample, N.
+    safe : float
+        The safe hold grip, N.
+    blind : float
+        Time since the last usable sample, s.
+    bridge : float
+        How long the last command is held, s.
+    release_rate : float
+        Fastest fall of the command, N/s.
+    dt : float
+        Sample interval, s.
+    """
+    if blind <= bridge + 1e-9 * dt:  # (a count of samples times dt: no rounding past the bridge)
+        return previous
+    return release_limit(previous, safe, release_rate, dt)
+
+
+def resume_tracker(level: float, rate: float, z: float, gap: float, bandwidth: float,
+                   bridge: float) -> tuple[float, float]:  # fmt: skip
+    """An alpha-beta tracker's state when a sample ``z`` arrives ``gap`` seconds after the last one.
+
+    Within ``bridge`` the tracker predicts across the gap and corrects with
+    the gains of an interval ``gap`` (:func:`tracker_gains`); after a longer
+    gap its rate is not worth extrapolating and it restarts at ``(|z|, 0)``.
+
+    Parameters
+    ----------
+    level, rate : float
+        State before the gap: level (N) and rate (N/s).
+    z : float
+        The first sample after the gap, N.
+    gap : float
+        Time since the last sample, s.
+    bandwidth : float
+        The tracker's bandwidth, Hz.
+    bridge : float
+        Longest gap predicted across, s.
+
+    Returns
+    -------
+    (float, float)
+        The new level (N) and rate (N/s).
+    """
+    if gap > bridge or not (math.isfinite(level) and math.isfinite(rate)):
+        return abs(z), 0.0
+    return track(level, rate, abs(z), gap, *tracker_gains(bandwidth, gap))
+
+
+def fn_plausible(fn: float, lo: float, hi: float, rel: float, tol: float) -> bool:
+    """Whether a measured normal force can come from an actuator last seen between ``lo`` and ``hi``.
+
+    A first-order lag, rate-limited or not, moves monotonically from its last
+    value towards the held command and never past it: its force stays
+    within the hull of the last measured fn and the commands since.  A reading
+    beyond the hull by more than ``rel * max(|lo|, |hi|) + tol`` is not a force
+    (a spike).
+
+    Parameters
+    ----------
+    fn : float
+        The reading, N.
+    lo, hi : float
+        Hull of the last usable fn and the commands since, N.
+    rel : float
+        Relative allowance (actuator-model error).
+    tol : float
+        Absolute allowance (noise), N.
+    """
+    margin = rel * max(abs(lo), abs(hi)) + tol
+    return lo - margin <= fn <= hi + margin
+
+
+def ft_plausible(ft: float, fn: float, mu: float, ratio: float, tol: float) -> bool:
+    """Whether a contact gripped with ``fn`` can transmit ``ft``: ``|ft| <= ratio mu fn + tol``.
+
+    A contact transmits at most its static friction force ``mu_s fn`` (a
+    little more for a moment through the pad's inertia); with ``ratio``
+    well above ``mu_s / mu`` a reading beyond the bound is a spike.
+
+    Parameters
+    ----------
+    ft, fn : float
+        Tangential reading and the grip it is held with, N.
+    mu : float
+        Friction estimate.
+    ratio : float
+        Allowance over ``mu``.
+    tol : float
+        Absolute allowance, N.
+    """
+    return abs(ft) <= ratio * mu * max(fn, 0.0) + tol
+
+
 # --------------------------------------------------------------------------- the controller
 
 
@@ -357,6 +478,25 @@ class GripSettings:
         In a slip episode the command overshoots by ``speed_up (target - fn)``,
         which shortens the actuator's lag from tau to tau / (1 + speed_up)
         (:func:`speed_up_command`).
+    bridge : float, optional
+        While no usable sample arrives the last command is held this long, s
+        (default: the lead time, :func:`lead_time`); then :func:`blind_command`.
+    memory : float
+        The safe hold grip (:meth:`GripController.safe_grip`) holds the
+        largest envelope of the last ``memory`` seconds of data, s: at least
+        a period of the slowest shake it must hold through.
+    reinit_gap : float
+        After a gap longer than this, s, the slip detector restarts from the
+        data (its filter state is not worth predicting across).
+    outlier_ratio : float
+        A reading ``|ft| > outlier_ratio mu fn + outlier_tol`` is a spike (:func:`ft_plausible`).
+    outlier_rel : float
+        Relative allowance of :func:`fn_plausible`.
+    outlier_tol : float
+        Absolute allowance of both spike tests, N.
+    spike_max : int
+        At most this many implausible samples in a row are spikes; the next
+        one is taken as data (a step the checks did not expect).
     """
 
     delta: float = 0.2
@@ -376,6 +516,13 @@ class GripSettings:
     escalate: float = 0.03
     min_episode: float = 0.05
     speed_up: float = 3.0
+    bridge: float | None = None
+    memory: float = 1.0
+    reinit_gap: float = 0.005
+    outlier_ratio: float = 3.0
+    outlier_rel: float = 0.25
+    outlier_tol: float = 0.5
+    spike_max: int = 3
 
 
 class GripController:
@@ -395,7 +542,9 @@ class GripController:
         The grip actuator (lag, rate limit, bounds), as the robot knows it
         (default: ideal, 0-20 N).
     delay : int
-        Sensor delay, samples, if known.
+        Sensor delay, samples, if known: the lead grows by it and the
+        detector is given the base position of the time the forces were
+        measured.
     noise : float, optional
         Noise std on ft, N (default: the detector estimates it).
     settings : GripSettings, optional
@@ -404,19 +553,31 @@ class GripController:
     Attributes
     ----------
     residual : float
-        The detector's last residual, N.
+        The detector's last residual, N (NaN while no usable sample arrives).
     alarm : bool
         Whether the detector announces a slip.
     mu_hat : float
         The present friction estimate.
     episode : bool
         Whether a slip episode is open (module docstring).
+    faults : dict
+        Counts of what the feed did: ``lost`` (non-finite samples),
+        ``outliers`` (spikes taken as lost), ``gaps`` (runs of unusable
+        samples longer than the bridge) and ``restarts`` (detector restarts
+        after a gap longer than ``reinit_gap``).
+
+    Notes
+    -----
+    A sample with a non-finite force, or one no contact and no actuator can
+    produce (:func:`ft_plausible`, :func:`fn_plausible`), is not given to the
+    detector or the trackers: the detector is given the time of every usable
+    sample, so that it predicts across the missing ones with the base motion
+    it is told.  While samples are missing the command follows
+    :func:`blind_command`.
     """
 
     def __init__(self, contact: Contact, rate: float, mu: float, method: str = "kf", actuator: Actuator | None = None,
                  delay: int = 0, noise: float | None = None, settings: GripSettings | None = None) -> None:  # fmt: skip
-        from slipguard.estimation.detector import SlipDetector
-
         self.mu0 = check_mu(mu)
         if not (math.isfinite(rate) and rate > 0):
             msg = f"the control rate must be > 0 Hz, got {rate!r}"
@@ -425,19 +586,25 @@ class GripController:
         self.actuator = actuator or Actuator()
         self.settings = s = settings or GripSettings()
         self.dt = 1.0 / self.rate
-        self.lead = lead_time(self.actuator, self.rate, delay)
+        self.delay = max(int(delay), 0)
+        self.lead = lead_time(self.actuator, self.rate, self.delay)
+        self.bridge = self.lead if s.bridge is None else float(s.bridge)
         self.gains = tracker_gains(s.bandwidth, self.dt)
         self.slow_gains = tracker_gains(s.rate_bandwidth, self.dt)
-        self.detector = SlipDetector(contact, self.rate, method, mu=self.mu0, noise=noise)
+        self._noise = noise
+        self.detector = self._new_detector()
         self.mu_hat = self.mu0
         self.residual = math.nan
         self.alarm = False
         self.episode = False
+        self.faults = {"lost": 0, "outliers": 0, "gaps": 0, "restarts": 0}
         self._n_esc = max(int(round(s.escalate * self.rate)), 1)
         self._n_min = max(int(round(s.min_episode * self.rate)), 1)
         self._level, self._rate = math.nan, 0.0
         self._slow, self._slow_rate = math.nan, 0.0
         self._envelope = WindowMax(int(round(s.envelope * self.rate)))
+        self._memory = WindowMax(int(round(s.memory * self.rate)))  # over usable samples only
+        self._recent = 0.0  # its maximum, N
         self._force = math.nan
         self._peak = self._hold = 0.0
         self._sign = 1.0
@@ -447,28 +614,108 @@ class GripController:
         self._mu_before, self._readings = self.mu_hat, []
         self._ft_win: deque[float] = deque(maxlen=s.window)
         self._fn_win: deque[float] = deque(maxlen=s.window)
+        self._tick = 0
+        self._t_valid = math.nan  # time of the last usable sample, s
+        self._fn_valid = math.nan  # its fn, N
+        self._since = 0  # samples since it
+        self._implausible = 0  # implausible samples in a row
+        self._cmds: deque[float] = deque(maxlen=self.delay + 2 + int(round(s.reinit_gap * self.rate)))
+        self._bases: deque[float] = deque(maxlen=self.delay + 1)  # the base when the forces were measured
+
+    def _new_detector(self) -> Any:
+        from slipguard.estimation.detector import SlipDetector
+
+        return SlipDetector(self.contact, self.rate, self.method, mu=self.mu0, noise=self._noise)
+
+    # -- the sensor feed
+
+    def _usable(self, ft: float, fn: float) -> bool:
+        """Whether a sample is data: finite, and (once the grasp is known) plausible."""
+        if not (math.isfinite(ft) and math.isfinite(fn)):
+            self.faults["lost"] += 1
+            return False
+        if math.isnan(self._fn_valid):
+            return True
+        s = self.settings
+        ok = ft_plausible(ft, max(fn, self._fn_valid), max(self.mu0, self.mu_hat), s.outlier_ratio, s.outlier_tol)
+        if ok and self._since + self.delay + 1 < (self._cmds.maxlen or 0):
+            lo = min(self._fn_valid, *self._cmds) if self._cmds else self._fn_valid
+            hi = max(self._fn_valid, *self._cmds) if self._cmds else self._fn_valid
+            ok = fn_plausible(fn, lo, hi, s.outlier_rel, s.outlier_tol)
+        if ok:
+            self._implausible = 0
+            return True
+        self._implausible += 1
+        if self._implausible > s.spike_max:
+            self._implausible = 0
+            return True  # a lasting change, not a spike
+        self.faults["outliers"] += 1
+        return False
+
+    def safe_grip(self) -> float:
+        """The grip held once the bridge is over and still no usable sample arrives, N.
+
+        ``clip((1 + delta) max(P, F_hold) / mu_hat, fn_min, fn_max)``, and not
+        below a slip episode's floor: P is the largest envelope of the last
+        ``memory`` seconds of data (the window stands still while blind),
+        F_hold the load held before a slip.  The load may come back to its
+        recent peak while the controller cannot see it; nothing in missing
+        data asks for more.
+        """
+        s, act = self.settings, self.actuator
+        load = max(self._recent, self._hold)
+        return max(grip_target(load, self.mu_hat, s.delta, act.fn_min, act.fn_max), self._floor)
+
+    def _blind(self, now: float) -> float:
+        """A sample that is not data: hold, then go to the safe grip."""
+        self._since += 1
+        self.residual = math.nan
+        self._ft_win.append(math.nan)
+        self._fn_win.append(math.nan)
+        self._envelope.push(math.nan)
+        if math.isnan(self._level):  # nothing known of the grasp yet
+            self._cmd = self._fn_start if math.isfinite(self._fn_start) else self.actuator.fn_max
+        else:
+            if self._since * self.dt > self.bridge and (self._since - 1) * self.dt <= self.bridge:
+                self.faults["gaps"] += 1
+            s = self.settings
+            self._cmd = blind_command(self._cmd, self.safe_grip(), now - self._t_valid, self.bridge, s.release_rate,
+                                      self.dt)  # fmt: skip
+        self._cmds.append(self._cmd)
+        return self._cmd
 
     # -- the pieces of one update
 
-    def _observe(self, ft: float, fn: float, base: float) -> bool:
-        """Run the detector and the tracker on one sample; whether the alarm just rose."""
-        residual, _, alarm = self.detector.update(ft, fn, base)
+    def _observe(self, ft: float, fn: float, base: float, now: float) -> bool:
+        """Run the detector and the tracker on one usable sample; whether the alarm just rose."""
+        gap = now - self._t_valid if math.isfinite(self._t_valid) else self.dt
+        if gap > self.settings.reinit_gap:
+            noise = getattr(self.detector, "noise", None)  # estimated by now, unless still in its warm-up
+            self._noise = self._noise if noise is None else float(noise)
+            self.detector = self._new_detector()  # its state is not worth predicting across the gap
+            self.faults["restarts"] += 1
+        self._t_valid, self._fn_valid, self._since = now, fn, 0
+        # the forces are `delay` samples old: the detector gets the base and the time they were measured at
+        residual, _, alarm = self.detector.update(ft, fn, base, now - self.delay * self.dt)
         onset = bool(alarm) and not self.alarm
         self.residual, self.alarm = float(residual), bool(alarm)
-        act = self.actuator
-        if math.isnan(self._fn_start) and math.isfinite(fn):
+        act, s = self.actuator, self.settings
+        if math.isnan(self._fn_start):
             self._fn_start = min(max(fn, act.fn_min), act.fn_max)
         self._ft_win.append(ft)
         self._fn_win.append(fn)
         if math.isnan(self._level):
-            if math.isfinite(ft):
-                self._level = self._slow = abs(ft)
+            self._level = self._slow = abs(ft)
+        elif gap > 1.5 * self.dt:
+            self._level, self._rate = resume_tracker(self._level, self._rate, ft, gap, s.bandwidth, self.bridge)
+            self._slow, self._slow_rate = resume_tracker(self._slow, self._slow_rate, ft, gap, s.rate_bandwidth,
+                                                         self.bridge)  # fmt: skip
         else:
             self._level, self._rate = track(self._level, self._rate, abs(ft), self.dt, *self.gains)
             self._slow, self._slow_rate = track(self._slow, self._slow_rate, abs(ft), self.dt, *self.slow_gains)
-        if not math.isnan(self._level):
-            self._force = self._envelope.push(abs(self._level))
-            self._peak = peak_hold(self._peak, self._force, self.settings.hold_decay, self.dt)
+        self._force = self._envelope.push(abs(self._level))
+        self._recent = self._memory.push(self._force)
+        self._peak = peak_hold(self._peak, self._force, s.hold_decay, self.dt)
         return onset
 
     def _open(self, ft: float, fn: float) -> None:
@@ -478,23 +725,24 @@ class GripController:
             self.episode, self._age, self._short = True, 0, 0
             self._mu_before, self._readings = self.mu_hat, []
             self._hold = max(self._hold, self._peak)
-            if math.isfinite(ft) and ft != 0:
+            if ft != 0:
                 self._sign = math.copysign(1.0, ft)
-        if math.isfinite(fn):
-            self._floor = max(self._floor, min((1.0 + s.boost) * fn, self.actuator.fn_max))
+        self._floor = max(self._floor, min((1.0 + s.boost) * fn, self.actuator.fn_max))
 
     def _during(self, ft: float, fn: float) -> None:
         """One sample of a slip episode: learn mu from sliding, escalate a lasting deficit, close."""
         s = self.settings
         self._age += 1
-        short = math.isfinite(ft) and ft * self._sign > 0 and abs(ft) < (1.0 - s.deficit) * self._hold
+        short = ft * self._sign > 0 and abs(ft) < (1.0 - s.deficit) * self._hold
         if short:
-            ratio = sliding_ratio(self._ft_win, self._fn_win, s.steady, s.excite)
+            # a reading needs the detector's word that the contact slides now: a stuck contact whose
+            # load happens to rise with the grip shows the same window
+            ratio = sliding_ratio(self._ft_win, self._fn_win, s.steady, s.excite) if self.alarm else math.nan
             if math.isfinite(ratio):
                 self._readings.append(ratio)
                 self.mu_hat = mu_on_slip(self._mu_before, median(self._readings), s.tol, s.mu_floor)
             self._short += 1
-            if self._short >= self._n_esc and math.isfinite(fn):
+            if self._short >= self._n_esc:
                 self._floor = max(self._floor, min((1.0 + s.boost) * fn, self.actuator.fn_max))
                 self._short = 0
         else:
@@ -517,7 +765,7 @@ class GripController:
             target = max(target, self._fn_start)  # the detector is still learning the noise: hold the grasp
         return max(target, self._floor)
 
-    def update(self, ft: float, fn: float, base: float = 0.0) -> float:
+    def update(self, ft: float, fn: float, base: float = 0.0, t: float | None = None) -> float:
         """One sample: the normal force command, N.
 
         Parameters
@@ -526,11 +774,26 @@ class GripController:
             Measured tangential and normal force, N (NaN: a lost sample).
         base : float
             Base position, m.
+        t : float, optional
+            Sample time, s (default: ``1 / rate`` after the previous call, lost
+            samples included).
+
+        Raises
+        ------
+        TypeError
+            If ``ft``, ``fn`` or ``base`` is not a number (the state is kept).
         """
-        onset = self._observe(ft, fn, base)
-        if math.isnan(self._level):
-            self._cmd = self._fn_start if math.isfinite(self._fn_start) else self.actuator.fn_max
-            return self._cmd
+        for name, v in (("ft", ft), ("fn", fn), ("base", base)):
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)):
+                msg = f"GripController.update: {name} must be a number (NaN for a lost sample), got {v!r}"
+                raise TypeError(msg)
+        ft, fn, base = float(ft), float(fn), float(base)
+        now = self._tick * self.dt if t is None else float(t)
+        self._tick += 1
+        self._bases.append(base)
+        if not self._usable(ft, fn) or not math.isfinite(self._bases[0]):
+            return self._blind(now)
+        onset = self._observe(ft, fn, self._bases[0], now)
         if onset:
             self._open(ft, fn)
         if self.episode:
@@ -540,7 +803,10 @@ class GripController:
             self._cmd = target
         elif self.episode:
             self._cmd = max(target, self._cmd)
-            return speed_up_command(self._cmd, fn, self.settings.speed_up, self.actuator.fn_max)
+            out = speed_up_command(self._cmd, fn, self.settings.speed_up, self.actuator.fn_max)
+            self._cmds.append(out)  # what the actuator is driven with
+            return out
         else:
             self._cmd = release_limit(self._cmd, target, self.settings.release_rate, self.dt)
+        self._cmds.append(self._cmd)
         return self._cmd

@@ -17,6 +17,7 @@ that learns of a slip from the forces can beat.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 from collections.abc import Iterable, Sequence
@@ -26,12 +27,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from slipguard.errors import EstimationError, ScenarioError
+from slipguard.errors import EstimationError, ScenarioError, SlipguardError
 from slipguard.scenario import Scenario
 from slipguard.sim import Run
+from slipguard.sim.closed_loop import SensorFaults
 
 __all__ = ["LOST_MM", "EXPLORATION", "least_grip", "control_score", "closed_loop_run", "evaluate_control",
-           "oracle_slip", "format_control_table", "friction_estimate", "add_control_arguments", "run_control_cli"]  # fmt: skip
+           "oracle_slip", "format_control_table", "friction_estimate", "add_control_arguments", "run_control_cli",
+           "with_delay", "faults_from_args"]  # fmt: skip
 
 #: the object is lost when the final gross slip exceeds this, mm (scenario.md)
 LOST_MM = 5.0
@@ -98,8 +101,8 @@ def friction_estimate(mu: float | None = None, explore_items: Sequence[str | Pat
 
 
 def closed_loop_run(scenario: Scenario | str | Path, controller: str, mu: float, *, engine: str = "lugre",
-                    **kwargs: Any) -> Run:  # fmt: skip
-    """Simulate a scenario with a named controller (knowing the actuator, as a robot does).
+                    faults: SensorFaults | None = None, delay: int | None = None, **kwargs: Any) -> Run:  # fmt: skip
+    """Simulate a scenario with a named controller (knowing the actuator and the sensor's delay, as a robot does).
 
     Parameters
     ----------
@@ -111,16 +114,28 @@ def closed_loop_run(scenario: Scenario | str | Path, controller: str, mu: float,
         Friction estimate mu_hat.
     engine : {"lugre", "mujoco"}
         The simulator the controller commands (:func:`slipguard.simulate`).
+    faults : SensorFaults, optional
+        Faults injected into the controller's sensor feed (``lugre`` engine only).
+    delay : int, optional
+        Sensor delay, samples (default: the scenario's); the KF law is told it.
     **kwargs
         Passed to the controller.
     """
     from slipguard.control import make_controller
     from slipguard.scenario import load_scenario
     from slipguard.sim import simulate
+    from slipguard.sim.closed_loop import simulate_closed_loop
 
-    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    sc = with_delay(scenario if isinstance(scenario, Scenario) else load_scenario(scenario), delay)
+    if controller == "kf" and sc.sensor.delay:
+        kwargs.setdefault("delay", sc.sensor.delay)
     ctl = make_controller(controller, sc.contact, sc.sensor.rate, mu, actuator=sc.actuator, **kwargs)
-    return simulate(sc, controller=ctl, engine=engine)
+    if faults is not None and faults.any and engine != "lugre":
+        msg = f"sensor faults are injected only into the lugre engine's closed loop, not {engine!r}"
+        raise SlipguardError(msg)
+    if engine != "lugre":
+        return simulate(sc, controller=ctl, engine=engine)
+    return simulate_closed_loop(sc, ctl, faults=faults)
 
 
 class _Oracle:
@@ -187,8 +202,8 @@ def _closed_loop(scenarios: Iterable[Scenario]) -> list[Scenario]:
 
 def evaluate_control(suite: Iterable[str | Path | Scenario], controllers: Sequence[str] = ("kf", "increase-only",
                      "cone", "constant"), mu: float | None = None,
-                     explore_items: Sequence[str | Path] | None = None,
-                     engine: str = "lugre") -> list[dict[str, Any]]:  # fmt: skip
+                     explore_items: Sequence[str | Path] | None = None, engine: str = "lugre",
+                     faults: SensorFaults | None = None, delay: int | None = None) -> list[dict[str, Any]]:  # fmt: skip
     """Score every controller on every closed-loop scenario of a suite.
 
     Parameters
@@ -204,11 +219,16 @@ def evaluate_control(suite: Iterable[str | Path | Scenario], controllers: Sequen
         Exploration scenarios or logs (default :data:`EXPLORATION`).
     engine : {"lugre", "mujoco"}
         The simulator of the closed loop and of the exploration scenarios.
+    faults : SensorFaults, optional
+        Faults injected into every controller's sensor feed (the same for each).
+    delay : int, optional
+        Sensor delay, samples, for every scenario (default: each scenario's).
 
     Returns
     -------
     list of dict
-        One row per scenario and controller (:func:`control_score`), with ``mu_hat``.
+        One row per scenario and controller (:func:`control_score`), with
+        ``mu_hat``, ``delay`` (samples) and the injected ``lost`` samples and ``spikes``.
     """
     from slipguard.control import CONTROLLERS
     from slipguard.evaluation.suite import expand_suite
@@ -224,15 +244,18 @@ def evaluate_control(suite: Iterable[str | Path | Scenario], controllers: Sequen
     mu_hat = friction_estimate(mu, explore_items, engine)
     rows = []
     for sc in _closed_loop(scenarios):
+        sc = with_delay(sc, delay)
         for c in controllers:
-            row = control_score(closed_loop_run(sc, c, mu_hat, engine=engine), c)
-            row["mu_hat"] = mu_hat
+            run = closed_loop_run(sc, c, mu_hat, engine=engine, faults=faults)
+            row = control_score(run, c)
+            row.update(mu_hat=mu_hat, delay=sc.sensor.delay, lost_samples=run.stats.get("lost", 0),
+                       spikes=run.stats.get("spikes", 0))  # fmt: skip
             rows.append(row)
     return rows
 
 
-def format_control_table(rows: Sequence[dict[str, Any]]) -> str:
-    """Per scenario and controller: slip, creep, mean and peak fn, efficiency, lost."""
+def format_control_table(rows: Sequence[dict[str, Any]], faults: SensorFaults | None = None) -> str:
+    """Per scenario and controller: slip, creep, mean and peak fn, efficiency, lost (and the faults injected)."""
     head = (f"{'scenario':18s} {'controller':14s} {'slip mm':>8s} {'creep mm':>9s} {'fn mean':>8s} "
             f"{'fn peak':>8s} {'effic.':>7s} {'lost':>5s}")  # fmt: skip
     lines = [head, "-" * len(head)]
@@ -242,6 +265,14 @@ def format_control_table(rows: Sequence[dict[str, Any]]) -> str:
     if rows:
         lines.append(f"mu_hat = {rows[0].get('mu_hat', math.nan):.4f}; slip = final gross slip (scored), creep = "
                      f"final slip_disp; efficiency = mean fn / mean |ft_true|/(mu_d mu_scale)")  # fmt: skip
+        f = faults or SensorFaults()
+        if f.any or any(r.get("delay", 0) for r in rows):
+            lost = sorted({int(r.get("lost_samples", 0)) for r in rows})
+            spikes = sorted({int(r.get("spikes", 0)) for r in rows})
+            lines.append(f"sensor faults (seed {f.seed}): dropout {100 * f.dropout:g} %, {f.gap_rate:g} gaps/s of "
+                         f"{1e3 * f.gap_length:g} ms, spikes {100 * f.spike_rate:g} % of +-{f.spike_size:g} N, delay "
+                         f"{sorted({int(r.get('delay', 0)) for r in rows})} samples; lost samples per run "
+                         f"{lost[0]}-{lost[-1]}, spikes per run {spikes[0]}-{spikes[-1]}")  # fmt: skip
     return "\n".join(lines)
 
 
@@ -253,6 +284,25 @@ def add_control_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--mu", type=float, help="friction estimate mu_hat (default: from the exploration)")
     g.add_argument("--explore", nargs="+", metavar="SCENARIO", help="exploration scenarios giving mu_hat "
                    f"(default: {' '.join(EXPLORATION)})")  # fmt: skip
+    g.add_argument("--dropout", type=float, default=0.0, metavar="P",
+                   help="sensor faults: probability that a sample is lost (default 0)")  # fmt: skip
+    g.add_argument("--gaps", type=float, default=0.0, metavar="PER_S",
+                   help="sensor faults: gaps per second (default 0)")  # fmt: skip
+    g.add_argument("--gap-length", type=float, default=0.02, metavar="S", help="length of each gap, s (default 0.02)")
+    g.add_argument("--spikes", type=float, default=0.0, metavar="P",
+                   help="sensor faults: probability that a sample is a spike (default 0)")  # fmt: skip
+    g.add_argument("--spike-size", type=float, default=10.0, metavar="N",
+                   help="a spike adds +-N newtons to ft and fn (default 10)")  # fmt: skip
+    g.add_argument("--delay", type=int, metavar="SAMPLES",
+                   help="sensor delay for every scenario, samples (default: each scenario's; the KF law is told it)")
+    g.add_argument("--seed", type=int, default=0, help="seed of the injected faults (default 0)")
+
+
+def faults_from_args(args: argparse.Namespace) -> SensorFaults | None:
+    """The :class:`SensorFaults` of ``evaluate --control``'s flags, or None when none is asked for."""
+    faults = SensorFaults(dropout=args.dropout, gap_rate=args.gaps, gap_length=args.gap_length,
+                          spike_rate=args.spikes, spike_size=args.spike_size, seed=args.seed)  # fmt: skip
+    return faults if faults.any else None
 
 
 def run_control_cli(args: argparse.Namespace) -> int:
@@ -261,10 +311,14 @@ def run_control_cli(args: argparse.Namespace) -> int:
     if not controllers:
         msg = "--controllers is empty"
         raise EstimationError(msg)
-    rows = evaluate_control(args.suite, controllers, args.mu, args.explore, getattr(args, "engine", "lugre"))
-    print(format_control_table(rows))
+    faults = faults_from_args(args)
+    rows = evaluate_control(args.suite, controllers, args.mu, args.explore, getattr(args, "engine", "lugre"),
+                            faults=faults, delay=args.delay)  # fmt: skip
+    print(format_control_table(rows, faults))
     if getattr(args, "json", None):
-        keys = ("scenario", "controller", "slip_mm", "creep_mm", "fn_mean", "fn_peak", "efficiency", "lost", "mu_hat")
-        Path(args.json).write_text(json.dumps([{k: r[k] for k in keys} for r in rows], indent=1) + "\n",
-                                   encoding="utf-8")  # fmt: skip
+        keys = ("scenario", "controller", "slip_mm", "creep_mm", "fn_mean", "fn_peak", "efficiency", "lost", "mu_hat",
+                "delay", "lost_samples", "spikes")  # fmt: skip
+        extra = dataclasses.asdict(faults or SensorFaults())
+        Path(args.json).write_text(json.dumps([{**{k: r[k] for k in keys}, "faults": extra} for r in rows], indent=1)
+                                   + "\n", encoding="utf-8")  # fmt: skip
     return 0

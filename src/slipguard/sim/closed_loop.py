@@ -9,11 +9,20 @@ at ``rate_limit`` and its value kept in ``[fn_min, fn_max]`` (docs/model.md,
 "Closed loop").  The contact is integrated between samples by the same
 compiled integrator as in open loop, the actuator's force entering it as an
 input known in closed form.
+
+:class:`SensorFaults` adds faults to the controller's sensor feed only (the
+plant and its ground truth are the same run for run): lost samples, gaps
+(runs of lost samples) and spikes, drawn from their own seeded generator so
+that the scenario's noise stays the same with and without faults.  A sample
+that arrives after its control tick is, to the controller, lost at that tick
+(the next tick brings a newer one); a constant latency is the scenario's
+``sensor.delay``.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
 import numpy as np
@@ -34,7 +43,7 @@ from slipguard.sim.simulate import (
     sample_times,
 )
 
-__all__ = ["Controller", "simulate_closed_loop", "actuator_force"]
+__all__ = ["Controller", "SensorFaults", "fault_masks", "simulate_closed_loop", "actuator_force"]
 
 _GRIP_SLOT = 5.0
 _ACTUATOR_CODE = 5.0
@@ -51,6 +60,88 @@ class Controller(Protocol):
     """
 
     def update(self, ft: float, fn: float, base: float = 0.0) -> float: ...  # pragma: no cover
+
+
+@dataclass(frozen=True)
+class SensorFaults:
+    """Faults injected into the controller's sensor feed (the plant is unchanged).
+
+    Parameters
+    ----------
+    dropout : float
+        Probability that a sample is lost (NaN in ft and fn), in [0, 1).
+    gap_rate : float
+        Gaps (runs of lost samples) per second of run, >= 0.
+    gap_length : float
+        Length of each gap, s.
+    spike_rate : float
+        Probability that a sample is a spike, in [0, 1).
+    spike_size : float
+        A spike adds ``+-spike_size`` (N, each sign at random) to ft and to fn.
+    seed : int
+        Seed of the fault generator (``numpy.random.default_rng(seed)``).
+    """
+
+    dropout: float = 0.0
+    gap_rate: float = 0.0
+    gap_length: float = 0.02
+    spike_rate: float = 0.0
+    spike_size: float = 10.0
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        for name in ("dropout", "spike_rate"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and 0.0 <= v < 1.0):
+                msg = f"the fault {name} must be a probability in [0, 1), got {v!r}"
+                raise SlipguardError(msg)
+        for name in ("gap_rate", "gap_length", "spike_size"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0.0):
+                msg = f"the fault {name} must be a finite number >= 0, got {v!r}"
+                raise SlipguardError(msg)
+
+    @property
+    def any(self) -> bool:
+        """Whether any fault is injected."""
+        return self.dropout > 0 or (self.gap_rate > 0 and self.gap_length > 0) or self.spike_rate > 0
+
+
+def fault_masks(faults: SensorFaults, n: int,
+                rate: float) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]:  # fmt: skip
+    """Which of ``n`` samples are lost, and the spike added to ft and fn (N), for a feed at ``rate`` Hz.
+
+    One generator, ``numpy.random.default_rng(faults.seed)``, draws in this
+    order: the dropouts (``n`` uniforms), the gap starts (a uniform per
+    sample, a gap starting with probability ``gap_rate / rate``), the spikes
+    (``n`` uniforms) and their signs (``2 n``).  A spike on a lost sample is
+    lost with it.
+
+    Parameters
+    ----------
+    faults : SensorFaults
+        The faults.
+    n : int
+        Number of samples.
+    rate : float
+        Sample rate, Hz.
+
+    Returns
+    -------
+    lost : ndarray of bool
+        Lost samples.
+    spike_t, spike_n : ndarray
+        Added to the measured ft and fn, N (0 where no spike).
+    """
+    rng = np.random.default_rng(faults.seed)
+    lost = rng.random(n) < faults.dropout
+    starts = np.flatnonzero(rng.random(n) < faults.gap_rate / rate)
+    width = int(round(faults.gap_length * rate))
+    for i in starts if width > 0 else ():
+        lost[i : i + width] = True
+    spiked = (rng.random(n) < faults.spike_rate) & ~lost
+    signs = np.where(rng.random((2, n)) < 0.5, -1.0, 1.0)
+    return lost, faults.spike_size * spiked * signs[0], faults.spike_size * spiked * signs[1]
 
 
 def actuator_force(fn0: float, command: float, dt: float, actuator: Actuator) -> float:
@@ -82,13 +173,21 @@ def actuator_force(fn0: float, command: float, dt: float, actuator: Actuator) ->
 class _Sensor:
     """The sensor effects applied online, drawing the same numbers as :func:`apply_sensor`."""
 
-    def __init__(self, scenario: Scenario) -> None:
+    def __init__(self, scenario: Scenario, faults: SensorFaults | None = None) -> None:
         s, n = scenario.sensor, scenario.n_samples
         rng = np.random.default_rng(s.seed)
         self.noise_t = s.noise_t * rng.standard_normal(n) if s.noise_t > 0 else np.zeros(n)
         self.noise_n = s.noise_n * rng.standard_normal(n) if s.noise_n > 0 else np.zeros(n)
         self.lost = rng.random(n) < s.dropout if s.dropout > 0 else np.zeros(n, dtype=bool)
         self.delay, self.resolution = s.delay, s.resolution
+        self.spike_t = self.spike_n = None
+        if faults is not None and faults.any:
+            lost, self.spike_t, self.spike_n = fault_masks(faults, n, s.rate)
+            self.injected = {"lost": int(np.count_nonzero(lost & ~self.lost)),
+                             "spikes": int(np.count_nonzero(self.spike_t[~self.lost]))}  # fmt: skip
+            self.lost = self.lost | lost
+        else:
+            self.injected = {"lost": 0, "spikes": 0}
 
     def read(self, i: int, ft_true: NDArray[np.float64], fn_true: NDArray[np.float64]) -> tuple[float, float]:
         """The measured (ft, fn) of sample ``i`` from the true forces so far."""
@@ -100,6 +199,8 @@ class _Sensor:
         if self.resolution > 0:
             ft = round(ft / self.resolution) * self.resolution
             fn = round(fn / self.resolution) * self.resolution
+        if self.spike_t is not None and self.spike_t[i] != 0.0:
+            ft, fn = ft + float(self.spike_t[i]), fn + float(self.spike_n[i])
         return ft, fn
 
 
@@ -133,7 +234,8 @@ def _command(value: float, i: int, actuator: Actuator) -> float:
     return min(max(value, actuator.fn_min), actuator.fn_max)
 
 
-def simulate_closed_loop(scenario: Scenario, controller: Controller, *, tol: Tolerance = DEFAULT_TOLERANCE) -> Run:
+def simulate_closed_loop(scenario: Scenario, controller: Controller, *, tol: Tolerance = DEFAULT_TOLERANCE,
+                         faults: SensorFaults | None = None) -> Run:  # fmt: skip
     """Simulate a scenario with ``controller`` commanding the normal force.
 
     Parameters
@@ -145,11 +247,15 @@ def simulate_closed_loop(scenario: Scenario, controller: Controller, *, tol: Tol
         Stepped once per sensor sample.
     tol : Tolerance
         Error tolerances of the integrator.
+    faults : SensorFaults, optional
+        Faults added to what the controller reads (the measured columns
+        record what it read; the ground truth is that of the plant).
 
     Returns
     -------
     Run
-        The columns of format v1 plus ``fn_cmd``, ``residual``, ``alarm`` and ``mu_hat``.
+        The columns of format v1 plus ``fn_cmd``, ``residual``, ``alarm`` and
+        ``mu_hat``; its ``stats`` count the injected ``lost`` samples and ``spikes``.
     """
     act = scenario.actuator or Actuator()
     t = sample_times(scenario)
@@ -159,7 +265,7 @@ def simulate_closed_loop(scenario: Scenario, controller: Controller, *, tol: Tol
     rows = np.vstack([rows[rows[:, 0] != _GRIP_SLOT], np.zeros((1, 7))])
     rows[-1, :2] = (_GRIP_SLOT, _ACTUATOR_CODE)
     breaks = input_breakpoints(scenario, float(t[-1]))
-    sensor = _Sensor(scenario)
+    sensor = _Sensor(scenario, faults)
     x = np.zeros((n, 5))
     ft_true, fn_true = np.zeros(n), np.zeros(n)
     ft_meas, fn_meas = np.zeros(n), np.zeros(n)
@@ -196,4 +302,4 @@ def simulate_closed_loop(scenario: Scenario, controller: Controller, *, tol: Tol
     data["residual"] = record["residual"]
     data["alarm"] = alarm
     data["mu_hat"] = record["mu_hat"]
-    return Run(scenario, data, {"steps": steps, "rejected": rejected})
+    return Run(scenario, data, {"steps": steps, "rejected": rejected, **sensor.injected})
