@@ -100,6 +100,16 @@ def friction_estimate(mu: float | None = None, explore_items: Sequence[str | Pat
     return check_mu(explore(items).mu, "the exploration's mu")
 
 
+def with_delay(scenario: Scenario, delay: int | None) -> Scenario:
+    """The scenario with its sensor ``delay`` (samples) replaced; ``None`` keeps it."""
+    if delay is None:
+        return scenario
+    if isinstance(delay, bool) or not isinstance(delay, int) or delay < 0:
+        msg = f"the sensor delay must be a whole number of samples >= 0, got {delay!r}"
+        raise ScenarioError(msg)
+    return dataclasses.replace(scenario, sensor=dataclasses.replace(scenario.sensor, delay=delay))
+
+
 def closed_loop_run(scenario: Scenario | str | Path, controller: str, mu: float, *, engine: str = "lugre",
                     faults: SensorFaults | None = None, delay: int | None = None, **kwargs: Any) -> Run:  # fmt: skip
     """Simulate a scenario with a named controller (knowing the actuator and the sensor's delay, as a robot does).
