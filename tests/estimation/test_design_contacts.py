@@ -149,8 +149,36 @@ def test_scaled_riccati_solution_satisfies_the_equation() -> None:
     assert np.abs(np.linalg.eigvals(dm.F - dm.F @ np.outer(K, dm.C))).max() < 1.0
 
 
-def test_an_undetectable_model_gets_one_clear_message() -> None:
-    # zero measurement noise is not a contact's fault, but it is the remaining impossible case
+def test_doubling_agrees_with_the_schur_solution() -> None:
+    from scipy.linalg import solve_discrete_are
+
+    from slipguard.estimation.kalman import _doubling
+
+    for q in [(10.0, 10.0), (1e-5, 1e-2)]:
+        dm = discretise(stick_model(Contact()), 1e-3, np.array(q))
+        ref = solve_discrete_are(dm.F.T, dm.C[:, None], dm.Q, np.array([[0.004**2]]))
+        np.testing.assert_allclose(_doubling(dm.F, dm.C, dm.Q, 0.004**2), ref, rtol=0, atol=1e-8 * np.abs(ref).max())
+
+
+def test_a_nearly_undamped_pad_builds_by_doubling() -> None:
+    # beyond the box: a pad damper of 0.017 N s/m leaves a mode at 1e-6 e-folds per sample, where the
+    # Schur method's reordering fails for the slow filter
+    contact = Contact(m=0.00629, k=12062.0, beta=0.0172, M=1.3145, sigma0=1.904e7, sigma1=0.0, sigma2=1.8435)
+    design = _Design(contact, 6686.0, 0.0066, 0.5, DetectorSettings())
+    for f in range(2):
+        dm = design._sampled(design.dt, f)
+        P, K, S = steady_state(dm.F, dm.C, dm.Q, 0.0066**2)
+        post = P - np.outer(K, K) * S
+        np.testing.assert_allclose(dm.F @ post @ dm.F.T + dm.Q, P, rtol=0, atol=1e-8 * np.abs(P).max())
+        assert np.abs(np.linalg.eigvals(dm.F - dm.F @ np.outer(K, dm.C))).max() < 1.0
+
+
+def test_what_remains_impossible_gets_one_message_naming_what_to_check(monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    from slipguard.estimation import kalman
+
+    monkeypatch.setattr(kalman, "_solve", lambda *args, **kwargs: None)
+    with pytest.raises(EstimationError, match=r"no stabilising solution.*rate 10 Hz.*sample rate.*damping"):
+        _Design(Contact(), 10.0, 0.004, 0.5, DetectorSettings())
     dm = discretise(stick_model(Contact()), 1e-3, np.ones(2))
     with pytest.raises(EstimationError, match="measurement-noise variance"):
         steady_state(dm.F, dm.C, dm.Q, 0.0)

@@ -248,7 +248,12 @@ class _Design:
         self.weights = np.array([settings.q_fast, settings.q_slow, (self._slide_noise(), 0.0)], dtype=float)
         for f in range(2):
             dm = self._sampled(self.dt, f)
-            P, K, S = steady_state(dm.F, dm.C, dm.Q, R)
+            try:
+                P, K, S = steady_state(dm.F, dm.C, dm.Q, R)
+            except EstimationError as exc:
+                msg = (f"{exc}; contact {contact} at rate {self.rate:g} Hz: check that rate is the log's sample "
+                       "rate, and the contact's damping (beta, sigma1 + sigma2) and stiffnesses (k, sigma0)")
+                raise EstimationError(msg) from exc
             post = P - np.outer(K, K) * S
             c = self.cst[f]
             c[:m, :m], c[n : n + m, :m] = P, 0.5 * (post + post.T)

@@ -61,6 +61,9 @@ def steady_state(
         _, (scale, _) = matrix_balance(F, permute=False, separate=True)
         P = _solve(F, C, Q, R, scale)
     if P is None:
+        # a lightly damped mode near the unit circle defeats the Schur method's reordering: doubling
+        P = _solve(F, C, Q, R, scale, doubling=True)
+    if P is None:
         msg = ("the Riccati equation of the filter has no stabilising solution: the model sampled at this rate "
                "is not detectable from ft")
         raise EstimationError(msg)
@@ -68,14 +71,43 @@ def steady_state(
     return P, P @ C / S, S
 
 
+def _doubling(F: NDArray[np.float64], C: NDArray[np.float64], Q: NDArray[np.float64], R: float,
+              iterations: int = 200) -> NDArray[np.float64]:  # fmt: skip
+    """The prior covariance by the structured doubling algorithm (each step doubles the horizon).
+
+    For ``P = A' P A - A' P B (R + B' P B)^-1 B' P A + Q`` with ``A = F'``,
+    ``B = C'``: ``A0 = A``, ``G0 = B R^-1 B'``, ``H0 = Q``, then
+    ``W = I + G H``, ``A <- A W^-1 A``, ``G <- G + A W^-1 G A'``,
+    ``H <- H + A' H W^-1 A``; ``H`` converges to ``P`` (quadratically, or
+    linearly when the filter's error dynamics have a pole on the unit circle).
+    """
+    n = len(C)
+    A, G, H = F.T.copy(), np.outer(C, C) / R, Q.copy()
+    eye = np.eye(n)
+    for _ in range(iterations):
+        W = eye + G @ H
+        AW = np.linalg.solve(W.T, A.T).T  # A W^-1
+        Hn = H + A.T @ H @ np.linalg.solve(W, A)
+        G = G + AW @ G @ A.T
+        A = AW @ A
+        done = np.abs(Hn - H).max() <= 1e-14 * np.abs(Hn).max()
+        H = 0.5 * (Hn + Hn.T)
+        if done or not np.isfinite(H).all():
+            break
+    return H
+
+
 def _solve(F: NDArray[np.float64], C: NDArray[np.float64], Q: NDArray[np.float64], R: float,
-           d: NDArray[np.float64]) -> NDArray[np.float64] | None:  # fmt: skip
+           d: NDArray[np.float64], doubling: bool = False) -> NDArray[np.float64] | None:  # fmt: skip
     """The stabilising prior covariance in the realisation ``x = diag(d) z``, checked; None if it fails."""
     Fz, Cz, Qz = F * d[None, :] / d[:, None], C * d, Q / np.outer(d, d)
     Qz = 0.5 * (Qz + Qz.T)
     try:
         with np.errstate(all="ignore"):
-            Pz = solve_discrete_are(Fz.T, Cz[:, None], Qz, np.array([[R]]))
+            if doubling:
+                Pz = _doubling(Fz, Cz, Qz, R)
+            else:
+                Pz = solve_discrete_are(Fz.T, Cz[:, None], Qz, np.array([[R]]))
     except (ValueError, np.linalg.LinAlgError):
         return None
     Pz = 0.5 * (Pz + Pz.T)
