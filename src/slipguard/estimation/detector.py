@@ -897,7 +897,7 @@ def fit_grid(t: ArrayLike, tolerance: float = GRID_TOLERANCE) -> Grid | None:
     if t.size < 20:
         return None
     dt = np.diff(t)
-    med = float(np.median(dt))
+    med = float(np.median(dt[:100_000]))
     if not med > 0:
         return None
     k = np.concatenate(([0], np.cumsum(np.maximum(np.rint(dt / med), 1.0)))).astype(np.int64)
@@ -909,8 +909,10 @@ def fit_grid(t: ArrayLike, tolerance: float = GRID_TOLERANCE) -> Grid | None:
         step = float(np.sum((kk - km) * (tt - tm)) / np.sum((kk - km) ** 2))
         t0 = float(tm - step * km)
         res = t - (t0 + step * k)
-        mad = float(np.median(np.abs(res - np.median(res))))
-        keep = np.abs(res - np.median(res)) <= max(5.0 * mad, 1e-12 * step)
+        few = res[:: max(res.size // 100_000, 1)]  # the robust scale from at most 1e5 of them
+        centre = float(np.median(few))
+        mad = float(np.median(np.abs(few - centre)))
+        keep = np.abs(res - centre) <= max(5.0 * mad, 1e-12 * step)
         if keep.sum() < 10:
             return None
     # re-index on the fitted grid and check
@@ -921,7 +923,7 @@ def fit_grid(t: ArrayLike, tolerance: float = GRID_TOLERANCE) -> Grid | None:
         return None
     # no drift: stamping noise is stationary, so the residuals' medians over eighths of the log agree;
     # a clock that wanders, or a step in its phase (a real irregular interval), does not
-    medians = [float(np.median(part)) for part in np.array_split(res, 8)]
+    medians = [float(np.median(part[:: max(part.size // 20_000, 1)])) for part in np.array_split(res, 8)]
     if max(medians) - min(medians) > GRID_DRIFT * step:
         return None
     return Grid(t0, step, k, jitter)
