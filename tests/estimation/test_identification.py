@@ -331,3 +331,5 @@ def test_foreign_mujoco_log_the_users_case() -> None:
     assert not _at_a_bound(result) and result.contact.sigma0 < 0.99e3 * start.sigma0
     assert result.rms < 1.2 * max(result.rms_all, result.noise)
     assert "the model written builds a slip detector (checked)" in result.notes
+    if not 0.05 <= result.contact.mu_s <= 2.5:  # measured 3.2-11: a Stribeck spike too narrow to matter (nu0 1e-5)
+        assert any("mu_s =" in w and "far outside plausible friction" in w for w in result.warnings)

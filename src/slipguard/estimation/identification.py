@@ -1105,6 +1105,14 @@ def _result(log: Log, problem: _Problem, coords: _Coordinates, full: _Assessed, 
         notes.append(f"object set for detection: M = {object_mass!r} (the fit used M = {coords.start.M!r})")
     corr = full.corr
     warnings = list(full.warnings) + [w for w in sub.warnings if w not in full.warnings]
+    from slipguard.estimation.exploration import MU_PLAUSIBLE
+
+    for name in ("mu_s", "mu_d"):
+        value = float(getattr(contact, name))
+        if name in written and not MU_PLAUSIBLE[0] <= value <= MU_PLAUSIBLE[1]:
+            why_not = "" if good[name] else f" ({why[name]})"
+            warnings.append(f"{name} = {value:.4g} written is far outside plausible friction ({MU_PLAUSIBLE[0]:g} "
+                            f"to {MU_PLAUSIBLE[1]:g}){why_not}")  # fmt: skip
     if noise > 0 and rms > MISFIT_RATIO * noise:
         warnings.append(f"the residual RMS {rms:.3g} N is {rms / noise:.2g} x the noise of ft ({noise:.3g} N): a "
                         f"local minimum (start elsewhere) or a model that cannot reproduce this log; "
