@@ -146,6 +146,15 @@ def test_lost_samples_do_not_make_the_controller_crush(clean: dict[str, float], 
     assert np.all(run.mu_hat == MU)  # no false reading of the surface
 
 
+def test_lost_samples_on_the_shaken_object_that_slips_at_the_peaks() -> None:
+    clean = control_score(closed_loop_run("hold-shake-slip", "kf", MU), "kf")
+    run = closed_loop_run("hold-shake-slip", "kf", MU, faults=SensorFaults(dropout=0.05, seed=3))
+    score = control_score(run, "kf")
+    assert not score["lost"] and score["slip_mm"] < 0.5
+    assert score["fn_mean"] == pytest.approx(clean["fn_mean"], rel=0.1)
+    assert score["fn_peak"] < clean["fn_peak"] + 0.5
+
+
 def test_gaps_spikes_and_delay_keep_the_grip_bounded(clean: dict[str, float]) -> None:
     faults = SensorFaults(dropout=0.01, gap_rate=2.0, gap_length=0.05, spike_rate=0.002, seed=2)
     run = closed_loop_run("lift-and-shake", "kf", MU, faults=faults, delay=2)
