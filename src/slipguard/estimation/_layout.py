@@ -10,10 +10,10 @@ Regenerate with ``python -m slipguard.estimation._layout``.
 from __future__ import annotations
 
 __all__ = ["N_SC", "N_PAR", "NMAX", "N_CST", "ROW_PHI", "ROW_G0", "ROW_G1", "ROW_GX", "ROW_H", "ROW_HB",
-           "ROW_PX", "ROW_PB", "NPRED", "generated_module"]  # fmt: skip
+           "ROW_PX", "ROW_PB", "ROW_W", "ROW_U", "ROW_V", "NPRED", "generated_module"]  # fmt: skip
 
-N_SC = 14
-N_PAR = 18
+N_SC = 21
+N_PAR = 24
 
 #: every model is padded to this many states (the padding states stay 0)
 NMAX = 6
@@ -29,7 +29,13 @@ NPRED = 4
 #: NMAX rows of state coefficients, then 4 rows of base-sample ones
 ROW_PX = ROW_HB + 1
 ROW_PB = ROW_PX + NMAX
-N_CST = ROW_PB + 4
+#: NMAX rows: the observability Gramian of the steady filter's posterior recursion (the hand-back test)
+ROW_W = ROW_PB + 4
+#: the start-up direction of an unknown common velocity at a fixed ft (``ROW_U``) and the velocity
+#: states themselves (``ROW_V``, ones and zeros)
+ROW_U = ROW_W + NMAX
+ROW_V = ROW_U + 1
+N_CST = ROW_V + 1
 
 
 def _predict_source(n: int) -> str:
@@ -100,7 +106,8 @@ def _loop_source(n: int) -> str:
     It computes exactly what :func:`step` computes on its steady-state path
     (the same expressions in the same order) and stops after the first sample
     that leaves it (an alarm of the latch), or before one that cannot take it
-    (a lost sample, an irregular interval).  The predictive cone's alarm does
+    (a lost sample, an irregular interval, a force beyond the outlier bound
+    ``par[20] fn + par[21]`` that :func:`step` must test).  The predictive cone's alarm does
     not latch, so it stays on this path.  Returns the index of the next sample.
     """
     L = ["def _steady_loop(cst, par, st, sc, ft, fn, xb, kidx, dt, i0, residual, statistic, alarm):"]
@@ -117,11 +124,13 @@ def _loop_source(n: int) -> str:
           "    iz0 = par[14]", "    iz1 = par[15]",
           "    gp0 = sc[2]", "    gm0 = sc[3]", "    gp1 = sc[4]", "    gm1 = sc[5]", "    xb_prev = sc[0]",
           "    b2 = sc[11]", "    b3 = sc[12]", "    nb = sc[13]",
-          "    pg = par[16]", "    pl = par[17]", "    pon = pg > 0.0",
+          "    pg = par[16]", "    pl = par[17]", "    pon = pg > 0.0", "    omu = par[20]", "    omm = par[21]",
           "    i = i0", "    N = ft.shape[0]", "    stat = sc[10]",
           "    while i < N:",
           "        f_t = ft[i]", "        f_n = fn[i]", "        x_b = xb[i]",
-          "        if kidx[i] != 0 or math.isnan(f_t) or math.isnan(f_n) or math.isnan(x_b):",
+          "        if kidx[i] != 0 or not (math.isfinite(f_t) and math.isfinite(f_n) and math.isfinite(x_b)):",
+          "            break",
+          "        if f_n > 0.0 and abs(f_t) > omu * f_n + omm:",
           "            break",
           "        vb = (x_b - xb_prev) / dt"]
     for a in range(2):

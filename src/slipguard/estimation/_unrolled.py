@@ -254,6 +254,8 @@ def _steady_loop(cst, par, st, sc, ft, fn, xb, kidx, dt, i0, residual, statistic
     pg = par[16]
     pl = par[17]
     pon = pg > 0.0
+    omu = par[20]
+    omm = par[21]
     i = i0
     N = ft.shape[0]
     stat = sc[10]
@@ -261,7 +263,9 @@ def _steady_loop(cst, par, st, sc, ft, fn, xb, kidx, dt, i0, residual, statistic
         f_t = ft[i]
         f_n = fn[i]
         x_b = xb[i]
-        if kidx[i] != 0 or math.isnan(f_t) or math.isnan(f_n) or math.isnan(x_b):
+        if kidx[i] != 0 or not (math.isfinite(f_t) and math.isfinite(f_n) and math.isfinite(x_b)):
+            break
+        if f_n > 0.0 and abs(f_t) > omu * f_n + omm:
             break
         vb = (x_b - xb_prev) / dt
         e0 = f_t - (H0_0 * s0_0 + H0_1 * s0_1 + H0_2 * s0_2 + H0_3 * s0_3 + H0_4 * s0_4 + H0_5 * s0_5 + HB0_0 * xb_prev + HB0_1 * vb + D0_0 * x_b + D0_1 * vb)

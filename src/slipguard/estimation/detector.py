@@ -30,8 +30,9 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numba.core.errors import TypingError as NumbaTypingError
 from numpy.typing import ArrayLike, NDArray
-from scipy.linalg import expm
+from scipy.linalg import expm, solve_discrete_lyapunov
 
 from slipguard.errors import EstimationError
 from slipguard.estimation import _kernel, _sampling
@@ -94,8 +95,30 @@ class DetectorSettings:
     init_velocity : float
         Standard deviation of the initial pad and object velocities, m/s.
     tv_tol : float
-        Relative distance of the covariance to its steady state at which the
-        time-varying filter hands back to the steady-state gain.
+        The hand-back test of the time-varying filter (docs/detection.md,
+        section 2): it hands back to the steady-state gain once doing so
+        changes every later residual, taken together (root of the sum of
+        squares), by at most this fraction of one innovation's standard
+        deviation, and the innovation variance by at most this fraction.
+    max_gap : float
+        Longest stretch without a usable sample (a gap in ``t``, lost
+        samples, outliers) that the filters bridge by predicting, s.  After
+        a longer one they start again from the next usable sample, as at
+        the first (docs/detection.md, section 2.1).
+    outlier_z : float
+        A sample whose ft is beyond ``outlier_mu * fn + outlier_z * noise``
+        and whose fast-filter innovation exceeds ``outlier_z`` of its
+        standard deviations is an outlier and is treated as lost.
+    outlier_mu : float
+        See ``outlier_z``: no contact transmits more than this many times
+        its normal force (physical friction coefficients stay well below).
+    settle : float
+        Settling time after the filters start (the first sample, or again
+        after a gap), s: the initial state is a guess (at rest, or moving
+        with the base), so meanwhile the alarm rises only where the
+        statistic reaches ``settle_level``.
+    settle_level : float
+        See ``settle``; 1 turns the settling off.
     predict_horizon : float
         T_pred of the predictive cone (docs/detection.md, section 5.1), s:
         with ``mu_hat``, the alarm also rises when ``|ft|`` now or the slow
@@ -122,7 +145,12 @@ class DetectorSettings:
     init_load: float = 1.0
     init_rate: float = 1.0
     init_velocity: float = 0.05
-    tv_tol: float = 1.0e-6
+    tv_tol: float = 1.0e-3
+    max_gap: float = 0.01
+    outlier_z: float = 10.0
+    outlier_mu: float = 3.0
+    settle: float = 0.05
+    settle_level: float = 1.5
     predict_horizon: float = 0.005
     accel_gate: float = 0.05
 
@@ -263,6 +291,8 @@ class _Design:
             c[2 * n + 4, :m] = self.model.equilibrium(0.0, 1.0)
             c[2 * n + 5, :m] = self._startup_variance(settings)
             self._recursion(c, dm.F, dm.B, dm.C, dm.D, K)
+            c[_kernel.ROW_W : _kernel.ROW_W + m, :m] = self._gramian(dm.F, dm.C, K, post)
+            c[_kernel.ROW_V, :m], c[_kernel.ROW_U, :m] = self._start_motion()
         self.par = np.zeros(_kernel.N_PAR)
         s = settings
         self.par[:16] = [s.kappa, cusum_threshold(s.false_alarm_rate, rate, s.kappa),
@@ -274,6 +304,11 @@ class _Design:
         # the predictive cone (section 5.1): off without mu_hat, on a fixed object, or with no horizon
         on = mu is not None and not contact.fixed_object and s.predict_horizon > 0
         self.par[16:18] = [contact.object_mass * self.rate**2 if on else 0.0, s.accel_gate * (mu or 0.0)]
+        if not (s.max_gap > 0 and s.outlier_z > 0 and s.outlier_mu > 0):
+            msg = "the settings max_gap, outlier_z and outlier_mu must be > 0"
+            raise EstimationError(msg)
+        self.par[18:24] = [max(s.max_gap, self.dt), s.outlier_z, s.outlier_mu, s.outlier_z * self.noise,
+                           s.settle, s.settle_level]  # fmt: skip
         if on:
             px, pb = self.prediction_rows(s.predict_horizon)
             self.cst[1, _kernel.ROW_PX : _kernel.ROW_PX + m, : _kernel.NPRED] = px.T
@@ -346,6 +381,64 @@ class _Design:
         c[_kernel.ROW_GX, :m] = -K * D[0]
         c[_kernel.ROW_H, :m] = C @ F
         c[_kernel.ROW_HB, :2] = C @ B
+
+    @staticmethod
+    def _gramian(F: NDArray[np.float64], C: NDArray[np.float64], K: NDArray[np.float64],
+                 post: NDArray[np.float64]) -> NDArray[np.float64]:  # fmt: skip
+        """Observability Gramian ``W = sum_j (Phi^j)' H' H Phi^j`` of the steady recursion.
+
+        ``Phi = (I - K C) F`` carries the posterior state, ``H = C F``
+        predicts the next ft from it: a change ``dx`` of the posterior state
+        changes all later residuals by ``sqrt(dx' W dx)`` (N, root of the sum
+        of squares).  Solved in coordinates scaled by the posterior standard
+        deviations, where the states are of one size.
+        """
+        m = len(K)
+        phi = (np.eye(m) - np.outer(K, C)) @ F
+        h = C @ F
+        d = np.sqrt(np.clip(np.diag(post), 0.0, None))
+        d[d == 0] = 1.0
+        phi_s = phi * d[None, :] / d[:, None]
+        h_s = h * d
+        w_s = solve_discrete_lyapunov(phi_s.T, np.outer(h_s, h_s))
+        w = w_s / np.outer(d, d)
+        return 0.5 * (w + w.T)
+
+    def _start_motion(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """How the start state moves per m/s of base velocity, and its uncertain direction.
+
+        The start state is the contact at rest reading ``ft`` (section 2.1).
+        Once the first interval gives the base's velocity ``vb``: a stuck
+        free object moves with the base, so its velocity states become
+        ``vb`` (``ft`` unchanged); a fixed object stays at rest and the
+        damper's ``-beta vb`` is part of ``ft``.  A free object may also be
+        at rest while the base starts (a simulated run from rest): the
+        difference of the two, per m/s, is the uncertain direction, given a
+        standard deviation of ``|vb|``.
+
+        Returns
+        -------
+        shift : ndarray, shape (n,)
+            The start state's change per m/s of base velocity.
+        direction : ndarray, shape (n,)
+            The uncertain direction, per m/s (0 on a fixed object).
+        """
+        model = self.model
+        n = model.n
+        rate_i = model.states.index("load_rate")
+        rows = [i for i in range(n) if i != model.load_index and i != rate_i]
+        sel = np.zeros((1, n))
+        sel[0, rate_i] = 1.0
+        lhs = np.vstack([model.A[rows], model.C[None, :], sel])
+        rhs = np.concatenate([-model.B[rows, 1], [-model.D[1]], [0.0]])
+        at_rest = np.linalg.solve(lhs, rhs)  # the contact at rest, ft = 0, base at 1 m/s
+        if self.contact.fixed_object:
+            return at_rest, np.zeros(n)
+        together = np.array([1.0 if name in ("x2", "x4") else 0.0 for name in model.states])
+        if abs(model.C @ together + model.D[1]) > 1e-9 * (abs(model.D[1]) + 1e-12):
+            # a reduced model whose velocities do not cancel the damper: start at rest
+            return at_rest, np.zeros(n)
+        return together, at_rest - together
 
     def _startup_variance(self, settings: DetectorSettings) -> NDArray[np.float64]:
         """Variance added at start to the velocity states, (m/s)^2, and the load rate, (N/s)^2.
@@ -421,6 +514,20 @@ def _design(contact: Contact, rate: float, noise: float, mu: float | None, setti
     return _Design(contact, rate, noise, mu, settings)
 
 
+def _not_a_number(name: str, value: object) -> bool:
+    """Whether ``value`` is not a real number (None, a string, an array, ...)."""
+    return isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating))
+
+
+def _refuse_non_numbers(ft: object, fn: object, base: object, t: object) -> None:
+    """Raise TypeError naming the first argument of ``update`` that is not a real number."""
+    for name, value in (("ft", ft), ("fn", fn), ("base", base), ("t", t)):
+        if (name != "t" or value is not None) and _not_a_number(name, value):
+            msg = (f"SlipDetector.update: {name} must be a real number (NaN for a lost sample), "
+                   f"got {value!r} of type {type(value).__name__}")  # fmt: skip
+            raise TypeError(msg)
+
+
 class _KFEngine:
     """The streaming Kalman-filter detector's state."""
 
@@ -443,9 +550,14 @@ class _KFEngine:
         dt = design.dt
 
         def update(ft: float, fn: float, base: float = 0.0, t: float | None = None) -> tuple[float, float, bool]:
-            if t is None:
-                return step(mats, cst, par, st, sc, ft, fn, base, 0, dt)
-            return self._timed(ft, fn, base, float(t))
+            try:
+                if t is None:
+                    return step(mats, cst, par, st, sc, ft, fn, base, 0, dt)  # type: ignore[no-any-return]
+                return self._timed(ft, fn, base, t)
+            except (TypeError, ValueError, NumbaTypingError):
+                # the compiled step refuses the types before it runs: the state is untouched
+                _refuse_non_numbers(ft, fn, base, t)
+                raise
 
         self.update = update
 
@@ -532,9 +644,15 @@ class _KFEngine:
 
     def _timed(self, ft: float, fn: float, base: float, t: float) -> tuple[float, float, bool]:
         d = self.design
+        if _not_a_number("t", t):
+            _refuse_non_numbers(ft, fn, base, t)
+        t = float(t)
+        if not math.isfinite(t):
+            msg = f"sample times must be finite: got t = {t!r}"
+            raise EstimationError(msg)
         prev, self.t_prev = self.t_prev, t
         if math.isnan(prev):
-            return _kernel.step(self.mats, d.cst, d.par, self.st, self.sc, ft, fn, base, 0, d.dt)
+            return _kernel.step(self.mats, d.cst, d.par, self.st, self.sc, ft, fn, base, 0, d.dt)  # type: ignore[no-any-return]
         dt = t - prev
         if not dt > 0:
             self.t_prev = prev
@@ -542,12 +660,15 @@ class _KFEngine:
             raise EstimationError(msg)
         dt = self._interval(t, dt)
         if abs(dt - d.dt) <= 1e-6 * d.dt:
-            return _kernel.step(self.mats, d.cst, d.par, self.st, self.sc, ft, fn, base, 0, d.dt)
+            return _kernel.step(self.mats, d.cst, d.par, self.st, self.sc, ft, fn, base, 0, d.dt)  # type: ignore[no-any-return]
+        if dt > d.par[18]:
+            # a pause longer than the filters bridge: the step starts them again, no sampled model needed
+            return _kernel.step(self.mats, d.cst, d.par, self.st, self.sc, ft, fn, base, 0, dt)  # type: ignore[no-any-return]
         if dt != self.dt_slot:
             self._one[0] = dt
             d.fill(self.mats, 1, self._one)
             self.dt_slot = dt
-        return _kernel.step(self.mats, d.cst, d.par, self.st, self.sc, ft, fn, base, 1, dt)
+        return _kernel.step(self.mats, d.cst, d.par, self.st, self.sc, ft, fn, base, 1, dt)  # type: ignore[no-any-return]
 
 
 class SlipDetector:
@@ -622,11 +743,12 @@ class SlipDetector:
 
     def _buffered(self, ft: float, fn: float, base: float = 0.0, t: float | None = None) -> tuple[float, float, bool]:
         assert self._buffer is not None  # noqa: S101 - internal state, not validation
+        _refuse_non_numbers(ft, fn, base, t)
         self._buffer.append((ft, fn, base, t))
         if len(self._buffer) < self._warmup:
             return math.nan, 0.0, False
         samples, self._buffer = self._buffer, None
-        self._build(estimate_noise([s[0] for s in samples], self.settings.noise_floor))
+        self._build(estimate_noise([s[0] for s in samples], self.settings.noise_floor))  # non-finite ones are left out
         out: tuple[float, float, bool] = (math.nan, 0.0, False)
         for s in samples:
             out = self.update(*s)
@@ -717,6 +839,32 @@ class SlipDetector:
         """How the last sample's time was taken: "regular", "grid" (stamping noise) or "irregular"."""
         return str(getattr(getattr(self, "engine", None), "clock", "regular"))
 
+    def _count(self, i: int) -> int:
+        engine = getattr(self, "engine", None)
+        if self.method != "kf" or engine is None:
+            return 0
+        return int(engine.sc[i])
+
+    @property
+    def lost(self) -> int:
+        """Samples lost so far (a non-finite ft, fn or base), not counting outliers (``kf`` only)."""
+        return self._count(17)
+
+    @property
+    def outliers(self) -> int:
+        """Samples rejected so far as outliers and treated as lost (``kf`` only)."""
+        return self._count(18)
+
+    @property
+    def restarts(self) -> int:
+        """How many times the filters started again after a gap (``kf`` only)."""
+        return max(self._count(19) - 1, 0)
+
+    @property
+    def status(self) -> int:
+        """What became of the last sample: 0 used, 1 lost, 2 outlier, 3 (re)start (``kf`` only)."""
+        return self._count(14)
+
 
 @dataclass(frozen=True, eq=False)
 class DetectionResult:
@@ -749,6 +897,25 @@ class DetectionResult:
     jitter : float
         With ``clock == "grid"``: the largest distance of a stamp from its
         grid time, s.
+    status : ndarray of int8
+        What became of each sample: 0 used, 1 lost (a non-finite ft, fn or
+        base), 2 an outlier (treated as lost; ``kf`` only), 3 the filters
+        started on it (the first usable sample, and again after a gap longer
+        than ``max_gap``).  Empty: all used.
+
+    Attributes
+    ----------
+    lost : int
+        Samples lost (status 1).
+    outliers : ndarray
+        Times of the samples rejected as outliers, s.
+    gaps : ndarray, shape (g, 2)
+        Each stretch without a usable sample, longer than 1.5 nominal
+        intervals (missing rows, lost samples, outliers): its start (the
+        last usable sample's time, or the log's first time) and its length,
+        s.
+    restarts : ndarray
+        Times at which the filters started again after a gap, s.
     """
 
     t: NDArray[np.float64]
@@ -762,6 +929,42 @@ class DetectionResult:
     noise: float = 0.0
     clock: str = "regular"
     jitter: float = 0.0
+    status: NDArray[np.int8] = field(default_factory=lambda: np.zeros(0, dtype=np.int8))
+    rate: float = 0.0
+
+    def _status(self) -> NDArray[np.int8]:
+        return self.status if len(self.status) == len(self.t) else np.zeros(len(self.t), dtype=np.int8)
+
+    @property
+    def lost(self) -> int:
+        """Samples lost (a non-finite ft, fn or base)."""
+        return int(np.count_nonzero(self._status() == 1))
+
+    @property
+    def outliers(self) -> NDArray[np.float64]:
+        """Times of the samples rejected as outliers, s."""
+        return self.t[self._status() == 2]
+
+    @property
+    def restarts(self) -> NDArray[np.float64]:
+        """Times at which the filters started again after a gap, s."""
+        return self.t[np.flatnonzero(self._status() == 3)[1:]]
+
+    @property
+    def gaps(self) -> NDArray[np.float64]:
+        """Stretches without a usable sample: rows ``(start, length)``, s."""
+        return _gaps(self.t, np.isin(self._status(), (0, 3)), self.rate)
+
+    def faults(self) -> str:
+        """One line on the sensor faults met: lost samples, outliers, gaps and restarts."""
+        gaps, outliers, restarts = self.gaps, self.outliers, self.restarts
+        text = f"{self.lost} lost sample(s), {len(outliers)} outlier(s), {len(gaps)} gap(s)"
+        if len(gaps):
+            k = int(np.argmax(gaps[:, 1]))
+            text += f" (longest {1e3 * gaps[k, 1]:.1f} ms at t = {gaps[k, 0]:.3f} s)"
+        if len(restarts):
+            text += f", filters restarted {len(restarts)} time(s)"
+        return text
 
     def __iter__(self) -> Iterator[NDArray[Any]]:
         return iter((self.residual, self.statistic, self.alarm))
@@ -821,6 +1024,27 @@ def _intervals(dt: NDArray[np.float64], dt0: float) -> tuple[NDArray[np.int32], 
     odd = np.unique(dt[~regular])
     kidx[1:][~regular] = np.searchsorted(odd, dt[~regular]) + 1
     return kidx, np.concatenate(([dt0], odd))
+
+
+def _gaps(t: NDArray[np.float64], used: NDArray[np.bool_], rate: float) -> NDArray[np.float64]:
+    """Stretches of ``t`` (s) without a used sample, longer than 1.5 nominal intervals: ``(start, length)`` rows."""
+    if len(t) == 0:
+        return np.zeros((0, 2))
+    dt0 = 1.0 / rate if rate > 0 else float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+    idx = np.flatnonzero(used)
+    if idx.size == 0:
+        return np.array([[t[0], t[-1] - t[0]]])
+    tu = t[idx]
+    starts, ends = list(tu[:-1]), list(tu[1:])
+    if idx[0] > 0:
+        starts.insert(0, t[0])
+        ends.insert(0, tu[0])
+    if idx[-1] < len(t) - 1:
+        starts.append(tu[-1])
+        ends.append(t[-1])
+    a, b = np.asarray(starts, dtype=float), np.asarray(ends, dtype=float)
+    long = b - a > 1.5 * dt0
+    return np.column_stack([a[long], (b - a)[long]])
 
 
 def nominal_rate(dt: NDArray[np.float64]) -> float:
@@ -1017,18 +1241,22 @@ def detect(log: Any, contact: Contact, method: str = "kf", mu: float | None = No
         from slipguard.estimation.baselines import batch_baseline
 
         res, stat, alarm = batch_baseline(method, t, ft, fn, contact, rate, mu, sigma)
-        return DetectionResult(t, res, stat, alarm, method, 1.0, ft, fn, sigma, clock, jitter)
+        status = (~(np.isfinite(ft) & np.isfinite(fn) & np.isfinite(base))).astype(np.int8)
+        return DetectionResult(t, res, stat, alarm, method, 1.0, ft, fn, sigma, clock, jitter, status=status, rate=rate)
     design = _design(contact, rate, sigma, mu, settings)
     st, sc = design.fresh_state()
     residual, statistic = np.empty(len(t)), np.empty(len(t))
     alarm = np.zeros(len(t), dtype=np.bool_)
+    status = np.zeros(len(t), dtype=np.int8)
     # at most _CHUNK distinct intervals at a time: the packed matrices of each take 2 kB
     for a in range(0, len(t), _CHUNK):
         b = min(a + _CHUNK, len(t))
         kidx, table = _intervals(dt[max(a - 1, 0) : b - 1], design.dt)
         if a > 0:
             kidx = np.ascontiguousarray(kidx[1:])
-        mats = design.mats(table)
+        # the filters start again after an interval longer than max_gap: it needs no sampled model
+        mats = design.mats(np.where(table > design.par[18], design.dt, table))
         _kernel.run(mats, design.cst, design.par, st, sc, ft[a:b], fn[a:b], base[a:b], kidx, table, residual[a:b],
-                    statistic[a:b], alarm[a:b])  # fmt: skip
-    return DetectionResult(t, residual, statistic, alarm, method, 1.0, ft, fn, design.noise, clock, jitter)
+                    statistic[a:b], alarm[a:b], status[a:b])  # fmt: skip
+    return DetectionResult(t, residual, statistic, alarm, method, 1.0, ft, fn, design.noise, clock, jitter,
+                           status=status, rate=rate)  # fmt: skip

@@ -1,0 +1,290 @@
+"""Sensor faults: lost data of any length, gaps in t, outliers, non-numbers, start-up, the steady path.
+
+Each fault is injected into a simulated run (seeded sensor noise) and the
+detector's answer is checked against what the run holds: where the clean run
+has no alarm the faulty one must have none, and a slip after the fault must
+still be found.  docs/detection.md, "Sensor faults", has the catalogue.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+from slipguard.estimation import _kernel
+from slipguard.estimation.detector import DetectorSettings, SlipDetector, _design, detect
+from slipguard.evaluation.scores import rising_edges
+from slipguard.scenario import load_scenario
+from slipguard.scenario.signals import Component, Signal
+from slipguard.sim import simulate
+
+MU = 0.588
+NOISE = 0.004
+SETTINGS = DetectorSettings()
+
+
+@pytest.fixture(scope="module")
+def shaken():
+    """The base shaken at 2 Hz, 5 mm, a firm grip: no slip (no alarm on the clean run)."""
+    return simulate("hold-shake-noslip")
+
+
+@pytest.fixture(scope="module")
+def ramp():
+    """A load ramp to gross slip at about 1.27 s."""
+    return simulate("ramp-to-slip")
+
+
+@pytest.fixture(scope="module")
+def steps():
+    """Load steps, no base motion, no slip."""
+    return simulate("load-steps-noslip")
+
+
+def _log(run, keep=None, **cols):
+    keep = np.ones(len(run), dtype=bool) if keep is None else keep
+    log = {"t": run.t[keep], "ft": run.ft[keep], "fn": run.fn[keep], "base": run.base[keep]}
+    log.update({k: v[keep] for k, v in cols.items()})
+    return log
+
+
+def _detect(log, run, **kw):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no overflow in a sampled model, no NaN arithmetic
+        return detect(log, run.scenario.contact, mu=MU, noise=NOISE, rate=1000.0, **kw)
+
+
+def _onset(run) -> float:
+    return float(run.events()[0].onset)
+
+
+# --- lost data -------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("gap", [0.005, 0.02, 0.1, 0.3, 1.5])
+def test_a_gap_in_t_of_any_length_gives_no_nan_and_no_false_alarm(shaken, gap: float) -> None:
+    assert not detect(shaken, shaken.scenario.contact, mu=MU, noise=NOISE).alarm.any()
+    t0 = 0.8
+    keep = ~((shaken.t > t0 + 1e-9) & (shaken.t < t0 + gap - 1e-9))
+    result = _detect(_log(shaken, keep), shaken)
+    assert np.isfinite(result.residual).all()
+    assert not result.alarm.any()
+    np.testing.assert_allclose(result.gaps, [[t0, gap]], atol=1e-9)
+    assert result.lost == 0
+    restarted = gap > SETTINGS.max_gap
+    np.testing.assert_allclose(result.restarts, [t0 + gap] if restarted else [], atol=1e-9)
+
+
+@pytest.mark.parametrize("n_lost", [1, 10, 60, 400, 1000])
+def test_lost_samples_of_any_length_then_the_slip_is_still_found(ramp, n_lost: int) -> None:
+    onset = _onset(ramp)
+    clean = _detect(_log(ramp), ramp)
+    first = ramp.t[rising_edges(clean.alarm)]
+    assert first.size == 1 and abs(first[0] - onset) < 0.05
+    ft, fn = ramp.ft.copy(), ramp.fn.copy()
+    i0 = 100 if n_lost > 700 else 400  # the stretch ends 0.17 s before the onset at most
+    ft[i0 : i0 + n_lost] = np.nan
+    fn[i0 : i0 + n_lost] = np.nan
+    result = _detect(_log(ramp, ft=ft, fn=fn), ramp)
+    assert result.lost == n_lost
+    assert np.isnan(result.residual[i0 : i0 + n_lost]).all()
+    assert np.isfinite(np.delete(result.residual, np.arange(i0, i0 + n_lost))).all()
+    alarms = ramp.t[rising_edges(result.alarm)]
+    assert alarms.size == 1 and abs(alarms[0] - first[0]) <= 0.005  # the slip, and nothing else
+    assert len(result.gaps) == (1 if n_lost >= 1 else 0)
+    assert len(result.restarts) == (1 if (n_lost + 1) * 1e-3 > SETTINGS.max_gap + 1e-12 else 0)
+
+
+def test_a_streaming_pause_restarts_the_filters_and_equals_batch(shaken) -> None:
+    keep = ~((shaken.t > 1.0) & (shaken.t < 1.4))
+    log = _log(shaken, keep)
+    batch = _detect(log, shaken)
+    det = SlipDetector(shaken.scenario.contact, 1000.0, mu=MU, noise=NOISE)
+    out = [det.update(f, n, b, t) for f, n, b, t in zip(log["ft"].tolist(), log["fn"].tolist(),
+                                                        log["base"].tolist(), log["t"].tolist())]  # fmt: skip
+    np.testing.assert_allclose([o[0] for o in out], batch.residual, rtol=0, atol=1e-9)
+    assert det.restarts == 1 and len(batch.restarts) == 1
+    assert not any(o[2] for o in out)
+
+
+def test_a_non_finite_streaming_sample_is_lost_and_the_filters_go_on(steps) -> None:
+    det = SlipDetector(steps.scenario.contact, 1000.0, mu=MU, noise=NOISE)
+    ref = SlipDetector(steps.scenario.contact, 1000.0, mu=MU, noise=NOISE)
+    bad = {700: math.inf, 1200: -math.inf, 1900: math.nan}
+    out, clean = [], []
+    for i, (f, n) in enumerate(zip(steps.ft.tolist(), steps.fn.tolist())):
+        out.append(det.update(bad.get(i, f), n))
+        clean.append(ref.update(f, n))
+    r = np.array([o[0] for o in out])
+    assert det.lost == 3 and det.outliers == 0
+    assert np.isnan(r[list(bad)]).all()
+    assert np.isfinite(np.delete(r, list(bad))).all()
+    assert not any(o[2] for o in out)
+    # the filters only predicted across the lost sample: the residuals come back to the clean ones
+    r0 = np.array([o[0] for o in clean])
+    assert np.abs(r[2000:] - r0[2000:]).max() < 0.1 * NOISE
+
+
+def test_a_lost_force_with_a_known_base_keeps_the_base(shaken) -> None:
+    # the base is the robot's own motion: while the force is lost the filters predict with it,
+    # so losing many samples on a shaken object gives no alarm when the force comes back
+    ft = shaken.ft.copy()
+    ft[1000:1008] = np.nan
+    result = _detect(_log(shaken, ft=ft), shaken)
+    assert result.lost == 8 and not result.alarm.any()
+
+
+# --- outliers --------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("spike", [1000.0, -1000.0, 60.0])
+def test_an_impossible_spike_is_an_outlier_and_raises_no_alarm(steps, spike: float) -> None:
+    assert not _detect(_log(steps), steps).alarm.any()
+    ft = steps.ft.copy()
+    ft[[700, 1600, 2500]] += spike
+    result = _detect(_log(steps, ft=ft), steps)
+    np.testing.assert_allclose(result.outliers, steps.t[[700, 1600, 2500]])
+    assert not result.alarm.any()
+    assert np.isnan(result.residual[[700, 1600, 2500]]).all()
+    assert result.lost == 0
+
+
+def test_a_plausible_spike_alarms_briefly_and_the_alarm_falls(steps) -> None:
+    # +2 N on 3 N of grip is within what friction could carry: data, not an outlier, but
+    # the alarm it raises falls again within 0.1 s
+    ft = steps.ft.copy()
+    ft[1000] += 2.0
+    result = _detect(_log(steps, ft=ft), steps)
+    assert len(result.outliers) == 0
+    on = steps.t[result.alarm]
+    assert on.size and on.min() >= 1.0 and on.max() < 1.1
+
+
+def test_a_spike_does_not_hide_a_slip(ramp) -> None:
+    clean = ramp.t[rising_edges(_detect(_log(ramp), ramp).alarm)]
+    ft = ramp.ft.copy()
+    ft[[600, 1100]] = 1000.0
+    result = _detect(_log(ramp, ft=ft), ramp)
+    assert len(result.outliers) == 2
+    np.testing.assert_allclose(ramp.t[rising_edges(result.alarm)], clean, atol=0.005)
+
+
+def test_outliers_stream_as_in_batch(steps) -> None:
+    ft = steps.ft.copy()
+    ft[[700, 1600]] = 1000.0
+    batch = _detect(_log(steps, ft=ft), steps)
+    det = SlipDetector(steps.scenario.contact, 1000.0, mu=MU, noise=NOISE)
+    out = [det.update(f, n) for f, n in zip(ft.tolist(), steps.fn.tolist())]
+    np.testing.assert_allclose([o[0] for o in out], batch.residual, rtol=0, atol=1e-9, equal_nan=True)
+    assert det.outliers == 2
+
+
+@pytest.mark.parametrize("name", ["hold-shake-slip", "canon-stick-slip", "grip-release"])
+def test_clean_runs_have_no_outliers(name: str) -> None:
+    # mu_s up to 1.5, a 1 kg pad, a grip released to slip: nothing of it is an outlier
+    run = simulate(name)
+    result = detect(run, run.scenario.contact, mu=0.98 * run.scenario.contact.mu_d)
+    assert len(result.outliers) == 0 and result.lost == 0 and len(result.gaps) == 0
+
+
+# --- non-numbers -----------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("noise", [NOISE, None])
+@pytest.mark.parametrize("bad", [(None, 2.0, 0.0, None), ("0.1", 2.0, 0.0, None), (0.1, None, 0.0, None),
+                                 (0.1, 2.0, "x", None), (0.1, 2.0, 0.0, "0.3")])  # fmt: skip
+def test_non_numbers_are_refused_at_the_call_and_the_state_is_kept(steps, noise, bad) -> None:
+    contact = steps.scenario.contact
+    det = SlipDetector(contact, 1000.0, mu=MU, noise=noise)
+    ref = SlipDetector(contact, 1000.0, mu=MU, noise=noise)
+    timed = bad[3] is not None
+    n = 400
+    for i, (f, fn) in enumerate(zip(steps.ft[:n].tolist(), steps.fn[:n].tolist())):
+        args = (f, fn, 0.0, i * 1e-3) if timed else (f, fn)
+        if i == 100:
+            with pytest.raises(TypeError, match="must be a real number"):
+                det.update(*bad)
+        a, b = det.update(*args), ref.update(*args)
+        assert a == b or (math.isnan(a[0]) and math.isnan(b[0]) and a[1:] == b[1:])
+
+
+# --- start-up --------------------------------------------------------------------------------------
+
+
+def _shaken_from_rest(grip: float, amplitude: float, frequency: float):
+    sc = load_scenario("hold-shake-noslip")
+    sc = sc.replace(base=Signal((Component("sine", {"amplitude": amplitude, "frequency": frequency}),)),
+                    grip=Signal((Component("constant", {"value": grip}),)), duration=0.5)  # fmt: skip
+    return simulate(sc)
+
+
+@pytest.mark.parametrize(("grip", "amplitude", "frequency", "mu"), [(2.5, 0.008, 3.0, None),
+                                                                    (3.5, 0.004, 6.0, MU)])  # fmt: skip
+def test_a_base_at_full_speed_at_t0_raises_no_alarm_while_the_filters_settle(grip, amplitude, frequency, mu):
+    # the base starts at 0.15 m/s with the contact at rest; the contact holds (no ground-truth slip)
+    run = _shaken_from_rest(grip, amplitude, frequency)
+    assert not run.events()
+    result = detect(run, run.scenario.contact, mu=mu, noise=NOISE)
+    assert not result.alarm.any()
+
+
+def test_a_log_that_starts_mid_motion_raises_no_alarm(shaken) -> None:
+    # the log starts at 0.5 s, the base at full speed and the object moving with it
+    s = shaken.t >= 0.5
+    log = {"t": shaken.t[s] - 0.5, "ft": shaken.ft[s], "fn": shaken.fn[s], "base": shaken.base[s]}
+    result = _detect(log, shaken)
+    assert not result.alarm.any()
+
+
+def test_a_slip_at_start_is_still_found() -> None:
+    # hold-shake-slip slips 8 ms after its start: the settling alarm level lets it through
+    run = simulate("hold-shake-slip")
+    first = run.events()[0]
+    assert first.onset < 0.01
+    result = detect(run, run.scenario.contact, mu=MU)
+    assert result.alarm[run.t <= first.end].any()
+
+
+# --- the steady path -------------------------------------------------------------------------------
+
+
+def _run_kernel(run, design, cst):
+    mats = design.mats(np.array([design.dt]))
+    st, sc = design.fresh_state()
+    n = len(run)
+    res, stat, alarm, status = np.empty(n), np.empty(n), np.zeros(n, dtype=bool), np.zeros(n, dtype=np.int8)
+    kidx = np.zeros(n, dtype=np.int32)
+    _kernel.run(mats, cst, design.par, st, sc, run.ft, run.fn, run.base, kidx, np.array([design.dt]), res, stat,
+                alarm, status)  # fmt: skip
+    return res
+
+
+def test_the_steady_path_is_entered_and_used(shaken) -> None:
+    # the batch detector with the steady recursion's gain halved: identical residuals until the
+    # time-varying filter hands back, different after (a filter that never hands back would not notice)
+    design = _design(shaken.scenario.contact, 1000.0, NOISE, MU, SETTINGS)
+    base = _run_kernel(shaken, design, design.cst)
+    np.testing.assert_allclose(base, detect(shaken, shaken.scenario.contact, mu=MU, noise=NOISE).residual, atol=1e-12)
+    cst = design.cst.copy()
+    n, m = design.n, design.model.n
+    for f in range(2):
+        dm = design._sampled(design.dt, f)
+        design._recursion(cst[f], dm.F, dm.B, dm.C, dm.D, 0.5 * cst[f, 2 * n + 1, :m])
+    changed = np.abs(_run_kernel(shaken, design, cst) - base)
+    moved = np.flatnonzero(changed > 1e-9)
+    assert moved.size > 0.5 * len(shaken)  # most of the run is on the steady path
+    assert 0.1 < shaken.t[moved[0]] < 0.5  # entered within half a second, after the settling
+
+
+def test_handing_back_changes_the_residuals_by_less_than_the_tolerance(shaken) -> None:
+    # against a filter that never hands back (tv_tol 0): the residuals differ by a small
+    # fraction of the noise (the tolerance bounds the root of the sum of squares per hand-back)
+    never = DetectorSettings(tv_tol=0.0)
+    a = detect(shaken, shaken.scenario.contact, mu=MU, noise=NOISE).residual
+    b = detect(shaken, shaken.scenario.contact, mu=MU, noise=NOISE, settings=never).residual
+    d = a - b
+    assert 0 < np.abs(d).max() < 0.01 * NOISE
+    assert math.sqrt(np.sum(d**2)) < 0.1 * NOISE
