@@ -162,3 +162,20 @@ def test_chunked_detect_reads_parquet_in_chunks(log_csv: Path, tmp_path: Path, c
     assert main([*args, "-o", str(parts), "--chunk-rows", "999"]) == 0
     assert "in chunks of 999" in capsys.readouterr().out
     assert whole.read_bytes() == parts.read_bytes()
+
+
+def test_detect_reports_lost_samples_gaps_and_outliers(tmp_path: Path, capsys) -> None:
+    run = simulate("load-steps-noslip")
+    ft, fn = run.ft.copy(), run.fn.copy()
+    ft[[300, 301, 302]] = np.nan  # three lost samples
+    ft[900] = 1000.0  # an impossible spike
+    keep = (run.t < 1.2) | (run.t > 1.5)  # 0.3 s of missing rows
+    rows = [["t", "ft", "fn"]] + [[t, "" if np.isnan(f) else f, n] for t, f, n in zip(run.t[keep], ft[keep], fn[keep])]
+    log = _write(tmp_path / "faulty.csv", rows)
+    assert main(["detect", str(log), "--contact", "load-steps-noslip", "--mu", "0.588", "-o",
+                 str(tmp_path / "o.csv")]) == 0  # fmt: skip
+    out = capsys.readouterr().out
+    assert "3 lost sample(s), 1 outlier(s), 3 gap(s)" in out
+    assert "filters restarted 1 time(s)" in out
+    assert "gap at t = 1.199 s, 302.0 ms without data" in out  # rows 1.200 to 1.500 s are missing
+    assert "0 alarm(s)" in out

@@ -2,7 +2,9 @@
 
 Run a slip detector over a recorded log (columns ``t, ft, fn`` and optionally
 ``base``; other columns are ignored) with the contact parameters of a scenario
-file's ``[contact]``; write ``t, residual, statistic, alarm``.
+file's ``[contact]``; write ``t, residual, statistic, alarm``.  The report
+names the sensor faults met (lost samples, outliers, gaps in the data and
+where the filters started again; docs/detection.md, "Sensor faults").
 
 A long CSV or Parquet log (more than about 4 million rows, or any length with
 ``--chunk-rows N``) is read in chunks of N rows: it is checked whole first,
@@ -71,6 +73,11 @@ def run(args: argparse.Namespace) -> int:
     print(f"{args.log}: {len(result)} samples, method {args.method}, noise {1e3 * result.noise:.2f} mN, "
           f"{edges.size} alarm(s){first} -> {args.output}")  # fmt: skip
     _print_clock(args.log, result.clock, result.jitter)
+    print(f"{args.log}: sensor faults: {result.faults()}")
+    for start, length in result.gaps[:5].tolist():
+        print(f"  gap at t = {start:.3f} s, {1e3 * length:.1f} ms without data")
+    if len(result.gaps) > 5:
+        print(f"  ... and {len(result.gaps) - 5} more gap(s)")
     return 0
 
 
@@ -136,4 +143,7 @@ def _run_chunked(args: argparse.Namespace, contact: Any, chunk_rows: int) -> int
     if detector.clock != "regular":  # chunks are timed online: the grid is taken once 32 stamps in a row fit it
         print(f"{args.log}: clock {detector.clock} at the last sample (online: the grid is used once the stamps "
               "stay on it)")  # fmt: skip
+    if args.method == "kf":
+        print(f"{args.log}: sensor faults: {detector.lost} lost sample(s), {detector.outliers} outlier(s), "
+              f"filters restarted {detector.restarts} time(s)")  # fmt: skip
     return 0

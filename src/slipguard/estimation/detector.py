@@ -635,11 +635,14 @@ class _KFEngine:
             if not first:
                 kidx = np.ascontiguousarray(kidx[1:])
             self.t_prev = float(t[-1])
-        mats = self.mats[:, :1] if table.size == 1 else np.concatenate([self.mats[:, :1], d.mats(table[1:])], axis=1)
+        # the filters start again after an interval longer than max_gap: it needs no sampled model
+        odd = np.where(table[1:] > d.par[18], d.dt, table[1:])
+        mats = self.mats[:, :1] if table.size == 1 else np.concatenate([self.mats[:, :1], d.mats(odd)], axis=1)
         residual, statistic = np.empty(n), np.empty(n)
         alarm = np.zeros(n, dtype=np.bool_)
+        self.status = np.zeros(n, dtype=np.int8)
         _kernel.run(np.ascontiguousarray(mats), d.cst, d.par, self.st, self.sc, ft, fn, xb, kidx, table,
-                    residual, statistic, alarm)  # fmt: skip
+                    residual, statistic, alarm, self.status)  # fmt: skip
         return residual, statistic, alarm
 
     def _timed(self, ft: float, fn: float, base: float, t: float) -> tuple[float, float, bool]:
