@@ -55,7 +55,8 @@ SIZES = [1, 7, 250, 1000, 1215, 3501]
 def test_chunked_equals_one_shot(log: dict, size: int) -> None:
     n = log["t"].size
     noise = estimate_noise(log["ft"])
-    one = detect(log, log["contact"], "kf", 0.588, noise=noise)
+    # the detector's rate (1 kHz), not the median interval's 999.99999999999 Hz: one design for both
+    one = detect(log, log["contact"], "kf", 0.588, noise=noise, rate=1000.0)
     assert one.alarm.any() and np.isnan(one.residual[LOST]).all()
     bounds = sorted(set(range(0, n, size)) | {n})
     _assert_same(one, _chunked(log, bounds, noise))
@@ -64,7 +65,7 @@ def test_chunked_equals_one_shot(log: dict, size: int) -> None:
 def test_boundaries_inside_the_lost_run_and_at_the_gap(log: dict) -> None:
     n = log["t"].size
     noise = estimate_noise(log["ft"])
-    one = detect(log, log["contact"], "kf", 0.588, noise=noise)
+    one = detect(log, log["contact"], "kf", 0.588, noise=noise, rate=1000.0)
     # boundaries on the run's first sample, inside it, on its last, just after it, and either side of the gap
     bounds = [0, 1, 1200, 1201, 1219, 1239, 1240, 1241, 2500, 2501, 2999, 3000, 3001, n]
     _assert_same(one, _chunked(log, bounds, noise))
@@ -73,7 +74,7 @@ def test_boundaries_inside_the_lost_run_and_at_the_gap(log: dict) -> None:
 def test_regular_samples_without_t(log: dict) -> None:
     regular = dict(log, t=np.arange(log["t"].size) / 1000.0)
     noise = estimate_noise(log["ft"])
-    one = detect(regular, log["contact"], "kf", 0.588, noise=noise)
+    one = detect(regular, log["contact"], "kf", 0.588, noise=noise, rate=1000.0)
     _assert_same(one, _chunked(regular, [0, 333, 1210, 1230, 2000, regular["t"].size], noise, timed=False))
 
 
