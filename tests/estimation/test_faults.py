@@ -64,7 +64,7 @@ def _onset(run) -> float:
 # --- lost data -------------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("gap", [0.005, 0.02, 0.1, 0.3, 1.5])
+@pytest.mark.parametrize("gap", [0.005, 0.008, 0.02, 0.1, 0.3, 1.5])
 def test_a_gap_in_t_of_any_length_gives_no_nan_and_no_false_alarm(shaken, gap: float) -> None:
     assert not detect(shaken, shaken.scenario.contact, mu=MU, noise=NOISE).alarm.any()
     t0 = 0.8
