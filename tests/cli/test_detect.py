@@ -179,3 +179,34 @@ def test_detect_reports_lost_samples_gaps_and_outliers(tmp_path: Path, capsys) -
     assert "filters restarted 1 time(s)" in out
     assert "gap at t = 1.199 s, 302.0 ms without data" in out  # rows 1.200 to 1.500 s are missing
     assert "0 alarm(s)" in out
+
+
+@pytest.mark.parametrize("method", ["cone", "highpass", "innovation"])
+def test_chunked_baselines_write_the_one_shot_table(log_csv: Path, tmp_path: Path, method: str) -> None:
+    """The baselines go sample by sample through their streaming form in chunks: the same table as their batch form."""
+    whole, parts = tmp_path / "whole.csv", tmp_path / "parts.csv"
+    args = ["detect", str(log_csv), "--contact", "ramp-to-slip", "--mu", "0.588", "--method", method]
+    assert main([*args, "-o", str(whole), "--chunk-rows", "0"]) == 0
+    assert main([*args, "-o", str(parts), "--chunk-rows", "1000"]) == 0
+    a, b = _table(whole), _table(parts)
+    np.testing.assert_allclose(b["statistic"], a["statistic"], rtol=0, atol=1e-12, equal_nan=True)
+    np.testing.assert_array_equal(a["alarm"], b["alarm"])
+
+
+def test_chunked_progress_only_on_a_terminal(log_csv: Path, tmp_path: Path, monkeypatch, capsys) -> None:
+    import io
+    import sys
+
+    class Terminal(io.StringIO):
+        def isatty(self) -> bool:
+            return True
+
+    out = str(tmp_path / "o.csv")
+    args = ["detect", str(log_csv), "--contact", "ramp-to-slip", "-o", out, "--chunk-rows", "500"]
+    assert main(args) == 0
+    assert "sample/s" not in capsys.readouterr().err  # not a terminal: no bar
+    terminal = Terminal()
+    monkeypatch.setattr(sys, "stderr", terminal)
+    assert main(args) == 0
+    shown = terminal.getvalue()
+    assert "check:" in shown and "detect:" in shown and "/3.50k" in shown and "sample/s" in shown

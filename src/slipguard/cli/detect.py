@@ -116,17 +116,21 @@ def _run_chunked(args: argparse.Namespace, contact: Any, chunk_rows: int) -> int
     from tqdm import tqdm
 
     from slipguard.estimation.detector import DetectorSettings, SlipDetector, estimate_noise_blocks, nominal_rate
-    from slipguard.io.logs import stream_from_args
+    from slipguard.io.logs import estimated_rows, stream_from_args
     from slipguard.io.tables import TableWriter
 
-    stream = stream_from_args(args.log, args, chunk_rows).scan()
+    stream = stream_from_args(args.log, args, chunk_rows)
+    quiet = not sys.stderr.isatty()  # a progress bar only for a person watching
+    with tqdm(total=estimated_rows(args.log), unit="row", unit_scale=True, file=sys.stderr, leave=False,
+              disable=quiet, desc="check") as bar:  # fmt: skip
+        stream.scan(bar.update)
     floor = DetectorSettings().noise_floor
     noise = estimate_noise_blocks(stream.ft_blocks, floor) if args.noise is None else max(float(args.noise), floor)
     detector = SlipDetector(contact, nominal_rate(np.diff(stream.first_t)), args.method, args.mu, noise=noise,
                             timing=args.timing)  # fmt: skip
     edges, first, before = 0, None, False
     bar = tqdm(total=stream.n, unit="sample", unit_scale=True, file=sys.stderr, leave=False,
-               disable=not sys.stderr.isatty(), desc="detect")  # fmt: skip
+               disable=quiet, desc="detect")  # fmt: skip
     with bar, TableWriter(args.output) as out:
         for chunk in stream.chunks():
             residual, statistic, alarm = detector.update_many(chunk.ft, chunk.fn, chunk.base, chunk.t)

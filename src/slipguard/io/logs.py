@@ -1305,8 +1305,18 @@ class LogStream:
             check.add(chunk)
             yield chunk
 
-    def scan(self) -> LogStream:
+    def scan(self, progress: Callable[[int], object] | None = None) -> LogStream:
         """Read the whole log once and check every rule; returns the stream itself.
+
+        Parameters
+        ----------
+        progress : callable, optional
+            Called with the number of rows of each chunk read (e.g. a progress bar's ``update``).
+
+        Returns
+        -------
+        LogStream
+            ``self``, with :attr:`n`, :attr:`first_t` and :attr:`ft_blocks` set.
 
         Raises
         ------
@@ -1318,6 +1328,8 @@ class LogStream:
             try:
                 for chunk in self._chunks(check):
                     self.has_base, self.has_load = chunk.base is not None, chunk.load is not None
+                    if progress is not None:
+                        progress(len(chunk))
             except _Fallback:
                 self._python = True  # pyarrow cannot take it: Python's csv module reads it or says why
                 continue
