@@ -20,12 +20,14 @@ from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
 
 from slipguard.scenario import builtin_names
-from slipguard.sim import Run, simulate_many
+
+if TYPE_CHECKING:
+    from slipguard.sim import Run
 
 __all__ = [
     "Column",
@@ -124,6 +126,8 @@ class DemoContext:
     @cached_property
     def runs(self) -> list[Run]:
         """The scenarios simulated in open loop (once, shared by the steps)."""
+        from slipguard.sim import simulate_many
+
         return simulate_many(self.names)
 
     def iterate(self, items: Iterable[T], desc: str, total: int | None = None) -> Iterator[T]:
@@ -369,7 +373,8 @@ def run_demo(
     steps : sequence of DemoStep, optional
         The steps (default :data:`STEPS`).
     progress : bool
-        Show a progress bar over the scenarios of each step (standard error).
+        Show a progress bar over the scenarios of each step, and say when the
+        kernels are being compiled (a first run), on standard error.
     names : sequence of str, optional
         Scenarios (built-in names or files; default: every built-in one).
 
@@ -379,8 +384,13 @@ def run_demo(
         The report, ``folder/summary.md`` (one section per step); each step's
         table is beside it as ``<table>.csv``, the figures too.
     """
+    from slipguard.warmup import warmup
+
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
+    # compile (or load) the kernels first, in two processes, saying so: on a first
+    # run this is most of the demo's time, and the progress bars would sit at 0
+    warmup(jobs=2, echo=(lambda text: print(text, file=sys.stderr, flush=True)) if progress else None)
     context = DemoContext(folder, progress, list(names) if names is not None else builtin_names())
     results = [step(context) for step in (STEPS if steps is None else steps)]
     for result in results:

@@ -6,7 +6,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
 
-__all__ = ["BenchRow", "best_time", "format_rows"]
+__all__ = ["BenchRow", "best_time", "format_rows", "trivial_call_seconds", "lfilter_rate"]
 
 
 @dataclass(frozen=True)
@@ -31,6 +31,17 @@ class BenchRow:
         The target the figure must meet, in words.
     met : bool or None
         Whether the target is met.
+    floor : float or None
+        The floor of the figure, in ``unit``, measured in the same run: the
+        least the same work could cost (a trivial compiled call for one
+        streaming step, an order-6 ``lfilter`` over the same array for the
+        batch detector, the warm run for a first run, ...).
+    floor_name : str
+        What the floor is.
+    vs_floor : float or None
+        The figure's cost in units of its floor's (1 would be the floor
+        itself; larger is slower): ``value / floor`` for times,
+        ``floor / value`` for rates.
     """
 
     name: str
@@ -41,6 +52,9 @@ class BenchRow:
     ratio: float | None = None
     target: str = ""
     met: bool | None = None
+    floor: float | None = None
+    floor_name: str = ""
+    vs_floor: float | None = None
 
     def as_dict(self) -> dict[str, object]:
         """The row as a plain dict (for JSON)."""
@@ -64,10 +78,19 @@ def _fmt(x: float | None) -> str:
 
 
 def format_rows(rows: Sequence[BenchRow]) -> str:
-    """The rows as an aligned text table."""
-    head = ("benchmark", "value", "unit", "baseline", "ratio", "target", "met")
+    """The rows as an aligned text table.
+
+    Parameters
+    ----------
+    rows : sequence of BenchRow
+        The rows, printed in order: the figure, its floor measured in the same
+        run and the figure's cost in floors (``x floor``), then the baseline
+        and the ratio to it, the target and whether it is met.
+    """
+    head = ("benchmark", "value", "unit", "floor (same run)", "x floor", "baseline", "ratio", "target", "met")
     body = [
-        (r.name, _fmt(r.value), r.unit, f"{_fmt(r.baseline)} {r.baseline_name}".strip(), _fmt(r.ratio),
+        (r.name, _fmt(r.value), r.unit, f"{_fmt(r.floor)} {r.floor_name}".strip(), _fmt(r.vs_floor),
+         f"{_fmt(r.baseline)} {r.baseline_name}".strip(), _fmt(r.ratio),
          r.target, "-" if r.met is None else ("yes" if r.met else "NO"))
         for r in rows
     ]  # fmt: skip
@@ -75,3 +98,52 @@ def format_rows(rows: Sequence[BenchRow]) -> str:
     lines = ["  ".join(str(x).ljust(w) for x, w in zip(line, widths)) for line in (head, *body)]
     lines.insert(1, "  ".join("-" * w for w in widths))
     return "\n".join(lines)
+
+
+def trivial_call_seconds(args: Sequence[Sequence[float]], repeat: int = 3) -> float:
+    """Seconds per call of a trivial compiled function called from Python like a streaming step.
+
+    The floor of :meth:`slipguard.SlipDetector.update`: the same loop calls a
+    numba function taking three floats and returning ``(float, float, bool)``,
+    which is what any compiled per-sample step costs at the least.
+
+    Parameters
+    ----------
+    args : sequence of sequences of float
+        The three argument columns (e.g. ft, fn and base as lists).
+    repeat : int
+        Timed passes; the best is kept.
+    """
+    import numba
+
+    @numba.njit(cache=False)
+    def trivial(a, b, c):  # type: ignore[no-untyped-def]
+        return a + b, c, False
+
+    a, b, c = args
+    trivial(a[0], b[0], c[0])
+    best = float("inf")
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for i in range(1, len(a)):
+            trivial(a[i], b[i], c[i])
+        best = min(best, (time.perf_counter() - t0) / (len(a) - 1))
+    return best
+
+
+def lfilter_rate(x: Sequence[float], repeat: int = 3) -> float:
+    """Samples per second of ``scipy.signal.lfilter`` of order 6 over ``x`` (the batch detector's floor).
+
+    Parameters
+    ----------
+    x : array_like
+        The samples (the batch benchmark's ``ft``).
+    repeat : int
+        Timed passes; the best is kept.
+    """
+    import numpy as np
+    from scipy.signal import butter, lfilter
+
+    b, a = butter(6, 0.1)
+    x = np.asarray(x, dtype=float)
+    return len(x) / best_time(lambda: lfilter(b, a, x), repeat)

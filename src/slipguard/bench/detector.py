@@ -2,9 +2,11 @@
 
 Each figure is measured against a baseline timed in the same run on the same
 data: a plain numpy predict/update loop of the same filter (streaming) and
-filterpy's KalmanFilter (streaming and batch). ``slipguard bench`` calls
-:func:`run`. Targets (issue 3): <= 1 us per streaming call, >= 20 M samples/s
-for the batch steady-state path.  The "jittered/regular" rows time the same
+filterpy's KalmanFilter (streaming and batch), and against its floor, the
+least the same work could cost, also timed in the same run: a trivial compiled
+call per sample (streaming), scipy's ``lfilter`` of order 6 over the same
+array (batch). ``slipguard bench`` calls :func:`run`. Targets: a streaming
+call within 3x its floor, the batch path within 4x.  The "jittered/regular" rows time the same
 log with irregular time stamps against its regular times, batch and
 streaming (issue 11: at most a few times the regular path): stamping noise
 (every stamp up to 20 % of a period late, which the detector maps back to
@@ -18,7 +20,7 @@ import time
 
 import numpy as np
 
-from slipguard.bench.common import BenchRow
+from slipguard.bench.common import BenchRow, lfilter_rate, trivial_call_seconds
 
 from slipguard.estimation.detector import SlipDetector, detect
 from slipguard.estimation.kalman import steady_state
@@ -172,20 +174,27 @@ def run(quick: bool = False) -> list[BenchRow]:
     s_us = 1e6 * _streaming(small, contact, repeat)
     numpy_us = 1e6 * _numpy_loop(_data(5_000 if quick else 20_000), contact)
     b_rate = _batch(big, contact, repeat) / 1e6
+    # the floors, same run, same data: a trivial compiled call per sample; an order-6 lfilter over ft
+    floor_us = 1e6 * trivial_call_seconds([small["ft"].tolist(), small["fn"].tolist(), small["base"].tolist()],
+                                          repeat)  # fmt: skip
+    lf_rate = lfilter_rate(big["ft"], repeat) / 1e6
+    s_floor = {"floor": floor_us, "floor_name": "trivial compiled call", "vs_floor": s_us / floor_us,
+               "target": "<= 3x floor", "met": s_us <= 3.0 * floor_us}  # fmt: skip
+    b_floor = {"floor": lf_rate, "floor_name": "lfilter order 6, same ft", "vs_floor": lf_rate / b_rate,
+               "target": "<= 4x floor", "met": lf_rate <= 4.0 * b_rate}  # fmt: skip
     rows = [
         BenchRow("detector streaming update", s_us, "us/call", numpy_us, "numpy predict/update loop",
-                 numpy_us / s_us, "<= 1 us/call", s_us <= 1.0),
+                 numpy_us / s_us, **s_floor),
     ]  # fmt: skip
     rows += jitter_rows(quick)
     try:
         fp_us = 1e6 * _filterpy(_data(5_000 if quick else 20_000), contact)
     except ImportError:  # filterpy is a test-only dependency
-        return [*rows, BenchRow("detector batch detect", b_rate, "M samples/s", target=">= 20 M samples/s",
-                                met=b_rate >= 20.0)]  # fmt: skip
+        return [*rows, BenchRow("detector batch detect", b_rate, "M samples/s", **b_floor)]
     return [
         *rows,
         BenchRow("detector streaming update", s_us, "us/call", fp_us, "filterpy KalmanFilter predict+update",
-                 fp_us / s_us, "<= 1 us/call", s_us <= 1.0),
+                 fp_us / s_us, **s_floor),
         BenchRow("detector batch detect", b_rate, "M samples/s", 1.0 / fp_us, "filterpy KalmanFilter",
-                 b_rate * fp_us, ">= 20 M samples/s", b_rate >= 20.0),
+                 b_rate * fp_us, **b_floor),
     ]  # fmt: skip

@@ -17,7 +17,7 @@ import warnings
 
 import numpy as np
 
-from slipguard.bench.common import BenchRow
+from slipguard.bench.common import BenchRow, best_time
 from slipguard.estimation.identification import DEFAULT_FREE, fit, fit_scenario
 from slipguard.io.logs import Log
 from slipguard.scenario.loader import load_scenario
@@ -60,6 +60,16 @@ def _radau_seconds(log: Log, contact: Contact, prefix: float) -> float:
     return elapsed * (log.t[-1] - log.t[0]) / (t[-1] - t[0])
 
 
+def _one_simulation_seconds(log: Log, contact: Contact) -> float:
+    """Seconds our integrator takes to simulate the whole log once (what each of the fit's evaluations runs)."""
+    from slipguard.sim.simulate import integrate_states
+
+    replay = fit_scenario(log, contact)
+    t = np.asarray(replay.grip.components[0].params["t"], dtype=float)
+    integrate_states(replay, t)
+    return best_time(lambda: integrate_states(replay, t))
+
+
 def run(quick: bool = False) -> list[BenchRow]:
     """The fit's wall time, its recovery error, and the Radau baseline."""
     log, truth = exploration_log(1.0 if quick else 2.0)
@@ -69,13 +79,14 @@ def run(quick: bool = False) -> list[BenchRow]:
     result = fit(log, start, DEFAULT_FREE)
     elapsed = time.perf_counter() - t0
     radau = _radau_seconds(log, truth, 0.05 if quick else 0.1) * result.nfev
+    floor = _one_simulation_seconds(log, truth) * result.nfev
     determined = [n for n in DEFAULT_FREE if result.well_determined[n]]
     worst = max((abs(result.estimates[n] / getattr(truth, n) - 1.0) for n in determined), default=float("nan"))
     duration = log.t[-1] - log.t[0]
     label = f"fit {len(DEFAULT_FREE)} parameters, {duration:g} s explore-fn3 log, {result.nfev} simulations"
     return [
         BenchRow(label, elapsed, "s", radau, "same fit, Radau simulator (estimated)", radau / elapsed,
-                 "< 30 s", elapsed < 30.0),
+                 "< 30 s", elapsed < 30.0, floor, f"its {result.nfev} simulations alone", elapsed / floor),
         BenchRow(f"  worst error of the determined ({', '.join(determined)})", 100.0 * worst, "%",
                  target="<= 5 %", met=bool(worst <= 0.05)),
         BenchRow(f"  poorly determined: {', '.join(n for n in DEFAULT_FREE if n not in determined) or 'none'}",

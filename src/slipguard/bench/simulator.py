@@ -59,6 +59,33 @@ def batch_scenarios(n: int = 200, duration: float = 5.0, seed: int = 0) -> list[
     return out
 
 
+def _rhs_floor_seconds(states: np.ndarray, contact: Contact, steps: int, rejected: int) -> float:
+    """Seconds of the right-hand sides a run's steps evaluate, alone in a compiled loop (the run's floor).
+
+    RODAS4 evaluates the model six times per step tried and its Jacobian once
+    per step taken; the floor evaluates :func:`~slipguard.sim.integrator.rhs_jac`
+    as often, at the run's states, with nothing else around it.
+    """
+    import numba
+
+    from slipguard.sim.integrator import pack_contact, rhs_jac
+
+    @numba.njit(cache=False)
+    def evaluate(states, p, n_rhs, n_jac):  # type: ignore[no-untyped-def]
+        u = np.array([0.0, 0.0, 0.0, 0.8, 0.0, 2.5, 0.0, 1.0, 0.0])
+        f, jac, ft = np.zeros(5), np.zeros((5, 5)), np.zeros(5)
+        acc = 0.0
+        m = states.shape[0]
+        for i in range(n_rhs + n_jac):
+            rhs_jac(0.0, states[i % m], p, u, f, jac, ft, i >= n_rhs)
+            acc += f[4]
+        return acc
+
+    p = pack_contact(contact)
+    evaluate(states[:2], p, 1, 1)
+    return best_time(lambda: evaluate(states, p, 6 * (steps + rejected), steps))
+
+
 def _speed_rows(quick: bool) -> list[BenchRow]:
     from slipguard.sim.reference import reference_states
 
@@ -71,14 +98,17 @@ def _speed_rows(quick: bool) -> list[BenchRow]:
         t0 = time.perf_counter()
         ref = reference_states(scenario, t)
         radau = time.perf_counter() - t0
-    states, _ = integrate_states(scenario, t)
+    states, info = integrate_states(scenario, t)
+    floor = _rhs_floor_seconds(np.ascontiguousarray(states), scenario.contact, info["steps"], info["rejected"])
     c = scenario.contact
     ft = c.k * (states[:, 0] - scenario.base(t)) + c.beta * (states[:, 1] - scenario.base.derivative(t))
     ft_ref = c.k * (ref[:, 0] - scenario.base(t)) + c.beta * (ref[:, 1] - scenario.base.derivative(t))
     err = float(np.max(np.abs(ft - ft_ref)))
     label = f"simulate, {scenario.duration:g} s default contact"
     return [
-        BenchRow(label, ours, "s", radau, "solve_ivp Radau rtol 1e-9", radau / ours, ">= 100x", radau / ours >= 100),
+        BenchRow(label, ours, "s", radau, "solve_ivp Radau rtol 1e-9", radau / ours, ">= 100x", radau / ours >= 100,
+                 floor, f"its {6 * (info['steps'] + info['rejected']) + info['steps']} model evaluations alone",
+                 ours / floor),
         BenchRow("  accuracy: max |ft_true - Radau|", err, "N", target="<= 1e-3 N", met=err <= 1e-3),
     ]
 
@@ -96,7 +126,8 @@ def _batch_rows(quick: bool) -> list[BenchRow]:
     parallel = time.perf_counter() - t0
     rate, base = simulated / parallel, simulated / serial
     return [BenchRow(f"simulate_many, {len(batch)} x 5 s, {workers} threads", rate, "sim-s/s", base,
-                     "same batch on 1 thread", rate / base, ">= 1000 sim-s/s", rate >= 1000)]  # fmt: skip
+                     "same batch on 1 thread", rate / base, ">= 1000 sim-s/s", rate >= 1000,
+                     workers * base, f"1 thread x {workers} (perfect scaling)", workers * base / rate)]  # fmt: skip
 
 
 _MEMORY_CHILD = """
@@ -128,7 +159,7 @@ def _memory_rows(quick: bool) -> list[BenchRow]:
     peak = res["peak_mib"] * 1.048576  # MiB -> MB
     table = res["table_mib"] * 1.048576
     return [BenchRow(f"peak memory added by a {duration:g} s run at 1 kHz", peak, "MB", table, "its output table",
-                     None, "<= 200 MB", peak <= 200)]  # fmt: skip
+                     None, "<= 200 MB", peak <= 200, table, "its output table", peak / table)]  # fmt: skip
 
 
 def run(quick: bool = False) -> list[BenchRow]:

@@ -1,8 +1,12 @@
 """``slipguard bench [--quick] [--only NAME] [--json out.json]``: speed and memory against baselines.
 
-Every figure is printed beside a baseline measured in the same run (scipy's
-Radau for the integrator, one thread for the batch, ...) and the ratio
-between them, with the target it must meet.
+Every figure is printed with its floor measured in the same run (the least
+the same work could cost: a trivial compiled call per streaming step, an
+order-6 lfilter over the same array for the batch detector, the model's own
+evaluations for the integrator, the warm run for a first run with an empty
+compiled-code cache, ...) and its cost in floors ("x floor"); then beside a
+baseline also measured in the same run (scipy's Radau, filterpy, one thread,
+...) and the ratio between them, with the target it must meet.
 """
 
 from __future__ import annotations
@@ -16,7 +20,7 @@ from slipguard.bench.common import BenchRow, format_rows
 from slipguard.io.tables import atomic_path
 
 #: benchmark modules of slipguard.bench, in the order they run
-BENCHES = ("simulator", "detector", "identification", "logs")
+BENCHES = ("simulator", "detector", "identification", "logs", "startup")
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]

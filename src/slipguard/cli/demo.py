@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from slipguard.demo import DEFAULT_FOLDER, run_demo
+from slipguard.demo import DEFAULT_FOLDER
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -17,6 +17,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
 
 
 def run(args: argparse.Namespace) -> int:
+    from slipguard.demo import run_demo
+
     report = run_demo(args.output, progress=not args.no_progress)
     print(report.read_text(encoding="utf-8"))
     print(f"figures, tables and report in {report.parent}/ (report: {report})")

@@ -20,8 +20,7 @@ import sys
 from typing import Any
 
 from slipguard.errors import EstimationError
-from slipguard.estimation.detector import METHODS, detect
-from slipguard.evaluation.scores import rising_edges
+from slipguard.estimation.methods import METHODS
 from slipguard.io.logs import add_log_arguments, log_from_args
 from slipguard.io.tables import write_table
 from slipguard.scenario import load_scenario
@@ -62,6 +61,9 @@ def run(args: argparse.Namespace) -> int:
     chunk_rows = _chunk_rows(args)
     if chunk_rows:
         return _run_chunked(args, contact, chunk_rows)
+    from slipguard.estimation.detector import detect
+    from slipguard.evaluation.scores import rising_edges
+
     log = log_from_args(args.log, args)
     result = detect(log, contact, args.method, args.mu, noise=args.noise, timing=args.timing)
     write_table(args.output, {"t": result.t, "residual": result.residual, "statistic": result.statistic,

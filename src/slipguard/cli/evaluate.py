@@ -15,7 +15,7 @@ from pathlib import Path
 from slipguard.errors import EstimationError
 from slipguard.evaluation.control_scores import add_control_arguments, run_control_cli
 from slipguard.evaluation.suite import SETTINGS, evaluate, format_table
-from slipguard.sim.simulate import ENGINES
+from slipguard.engines import ENGINES
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]

@@ -4,6 +4,11 @@ Each command module defines ``add_parser(subparsers)``, which registers its
 sub-parser with ``func=run`` where ``run(args) -> int`` does the work.  A
 :class:`~slipguard.errors.SlipguardError` becomes one message on standard
 error and exit status 2.
+
+Only the module of the command being run is imported (the others are listed
+by name and one-line help from :data:`HELP`), and the command modules import
+numba, scipy and matplotlib inside ``run``, so ``slipguard CMD --help`` and
+light commands start in well under a second.
 """
 
 from __future__ import annotations
@@ -15,12 +20,47 @@ from collections.abc import Sequence
 
 from slipguard.errors import SlipguardError
 
+#: the commands, in the order ``--help`` lists them, with the one-line help each
+#: module's ``add_parser`` gives (a test checks that the two agree)
+HELP = {
+    "scenarios": "list the built-in scenarios",
+    "simulate": "simulate a scenario, write its table",
+    "demo": "simulate and draw every built-in scenario",
+    "warmup": "compile the kernels now (a first run compiles them otherwise)",
+    "bench": "measure speed and memory against baselines",
+    "detect": "detect slip in a recorded force log",
+    "evaluate": "score the slip detectors on simulated scenarios",
+    "sweep": "run a grid of scenario variations on Dask and tabulate the scores",
+    "fit": "fit contact parameters to a recorded log",
+    "explore": "estimate the friction coefficient by exploration",
+    "control": "simulate a scenario with a grip controller in the loop",
+}
 #: the command modules, in the order ``--help`` lists them
-COMMANDS = ("scenarios", "simulate", "demo", "bench", "detect", "evaluate", "sweep", "fit", "explore", "control")
+COMMANDS = tuple(HELP)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser with every command registered."""
+def _command_of(argv: Sequence[str]) -> str | None:
+    """The command named on the line (the first word that is one), or None."""
+    for word in argv:
+        if word in HELP:
+            return word
+        if not word.startswith("-"):
+            return None
+    return None
+
+
+def build_parser(only: str | None = None, *, every: bool = True) -> argparse.ArgumentParser:
+    """The argument parser.
+
+    Parameters
+    ----------
+    only : str, optional
+        The command whose module is imported and whose full sub-parser is
+        registered; the others get a stub (name and help).
+    every : bool
+        With ``only`` None: register every command's full sub-parser
+        (imports every command module) when True, only stubs when False.
+    """
     from slipguard import __version__
 
     parser = argparse.ArgumentParser(
@@ -30,14 +70,18 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"slipguard {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name in COMMANDS:
-        module = importlib.import_module(f"slipguard.cli.{name.replace('-', '_')}")
-        module.add_parser(sub)
+        if name == only or (only is None and every):
+            module = importlib.import_module(f"slipguard.cli.{name.replace('-', '_')}")
+            module.add_parser(sub)
+        else:
+            sub.add_parser(name, help=HELP[name])
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status."""
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(_command_of(argv), every=False)
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)

@@ -4,10 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from slipguard.io.tables import write_table
-from slipguard.scenario import load_scenario
-from slipguard.sim import simulate
-from slipguard.sim.simulate import ENGINES
+from slipguard.engines import ENGINES
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -21,6 +18,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
 
 
 def run(args: argparse.Namespace) -> int:
+    from slipguard.io.tables import write_table
+    from slipguard.scenario import load_scenario
+    from slipguard.sim import simulate
+
     scenario = load_scenario(args.scenario)
     result = simulate(scenario, engine=args.engine)
     write_table(args.output, result.data)

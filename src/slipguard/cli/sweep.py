@@ -22,7 +22,7 @@ import argparse
 import sys
 
 from slipguard.errors import SlipguardError
-from slipguard.estimation.detector import METHODS
+from slipguard.estimation.methods import METHODS
 from slipguard.evaluation.sweep import parse_vary, sweep
 
 #: the controllers ``--controller`` accepts

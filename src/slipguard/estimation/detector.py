@@ -37,6 +37,7 @@ from scipy.linalg import expm, solve_discrete_lyapunov
 from slipguard.errors import EstimationError
 from slipguard.estimation import _kernel, _sampling
 from slipguard.estimation.kalman import steady_state
+from slipguard.estimation.methods import METHODS
 from slipguard.estimation.stick_model import (DiscreteModel, SampledTable, StickModel, discretise, reduce_fast,
                                               stick_model)  # fmt: skip
 from slipguard.io.subsample import blocks_of
@@ -48,8 +49,6 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["DetectorSettings", "SlipDetector", "DetectionResult", "detect", "estimate_noise", "estimate_noise_blocks",
            "cusum_threshold", "METHODS", "fit_grid", "Grid", "TIMINGS"]  # fmt: skip
 
-#: the detection methods: the Kalman-filter detector and the three baselines
-METHODS = ("kf", "cone", "highpass", "innovation")
 
 
 @dataclass(frozen=True)

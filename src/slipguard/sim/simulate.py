@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from slipguard.engines import ENGINES
 from slipguard.errors import ScenarioError
 from slipguard.model.lugre import CONTACT_FORCE_MIN, friction_force, stribeck
 from slipguard.scenario.loader import load_scenario
@@ -151,8 +152,6 @@ def output_columns(
     return data
 
 
-#: the simulation engines: slipguard's LuGre integrator, or MuJoCo's contact (``pip install "slipguard[mujoco]"``)
-ENGINES = ("lugre", "mujoco")
 
 
 def check_engine(engine: str) -> str:

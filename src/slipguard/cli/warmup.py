@@ -1,0 +1,36 @@
+"""``slipguard warmup [--jobs N] [--quiet]``: compile the kernels now, not on first use.
+
+The simulator, the detector and the baseline detectors are compiled the first
+time they are used in an environment (a new virtual environment, CI job or
+container), then loaded from numba's cache.  Run this once after installing
+(e.g. in a Dockerfile) so that no later command waits for the compiler.  The
+cache is next to the package's sources, or, when those are read only, in
+``~/.cache/slipguard/numba`` (``NUMBA_CACHE_DIR`` overrides both).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    p = sub.add_parser("warmup", help="compile the kernels now (a first run compiles them otherwise)",
+                       description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    p.add_argument("--jobs", type=int, default=2, metavar="N", help="processes compiling at once (default 2)")
+    p.add_argument("--quiet", action="store_true", help="print nothing")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from slipguard.errors import SlipguardError
+    from slipguard.warmup import KERNELS, warmup
+
+    if args.jobs < 1:
+        msg = f"--jobs must be >= 1, got {args.jobs}"
+        raise SlipguardError(msg)
+    echo = None if args.quiet else (lambda text: print(text, file=sys.stderr, flush=True))
+    times = warmup(jobs=args.jobs, echo=echo)
+    if not args.quiet:
+        print("kernels ready: " + ", ".join(f"{name} {times[name]:.1f} s" for name in KERNELS))
+    return 0

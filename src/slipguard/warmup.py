@@ -1,0 +1,135 @@
+"""Compile the kernels ahead of use: ``slipguard warmup``, and the demo's first step.
+
+slipguard's simulator, detector and baseline detectors are compiled with numba
+the first time they are imported in an environment (one explicit signature
+each), then loaded from numba's cache (see :mod:`slipguard._cache` for where it
+is).  :func:`warmup` does that work up front, saying what it is doing, and
+compiles the groups in parallel worker processes (they write the cache, this
+process then loads from it).
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+import subprocess
+import sys
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+__all__ = ["KERNELS", "warmup", "is_cached"]
+
+#: the groups of compiled kernels and the module whose import compiles (or loads) each,
+#: the longest to compile first
+KERNELS = {
+    "detector": "slipguard.estimation._kernel",
+    "simulator": "slipguard.sim.integrator",
+    "baselines": "slipguard.estimation.baselines",
+}
+
+
+def _source(module: str) -> Path:
+    """The source file of a module of the package, without importing it."""
+    root = Path(__file__).resolve().parent
+    return root.joinpath(*module.split(".")[1:]).with_suffix(".py")
+
+
+def is_cached(group: str) -> bool | None:
+    """Whether numba's cache holds compiled code of a kernel group (None: cannot tell).
+
+    Parameters
+    ----------
+    group : str
+        A key of :data:`KERNELS`.
+
+    Returns
+    -------
+    bool or None
+        True when the cache folder numba would use for the group's source
+        holds an index for it (the code may still be recompiled if the source
+        changed since), False when it holds none.
+    """
+    try:
+        from numba.core import caching, config
+    except ImportError:  # pragma: no cover - numba is a dependency
+        return None
+    source = _source(KERNELS[group])
+
+    def locator(name: str):  # type: ignore[no-untyped-def]  # numba >= 0.61 dropped the underscore
+        cls = getattr(caching, name, None) or getattr(caching, f"_{name}")
+        return cls(lambda: None, str(source))  # a stand-in function: only its line number is read
+
+    try:
+        if config.CACHE_DIR:
+            found = locator("UserProvidedCacheLocator")
+        else:
+            found = locator("InTreeCacheLocator")
+            try:
+                found.ensure_cache_path()
+            except OSError:
+                found = locator("UserWideCacheLocator")
+        folder = Path(found.get_cache_path())
+    except Exception:  # noqa: BLE001 - numba's private API: when it changes, say "cannot tell"
+        return None
+    return any(folder.glob(f"{source.stem}.*.nbi"))
+
+
+def _say(echo: Callable[[str], None] | None, text: str) -> None:
+    if echo is not None:
+        echo(text)
+
+
+def warmup(groups: Sequence[str] | None = None, *, jobs: int = 2,
+           echo: Callable[[str], None] | None = None) -> dict[str, float]:  # fmt: skip
+    """Compile (or load from the cache) the kernels of the given groups.
+
+    Parameters
+    ----------
+    groups : sequence of str, optional
+        Keys of :data:`KERNELS` (default: all of them).
+    jobs : int
+        Processes compiling at the same time: this one and ``jobs - 1``
+        workers, which take the longest groups not in the cache yet (1: this
+        process compiles every group, one after the other).
+    echo : callable, optional
+        Called with one line of text per stage (e.g. ``print``); None is quiet.
+
+    Returns
+    -------
+    dict
+        Seconds each group took to be ready in this process, s (the workers'
+        compile time included).
+    """
+    from slipguard import _cache
+
+    _cache.configure()
+    names = list(KERNELS) if groups is None else list(groups)
+    for name in names:
+        if name not in KERNELS:
+            msg = f"unknown kernel group {name!r}; expected one of {', '.join(KERNELS)}"
+            raise ValueError(msg)
+    cold = [name for name in names if is_cached(name) is not True and KERNELS[name] not in sys.modules]
+    if cold:
+        where = _cache.cache_dir() or "next to the package's sources (__pycache__)"
+        _say(echo, f"compiling the {', '.join(cold)} kernels: the first run in an environment does this "
+                   f"(about a minute on 2 cores), later runs load them from the cache in {where}")  # fmt: skip
+    t0 = time.perf_counter()
+    # the biggest cold groups compile in worker processes (they write the cache)
+    # while this process compiles the others; then this process loads theirs
+    background = [name for name in KERNELS if name in cold][: max(jobs - 1, 0)] if len(cold) > 1 else []
+    workers = {name: subprocess.Popen([sys.executable, "-c", f"import {KERNELS[name]}"], env=dict(os.environ),
+                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+               for name in background}  # fmt: skip
+    done: dict[str, float] = {}
+    for name in [*[n for n in names if n not in workers], *workers]:
+        if name in workers:
+            workers[name].wait()  # a failed worker leaves the compiling (and its error) to this process
+        t = time.perf_counter()
+        importlib.import_module(KERNELS[name])
+        done[name] = time.perf_counter() - (t0 if name in workers else t)
+        if name in cold:
+            _say(echo, f"  {name}: ready in {done[name]:.1f} s")
+    if cold:
+        _say(echo, f"kernels ready in {time.perf_counter() - t0:.1f} s")
+    return done

@@ -1,0 +1,130 @@
+"""Start-up: light commands import no compiler, the package imports lazily, the cache has a home, warmup works.
+
+Nothing here is timed (speed is in ``slipguard bench``): the tests check what
+makes start-up fast, that ``numba``, ``scipy`` and ``matplotlib`` are not
+imported by commands that do not need them.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import slipguard
+from slipguard import _cache
+from slipguard.bench.common import BenchRow, format_rows
+from slipguard.cli.main import COMMANDS, HELP, build_parser
+
+HEAVY = ("numba", "scipy", "matplotlib", "pyarrow", "dask")
+
+_PROBE = """
+import contextlib, io, json, sys
+from slipguard.cli.main import main
+out = io.StringIO()
+with contextlib.redirect_stdout(out):
+    try:
+        status = main(sys.argv[1:])
+    except SystemExit as exc:  # --help
+        status = exc.code
+print(json.dumps({"status": status, "loaded": sorted(m for m in %r if m in sys.modules)}))
+""" % (HEAVY,)
+
+
+def _probe(*args: str) -> dict[str, object]:
+    """Run the command line in a fresh interpreter; its exit status and which heavy modules it imported."""
+    out = subprocess.run([sys.executable, "-c", _PROBE, *args], capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])  # type: ignore[no-any-return]
+
+
+@pytest.mark.parametrize("args", [("scenarios",), ("detect", "--help"), ("simulate", "--help"), ("--help",),
+                                  ("control", "--help"), ("demo", "--help"), ("warmup", "--help"),
+                                  ("bench", "--help")])  # fmt: skip
+def test_light_commands_import_no_compiler(args: tuple[str, ...]) -> None:
+    res = _probe(*args)
+    assert res["status"] == 0
+    assert res["loaded"] == []
+
+
+def test_import_slipguard_is_lazy_and_complete() -> None:
+    code = ("import sys, slipguard; assert 'numba' not in sys.modules; "
+            "names = [n for n in slipguard.__all__ if getattr(slipguard, n) is None]; "
+            "assert not names, names; assert callable(slipguard.io.logs.read_log); "
+            "import slipguard.sim; assert callable(slipguard.sim.simulate)")  # fmt: skip
+    subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_unknown_attribute_is_an_attribute_error() -> None:
+    with pytest.raises(AttributeError, match="no attribute 'nonesuch'"):
+        _ = slipguard.nonesuch  # type: ignore[attr-defined]
+
+
+def test_help_table_agrees_with_every_command_module() -> None:
+    parser = build_parser()  # every module's own sub-parser
+    sub = next(a for a in parser._actions if a.dest == "command")
+    helps = {a.dest: a.help for a in sub._choices_actions}
+    assert list(helps) == list(COMMANDS)
+    assert helps == HELP
+
+
+def test_cache_moves_out_of_a_read_only_package(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    import numba
+
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    monkeypatch.setattr(numba.config, "CACHE_DIR", numba.config.CACHE_DIR)  # restored after the test
+    package = Path(_cache.__file__).resolve().parent
+    real = _cache._writable
+    monkeypatch.setattr(_cache, "_writable", lambda folder: False if package in folder.parents else real(folder))
+    folder = _cache.configure()
+    assert folder == tmp_path / "slipguard" / "numba"
+    assert os.environ["NUMBA_CACHE_DIR"] == str(folder)
+    assert numba.config.CACHE_DIR == str(folder)  # numba was imported: its configuration follows
+
+
+def test_cache_keeps_the_users_choice(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    assert _cache.configure() == tmp_path
+
+
+def test_cache_falls_back_to_the_temporary_folder(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    import numba
+
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "home"))
+    monkeypatch.setattr(numba.config, "CACHE_DIR", numba.config.CACHE_DIR)
+    scratch = tmp_path / "scratch"
+    monkeypatch.setattr("tempfile.gettempdir", lambda: str(scratch))
+    real = _cache._writable
+    monkeypatch.setattr(_cache, "_writable", lambda folder: scratch in folder.parents and real(folder))
+    folder = _cache.configure()
+    assert folder is not None and folder.parent == scratch
+
+
+def test_warmup_compiles_into_an_empty_cache(tmp_path: Path) -> None:
+    code = ("from slipguard.warmup import is_cached, warmup; "
+            "assert is_cached('baselines') is False; "
+            "t = warmup(['baselines'], jobs=1); assert set(t) == {'baselines'}; "
+            "assert is_cached('baselines') is True")  # fmt: skip
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
+    subprocess.run([sys.executable, "-c", code], check=True, env=env)
+    assert list(tmp_path.rglob("baselines.*.nbi"))
+
+
+def test_warmup_refuses_an_unknown_group() -> None:
+    from slipguard.warmup import warmup
+
+    with pytest.raises(ValueError, match="unknown kernel group 'nonesuch'"):
+        warmup(["nonesuch"])
+
+
+def test_bench_rows_print_the_floor_and_the_cost_in_floors() -> None:
+    row = BenchRow("step", 2.0, "us/call", 8.0, "numpy loop", 4.0, "<= 3x floor", True, 0.8, "trivial call", 2.5)
+    text = format_rows([row])
+    head, _, line = text.splitlines()
+    assert "floor (same run)" in head and "x floor" in head
+    assert "0.8 trivial call" in line and "2.5" in line and "8 numpy loop" in line
