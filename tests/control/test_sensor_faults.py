@@ -116,6 +116,20 @@ def test_a_spike_is_taken_as_lost_and_a_lasting_step_as_data() -> None:
     assert ctl.update(6.0, 1.6) > before
 
 
+def test_a_late_sample_changes_nothing() -> None:
+    sc = sg.load_scenario("lift-and-shake")
+    ctl = GripController(sc.contact, 1000.0, MU, actuator=sc.actuator, noise=0.004)
+    rng = np.random.default_rng(1)
+    cmd = math.nan
+    for i in range(400):
+        cmd = ctl.update(0.8 + 0.004 * rng.standard_normal(), 1.6, t=i / 1000.0)
+    # a sample stamped before the latest one (overtaken by it), or with no time: ignored, counted
+    assert ctl.update(5.0, 1.6, t=0.398) == cmd and ctl.update(5.0, 1.6, t=math.nan) == cmd
+    assert ctl.faults["late"] == 2 and ctl.faults["outliers"] == 0
+    # the next one, 2 ms on (one step missed), is data again
+    assert ctl.update(0.8, 1.6, t=0.401) == pytest.approx(cmd, rel=0.02) and not ctl.alarm
+
+
 def test_update_rejects_non_numbers_and_keeps_its_state() -> None:
     sc = sg.load_scenario("lift-and-shake")
     ctl = GripController(sc.contact, 1000.0, MU, actuator=sc.actuator, noise=0.004)

@@ -563,8 +563,9 @@ class GripController:
     faults : dict
         Counts of what the feed did: ``lost`` (non-finite samples),
         ``outliers`` (spikes taken as lost), ``gaps`` (runs of unusable
-        samples longer than the bridge) and ``restarts`` (detector restarts
-        after a gap longer than ``reinit_gap``).
+        samples longer than the bridge), ``restarts`` (detector restarts
+        after a gap longer than ``reinit_gap``) and ``late`` (samples whose
+        time was not after the latest one, ignored).
 
     Notes
     -----
@@ -597,7 +598,7 @@ class GripController:
         self.residual = math.nan
         self.alarm = False
         self.episode = False
-        self.faults = {"lost": 0, "outliers": 0, "gaps": 0, "restarts": 0}
+        self.faults = {"lost": 0, "outliers": 0, "gaps": 0, "restarts": 0, "late": 0}
         self._n_esc = max(int(round(s.escalate * self.rate)), 1)
         self._n_min = max(int(round(s.min_episode * self.rate)), 1)
         self._level, self._rate = math.nan, 0.0
@@ -615,6 +616,7 @@ class GripController:
         self._ft_win: deque[float] = deque(maxlen=s.window)
         self._fn_win: deque[float] = deque(maxlen=s.window)
         self._tick = 0
+        self._t_seen = -math.inf  # the latest sample time seen, s
         self._t_valid = math.nan  # time of the last usable sample, s
         self._fn_valid = math.nan  # its fn, N
         self._since = 0  # samples since it
@@ -776,19 +778,27 @@ class GripController:
             Base position, m.
         t : float, optional
             Sample time, s (default: ``1 / rate`` after the previous call, lost
-            samples included).
+            samples included).  A sample whose time is not after the latest
+            one seen (a late sample, overtaken by a newer one) or is not finite
+            changes nothing and is counted in ``faults["late"]``.
 
         Raises
         ------
         TypeError
-            If ``ft``, ``fn`` or ``base`` is not a number (the state is kept).
+            If ``ft``, ``fn``, ``base`` or ``t`` is not a number (the state is kept).
         """
-        for name, v in (("ft", ft), ("fn", fn), ("base", base)):
+        for name, v in (("ft", ft), ("fn", fn), ("base", base), ("t", 0.0 if t is None else t)):
             if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)):
                 msg = f"GripController.update: {name} must be a number (NaN for a lost sample), got {v!r}"
                 raise TypeError(msg)
         ft, fn, base = float(ft), float(fn), float(base)
         now = self._tick * self.dt if t is None else float(t)
+        if not now > self._t_seen:  # NaN, or not after the latest sample: too late to matter
+            self.faults["late"] += 1
+            if math.isfinite(self._cmd):
+                return self._cmd
+            return self._fn_start if math.isfinite(self._fn_start) else self.actuator.fn_max
+        self._t_seen = now
         self._tick += 1
         self._bases.append(base)
         if not self._usable(ft, fn) or not math.isfinite(self._bases[0]):
