@@ -762,7 +762,7 @@ class SlipDetector:
         Parameters
         ----------
         ft, fn : float
-            Measured tangential and normal force, N (NaN: a lost sample).
+            Measured tangential and normal force, N (NaN or inf: a lost sample).
         base : float
             Base position, m (0 when the robot does not know its motion).
         t : float, optional
@@ -771,11 +771,19 @@ class SlipDetector:
         Returns
         -------
         residual : float
-            The residual, N (NaN for a lost sample).
+            The residual, N (NaN for a lost sample or an outlier).
         statistic : float
             The detection statistic; the alarm rises at 1.
         alarm : bool
             The alarm.
+
+        Raises
+        ------
+        TypeError
+            When an argument is not a real number (None, a string); the
+            detector's state is left as it was.
+        EstimationError
+            When ``t`` does not increase or is not finite.
         """
         raise NotImplementedError  # replaced per instance in __init__  # pragma: no cover
 
