@@ -515,7 +515,8 @@ def _design(contact: Contact, rate: float, noise: float, mu: float | None, setti
 
 def _not_a_number(name: str, value: object) -> bool:
     """Whether ``value`` is not a real number (None, a string, an array, ...)."""
-    return isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating))
+    # what the compiled step takes as a float (a bool is an int to Python and to numba alike)
+    return not isinstance(value, (int, float, np.integer, np.floating, np.bool_))
 
 
 def _refuse_non_numbers(ft: object, fn: object, base: object, t: object) -> None:
