@@ -182,3 +182,16 @@ def test_what_remains_impossible_gets_one_message_naming_what_to_check(monkeypat
     dm = discretise(stick_model(Contact()), 1e-3, np.ones(2))
     with pytest.raises(EstimationError, match="measurement-noise variance"):
         steady_state(dm.F, dm.C, dm.Q, 0.0)
+
+
+def test_detect_reports_the_reduced_modes_and_the_cli_prints_them(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
+    from slipguard.cli.main import main
+
+    run = simulate(_slip_scenario(Contact(), 250.0))
+    res = detect(run, Contact(), mu=0.588)
+    assert len(res.fast_modes) == 1 and res.fast_modes[0].real / 250.0 < -FAST_LIMIT
+    assert detect(simulate("ramp-to-slip"), Contact(), mu=0.588).fast_modes == ()
+    path = tmp_path / "slow.csv"
+    run.to_csv(path)
+    assert main(["detect", str(path), "--contact", "ramp-to-slip", "--mu", "0.588", "-o", str(tmp_path / "a.csv")]) == 0
+    assert "model reduced: 1 mode(s)" in capsys.readouterr().out

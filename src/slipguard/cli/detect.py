@@ -80,6 +80,12 @@ def run(args: argparse.Namespace) -> int:
         print(f"  gap at t = {start:.3f} s, {1e3 * length:.1f} ms without data")
     if len(result.gaps) > 5:
         print(f"  ... and {len(result.gaps) - 5} more gap(s)")
+    if result.fast_modes:
+        fastest = max(-lam.real for lam in result.fast_modes)
+        dt = float(result.t[-1] - result.t[0]) / max(len(result) - 1, 1)
+        print(f"{args.log}: model reduced: {len(result.fast_modes)} mode(s) of the contact decay faster than the "
+              f"sampling resolves (up to {fastest:.3g} /s, {fastest * dt:.3g} e-folds per sample) and are held "
+              "quasi-static")  # fmt: skip
     return 0
 
 

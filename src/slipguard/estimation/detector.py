@@ -913,6 +913,10 @@ class DetectionResult:
         base), 2 an outlier (treated as lost; ``kf`` only), 3 the filters
         started on it (the first usable sample, and again after a gap longer
         than ``max_gap``).  Empty: all used.
+    fast_modes : tuple of complex
+        Eigenvalues (1/s) of the contact's modes faster than the sampling
+        resolves, which the filters' model holds quasi-static (empty: the
+        full stick model).
 
     Attributes
     ----------
@@ -942,6 +946,7 @@ class DetectionResult:
     jitter: float = 0.0
     status: NDArray[np.int8] = field(default_factory=lambda: np.zeros(0, dtype=np.int8))
     rate: float = 0.0
+    fast_modes: tuple[complex, ...] = ()
 
     def _status(self) -> NDArray[np.int8]:
         return self.status if len(self.status) == len(self.t) else np.zeros(len(self.t), dtype=np.int8)
@@ -1270,4 +1275,4 @@ def detect(log: Any, contact: Contact, method: str = "kf", mu: float | None = No
         _kernel.run(mats, design.cst, design.par, st, sc, ft[a:b], fn[a:b], base[a:b], kidx, table, residual[a:b],
                     statistic[a:b], alarm[a:b], status[a:b])  # fmt: skip
     return DetectionResult(t, residual, statistic, alarm, method, 1.0, ft, fn, design.noise, clock, jitter,
-                           status=status, rate=rate)  # fmt: skip
+                           status=status, rate=rate, fast_modes=design.model.fast)  # fmt: skip
