@@ -17,7 +17,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["compose", "sampled", "fill"]
+__all__ = ["compose", "sampled", "sampled_into", "fill", "build"]
 
 
 @numba.njit(cache=True)
@@ -90,7 +90,10 @@ def sampled_into(dt, h, poly, fine, coarse, powers, E, E2, tmp):  # type: ignore
             E2[i, j] = v
     compose(E2, eps, fine[j2], E, tmp)
     done = eps + j2 * h
-    compose(E, done, coarse[j1], E2, tmp)
+    if j1 == 0:  # within the fine table's span: no coarse step
+        E2[:, :] = E
+    else:
+        compose(E, done, coarse[j1], E2, tmp)
     done += j1 * H
     i = 0
     in2 = True  # the result is in E2
@@ -150,3 +153,28 @@ def fill(mats, k0, dts, weights, h, poly, fine, coarse, powers):  # type: ignore
                         s += weights[2, c] * q
                     o[n + i, j] = v
                     o[2 * n + 2 + i, j] = s
+
+
+@numba.njit(cache=True)
+def build(step, h, fine, coarse, powers):  # type: ignore[no-untyped-def]
+    """Fill the tables from the exact entry ``step`` over ``h`` (s): multiples, then doublings.
+
+    ``fine[j]`` is the entry over ``j h`` (``fine[0]`` the identity, set by
+    the caller), ``coarse[j]`` over ``j J2 h`` and ``powers[i]`` over
+    ``2^i J1 J2 h``.
+    """
+    J2 = fine.shape[0]
+    J1 = coarse.shape[0] - 1
+    m = fine.shape[1]
+    tmp = np.empty((m, m))
+    for j in range(1, J2):
+        compose(fine[j - 1], (j - 1) * h, step, fine[j], tmp)
+    big = np.empty_like(step)
+    compose(fine[J2 - 1], (J2 - 1) * h, step, big, tmp)
+    H = J2 * h
+    for j in range(1, J1 + 1):
+        compose(coarse[j - 1], (j - 1) * H, big, coarse[j], tmp)
+    powers[0] = coarse[J1]
+    T = J1 * H
+    for i in range(1, powers.shape[0]):
+        compose(powers[i - 1], T * 2.0 ** (i - 1), powers[i - 1], powers[i], tmp)

@@ -349,8 +349,9 @@ class SampledTable:
     Exact sampling needs matrix exponentials per interval; a log whose
     intervals all differ would need them per sample.  The table instead
     holds the exact entries over multiples of a fine step ``h`` and a coarse
-    step ``H = J2 h`` (spanning ``span * dt0``), and over ``2^i`` times that
-    span (for long intervals, up to ``2^48`` spans); an interval is split as
+    step ``H = J2 h`` (spanning ``span * dt0``; a single table of the fine
+    step when it needs at most ``SINGLE`` entries), and over ``2^i`` times
+    that span (for long intervals, up to ``2^48`` spans); an interval is split as
     ``dt = q T + j1 H + j2 h + eps`` and its entry composed exactly from the
     tables and from a Taylor polynomial of order ``ORDER`` over the rest
     ``0 <= eps < h`` (see :mod:`slipguard.estimation._sampling`).
@@ -378,14 +379,19 @@ class SampledTable:
     ORDER = 12
     #: 2 ||A~|| h
     THETA = 0.25
+    #: at most this many fine steps in the span make a single table (else fine and coarse ones)
+    SINGLE = 4096
 
     def __init__(self, model: StickModel, dt0: float, span: float = 2.0) -> None:
         m, c = model.n, model.G.shape[1]
         Ab, (scale, _) = matrix_balance(model.A, permute=False, separate=True)
         norm = max(float(np.linalg.norm(Ab, 2)), 1e-300)
         steps = max(math.ceil(span * dt0 * 2.0 * norm / self.THETA), 1)  # fine steps in span * dt0
-        J2 = max(math.ceil(math.sqrt(steps)), 1)
-        J1 = max(math.ceil(steps / J2), 1)
+        if steps <= self.SINGLE:  # one table over the span: one composition per interval within it
+            J2, J1 = steps, 1
+        else:
+            J2 = max(math.ceil(math.sqrt(steps)), 1)
+            J1 = max(math.ceil(steps / J2), 1)
         self.h = span * dt0 / (J1 * J2)
         self.dt0, self.scale = float(dt0), scale
         self.bound = self.THETA ** (self.ORDER + 1) / math.factorial(self.ORDER + 1) * math.exp(self.THETA)
@@ -402,22 +408,16 @@ class SampledTable:
                 poly[2][k + 1] = Lk / (fact * (k + 1))
                 Lk = model.A @ Lk + Lk @ model.A.T
             Zk, fact = Zk @ Z, fact * (k + 1)
-        # the exact entry over h, then its multiples
-        step = self._exact(model, self.h)
-        fine = [self._identity(m, c)]
-        for _ in range(J2 - 1):
-            fine.append(_compose(fine[-1], step, (len(fine) - 1) * self.h))
-        big = _compose(fine[-1], step, (J2 - 1) * self.h)
-        H = J2 * self.h
-        coarse = [self._identity(m, c)]
-        for _ in range(J1):
-            coarse.append(_compose(coarse[-1], big, (len(coarse) - 1) * H))
-        powers = [coarse[-1]]
-        T = J1 * H
-        for i in range(47):
-            powers.append(_compose(powers[-1], powers[-1], T * 2.0**i))
-        self.fine, self.coarse, self.powers = (np.ascontiguousarray(np.stack([_pack(e) for e in entries]))
-                                               for entries in (fine, coarse, powers))  # fmt: skip
+        # the exact entry over h, then its multiples and doublings (compiled compositions)
+        from slipguard.estimation._sampling import build
+
+        step = _pack(self._exact(model, self.h))
+        w = step.shape[1]
+        self.fine, self.coarse, self.powers = np.zeros((J2, m, w)), np.zeros((J1 + 1, m, w)), np.zeros((48, m, w))
+        for table in (self.fine, self.coarse):
+            table[0] = _pack(self._identity(m, c))
+        build(step, self.h, self.fine, self.coarse, self.powers)
+        T = J1 * J2 * self.h
         self.poly = np.ascontiguousarray(np.stack([_pack(e) for e in zip(*poly)]))
         self.longest = T * (2.0**48 - 1.0)
         self.m, self.channels = m, c
