@@ -1050,15 +1050,12 @@ def _gaps(t: NDArray[np.float64], used: NDArray[np.bool_], rate: float) -> NDArr
     idx = np.flatnonzero(used)
     if idx.size == 0:
         return np.array([[t[0], t[-1] - t[0]]])
-    tu = t[idx]
-    starts, ends = list(tu[:-1]), list(tu[1:])
+    tu = np.asarray(t[idx], dtype=float)
+    a, b = tu[:-1], tu[1:]  # arrays, not lists: a long log's gaps cost no Python objects
     if idx[0] > 0:
-        starts.insert(0, t[0])
-        ends.insert(0, tu[0])
+        a, b = np.concatenate(([t[0]], a)), np.concatenate(([tu[0]], b))
     if idx[-1] < len(t) - 1:
-        starts.append(tu[-1])
-        ends.append(t[-1])
-    a, b = np.asarray(starts, dtype=float), np.asarray(ends, dtype=float)
+        a, b = np.concatenate((a, [tu[-1]])), np.concatenate((b, [t[-1]]))
     long = b - a > 1.5 * dt0
     return np.column_stack([a[long], (b - a)[long]])
 
