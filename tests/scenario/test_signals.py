@@ -239,3 +239,28 @@ def test_pack_inputs_keeps_each_signal_in_its_slot():
         vals = np.array([signal_eval(mine, table, t, t)[:2] for t in times])
         assert_allclose(vals[:, 0], sig(times), rtol=1e-12, atol=1e-15, err_msg=f"slot {slot}")
         assert_allclose(vals[:, 1], sig.derivative(times), rtol=1e-12, atol=1e-15, err_msg=f"slot {slot}")
+
+
+def _dense_minimum(signal, t0, t1, n=2_000_001):
+    t = np.linspace(t0, t1, n)
+    return float(signal(t).min())
+
+
+@pytest.mark.parametrize(
+    "components",
+    [
+        [Component("constant", {"value": 1.0}), Component("sine", {"amplitude": 2.0, "frequency": 3.0, "phase": 0.3})],
+        [Component("table", {"t": (0.0, 0.4, 0.9), "value": (1.0, -0.5, 2.0)})],
+        [Component("step", {"time": 0.7, "value": -3.0}), Component("ramp", {"rate": 2.0, "start": 0.2, "stop": 0.5})],
+        [Component("sine", {"amplitude": 1.0, "frequency": 7.0, "start": 0.35, "phase": 1.0}),
+         Component("constant", {"value": 0.2})],
+    ],
+)
+def test_minimum_matches_a_dense_grid(components):
+    """The minimum at the check times equals a 2-million-point grid's (independent truth) to its resolution."""
+    signal = Signal(tuple(components))
+    low, at = signal.minimum(0.0, 1.2)
+    dense = _dense_minimum(signal, 0.0, 1.2)
+    assert low <= dense + 1e-9
+    assert low == pytest.approx(dense, abs=1e-6)
+    assert float(signal(at)) == pytest.approx(low)

@@ -165,6 +165,28 @@ CASES: list[tuple[str, list[tuple[str, Any]], str, tuple[str, ...]]] = [
     ("base-sine-jumps-at-start", [("base", [{"kind": "sine", "amplitude": 1e-3, "frequency": 1.0,
                                              "phase": 1.5707963267948966, "start": 0.2}])],
      "base[0].phase", ("jump", "sin(phase) = 0")),
+    # --- rules slipguard adds: runs that cannot be simulated (docs/format.md) -----------------
+    ("run-table-too-big", [("duration", 1e6)], "duration = 1000000.0 s at sensor.rate = 1000.0 Hz",
+     ("134 GiB", "1000000001 rows x 18 columns x 8 bytes", "the limit is 2 GiB")),
+    ("run-table-too-big-rate", [("sensor.rate", 1e9)], "duration = 0.5 s at sensor.rate = 1000000000.0 Hz",
+     ("500000001 rows x 18 columns",)),
+    ("run-table-closed-loop", [("duration", 2e4), ("actuator.tau", 0.0)], "duration = 20000.0",
+     ("20000001 rows x 22 columns", "3.28 GiB")),
+    ("nu0-tiny", [("contact.nu0", 1e-300)], "contact.nu0 = 1e-300 m/s", ("smallest Stribeck velocity", "1e-09 m/s")),
+    ("grip-negative", [("grip.0.value", -2.0)], "[[grip]]", ("goes down to -2 N at t = 0 s", "expected >= 0")),
+    ("grip-ramp-negative", [("grip", [{"kind": "constant", "value": 1.0}, {"kind": "ramp", "rate": -4.0}])],
+     "[[grip]]", ("goes down to -1 N at t = 0.5 s",)),
+    ("grip-sine-dips", [("grip", [{"kind": "constant", "value": 1.0},
+                                  {"kind": "sine", "amplitude": 1.5, "frequency": 2.0, "start": 0.1}])],
+     "[[grip]]", ("goes down to -0.5 N at t = 0.475 s",)),
+    ("mu_scale-negative", [("mu_scale", [{"kind": "table", "t": [0.0, 0.25], "value": [1.0, -1.0]}])],
+     "[[mu_scale]]", ("goes down to -1 at t = 0.25 s",)),
+    ("mu_scale-constant-negative", [("mu_scale", [{"kind": "constant", "value": -1.0}])],
+     "[[mu_scale]]", ("goes down to -1 at t = 0 s", "a friction coefficient cannot be negative")),
+    ("base-sine-1MHz", [("base", [{"kind": "sine", "amplitude": 1e-6, "frequency": 1e6}])],
+     "base[0].frequency = 1000000.0 Hz", ("Nyquist frequency sensor.rate / 2 = 500.0 Hz",)),
+    ("load-sine-above-nyquist", [("load", [{"kind": "sine", "amplitude": 0.1, "frequency": 500.5}])],
+     "load[0].frequency = 500.5 Hz", ("Nyquist",)),
     # --- actuator ---------------------------------------------------------------------------
     ("tau-negative", [("actuator.tau", -0.01)], "actuator.tau = -0.01", ("must be >= 0",)),
     ("rate_limit-zero", [("actuator.rate_limit", 0.0)], "actuator.rate_limit = 0.0", ("must be > 0",)),
@@ -365,3 +387,77 @@ def test_cli_valid_scenario_writes_output(valid_doc, write_scenario, tmp_path, c
     assert out.exists()
     assert len(out.read_text().splitlines()) == 1 + 51
     assert "good" in capsys.readouterr().out
+
+
+# --- rules slipguard adds: exact messages, the edges that stay valid, the command line ----------
+
+
+def test_run_table_message_verbatim(valid_doc, write_scenario):
+    """The size a run would need, how it is counted, and the limit (issue 10: 1e6 s at 1 kHz)."""
+    path = write_scenario(mutate(valid_doc, "duration", 1e6), "long.toml")
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path)
+    assert str(info.value) == (
+        f"{path}: duration = 1000000.0 s at sensor.rate = 1000.0 Hz makes a run table of 134 GiB "
+        "(1000000001 rows x 18 columns x 8 bytes); the limit is 2 GiB: shorten the run or lower the rate"
+    )
+    assert 1000000001 * 18 * 8 / 1024**3 == pytest.approx(134.1, abs=0.05)  # the figure, counted independently
+
+
+def test_run_table_columns_are_the_simulators():
+    """The rule counts the columns the simulator writes, open and closed loop."""
+    from slipguard.scenario import loader
+    from slipguard.sim.run import CLOSED_LOOP_COLUMNS, COLUMNS
+
+    assert loader._RUN_COLUMNS == len(COLUMNS)
+    assert loader._CLOSED_LOOP_COLUMNS == len(COLUMNS) + len(CLOSED_LOOP_COLUMNS)
+
+
+@pytest.mark.parametrize(
+    ("path", "value"),
+    [
+        ("duration", 2.0 * 1024**3 / (18 * 8) / 1000.0 - 1.0),  # just under the limit at 1 kHz
+        ("contact.nu0", 1e-9),  # the smallest Stribeck velocity
+        ("grip", [{"kind": "constant", "value": 0.0}]),  # no contact is a grip of 0, not below
+        ("grip", [{"kind": "constant", "value": 1.0}, {"kind": "ramp", "rate": -2.0}]),  # reaches 0 at the end
+        ("mu_scale", [{"kind": "constant", "value": 0.0}]),  # a frictionless surface
+        ("base", [{"kind": "sine", "amplitude": 1e-6, "frequency": 500.0}]),  # at the Nyquist frequency
+    ],
+)
+def test_added_rules_keep_their_edges_valid(valid_doc, write_scenario, path, value):
+    s = load_scenario(write_scenario(mutate(valid_doc, path, value)))
+    assert s.duration > 0
+
+
+def test_closed_loop_grip_is_checked_at_t0_only(valid_doc, write_scenario):
+    """In closed loop [[grip]] only sets fn at t = 0: a ramp below 0 later is the controller's business."""
+    valid_doc["grip"] = [{"kind": "constant", "value": 1.0}, {"kind": "ramp", "rate": -4.0}]
+    valid_doc["actuator"] = {"tau": 0.02}
+    assert load_scenario(write_scenario(valid_doc)).actuator is not None
+    valid_doc["grip"] = [{"kind": "constant", "value": -1.0}]
+    expect_error(write_scenario(valid_doc, "neg.toml"), "[[grip]]", "goes down to -1 N at t = 0 s")
+
+
+def test_cli_refuses_unsimulable_scenario_without_output(valid_doc, write_scenario, tmp_path, capsys):
+    bad = write_scenario(mutate(valid_doc, "contact.nu0", 1e-300), "bad.toml")
+    out, png = tmp_path / "out.csv", tmp_path / "out.png"
+    assert main(["simulate", str(bad), "-o", str(out), "--plot", str(png)]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    assert captured.err.strip() == (
+        f"slipguard simulate: error: {bad}: contact.nu0 = 1e-300 m/s is below the smallest Stribeck velocity "
+        "slipguard simulates, 1e-09 m/s (a slower one is no physical contact, and its 1 / nu0^2 overflows)"
+    )
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.toml"]
+
+
+def test_mistyped_builtin_name_suggests_the_closest():
+    with pytest.raises(ScenarioError) as info:
+        load_scenario("ramp-to-slp")
+    assert str(info.value) == (
+        "ramp-to-slp: neither a scenario file nor a built-in scenario (see `slipguard scenarios`); "
+        "did you mean ramp-to-slip?"
+    )
+    with pytest.raises(ScenarioError) as info:
+        load_scenario("xyzzy")
+    assert "did you mean" not in str(info.value)

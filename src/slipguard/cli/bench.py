@@ -17,7 +17,7 @@ import json
 from pathlib import Path
 
 from slipguard.bench.common import BenchRow, format_rows
-from slipguard.io.tables import atomic_path
+from slipguard.io.tables import atomic_path, check_outputs
 
 #: benchmark modules of slipguard.bench, in the order they run
 BENCHES = ("simulator", "detector", "identification", "logs", "startup")
@@ -43,6 +43,7 @@ def _available() -> list[str]:
 
 
 def run(args: argparse.Namespace) -> int:
+    check_outputs(("--json", args.json))
     rows: list[BenchRow] = []
     for name in [args.only] if args.only else _available():
         module = importlib.import_module(f"slipguard.bench.{name}")

@@ -13,6 +13,7 @@ import argparse
 import sys
 
 from slipguard.control import CONTROLLERS
+from slipguard.io.tables import check_outputs
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -29,6 +30,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
 
 
 def run(args: argparse.Namespace) -> int:
+    check_outputs(("-o", args.output), ("--plot", args.plot))
     from slipguard.evaluation.control_scores import closed_loop_run, control_score, friction_estimate
     from slipguard.scenario import load_scenario
 

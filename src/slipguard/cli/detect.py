@@ -22,7 +22,7 @@ from typing import Any
 from slipguard.errors import EstimationError
 from slipguard.estimation.methods import METHODS
 from slipguard.io.logs import add_log_arguments, log_from_args
-from slipguard.io.tables import write_table
+from slipguard.io.tables import check_outputs, write_table
 from slipguard.scenario import load_scenario
 
 #: logs of more rows than this are read in chunks unless --chunk-rows says otherwise
@@ -50,6 +50,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
 
 
 def run(args: argparse.Namespace) -> int:
+    check_outputs(("-o", args.output), ("--plot", args.plot))
     if args.mu is not None and not args.mu > 0:
         msg = f"--mu must be > 0, got {args.mu}"
         raise EstimationError(msg)

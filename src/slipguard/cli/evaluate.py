@@ -34,6 +34,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
 
 
 def run(args: argparse.Namespace) -> int:
+    from slipguard.io.tables import check_outputs
+
+    check_outputs(("--json", args.json))
     if getattr(args, "control", False):
         return run_control_cli(args)
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]

@@ -19,6 +19,7 @@ from pathlib import Path
 
 from slipguard.errors import EstimationError
 from slipguard.io.logs import add_log_arguments, log_from_args
+from slipguard.io.tables import check_outputs
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -40,6 +41,7 @@ def _fmt(x: float) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    check_outputs(("--json", args.json), ("--plot", args.plot))
     from slipguard.estimation.exploration import explore, mu_warning
     from slipguard.scenario import load_scenario
     from slipguard.sim import simulate

@@ -22,15 +22,13 @@ another object than the one explored.
 from __future__ import annotations
 
 import argparse
-import os
-import tempfile
 import time
 from pathlib import Path
 
 from slipguard.errors import SlipguardError
 from slipguard.estimation.identification import DEFAULT_FREE, FITTABLE, FN_CUTOFF, KEEP, FitRefusedError, fit
 from slipguard.io.logs import add_log_arguments, log_from_args
-from slipguard.io.tables import atomic_path
+from slipguard.io.tables import atomic_path, check_outputs, temp_beside
 from slipguard.scenario import load_scenario
 
 
@@ -67,13 +65,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
 
 def _check_outputs(args: argparse.Namespace) -> None:
     """Refuse before fitting an output that could not be written (no fit wasted, no partial output)."""
-    for flag, value in (("-o", args.output), ("--report", args.report)):
-        if value is None:
-            continue
-        folder = Path(value).parent
-        if not folder.is_dir():
-            msg = f"{value}: folder {folder} does not exist ({flag})"
-            raise SlipguardError(msg)
+    check_outputs(("-o", args.output), ("--report", args.report))
 
 
 def _object(args: argparse.Namespace) -> float | str | None:
@@ -108,9 +100,7 @@ def run(args: argparse.Namespace) -> int:
     report_tmp = None
     if args.report:  # drawn first, beside the target, so that a failure leaves neither file
         suffix = Path(args.report).suffix or ".png"
-        fd, name = tempfile.mkstemp(prefix=".fit-report.", suffix=suffix, dir=Path(args.report).parent)
-        os.close(fd)
-        report_tmp = Path(name)
+        report_tmp = temp_beside(args.report, suffix=suffix)  # the mode a new file gets, not mkstemp's 0600
         result.plot(report_tmp)
     try:
         if args.output:

@@ -18,10 +18,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
 
 
 def run(args: argparse.Namespace) -> int:
-    from slipguard.io.tables import write_table
+    from slipguard.io.tables import check_outputs, write_table
     from slipguard.scenario import load_scenario
     from slipguard.sim import simulate
 
+    check_outputs(("-o", args.output), ("--plot", args.plot))
     scenario = load_scenario(args.scenario)
     result = simulate(scenario, engine=args.engine)
     write_table(args.output, result.data)

@@ -24,6 +24,7 @@ import sys
 from slipguard.errors import SlipguardError
 from slipguard.estimation.methods import METHODS
 from slipguard.evaluation.sweep import parse_vary, sweep
+from slipguard.io.tables import check_outputs
 
 #: the controllers ``--controller`` accepts
 CONTROLLERS = ("kf", "constant", "increase-only", "cone")
@@ -51,6 +52,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
 
 
 def run(args: argparse.Namespace) -> int:
+    check_outputs(("--json", args.json))
     if not args.vary:
         msg = "give at least one --vary NAME=LO:HI:N, e.g. --vary mu_s=0.5:1.0:6"
         raise SlipguardError(msg)

@@ -13,7 +13,43 @@ from numpy.typing import NDArray
 
 from slipguard.errors import SlipguardError
 
-__all__ = ["write_csv", "write_parquet", "write_table", "atomic_path", "TableWriter"]
+__all__ = ["write_csv", "write_parquet", "write_table", "atomic_path", "temp_beside", "TableWriter", "check_outputs"]
+
+
+def _umask() -> int:
+    """The process's file-mode creation mask (read, then set back)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def temp_beside(path: str | Path, suffix: str = ".part") -> Path:
+    """Create an empty temporary file beside ``path``, with the mode a new file gets.
+
+    :func:`tempfile.mkstemp` creates its file with mode 0600; this one is set
+    to ``0666 & ~umask``, as :func:`open` would create ``path`` itself, so
+    that renaming it into place gives the file the user's usual permissions.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file the temporary one stands for; its folder must exist.
+    suffix : str
+        Ending of the temporary file's name.
+
+    Returns
+    -------
+    Path
+        The temporary file (hidden: its name starts with a dot).
+    """
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=folder)
+    try:
+        os.fchmod(fd, 0o666 & ~_umask())
+    finally:
+        os.close(fd)
+    return Path(tmp)
 
 
 class _Atomic:
@@ -27,9 +63,7 @@ class _Atomic:
         if not folder.is_dir():
             msg = f"{self.path}: folder {folder} does not exist"
             raise SlipguardError(msg)
-        fd, tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".part", dir=folder)
-        os.close(fd)
-        self.tmp = Path(tmp)
+        self.tmp = temp_beside(self.path)
         return self.tmp
 
     def __exit__(self, exc_type: object, exc: object, tb: object) -> None:
@@ -165,3 +199,57 @@ def write_table(path: str | Path, data: Mapping[str, NDArray[Any]]) -> None:
         write_parquet(path, data)
     else:
         write_csv(path, data)
+
+
+#: the output flags that name a figure (their suffix must be a format matplotlib writes)
+FIGURE_FLAGS = ("--plot", "--report")
+
+
+def check_outputs(*outputs: tuple[str, str | Path | None]) -> None:
+    """Refuse, before any work, output paths that could not be written.
+
+    Every command calls it first with its output flags, so that a bad path
+    costs no simulation or fit and leaves no other output behind.  A path is
+    refused when its folder does not exist or is not writable, when it is a
+    folder, when two flags name the same file, or (for ``--plot`` and
+    ``--report``) when its suffix is not a figure format.
+
+    Parameters
+    ----------
+    *outputs : tuple of (str, str or Path or None)
+        ``(flag, path)`` pairs, such as ``("-o", args.output)``; a path of
+        None (the flag not given) is skipped.
+
+    Raises
+    ------
+    SlipguardError
+        Naming the path, the flag and what is wrong.
+    """
+    seen: dict[Path, str] = {}
+    for flag, value in outputs:
+        if value is None:
+            continue
+        path = Path(value)
+        folder = path.parent if str(path.parent) else Path(".")
+        if not folder.is_dir():
+            msg = f"{value}: folder {folder} does not exist ({flag})"
+            raise SlipguardError(msg)
+        if path.is_dir():
+            msg = f"{value}: is a folder; expected a file name ({flag})"
+            raise SlipguardError(msg)
+        if not os.access(folder, os.W_OK | os.X_OK):
+            msg = f"{value}: folder {folder} is not writable ({flag})"
+            raise SlipguardError(msg)
+        if flag in FIGURE_FLAGS and path.suffix:
+            from matplotlib.backend_bases import FigureCanvasBase
+
+            formats = FigureCanvasBase.get_supported_filetypes()
+            if path.suffix.lstrip(".").lower() not in formats:
+                expected = ", ".join(f".{f}" for f in sorted(formats))
+                msg = f"{value}: {path.suffix} is not a figure format; expected one of {expected} ({flag})"
+                raise SlipguardError(msg)
+        key = path.resolve()
+        if key in seen:
+            msg = f"{value}: the same file as {seen[key]} ({flag})"
+            raise SlipguardError(msg)
+        seen[key] = flag

@@ -7,6 +7,7 @@ the key and what was expected.
 
 from __future__ import annotations
 
+import difflib
 import math
 import tomllib
 from importlib import resources
@@ -23,6 +24,13 @@ _TOP_KEYS = {"name", "duration", "contact", "sensor", "load", "grip", "base", "m
 _CONTACT_KEYS = ("m", "k", "beta", "M", "sigma0", "sigma1", "sigma2", "mu_s", "mu_d", "nu0", "pad")
 _RIGID_OPTIONAL = {"m", "k", "beta"}
 _SIGNALS = ("load", "grip", "base", "mu_scale")
+
+#: the largest run table a scenario may ask for, bytes: rows x columns x 8 (docs/format.md, "Rules slipguard adds")
+MAX_RUN_BYTES = 2 * 1024**3
+#: the smallest Stribeck velocity contact.nu0, m/s (docs/format.md, "Rules slipguard adds")
+NU0_MIN = 1.0e-9
+#: columns of an open-loop and of a closed-loop run table (slipguard.sim.run.COLUMNS, CLOSED_LOOP_COLUMNS)
+_RUN_COLUMNS, _CLOSED_LOOP_COLUMNS = 18, 22
 
 
 class _Checker:
@@ -109,6 +117,12 @@ def _contact(c: _Checker, doc: dict[str, Any]) -> Contact:
         c.nonnegative(values[key], f"contact.{key}")
     if values["mu_d"] > values["mu_s"]:
         raise c.fail("contact.mu_d", f"= {values['mu_d']!r} must be <= contact.mu_s = {values['mu_s']!r}")
+    if values["nu0"] < NU0_MIN:
+        raise c.fail(
+            "contact.nu0",
+            f"= {values['nu0']!r} m/s is below the smallest Stribeck velocity slipguard simulates, {NU0_MIN!r} m/s "
+            "(a slower one is no physical contact, and its 1 / nu0^2 overflows)",
+        )
     return Contact(M=M, pad=pad, **values)
 
 
@@ -233,6 +247,46 @@ def _truth(c: _Checker, doc: dict[str, Any]) -> Truth:
     return Truth(**values)
 
 
+def _gib(n_bytes: float) -> str:
+    return f"{n_bytes / 1024**3:.3g} GiB"
+
+
+def _check_size(c: _Checker, duration: float, rate: float, closed_loop: bool) -> None:
+    """Refuse a run whose table would not fit in :data:`MAX_RUN_BYTES`."""
+    rows = math.floor(duration * rate + 1e-9) + 1.0 if math.isfinite(duration * rate) else math.inf
+    columns = _CLOSED_LOOP_COLUMNS if closed_loop else _RUN_COLUMNS
+    need = rows * columns * 8.0
+    if need > MAX_RUN_BYTES:
+        raise c.fail(
+            "duration",
+            f"= {duration!r} s at sensor.rate = {rate!r} Hz makes a run table of {_gib(need)} ({rows:.0f} rows x "
+            f"{columns} columns x 8 bytes); the limit is {_gib(MAX_RUN_BYTES)}: shorten the run or lower the rate",
+        )
+
+
+def _check_signals(c: _Checker, signals: dict[str, Signal], duration: float, rate: float, closed_loop: bool) -> None:
+    """Refuse sines the sensor cannot record, and a grip or friction multiplier below 0."""
+    nyquist = rate / 2.0
+    for name, signal in signals.items():
+        for i, comp in enumerate(signal.components):
+            f = float(comp.params.get("frequency", 0.0))  # type: ignore[arg-type]
+            if comp.kind == "sine" and f > nyquist:
+                raise c.fail(
+                    f"{name}[{i}].frequency",
+                    f"= {f!r} Hz is above the sensor's Nyquist frequency sensor.rate / 2 = {nyquist!r} Hz: the "
+                    "sensor could not record it and the simulation would step through every period",
+                )
+    # in closed loop the grip only sets fn at t = 0; the controller commands it afterwards
+    grip_end = 0.0 if closed_loop else duration
+    for name, end, unit, why in (
+        ("grip", grip_end, " N", "a normal force only pushes; write 0 for no contact"),
+        ("mu_scale", duration, "", "a friction coefficient cannot be negative"),
+    ):
+        low, at = signals[name].minimum(0.0, end)
+        if low < 0:
+            raise c.fail(f"[[{name}]]", f"goes down to {low:.6g}{unit} at t = {at:.6g} s; expected >= 0 ({why})")
+
+
 def parse_scenario(doc: dict[str, Any], source: str = "<scenario>") -> Scenario:
     """Validate a parsed TOML document and build its :class:`Scenario`.
 
@@ -257,14 +311,17 @@ def parse_scenario(doc: dict[str, Any], source: str = "<scenario>") -> Scenario:
     c.positive(duration, "duration")
     contact = _contact(c, doc)
     sensor = _sensor(c, doc)
+    actuator = _actuator(c, doc)
+    _check_size(c, duration, sensor.rate, actuator is not None)
     signals = {key: _signal(c, doc, key) for key in _SIGNALS}
     if contact.fixed_object and signals["load"].components:
         raise c.fail("[[load]]", "is refused with contact.M = \"fixed\": a fixed object takes no load")
+    _check_signals(c, signals, duration, sensor.rate, actuator is not None)
     return Scenario(
         duration=duration,
         contact=contact,
         sensor=sensor,
-        actuator=_actuator(c, doc),
+        actuator=actuator,
         truth=_truth(c, doc),
         name=name,
         source=source,
@@ -288,13 +345,16 @@ def resolve(path_or_name: str | Path) -> tuple[str, str]:
             msg = f"{path}: cannot read the scenario file ({exc})"
             raise ScenarioError(msg) from exc
     name = str(path_or_name).removesuffix(".toml")
-    if name in builtin_names():
+    names = builtin_names()
+    if name in names:
         ref = resources.files("slipguard") / "data" / "scenarios" / f"{name}.toml"
         return ref.read_text(encoding="utf-8"), name
     if path.suffix == ".toml" or path.parent != Path("."):
         msg = f"{path}: no such scenario file"
     else:
-        msg = f"{path_or_name}: neither a scenario file nor a built-in scenario (see `slipguard scenarios`)"
+        close = difflib.get_close_matches(name, names, n=3, cutoff=0.6)
+        hint = f"; did you mean {' or '.join(close)}?" if close else ""
+        msg = f"{path_or_name}: neither a scenario file nor a built-in scenario (see `slipguard scenarios`){hint}"
     raise ScenarioError(msg)
 
 

@@ -8,6 +8,7 @@ integrator evaluates without Python (see :func:`pack`).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -141,6 +142,71 @@ class Signal:
     def breakpoints(self) -> tuple[float, ...]:
         """Sorted times where the signal or its derivative jumps."""
         return tuple(sorted({b for c in self.components for b in c.breakpoints()}))
+
+    def check_times(self, t0: float, t1: float) -> NDArray[np.float64]:
+        """The times in ``[t0, t1]`` at which :meth:`minimum` evaluates the signal.
+
+        They are ``t0``, ``t1``, every breakpoint between them and every
+        extremum of every sine component (its peaks and troughs).  Between
+        them the signal is a sum of linear pieces and sines, so its extremes
+        are there exactly when at most one sine is active and nothing else
+        changes, and within the slope of the rest times a quarter period of
+        the sine otherwise.
+
+        Parameters
+        ----------
+        t0, t1 : float
+            The interval, s, ``t0 <= t1``.
+
+        Returns
+        -------
+        ndarray
+            Sorted times, s.
+        """
+        times = [np.array([t0, t1]), np.array([b for b in self.breakpoints() if t0 <= b <= t1])]
+        for c in self.components:
+            if c.kind != "sine" or c._p("frequency") <= 0:
+                continue
+            start, f, phase = c._p("start"), c._p("frequency"), c._p("phase")
+            # peaks and troughs: 2 pi f (t - start) + phase = pi/2 + k pi
+            lo = max(t0, start)
+            offset = (phase - math.pi / 2.0) / math.pi
+            k0 = math.floor(2.0 * f * (lo - start) + offset) - 1
+            k1 = math.ceil(2.0 * f * (t1 - start) + offset) + 1
+            k = np.arange(k0, k1 + 1, dtype=float)
+            tk = start + (math.pi / 2.0 + k * math.pi - phase) / (2.0 * math.pi * f)
+            times.append(tk[(tk >= lo) & (tk <= t1)])
+        return np.unique(np.concatenate(times))
+
+    def minimum(self, t0: float, t1: float, chunk: int = 1 << 20) -> tuple[float, float]:
+        """The smallest value of the signal over ``[t0, t1]`` and when it is reached.
+
+        The signal is evaluated at :meth:`check_times` (its breakpoints and the
+        extrema of its sines), ``chunk`` times at a time.
+
+        Parameters
+        ----------
+        t0, t1 : float
+            The interval, s, ``t0 <= t1``.
+        chunk : int
+            Times evaluated at once (bounds the memory used).
+
+        Returns
+        -------
+        value : float
+            The smallest value, in the signal's unit.
+        t : float
+            The first time it is reached, s.
+        """
+        times = self.check_times(t0, t1)
+        best, at = math.inf, t0
+        for i in range(0, len(times), chunk):
+            tt = times[i : i + chunk]
+            values = self(tt)
+            j = int(np.argmin(values))
+            if values[j] < best:
+                best, at = float(values[j]), float(tt[j])
+        return best, at
 
     @property
     def is_constant(self) -> bool:
