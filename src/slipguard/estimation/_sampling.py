@@ -27,33 +27,38 @@ def compose(Ea, ta, Eb, E, tmp):  # type: ignore[no-untyped-def]
     ``E`` must not alias the inputs; ``tmp`` is an (m, m) work array.
     """
     m = Ea.shape[0]
-    nc = (Ea.shape[1] - m - 2) // m
+    w = Ea.shape[1]
+    nc = (w - m - 2) // m
+    # F | B: Eb's F times Ea's F | B (loops ordered so the innermost ones are independent)
     for i in range(m):
-        for j in range(m):
-            v = 0.0
-            for k in range(m):
-                v += Eb[i, k] * Ea[k, j]
-            E[i, j] = v
-        b0 = Eb[i, m]
-        b1 = ta * Eb[i, m] + Eb[i, m + 1]
+        for j in range(m + 2):
+            E[i, j] = 0.0
         for k in range(m):
-            b0 += Eb[i, k] * Ea[k, m]
-            b1 += Eb[i, k] * Ea[k, m + 1]
-        E[i, m] = b0
-        E[i, m + 1] = b1
+            f = Eb[i, k]
+            for j in range(m + 2):
+                E[i, j] += f * Ea[k, j]
+        E[i, m] += Eb[i, m]
+        E[i, m + 1] += ta * Eb[i, m] + Eb[i, m + 1]
     for c in range(nc):
         o = m + 2 + c * m
+        # tmp = Fb Qa, then Q = tmp Fb' + Qb
         for i in range(m):
             for j in range(m):
-                v = 0.0
-                for k in range(m):
-                    v += Eb[i, k] * Ea[k, o + j]
-                tmp[i, j] = v
+                tmp[i, j] = 0.0
+            for k in range(m):
+                f = Eb[i, k]
+                for j in range(m):
+                    tmp[i, j] += f * Ea[k, o + j]
         for i in range(m):
-            for j in range(i + 1):
-                v = Eb[i, o + j]
-                for k in range(m):
-                    v += tmp[i, k] * Eb[j, k]
+            for j in range(m):
+                E[i, o + j] = Eb[i, o + j]
+            for k in range(m):
+                v = tmp[i, k]
+                for j in range(m):
+                    E[i, o + j] += v * Eb[j, k]
+        for i in range(m):  # symmetric to rounding: make it exactly so
+            for j in range(i):
+                v = 0.5 * (E[i, o + j] + E[j, o + i])
                 E[i, o + j] = v
                 E[j, o + i] = v
 
@@ -82,12 +87,13 @@ def sampled_into(dt, h, poly, fine, coarse, powers, E, E2, tmp):  # type: ignore
     eps = r - j2 * h
     p = poly.shape[0] - 1
     m, w = poly.shape[1], poly.shape[2]
-    for i in range(m):  # Horner in eps
+    for i in range(m):  # Horner in eps, every entry at once
         for j in range(w):
-            v = poly[p, i, j]
-            for k in range(p - 1, -1, -1):
-                v = v * eps + poly[k, i, j]
-            E2[i, j] = v
+            E2[i, j] = poly[p, i, j]
+    for k in range(p - 1, -1, -1):
+        for i in range(m):
+            for j in range(w):
+                E2[i, j] = E2[i, j] * eps + poly[k, i, j]
     compose(E2, eps, fine[j2], E, tmp)
     done = eps + j2 * h
     if j1 == 0:  # within the fine table's span: no coarse step
