@@ -12,8 +12,8 @@ import pytest
 import slipguard as sg
 from slipguard.cli.main import main
 from slipguard.control import GripController, IncreaseOnlyGrip
-from slipguard.control.grip import (blind_command, fn_plausible, ft_plausible, grip_target, resume_tracker,
-                                    sliding_ratio, track, tracker_gains)  # fmt: skip
+from slipguard.control.grip import (blind_command, fn_plausible, ft_plausible, grip_target, isolated_jump,
+                                    resume_tracker, sliding_ratio, track, tracker_gains)  # fmt: skip
 from slipguard.errors import SlipguardError
 from slipguard.evaluation.control_scores import closed_loop_run, control_score
 from slipguard.sim.closed_loop import SensorFaults, fault_masks
@@ -52,6 +52,16 @@ def test_plausibility_bounds() -> None:
     assert not fn_plausible(4.26, 2.0, 3.0, 0.25, 0.5) and not fn_plausible(0.74, 2.0, 3.0, 0.25, 0.5)
     # a contact gripped at 2 N with mu 0.6 transmits at most 3 * 0.6 * 2 + 0.5 = 4.1 N
     assert ft_plausible(-4.09, 2.0, 0.6, 3.0, 0.5) and not ft_plausible(4.11, 2.0, 0.6, 3.0, 0.5)
+
+
+def test_isolated_jump_tells_a_spike_from_a_step_and_a_ramp() -> None:
+    # trend 1.0 N rising 10 N/s: predictions 1.01 N and 1.02 N one and two samples on
+    assert isolated_jump(1.0, 10.0, 2.01, 1.02, 1e-3, 0.25)  # +1 N for one sample, then back
+    assert isolated_jump(1.0, 10.0, 0.5, 1.1, 1e-3, 0.25)  # -0.51 N, back within 0.125 N
+    assert not isolated_jump(1.0, 10.0, 2.01, 2.02, 1e-3, 0.25)  # a step: it stays
+    assert not isolated_jump(1.0, 10.0, 1.2, 1.02, 1e-3, 0.25)  # 0.19 N off: not a jump
+    assert not isolated_jump(1.0, 10.0, 2.01, 1.2, 1e-3, 0.25)  # not back on the trend
+    assert not isolated_jump(math.nan, 10.0, 2.01, 1.02, 1e-3, 0.25)
 
 
 def test_sliding_ratio_is_not_fooled_by_a_stuck_contact_under_a_slowly_falling_grip() -> None:
@@ -128,6 +138,20 @@ def test_a_late_sample_changes_nothing() -> None:
     assert ctl.faults["late"] == 2 and ctl.faults["outliers"] == 0
     # the next one, 2 ms on (one step missed), is data again
     assert ctl.update(0.8, 1.6, t=0.401) == pytest.approx(cmd, rel=0.02) and not ctl.alarm
+
+
+def test_a_plausible_spike_that_opens_an_episode_is_undone_at_the_next_sample() -> None:
+    sc = sg.load_scenario("lift-and-shake")
+    ctl = GripController(sc.contact, 1000.0, MU, actuator=sc.actuator, noise=0.004)
+    before = _steady(ctl, 600)
+    ctl.update(1.8, 1.6)  # +1 N: within what 1.6 N of grip can transmit, so not refused outright
+    assert ctl.episode and ctl.faults["outliers"] == 0  # the detector took it for a slip
+    after = ctl.update(0.8, 1.6)
+    assert not ctl.episode and ctl.faults["outliers"] == 1 and ctl.mu_hat == MU
+    # the command near the one before the spike (plus the detector's residual after it), where an
+    # episode would hold at least (1 + boost) fn = 2.4 N for 50 ms
+    assert after == pytest.approx(before, rel=0.05)
+    assert max(ctl.update(0.8, 1.6) for _ in range(50)) < 1.1 * before
 
 
 def test_update_rejects_non_numbers_and_keeps_its_state() -> None:

@@ -51,7 +51,7 @@ from slipguard.scenario.schema import Actuator, Contact
 
 __all__ = ["GripSettings", "GripController", "lead_time", "tracker_gains", "track", "demand", "grip_target",
            "release_limit", "mu_on_slip", "sliding_ratio", "is_stuck", "speed_up_command", "WindowMax", "peak_hold",
-           "check_mu", "blind_command", "resume_tracker", "fn_plausible", "ft_plausible"]  # fmt: skip
+           "check_mu", "blind_command", "resume_tracker", "fn_plausible", "ft_plausible", "isolated_jump"]  # fmt: skip
 
 
 # --------------------------------------------------------------------------- pure pieces
@@ -384,6 +384,32 @@ def resume_tracker(level: float, rate: float, z: float, gap: float, bandwidth: f
     return track(level, rate, abs(z), gap, *tracker_gains(bandwidth, gap))
 
 
+def isolated_jump(before: float, rate: float, z: float, z_next: float, dt: float, jump: float) -> bool:
+    """Whether ``z`` was a one-sample excursion off a trend that ``z_next`` is back on.
+
+    The trend is the tracker's state before ``z`` (``before`` N, ``rate``
+    N/s): ``z`` must miss its prediction ``before + rate dt`` by more than
+    ``jump`` and ``z_next`` be within ``jump / 2`` of ``before + 2 rate dt``.
+    A contact's force does not leave its trend by ``jump`` for one sample
+    and come back (a real step stays; a ring changes by a fraction of its
+    amplitude per sample).
+
+    Parameters
+    ----------
+    before, rate : float
+        Tracker level (N) and rate (N/s) before ``z``.
+    z, z_next : float
+        The suspect sample and the one after it, N.
+    dt : float
+        Sample interval, s.
+    jump : float
+        Smallest excursion that counts, N.
+    """
+    if not all(math.isfinite(v) for v in (before, rate, z, z_next)):
+        return False
+    return abs(z - (before + rate * dt)) > jump and abs(z_next - (before + 2.0 * rate * dt)) < 0.5 * jump
+
+
 def fn_plausible(fn: float, lo: float, hi: float, rel: float, tol: float) -> bool:
     """Whether a measured normal force can come from an actuator last seen between ``lo`` and ``hi``.
 
@@ -497,6 +523,11 @@ class GripSettings:
     spike_max : int
         At most this many implausible samples in a row are spikes; the next
         one is taken as data (a step the checks did not expect).
+    spike_jump : float
+        A sample on which a slip episode opened, whose |ft| jumped by more
+        than this from the tracker's prediction (N) while the next sample is
+        back within half of it of the trend before, was a spike: the episode
+        is undone at that next sample (:func:`isolated_jump`).
     """
 
     delta: float = 0.2
@@ -523,6 +554,7 @@ class GripSettings:
     outlier_rel: float = 0.25
     outlier_tol: float = 0.5
     spike_max: int = 3
+    spike_jump: float = 0.25
 
 
 class GripController:
@@ -604,6 +636,7 @@ class GripController:
         self._level, self._rate = math.nan, 0.0
         self._slow, self._slow_rate = math.nan, 0.0
         self._envelope = WindowMax(int(round(s.envelope * self.rate)))
+        self._levels: deque[float] = deque(maxlen=self._envelope.n)  # what the envelope holds (NaN: blind)
         self._memory = WindowMax(int(round(s.memory * self.rate)))  # over usable samples only
         self._recent = 0.0  # its maximum, N
         self._force = math.nan
@@ -615,6 +648,8 @@ class GripController:
         self._mu_before, self._readings = self.mu_hat, []
         self._ft_win: deque[float] = deque(maxlen=s.window)
         self._fn_win: deque[float] = deque(maxlen=s.window)
+        self._check: tuple[float, ...] | None = None  # the state before an episode opened, for _undo_spike
+        self._pre: tuple[float, ...] = (math.nan, 0.0, math.nan, 0.0, self.dt)
         self._tick = 0
         self._t_seen = -math.inf  # the latest sample time seen, s
         self._t_valid = math.nan  # time of the last usable sample, s
@@ -675,6 +710,7 @@ class GripController:
         self._ft_win.append(math.nan)
         self._fn_win.append(math.nan)
         self._envelope.push(math.nan)
+        self._levels.append(math.nan)
         if math.isnan(self._level):  # nothing known of the grasp yet
             self._cmd = self._fn_start if math.isfinite(self._fn_start) else self.actuator.fn_max
         else:
@@ -696,6 +732,7 @@ class GripController:
             self._noise = self._noise if noise is None else float(noise)
             self.detector = self._new_detector()  # its state is not worth predicting across the gap
             self.faults["restarts"] += 1
+        self._pre = (self._level, self._rate, self._slow, self._slow_rate, gap)
         self._t_valid, self._fn_valid, self._since = now, fn, 0
         # the forces are `delay` samples old: the detector gets the base and the time they were measured at
         residual, _, alarm = self.detector.update(ft, fn, base, now - self.delay * self.dt)
@@ -715,10 +752,31 @@ class GripController:
         else:
             self._level, self._rate = track(self._level, self._rate, abs(ft), self.dt, *self.gains)
             self._slow, self._slow_rate = track(self._slow, self._slow_rate, abs(ft), self.dt, *self.slow_gains)
+        self._levels.append(abs(self._level))
         self._force = self._envelope.push(abs(self._level))
         self._recent = self._memory.push(self._force)
         self._peak = peak_hold(self._peak, self._force, s.hold_decay, self.dt)
         return onset
+
+    def _undo_spike(self, check: tuple[float, ...], ft: float) -> None:
+        """The sample after an episode opened: if the opening one was a spike, undo the episode and its trace."""
+        level, rate, slow, slow_rate, z, cmd, floor, hold, mu = check
+        if self._pre[4] > 1.5 * self.dt or not isolated_jump(level, rate, z, abs(ft), self.dt,
+                                                             self.settings.spike_jump):  # fmt: skip
+            return
+        s = self.settings
+        self.episode, self._cmd, self._floor, self._hold, self.mu_hat = False, cmd, floor, hold, mu
+        # the trackers as if the spike had been lost; the window tests without it
+        self._level, self._rate = resume_tracker(level, rate, ft, 2.0 * self.dt, s.bandwidth, self.bridge)
+        self._slow, self._slow_rate = resume_tracker(slow, slow_rate, ft, 2.0 * self.dt, s.rate_bandwidth, self.bridge)
+        self._ft_win[-2] = self._fn_win[-2] = math.nan
+        levels = list(self._levels)[:-2] + [math.nan, abs(self._level)]
+        self._envelope = WindowMax(self._envelope.n)
+        for v in levels:
+            self._force = self._envelope.push(v)
+        self._levels.clear()
+        self._levels.extend(levels)
+        self.faults["outliers"] += 1
 
     def _open(self, ft: float, fn: float) -> None:
         """A slip announced: remember the load, raise the grip at once."""
@@ -803,8 +861,14 @@ class GripController:
         self._bases.append(base)
         if not self._usable(ft, fn) or not math.isfinite(self._bases[0]):
             return self._blind(now)
+        check, self._check = self._check, None
         onset = self._observe(ft, fn, self._bases[0], now)
+        if check is not None:
+            self._undo_spike(check, ft)
         if onset:
+            level, rate, slow, slow_rate, gap = self._pre
+            if not self.episode and gap <= 1.5 * self.dt:
+                self._check = (level, rate, slow, slow_rate, abs(ft), self._cmd, self._floor, self._hold, self.mu_hat)
             self._open(ft, fn)
         if self.episode:
             self._during(ft, fn)
