@@ -21,7 +21,7 @@ from typing import Any
 
 from slipguard.errors import EstimationError
 from slipguard.estimation.methods import METHODS
-from slipguard.io.logs import add_log_arguments, log_from_args
+from slipguard.io.logs import EPOCH_MIN, add_log_arguments, log_from_args, shift_note
 from slipguard.io.tables import check_outputs, write_table
 from slipguard.scenario import load_scenario
 
@@ -66,6 +66,8 @@ def run(args: argparse.Namespace) -> int:
     from slipguard.evaluation.scores import rising_edges
 
     log = log_from_args(args.log, args)
+    if log.t_start >= EPOCH_MIN:  # lost samples are in the fault report below
+        print(f"slipguard detect: {shift_note(log.source, log.t_start)}", file=sys.stderr)
     result = detect(log, contact, args.method, args.mu, noise=args.noise, timing=args.timing)
     write_table(args.output, {"t": result.t, "residual": result.residual, "statistic": result.statistic,
                               "alarm": result.alarm.astype("int8")})  # fmt: skip
@@ -133,6 +135,8 @@ def _run_chunked(args: argparse.Namespace, contact: Any, chunk_rows: int) -> int
     with tqdm(total=estimated_rows(args.log), unit="row", unit_scale=True, file=sys.stderr, leave=False,
               disable=quiet, desc="check") as bar:  # fmt: skip
         stream.scan(bar.update)
+    if stream.t_start >= EPOCH_MIN:
+        print(f"slipguard detect: {shift_note(args.log, stream.t_start)}", file=sys.stderr)
     floor = DetectorSettings().noise_floor
     noise = estimate_noise_blocks(stream.ft_blocks, floor) if args.noise is None else max(float(args.noise), floor)
     detector = SlipDetector(contact, nominal_rate(np.diff(stream.first_t)), args.method, args.mu, noise=noise,

@@ -18,7 +18,7 @@ import sys
 from pathlib import Path
 
 from slipguard.errors import EstimationError
-from slipguard.io.logs import add_log_arguments, log_from_args
+from slipguard.io.logs import add_log_arguments, log_from_args, log_notes
 from slipguard.io.tables import check_outputs
 
 
@@ -52,7 +52,10 @@ def run(args: argparse.Namespace) -> int:
     scenarios = [load_scenario(s) for s in args.scenarios]
     contact = load_scenario(args.contact).contact if args.contact else None
     items: list[object] = [simulate(s) for s in scenarios]
-    items += [log_from_args(path, args) for path in args.log]
+    logs = [log_from_args(path, args) for path in args.log]
+    for note in (note for log in logs for note in log_notes(log)):
+        print(f"slipguard explore: {note}", file=sys.stderr)
+    items += logs
     if contact is None and args.log and scenarios:
         contact = scenarios[0].contact
     est = explore(items, contact)

@@ -22,12 +22,13 @@ another object than the one explored.
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from pathlib import Path
 
 from slipguard.errors import SlipguardError
 from slipguard.estimation.identification import DEFAULT_FREE, FITTABLE, FN_CUTOFF, KEEP, FitRefusedError, fit
-from slipguard.io.logs import add_log_arguments, log_from_args
+from slipguard.io.logs import add_log_arguments, log_from_args, log_notes
 from slipguard.io.tables import atomic_path, check_outputs, temp_beside
 from slipguard.scenario import load_scenario
 
@@ -86,6 +87,8 @@ def run(args: argparse.Namespace) -> int:
     initial = load_scenario(args.contact)
     target = _object(args)
     log = log_from_args(args.log, args)
+    for note in log_notes(log):
+        print(f"slipguard fit: {note}", file=sys.stderr)
     cutoff = args.fn_cutoff if args.fn_cutoff and args.fn_cutoff > 0 else None
     try:
         result = fit(log, initial.contact, args.free, fn_cutoff=cutoff, starts=args.starts, keep=args.keep,

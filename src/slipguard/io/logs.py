@@ -45,6 +45,12 @@ header is line 1); in-memory arrays are named by their 0-based index.
   ``force_unit="mN"``, must reach :data:`MIN_PEAK_FN_MILLI` (0.01 N: a whole
   log below 10 mN is sensor noise; the usual sign of a N log read as mN).
   The message suggests ``--force-unit``.
+- **Clock epoch**: a CSV or Parquet log whose first time is at least
+  :data:`EPOCH_MIN` (1e6 s, about 11.6 days, in SI after the time unit) is
+  stamped from a clock's epoch (Unix time in s or ns): its first time is
+  subtracted so that ``t`` starts at 0, as a bag's does, and kept as
+  :attr:`Log.t_start`. The subtraction is exact on the values as read (the
+  epoch itself is rounded to a float, about 0.2 us in s and 0.13 us in ns).
 - **Time unit plausibility**: the median time step must give a sampling rate
   in [:data:`MIN_RATE`, :data:`MAX_RATE`] = [10 Hz, 1 MHz]. The lower bound
   is 10 Hz, not 1 Hz, because the commonest mistake, a 1 kHz log stamped in
@@ -74,6 +80,9 @@ from slipguard.io.tables import write_csv
 __all__ = [
     "Log",
     "read_log",
+    "log_notes",
+    "shift_note",
+    "EPOCH_MIN",
     "write_log_csv",
     "add_log_arguments",
     "log_from_args",
@@ -99,6 +108,8 @@ FORCE_UNITS: dict[str, float] = {"N": 1.0, "mN": 1e-3}
 TIME_UNITS: dict[str, float] = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "ns": 1e-9}
 #: fewest samples a log may have
 MIN_SAMPLES = 2
+#: a log whose first time (s) is at least this is stamped from an epoch: its times are shifted to start at 0
+EPOCH_MIN = 1.0e6
 #: plausible sampling rates, Hz (from the median time step)
 MIN_RATE = 10.0
 MAX_RATE = 1.0e6
@@ -145,6 +156,10 @@ class Log:
     load : ndarray, shape (n,), or None
         External tangential load on the object, N, when the log has a ``load``
         column (CSV, Parquet); None otherwise.
+    t_start : float
+        The time, s, on the file's own clock, that was subtracted from ``t``
+        so that it starts at 0: a bag's first stamp, a CSV or Parquet log's
+        first time when it is an epoch time (>= :data:`EPOCH_MIN`); else 0.
     """
 
     t: NDArray[np.float64]
@@ -154,6 +169,7 @@ class Log:
     source: str = "<arrays>"
     has_base: bool = False
     load: NDArray[np.float64] | None = None
+    t_start: float = 0.0
 
     def __post_init__(self) -> None:
         names = ("t", "ft", "fn", "base") + (() if self.load is None else ("load",))
@@ -169,7 +185,7 @@ class Log:
     @classmethod
     def _owned(cls, t: NDArray[np.float64], ft: NDArray[np.float64], fn: NDArray[np.float64],
                base: NDArray[np.float64], source: str, has_base: bool,
-               load: NDArray[np.float64] | None) -> Log:  # fmt: skip
+               load: NDArray[np.float64] | None, t_start: float = 0.0) -> Log:  # fmt: skip
         """A log of float arrays the caller hands over (made read-only, not copied)."""
         log = object.__new__(cls)
         for name, value in (("t", t), ("ft", ft), ("fn", fn), ("base", base), ("load", load)):
@@ -178,6 +194,7 @@ class Log:
             object.__setattr__(log, name, value)
         object.__setattr__(log, "source", source)
         object.__setattr__(log, "has_base", has_base)
+        object.__setattr__(log, "t_start", float(t_start))
         return log
 
     @classmethod
@@ -282,6 +299,7 @@ def _build(
     time_unit: str,
     load: ArrayLike | None = None,
     owned: bool = False,
+    t_start: float = 0.0,
 ) -> Log:
     """Convert to SI, check every rule, and make the :class:`Log`.
 
@@ -290,7 +308,14 @@ def _build(
     """
     force_scale = _unit_factor(ctx, "force_unit", force_unit, FORCE_UNITS)
     time_scale = _unit_factor(ctx, "time_unit", time_unit, TIME_UNITS)
-    t_si = _si(t, time_scale, owned)
+    t_in = np.asarray(t)
+    t_raw = t_in if t_in.dtype.kind in "iu" else np.asarray(t_in, dtype=float)
+    origin = _epoch_origin(t_raw, time_scale)
+    if origin:  # subtracted in the file's unit: exact on integers, and on the close floats of an epoch
+        t_si = _si(t_raw - t_raw[0], time_scale, True)
+        t_start = origin * time_scale
+    else:
+        t_si = _si(t, time_scale, owned)
     ft_si = _si(ft, force_scale, owned)
     fn_si = _si(fn, force_scale, owned)
     has_base = base is not None
@@ -310,7 +335,44 @@ def _build(
         if load_si.shape != t_si.shape:
             raise ctx.fail("load", f"{load_si.size} values, but t has {t_si.size}; expected one value per sample")
         _check_finite(load_si, "load", ctx, "the load must be a finite number")
-    return Log._owned(t_si, ft_si, fn_si, base_si, ctx.source, has_base, load_si)
+    return Log._owned(t_si, ft_si, fn_si, base_si, ctx.source, has_base, load_si, t_start)
+
+
+def _epoch_origin(t_raw: NDArray[np.float64], scale: float) -> float:
+    """The first time, in the file's unit, when it is an epoch time (>= :data:`EPOCH_MIN` s); else 0."""
+    if t_raw.size and math.isfinite(float(t_raw[0])) and float(t_raw[0]) * scale >= EPOCH_MIN:
+        return float(t_raw[0])
+    return 0.0
+
+
+def log_notes(log: Log) -> list[str]:
+    """What a command should tell the user about a log it read: lost samples, a shifted clock.
+
+    Parameters
+    ----------
+    log : Log
+        The log.
+
+    Returns
+    -------
+    list of str
+        ``"warning: LOG: 12 lost samples (NaN) of 3500"`` when some are
+        lost, and ``"note: LOG: times shifted to start at 0 (first time
+        stamp 1765000000.000 s)"`` when its epoch times were shifted (LOG the
+        log's source); empty when neither.
+    """
+    notes = []
+    lost = int(np.count_nonzero(np.isnan(log.fn)))
+    if lost:
+        notes.append(f"warning: {log.source}: {lost} lost sample{'s' if lost != 1 else ''} (NaN) of {len(log)}")
+    if log.t_start >= EPOCH_MIN:
+        notes.append(shift_note(log.source, log.t_start))
+    return notes
+
+
+def shift_note(source: str, t_start: float) -> str:
+    """The note that a log's epoch times were shifted to start at 0 (``t_start`` in s)."""
+    return f"note: {source}: times shifted to start at 0 (first time stamp {t_start:.3f} s)"
 
 
 def _si(values: ArrayLike, scale: float, owned: bool) -> NDArray[np.float64]:
@@ -979,7 +1041,8 @@ def _log_from_bag(
     hint = "is the normal axis or its sign wrong (--normal), or the sensor not tared?"
     ctx = _Context(str(path), lambda i: f"message {i + 1} ({_stamp_text(int(stamps[i]))})", labels, hint)
     t = (stamps - stamps[0]).astype(float) * 1e-9
-    return _build(t, _axis_values(forces, t_axis), _axis_values(forces, n_axis), base, ctx, force_unit, "s")
+    return _build(t, _axis_values(forces, t_axis), _axis_values(forces, n_axis), base, ctx, force_unit, "s",
+                  t_start=float(stamps[0]) * 1e-9)  # fmt: skip
 
 
 # ----------------------------------------------------------------------------
@@ -1239,6 +1302,8 @@ class LogStream:
         Samples in the log (after :meth:`scan`).
     has_base, has_load : bool
         Whether the log has a base and a load column.
+    t_start : float
+        The epoch time, s, subtracted from every ``t`` (see :attr:`Log.t_start`; 0: none).
     first_t : ndarray
         The first ``100 001`` sample times, s (after :meth:`scan`): the
         intervals that give the nominal rate.
@@ -1280,6 +1345,8 @@ class LogStream:
         self.has_base = self.has_load = False
         self.first_t = np.zeros(0)
         self.ft_blocks: list[NDArray[np.float64]] = []
+        self.t_start = 0.0
+        self._origin = 0.0
 
     def _raw(self) -> Iterator[dict[str, NDArray[np.float64]]]:
         """The file's columns in chunks of ``chunk_rows`` rows, file units."""
@@ -1295,7 +1362,10 @@ class LogStream:
 
     def _chunks(self, check: _StreamCheck) -> Iterator[LogChunk]:
         for raw in self._raw():
-            t = _si(raw["t"], self.time_scale, True)
+            if check.n == 0:  # the epoch rule of read_log: the same shift for the whole log
+                self._origin = _epoch_origin(raw["t"], self.time_scale)
+                self.t_start = self._origin * self.time_scale
+            t = _si(raw["t"] - self._origin if self._origin else raw["t"], self.time_scale, True)
             ft = _si(raw["ft"], self.force_scale, True)
             fn = _si(raw["fn"], self.force_scale, True)
             base = raw.get(self.base_column)
