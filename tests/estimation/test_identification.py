@@ -91,15 +91,17 @@ def test_summary_names_every_parameter_and_verdict(explore_fit: FitResult) -> No
 
 
 @pytest.mark.slow
-def test_load_ramp_determines_only_mu_d(ramp: tuple[Log, Contact]) -> None:
+@pytest.mark.parametrize("seed", [0, 1])
+def test_load_ramp_determines_only_mu_d(ramp: tuple[Log, Contact], seed: int) -> None:
+    """Seed 1: a single start at the noise called mu_s determined, 26 % off; the extra starts flag it."""
     log, truth = ramp
-    result = fit(log, perturbed(truth, DEFAULT_FREE, seed=0), DEFAULT_FREE, keep="all")
+    result = fit(log, perturbed(truth, DEFAULT_FREE, seed=seed), DEFAULT_FREE, keep="all")
     assert result.well_determined["mu_d"] and _error(result, truth, "mu_d") < 0.05
     for name in ("sigma0", "sigma1", "mu_s", "nu0"):
         assert not result.well_determined[name], (name, result.estimates[name], result.reasons[name])
-    # the four set the break-away together: mu_d alone, with them back at the start 20-30 % off, misfits
-    with pytest.raises(FitRefusedError, match="the log needs what it cannot pin down"):
-        fit(log, perturbed(truth, DEFAULT_FREE, seed=0), DEFAULT_FREE)
+    if seed == 0:  # the four set the break-away together: mu_d alone, with them back at this start, misfits
+        with pytest.raises(FitRefusedError, match="the log needs what it cannot pin down"):
+            fit(log, perturbed(truth, DEFAULT_FREE, seed=0), DEFAULT_FREE)
 
 
 def test_load_ramp_sliding_parameters(ramp: tuple[Log, Contact]) -> None:

@@ -761,13 +761,16 @@ def fit(
     noise = _noise_level(measured)
     sols = []
     for k, x0 in enumerate(_starts(coords, starts, seed)):
-        # the first fit gets the whole budget; the extra starts probe for rival minima, only when it
-        # does not reach the noise, with half of it each
+        # the first fit gets the whole budget; the extra starts probe for rival minima (unless the first
+        # reaches the noise with every parameter determined), with half of it each
         sols.append(_solve(rough, coords, max_nfev if k == 0 else max(1, max_nfev // 2),
                            _sliding_stage(rough, coords, x0)))  # fmt: skip
-        if k == 0 and _reached_noise(sols[0], n, noise) and starts > 1:
-            notes.append(f"the first start reached the noise (RMS {_rms(sols[0], n):.3g} N): the "
-                         f"{starts - 1} other start(s) were not needed")  # fmt: skip
+        if k == 0 and starts > 1 and _reached_noise(sols[0], n, noise) and all(_assess(rough, coords, sols).good.values()):
+            # the rival check (rule 5) can only demote a parameter; with every one determined by rules 1-4 at
+            # the noise there is no other minimum to look for (measured: on a load ramp with sigma0, sigma1, nu0
+            # poorly determined, a single start also called mu_s determined, 26 % off)
+            notes.append(f"the first start reached the noise (RMS {_rms(sols[0], n):.3g} N) with every parameter "
+                         f"determined: the {starts - 1} other start(s) were not needed")  # fmt: skip
             break
     if rough is not problem:
         best = min(range(len(sols)), key=lambda i: float(sols[i].cost))
