@@ -461,3 +461,22 @@ def test_mistyped_builtin_name_suggests_the_closest():
     with pytest.raises(ScenarioError) as info:
         load_scenario("xyzzy")
     assert "did you mean" not in str(info.value)
+
+
+@pytest.mark.parametrize(
+    ("name", "value", "fragment"),
+    [
+        ("duration", 1e6, "sweep point 0 (duration=1e+06): duration = 1000000.0 s at sensor.rate = 1000.0 Hz"),
+        ("contact.nu0", 1e-300, "sweep point 0 (nu0=1e-300): contact.nu0 = 1e-300 m/s is below"),
+        ("sensor.rate", 4.0, "sweep point 0 (rate=4): base[0].frequency = 3.0 Hz is above the sensor's Nyquist"),
+    ],
+)
+def test_sweep_points_obey_the_added_rules(name, value, fragment):
+    """A sweep point is a scenario changed in code: check_simulable applies the same rules to it."""
+    from slipguard.evaluation.sweep import point_scenarios
+
+    base = load_scenario("hold-shake-slip")
+    with pytest.raises(ScenarioError) as info:
+        point_scenarios(base, [{name: value}])
+    assert str(info.value).startswith(fragment), str(info.value)
+    assert point_scenarios(base, [{"contact.mu_s": 0.9}])[0][0].contact.mu_s == 0.9  # a valid point passes

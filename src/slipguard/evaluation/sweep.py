@@ -53,6 +53,7 @@ import numpy as np
 
 from slipguard.errors import ScenarioError, SlipguardError
 from slipguard.scenario import Actuator, Scenario, load_scenario
+from slipguard.scenario.loader import check_simulable
 
 __all__ = ["Vary", "SweepResult", "sweep", "parse_vary", "resolve_name", "sweep_points", "point_scenarios",
            "run_point", "PARAMETERS", "MAX_POINTS", "CONTROL_COLUMNS", "DETECTION_COLUMNS"]  # fmt: skip
@@ -338,6 +339,7 @@ def _cross_rules(s: Scenario, values: Mapping[str, float], index: int) -> tuple[
         msg = (f"sweep point {index} ({_point_text(values)}): actuator.fn_max = {a.fn_max:g} must be > "
                f"actuator.fn_min = {a.fn_min:g}; narrow the ranges")  # fmt: skip
         raise ScenarioError(msg)
+    check_simulable(s, f"sweep point {index} ({_point_text(values)})")  # the rules slipguard adds (format.md)
     return s, notes
 
 

@@ -18,7 +18,7 @@ from slipguard.errors import ScenarioError
 from slipguard.scenario.schema import Actuator, Contact, Scenario, Sensor, Truth
 from slipguard.scenario.signals import KINDS, Component, Signal
 
-__all__ = ["load_scenario", "parse_scenario", "builtin_names", "resolve"]
+__all__ = ["load_scenario", "parse_scenario", "builtin_names", "resolve", "check_simulable"]
 
 _TOP_KEYS = {"name", "duration", "contact", "sensor", "load", "grip", "base", "mu_scale", "actuator", "truth"}
 _CONTACT_KEYS = ("m", "k", "beta", "M", "sigma0", "sigma1", "sigma2", "mu_s", "mu_d", "nu0", "pad")
@@ -117,12 +117,7 @@ def _contact(c: _Checker, doc: dict[str, Any]) -> Contact:
         c.nonnegative(values[key], f"contact.{key}")
     if values["mu_d"] > values["mu_s"]:
         raise c.fail("contact.mu_d", f"= {values['mu_d']!r} must be <= contact.mu_s = {values['mu_s']!r}")
-    if values["nu0"] < NU0_MIN:
-        raise c.fail(
-            "contact.nu0",
-            f"= {values['nu0']!r} m/s is below the smallest Stribeck velocity slipguard simulates, {NU0_MIN!r} m/s "
-            "(a slower one is no physical contact, and its 1 / nu0^2 overflows)",
-        )
+    _check_nu0(c, values["nu0"])
     return Contact(M=M, pad=pad, **values)
 
 
@@ -249,6 +244,43 @@ def _truth(c: _Checker, doc: dict[str, Any]) -> Truth:
 
 def _gib(n_bytes: float) -> str:
     return f"{n_bytes / 1024**3:.3g} GiB"
+
+
+def _check_nu0(c: _Checker, nu0: float) -> None:
+    if nu0 < NU0_MIN:
+        raise c.fail(
+            "contact.nu0",
+            f"= {nu0!r} m/s is below the smallest Stribeck velocity slipguard simulates, {NU0_MIN!r} m/s "
+            "(a slower one is no physical contact, and its 1 / nu0^2 overflows)",
+        )
+
+
+def check_simulable(scenario: Scenario, source: str | None = None) -> None:
+    """Apply the rules slipguard adds to format v1 to a scenario built in code.
+
+    :func:`parse_scenario` applies them to every file; a scenario changed
+    with :meth:`Scenario.replace` (a sweep point, say) is checked here: the
+    run table within :data:`MAX_RUN_BYTES`, ``nu0 >= NU0_MIN``, no sine above
+    the sensor's Nyquist frequency, no grip or friction multiplier below 0.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario.
+    source : str, optional
+        The name that starts the message (default: the scenario's source).
+
+    Raises
+    ------
+    ScenarioError
+        Naming the key and the limit, as for a file.
+    """
+    c = _Checker(scenario.source if source is None else source)
+    closed = scenario.actuator is not None
+    _check_size(c, scenario.duration, scenario.sensor.rate, closed)
+    _check_nu0(c, scenario.contact.nu0)
+    signals = {name: getattr(scenario, name) for name in _SIGNALS}
+    _check_signals(c, signals, scenario.duration, scenario.sensor.rate, closed)
 
 
 def _check_size(c: _Checker, duration: float, rate: float, closed_loop: bool) -> None:
