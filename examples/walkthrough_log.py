@@ -9,7 +9,7 @@
 4. Run the Kalman-filter detector and the three baselines over the log
    (:func:`slipguard.detect`), given only the contact's parameters and a
    friction estimate ``mu_hat = 0.98 mu_d``.
-5. Score each against the run's ground truth (scenario.md's rules) and draw
+5. Score each against the run's ground truth (docs/format.md's rules) and draw
    the run and the detector's output.
 
 Run::

@@ -11,7 +11,7 @@ from typing import Any
 
 import pytest
 
-#: a valid scenario document of format v1 (the default contact of scenario.md)
+#: a valid scenario document of format v1 (the default contact of docs/format.md)
 VALID_DOC: dict[str, Any] = {
     "name": "valid",
     "duration": 0.5,

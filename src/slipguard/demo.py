@@ -220,7 +220,7 @@ DETECTION_MU_FRACTION = 0.98
 
 
 def detection_row(run: Run, alarm: Any) -> dict[str, Any]:
-    """The detection scores of one run (scenario.md, "Slip events and scores").
+    """The detection scores of one run (docs/format.md, "Slip events and scores").
 
     Parameters
     ----------

@@ -1,4 +1,4 @@
-"""Detection scores exactly as scenario.md defines them, on hand-made alarms."""
+"""Detection scores exactly as docs/format.md defines them, on hand-made alarms."""
 
 from __future__ import annotations
 

@@ -89,7 +89,7 @@ def test_steady_state_low_and_high_velocity_limits():
 
 
 def rhs_numpy(y, contact: Contact, u):
-    """Right-hand side of scenario.md's equations with numpy's LuGre formulas."""
+    """Right-hand side of docs/format.md's equations with numpy's LuGre formulas."""
     xb, dxb, _, load, _, fn, _, scale, _ = u
     x1, x2, x3, x4, z = y
     if contact.rigid_pad:

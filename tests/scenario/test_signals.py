@@ -13,7 +13,7 @@ from slipguard.sim.integrator import signal_eval
 
 PI = math.pi
 
-# (component, [(t, value, derivative), ...]) computed by hand from the table of scenario.md;
+# (component, [(t, value, derivative), ...]) computed by hand from the table of docs/format.md;
 # the derivative is the right-hand one at a kink
 HAND: list[tuple[str, Component, list[tuple[float, float, float]]]] = [
     ("constant", Component("constant", {"value": 2.5}), [(-1.0, 2.5, 0.0), (0.0, 2.5, 0.0), (7.0, 2.5, 0.0)]),

@@ -1,4 +1,4 @@
-"""Every validation rule of scenario format v1 (scenario.md, "File").
+"""Every validation rule of scenario format v1 (docs/format.md, "File").
 
 Each case breaks one rule of a valid document, writes it as TOML in tmp_path
 and checks that loading raises :class:`ScenarioError` with one message that
@@ -216,7 +216,7 @@ def test_rule(valid_doc, write_scenario, changes, key, fragments):
 
 
 def test_spec_example_message_verbatim(valid_doc, write_scenario):
-    """The example of scenario.md, word for word (the file named as given)."""
+    """The example of docs/format.md, word for word (the file named as given)."""
     path = write_scenario(mutate(valid_doc, "contact.mu_d", 0.9), "scenario.toml")
     with pytest.raises(ScenarioError) as info:
         load_scenario(path)
@@ -305,7 +305,7 @@ def test_boundary_values_are_valid(valid_doc, write_scenario, path, value):
 
 
 def test_defaults(valid_doc, write_scenario):
-    """Everything but the required keys gets the default shown in scenario.md."""
+    """Everything but the required keys gets the default shown in docs/format.md."""
     del valid_doc["name"]
     del valid_doc["load"]
     del valid_doc["grip"]

@@ -78,6 +78,6 @@ def test_stick_slip_first_slip(stick_slip) -> None:  # type: ignore[no-untyped-d
 
 
 def test_stick_slip_spring_force_is_sensor_force(stick_slip) -> None:  # type: ignore[no-untyped-def]
-    """A finger dragged in +x over a fixed object reads negative (scenario.md sign rule)."""
+    """A finger dragged in +x over a fixed object reads negative (docs/format.md sign rule)."""
     assert stick_slip.ft_true[stick_slip.t < 7.0].max() <= 1e-12
     assert stick_slip.ft_true.min() < -1.5

@@ -1,6 +1,6 @@
 """Properties that every valid scenario must have (hypothesis).
 
-Scenarios are drawn around the default contact of scenario.md: every parameter in
+Scenarios are drawn around the default contact of docs/format.md: every parameter in
 its valid range, every signal kind, short runs.
 """
 

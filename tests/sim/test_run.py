@@ -1,4 +1,4 @@
-"""The Run: unpacking, columns of scenario.md in order, sample times, CSV/Parquet round trips,
+"""The Run: unpacking, columns of docs/format.md in order, sample times, CSV/Parquet round trips,
 and the derived columns recomputed from the states."""
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from slipguard.scenario import Component, Contact, Scenario, Sensor, Signal
 from slipguard.sim import simulate
 from slipguard.sim.truth import cumulative_trapezoid
 
-#: the columns of scenario.md ("Outputs"), in that order
+#: the columns of docs/format.md ("Outputs"), in that order
 SPEC_COLUMNS = [
     "t", "ft", "fn", "ft_true", "fn_true", "load", "base",
     "x1", "x2", "x3", "x4", "x5", "v_rel", "rho", "w", "slip_disp", "sliding", "gross_slip",

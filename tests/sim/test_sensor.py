@@ -1,4 +1,4 @@
-"""Sensor effects of scenario.md: delay, then noise, then quantisation, then dropout."""
+"""Sensor effects of docs/format.md: delay, then noise, then quantisation, then dropout."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Ground truth of scenario.md on hand-made arrays: rho, w, sliding, integrals, slip events."""
+"""Ground truth of docs/format.md on hand-made arrays: rho, w, sliding, integrals, slip events."""
 
 from __future__ import annotations
 
@@ -31,7 +31,7 @@ def test_rho_and_w_by_hand():
 
 
 def test_v_rel_splits_into_bristle_rate_and_w():
-    """v_rel = dx5/dt + w, whatever the state (scenario.md, column w)."""
+    """v_rel = dx5/dt + w, whatever the state (docs/format.md, column w)."""
     rng = np.random.default_rng(0)
     v = rng.normal(0, 0.01, 1000)
     s = rng.uniform(0.1, 5.0, 1000)

@@ -2,7 +2,7 @@
 
 Simulate each scenario (files, folders, built-in names, or ``builtin`` for all
 of them), give the detectors only ``t, ft, fn, base``, score them against the
-ground truth (scenario.md) and print one table per setting: with the
+ground truth (docs/format.md) and print one table per setting: with the
 stand-in friction estimate (mu_d lowered by 2 %) and force only.
 """
 

@@ -1,4 +1,4 @@
-"""Slip-avoidance grip control: the KF-residual law and its baselines (method.md section 4)."""
+"""Slip-avoidance grip control: the KF-residual law and its baselines (docs/method.md section 4)."""
 
 from __future__ import annotations
 

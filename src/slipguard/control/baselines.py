@@ -1,4 +1,4 @@
-"""Baseline grip controllers (method.md section 4), with the API of :class:`~slipguard.control.grip.GripController`.
+"""Baseline grip controllers (docs/method.md section 4), with the API of :class:`~slipguard.control.grip.GripController`.
 
 - :class:`ConstantGrip`: always ``fn_max``; never slips where anything holds,
   and squeezes as hard as it can.

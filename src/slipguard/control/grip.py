@@ -1,4 +1,4 @@
-"""The slip-avoidance grip controller (method.md section 4; derivation in docs/control.md).
+"""The slip-avoidance grip controller (docs/method.md section 4; derivation in docs/control.md).
 
 The law, per sample, from what a robot has (the measured ``ft``, ``fn``, the
 base position, the contact model, the friction estimate mu_hat and the
@@ -196,7 +196,7 @@ def sliding_ratio(ft: Sequence[float], fn: Sequence[float], steady: float, excit
     transmits the load whatever fn does.  So where fn changed over the window
     by more than ``excite`` (relative) while |ft|/fn stayed within ``steady``
     (relative) of its mean, with ft of one sign, the mean ratio is the
-    friction coefficient of the sliding contact (method.md: ft = a + b fn,
+    friction coefficient of the sliding contact (docs/method.md: ft = a + b fn,
     b = mu while sliding, b = 0 stuck).  So |ft| must also move with fn: the
     least-squares slope of log|ft| on log fn over the window must be nearer
     1 (sliding) than 0 (stuck under a steady load, the ratio then spreading

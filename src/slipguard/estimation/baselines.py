@@ -1,4 +1,4 @@
-"""The baselines the Kalman-filter detector must beat (method.md, section 2).
+"""The baselines the Kalman-filter detector must beat (docs/method.md, section 2).
 
 - ``cone``: alarm when ``|ft| >= 0.95 mu_hat fn``;
 - ``highpass``: alarm when the high-passed tangential force leaves a band of a

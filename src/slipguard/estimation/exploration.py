@@ -1,4 +1,4 @@
-"""Friction coefficient by exploration (method.md section 3; docs/exploration.md).
+"""Friction coefficient by exploration (docs/method.md section 3; docs/exploration.md).
 
 The finger presses an unknown object with a known normal force and is slid
 (or loaded) tangentially until the contact slips.  At the break-away the ratio

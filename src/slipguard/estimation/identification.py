@@ -1,4 +1,4 @@
-"""Identification of the contact's parameters from a recorded log (method.md, section 5).
+"""Identification of the contact's parameters from a recorded log (docs/method.md, section 5).
 
 The log's inputs (the measured normal force, the base position, the load when
 the log has them) drive the model; its free parameters are fitted by

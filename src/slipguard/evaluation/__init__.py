@@ -1,4 +1,4 @@
-"""Evaluation: slip-detection scores (scenario.md) and suites of scenarios."""
+"""Evaluation: slip-detection scores (docs/format.md) and suites of scenarios."""
 
 from slipguard.evaluation.scores import DetectionScore, rising_edges, score_detection
 from slipguard.evaluation.suite import evaluate, evaluate_runs, expand_suite, format_table, summarise

@@ -1,4 +1,4 @@
-"""Control scores of scenario.md and the grip efficiency (``slipguard evaluate --control``).
+"""Control scores of docs/format.md and the grip efficiency (``slipguard evaluate --control``).
 
 Per closed-loop run: the final ``gross_slip`` (mm; scored) with the final
 ``slip_disp`` beside it as the creep, the mean and peak of fn (N), whether the
@@ -36,7 +36,7 @@ __all__ = ["LOST_MM", "EXPLORATION", "least_grip", "control_score", "closed_loop
            "oracle_slip", "format_control_table", "friction_estimate", "add_control_arguments", "run_control_cli",
            "with_delay", "faults_from_args"]  # fmt: skip
 
-#: the object is lost when the final gross slip exceeds this, mm (scenario.md)
+#: the object is lost when the final gross slip exceeds this, mm (docs/format.md)
 LOST_MM = 5.0
 #: the public exploration scenarios that give mu_hat by default
 EXPLORATION = ("explore-fn1.5", "explore-fn3", "explore-fn4.5")

@@ -1,4 +1,4 @@
-"""Detection scores of scenario.md ("Slip events and scores").
+"""Detection scores of docs/format.md ("Slip events and scores").
 
 An event is *detected* when an alarm sample falls in ``[onset - 0.05 s, end]``;
 its *delay* is the first such alarm's time minus the onset (negative: the slip

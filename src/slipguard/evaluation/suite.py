@@ -2,7 +2,7 @@
 
 Each scenario is simulated; the detectors see only ``t, ft, fn, base`` (what a
 robot has) and the contact's parameters; their alarms are scored against the
-run's ground truth exactly as scenario.md defines (:mod:`.scores`).
+run's ground truth exactly as docs/format.md defines (:mod:`.scores`).
 
 Two settings:
 

@@ -214,7 +214,7 @@ class _Inputs:
 
 
 def _ft_true(scenario: Scenario, x: NDArray[np.float64], i: int, fn: float, inputs: _Inputs) -> float:
-    """The true tangential force of one state at sample ``i`` (scenario.md's sensor force)."""
+    """The true tangential force of one state at sample ``i`` (docs/format.md's sensor force)."""
     c = scenario.contact
     if not c.rigid_pad:
         return c.k * (x[0] - inputs.base[i]) + c.beta * (x[1] - inputs.dbase[i])

@@ -71,7 +71,7 @@ class Run:
         return tuple(self.data)
 
     def events(self) -> list[SlipEvent]:
-        """The ground-truth slip events (scenario.md, "Slip events")."""
+        """The ground-truth slip events (docs/format.md, "Slip events")."""
         return slip_events(self.data["t"], self.data["sliding"], self.scenario.truth)
 
     def to_numpy(self) -> NDArray[np.float64]:

@@ -1,6 +1,6 @@
 """Ground truth of format v1: utilisation, gross sliding, slip events.
 
-See scenario.md ("Outputs", "Slip events and scores") and docs/model.md.
+See docs/format.md ("Outputs", "Slip events and scores") and docs/model.md.
 """
 
 from __future__ import annotations
