@@ -155,7 +155,7 @@ def jitter_rows(quick: bool = False) -> list[BenchRow]:
             slow = timer(dict(d, t=t), contact, repeat) / regular
             rows.append(BenchRow(f"detector {mode} jittered/regular, {name}", slow, "x regular", 1e6 * regular,
                                  f"same log, regular t ({1e6 * regular:.3g} us/sample)", 1.0 / slow,
-                                 "<= 5x regular", slow <= 5.0))  # fmt: skip
+                                 "<= 5x regular", slow <= 5.0, 1.0, "regular t", slow))  # fmt: skip
     return rows
 
 

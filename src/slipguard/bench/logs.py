@@ -145,10 +145,12 @@ def run(quick: bool = False) -> list[BenchRow]:
             name = f"detect, {n / 1e6:g} M-row CSV, {label}"
             rows.append(BenchRow(f"{name}: time", cost[0], "s", base[0], "pyarrow read + write of the same CSV",
                                  base[0] / cost[0], f"<= {TIME_TARGET:g}x the baseline",
-                                 cost[0] <= TIME_TARGET * base[0]))  # fmt: skip
+                                 cost[0] <= TIME_TARGET * base[0], base[0], "pyarrow read + write",
+                                 cost[0] / base[0]))  # fmt: skip
             rows.append(BenchRow(f"{name}: peak memory", cost[1], "MB", columns_mb, "the log's 4 columns",
                                  columns_mb / cost[1], f"<= {MEMORY_TARGET:g}x the columns",
-                                 cost[1] <= MEMORY_TARGET * columns_mb))  # fmt: skip
+                                 cost[1] <= MEMORY_TARGET * columns_mb, columns_mb, "the columns",
+                                 cost[1] / columns_mb))  # fmt: skip
         rows.append(BenchRow("pyarrow read + write peak memory (baseline)", base[1], "MB", columns_mb,
                              "the log's 4 columns", columns_mb / base[1] if base[1] > 0 else None))  # fmt: skip
     return rows

@@ -113,8 +113,10 @@ def sampled_into(dt, h, poly, fine, coarse, powers, E, E2, tmp):  # type: ignore
             done += T * 2.0**i
         q >>= 1
         i += 1
-    if in2:
-        E[:, :] = E2
+    if in2:  # a loop: a slice assignment compiles its shape-mismatch message (seconds)
+        for i in range(E.shape[0]):
+            for j in range(E.shape[1]):
+                E[i, j] = E2[i, j]
 
 
 @numba.njit(cache=True)
