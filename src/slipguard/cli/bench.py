@@ -19,15 +19,35 @@ from pathlib import Path
 from slipguard.bench.common import BenchRow, format_rows
 from slipguard.io.tables import atomic_path, check_outputs
 
+#: plain-text description of ``slipguard bench --help``
+DESCRIPTION = """\
+Measure the speed and memory of the simulator, the detector, the
+identification, the log readers and start-up, and print one table per
+group.  Every figure is printed with its floor measured in the same run (the
+least the same work could cost: a trivial compiled call per streaming step,
+an order-6 lfilter over the same array for the batch detector, the model's
+own evaluations for the integrator, the warm run for a first run with an
+empty compiled-code cache, ...) and its cost in floors ("x floor"); then
+beside a baseline also measured in the same run (scipy's Radau, filterpy,
+one thread, ...) and the ratio between them, with the target it must meet.
+Lists the targets missed at the end.  Takes minutes; --quick is a smoke test."""
+
+EPILOG = """\
+example:
+  slipguard bench --quick --only detector --json bench.json"""
+
 #: benchmark modules of slipguard.bench, in the order they run
 BENCHES = ("simulator", "detector", "identification", "logs", "startup")
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    p = sub.add_parser("bench", help="measure speed and memory against baselines", description=__doc__)
-    p.add_argument("--quick", action="store_true", help="shorter runs (a smoke test, not the targets)")
-    p.add_argument("--only", choices=BENCHES, help="run one group of benchmarks")
-    p.add_argument("--json", metavar="FILE", help="also write the rows as JSON")
+    p = sub.add_parser("bench", help="measure speed and memory against baselines", description=DESCRIPTION,
+                       epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    p.add_argument("--quick", action="store_true",
+                   help="shorter runs: a smoke test, targets not checked (default: full runs, targets checked)")
+    p.add_argument("--only", choices=BENCHES,
+                   help="run one group of benchmarks (default: every group whose dependencies are installed)")
+    p.add_argument("--json", metavar="FILE", help="also write the rows as JSON (default: printed only)")
     p.set_defaults(func=run)
 
 

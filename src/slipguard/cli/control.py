@@ -15,17 +15,42 @@ import sys
 from slipguard.control import CONTROLLERS
 from slipguard.io.tables import check_outputs
 
+#: plain-text description of ``slipguard control --help``
+DESCRIPTION = """\
+Simulate a closed-loop scenario with a grip controller in the loop
+(docs/control.md): kf (the residual law) or a baseline (constant,
+increase-only, cone).  mu_hat is given with --mu, or estimated by exploring
+the given exploration scenarios first (as slipguard explore does).  Writes
+the run (the columns of slipguard simulate plus fn_cmd, residual, alarm,
+mu_hat) and prints its control scores: gross slip and creep (mm), mean and
+peak grip force (N), efficiency (mean grip over the least grip that holds)
+and whether the object was held or lost."""
+
+EPILOG = """\
+example:
+  slipguard control lift-and-shake --mu 0.588 -o cl.csv --plot cl.png
+  slipguard control lift-and-shake -o cl.csv --explore explore-fn1.5 explore-fn3 explore-fn4.5"""
+
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    p = sub.add_parser("control", help="simulate a scenario with a grip controller in the loop", description=__doc__,
+    p = sub.add_parser("control", help="simulate a scenario with a grip controller in the loop",
+                       description=DESCRIPTION, epilog=EPILOG,
                        formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
-    p.add_argument("scenario", help="a closed-loop scenario file or built-in name (with [actuator])")
+    p.add_argument("scenario",
+                   help="a closed-loop scenario file or built-in name (with [actuator]; without one, an ideal "
+                        "actuator of 0-20 N is assumed)")  # fmt: skip
     g = p.add_mutually_exclusive_group(required=True)
-    g.add_argument("--mu", type=float, help="friction estimate mu_hat")
-    g.add_argument("--explore", nargs="+", metavar="SCENARIO", help="exploration scenarios that give mu_hat")
-    p.add_argument("--controller", choices=tuple(CONTROLLERS), default="kf", help="controller (default kf)")
-    p.add_argument("-o", "--output", required=True, help="output table (.csv or .parquet)")
-    p.add_argument("--plot", metavar="PNG", help="also draw the run (forces, grip command, utilisation, slip)")
+    g.add_argument("--mu", type=float, metavar="X",
+                   help="friction estimate mu_hat, dimensionless, > 0 (this or --explore is required)")
+    g.add_argument("--explore", nargs="+", metavar="SCENARIO",
+                   help="exploration scenarios that give mu_hat (this or --mu is required); it takes every "
+                        "name after it, so put it last")  # fmt: skip
+    p.add_argument("--controller", choices=tuple(CONTROLLERS), default="kf",
+                   help="grip controller: kf (the residual law, default) or a baseline")
+    p.add_argument("-o", "--output", required=True, metavar="TABLE",
+                   help="required: output table, .csv or .parquet")
+    p.add_argument("--plot", metavar="PNG",
+                   help="also draw the run: forces, grip command, utilisation, slip (default: no figure)")
     p.set_defaults(func=run)
 
 

@@ -28,17 +28,54 @@ from slipguard.scenario import load_scenario
 #: logs of more rows than this are read in chunks unless --chunk-rows says otherwise
 AUTO_CHUNK_ROWS = 4_000_000
 
+#: plain-text description of ``slipguard detect --help``
+DESCRIPTION = f"""\
+Run a slip detector over a recorded force log (columns t in s, ft and fn in
+N, and optionally base in m; other columns are ignored) with the contact
+parameters of a scenario's [contact], and write the table t, residual,
+statistic, alarm (0/1).  Prints the number of alarms and the first one, how
+the sample times were taken, and the sensor faults met (lost samples,
+outliers, gaps in the data and where the filters started again; see
+docs/detection.md, "Sensor faults").
+
+Give --mu (a friction estimate, from "slipguard explore"): without it the
+detector works on the force alone, with no friction-cone term, and finds
+only abrupt slips (a break-away with a Stribeck drop, a friction drop, a
+jolt), not a load that slowly reaches the friction limit (docs/detection.md,
+section 7: 8 of 21 events on the built-in suite instead of 21).
+
+A long CSV or Parquet log (more than about {AUTO_CHUNK_ROWS} rows, or any length with
+--chunk-rows N) is read in chunks of N rows: checked whole first, then
+streamed through the detector, whose state carries from chunk to chunk (the
+output is the same as reading it at once); the table is written as it goes,
+to a temporary file renamed into place at the end."""
+
+EPILOG = """\
+example:
+  slipguard simulate ramp-to-slip -o run.csv
+  slipguard detect run.csv --contact ramp-to-slip --mu 0.588 -o alarms.csv --plot alarms.png"""
+
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    p = sub.add_parser("detect", help="detect slip in a recorded force log", description=__doc__,
+    p = sub.add_parser("detect", help="detect slip in a recorded force log", description=DESCRIPTION, epilog=EPILOG,
                        formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
-    p.add_argument("log", help="the log (CSV, Parquet or ROS 2 bag)")
-    p.add_argument("--contact", required=True, metavar="SCENARIO", help="scenario file or built-in name giving [contact]")
-    p.add_argument("--method", choices=METHODS, default="kf", help="detector (default kf)")
-    p.add_argument("--mu", type=float, help="friction estimate mu_hat (from exploration)")
-    p.add_argument("--noise", type=float, help="noise std on ft, N (default: estimated from the log)")
-    p.add_argument("-o", "--output", required=True, help="output table (.csv or .parquet)")
-    p.add_argument("--plot", metavar="PNG", help="also draw forces, residual, statistic and alarms")
+    p.add_argument("log", help="the log: CSV, Parquet or ROS 2 bag (folder or .mcap/.db3)")
+    p.add_argument("--contact", required=True, metavar="SCENARIO",
+                   help="required: scenario file or built-in name whose [contact] (the sensor's pad and the object) "
+                        "the detector models")  # fmt: skip
+    p.add_argument("--method", choices=METHODS, default="kf",
+                   help="detector: kf (the model-based Kalman detector, default) or a baseline: cone "
+                        "(|ft| >= 0.95 mu_hat fn), highpass, innovation")  # fmt: skip
+    p.add_argument("--mu", type=float, metavar="X",
+                   help="friction estimate mu_hat, dimensionless, > 0 (from slipguard explore); left out: force "
+                        "only, no friction-cone term, fewer slips found (the cone method then uses the file's "
+                        "mu_d, an oracle)")  # fmt: skip
+    p.add_argument("--noise", type=float, metavar="N",
+                   help="noise standard deviation of ft, N (default: estimated from the log)")
+    p.add_argument("-o", "--output", required=True, metavar="TABLE",
+                   help="required: output table, .csv or .parquet (t, residual, statistic, alarm)")
+    p.add_argument("--plot", metavar="PNG",
+                   help="also draw forces, residual, statistic and alarms (default: no figure; reads the log whole)")
     p.add_argument("--timing", choices=("auto", "grid", "stamps"), default="auto",
                    help="time stamps that jitter: auto uses the regular grid they jitter around when they fit one "
                         "(stamping noise), else the stamps; grid requires it; stamps takes them as they are")  # fmt: skip

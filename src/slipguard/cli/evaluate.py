@@ -17,15 +17,37 @@ from slipguard.evaluation.control_scores import add_control_arguments, run_contr
 from slipguard.evaluation.suite import SETTINGS, evaluate, format_table
 from slipguard.engines import ENGINES
 
+#: plain-text description of ``slipguard evaluate --help``
+DESCRIPTION = """\
+Simulate each scenario (files, folders, built-in names, or builtin for all
+of them), give the detectors only t, ft, fn, base, score them against the
+ground truth (docs/format.md) and print one table per setting: with the
+stand-in friction estimate (mu_d lowered by 2 %) and force only.  Columns:
+events found, median and 95th-percentile delay (ms, negative: before the
+slip), false alarms per minute.
+
+With --control: simulate the closed-loop scenarios with each grip
+controller in the loop (mu_hat from --mu, or from exploring the exploration
+scenarios) and print the control scores (gross slip, creep, grip force,
+efficiency, lost or held), optionally with injected sensor faults.
+Writes nothing unless --json is given."""
+
+EPILOG = """\
+example:
+  slipguard evaluate ramp-to-slip hold-shake-noslip --methods kf,cone
+  slipguard evaluate --control lift-and-shake --controllers kf,cone --mu 0.588"""
+
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    p = sub.add_parser("evaluate", help="score the slip detectors on simulated scenarios", description=__doc__,
-                       formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
-    p.add_argument("suite", nargs="+", help="scenario files, folders, built-in names, or 'builtin'")
-    p.add_argument("--methods", default="kf,cone,highpass,innovation", help="comma-separated methods")
+    p = sub.add_parser("evaluate", help="score the slip detectors on simulated scenarios", description=DESCRIPTION,
+                       epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    p.add_argument("suite", nargs="+", metavar="SUITE",
+                   help="scenario files, folders of them, built-in names, or builtin (every built-in scenario)")
+    p.add_argument("--methods", default="kf,cone,highpass,innovation",
+                   help="comma-separated detection methods (default kf,cone,highpass,innovation)")
     p.add_argument("--setting", choices=(*SETTINGS, "both"), default="both",
-                   help="with the stand-in mu_hat, force only, or both (default)")  # fmt: skip
-    p.add_argument("--json", metavar="PATH", help="also write the scores as JSON")
+                   help="mu: with the stand-in mu_hat (mu_d lowered by 2 %%), force: force only, or both (default)")  # fmt: skip
+    p.add_argument("--json", metavar="PATH", help="also write the scores as JSON (default: printed only)")
     p.add_argument("--engine", choices=ENGINES, default="lugre",
                    help="simulate on slipguard's LuGre model (default) or on MuJoCo's contact (slipguard[mujoco]); "
                         "with --control, MuJoCo's pressing motor is what the controller commands")  # fmt: skip

@@ -21,17 +21,38 @@ from slipguard.errors import EstimationError
 from slipguard.io.logs import add_log_arguments, log_from_args, log_notes
 from slipguard.io.tables import check_outputs
 
+#: plain-text description of ``slipguard explore --help``
+DESCRIPTION = """\
+Estimate the friction coefficient by exploration (docs/exploration.md): each
+exploration scenario is simulated (or each log read: columns t in s, ft and
+fn in N, and optionally base in m), the break-away is found after the
+detector announces the slip, and the least-squares slopes through the origin
+of |ft| against fn give mu_hat (break-away) and mu_hat_d (sliding plateau)
+with standard errors; at least two runs at different grips give the
+standard errors.  Prints each run's break-away and the two estimates; writes
+files only with --json or --plot.  A run that reached no sliding plateau
+(nothing slid, a shake, a slip that accelerates) is refused with the
+reason, exit status 2."""
+
+EPILOG = """\
+example:
+  slipguard explore explore-fn1.5 explore-fn3 explore-fn4.5 --json mu.json --plot mu.png"""
+
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    p = sub.add_parser("explore", help="estimate the friction coefficient by exploration", description=__doc__,
-                       formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
-    p.add_argument("scenarios", nargs="*", metavar="SCENARIO", help="exploration scenario files or built-in names")
-    p.add_argument("--log", nargs="+", default=[], metavar="LOG", help="recorded exploration logs instead (or as well)")
+    p = sub.add_parser("explore", help="estimate the friction coefficient by exploration", description=DESCRIPTION,
+                       epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    p.add_argument("scenarios", nargs="*", metavar="SCENARIO",
+                   help="exploration scenario files or built-in names (explore-fn1.5, explore-fn3, explore-fn4.5)")
+    p.add_argument("--log", nargs="+", default=[], metavar="LOG",
+                   help="recorded exploration logs instead (or as well); put it after the scenarios")
     p.add_argument("--contact", metavar="SCENARIO",
                    help="scenario giving [contact] for the logs' detector (default: the first scenario's; "
                         "without any, the force alone confirms the slip)")  # fmt: skip
-    p.add_argument("--json", metavar="PATH", help="write mu, mu_std, mu_d, mu_d_std and the points as JSON")
-    p.add_argument("--plot", metavar="PNG", help="draw each run's forces with its break-away and the fitted lines")
+    p.add_argument("--json", metavar="PATH",
+                   help="write mu, mu_std, mu_d, mu_d_std and the points as JSON (default: printed only)")
+    p.add_argument("--plot", metavar="PNG",
+                   help="draw each run's forces with its break-away and the fitted lines (default: no figure)")
     add_log_arguments(p)
     p.set_defaults(func=run)
 

@@ -32,34 +32,63 @@ from slipguard.io.logs import add_log_arguments, log_from_args, log_notes
 from slipguard.io.tables import atomic_path, check_outputs, temp_beside
 from slipguard.scenario import load_scenario
 
+#: plain-text description of ``slipguard fit --help``
+DESCRIPTION = """\
+Fit the free parameters of the contact to a recorded log by nonlinear least
+squares (see docs/identification.md).  INITIAL is a scenario file or a
+built-in name: its [contact] is the starting point and gives the fixed
+parameters (its [sensor] rate does not matter, the log's times are used).
+Prints each estimate with its standard error and whether the log determines
+it; with -o, writes INITIAL with the fitted [contact] (or, with --replay, a
+scenario that replays the log's inputs), atomically.
+
+By default only the determined parameters are written (--keep determined):
+the others, poorly determined or run to a bound, stay at their start and
+the determined ones are refitted with them there.  The model written must
+build a slip detector and reproduce the log: a residual RMS above 5 x the
+noise of ft and above 5 % of the RMS of ft (a wrong model family, free or
+fixed object, or a wrong mass) is refused with the reason and a hint, exit
+status 2, nothing written.  --object-mass KG or --object FILE set the object
+(M) of the model written, for detecting on another object than the one
+explored."""
+
+EPILOG = """\
+example:
+  slipguard simulate explore-fn3 -o log.csv
+  slipguard fit log.csv --contact explore-fn3 --free sigma0,sigma1,mu_s,mu_d,nu0 -o fitted.toml --report fit.png"""
+
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    p = sub.add_parser("fit", help="fit contact parameters to a recorded log", description=__doc__,
+    p = sub.add_parser("fit", help="fit contact parameters to a recorded log", description=DESCRIPTION, epilog=EPILOG,
                        formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
-    p.add_argument("log", help="the log (CSV, Parquet or ROS 2 bag; columns t, ft, fn, and base and/or load)")
+    p.add_argument("log", help="the log (CSV, Parquet or ROS 2 bag; columns t in s, ft and fn in N, and base in m "
+                               "and/or load in N)")  # fmt: skip
     p.add_argument("--contact", required=True, metavar="INITIAL",
-                   help="scenario file or built-in name whose [contact] is the start and the fixed values")
+                   help="required: scenario file or built-in name whose [contact] is the start and the fixed values")
     p.add_argument("--free", default=",".join(DEFAULT_FREE),
                    help=f"comma-separated free parameters, among {', '.join(FITTABLE)} "
                         f"(default {','.join(DEFAULT_FREE)})")  # fmt: skip
-    p.add_argument("-o", "--output", metavar="TOML", help="write the scenario with the fitted [contact]")
+    p.add_argument("-o", "--output", metavar="TOML",
+                   help="write the scenario with the fitted [contact] (default: the estimates are printed only)")
     p.add_argument("--replay", action="store_true",
-                   help="with -o: write the log's inputs as table signals instead of INITIAL's (replays the fit)")
-    p.add_argument("--report", metavar="PNG", help="draw measured and simulated ft, and the residual")
+                   help="with -o: write the log's inputs as table signals instead of INITIAL's (replays the fit; "
+                        "default: INITIAL's inputs)")  # fmt: skip
+    p.add_argument("--report", metavar="PNG",
+                   help="draw measured and simulated ft, and the residual (default: no figure)")
     p.add_argument("--fn-cutoff", type=float, default=FN_CUTOFF, metavar="HZ",
                    help=f"zero-phase low-pass on the measured fn, Hz; 0: raw samples (default {FN_CUTOFF:g})")
-    p.add_argument("--starts", type=int, default=3,
+    p.add_argument("--starts", type=int, default=3, metavar="N",
                    help="most starting points (default 3, the others only when the first does not reach the "
                         "noise; see docs/identification.md)")  # fmt: skip
     p.add_argument("--keep", choices=KEEP, default="determined",
                    help="write only the determined parameters, the others at their start (default), or all")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--object-mass", type=float, metavar="KG",
-                   help="the object's mass M of the model written (the fit uses INITIAL's M): to detect on a free "
-                        "object with the contact fitted on a held one")  # fmt: skip
+                   help="the object's mass M of the model written, kg (the fit uses INITIAL's M): to detect on a free "
+                        "object with the contact fitted on a held one (default: INITIAL's M)")  # fmt: skip
     g.add_argument("--object", metavar="CONTACT_FILE",
-                   help="scenario file or built-in name whose [contact] M (a mass or \"fixed\") the model "
-                        "written takes")  # fmt: skip
+                   help="scenario file or built-in name whose [contact] M (a mass in kg or \"fixed\") the model "
+                        "written takes (default: INITIAL's M)")  # fmt: skip
     add_log_arguments(p)
     p.set_defaults(func=run)
 

@@ -25,7 +25,7 @@ from slipguard.errors import SlipguardError
 HELP = {
     "scenarios": "list the built-in scenarios",
     "simulate": "simulate a scenario, write its table",
-    "demo": "simulate and draw every built-in scenario",
+    "demo": "simulate, detect, explore and control on the built-in scenarios, draw and summarise",
     "warmup": "compile the kernels now (a first run compiles them otherwise)",
     "bench": "measure speed and memory against baselines",
     "detect": "detect slip in a recorded force log",

@@ -6,10 +6,25 @@ import argparse
 
 from slipguard.scenario import builtin_names, load_scenario
 
+#: plain-text description of ``slipguard scenarios --help``
+DESCRIPTION = """\
+List the built-in scenarios: name, duration (s), open or closed loop (closed
+loop: the file has an [actuator], for the grip controllers) and title.  Every
+command that takes a SCENARIO accepts these names as well as a scenario file
+(TOML, docs/format.md).  Writes nothing."""
+
+EPILOG = """\
+example:
+  slipguard scenarios
+  slipguard scenarios --show ramp-to-slip > my-scenario.toml"""
+
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    p = sub.add_parser("scenarios", help="list the built-in scenarios", description=__doc__)
-    p.add_argument("--show", metavar="NAME", help="print one built-in scenario's file")
+    p = sub.add_parser("scenarios", help="list the built-in scenarios", description=DESCRIPTION, epilog=EPILOG,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    p.add_argument("--show", metavar="NAME",
+                   help="print that built-in scenario's TOML file to standard output (a start for your own) "
+                        "instead of the list")  # fmt: skip
     p.set_defaults(func=run)
 
 

@@ -6,12 +6,27 @@ import argparse
 
 from slipguard.engines import ENGINES
 
+#: plain-text description of ``slipguard simulate --help``
+DESCRIPTION = """\
+Simulate one scenario open loop (the grip follows the file; for a grip
+controller in the loop see "slipguard control") and write its table: the
+measured t, ft, fn, base, the true forces, the states and the slip ground
+truth (sliding, gross_slip; columns in docs/format.md).  Prints the number of
+samples, the slip events and the final gross slip."""
+
+EPILOG = """\
+example:
+  slipguard simulate ramp-to-slip -o run.csv --plot run.png"""
+
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    p = sub.add_parser("simulate", help="simulate a scenario, write its table", description=__doc__)
-    p.add_argument("scenario", help="scenario file or built-in name")
-    p.add_argument("-o", "--output", required=True, help="output table (.csv, or .parquet)")
-    p.add_argument("--plot", metavar="PNG", help="also draw the run")
+    p = sub.add_parser("simulate", help="simulate a scenario, write its table", description=DESCRIPTION,
+                       epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    p.add_argument("scenario", help="scenario file (TOML) or built-in name (see: slipguard scenarios)")
+    p.add_argument("-o", "--output", required=True, metavar="TABLE",
+                   help="output table, required: .csv, or .parquet (needs pyarrow); times in s, forces in N, "
+                        "positions in m")  # fmt: skip
+    p.add_argument("--plot", metavar="PNG", help="also draw the forces and the slip (default: no figure)")
     p.add_argument("--engine", choices=ENGINES, default="lugre",
                    help="slipguard's LuGre model (default) or MuJoCo's contact (needs slipguard[mujoco])")  # fmt: skip
     p.set_defaults(func=run)

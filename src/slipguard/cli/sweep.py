@@ -26,28 +26,57 @@ from slipguard.estimation.methods import METHODS
 from slipguard.evaluation.sweep import parse_vary, sweep
 from slipguard.io.tables import check_outputs
 
+#: plain-text description of ``slipguard sweep --help``
+DESCRIPTION = """\
+Vary some numbers of a scenario over a grid (the product of
+linspace(LO, HI, N) over every --vary) or over --samples N random draws
+uniform in [LO, HI] (seeded by --seed), simulate every point on a Dask
+cluster, and print one row of scores per point: detection runs by default
+(events, found, median delay, false alarms per minute), closed-loop runs
+with --controller (slip_mm, fn_mean, fn_peak, efficiency, lost).
+
+Names: bare fields of [contact], [sensor], [actuator], [truth] (mu_s,
+sigma0, noise_t, rate, tau, ...), dotted (contact.mu_s), or duration.  A
+point whose mu_s falls below the scenario's mu_d runs with mu_d clamped to
+mu_s (unless mu_d is varied too: then it is an error).  See docs/sweeps.md.
+
+Dask is the optional extra slipguard[sweep]; without it the sweep runs
+serially in this process (with a note).  --workers 0 runs serially too.
+Writes nothing unless --json is given."""
+
+EPILOG = """\
+example:
+  slipguard sweep hold-shake-slip --vary mu_s=0.6:1.0:3 --workers 0
+  slipguard sweep lift-and-shake --vary mu_s=0.6:1.0:2 --controller kf --workers 2 --json sweep.json"""
+
 #: the controllers ``--controller`` accepts
 CONTROLLERS = ("kf", "constant", "increase-only", "cone")
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p = sub.add_parser("sweep", help="run a grid of scenario variations on Dask and tabulate the scores",
-                       description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
-    p.add_argument("scenario", help="scenario file or built-in name")
+                       description=DESCRIPTION, epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    p.add_argument("scenario", help="scenario file (TOML) or built-in name")
     p.add_argument("--vary", action="append", default=[], metavar="NAME=LO:HI:N",
-                   help="a varied parameter and its range (repeat for a product grid); NAME=VALUE fixes one")
-    p.add_argument("--controller", choices=CONTROLLERS, help="closed-loop runs with this grip controller")
+                   help="required, at least one: a varied parameter, its range in the parameter's own SI unit and "
+                        "the number of values (repeat for a product grid); NAME=VALUE fixes one")  # fmt: skip
+    p.add_argument("--controller", choices=CONTROLLERS,
+                   help="closed-loop runs with this grip controller (default: open-loop detection runs)")
     p.add_argument("--method", choices=METHODS, default="kf", help="detection method (default kf)")
-    p.add_argument("--samples", type=int, metavar="N", help="N random draws uniform in each range instead of the grid")
+    p.add_argument("--samples", type=int, metavar="N",
+                   help="N random draws uniform in each range instead of the grid (default: the grid)")
     p.add_argument("--seed", type=int, default=0, help="seed of the draws and of each point's noise (default 0)")
     p.add_argument("--common-noise", action="store_true",
-                   help="every point keeps the scenario's own sensor seed (same noise realisation)")
-    p.add_argument("--scheduler", metavar="ADDRESS", help="a running Dask scheduler, e.g. tcp://host:8786")
+                   help="every point keeps the scenario's own sensor seed, the same noise realisation "
+                        "(default: a noise seed per point, from --seed)")  # fmt: skip
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="a running Dask scheduler, e.g. tcp://host:8786 (default: start a local cluster)")
     p.add_argument("--workers", type=int, metavar="N",
                    help="worker processes of the local cluster (default: cores; 0: serially, no Dask)")
-    p.add_argument("--timeout", type=float, metavar="S", help="give up after S seconds of waiting for results")
+    p.add_argument("--timeout", type=float, metavar="S",
+                   help="give up after S seconds of waiting for results (default: wait as long as it takes)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar (drawn only on a terminal anyway)")
-    p.add_argument("--json", metavar="PATH", help="also write the result as JSON")
+    p.add_argument("--json", metavar="PATH", help="also write the result as JSON (default: printed only)")
     p.set_defaults(func=run)
 
 

@@ -13,12 +13,29 @@ from __future__ import annotations
 import argparse
 import sys
 
+#: plain-text description of ``slipguard warmup --help``
+DESCRIPTION = """\
+Compile the simulator, the detector and the baseline detectors now.  They
+are compiled the first time they are used in an environment (a new virtual
+environment, CI job or container; minutes), then loaded from numba's cache.
+Run this once after installing (e.g. in a Dockerfile) so that no later
+command waits for the compiler.  The cache is next to the package's sources,
+or, when those are read only, in ~/.cache/slipguard/numba (the environment
+variable NUMBA_CACHE_DIR overrides both).  Prints the compile time of each
+group of kernels."""
+
+EPILOG = """\
+example:
+  slipguard warmup --jobs 2"""
+
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p = sub.add_parser("warmup", help="compile the kernels now (a first run compiles them otherwise)",
-                       description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
-    p.add_argument("--jobs", type=int, default=2, metavar="N", help="processes compiling at once (default 2)")
-    p.add_argument("--quiet", action="store_true", help="print nothing")
+                       description=DESCRIPTION, epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    p.add_argument("--jobs", type=int, default=2, metavar="N",
+                   help="processes compiling at once, >= 1 (default 2)")
+    p.add_argument("--quiet", action="store_true",
+                   help="print nothing (default: each group as it compiles, then the times)")
     p.set_defaults(func=run)
 
 
