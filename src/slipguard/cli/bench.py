@@ -34,7 +34,7 @@ Lists the targets missed at the end.  Takes minutes; --quick is a smoke test."""
 
 EPILOG = """\
 example:
-  slipguard bench --quick --only detector --json bench.json"""
+  slipguard bench --quick --only detector"""
 
 #: benchmark modules of slipguard.bench, in the order they run
 BENCHES = ("simulator", "detector", "identification", "logs", "startup")

@@ -14,8 +14,8 @@ HELP = "simulate, detect, explore and control on the built-in scenarios, draw an
 DESCRIPTION = """\
 The whole pipeline on the built-in scenarios, into one folder:
   1. simulate and draw every built-in scenario (one figure each);
-  2. detect slip in each run with the KF detector, scored against the
-     ground truth (one figure each);
+  2. detect slip with the KF detector in every run that slips, scored
+     against the ground truth (one figure each);
   3. estimate the friction coefficient from the exploration scenarios
      (explore.png), then hold a lifted, shaken object with the KF grip
      controller and the cone baseline (control-lift-and-shake.png).
