@@ -20,8 +20,8 @@ The whole pipeline on the built-in scenarios, into one folder:
      (explore.png), then hold a lifted, shaken object with the KF grip
      controller and the cone baseline (control-lift-and-shake.png).
 Writes the figures, one table per step (.csv) and a report, summary.md,
-which is also printed.  Takes a few minutes (more on a first run, which
-compiles the kernels: see slipguard warmup)."""
+which is also printed.  A first run also compiles the kernels (minutes;
+see slipguard warmup)."""
 
 EPILOG = """\
 example:
