@@ -128,3 +128,15 @@ def test_bench_rows_print_the_floor_and_the_cost_in_floors() -> None:
     head, _, line = text.splitlines()
     assert "floor (same run)" in head and "x floor" in head
     assert "0.8 trivial call" in line and "2.5" in line and "8 numpy loop" in line
+
+
+def test_bench_row_as_dict_is_json_with_numpy_scalars() -> None:
+    """A row whose figures are numpy scalars (``met`` from a numpy comparison) still writes as JSON."""
+    import numpy as np
+
+    from slipguard.bench.common import BenchRow
+
+    row = BenchRow("x", np.float64(2.0), "s", target="<= 3", met=np.float64(2.0) <= 3.0, vs_floor=np.float64(1.5))
+    assert json.loads(json.dumps(row.as_dict())) == {
+        "name": "x", "value": 2.0, "unit": "s", "baseline": None, "baseline_name": "", "ratio": None,
+        "target": "<= 3", "met": True, "floor": None, "floor_name": "", "vs_floor": 1.5}

@@ -57,8 +57,8 @@ class BenchRow:
     vs_floor: float | None = None
 
     def as_dict(self) -> dict[str, object]:
-        """The row as a plain dict (for JSON)."""
-        return asdict(self)
+        """The row as a plain dict of Python scalars (numpy ones converted, for JSON)."""
+        return {k: v.item() if hasattr(v, "item") else v for k, v in asdict(self).items()}
 
 
 def best_time(fn: Callable[[], object], repeat: int = 3) -> float:
