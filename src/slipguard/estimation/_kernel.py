@@ -33,7 +33,9 @@ that the steady-state path reads contiguous rows:
   ``gate * mu_hat``, ``max_gap`` (s), ``outlier_z``, ``outlier_mu``,
   ``outlier_z * noise`` (N), the settling time after a start (s) and the
   statistic at which the alarm rises while settling;
-- ``st[f]`` (n + 2, n): rows ``P`` (n rows), ``x``, predicted ``x``;
+- ``st[f]`` (``ST_ROWS`` = 2n + 4, n): rows ``P`` (n rows), ``x``, predicted
+  ``x``, then work rows of the time-varying update (``F P``: n rows, ``P C``,
+  ``K``), so that the kernel allocates nothing per sample;
 - ``sc``: xb_prev, started, g+ and g- of both filters, alarm (the latch of
   the two CUSUM terms), tv flags, last statistic, the two base samples
   before xb_prev, how many consecutive regular base samples ``sc[0], sc[11],
@@ -56,7 +58,7 @@ import numba
 import numpy as np
 from numba import types as nt
 
-__all__ = ["step", "run", "N_SC", "N_PAR", "NMAX", "N_CST", "NPRED", "ROW_PHI", "ROW_G0", "ROW_G1", "ROW_GX",
+__all__ = ["step", "run", "ST_ROWS", "N_SC", "N_PAR", "NMAX", "N_CST", "NPRED", "ROW_PHI", "ROW_G0", "ROW_G1", "ROW_GX",
            "ROW_H", "ROW_HB", "ROW_PX", "ROW_PB", "ROW_W", "ROW_U", "ROW_V"]  # fmt: skip
 
 from slipguard.estimation._layout import (N_CST, N_PAR, N_SC, NMAX, NPRED, ROW_G0, ROW_G1, ROW_GX, ROW_H, ROW_HB,
@@ -64,6 +66,9 @@ from slipguard.estimation._layout import (N_CST, N_PAR, N_SC, NMAX, NPRED, ROW_G
 from slipguard.estimation._logic import alarm as _alarm
 from slipguard.estimation._logic import cusum as _cusum
 from slipguard.estimation._unrolled import _gate, _predict, _predictive, _steady1, _steady_loop
+
+#: rows of ``st[f]``: P, x, predicted x, and the work rows of :func:`_tv_update`
+ST_ROWS = 2 * NMAX + 4
 
 # One explicit signature per function: each compiles once (at import, or loads
 # from the cache), whether the streaming detector or the batch loop calls it.
@@ -141,7 +146,7 @@ def _innovation_variance(mats, cst, st, sc, f, k, alarmed):  # type: ignore[no-u
     C = cst[f, 2 * n]
     steady = sc[7 + f] == 0.0  # on the steady path the posterior covariance is the steady one
     # F' C, then C F P F' C + C Q C (+ the alarmed noise) + R
-    g = np.empty(n)
+    g = st[f, n + 2]  # a work row
     for q in range(n):
         acc = 0.0
         for i in range(n):
@@ -161,71 +166,67 @@ def _tv_update(mats, cst, par, st, f, k, ft, alarmed, e, dt):  # type: ignore[no
 
     Returns the innovation variance S (negative when the filter may hand
     back to the steady-state gain: the hand-back test of
-    docs/detection.md, section 2).
+    docs/detection.md, section 2).  Allocates nothing: ``F P`` goes to the
+    work rows ``st[f, WORK..WORK+n-1]``, ``P C`` and ``K`` to the rows after
+    them, and the covariances are symmetric, so only one triangle is
+    computed.
     """
     n = st.shape[2]
     m = mats[f, k]  # m[j, i] = F[i, j]
     C = cst[f, 2 * n]
     R = cst[f, 2 * n + 2, 3]
-    # Pn = F P F' + Q (+ the extra noise while alarmed), symmetrised; written
-    # as loops: numpy's @, outer and eye would compile their shape checks
-    FP = np.empty((n, n))
+    W = n + 2  # FP: rows W..W+n-1; P C: row W+n; K: row W+n+1
+    PC = st[f, W + n]
+    K = st[f, W + n + 1]
+    # FP = F P (P is symmetric)
     for i in range(n):
         for j in range(n):
+            st[f, W + i, j] = 0.0
+        for q in range(n):
+            a = m[q, i]
+            for j in range(n):
+                st[f, W + i, j] += a * st[f, q, j]
+    # P = F P F' + Q (+ the extra noise while alarmed), one triangle, mirrored;
+    # written as loops: numpy's @, outer and eye would compile their shape checks
+    for i in range(n):
+        for j in range(i, n):
             acc = 0.0
             for q in range(n):
-                acc += m[q, i] * st[f, q, j]
-            FP[i, j] = acc
-    Pn = np.empty((n, n))
-    for i in range(n):
-        for j in range(n):
-            acc = 0.0
-            for q in range(n):
-                acc += FP[i, q] * m[q, j]
-            Pn[i, j] = acc + m[n + i, j] + (m[2 * n + 2 + i, j] if alarmed else 0.0)
-    P = np.empty((n, n))
-    for i in range(n):
-        for j in range(n):
-            P[i, j] = 0.5 * (Pn[i, j] + Pn[j, i])
-    PC = np.empty(n)
+                acc += st[f, W + i, q] * m[q, j]
+            acc += 0.5 * (m[n + i, j] + m[n + j, i])
+            if alarmed:
+                acc += 0.5 * (m[2 * n + 2 + i, j] + m[2 * n + 2 + j, i])
+            st[f, i, j] = acc
+            st[f, j, i] = acc
     S = R
     for i in range(n):
         acc = 0.0
         for j in range(n):
-            acc += P[i, j] * C[j]
+            acc += st[f, i, j] * C[j]
         PC[i] = acc
     for i in range(n):
         S += C[i] * PC[i]
     if math.isnan(ft):
         for i in range(n):
-            for j in range(n):
-                st[f, i, j] = P[i, j]
             st[f, n, i] = st[f, n + 1, i]
         return S
-    # Joseph form: Pu = (I - K C) P (I - K C)' + R K K'
-    K = PC / S
-    IKC = np.empty((n, n))
+    # Joseph form Pu = (I - K C) P (I - K C)' + R K K', with P symmetric:
+    # T = (I - K C) P has T_ij = P_ij - K_i PC_j and T C = PC - K (S - R), so
+    # Pu_ij = P_ij - K_i PC_j - K_j (PC_i - K_i (S - R)) + R K_i K_j
     for i in range(n):
-        for j in range(n):
-            IKC[i, j] = (1.0 if i == j else 0.0) - K[i] * C[j]
-    T = np.empty((n, n))
-    for i in range(n):
-        for j in range(n):
-            acc = 0.0
-            for q in range(n):
-                acc += IKC[i, q] * P[q, j]
-            T[i, j] = acc
-    Pu = np.empty((n, n))
-    for i in range(n):
-        for j in range(n):
-            acc = 0.0
-            for q in range(n):
-                acc += T[i, q] * IKC[j, q]
-            Pu[i, j] = acc + R * K[i] * K[j]
+        K[i] = PC[i] / S
+    cpc = S - R
     for i in range(n):
         st[f, n, i] = st[f, n + 1, i] + K[i] * e
-        for j in range(n):
-            st[f, i, j] = 0.5 * (Pu[i, j] + Pu[j, i])
+    for i in range(n):
+        ti = PC[i] - K[i] * cpc
+        for j in range(i, n):
+            tj = PC[j] - K[j] * cpc
+            a = st[f, i, j] - K[i] * PC[j] - K[j] * ti + R * K[i] * K[j]
+            b = st[f, j, i] - K[j] * PC[i] - K[i] * tj + R * K[j] * K[i]
+            v = 0.5 * (a + b)
+            st[f, i, j] = v
+            st[f, j, i] = v
     if k != 0 or alarmed:
         return S
     # hand back once the steady gain would change the later residuals by less

@@ -504,7 +504,7 @@ class _Design:
 
     def fresh_state(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Zeroed filter states and scalars (the first sample starts them)."""
-        return np.zeros((2, self.n + 2, self.n)), np.zeros(_kernel.N_SC)
+        return np.zeros((2, _kernel.ST_ROWS, self.n)), np.zeros(_kernel.N_SC)
 
 
 @lru_cache(maxsize=32)
