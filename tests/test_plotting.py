@@ -48,8 +48,13 @@ def _panels(fig: Figure) -> tuple[list, object]:
 
 
 def _band_count(ax) -> int:
-    """Number of shaded time bands (axvspan patches) on an axis."""
-    return sum(isinstance(p, (Rectangle, Polygon)) for p in ax.patches)
+    """Number of shaded slip-event bands (axvspan patches other than alarm spans) on an axis."""
+    return sum(isinstance(p, (Rectangle, Polygon)) and p.get_gid() != "alarm" for p in ax.patches)
+
+
+def _alarm_spans(ax) -> list:
+    """The alarm spans (gid "alarm") shaded on an axis."""
+    return [p for p in ax.patches if p.get_gid() == "alarm"]
 
 
 def _legend_labels(ax) -> list[str]:
@@ -114,9 +119,61 @@ def test_friction_limits_follow_mu_scale(runs: dict[str, Run]) -> None:
 
 def test_closed_loop_run_draws_the_grip_command(runs: dict[str, Run]) -> None:
     fig = plot_run(_closed_loop(runs["payload-bump"]))
-    forces, util, _ = _panels(fig)[0]
-    assert "fn command" in _legend_labels(forces)
-    assert "alarm" in _legend_labels(util)
+    panels = _panels(fig)[0]
+    assert "fn command" in _legend_labels(panels[0])
+    assert "alarm (detector)" in _legend_labels(panels[0])
+    # the one alarm of 50 samples is one span in every panel, over the alarmed samples
+    t = runs["payload-bump"].t
+    n = len(t)
+    for ax in panels:
+        (span,) = _alarm_spans(ax)
+        x0, x1 = span.get_x(), span.get_x() + span.get_width()
+        assert x0 <= t[n // 2] and x1 >= t[n // 2 + 49]
+        assert span.get_hatch()  # hatched: distinct from the plain slip-event bands
+
+
+def test_a_one_sample_alarm_stays_visible(runs: dict[str, Run]) -> None:
+    run = runs["payload-bump"]
+    alarm = np.zeros(len(run))
+    alarm[[100, 2000, 2001]] = 1.0
+    _, (ax,) = new_figure(1)
+    spans = plotting.shade_alarms(ax, run.t, alarm)
+    assert len(spans) == 2
+    least = plotting.ALARM_MIN_WIDTH * (run.t[-1] - run.t[0])
+    assert all(s.get_width() >= least * (1 - 1e-9) for s in spans)
+    assert plotting.shade_alarms(ax, run.t, np.zeros(len(run))) == []
+
+
+def _texts(fig: Figure) -> list[str]:
+    return [t.get_text() for ax in fig.axes for t in ax.texts]
+
+
+def test_a_lost_object_is_marked(runs: dict[str, Run]) -> None:
+    lost = runs["ramp-to-slip"]
+    assert 1e3 * lost.data["gross_slip"][-1] > 5.0
+    texts = _texts(plot_run(lost))
+    assert any(t.startswith("OBJECT LOST") and " m " in t for t in texts)
+    held = runs["hold-shake-slip"]  # slips, but less than 1 mm
+    assert 0.0 < 1e3 * abs(held.data["gross_slip"][-1]) <= 5.0
+    assert not any("LOST" in t for t in _texts(plot_run(held)))
+
+
+def test_the_title_follows_a_change_of_friction(runs: dict[str, Run]) -> None:
+    run = runs["wet-surface"]
+    end = run.scenario.mu_scale(run.t)[-1]
+    title = plot_run(run).get_suptitle()
+    assert "friction changes" in title
+    assert f"$\\mu_d$ = {run.scenario.contact.mu_d * end:.3g} at the end" in title
+    assert "friction changes" not in plot_run(runs["ramp-to-slip"]).get_suptitle()
+
+
+def test_measured_ft_is_a_halo_under_a_distinct_true_line(runs: dict[str, Run]) -> None:
+    forces = _panels(plot_run(runs["ramp-to-slip"]))[0][0]
+    lines = {ln.get_label(): (i, ln) for i, ln in enumerate(forces.get_lines())}
+    (i_meas, meas), (i_true, true) = lines["ft measured"], lines["ft true"]
+    assert i_meas < i_true  # the true line is drawn on top
+    assert meas.get_linewidth() > 2 * true.get_linewidth()
+    assert meas.get_color() != true.get_color() and meas.get_alpha() < 1.0
 
 
 class _ProportionalGrip:
@@ -141,7 +198,9 @@ def test_simulated_closed_loop_run_is_drawn(tmp_path: Path) -> None:
     assert path.read_bytes()[:8] == PNG_MAGIC
     forces, util, _ = _panels(fig)[0]
     assert "fn command" in _legend_labels(forces)
-    assert "alarm" in _legend_labels(util)
+    alarmed = bool((np.nan_to_num(run.data["alarm"]) > 0).any())
+    assert ("alarm (detector)" in _legend_labels(forces)) == alarmed
+    assert bool(_alarm_spans(util)) == alarmed
 
 
 def test_open_loop_run_has_no_grip_command(runs: dict[str, Run]) -> None:
@@ -244,6 +303,7 @@ def test_plot_detection_draws_forces_residual_and_alarms(runs: dict[str, Run], n
     assert res.get_xlabel() == "time t (s)" and res.get_ylabel() == "residual (N)"
     assert {"ft measured", "ft true", "fn measured"} <= set(_legend_labels(forces))
     assert {"residual", "threshold 0.01", "alarm"} <= set(_legend_labels(res))
+    assert len(_alarm_spans(res)) == int(np.count_nonzero(np.diff(np.concatenate(([0], alarm.astype(int)))) == 1))
     assert _band_count(forces) == _band_count(res) == len(run.events())
 
 
@@ -267,3 +327,32 @@ def test_plot_detection_refuses_misaligned_arrays(runs: dict[str, Run], tmp_path
         plot_detection(run, np.zeros(len(run)), np.zeros(len(run)), statistic=np.zeros(2), path=path)
     assert not path.exists()
     assert plt.get_fignums() == []
+
+
+def test_detection_result_figure_draws_the_limit_and_the_hysteresis(runs: dict[str, Run], tmp_path: Path) -> None:
+    from slipguard.estimation.detector import DetectorSettings, detect
+
+    run = runs["ramp-to-slip"]
+    mu = 0.98 * run.scenario.contact.mu_d
+    result = detect(run, run.scenario.contact, "kf", mu)
+    assert result.alarm.any()
+    fig = result.plot()
+    forces = fig.axes[0]
+    lines = {ln.get_label(): ln for ln in forces.get_lines()}
+    settings = DetectorSettings()
+    fn = np.maximum(run.fn, 0.0)
+    (limit,) = [ln for lab, ln in lines.items() if "friction limit" in lab]
+    np.testing.assert_allclose(limit.get_ydata(), mu * fn)  # ft stays positive here: the + side
+    (rise,) = [ln for lab, ln in lines.items() if "may rise" in lab]
+    np.testing.assert_allclose(rise.get_ydata(), settings.near * mu * fn)
+    (release,) = [ln for lab, ln in lines.items() if "may release" in lab]
+    np.testing.assert_allclose(release.get_ydata(), settings.release * mu * fn)
+    for ax in fig.axes[:3]:
+        assert len(_alarm_spans(ax)) >= 1
+    assert "alarm" in _legend_labels(forces)
+    plt.close(fig)
+    # without mu: no limit drawn, and the title says so
+    fig = detect(run, run.scenario.contact, "kf").plot(tmp_path / "nomu.png")
+    assert not any("limit" in ln.get_label() for ln in fig.axes[0].get_lines())
+    assert "no friction estimate" in fig.get_suptitle()
+    assert (tmp_path / "nomu.png").read_bytes()[:8] == PNG_MAGIC

@@ -47,6 +47,8 @@ __all__ = [
     "shade_events",
     "save",
     "legend_right",
+    "shade_alarms",
+    "draw_measured",
     "plot_run",
     "plot_detection",
 ]
@@ -91,6 +93,7 @@ class Style:
     colors: dict[str, str] = field(
         default_factory=lambda: {
             "ft": "#1f77b4",  # tangential force: blue
+            "ft_true": "#0b2a5b",  # true (noise-free) tangential force: navy, over the measured halo
             "fn": "#ff7f0e",  # normal force: orange
             "load": "#2ca02c",  # external load: green
             "fn_cmd": "#8c564b",  # grip command: brown
@@ -135,6 +138,12 @@ STYLE = Style()
 
 #: alpha of the shading of slip events
 _SLIP_ALPHA = 0.3
+
+#: narrowest alarm span drawn, as a fraction of the time axis (a one-sample alarm stays visible)
+ALARM_MIN_WIDTH = 0.006
+
+#: the measured signal is a wide translucent halo under the thin true line, so both stay visible
+_MEASURED_LW, _MEASURED_ALPHA = 2.6, 0.35
 
 
 @contextmanager
@@ -235,6 +244,81 @@ def shade_events(ax: Axes, events: Iterable[SlipEvent], *, label: str | None = "
                           label=label if i == 0 else None, zorder=0)  # fmt: skip
         bands.append(band)
     return bands
+
+
+def shade_alarms(ax: Axes, t: ArrayLike, alarm: ArrayLike, *, label: str | None = "alarm") -> list[Any]:
+    """Shade the spans where an alarm is on: hatched red bands, each at least :data:`ALARM_MIN_WIDTH` wide.
+
+    Hatched red, they stay distinct from the plain sand bands of the
+    ground-truth slip events (:func:`shade_events`) where the two overlap.
+
+    Parameters
+    ----------
+    ax : Axes
+        The axis; its x axis is time, s.
+    t : array_like
+        Sample times, s.
+    alarm : array_like
+        The alarm, one 0/1 (or bool) value per sample (NaN: off).
+    label : str or None
+        Legend label, given to the first span only (None: no legend entry).
+
+    Returns
+    -------
+    list
+        The bands (``Rectangle``, gid ``"alarm"``), one per span of
+        consecutive alarmed samples.
+    """
+    import matplotlib.colors as mcolors
+
+    t = np.asarray(t, dtype=float)
+    on = np.nan_to_num(np.asarray(alarm, dtype=float)) > 0
+    if not on.any():
+        return []
+    edges = np.diff(np.concatenate(([0], on.astype(np.int8), [0])))
+    starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+    span = float(t[-1] - t[0]) if len(t) > 1 else 1.0
+    least = ALARM_MIN_WIDTH * span
+    red = mcolors.to_rgb(STYLE.color("alarm"))
+    bands = []
+    for i, (a, b) in enumerate(zip(starts, stops)):
+        lo, hi = float(t[a]) - 0.5 * dt, float(t[b]) + 0.5 * dt
+        if hi - lo < least:
+            mid = 0.5 * (lo + hi)
+            lo, hi = mid - 0.5 * least, mid + 0.5 * least
+        band = ax.axvspan(lo, hi, facecolor=(*red, 0.12), edgecolor=(*red, 0.6), hatch="//", lw=0.8,
+                          label=label if i == 0 else None, zorder=0.5, gid="alarm")  # fmt: skip
+        band.set_hatch_linewidth(0.6)
+        bands.append(band)
+    return bands
+
+
+def draw_measured(ax: Axes, t: ArrayLike, measured: ArrayLike, true: ArrayLike | None, *, quantity: str = "ft",
+                  name: str = "ft", true_label: str | None = None) -> None:  # fmt: skip
+    """A measured signal as a translucent halo, and the true one as a thin solid line on top.
+
+    Parameters
+    ----------
+    ax : Axes
+        The axis.
+    t : array_like
+        Sample times, s.
+    measured : array_like
+        The measured signal (NaN: lost sample), in the axis's unit.
+    true : array_like or None
+        The true (or simulated) signal, or None.
+    quantity : str
+        Colour key of the measured halo in ``STYLE.colors``.
+    name : str
+        Name of the signal in the legend ("ft measured", "ft true").
+    true_label : str, optional
+        Legend label of the true line (default ``"<name> true"``).
+    """
+    ax.plot(t, measured, color=STYLE.color(quantity), lw=_MEASURED_LW, alpha=_MEASURED_ALPHA,
+            solid_capstyle="butt", label=f"{name} measured")  # fmt: skip
+    if true is not None:
+        ax.plot(t, true, color=STYLE.color(f"{quantity}_true"), lw=1.0, label=true_label or f"{name} true")
 
 
 def legend_right(ax: Axes, *, extra: Sequence[Axes] = ()) -> Any:
@@ -338,10 +422,9 @@ def _limit(run: Run) -> NDArray[np.float64]:
 def _draw_forces(ax: Axes, run: Run) -> None:
     """Panel (a): measured and true forces, the load and the friction limits, N."""
     t, d, c = run.data["t"], run.data, STYLE.color
-    ax.plot(t, d["load"], color=c("load"), lw=2.4, alpha=0.55, label="load on object")
-    ax.plot(t, d["ft"], color=c("ft"), lw=0.6, alpha=0.5, label="ft measured")
-    ax.plot(t, d["fn"], color=c("fn"), lw=0.6, alpha=0.5, label="fn measured")
-    ax.plot(t, d["ft_true"], color=c("ft"), lw=1.3, label="ft true")
+    ax.plot(t, d["load"], color=c("load"), lw=1.2, ls=(0, (6, 2)), label="load on object")
+    draw_measured(ax, t, d["ft"], d["ft_true"])
+    ax.plot(t, d["fn"], color=c("fn"), lw=1.0, alpha=0.7, label="fn measured")
     if "fn_cmd" in d:
         ax.plot(t, d["fn_cmd"], color=c("fn_cmd"), lw=1.2, ls="-.", label="fn command")
     kinetic = _limit(run)
@@ -359,8 +442,6 @@ def _draw_utilisation(ax: Axes, run: Run) -> None:
     threshold = run.scenario.truth.utilisation
     ax.plot(t, d["rho"], color=c("rho"), lw=1.2, label=r"$\rho$ utilisation")
     ax.axhline(threshold, color=c("threshold"), lw=1.0, ls="--", label=rf"threshold $\rho$ = {threshold:g}")
-    if "alarm" in d:
-        _draw_alarms(ax, t, d["alarm"])
     top = float(np.nanmax(d["rho"])) if np.isfinite(d["rho"]).any() else 1.0
     ax.set_ylim(0.0, max(1.1, 1.05 * top))
     ax.set_ylabel(r"$\rho$ (–)")
@@ -400,12 +481,44 @@ def _title(run: Run) -> str:
     pad = "rigid pad" if c.rigid_pad else "compliant pad"
     obj = "fixed object" if c.fixed_object else f"object {c.object_mass:g} kg"
     head = f"{sc.label}: {sc.name}" if sc.name and sc.name != sc.label else sc.label
-    return f"{head}\n{pad}, {obj}, $\\mu_s$ = {c.mu_s:g}, $\\mu_d$ = {c.mu_d:g}, sensor {sc.sensor.rate:g} Hz"
+    return f"{head}\n{pad}, {obj}, {_friction_text(run)}, sensor {sc.sensor.rate:g} Hz"
+
+
+def _friction_text(run: Run) -> str:
+    """mu_s and mu_d, and how they change over the run when ``mu_scale`` does."""
+    c = run.scenario.contact
+    t = np.asarray(run.data["t"], dtype=float)
+    scale = np.asarray(run.scenario.mu_scale(t), dtype=float) * np.ones_like(t)
+    text = f"$\\mu_s$ = {c.mu_s:g}, $\\mu_d$ = {c.mu_d:g}"
+    if len(t) == 0 or np.ptp(scale) <= 1e-6 * max(float(np.max(np.abs(scale))), 1e-300):
+        return text if len(t) == 0 or abs(scale[0] - 1.0) <= 1e-9 else f"{text} (× mu_scale {scale[0]:.3g})"
+    moved = np.flatnonzero(np.abs(scale - scale[0]) > 0.01 * abs(scale[0]))
+    start, end = float(t[moved[0]]), float(scale[-1])
+    return (f"{text} at start\nfriction changes: from t = {start:.2f} s mu_scale {scale[0]:.3g} → {end:.3g}, "
+            f"so $\\mu_s$ = {c.mu_s * end:.3g}, $\\mu_d$ = {c.mu_d * end:.3g} at the end")
+
+
+def _mark_lost(ax: Axes, run: Run) -> Any:
+    """Say "object lost" on a panel when the run's final gross slip exceeds the lost limit, else None."""
+    from slipguard.evaluation.control_scores import LOST_MM
+
+    slip = np.asarray(run.data["gross_slip"], dtype=float)
+    finite = slip[np.isfinite(slip)]
+    final_mm = 1e3 * abs(float(finite[-1])) if finite.size else 0.0
+    if not final_mm > LOST_MM:
+        return None
+    amount = f"{final_mm / 1e3:.3g} m" if final_mm >= 1e3 else f"{final_mm:.3g} mm"
+    return ax.text(0.5, 0.96, f"OBJECT LOST: final gross slip {amount} (> {LOST_MM:g} mm)", transform=ax.transAxes,
+                   ha="center", va="top", color="white", fontsize=STYLE.label_size, fontweight="bold",
+                   bbox={"boxstyle": "round,pad=0.3", "fc": STYLE.color("alarm"), "ec": "none"}, zorder=5,
+                   gid="object-lost")  # fmt: skip
 
 
 @styled
 def _draw_run(run: Run) -> Figure:
-    fig, (forces, util, vel) = new_figure(3, title=_title(run))
+    title = _title(run)
+    fig, (forces, util, vel) = new_figure(3, title=title, height=STYLE.row_height * 3 + STYLE.title_height
+                                          * (1.0 + 0.5 * max(title.count("\n") - 1, 0)))  # fmt: skip
     events = run.events()
     _draw_forces(forces, run)
     _draw_utilisation(util, run)
@@ -413,7 +526,10 @@ def _draw_run(run: Run) -> Figure:
     for i, (ax, text) in enumerate(((forces, "forces"), (util, "friction utilisation"),
                                     (vel, "sliding velocity and slip"))):  # fmt: skip
         shade_events(ax, events, label="slip event (truth)" if i == 0 else None)
+        if "alarm" in run.data:
+            shade_alarms(ax, run.data["t"], run.data["alarm"], label="alarm (detector)" if i == 0 else None)
         label_panel(ax, i, text)
+    _mark_lost(forces, run)
     legend_right(forces)
     legend_right(util)
     legend_right(vel, extra=[twin])
@@ -459,18 +575,15 @@ def plot_run(run: Run, path: str | Path | None = None) -> Figure:
 
 
 def _draw_alarms(ax: Axes, t: NDArray[np.float64], alarm: NDArray[Any]) -> None:
-    """Alarm samples as a red strip along the bottom of a panel."""
-    on = np.nan_to_num(np.asarray(alarm, dtype=float)) > 0
-    ax.fill_between(t, 0.0, 0.08, where=on, color=STYLE.color("alarm"), alpha=0.75, lw=0, step="mid",
-                    transform=ax.get_xaxis_transform(), label="alarm", zorder=1)  # fmt: skip
+    """Alarm spans shaded across a panel (:func:`shade_alarms`)."""
+    shade_alarms(ax, t, alarm)
 
 
 def _draw_detection_forces(ax: Axes, run: Run, mu: float | None) -> None:
     """Forces of a detection figure: measured and true ft, fn, the friction limit mu*fn, N."""
     t, d, c = run.data["t"], run.data, STYLE.color
-    ax.plot(t, d["ft"], color=c("ft"), lw=0.6, alpha=0.5, label="ft measured")
-    ax.plot(t, d["ft_true"], color=c("ft"), lw=1.3, label="ft true")
-    ax.plot(t, d["fn"], color=c("fn"), lw=0.8, alpha=0.7, label="fn measured")
+    draw_measured(ax, t, d["ft"], d["ft_true"])
+    ax.plot(t, d["fn"], color=c("fn"), lw=1.0, alpha=0.7, label="fn measured")
     if mu is not None:
         fn = np.maximum(np.asarray(d["fn_true"], dtype=float), 0.0)
         ax.plot(t, mu * fn, color=c("limit"), lw=1.0, ls="--", label=rf"$\pm\mu\,f_n$, $\mu$ = {mu:.3g}")

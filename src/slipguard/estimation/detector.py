@@ -917,6 +917,13 @@ class DetectionResult:
         Eigenvalues (1/s) of the contact's modes faster than the sampling
         resolves, which the filters' model holds quasi-static (empty: the
         full stick model).
+    mu : float or None
+        The friction estimate mu_hat the detector was given (None: none).
+    near, release : float or None
+        With ``mu`` and method ``kf``: the utilisation ``|ft| / (mu fn)``
+        from which the slow filter may raise the alarm, and below which a
+        latched alarm may release (the hysteresis that holds it), for the
+        figure.
 
     Attributes
     ----------
@@ -947,6 +954,9 @@ class DetectionResult:
     status: NDArray[np.int8] = field(default_factory=lambda: np.zeros(0, dtype=np.int8))
     rate: float = 0.0
     fast_modes: tuple[complex, ...] = ()
+    mu: float | None = None
+    near: float | None = None
+    release: float | None = None
 
     def _status(self) -> NDArray[np.int8]:
         return self.status if len(self.status) == len(self.t) else np.zeros(len(self.t), dtype=np.int8)
@@ -1255,7 +1265,8 @@ def detect(log: Any, contact: Contact, method: str = "kf", mu: float | None = No
 
         res, stat, alarm = batch_baseline(method, t, ft, fn, contact, rate, mu, sigma)
         status = (~(np.isfinite(ft) & np.isfinite(fn) & np.isfinite(base))).astype(np.int8)
-        return DetectionResult(t, res, stat, alarm, method, 1.0, ft, fn, sigma, clock, jitter, status=status, rate=rate)
+        return DetectionResult(t, res, stat, alarm, method, 1.0, ft, fn, sigma, clock, jitter, status=status, rate=rate,
+                               mu=mu)  # fmt: skip
     design = _design(contact, rate, sigma, mu, settings)
     st, sc = design.fresh_state()
     residual, statistic = np.empty(len(t)), np.empty(len(t))
@@ -1272,4 +1283,6 @@ def detect(log: Any, contact: Contact, method: str = "kf", mu: float | None = No
         _kernel.run(mats, design.cst, design.par, st, sc, ft[a:b], fn[a:b], base[a:b], kidx, table, residual[a:b],
                     statistic[a:b], alarm[a:b], status[a:b])  # fmt: skip
     return DetectionResult(t, residual, statistic, alarm, method, 1.0, ft, fn, design.noise, clock, jitter,
-                           status=status, rate=rate, fast_modes=design.model.fast)  # fmt: skip
+                           status=status, rate=rate, fast_modes=design.model.fast, mu=mu,
+                           near=None if mu is None else settings.near,
+                           release=None if mu is None else settings.release)  # fmt: skip
