@@ -16,11 +16,17 @@ from __future__ import annotations
 
 import numba
 import numpy as np
+from numba import types as nt
 
 __all__ = ["compose", "sampled", "sampled_into", "fill", "build"]
 
+# one explicit signature per function, as in the detector's kernel: each compiles once
+_F8 = nt.float64
+_M = nt.float64[:, ::1]
+_T = nt.float64[:, :, ::1]
 
-@numba.njit(cache=True)
+
+@numba.njit((_M, _F8, _M, _M, _M), cache=True)
 def compose(Ea, ta, Eb, E, tmp):  # type: ignore[no-untyped-def]
     """Write into ``E`` the entry over ``ta + tb`` from ``Ea`` (over ``ta``) and ``Eb`` (over ``tb``).
 
@@ -49,21 +55,17 @@ def compose(Ea, ta, Eb, E, tmp):  # type: ignore[no-untyped-def]
                 f = Eb[i, k]
                 for j in range(m):
                     tmp[i, j] += f * Ea[k, o + j]
+        # Q is symmetric (Qb exactly so): one triangle, mirrored
         for i in range(m):
-            for j in range(m):
-                E[i, o + j] = Eb[i, o + j]
-            for k in range(m):
-                v = tmp[i, k]
-                for j in range(m):
-                    E[i, o + j] += v * Eb[j, k]
-        for i in range(m):  # symmetric to rounding: make it exactly so
-            for j in range(i):
-                v = 0.5 * (E[i, o + j] + E[j, o + i])
+            for j in range(i + 1):
+                v = Eb[i, o + j]
+                for k in range(m):
+                    v += tmp[i, k] * Eb[j, k]
                 E[i, o + j] = v
                 E[j, o + i] = v
 
 
-@numba.njit(cache=True)
+@numba.njit((_F8, _F8, _T, _T, _T, _T, _M, _M, _M), cache=True)
 def sampled_into(dt, h, poly, fine, coarse, powers, E, E2, tmp):  # type: ignore[no-untyped-def]
     """The entry over ``dt`` (s) into ``E`` (``E2``, ``tmp``: work arrays).
 
@@ -96,13 +98,12 @@ def sampled_into(dt, h, poly, fine, coarse, powers, E, E2, tmp):  # type: ignore
                 E2[i, j] = E2[i, j] * eps + poly[k, i, j]
     compose(E2, eps, fine[j2], E, tmp)
     done = eps + j2 * h
-    if j1 == 0:  # within the fine table's span: no coarse step
-        E2[:, :] = E
-    else:
+    in2 = False  # the result is in E
+    if j1 != 0:  # beyond the fine table's span: a coarse step
         compose(E, done, coarse[j1], E2, tmp)
+        in2 = True
     done += j1 * H
     i = 0
-    in2 = True  # the result is in E2
     while q > 0:
         if q & 1:
             if in2:
@@ -119,7 +120,7 @@ def sampled_into(dt, h, poly, fine, coarse, powers, E, E2, tmp):  # type: ignore
                 E[i, j] = E2[i, j]
 
 
-@numba.njit(cache=True)
+@numba.njit((_F8, _F8, _T, _T, _T, _T), cache=True)
 def sampled(dt, h, poly, fine, coarse, powers):  # type: ignore[no-untyped-def]
     """The packed entry ``F | B | Q_0 | ..`` over ``dt`` (s) (see :func:`sampled_into`)."""
     m, w = poly.shape[1], poly.shape[2]
@@ -128,7 +129,7 @@ def sampled(dt, h, poly, fine, coarse, powers):  # type: ignore[no-untyped-def]
     return E
 
 
-@numba.njit(cache=True)
+@numba.njit((nt.float64[:, :, :, ::1], nt.int64, nt.float64[::1], _M, _F8, _T, _T, _T, _T), cache=True)
 def fill(mats, k0, dts, weights, h, poly, fine, coarse, powers):  # type: ignore[no-untyped-def]
     """Write the packed ``F' | Q | B | slide Q`` of both filters for ``dts`` into ``mats[:, k0:]``.
 
@@ -163,7 +164,7 @@ def fill(mats, k0, dts, weights, h, poly, fine, coarse, powers):  # type: ignore
                     o[2 * n + 2 + i, j] = s
 
 
-@numba.njit(cache=True)
+@numba.njit((_M, _F8, _T, _T, _T), cache=True)
 def build(step, h, fine, coarse, powers):  # type: ignore[no-untyped-def]
     """Fill the tables from the exact entry ``step`` over ``h`` (s): multiples, then doublings.
 

@@ -271,6 +271,7 @@ class _Design:
         self._table: SampledTable | None = None
         self._nominal: NDArray[np.float64] | None = None
         self._table_args: tuple[Any, ...] = ()
+        self._one = np.zeros(1)  # the interval of fill_one
         # spectral densities per noise channel (load, load rate) of each filter, and while alarmed
         self.weights = np.array([settings.q_fast, settings.q_slow, (self._slide_noise(), 0.0)], dtype=float)
         for f in range(2):
@@ -502,6 +503,15 @@ class _Design:
             raise EstimationError(msg)
         _sampling.fill(out, k0, dts, self.weights, *self._table_args)
 
+    def fill_one(self, out: NDArray[np.float64], k: int, dt: float) -> None:
+        """:meth:`fill` for one interval ``dt`` (s) into ``out[:, k]`` (the streaming path: no array checks)."""
+        table = self.table
+        if not (dt > 0 and dt <= table.longest):
+            msg = f"sample intervals must be > 0 s and at most {table.longest:.3g} s"
+            raise EstimationError(msg)
+        self._one[0] = dt
+        _sampling.fill(out, k, self._one, self.weights, *self._table_args)
+
     def fresh_state(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Zeroed filter states and scalars (the first sample starts them)."""
         return np.zeros((2, _kernel.ST_ROWS, self.n)), np.zeros(_kernel.N_SC)
@@ -540,7 +550,6 @@ class _KFEngine:
         self.st, self.sc = design.fresh_state()
         self.t_prev = math.nan
         self.dt_slot = math.nan
-        self._one = np.zeros(1)
         # the online grid (see _interval): anchor time, index of the last sample, consistent samples in a row
         self.timing = timing
         self.anchor, self.k_prev, self.consistent = math.nan, 0, 0
@@ -668,8 +677,7 @@ class _KFEngine:
             # a pause longer than the filters bridge: the step starts them again, no sampled model needed
             return _kernel.step(self.mats, d.cst, d.par, self.st, self.sc, ft, fn, base, 0, dt)  # type: ignore[no-any-return]
         if dt != self.dt_slot:
-            self._one[0] = dt
-            d.fill(self.mats, 1, self._one)
+            d.fill_one(self.mats, 1, dt)
             self.dt_slot = dt
         return _kernel.step(self.mats, d.cst, d.par, self.st, self.sc, ft, fn, base, 1, dt)  # type: ignore[no-any-return]
 
@@ -1211,7 +1219,7 @@ def _clock(t: NDArray[np.float64], dt: NDArray[np.float64], timing: str,
 #: what detect does with time stamps that are not regular (see :func:`detect`)
 TIMINGS = ("auto", "grid", "stamps")
 #: samples per run of the kernel when the intervals vary
-_CHUNK = 16384
+_CHUNK = 1024
 
 
 def detect(log: Any, contact: Contact, method: str = "kf", mu: float | None = None, *,
@@ -1272,9 +1280,13 @@ def detect(log: Any, contact: Contact, method: str = "kf", mu: float | None = No
     residual, statistic = np.empty(len(t)), np.empty(len(t))
     alarm = np.zeros(len(t), dtype=np.bool_)
     status = np.zeros(len(t), dtype=np.int8)
-    # at most _CHUNK distinct intervals at a time: the packed matrices of each take 2 kB
-    for a in range(0, len(t), _CHUNK):
-        b = min(a + _CHUNK, len(t))
+    # at most _CHUNK distinct intervals at a time: the packed matrices of each take 2 kB, and
+    # the kernel reads them while they are still in the cache; a regular log runs whole
+    d0 = design.dt
+    regular = len(dt) == 0 or (dt.max() - d0 <= 1e-6 * d0 and d0 - dt.min() <= 1e-6 * d0)
+    chunk = max(len(t), 1) if regular else _CHUNK
+    for a in range(0, len(t), chunk):
+        b = min(a + chunk, len(t))
         kidx, table = _intervals(dt[max(a - 1, 0) : b - 1], design.dt)
         if a > 0:
             kidx = np.ascontiguousarray(kidx[1:])
