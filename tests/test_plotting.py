@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 from dataclasses import replace
@@ -356,3 +357,28 @@ def test_detection_result_figure_draws_the_limit_and_the_hysteresis(runs: dict[s
     assert not any("limit" in ln.get_label() for ln in fig.axes[0].get_lines())
     assert "no friction estimate" in fig.get_suptitle()
     assert (tmp_path / "nomu.png").read_bytes()[:8] == PNG_MAGIC
+
+
+def test_exploration_figure_prints_enough_digits_and_separates_the_fits(runs: dict[str, Run]) -> None:
+    from slipguard.estimation.exploration import _pm, explore
+
+    assert _pm(0.60105, 0.00047) == "0.60105 ± 0.00047"
+    assert _pm(0.6, 0.012) == "0.600 ± 0.012"
+    assert _pm(0.6, float("nan")) == "0.600"
+    est = explore([runs[n] for n in ("explore-fn1.5", "explore-fn3", "explore-fn4.5")])
+    assert 0 < est.mu_std < 5e-4  # small: the case that printed "± 0.000"
+    fig = est.plot()
+    forces, fits, ratios = _panels(fig)[0]
+    labels = " ".join(_legend_labels(fits))
+    assert not re.search(r"± 0\.000(?!\d)", labels) and _pm(est.mu, est.mu_std) in labels
+    # the per-run ratios are drawn where 0.1 % differences show
+    (peaks, plateaus) = [ln for ln in ratios.get_lines() if ln.get_marker() in ("o", "s")]
+    np.testing.assert_allclose(peaks.get_ydata(), [p.ratio for p in est.points])
+    np.testing.assert_allclose(plateaus.get_ydata(), [p.ratio_d for p in est.points])
+    lo, hi = ratios.get_ylim()
+    assert hi - lo < 0.05  # zoomed on the coefficients, not on the forces
+    # every announcement sits on its run's curve, before the largest ratio
+    announced = [ln for ln in forces.get_lines() if ln.get_marker() == "v"]
+    assert len(announced) == len(est.points)
+    for ln, p in zip(announced, est.points):
+        assert ln.get_xdata()[0] == pytest.approx(p.t_alarm) and p.t_alarm < p.t

@@ -543,17 +543,22 @@ def plot_run(run: Run, path: str | Path | None = None) -> Figure:
 
     Three stacked panels share the time axis (s):
 
-    (a) forces, N: the measured ft and fn (thin, noisy; gaps at lost samples),
-        the true ft_true, the load on the object, the grip command ``fn_cmd``
-        of a closed-loop run, and the kinetic friction limits
-        ±μd·fn_true·mu_scale(t) dashed;
+    (a) forces, N: the measured ft as a wide translucent band under the
+        thin true ft_true (gaps at lost samples), the measured fn, the load
+        on the object, the grip command ``fn_cmd`` of a closed-loop run, and
+        the kinetic friction limits ±μd·fn_true·mu_scale(t) dashed; an
+        "OBJECT LOST" label when the final gross slip exceeds
+        ``LOST_MM`` (5 mm);
     (b) the friction utilisation rho with the truth threshold
-        (``scenario.truth.utilisation``), and a closed-loop run's alarms;
+        (``scenario.truth.utilisation``);
     (c) |v_rel| and |w| on a log axis (m/s; values below 1e-4 of the
         threshold are drawn at that floor) with ``min_sliding_velocity``, and
         on a twin axis the gross slip and the creep ``slip_disp`` (mm).
 
-    Ground-truth slip events (``run.events()``) are shaded in every panel.
+    Ground-truth slip events (``run.events()``) are shaded in every panel
+    (sand), and so are a closed-loop run's alarm spans (hatched red, at
+    least :data:`ALARM_MIN_WIDTH` of the time axis wide).  The title gives
+    μs and μd, and how ``mu_scale`` changes them over the run.
 
     Parameters
     ----------
@@ -641,7 +646,7 @@ def plot_detection(
 
     Panels sharing the time axis (s): (a) the measured and true tangential
     force, the normal force and, given ``mu``, the limits ±mu·fn_true (N);
-    (b) the residual with the alarm samples as a red strip; (c), given a
+    (b) the residual with the alarm spans hatched red; (c), given a
     ``statistic``, the detection statistic with its threshold and the alarms.
 
     Parameters

@@ -201,8 +201,16 @@ def test_scenario_toml_round_trips_builtins(name: str) -> None:
 
 def test_plot_writes_a_report(explore_fit: FitResult, tmp_path: Path) -> None:
     path = tmp_path / "fit.png"
-    explore_fit.plot(path)
+    fig = explore_fit.plot(path)
     assert path.stat().st_size > 10_000
+    ax, twin = fig.axes[0], fig.axes[-1]
+    assert twin.get_ylabel() == "fn (N)"
+    # fn's axis runs from 0 to a little above its largest value, not around its noise
+    lo, hi = twin.get_ylim()
+    assert lo == 0.0 and float(np.max(explore_fit.fn)) < hi < 1.2 * float(np.max(explore_fit.fn))
+    (meas,) = [ln for ln in ax.get_lines() if ln.get_label() == "ft measured"]
+    (sim,) = [ln for ln in ax.get_lines() if ln.get_label() == "ft simulated (fit)"]
+    assert meas.get_color() != sim.get_color() and meas.get_linewidth() > 2 * sim.get_linewidth()
 
 
 # ----------------------------------------------------------------------------
