@@ -143,6 +143,13 @@ def test_a_one_sample_alarm_stays_visible(runs: dict[str, Run]) -> None:
     least = plotting.ALARM_MIN_WIDTH * (run.t[-1] - run.t[0])
     assert all(s.get_width() >= least * (1 - 1e-9) for s in spans)
     assert plotting.shade_alarms(ax, run.t, np.zeros(len(run))) == []
+    # spans closer than the minimum width are one span, from the first alarm to the last
+    alarm = np.zeros(len(run))
+    alarm[[1000, 1003, 1006]] = 1.0
+    alarm[2000:2100] = 1.0
+    (near, far) = plotting.shade_alarms(ax, run.t, alarm)
+    assert near.get_x() <= run.t[1000] and near.get_x() + near.get_width() >= run.t[1006]
+    assert far.get_x() <= run.t[2000] and far.get_x() + far.get_width() >= run.t[2099]
 
 
 def _texts(fig: Figure) -> list[str]:
@@ -157,6 +164,9 @@ def test_a_lost_object_is_marked(runs: dict[str, Run]) -> None:
     held = runs["hold-shake-slip"]  # slips, but less than 1 mm
     assert 0.0 < 1e3 * abs(held.data["gross_slip"][-1]) <= 5.0
     assert not any("LOST" in t for t in _texts(plot_run(held)))
+    fixed = runs["canon-stick-slip"]  # a pad sliding over a fixed surface: slid metres, lost nothing
+    assert fixed.scenario.contact.fixed_object and 1e3 * abs(fixed.data["gross_slip"][-1]) > 5.0
+    assert not any("LOST" in t for t in _texts(plot_run(fixed)))
 
 
 def test_the_title_follows_a_change_of_friction(runs: dict[str, Run]) -> None:
@@ -304,8 +314,28 @@ def test_plot_detection_draws_forces_residual_and_alarms(runs: dict[str, Run], n
     assert res.get_xlabel() == "time t (s)" and res.get_ylabel() == "residual (N)"
     assert {"ft measured", "ft true", "fn measured"} <= set(_legend_labels(forces))
     assert {"residual", "threshold 0.01", "alarm"} <= set(_legend_labels(res))
-    assert len(_alarm_spans(res)) == int(np.count_nonzero(np.diff(np.concatenate(([0], alarm.astype(int)))) == 1))
+    assert _alarm_spans(forces)  # the alarms shaded over the forces too
+    # every alarmed sample under a span (spans closer than the minimum width merge), no more spans than alarms
+    spans = _alarm_spans(res)
+    assert 1 <= len(spans) <= int(np.count_nonzero(np.diff(np.concatenate(([0], alarm.astype(int)))) == 1))
+    covered = np.zeros(len(run), dtype=bool)
+    for span in spans:
+        covered |= (run.t >= span.get_x()) & (run.t <= span.get_x() + span.get_width())
+    assert covered[alarm].all()
+    assert not any("may rise" in lab for lab in _legend_labels(forces))  # no hysteresis given, none drawn
     assert _band_count(forces) == _band_count(res) == len(run.events())
+
+
+def test_plot_detection_draws_the_hysteresis_when_given(runs: dict[str, Run]) -> None:
+    run = runs["ramp-to-slip"]
+    n, mu = len(run), 0.58
+    fig = plot_detection(run, np.zeros(n), np.zeros(n), mu=mu, near=0.95, release=0.9)
+    forces = _panels(fig)[0][0]
+    fn = np.maximum(run.fn_true, 0.0)
+    (rise,) = [ln for ln in forces.get_lines() if "may rise" in ln.get_label()]
+    np.testing.assert_allclose(rise.get_ydata(), 0.95 * mu * fn)
+    (release,) = [ln for ln in forces.get_lines() if "may release" in ln.get_label()]
+    np.testing.assert_allclose(release.get_ydata(), 0.9 * mu * fn)
 
 
 def test_plot_detection_with_a_statistic_has_a_third_panel(runs: dict[str, Run]) -> None:

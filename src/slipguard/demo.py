@@ -268,7 +268,7 @@ def detection_step(context: DemoContext) -> StepResult:
         found = detect(run, run.scenario.contact, method="kf", mu=mu)
         path = context.folder / f"det-{run.scenario.label}.png"
         plot_detection(run, found.residual, found.alarm, statistic=found.statistic, threshold=found.threshold,
-                       mu=mu, path=path)  # fmt: skip
+                       mu=mu, near=found.near, release=found.release, path=path)  # fmt: skip
         result.figures.append(path)
         result.rows.append(detection_row(run, found.alarm))
     result.notes.append(f"mu given to the detector: {DETECTION_MU_FRACTION:g} mu_d of each contact; "

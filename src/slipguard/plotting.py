@@ -251,6 +251,7 @@ def shade_alarms(ax: Axes, t: ArrayLike, alarm: ArrayLike, *, label: str | None 
 
     Hatched red, they stay distinct from the plain sand bands of the
     ground-truth slip events (:func:`shade_events`) where the two overlap.
+    Spans less than that minimum width apart are drawn as one.
 
     Parameters
     ----------
@@ -280,9 +281,14 @@ def shade_alarms(ax: Axes, t: ArrayLike, alarm: ArrayLike, *, label: str | None 
     dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
     span = float(t[-1] - t[0]) if len(t) > 1 else 1.0
     least = ALARM_MIN_WIDTH * span
+    # spans closer than the narrowest one drawn would overlap: draw them as one
+    if len(starts) > 1:
+        keep = np.concatenate(([True], t[starts[1:]] - t[stops[:-1]] > least))
+        first = np.flatnonzero(keep)  # the first span of each merged group
+        starts, stops = starts[first], np.concatenate((stops[first[1:] - 1], stops[-1:]))
     red = mcolors.to_rgb(STYLE.color("alarm"))
     bands = []
-    for i, (a, b) in enumerate(zip(starts, stops)):
+    for i, (a, b) in enumerate(zip(starts, stops, strict=True)):
         lo, hi = float(t[a]) - 0.5 * dt, float(t[b]) + 0.5 * dt
         if hi - lo < least:
             mid = 0.5 * (lo + hi)
@@ -499,9 +505,15 @@ def _friction_text(run: Run) -> str:
 
 
 def _mark_lost(ax: Axes, run: Run) -> Any:
-    """Say "object lost" on a panel when the run's final gross slip exceeds the lost limit, else None."""
+    """Say "object lost" on a panel when a held object's final gross slip exceeds the lost limit, else None.
+
+    A fixed object (a pad sliding over a surface, as in an exploration) is never lost: its gross slip is
+    the distance slid.
+    """
     from slipguard.evaluation.control_scores import LOST_MM
 
+    if run.scenario.contact.fixed_object:
+        return None
     slip = np.asarray(run.data["gross_slip"], dtype=float)
     finite = slip[np.isfinite(slip)]
     final_mm = 1e3 * abs(float(finite[-1])) if finite.size else 0.0
@@ -584,8 +596,9 @@ def _draw_alarms(ax: Axes, t: NDArray[np.float64], alarm: NDArray[Any]) -> None:
     shade_alarms(ax, t, alarm)
 
 
-def _draw_detection_forces(ax: Axes, run: Run, mu: float | None) -> None:
-    """Forces of a detection figure: measured and true ft, fn, the friction limit mu*fn, N."""
+def _draw_detection_forces(ax: Axes, run: Run, mu: float | None, near: float | None = None,
+                           release: float | None = None) -> None:  # fmt: skip
+    """Forces of a detection figure: measured and true ft, fn, the friction limit mu*fn and the hysteresis, N."""
     t, d, c = run.data["t"], run.data, STYLE.color
     draw_measured(ax, t, d["ft"], d["ft_true"])
     ax.plot(t, d["fn"], color=c("fn"), lw=1.0, alpha=0.7, label="fn measured")
@@ -593,6 +606,11 @@ def _draw_detection_forces(ax: Axes, run: Run, mu: float | None) -> None:
         fn = np.maximum(np.asarray(d["fn_true"], dtype=float), 0.0)
         ax.plot(t, mu * fn, color=c("limit"), lw=1.0, ls="--", label=rf"$\pm\mu\,f_n$, $\mu$ = {mu:.3g}")
         ax.plot(t, -mu * fn, color=c("limit"), lw=1.0, ls="--")
+        for level, ls, text in ((near, ":", "alarm may rise: $|f_t|$ = {:g} $\\mu\\,f_n$"),
+                                (release, "-.", "latched alarm may release: $|f_t|$ < {:g} $\\mu\\,f_n$")):
+            if level is not None:
+                ax.plot(t, level * mu * fn, color=c("limit"), lw=0.9, ls=ls, alpha=0.7, label=text.format(level))
+                ax.plot(t, -level * mu * fn, color=c("limit"), lw=0.9, ls=ls, alpha=0.7)
     ax.set_ylabel("force (N)")
 
 
@@ -616,11 +634,12 @@ def _check_lengths(n: int, **arrays: NDArray[Any] | None) -> None:
 
 @styled
 def _draw_detection(run: Run, residual: NDArray[Any], alarm: NDArray[Any], statistic: NDArray[Any] | None,
-                    mu: float | None, threshold: float | None, unit: str, title: str | None) -> Figure:  # fmt: skip
+                    mu: float | None, threshold: float | None, unit: str, title: str | None,
+                    near: float | None = None, release: float | None = None) -> Figure:  # fmt: skip
     t = run.data["t"]
     _check_lengths(len(t), residual=residual, alarm=alarm, statistic=statistic)
     fig, axes = new_figure(2 if statistic is None else 3, title=title or f"{run.scenario.label}: slip detection")
-    _draw_detection_forces(axes[0], run, mu)
+    _draw_detection_forces(axes[0], run, mu, near, release)
     texts = ["forces", "residual and alarms"]
     _draw_signal(axes[1], t, residual, alarm, label="residual", ylabel=f"residual ({unit})",
                  threshold=threshold if statistic is None else None)  # fmt: skip
@@ -628,6 +647,7 @@ def _draw_detection(run: Run, residual: NDArray[Any], alarm: NDArray[Any], stati
         _draw_signal(axes[2], t, statistic, alarm, label="statistic", ylabel="statistic (–)", threshold=threshold)
         texts.append("detection statistic and alarms")
     events = run.events()
+    shade_alarms(axes[0], t, alarm)  # where the eye goes first, as in the residual and statistic panels
     for i, (ax, text) in enumerate(zip(axes, texts)):
         shade_events(ax, events, label="slip event (truth)" if i == 0 else None)
         label_panel(ax, i, text)
@@ -640,7 +660,7 @@ def _draw_detection(run: Run, residual: NDArray[Any], alarm: NDArray[Any], stati
 def plot_detection(
     run: Run, residual: ArrayLike, alarm: ArrayLike, *, statistic: ArrayLike | None = None,
     threshold: float | None = None, mu: float | None = None, unit: str = "N", title: str | None = None,
-    path: str | Path | None = None,
+    path: str | Path | None = None, near: float | None = None, release: float | None = None,
 ) -> Figure:
     """Draw a detector's output on a run, the ground-truth slip events shaded.
 
@@ -664,6 +684,11 @@ def plot_detection(
         residual (in ``unit``).
     mu : float, optional
         The friction coefficient the detector was given.
+    near, release : float, optional
+        With ``mu``: the utilisations ``|ft| / (mu fn)`` at which the alarm
+        may rise and below which a latched alarm may release (the
+        hysteresis; ``DetectionResult.near`` and ``.release``), drawn as
+        ±near·mu·fn_true and ±release·mu·fn_true.
     unit : str
         Unit of the residual, for its axis label.
     title : str, optional
@@ -683,4 +708,4 @@ def plot_detection(
     res = np.asarray(residual, dtype=float)
     on = np.asarray(alarm, dtype=float)
     stat = None if statistic is None else np.asarray(statistic, dtype=float)
-    return _drawn(lambda: _draw_detection(run, res, on, stat, mu, threshold, unit, title), path)
+    return _drawn(lambda: _draw_detection(run, res, on, stat, mu, threshold, unit, title, near, release), path)
