@@ -1,12 +1,15 @@
-"""Shared fixtures: a valid scenario document and a writer of TOML files in tmp_path."""
+"""Shared fixtures: a valid scenario document, a writer of TOML files in tmp_path, and a loader of examples/."""
 
 from __future__ import annotations
 
 import copy
+import importlib.util
 import json
 import math
+import sys
 from collections.abc import Callable
 from pathlib import Path
+from types import ModuleType
 from typing import Any
 
 import pytest
@@ -80,3 +83,22 @@ def write_scenario(tmp_path: Path) -> Callable[..., Path]:
         return path
 
     return write
+
+
+#: the repository's examples/ folder
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+@pytest.fixture
+def load_example() -> Callable[[str], ModuleType]:
+    """Import ``examples/NAME.py`` as the module ``NAME`` (so its dataclasses find their module)."""
+
+    def load(name: str) -> ModuleType:
+        spec = importlib.util.spec_from_file_location(name, EXAMPLES / f"{name}.py")
+        assert spec is not None and spec.loader is not None  # noqa: S101 - test narrowing
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[name] = module
+        spec.loader.exec_module(module)
+        return module
+
+    return load

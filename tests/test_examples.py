@@ -2,25 +2,16 @@
 
 from __future__ import annotations
 
-import importlib.util
 import re
 import subprocess
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from types import ModuleType
 
 import pytest
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
-
-
-def _load(name: str) -> ModuleType:
-    spec = importlib.util.spec_from_file_location(name, EXAMPLES / f"{name}.py")
-    assert spec is not None and spec.loader is not None  # noqa: S101 - test narrowing
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[name] = module  # dataclasses look their module up there
-    spec.loader.exec_module(module)
-    return module
 
 
 def test_realtime_loop_runs_by_itself_and_reports_percentiles() -> None:
@@ -34,28 +25,31 @@ def test_realtime_loop_runs_by_itself_and_reports_percentiles() -> None:
     assert "deadline misses" in proc.stdout
 
 
-def test_realtime_loop_in_real_time_counts_deadline_misses(capsys: pytest.CaptureFixture[str]) -> None:
-    module = _load("realtime_loop")
+def test_realtime_loop_in_real_time_counts_deadline_misses(
+    load_example: Callable[[str], ModuleType], capsys: pytest.CaptureFixture[str]) -> None:
+    module = load_example("realtime_loop")
     assert module.main(["--seconds", "0.05"]) == 0
     out = capsys.readouterr().out
     assert re.search(r"deadline misses: \d+ of 50", out), out
     assert "wall time 0.05" in out
 
 
-def test_realtime_loop_replays_a_csv_log(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_realtime_loop_replays_a_csv_log(
+    load_example: Callable[[str], ModuleType], tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     import slipguard
     from slipguard.io.logs import write_log_csv
 
     run = slipguard.simulate(slipguard.load_scenario("ramp-to-slip").replace(duration=0.4))
     path = tmp_path / "log.csv"
     write_log_csv(path, run.t, run.ft, run.fn)
-    module = _load("realtime_loop")
+    module = load_example("realtime_loop")
     assert module.main([str(path), "--contact", "ramp-to-slip", "--seconds", "0.2", "--no-realtime"]) == 0
     assert "over 200 samples" in capsys.readouterr().out
 
 
-def test_walkthrough_writes_the_log_and_the_figures(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    module = _load("walkthrough_log")
+def test_walkthrough_writes_the_log_and_the_figures(
+    load_example: Callable[[str], ModuleType], tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    module = load_example("walkthrough_log")
     assert module.main(["--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert "kf" in out and "found 1/1" in out

@@ -7,7 +7,9 @@ from __future__ import annotations
 
 import builtins
 import math
+from collections.abc import Callable
 from pathlib import Path
+from types import ModuleType
 
 import numpy as np
 import pytest
@@ -228,16 +230,9 @@ def test_evaluate_scores_detectors_and_controllers_on_mujoco_runs(tmp_path: Path
     assert capsys.readouterr().out
 
 
-def test_the_example_runs_the_detector_inside_a_users_mujoco_scene(capsys: pytest.CaptureFixture[str]) -> None:
-    import importlib.util
-    import sys
-
-    path = Path(__file__).resolve().parents[2] / "examples" / "mujoco_detector.py"
-    spec = importlib.util.spec_from_file_location("mujoco_detector", path)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["mujoco_detector"] = module
-    spec.loader.exec_module(module)
+def test_the_example_runs_the_detector_inside_a_users_mujoco_scene(
+    load_example: Callable[[str], ModuleType], capsys: pytest.CaptureFixture[str]) -> None:
+    module = load_example("mujoco_detector")
     assert module.main(["--seconds", "3.6"]) == 0
     out = capsys.readouterr().out
     # the box is held down to M g / mu = 1.635 N, which the released grip reaches at 3.23 s
@@ -268,16 +263,9 @@ def test_a_fingertip_contact_does_not_glide() -> None:
 
 @pytest.mark.slow
 @pytest.mark.filterwarnings("ignore:.*friction below the limit:RuntimeWarning")  # the variants without noslip glide
-def test_the_settings_table_shows_noslip_is_what_sticks(capsys: pytest.CaptureFixture[str]) -> None:
-    import importlib.util
-    import sys
-
-    path = Path(__file__).resolve().parents[2] / "examples" / "mujoco_contact_settings.py"
-    spec = importlib.util.spec_from_file_location("mujoco_contact_settings", path)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["mujoco_contact_settings"] = module
-    spec.loader.exec_module(module)
+def test_the_settings_table_shows_noslip_is_what_sticks(
+    load_example: Callable[[str], ModuleType], capsys: pytest.CaptureFixture[str]) -> None:
+    module = load_example("mujoco_contact_settings")
     default = module.measure(smj.DEFAULT_SETTINGS)
     assert default["stick_v"] < 1e-12 and default["drift"] < 1e-12
     assert default["slide_fn_err"] < 1e-6 and default["creep_after"] < 1e-5
