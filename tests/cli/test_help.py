@@ -4,7 +4,8 @@ The examples of the epilogs are run by hand (some take minutes); here the
 test checks what a reader sees: that ``--help`` works, carries no reST
 markup (double backticks, ``:role:`` references), shows an ``example:``
 section whose lines are ``slipguard`` commands of this parser, and that no
-option or argument is left without a help string.
+option or argument is left without a help string, and that every option states
+its default (or that it is required); the top-level help has an example too.
 """
 
 from __future__ import annotations
@@ -78,3 +79,24 @@ def test_the_top_level_help_lists_every_command() -> None:
 def test_detect_says_what_happens_without_mu() -> None:
     mu = next(a for a in _sub_parser("detect")._actions if "--mu" in a.option_strings)
     assert mu.help is not None and "left out" in mu.help and "force only" in mu.help
+
+
+@pytest.mark.parametrize("name", COMMANDS)
+def test_every_option_states_its_default(name: str) -> None:
+    """Each option says what it is when left out ("default ...") or that it is required."""
+    parser = _sub_parser(name)
+    silent = [a.option_strings[0] for a in parser._actions
+              if a.option_strings and not isinstance(a, (argparse._HelpAction, argparse._VersionAction))
+              and not re.search(r"\b(default|required|left out)\b", a.help or "", re.I)]  # fmt: skip
+    assert not silent, f"slipguard {name}: no default stated for {silent}"
+
+
+def test_the_top_level_help_has_an_example() -> None:
+    text = _help()
+    assert "\nexample:\n" in text and "``" not in text and not ROLE.search(text)
+    lines = [line.strip() for line in text.split("\nexample:\n", 1)[1].splitlines() if line.strip()]
+    assert lines
+    for line in lines:
+        words = shlex.split(line)
+        assert words[0] == "slipguard", line
+        build_parser(words[1], every=False).parse_args(words[1:])

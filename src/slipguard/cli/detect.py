@@ -78,7 +78,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
                    help="also draw forces, residual, statistic and alarms (default: no figure; reads the log whole)")
     p.add_argument("--timing", choices=("auto", "grid", "stamps"), default="auto",
                    help="time stamps that jitter: auto uses the regular grid they jitter around when they fit one "
-                        "(stamping noise), else the stamps; grid requires it; stamps takes them as they are")  # fmt: skip
+                        "(stamping noise), else the stamps; grid requires it; stamps takes them as they are (default auto)")  # fmt: skip
     p.add_argument("--chunk-rows", type=int, metavar="N",
                    help="read the log N rows at a time (default: in chunks of 250000 above about "
                         f"{AUTO_CHUNK_ROWS} rows; 0: always whole)")  # fmt: skip

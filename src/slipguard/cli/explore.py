@@ -45,7 +45,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.add_argument("scenarios", nargs="*", metavar="SCENARIO",
                    help="exploration scenario files or built-in names (explore-fn1.5, explore-fn3, explore-fn4.5)")
     p.add_argument("--log", nargs="+", default=[], metavar="LOG",
-                   help="recorded exploration logs instead (or as well); put it after the scenarios")
+                   help="recorded exploration logs instead (or as well); put it after the scenarios (default: none)")
     p.add_argument("--contact", metavar="SCENARIO",
                    help="scenario giving [contact] for the logs' detector (default: the first scenario's; "
                         "without any, the force alone confirms the slip)")  # fmt: skip

@@ -38,6 +38,13 @@ HELP = {
 #: the command modules, in the order ``--help`` lists them
 COMMANDS = tuple(HELP)
 
+#: the example section of ``slipguard --help``
+EPILOG = """\
+example:
+  slipguard demo
+  slipguard simulate ramp-to-slip -o run.csv --plot run.png
+  slipguard detect run.csv --contact ramp-to-slip --mu 0.588 -o alarms.csv"""
+
 
 def _command_of(argv: Sequence[str]) -> str | None:
     """The command named on the line (the first word that is one), or None."""
@@ -65,7 +72,10 @@ def build_parser(only: str | None = None, *, every: bool = True) -> argparse.Arg
 
     parser = argparse.ArgumentParser(
         prog="slipguard",
-        description="Simulate a fingertip contact, detect slip, estimate friction, control the grip.",
+        description="Simulate a fingertip contact, detect slip, estimate friction, control the grip.\n"
+        "slipguard COMMAND --help shows a command's options, their defaults and an example.",
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--version", action="version", version=f"slipguard {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)

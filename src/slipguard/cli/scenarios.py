@@ -24,7 +24,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
                        formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     p.add_argument("--show", metavar="NAME",
                    help="print that built-in scenario's TOML file to standard output (a start for your own) "
-                        "instead of the list")  # fmt: skip
+                        "instead of the list (default: the list)")  # fmt: skip
     p.set_defaults(func=run)
 
 

@@ -75,7 +75,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
                    help="worker processes of the local cluster (default: cores; 0: serially, no Dask)")
     p.add_argument("--timeout", type=float, metavar="S",
                    help="give up after S seconds of waiting for results (default: wait as long as it takes)")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar (drawn only on a terminal anyway)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar (default: a bar on standard error when it is a terminal)")
     p.add_argument("--json", metavar="PATH", help="also write the result as JSON (default: printed only)")
     p.set_defaults(func=run)
 

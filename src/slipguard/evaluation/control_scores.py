@@ -289,9 +289,14 @@ def format_control_table(rows: Sequence[dict[str, Any]], faults: SensorFaults | 
 def add_control_arguments(parser: argparse.ArgumentParser) -> None:
     """The flags of ``evaluate --control`` (the mode itself: :func:`run_control_cli`)."""
     g = parser.add_argument_group("grip control (--control)")
-    g.add_argument("--control", action="store_true", help="score the grip controllers on the closed-loop scenarios")
-    g.add_argument("--controllers", default="kf,increase-only,cone,constant", help="comma-separated controllers")
-    g.add_argument("--mu", type=float, help="friction estimate mu_hat (default: from the exploration)")
+    g.add_argument("--control", action="store_true",
+                   help="score the grip controllers on the closed-loop scenarios (default: score the detectors)")
+    g.add_argument("--controllers", default="kf,increase-only,cone,constant", metavar="LIST",
+                   help="comma-separated grip controllers, among kf, increase-only, cone, constant "
+                        "(default kf,increase-only,cone,constant)")
+    g.add_argument("--mu", type=float, metavar="X",
+                   help="friction estimate mu_hat, dimensionless, > 0 (default: estimated by exploring --explore's "
+                        "scenarios)")
     g.add_argument("--explore", nargs="+", metavar="SCENARIO", help="exploration scenarios giving mu_hat "
                    f"(default: {' '.join(EXPLORATION)})")  # fmt: skip
     g.add_argument("--dropout", type=float, default=0.0, metavar="P",

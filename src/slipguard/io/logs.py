@@ -1561,7 +1561,8 @@ def add_log_arguments(parser: argparse.ArgumentParser) -> None:
     add("--normal", metavar="AXIS",
         help="bag: force axis and sign giving fn, e.g. --normal=-z (the default; a value starting with - needs =)")
     add("--tangential", metavar="AXIS", help="bag: force axis and sign giving ft, e.g. --tangential=-x (default x)")
-    add("--base-topic", metavar="TOPIC", help="bag: base position topic (PointStamped, PoseStamped, ...), m")
+    add("--base-topic", metavar="TOPIC", help="bag: base position topic (PointStamped, PoseStamped, ...), m "
+        "(default: none, the log has no base column)")
     add("--base-axis", metavar="AXIS", help="bag: component of the base message, e.g. --base-axis=-y (default x)")
     add("--base-column", metavar="NAME", help="CSV/Parquet: base position column, m (default base, optional)")
     add("--force-unit", choices=tuple(FORCE_UNITS), default="N", help="unit of the forces (default N)")
