@@ -510,7 +510,7 @@ def _mark_lost(ax: Axes, run: Run) -> Any:
     A fixed object (a pad sliding over a surface, as in an exploration) is never lost: its gross slip is
     the distance slid.
     """
-    from slipguard.evaluation.control_scores import LOST_MM
+    from slipguard.sim.truth import LOST_MM
 
     if run.scenario.contact.fixed_object:
         return None

@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from slipguard.control import CONTROLLERS
+from slipguard.control.registry import CONTROLLER_NAMES
 from slipguard.io.tables import check_outputs
 
 #: plain-text description of ``slipguard control --help``
@@ -45,7 +45,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     g.add_argument("--explore", nargs="+", metavar="SCENARIO",
                    help="exploration scenarios that give mu_hat (this or --mu is required); it takes every "
                         "name after it, so put it last")  # fmt: skip
-    p.add_argument("--controller", choices=tuple(CONTROLLERS), default="kf",
+    p.add_argument("--controller", choices=CONTROLLER_NAMES, default="kf",
                    help="grip controller: kf (the residual law, default) or a baseline")
     p.add_argument("-o", "--output", required=True, metavar="TABLE",
                    help="required: output table, .csv or .parquet")

@@ -22,6 +22,7 @@ import argparse
 import sys
 
 from slipguard.errors import SlipguardError
+from slipguard.control.registry import CONTROLLER_NAMES
 from slipguard.estimation.methods import METHODS
 from slipguard.evaluation.sweep import parse_vary, sweep
 from slipguard.io.tables import check_outputs
@@ -49,8 +50,6 @@ example:
   slipguard sweep hold-shake-slip --vary mu_s=0.6:1.0:3 --workers 0
   slipguard sweep lift-and-shake --vary mu_s=0.6:1.0:2 --controller kf --workers 2 --json sweep.json"""
 
-#: the controllers ``--controller`` accepts
-CONTROLLERS = ("kf", "constant", "increase-only", "cone")
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -60,7 +59,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.add_argument("--vary", action="append", default=[], metavar="NAME=LO:HI:N",
                    help="required, at least one: a varied parameter, its range in the parameter's own SI unit and "
                         "the number of values (repeat for a product grid); NAME=VALUE fixes one")  # fmt: skip
-    p.add_argument("--controller", choices=CONTROLLERS,
+    p.add_argument("--controller", choices=CONTROLLER_NAMES,
                    help="closed-loop runs with this grip controller (default: open-loop detection runs)")
     p.add_argument("--method", choices=METHODS, default="kf", help="detection method (default kf)")
     p.add_argument("--samples", type=int, metavar="N",

@@ -1,42 +1,41 @@
-"""Slip-avoidance grip control: the KF-residual law and its baselines (docs/method.md section 4)."""
+"""Slip-avoidance grip control: the KF-residual law and its baselines (docs/method.md section 4).
+
+:class:`Controller` is what a closed loop steps; :data:`CONTROLLER_NAMES`
+names every controller of slipguard, and :mod:`slipguard.control.registry` is
+the one registry that the simulator, the evaluation, the sweep and the command
+line resolve names through.  The controllers are imported on first use, so
+that naming one (``slipguard.control.CONTROLLER_NAMES``) imports no numpy.
+"""
 
 from __future__ import annotations
 
-from typing import Any
+import importlib
+from typing import TYPE_CHECKING, Any
 
-from slipguard.control.baselines import ConeGrip, ConstantGrip, IncreaseOnlyGrip
-from slipguard.control.grip import GripController, GripSettings
-from slipguard.errors import EstimationError
-from slipguard.scenario.schema import Actuator, Contact
+from slipguard.control.protocol import Controller
+from slipguard.control.registry import CONTROLLER_NAMES, check_controller, make_controller, resolve_controller
 
-__all__ = ["CONTROLLERS", "ConeGrip", "ConstantGrip", "GripController", "GripSettings", "IncreaseOnlyGrip",
-           "make_controller"]  # fmt: skip
+if TYPE_CHECKING:  # pragma: no cover
+    from slipguard.control.baselines import ConeGrip, ConstantGrip, IncreaseOnlyGrip
+    from slipguard.control.grip import GripController, GripSettings
+    from slipguard.control.registry import CONTROLLERS
 
-#: the controllers by name: the KF law and the three baselines
-CONTROLLERS: dict[str, type] = {"kf": GripController, "constant": ConstantGrip, "increase-only": IncreaseOnlyGrip,
-                                "cone": ConeGrip}  # fmt: skip
+__all__ = ["CONTROLLERS", "CONTROLLER_NAMES", "ConeGrip", "ConstantGrip", "Controller", "GripController",
+           "GripSettings", "IncreaseOnlyGrip", "check_controller", "make_controller", "resolve_controller"]  # fmt: skip
+
+#: public name -> the module it is imported from on first use
+_LAZY = {"ConeGrip": "slipguard.control.baselines", "ConstantGrip": "slipguard.control.baselines",
+         "IncreaseOnlyGrip": "slipguard.control.baselines", "GripController": "slipguard.control.grip",
+         "GripSettings": "slipguard.control.grip", "CONTROLLERS": "slipguard.control.registry"}  # fmt: skip
 
 
-def make_controller(name: str, contact: Contact, rate: float, mu: float, actuator: Actuator | None = None,
-                    **kwargs: Any) -> Any:  # fmt: skip
-    """A fresh controller by name (:data:`CONTROLLERS`).
+def __getattr__(name: str) -> Any:
+    """Import a controller's name on first use (PEP 562)."""
+    if name in _LAZY:
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    msg = f"module 'slipguard.control' has no attribute {name!r}"
+    raise AttributeError(msg)
 
-    Parameters
-    ----------
-    name : {"kf", "constant", "increase-only", "cone"}
-        Which controller.
-    contact : Contact
-        The contact's model parameters.
-    rate : float
-        Control rate, Hz.
-    mu : float
-        Friction estimate mu_hat, > 0.
-    actuator : Actuator, optional
-        The actuator as the robot knows it.
-    **kwargs
-        Passed to the controller.
-    """
-    if name not in CONTROLLERS:
-        msg = f"unknown controller {name!r}; expected one of {', '.join(CONTROLLERS)}"
-        raise EstimationError(msg)
-    return CONTROLLERS[name](contact, rate, mu, actuator=actuator, **kwargs)
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})

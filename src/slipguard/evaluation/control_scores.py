@@ -27,17 +27,17 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from slipguard.control.protocol import Controller
 from slipguard.errors import EstimationError, ScenarioError, SlipguardError
 from slipguard.scenario import Scenario
 from slipguard.sim import Run
 from slipguard.sim.closed_loop import SensorFaults
+from slipguard.sim.truth import LOST_MM
 
 __all__ = ["LOST_MM", "EXPLORATION", "least_grip", "control_score", "closed_loop_run", "evaluate_control",
            "oracle_slip", "format_control_table", "friction_estimate", "add_control_arguments", "run_control_cli",
            "with_delay", "faults_from_args"]  # fmt: skip
 
-#: the object is lost when the final gross slip exceeds this, mm (docs/format.md)
-LOST_MM = 5.0
 #: the public exploration scenarios that give mu_hat by default
 EXPLORATION = ("explore-fn1.5", "explore-fn3", "explore-fn4.5")
 
@@ -110,18 +110,19 @@ def with_delay(scenario: Scenario, delay: int | None) -> Scenario:
     return dataclasses.replace(scenario, sensor=dataclasses.replace(scenario.sensor, delay=delay))
 
 
-def closed_loop_run(scenario: Scenario | str | Path, controller: str, mu: float, *, engine: str = "lugre",
-                    faults: SensorFaults | None = None, delay: int | None = None, **kwargs: Any) -> Run:  # fmt: skip
-    """Simulate a scenario with a named controller (knowing the actuator and the sensor's delay, as a robot does).
+def closed_loop_run(scenario: Scenario | str | Path, controller: Controller | str, mu: float | None = None, *,
+                    engine: str = "lugre", faults: SensorFaults | None = None, delay: int | None = None,
+                    **kwargs: Any) -> Run:  # fmt: skip
+    """Simulate a scenario with a controller (one given by name knows the actuator and the sensor's delay, as a robot does).
 
     Parameters
     ----------
     scenario : Scenario, str or Path
         The scenario (should have an ``[actuator]``).
-    controller : {"kf", "constant", "increase-only", "cone"}
-        The controller.
-    mu : float
-        Friction estimate mu_hat.
+    controller : Controller or {"kf", "constant", "increase-only", "cone"}
+        The controller: an object, or a name (:func:`slipguard.control.resolve_controller`).
+    mu : float, optional
+        Friction estimate mu_hat of a controller given by name.
     engine : {"lugre", "mujoco"}
         The simulator the controller commands (:func:`slipguard.simulate`).
     faults : SensorFaults, optional
@@ -129,17 +130,15 @@ def closed_loop_run(scenario: Scenario | str | Path, controller: str, mu: float,
     delay : int, optional
         Sensor delay, samples (default: the scenario's); the KF law is told it.
     **kwargs
-        Passed to the controller.
+        Passed to a controller given by name.
     """
-    from slipguard.control import make_controller
+    from slipguard.control import resolve_controller
     from slipguard.scenario import load_scenario
     from slipguard.sim import simulate
     from slipguard.sim.closed_loop import simulate_closed_loop
 
     sc = with_delay(scenario if isinstance(scenario, Scenario) else load_scenario(scenario), delay)
-    if controller == "kf" and sc.sensor.delay:
-        kwargs.setdefault("delay", sc.sensor.delay)
-    ctl = make_controller(controller, sc.contact, sc.sensor.rate, mu, actuator=sc.actuator, **kwargs)
+    ctl = resolve_controller(controller, sc, mu=mu, **kwargs)
     if faults is not None and faults.any and engine != "lugre":
         msg = f"sensor faults are injected only into the lugre engine's closed loop, not {engine!r}"
         raise SlipguardError(msg)
@@ -240,13 +239,11 @@ def evaluate_control(suite: Iterable[str | Path | Scenario], controllers: Sequen
         One row per scenario and controller (:func:`control_score`), with
         ``mu_hat``, ``delay`` (samples) and the injected ``lost`` samples and ``spikes``.
     """
-    from slipguard.control import CONTROLLERS
+    from slipguard.control import check_controller
     from slipguard.evaluation.suite import expand_suite
 
     for c in controllers:
-        if c not in CONTROLLERS:
-            msg = f"unknown controller {c!r}; expected some of {', '.join(CONTROLLERS)}"
-            raise EstimationError(msg)
+        check_controller(c)
     items = list(suite)
     scenarios = [s for s in items if isinstance(s, Scenario)]
     names = [s for s in items if not isinstance(s, Scenario)]

@@ -681,14 +681,10 @@ def _check_mode(scenario: Scenario, method: str, controller: str | None) -> None
         raise SlipguardError(msg)
     if controller is None:
         return
-    try:
-        from slipguard.control import CONTROLLERS
-    except ImportError as exc:  # pragma: no cover - the control package is part of slipguard
-        msg = "this slipguard has no grip controllers (slipguard.control)"
-        raise SlipguardError(msg) from exc
-    names = tuple(CONTROLLERS)
-    if controller not in names:
-        msg = f"unknown controller {controller!r}; expected one of {', '.join(names)}"
+    from slipguard.control.registry import CONTROLLER_NAMES
+
+    if controller not in CONTROLLER_NAMES:
+        msg = f"unknown controller {controller!r}; expected one of {', '.join(CONTROLLER_NAMES)}"
         raise SlipguardError(msg)
 
 

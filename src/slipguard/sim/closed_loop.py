@@ -23,17 +23,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import NDArray
 
+from slipguard.control.protocol import Controller
 from slipguard.errors import SlipguardError
 from slipguard.scenario.schema import Actuator, Scenario
 from slipguard.model.lugre import CONTACT_FORCE_MIN
 from slipguard.sim.integrator import integrate, pack_contact, pack_inputs
 from slipguard.sim.run import Run
-from slipguard.sim.simulate import (
+from slipguard.sim.open_loop import (
     DEFAULT_TOLERANCE,
     H_MAX,
     Tolerance,
@@ -47,19 +47,6 @@ __all__ = ["Controller", "SensorFaults", "fault_masks", "simulate_closed_loop", 
 
 _GRIP_SLOT = 5.0
 _ACTUATOR_CODE = 5.0
-
-
-@runtime_checkable
-class Controller(Protocol):
-    """What the closed loop needs of a grip controller.
-
-    ``update`` takes the measured tangential and normal force (N; NaN for a
-    lost sample) and the base position (m) and returns the normal force
-    command (N).  Attributes ``residual`` (N), ``alarm`` (bool) and ``mu_hat``
-    are recorded after each update when the controller has them.
-    """
-
-    def update(self, ft: float, fn: float, base: float = 0.0) -> float: ...  # pragma: no cover
 
 
 @dataclass(frozen=True)

@@ -73,7 +73,7 @@ from slipguard.sim.sensor import apply_sensor
 from slipguard.sim.truth import cumulative_trapezoid, sliding_flags
 
 if TYPE_CHECKING:  # pragma: no cover
-    from slipguard.sim.closed_loop import Controller
+    from slipguard.control.protocol import Controller
 
 __all__ = ["MujocoSettings", "DEFAULT_SETTINGS", "GLIDE_LIMIT", "MIN_VERSION", "require_mujoco", "build_mjcf", "build_model",
            "pad_forces", "simulate_mujoco"]  # fmt: skip
@@ -464,7 +464,7 @@ def simulate_mujoco(scenario: Scenario | str | Path, *, controller: Controller |
         is flagged with a ``RuntimeWarning``.
     """
     from slipguard.sim.closed_loop import _Sensor, _command, actuator_force
-    from slipguard.sim.simulate import sample_times
+    from slipguard.sim.open_loop import sample_times
 
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     scene = _Scene(sc, settings)

@@ -12,7 +12,11 @@ from numpy.typing import NDArray
 
 from slipguard.scenario.schema import Truth
 
-__all__ = ["SlipEvent", "utilisation_and_sliding_velocity", "sliding_flags", "slip_events", "cumulative_trapezoid"]
+__all__ = ["LOST_MM", "SlipEvent", "utilisation_and_sliding_velocity", "sliding_flags", "slip_events",
+           "cumulative_trapezoid"]  # fmt: skip
+
+#: a held object is lost when its final gross slip exceeds this, mm (docs/format.md)
+LOST_MM = 5.0
 
 
 @dataclass(frozen=True)
