@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import csv
 import math
+import os
 import sys
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
@@ -125,13 +126,57 @@ class DemoContext:
 
     @cached_property
     def runs(self) -> list[Run]:
-        """The scenarios simulated in open loop (once, shared by the steps)."""
+        """The scenarios simulated in open loop (once, shared by the steps), with a progress bar."""
         from slipguard.sim import simulate_many
 
-        return simulate_many(self.names)
+        names = list(self.names)
+        workers = os.cpu_count() or 1
+        runs: list[Run] = []
+        with self.bar("simulate", len(names), "scenario") as bar:
+            for start in range(0, len(names), workers):  # one batch per round of threads, to count them
+                batch = simulate_many(names[start:start + workers], workers=workers)
+                runs.extend(batch)
+                bar.update(len(batch))
+        return runs
+
+    def bar(self, desc: str, total: int, unit: str = "step") -> Any:
+        """A progress bar on standard error (drawn only when ``progress`` is set).
+
+        Parameters
+        ----------
+        desc : str
+            What the bar counts, shown before it.
+        total : int
+            The number of units of work.
+        unit : str
+            The name of one unit.
+
+        Returns
+        -------
+        tqdm.tqdm
+            The bar, also a context manager; ``update(n)`` counts n units done.
+        """
+        from tqdm.auto import tqdm
+
+        return tqdm(desc=desc, total=total, unit=unit, disable=not self.progress, file=sys.stderr, leave=False)
 
     def iterate(self, items: Iterable[T], desc: str, total: int | None = None) -> Iterator[T]:
-        """Iterate with a progress bar (when ``progress`` is set)."""
+        """Iterate with a progress bar (when ``progress`` is set).
+
+        Parameters
+        ----------
+        items : iterable
+            The scenarios (or runs) of a step.
+        desc : str
+            What the bar counts, shown before it.
+        total : int, optional
+            The number of items (default: ``len(items)`` when it has one).
+
+        Yields
+        ------
+        object
+            The items, in order.
+        """
         from tqdm.auto import tqdm
 
         yield from tqdm(items, desc=desc, total=total, unit="scenario", disable=not self.progress,
@@ -193,7 +238,8 @@ def simulation_step(context: DemoContext) -> StepResult:
     from slipguard.plotting import plot_run
 
     result = StepResult("Simulation of the built-in scenarios (open loop)", "summary", SIMULATION_COLUMNS)
-    for run in context.iterate(context.runs, "simulation"):
+    runs = context.runs  # simulated first (a bar of its own), then drawn
+    for run in context.iterate(runs, "draw runs"):
         path = context.folder / f"sim-{run.scenario.label}.png"
         plot_run(run, path)
         result.figures.append(path)
@@ -300,19 +346,32 @@ def control_step(context: DemoContext) -> StepResult:
     rising and falling with the load)."""
     from slipguard.evaluation.control_scores import EXPLORATION, closed_loop_run, control_score
     from slipguard.estimation.exploration import explore
+    from slipguard.sim import simulate
 
     result = StepResult("Friction by exploration, then grip control (closed loop)", "control", CONTROL_COLUMNS)
-    est = explore(list(EXPLORATION))
-    path = context.folder / "explore.png"
-    est.plot(path)
-    result.figures.append(path)
-    for controller in ("kf", "cone"):
-        run = closed_loop_run("lift-and-shake", controller, est.mu)
-        if controller == "kf":
-            path = context.folder / "control-lift-and-shake.png"
-            run.plot(path)
-            result.figures.append(path)
-        result.rows.append(control_score(run, controller))
+    controllers = ("kf", "cone")
+    # one unit per exploration run, one for the estimate and its figure, one per closed-loop run
+    with context.bar("explore and control", len(EXPLORATION) + 1 + len(controllers)) as bar:
+        explored = []
+        for name in EXPLORATION:
+            bar.set_postfix_str(f"exploring {name}")
+            explored.append(simulate(name))
+            bar.update()
+        bar.set_postfix_str("mu_hat and explore.png")
+        est = explore(explored)
+        path = context.folder / "explore.png"
+        est.plot(path)
+        result.figures.append(path)
+        bar.update()
+        for controller in controllers:
+            bar.set_postfix_str(f"lift-and-shake, {controller} controller")
+            run = closed_loop_run("lift-and-shake", controller, est.mu)
+            if controller == "kf":
+                path = context.folder / "control-lift-and-shake.png"
+                run.plot(path)
+                result.figures.append(path)
+            result.rows.append(control_score(run, controller))
+            bar.update()
     result.notes.append(f"mu_hat = {est.mu:.4f} +- {est.mu_std:.4f}, mu_hat_d = {est.mu_d:.4f} from "
                         f"{', '.join(EXPLORATION)}; efficiency = mean fn / mean least grip |ft_true|/mu_d.")  # fmt: skip
     return result

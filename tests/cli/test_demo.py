@@ -6,6 +6,7 @@ import contextlib
 import csv
 import io
 import math
+import re
 from pathlib import Path
 
 import matplotlib
@@ -37,13 +38,30 @@ def _read_csv(path: Path) -> dict[str, dict[str, str]]:
 
 
 @pytest.fixture(scope="module")
-def demo(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, int, str]:
-    """``slipguard demo -o FOLDER`` run once: the folder, the exit status, what it printed."""
+def demo_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, int, str, str]:
+    """``slipguard demo -o FOLDER`` run once: the folder, the exit status, its standard output and error."""
     folder = tmp_path_factory.mktemp("demo") / "out"
-    out = io.StringIO()
-    with contextlib.redirect_stdout(out):
-        status = main(["demo", "-o", str(folder), "--no-progress"])
-    return folder, status, out.getvalue()
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        status = main(["demo", "-o", str(folder)])
+    return folder, status, out.getvalue(), err.getvalue()
+
+
+@pytest.fixture(scope="module")
+def demo(demo_run: tuple[Path, int, str, str]) -> tuple[Path, int, str]:
+    """The demo's folder, exit status and what it printed."""
+    return demo_run[:3]
+
+
+def test_every_stage_of_the_demo_has_a_progress_bar(demo_run: tuple[Path, int, str, str],
+                                                    slipping: list[str]) -> None:  # fmt: skip
+    """Simulating, drawing, detecting, and exploring + closed loop each count their work on standard error."""
+    err = demo_run[3]
+    n = len(NAMES)
+    for desc, total in (("simulate", n), ("draw runs", n), ("detection", len(slipping)), ("explore and control", 6)):
+        assert re.search(rf"{desc}: +0%\|[^|\n]*\| 0/{total} ", err), (desc, err[-2000:])  # the bar, as it starts
+    for stage in ("exploring explore-fn3", "lift-and-shake, kf controller", "lift-and-shake, cone controller"):
+        assert stage in err
 
 
 @pytest.fixture(scope="module")
@@ -138,7 +156,7 @@ def test_markdown_summary_and_printout(demo: tuple[Path, int, str], summary: dic
     assert str(folder) in printed
 
 
-def test_steps_add_sections(tmp_path: Path) -> None:
+def test_steps_add_sections(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """A step appended to the list gets its own table and section."""
 
     def count_step(context: DemoContext) -> StepResult:
@@ -147,6 +165,7 @@ def test_steps_add_sections(tmp_path: Path) -> None:
         return result
 
     report = run_demo(tmp_path, steps=[count_step], names=["ramp-to-slip"])
+    assert capsys.readouterr().err == ""  # progress=False (--no-progress): no bar
     assert report == tmp_path / "summary.md"
     assert "## Sample counts" in report.read_text(encoding="utf-8")
     assert (tmp_path / "counts.csv").read_text().splitlines() == ["scenario,n", "ramp-to-slip,3501"]
