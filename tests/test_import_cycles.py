@@ -15,10 +15,7 @@ import slipguard
 
 ROOT = Path(slipguard.__file__).parent
 #: loops known today and not yet opened (each names its modules); none may be added
-KNOWN: set[frozenset[str]] = {
-    frozenset({"slipguard.plotting", "slipguard.sim.run"}),
-    frozenset({"slipguard.estimation.detector", "slipguard.estimation.plot"}),
-}
+KNOWN: set[frozenset[str]] = set()
 
 
 def _modules() -> dict[str, Path]:

@@ -19,8 +19,8 @@ from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.patches import Polygon, Rectangle  # noqa: E402
 
 import slipguard  # noqa: E402
-from slipguard import plotting  # noqa: E402
-from slipguard.plotting import new_figure, plot_detection, plot_run, save, shade_events  # noqa: E402
+from slipguard import plot as plotting  # noqa: E402
+from slipguard.plot import new_figure, plot_detection, plot_run, save, shade_events  # noqa: E402
 from slipguard.sim import Run, SlipEvent  # noqa: E402
 
 NAMES = slipguard.builtin_names()
@@ -390,7 +390,8 @@ def test_detection_result_figure_draws_the_limit_and_the_hysteresis(runs: dict[s
 
 
 def test_exploration_figure_prints_enough_digits_and_separates_the_fits(runs: dict[str, Run]) -> None:
-    from slipguard.estimation.exploration import _pm, explore
+    from slipguard.estimation.exploration import explore
+    from slipguard.plot.exploration import _pm
 
     assert _pm(0.60105, 0.00047) == "0.60105 ± 0.00047"
     assert _pm(0.6, 0.012) == "0.600 ± 0.012"

@@ -235,7 +235,7 @@ def simulation_row(run: Run) -> dict[str, Any]:
 
 def simulation_step(context: DemoContext) -> StepResult:
     """Simulate every scenario, draw each run (``sim-<name>.png``), summarise it."""
-    from slipguard.plotting import plot_run
+    from slipguard.plot import plot_run
 
     result = StepResult("Simulation of the built-in scenarios (open loop)", "summary", SIMULATION_COLUMNS)
     runs = context.runs  # simulated first (a bar of its own), then drawn
@@ -305,7 +305,7 @@ def detection_step(context: DemoContext) -> StepResult:
     and the alarms with the ground-truth slip events shaded.
     """
     from slipguard.estimation.detector import detect
-    from slipguard.plotting import plot_detection
+    from slipguard.plot import plot_detection
 
     result = StepResult("Slip detection (Kalman filter, method kf)", "detection", DETECTION_COLUMNS)
     slipping = [run for run in context.runs if run.events()]

@@ -1007,10 +1007,16 @@ class DetectionResult:
         return len(self.t)
 
     def plot(self, path: str | Path | None = None) -> Figure:
-        """Forces; residual; statistic with its threshold; alarms shaded."""
-        from slipguard.estimation.plot import plot_detection
+        """Forces; residual; statistic with its threshold; alarms shaded (:func:`slipguard.plot.plot_detection_result`).
 
-        return plot_detection(self, path)
+        Parameters
+        ----------
+        path : str or Path, optional
+            Where to save the figure (closed afterwards; no file if drawing fails).
+        """
+        from slipguard.plot.detection import plot_detection_result
+
+        return plot_detection_result(self, path)
 
 
 def _column(log: Any, name: str) -> NDArray[np.float64] | None:

@@ -648,81 +648,6 @@ def explore(runs_or_logs: Iterable[Any] | Any, contact: Contact | None = None, *
 # --------------------------------------------------------------------------- figure
 
 
-def _pm(value: float, std: float) -> str:
-    """``value ± std`` with enough decimals that std shows two significant digits (at least three)."""
-    if not math.isfinite(std):
-        return f"{value:.3f}"
-    decimals = 3 if std <= 0 else max(3, 1 - math.floor(math.log10(std)))
-    return f"{value:.{decimals}f} ± {std:.{decimals}f}"
-
-
-#: a break-away peak within this fraction of the plateau's ratio is no peak (the force rose straight to it)
-_NO_PEAK = 0.005
-
-
-def _draw_exploration(est: FrictionEstimate) -> Figure:
-    from slipguard.plotting import STYLE, label_panel, legend_right, new_figure
-
-    fig, (ax_t, ax_fit, ax_r) = new_figure(3, title="Friction by exploration", sharex=False)
-    c = STYLE.color
-    flat = []
-    for k, (tr, p) in enumerate(zip(est.traces, est.points, strict=True)):
-        t, ft, fn = np.asarray(tr["t"]), np.abs(np.asarray(tr["ft"])), np.asarray(tr["fn"])
-        ax_t.plot(t, ft, color=c("ft"), lw=1.0, alpha=0.85, label="|ft| measured" if k == 0 else None)
-        ax_t.plot(t, fn, color=c("fn"), lw=1.0, alpha=0.7, label="fn measured" if k == 0 else None)
-        # the announcement on the curve (the knee, where the contact lets go) and the sliding plateau
-        i = int(np.clip(np.searchsorted(t, p.t_alarm), 0, len(t) - 1))
-        ax_t.plot([p.t_alarm], [p.ratio_alarm * fn[i]], "v", color=c("alarm"), ms=6,
-                  label="slip announced" if k == 0 else None)  # fmt: skip
-        on = (t >= 0.5 * (p.t_alarm + p.t_end)) & (t <= p.t_end)
-        if on.any():
-            ax_t.plot(t[on], np.full(on.sum(), p.ft_d), color=c("ft_true"), lw=1.0, ls="--",
-                      label="sliding plateau (mean)" if k == 0 else None)  # fmt: skip
-        ax_t.plot([p.t], [p.ft], "o", color=c("limit"), mfc="none", mew=1.3, ms=6,
-                  label="largest |ft|/fn (break-away)" if k == 0 else None)  # fmt: skip
-        no_peak = p.ratio - p.ratio_d <= _NO_PEAK * p.ratio_d
-        flat.append(no_peak)
-        note = f"{p.ratio:.3f}" + (" (no peak above the plateau)" if no_peak else f", plateau {p.ratio_d:.3f}")
-        ax_t.annotate(note, (p.t, p.ft), textcoords="offset points", xytext=(-4, 5), ha="right", fontsize=7)
-    ax_t.set_xlabel("time (s)")
-    ax_t.set_ylabel("force (N)")
-    label_panel(ax_t, 0, "each run's forces, the slip announced, the sliding plateau")
-    legend_right(ax_t)
-    fn = np.array([p.fn for p in est.points])
-    x = np.linspace(0.0, 1.15 * float(fn.max()), 50)
-    ax_fit.plot([p.fn for p in est.points], [p.ft for p in est.points], "o", color=c("limit"), label="break-away")
-    ax_fit.plot([p.fn_d for p in est.points], [p.ft_d for p in est.points], "s", color=c("ft"), mfc="none",
-                label="sliding plateau")  # fmt: skip
-    mu_text = rf"$\hat\mu$ = {_pm(est.mu, est.mu_std)}"
-    mu_d_text = rf"$\hat\mu_d$ = {_pm(est.mu_d, est.mu_d_std)}"
-    ax_fit.plot(x, est.mu * x, color=c("limit"), lw=1.0, label=mu_text)
-    ax_fit.plot(x, est.mu_d * x, color=c("ft"), lw=1.0, ls="--", label=mu_d_text)
-    gap = (est.mu - est.mu_d) / est.mu_d if est.mu_d else math.inf
-    if abs(gap) < 0.02:
-        ax_fit.annotate(f"the two lines differ by {100 * gap:+.2f} %: see (c)", (0.02, 0.95),
-                        xycoords="axes fraction", va="top", fontsize=STYLE.legend_size)  # fmt: skip
-    ax_fit.set_xlabel("normal force fn (N)")
-    ax_fit.set_ylabel("|ft| (N)")
-    ax_fit.set_xlim(left=0.0)
-    ax_fit.set_ylim(bottom=0.0)
-    label_panel(ax_fit, 1, "least squares through the origin")
-    legend_right(ax_fit)
-    # the ratios themselves, where 0.1 % differences show
-    for mu, std, color, ls in ((est.mu, est.mu_std, c("limit"), "-"), (est.mu_d, est.mu_d_std, c("ft"), "--")):
-        ax_r.axhline(mu, color=color, lw=1.0, ls=ls)
-        if math.isfinite(std) and std > 0:
-            ax_r.axhspan(mu - std, mu + std, color=color, alpha=0.12, lw=0)
-    ax_r.plot(fn, [p.ratio for p in est.points], "o", color=c("limit"), label=r"break-away, $\hat\mu$ ± 1σ")
-    ax_r.plot([p.fn_d for p in est.points], [p.ratio_d for p in est.points], "s", color=c("ft"), mfc="none",
-              label=r"sliding plateau, $\hat\mu_d$ ± 1σ")  # fmt: skip
-    ax_r.set_xlim(ax_fit.get_xlim())
-    ax_r.set_xlabel("normal force fn (N)")
-    ax_r.set_ylabel("|ft| / fn (–)")
-    label_panel(ax_r, 2, "friction coefficient of each run")
-    legend_right(ax_r)
-    return fig
-
-
 def plot_exploration(estimate: FrictionEstimate, path: str | Path | None = None) -> Figure:
     """Draw an exploration: each run's forces with its break-away; the fitted lines.
 
@@ -733,6 +658,6 @@ def plot_exploration(estimate: FrictionEstimate, path: str | Path | None = None)
     path : str or Path, optional
         Write the figure there (and close it).
     """
-    from slipguard.plotting import _drawn, styled
+    from slipguard.plot.exploration import plot_exploration as draw
 
-    return _drawn(styled(lambda: _draw_exploration(estimate)), path)
+    return draw(estimate, path)

@@ -120,6 +120,6 @@ class Run:
         -------
         matplotlib.figure.Figure
         """
-        from slipguard.plotting import plot_run
+        from slipguard.plot.run import plot_run
 
         return plot_run(self, path)

@@ -195,35 +195,9 @@ class FitResult:
         path : str or Path, optional
             Where to save the figure (closing it).
         """
-        from slipguard.plotting import STYLE, _drawn, draw_measured, label_panel, legend_right, new_figure, styled
+        from slipguard.plot.identification import plot_fit
 
-        def draw() -> Figure:
-            fig, (ax, ax_r) = new_figure(2, title=f"fit of {Path(self.source).name}: {', '.join(self.free)}")
-            draw_measured(ax, self.t, self.measured, self.simulated, true_label="ft simulated (fit)")
-            ax.set_ylabel("ft (N)")
-            twin = ax.twinx()
-            twin.plot(self.t, self.fn, color=STYLE.color("fn"), lw=1.0, alpha=0.8, label="fn (model input, right)")
-            twin.set_ylabel("fn (N)")
-            twin.grid(False)
-            # fn from 0 to a little above its largest value: its noise stays noise, not the panel's main curve
-            fn = np.asarray(self.fn, dtype=float)
-            fn = fn[np.isfinite(fn)]
-            lo = min(0.0, float(fn.min())) if fn.size else 0.0
-            hi = max(0.0, float(fn.max())) if fn.size else 1.0
-            pad = 0.1 * (hi - lo) if hi > lo else 1.0
-            twin.set_ylim(lo - (pad if lo < 0 else 0.0), hi + pad)
-            label_panel(ax, 0, "tangential force, measured and simulated")
-            legend_right(ax, extra=[twin])
-            ax_r.plot(self.t, self.measured - self.simulated, color=STYLE.color("residual"), lw=0.8,
-                      label=f"residual, RMS {1e3 * self.rms:.3g} mN")  # fmt: skip
-            ax_r.axhline(0.0, color=STYLE.color("threshold"), lw=0.6)
-            ax_r.set_ylabel("measured − simulated (N)")
-            ax_r.set_xlabel("time t (s)")
-            label_panel(ax_r, 1, "residual")
-            legend_right(ax_r)
-            return fig
-
-        return _drawn(styled(draw), path)
+        return plot_fit(self, path)
 
 
 def _relative(se: float, value: float) -> float:

@@ -1,0 +1,239 @@
+"""The figures of a detection: a detector's output over a log, and over a simulated run with its ground truth.
+
+:func:`plot_detection_result` draws what :func:`slipguard.detect` returned
+(``DetectionResult.plot``, ``slipguard detect --plot``): the measured forces
+with the friction limit the detector was given, residual, statistic and
+alarms.  :func:`plot_detection` draws a detector's output on a simulated run,
+with the true forces and the ground-truth slip events (the demo's figures).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from slipguard.plot.style import (STYLE, draw_measured, drawn, label_panel, legend_right, new_figure, shade_alarms,
+                                  shade_events)  # fmt: skip
+
+if TYPE_CHECKING:  # pragma: no cover
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from slipguard.plot.kinds import DetectionLike as DetectionResult
+    from slipguard.plot.kinds import RunLike as Run
+
+__all__ = ["plot_detection", "plot_detection_result"]
+
+
+# --------------------------------------------------------------------------- a detector's output over a log
+
+
+def _sides(ft: np.ndarray) -> list[float]:
+    """The signs of ft the log reaches (+1, -1 or both), for the limits drawn."""
+    finite = ft[np.isfinite(ft)]
+    if not finite.size:
+        return [1.0]
+    top, bottom = float(finite.max()), float(-finite.min())
+    sides = [1.0] if top >= bottom else [-1.0]
+    if min(top, bottom) > 0.2 * max(top, bottom):
+        sides = [1.0, -1.0]
+    return sides
+
+
+def _draw_limits(ax: Axes, result: DetectionResult) -> None:
+    """±mu_hat·fn and, for ``kf``, the utilisations at which the alarm may rise and release, N."""
+    if result.mu is None or not len(result.fn):
+        return
+    mu = float(result.mu)
+    fn = np.maximum(np.asarray(result.fn, dtype=float), 0.0)
+    red = STYLE.color("limit")
+    lines = [(1.0, "--", 1.1, rf"$\pm\hat\mu\,f_n$ friction limit, $\hat\mu$ = {mu:.3g}")]
+    if result.near is not None:
+        lines.append((result.near, ":", 1.1, rf"alarm may rise: $|f_t|$ = {result.near:g} $\hat\mu\,f_n$"))
+    if result.release is not None:
+        lines.append((result.release, "-.", 0.9,
+                      rf"latched alarm may release: $|f_t|$ < {result.release:g} $\hat\mu\,f_n$"))  # fmt: skip
+    for level, ls, lw, label in lines:
+        for k, sign in enumerate(_sides(np.asarray(result.ft, dtype=float))):
+            ax.plot(result.t, sign * level * mu * fn, color=red, ls=ls, lw=lw, alpha=0.9 if level == 1.0 else 0.7,
+                    label=label if k == 0 else None)  # fmt: skip
+
+
+def _draw_result(result: DetectionResult) -> Figure:
+    c = STYLE.color
+    edges = np.flatnonzero(np.diff(np.concatenate(([0], np.asarray(result.alarm, dtype=np.int8)))) == 1)
+    alarms = f"{edges.size} alarm(s)" + (f", first at t = {result.t[edges[0]]:.3f} s" if edges.size else "")
+    mu = "no friction estimate" if result.mu is None else rf"$\hat\mu$ = {result.mu:.3g}"
+    title = f"slip detection, method {result.method}: {alarms}\nnoise {1e3 * result.noise:.2f} mN, {mu}"
+    fig, (ax_f, ax_r, ax_s) = new_figure(3, title=title)
+    t = result.t
+    if len(result.ft):
+        ax_f.plot(t, result.ft, color=c("ft"), lw=1.0, label="ft measured")
+        ax_f.plot(t, result.fn, color=c("fn"), lw=1.0, alpha=0.85, label="fn measured")
+        _draw_limits(ax_f, result)
+    ax_f.set_ylabel("force (N)")
+    ax_r.plot(t, result.residual, color=c("residual"), lw=0.7, label="residual")
+    ax_r.axhline(0.0, color=c("threshold"), lw=0.6)
+    ax_r.set_ylabel("residual (N)")
+    ax_s.plot(t, result.statistic, color=c("residual"), lw=0.8, label="statistic")
+    ax_s.axhline(result.threshold, color=c("threshold"), ls="--", lw=1.0, label=f"threshold {result.threshold:g}")
+    ax_s.set_ylabel("statistic (–)")
+    ax_s.set_xlabel("time t (s)")
+    texts = ("forces and the friction limit", "residual", "detection statistic")
+    for i, (ax, text) in enumerate(zip((ax_f, ax_r, ax_s), texts)):
+        shade_alarms(ax, t, result.alarm, label="alarm" if i == 0 else None)
+        label_panel(ax, i, text)
+        legend_right(ax)
+    if len(t):
+        ax_s.set_xlim(float(t[0]), float(t[-1]))
+    return fig
+
+
+def plot_detection_result(result: DetectionResult, path: str | Path | None = None) -> Figure:
+    """Draw a :class:`~slipguard.estimation.detector.DetectionResult`; save it when ``path`` is given.
+
+    Three panels share the time axis (s): (a) the measured ft and fn, N,
+    and given a friction estimate the limits ±mu_hat·fn with, for ``kf``,
+    the utilisations at which the alarm may rise (``near``) and a latched
+    alarm may release (``release``): the hysteresis that holds it; (b) the
+    residual, N; (c) the statistic with its threshold.  Alarm spans are
+    shaded (hatched red) in every panel.
+
+    Parameters
+    ----------
+    result : DetectionResult
+        What :func:`~slipguard.estimation.detector.detect` returned.
+    path : str or Path, optional
+        Where to save the figure (closed afterwards; no file if drawing fails).
+
+    Returns
+    -------
+    Figure
+    """
+    return drawn(lambda: _draw_result(result), path)
+
+
+# --------------------------------------------------------------------------- a detector's output on a run
+
+
+
+def _draw_alarms(ax: Axes, t: NDArray[np.float64], alarm: NDArray[Any]) -> None:
+    """Alarm spans shaded across a panel (:func:`shade_alarms`)."""
+    shade_alarms(ax, t, alarm)
+
+
+def _draw_detection_forces(ax: Axes, run: Run, mu: float | None, near: float | None = None,
+                           release: float | None = None) -> None:  # fmt: skip
+    """Forces of a detection figure: measured and true ft, fn, the friction limit mu*fn and the hysteresis, N."""
+    t, d, c = run.data["t"], run.data, STYLE.color
+    draw_measured(ax, t, d["ft"], d["ft_true"])
+    ax.plot(t, d["fn"], color=c("fn"), lw=1.0, alpha=0.7, label="fn measured")
+    if mu is not None:
+        fn = np.maximum(np.asarray(d["fn_true"], dtype=float), 0.0)
+        ax.plot(t, mu * fn, color=c("limit"), lw=1.0, ls="--", label=rf"$\pm\mu\,f_n$, $\mu$ = {mu:.3g}")
+        ax.plot(t, -mu * fn, color=c("limit"), lw=1.0, ls="--")
+        for level, ls, text in ((near, ":", "alarm may rise: $|f_t|$ = {:g} $\\mu\\,f_n$"),
+                                (release, "-.", "latched alarm may release: $|f_t|$ < {:g} $\\mu\\,f_n$")):
+            if level is not None:
+                ax.plot(t, level * mu * fn, color=c("limit"), lw=0.9, ls=ls, alpha=0.7, label=text.format(level))
+                ax.plot(t, -level * mu * fn, color=c("limit"), lw=0.9, ls=ls, alpha=0.7)
+    ax.set_ylabel("force (N)")
+
+
+def _draw_signal(ax: Axes, t: NDArray[np.float64], values: NDArray[Any], alarm: NDArray[Any], *, label: str,
+                 ylabel: str, threshold: float | None) -> None:  # fmt: skip
+    """A detector's residual or statistic, its threshold, and the alarm strip."""
+    ax.plot(t, values, color=STYLE.color("residual"), lw=1.0, label=label)
+    if threshold is not None:
+        ax.axhline(threshold, color=STYLE.color("threshold"), lw=1.0, ls="--", label=f"threshold {threshold:g}")
+    _draw_alarms(ax, t, alarm)
+    ax.set_ylabel(ylabel)
+
+
+def _check_lengths(n: int, **arrays: NDArray[Any] | None) -> None:
+    """Every array given has one value per sample."""
+    for name, values in arrays.items():
+        if values is not None and len(values) != n:
+            msg = f"{name} has {len(values)} values; it needs one value per sample ({n})"
+            raise ValueError(msg)
+
+
+def _draw_detection(run: Run, residual: NDArray[Any], alarm: NDArray[Any], statistic: NDArray[Any] | None,
+                    mu: float | None, threshold: float | None, unit: str, title: str | None,
+                    near: float | None = None, release: float | None = None) -> Figure:  # fmt: skip
+    t = run.data["t"]
+    _check_lengths(len(t), residual=residual, alarm=alarm, statistic=statistic)
+    fig, axes = new_figure(2 if statistic is None else 3, title=title or f"{run.scenario.label}: slip detection")
+    _draw_detection_forces(axes[0], run, mu, near, release)
+    texts = ["forces", "residual and alarms"]
+    _draw_signal(axes[1], t, residual, alarm, label="residual", ylabel=f"residual ({unit})",
+                 threshold=threshold if statistic is None else None)  # fmt: skip
+    if statistic is not None:
+        _draw_signal(axes[2], t, statistic, alarm, label="statistic", ylabel="statistic (–)", threshold=threshold)
+        texts.append("detection statistic and alarms")
+    events = run.events()
+    shade_alarms(axes[0], t, alarm)  # where the eye goes first, as in the residual and statistic panels
+    for i, (ax, text) in enumerate(zip(axes, texts)):
+        shade_events(ax, events, label="slip event (truth)" if i == 0 else None)
+        label_panel(ax, i, text)
+        legend_right(ax)
+    axes[-1].set_xlabel("time t (s)")
+    axes[-1].set_xlim(float(t[0]), float(t[-1]))
+    return fig
+
+
+def plot_detection(
+    run: Run, residual: ArrayLike, alarm: ArrayLike, *, statistic: ArrayLike | None = None,
+    threshold: float | None = None, mu: float | None = None, unit: str = "N", title: str | None = None,
+    path: str | Path | None = None, near: float | None = None, release: float | None = None,
+) -> Figure:
+    """Draw a detector's output on a run, the ground-truth slip events shaded.
+
+    Panels sharing the time axis (s): (a) the measured and true tangential
+    force, the normal force and, given ``mu``, the limits ±mu·fn_true (N);
+    (b) the residual with the alarm spans hatched red; (c), given a
+    ``statistic``, the detection statistic with its threshold and the alarms.
+
+    Parameters
+    ----------
+    run : Run
+        The run the detector saw.
+    residual : array_like
+        The residual, one value per sample, in ``unit`` (NaN: lost sample).
+    alarm : array_like
+        The alarm, one 0/1 (or bool) value per sample.
+    statistic : array_like, optional
+        The detection statistic, one value per sample.
+    threshold : float, optional
+        The alarm level: of the statistic when one is given, else of the
+        residual (in ``unit``).
+    mu : float, optional
+        The friction coefficient the detector was given.
+    near, release : float, optional
+        With ``mu``: the utilisations ``|ft| / (mu fn)`` at which the alarm
+        may rise and below which a latched alarm may release (the
+        hysteresis; ``DetectionResult.near`` and ``.release``), drawn as
+        ±near·mu·fn_true and ±release·mu·fn_true.
+    unit : str
+        Unit of the residual, for its axis label.
+    title : str, optional
+        Title (default: the scenario's label).
+    path : str or Path, optional
+        Where to save the figure (closed afterwards; no file if drawing fails).
+
+    Returns
+    -------
+    Figure
+
+    Raises
+    ------
+    ValueError
+        If an array does not have one value per sample of the run.
+    """
+    res = np.asarray(residual, dtype=float)
+    on = np.asarray(alarm, dtype=float)
+    stat = None if statistic is None else np.asarray(statistic, dtype=float)
+    return drawn(lambda: _draw_detection(run, res, on, stat, mu, threshold, unit, title, near, release), path)
