@@ -12,16 +12,16 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-from matplotlib.patches import Polygon, Rectangle  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+import pytest
+from matplotlib.figure import Figure
+from matplotlib.patches import Polygon, Rectangle
 
-import slipguard  # noqa: E402
-from slipguard import plot as plotting  # noqa: E402
-from slipguard.plot import new_figure, plot_detection, plot_run, save, shade_events  # noqa: E402
-from slipguard.sim import Run, SlipEvent  # noqa: E402
+import slipguard
+from slipguard import plot as plotting
+from slipguard.plot import new_figure, plot_detection, plot_run, save, shade_events
+from slipguard.sim import Run, SlipEvent
 
 NAMES = slipguard.builtin_names()
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -30,7 +30,7 @@ PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 @pytest.fixture(scope="module")
 def runs() -> dict[str, Run]:
     """Every built-in scenario, simulated once."""
-    return dict(zip(NAMES, slipguard.simulate_many(NAMES)))
+    return dict(zip(NAMES, slipguard.simulate_many(NAMES), strict=True))
 
 
 @pytest.fixture(autouse=True)
@@ -411,5 +411,5 @@ def test_exploration_figure_prints_enough_digits_and_separates_the_fits(runs: di
     # every announcement sits on its run's curve, before the largest ratio
     announced = [ln for ln in forces.get_lines() if ln.get_marker() == "v"]
     assert len(announced) == len(est.points)
-    for ln, p in zip(announced, est.points):
+    for ln, p in zip(announced, est.points, strict=True):
         assert ln.get_xdata()[0] == pytest.approx(p.t_alarm) and p.t_alarm < p.t

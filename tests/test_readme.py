@@ -17,7 +17,7 @@ def test_readme_python_example_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPa
     monkeypatch.chdir(tmp_path)
     monkeypatch.setenv("MPLBACKEND", "Agg")
     namespace: dict[str, object] = {}
-    exec(compile(blocks[0], str(README), "exec"), namespace)  # noqa: S102 - the README's own code
+    exec(compile(blocks[0], str(README), "exec"), namespace)
     assert (tmp_path / "run.csv").is_file() and (tmp_path / "run.png").is_file()
     closed = namespace["closed"]
     assert closed.gross_slip[-1] < 0.5e-3  # type: ignore[attr-defined]

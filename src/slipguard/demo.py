@@ -341,11 +341,13 @@ CONTROL_COLUMNS = (
 
 
 def control_step(context: DemoContext) -> StepResult:
-    """Explore the public exploration scenarios (``explore.png``), then hold a lifted object through a
-    shake with the KF grip controller and the cone baseline (``control-lift-and-shake.png``: the grip
-    rising and falling with the load)."""
-    from slipguard.evaluation.control_scores import EXPLORATION, closed_loop_run, control_score
+    """Explore the public exploration scenarios, then hold a lifted object through a shake.
+
+    The exploration draws ``explore.png``; the KF grip controller and the cone baseline then hold the
+    object (``control-lift-and-shake.png``: the grip rising and falling with the load).
+    """
     from slipguard.estimation.exploration import explore
+    from slipguard.evaluation.control_scores import EXPLORATION, closed_loop_run, control_score
     from slipguard.sim import simulate
 
     result = StepResult("Friction by exploration, then grip control (closed loop)", "control", CONTROL_COLUMNS)
@@ -373,7 +375,8 @@ def control_step(context: DemoContext) -> StepResult:
             result.rows.append(control_score(run, controller))
             bar.update()
     result.notes.append(f"mu_hat = {est.mu:.4f} +- {est.mu_std:.4f}, mu_hat_d = {est.mu_d:.4f} from "
-                        f"{', '.join(EXPLORATION)}; efficiency = mean fn / mean least grip |ft_true|/mu_d.")  # fmt: skip
+                        f"{', '.join(EXPLORATION)}; "
+                        "efficiency = mean fn / mean least grip |ft_true|/mu_d.")  # fmt: skip
     return result
 
 

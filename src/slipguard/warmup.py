@@ -17,6 +17,7 @@ import sys
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 __all__ = ["KERNELS", "warmup", "is_cached"]
 
@@ -56,12 +57,12 @@ def is_cached(group: str) -> bool | None:
         return None
     source = _source(KERNELS[group])
 
-    def locator(name: str):  # type: ignore[no-untyped-def]  # numba >= 0.61 dropped the underscore
+    def locator(name: str) -> Any:  # numba >= 0.61 dropped the underscore; a private class, so Any
         cls = getattr(caching, name, None) or getattr(caching, f"_{name}")
         return cls(lambda: None, str(source))  # a stand-in function: only its line number is read
 
     try:
-        if config.CACHE_DIR:
+        if getattr(config, "CACHE_DIR", ""):  # set from the environment at import: no static attribute
             found = locator("UserProvidedCacheLocator")
         else:
             found = locator("InTreeCacheLocator")

@@ -13,12 +13,12 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
+import numpy as np
+import pytest
 
-import slipguard  # noqa: E402
-from slipguard.cli.main import COMMANDS, build_parser, main  # noqa: E402
-from slipguard.demo import (  # noqa: E402
+import slipguard
+from slipguard.cli.main import COMMANDS, build_parser, main
+from slipguard.demo import (
     SIMULATION_COLUMNS,
     Column,
     DemoContext,

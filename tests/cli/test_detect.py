@@ -170,7 +170,8 @@ def test_detect_reports_lost_samples_gaps_and_outliers(tmp_path: Path, capsys) -
     ft[[300, 301, 302]] = np.nan  # three lost samples
     ft[900] = 1000.0  # an impossible spike
     keep = (run.t < 1.2) | (run.t > 1.5)  # 0.3 s of missing rows
-    rows = [["t", "ft", "fn"]] + [[t, "" if np.isnan(f) else f, n] for t, f, n in zip(run.t[keep], ft[keep], fn[keep])]
+    samples = zip(run.t[keep], ft[keep], fn[keep], strict=True)
+    rows = [["t", "ft", "fn"]] + [[t, "" if np.isnan(f) else f, n] for t, f, n in samples]
     log = _write(tmp_path / "faulty.csv", rows)
     assert main(["detect", str(log), "--contact", "load-steps-noslip", "--mu", "0.588", "-o",
                  str(tmp_path / "o.csv")]) == 0  # fmt: skip

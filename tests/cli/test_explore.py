@@ -14,7 +14,8 @@ from slipguard.cli.main import main
 
 def test_explore_public_scenarios(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out, png = tmp_path / "mu.json", tmp_path / "mu.png"
-    assert main(["explore", "explore-fn1.5", "explore-fn3", "explore-fn4.5", "--json", str(out), "--plot", str(png)]) == 0
+    argv = ["explore", "explore-fn1.5", "explore-fn3", "explore-fn4.5", "--json", str(out), "--plot", str(png)]
+    assert main(argv) == 0
     data = json.loads(out.read_text())
     assert set(data) >= {"mu", "mu_std", "mu_d", "mu_d_std", "points"}
     assert len(data["points"]) == 3 and all({"t", "ft", "fn"} <= set(p) for p in data["points"])

@@ -22,7 +22,7 @@ from slipguard.cli.main import COMMANDS, HELP, build_parser
 
 HEAVY = ("numba", "scipy", "matplotlib", "pyarrow", "dask")
 
-_PROBE = """
+_PROBE = f"""
 import contextlib, io, json, sys
 from slipguard.cli.main import main
 out = io.StringIO()
@@ -31,8 +31,8 @@ with contextlib.redirect_stdout(out):
         status = main(sys.argv[1:])
     except SystemExit as exc:  # --help
         status = exc.code
-print(json.dumps({"status": status, "loaded": sorted(m for m in %r if m in sys.modules)}))
-""" % (HEAVY,)
+print(json.dumps({{"status": status, "loaded": sorted(m for m in {HEAVY!r} if m in sys.modules)}}))
+"""
 
 
 def _probe(*args: str) -> dict[str, object]:

@@ -50,7 +50,8 @@ def test_other_bad_requests_exit_2_with_one_message(argv: list[str], capsys: pyt
 
 
 def test_a_small_serial_sweep_prints_and_writes_json(tmp_path: Path, capsys: pytest.CaptureFixture[str],
-                                                     write_scenario: Any, valid_doc: dict[str, Any]) -> None:  # fmt: skip
+                                                     write_scenario: Any,
+                                                     valid_doc: dict[str, Any]) -> None:  # fmt: skip
     valid_doc["load"] = [{"kind": "ramp", "rate": 4.0}]
     path = write_scenario(valid_doc)
     out = tmp_path / "sweep.json"

@@ -6,8 +6,21 @@ import math
 
 import pytest
 
-from slipguard.control.grip import (WindowMax, check_mu, demand, grip_target, is_stuck, lead_time, mu_on_slip,
-                                    peak_hold, release_limit, sliding_ratio, speed_up_command, track, tracker_gains)
+from slipguard.control.grip import (
+    WindowMax,
+    check_mu,
+    demand,
+    grip_target,
+    is_stuck,
+    lead_time,
+    mu_on_slip,
+    peak_hold,
+    release_limit,
+    sliding_ratio,
+    speed_up_command,
+    track,
+    tracker_gains,
+)
 from slipguard.errors import EstimationError
 from slipguard.scenario import Actuator
 

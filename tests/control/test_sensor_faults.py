@@ -12,8 +12,17 @@ import pytest
 import slipguard as sg
 from slipguard.cli.main import main
 from slipguard.control import GripController, IncreaseOnlyGrip
-from slipguard.control.grip import (blind_command, fn_plausible, ft_plausible, grip_target, isolated_jump,
-                                    resume_tracker, sliding_ratio, track, tracker_gains)  # fmt: skip
+from slipguard.control.grip import (
+    blind_command,
+    fn_plausible,
+    ft_plausible,
+    grip_target,
+    isolated_jump,
+    resume_tracker,
+    sliding_ratio,
+    track,
+    tracker_gains,
+)
 from slipguard.errors import SlipguardError
 from slipguard.evaluation.control_scores import closed_loop_run, control_score
 from slipguard.sim.closed_loop import SensorFaults, fault_masks

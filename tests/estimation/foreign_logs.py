@@ -42,7 +42,8 @@ SCENE = """
 
 def mujoco_exploration(fn: float = 3.0, speed: float = 0.003, duration: float = 1.5, *, mu: float = 0.7,
                        noise: float = 0.004, seed: int = 0, dt: float = 1e-4, rate: float = 1000.0,
-                       k: float = 2000.0, beta: float = 2.0, m: float = 0.002) -> tuple[Log, dict[str, np.ndarray]]:  # fmt: skip
+                       k: float = 2000.0, beta: float = 2.0,
+                       m: float = 0.002) -> tuple[Log, dict[str, np.ndarray]]:  # fmt: skip
     """A MuJoCo exploration: pad pressed with ``fn`` (N), base slid at ``speed`` (m/s) over a fixed object.
 
     ft is the force the compliant mount transmits, ``k (x_pad - x_base) + beta (v_pad - v_base)`` (N,

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from slipguard.errors import EstimationError
-from slipguard.estimation.detector import DetectorSettings, _design, _Design, detect
+from slipguard.estimation.detector import DetectorSettings, _Design, _design, detect
 from slipguard.estimation.kalman import steady_state
 from slipguard.estimation.stick_model import FAST_LIMIT, discretise, reduce_fast, stick_model
 from slipguard.evaluation.scores import EARLY, rising_edges, score_detection

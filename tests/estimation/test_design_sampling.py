@@ -13,8 +13,14 @@ import pytest
 from scipy.linalg import expm
 
 from slipguard.errors import EstimationError
-from slipguard.estimation.detector import (GRID_RUN, DetectorSettings, SlipDetector, _Design, detect,
-                                           fit_grid)  # fmt: skip
+from slipguard.estimation.detector import (
+    GRID_RUN,
+    DetectorSettings,
+    SlipDetector,
+    _Design,
+    detect,
+    fit_grid,
+)
 from slipguard.estimation.stick_model import SampledTable, discretise, reduce_fast, stick_model
 from slipguard.scenario import Contact
 from slipguard.sim import simulate
@@ -171,10 +177,10 @@ def test_streaming_takes_the_grid_after_a_run_of_stamps_on_it() -> None:
     c = run.scenario.contact
     t = run.t + rng.uniform(-2e-5, 2e-5, len(run))
     ref = SlipDetector(c, 1000.0, mu=0.588, noise=0.004)
-    want = np.array([ref.update(f, n) for f, n in zip(run.ft.tolist(), run.fn.tolist())])
+    want = np.array([ref.update(f, n) for f, n in zip(run.ft.tolist(), run.fn.tolist(), strict=True)])
     det = SlipDetector(c, 1000.0, mu=0.588, noise=0.004)
     got, clocks = [], []
-    for f, n, tt in zip(run.ft.tolist(), run.fn.tolist(), t.tolist()):
+    for f, n, tt in zip(run.ft.tolist(), run.fn.tolist(), t.tolist(), strict=True):
         got.append(det.update(f, n, 0.0, tt))
         clocks.append(det.clock)
     got = np.array(got)

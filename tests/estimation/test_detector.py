@@ -8,8 +8,13 @@ import numpy as np
 import pytest
 
 from slipguard.errors import EstimationError
-from slipguard.estimation.detector import (DetectorSettings, SlipDetector, cusum_threshold, detect,
-                                           estimate_noise)  # fmt: skip
+from slipguard.estimation.detector import (
+    DetectorSettings,
+    SlipDetector,
+    cusum_threshold,
+    detect,
+    estimate_noise,
+)
 from slipguard.scenario import load_scenario
 from slipguard.sim import simulate
 
@@ -25,8 +30,9 @@ def shaken():
 def _stream(run, mu, noise, times=False, method="kf"):
     det = SlipDetector(run.scenario.contact, run.scenario.sensor.rate, method=method, mu=mu, noise=noise)
     out = [det.update(f, n, b, t) if times else det.update(f, n, b)
-           for f, n, b, t in zip(run.ft.tolist(), run.fn.tolist(), run.base.tolist(), run.t.tolist())]  # fmt: skip
-    r, s, a = (np.array(x) for x in zip(*out))
+           for f, n, b, t in zip(run.ft.tolist(), run.fn.tolist(), run.base.tolist(), run.t.tolist(),
+                                 strict=True)]  # fmt: skip
+    r, s, a = (np.array(x) for x in zip(*out, strict=True))
     return r, s, a.astype(bool)
 
 
@@ -81,7 +87,7 @@ def test_streaming_with_irregular_times_equals_batch() -> None:
     batch = detect(log, run.scenario.contact, mu=0.588, noise=0.004, rate=1000.0, timing="stamps")
     assert batch.clock == "irregular"
     det = SlipDetector(run.scenario.contact, 1000.0, mu=0.588, noise=0.004, timing="stamps")
-    out = [det.update(f, n, 0.0, tt) for f, n, tt in zip(run.ft.tolist(), run.fn.tolist(), t.tolist())]
+    out = [det.update(f, n, 0.0, tt) for f, n, tt in zip(run.ft.tolist(), run.fn.tolist(), t.tolist(), strict=True)]
     np.testing.assert_allclose([o[0] for o in out], batch.residual, rtol=0, atol=1e-9)
     np.testing.assert_array_equal([o[2] for o in out], batch.alarm)
 
@@ -97,7 +103,7 @@ def test_time_going_backwards_is_refused() -> None:
 def test_streaming_without_noise_estimates_it_then_replays() -> None:
     run = simulate("ramp-to-slip")
     det = SlipDetector(run.scenario.contact, 1000.0, mu=0.588)
-    out = [det.update(f, n) for f, n in zip(run.ft.tolist(), run.fn.tolist())]
+    out = [det.update(f, n) for f, n in zip(run.ft.tolist(), run.fn.tolist(), strict=True)]
     assert math.isnan(out[0][0])
     assert det.noise == pytest.approx(0.004, rel=0.2)
     assert any(o[2] for o in out)

@@ -104,7 +104,8 @@ def test_a_streaming_pause_restarts_the_filters_and_equals_batch(shaken) -> None
     batch = _detect(log, shaken)
     det = SlipDetector(shaken.scenario.contact, 1000.0, mu=MU, noise=NOISE)
     out = [det.update(f, n, b, t) for f, n, b, t in zip(log["ft"].tolist(), log["fn"].tolist(),
-                                                        log["base"].tolist(), log["t"].tolist())]  # fmt: skip
+                                                        log["base"].tolist(), log["t"].tolist(),
+                                                        strict=True)]  # fmt: skip
     np.testing.assert_allclose([o[0] for o in out], batch.residual, rtol=0, atol=1e-9)
     assert det.restarts == 1 and len(batch.restarts) == 1
     assert not any(o[2] for o in out)
@@ -115,7 +116,7 @@ def test_a_non_finite_streaming_sample_is_lost_and_the_filters_go_on(steps) -> N
     ref = SlipDetector(steps.scenario.contact, 1000.0, mu=MU, noise=NOISE)
     bad = {700: math.inf, 1200: -math.inf, 1900: math.nan}
     out, clean = [], []
-    for i, (f, n) in enumerate(zip(steps.ft.tolist(), steps.fn.tolist())):
+    for i, (f, n) in enumerate(zip(steps.ft.tolist(), steps.fn.tolist(), strict=True)):
         out.append(det.update(bad.get(i, f), n))
         clean.append(ref.update(f, n))
     r = np.array([o[0] for o in out])
@@ -177,7 +178,7 @@ def test_outliers_stream_as_in_batch(steps) -> None:
     ft[[700, 1600]] = 1000.0
     batch = _detect(_log(steps, ft=ft), steps)
     det = SlipDetector(steps.scenario.contact, 1000.0, mu=MU, noise=NOISE)
-    out = [det.update(f, n) for f, n in zip(ft.tolist(), steps.fn.tolist())]
+    out = [det.update(f, n) for f, n in zip(ft.tolist(), steps.fn.tolist(), strict=True)]
     np.testing.assert_allclose([o[0] for o in out], batch.residual, rtol=0, atol=1e-9, equal_nan=True)
     assert det.outliers == 2
 
@@ -202,7 +203,7 @@ def test_non_numbers_are_refused_at_the_call_and_the_state_is_kept(steps, noise,
     ref = SlipDetector(contact, 1000.0, mu=MU, noise=noise)
     timed = bad[3] is not None
     n = 400
-    for i, (f, fn) in enumerate(zip(steps.ft[:n].tolist(), steps.fn[:n].tolist())):
+    for i, (f, fn) in enumerate(zip(steps.ft[:n].tolist(), steps.fn[:n].tolist(), strict=True)):
         args = (f, fn, 0.0, i * 1e-3) if timed else (f, fn)
         if i == 100:
             with pytest.raises(TypeError, match="must be a real number"):

@@ -76,7 +76,8 @@ def test_force_only_finds_the_abrupt_slips(runs) -> None:
 def test_kf_survives_parameter_errors_of_30_percent(runs, changes) -> None:
     def wrong(c):
         return c.replace(**{p: getattr(c, p) * f for p, f in changes.items()
-                            if not isinstance(getattr(c, p), str) and not (c.rigid_pad and p in ("k", "m", "beta"))})  # fmt: skip
+                            if not isinstance(getattr(c, p), str)
+                            and not (c.rigid_pad and p in ("k", "m", "beta"))})  # fmt: skip
 
     s = summarise(evaluate_runs(runs, ("kf",), "mu", contact_of=wrong))
     assert s.detected >= 0.9 * s.events

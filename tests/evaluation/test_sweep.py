@@ -45,7 +45,8 @@ def serial(scenario: Scenario) -> sw.SweepResult:
 
 @pytest.mark.parametrize(("name", "dotted"), [("mu_s", "contact.mu_s"), ("contact.mu_s", "contact.mu_s"),
                                               ("noise_t", "sensor.noise_t"), ("tau", "actuator.tau"),
-                                              ("utilisation", "truth.utilisation"), ("duration", "duration")])  # fmt: skip
+                                              ("utilisation", "truth.utilisation"),
+                                              ("duration", "duration")])  # fmt: skip
 def test_names_resolve_bare_or_dotted(name: str, dotted: str) -> None:
     assert sw.resolve_name(name) == dotted
 
@@ -132,7 +133,7 @@ def test_scores_match_the_directly_computed_ones(scenario: Scenario, serial: sw.
     direct = _direct(scenario, 3)
     assert [r["index"] for r in serial.rows] == list(range(4))
     assert sum(d["events"] for d in direct) >= 4  # every point slips: a real test of the scores
-    for row, d in zip(serial.rows, direct):
+    for row, d in zip(serial.rows, direct, strict=True):
         assert (row["events"], row["detected"], row["false_alarms"]) == (d["events"], d["detected"], d["false_alarms"])
         med = 1e3 * float(np.median(d["delays"])) if d["delays"] else None
         assert row["delay_median_ms"] == med
@@ -151,7 +152,7 @@ def test_control_scores_match_the_directly_computed_ones(scenario: Scenario) -> 
     res = sw.sweep(base, ["mu_s=0.7:0.9:2"], controller="increase-only", seed=3, workers=0, progress=False)
     assert res.mode == "control" and res.columns == list(sw.CONTROL_COLUMNS)
     scens = sw.point_scenarios(base, sw.sweep_points([sw.parse_vary("mu_s=0.7:0.9:2")]), 3)[0]
-    for row, s in zip(res.rows, scens):
+    for row, s in zip(res.rows, scens, strict=True):
         direct = control_score(closed_loop_run(s, "increase-only", MU_FACTOR * s.contact.mu_d), "increase-only")
         assert {k: row[k] for k in sw.CONTROL_COLUMNS} == {k: direct[k] for k in sw.CONTROL_COLUMNS}
     assert "slip_mm" in res.table().splitlines()[0]

@@ -9,6 +9,8 @@ from one sample to the whole log.
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -35,7 +37,7 @@ def log() -> dict[str, np.ndarray]:
 def _chunked(log: dict, bounds: list[int], noise: float | None, timed: bool = True) -> tuple[np.ndarray, ...]:
     det = SlipDetector(log["contact"], 1000.0, mu=0.588, noise=noise)
     parts = []
-    for a, b in zip(bounds[:-1], bounds[1:]):
+    for a, b in itertools.pairwise(bounds):
         t = log["t"][a:b] if timed else None
         parts.append(det.update_many(log["ft"][a:b], log["fn"][a:b], log["base"][a:b], t))
     return tuple(np.concatenate([p[k] for p in parts]) for k in range(3))
@@ -81,7 +83,8 @@ def test_regular_samples_without_t(log: dict) -> None:
 def test_update_many_equals_update_per_sample_with_noise_warm_up(log: dict) -> None:
     """Without a noise the detector estimates it from its first 0.25 s: per sample or in blocks alike."""
     det = SlipDetector(log["contact"], 1000.0, mu=0.588)
-    ref = np.array([det.update(f, g, b, t) for f, g, b, t in zip(log["ft"], log["fn"], log["base"], log["t"])])
+    samples = zip(log["ft"], log["fn"], log["base"], log["t"], strict=True)
+    ref = np.array([det.update(f, g, b, t) for f, g, b, t in samples])
     blocks = _chunked(log, [0, 100, 249, 250, 251, 1300, log["t"].size], None)
     np.testing.assert_allclose(blocks[0], ref[:, 0], rtol=0, atol=1e-9, equal_nan=True)
     np.testing.assert_array_equal(blocks[2], ref[:, 2].astype(bool))
@@ -89,7 +92,8 @@ def test_update_many_equals_update_per_sample_with_noise_warm_up(log: dict) -> N
 
 def test_baseline_update_many_equals_update(log: dict) -> None:
     det = SlipDetector(log["contact"], 1000.0, method="highpass", noise=0.004)
-    ref = np.array([det.update(f, g, b, t) for f, g, b, t in zip(log["ft"], log["fn"], log["base"], log["t"])])
+    samples = zip(log["ft"], log["fn"], log["base"], log["t"], strict=True)
+    ref = np.array([det.update(f, g, b, t) for f, g, b, t in samples])
     det = SlipDetector(log["contact"], 1000.0, method="highpass", noise=0.004)
     parts = [det.update_many(log["ft"][a:b], log["fn"][a:b], None, log["t"][a:b]) for a, b in ((0, 1000), (1000, 3501))]
     np.testing.assert_allclose(np.concatenate([p[1] for p in parts]), ref[:, 1], rtol=0, atol=0, equal_nan=True)

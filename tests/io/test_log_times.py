@@ -20,7 +20,8 @@ N = 2000
 def _write_csv(path: Path, t: list[str], fn: np.ndarray | None = None) -> Path:
     k = np.arange(len(t))
     fn = 2.0 + 0.001 * k if fn is None else fn
-    rows = [f"{ti},{float(0.01 * ki)!r},{'' if np.isnan(f) else repr(float(f))}" for ti, ki, f in zip(t, k, fn)]
+    rows = [f"{ti},{float(0.01 * ki)!r},{'' if np.isnan(f) else repr(float(f))}"
+            for ti, ki, f in zip(t, k, fn, strict=True)]
     path.write_text("t,ft,fn\n" + "\n".join(rows) + "\n")
     return path
 

@@ -54,7 +54,7 @@ def _csv_text(rows: list[tuple[object, ...]], header: str = "t,ft,fn") -> str:
 
 
 def _rows(n: int = N) -> list[tuple[object, ...]]:
-    return [(repr(float(t)), repr(float(ft)), repr(float(fn))) for t, ft, fn in zip(_t(n), _ft(n), _fn(n))]
+    return [(repr(float(t)), repr(float(ft)), repr(float(fn))) for t, ft, fn in zip(_t(n), _ft(n), _fn(n), strict=True)]
 
 
 def _raises(path: Path | str, *needles: str, **kwargs: object) -> str:

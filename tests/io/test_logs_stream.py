@@ -221,7 +221,7 @@ def test_block_sampler_keeps_the_blocks_of_the_whole_column(n: int) -> None:
             sampler.add({"x": x[a : a + rows]})
         got = sampler.blocks("x")
         assert len(got) == len(want)
-        for g, w in zip(got, want):
+        for g, w in zip(got, want, strict=True):
             np.testing.assert_array_equal(g, w)
 
 

@@ -95,7 +95,7 @@ def rhs_numpy(y, contact: Contact, u):
     if contact.rigid_pad:
         x1, x2 = xb, dxb
     if contact.fixed_object:
-        x3 = x4 = 0.0
+        x4 = 0.0  # the object (x3, x4) does not move
     v = x2 - x4
     F = fn * scale
     if F > 0:

@@ -216,7 +216,11 @@ def test_is_constant():
 
 @pytest.mark.parametrize(
     ("kind", "params", "match"),
-    [("square", {}, "unknown signal kind"), ("ramp", {}, "needs rate"), ("sine", {"amplitude": 1.0}, "needs frequency")],
+    [
+        ("square", {}, "unknown signal kind"),
+        ("ramp", {}, "needs rate"),
+        ("sine", {"amplitude": 1.0}, "needs frequency"),
+    ],
 )
 def test_component_rejects_bad_kinds(kind, params, match):
     with pytest.raises(ValueError, match=match):
@@ -234,7 +238,7 @@ def test_pack_inputs_keeps_each_signal_in_its_slot():
     mu = Signal(default=1.0)
     rows, table = pack_inputs((base, load, grip, mu))
     times = np.linspace(-0.1, 1.2, 301)
-    for slot, sig in zip((0, 3, 5, 7), (base, load, grip, mu)):
+    for slot, sig in zip((0, 3, 5, 7), (base, load, grip, mu), strict=True):
         mine = rows[rows[:, 0] == slot, 1:]
         vals = np.array([signal_eval(mine, table, t, t)[:2] for t in times])
         assert_allclose(vals[:, 0], sig(times), rtol=1e-12, atol=1e-15, err_msg=f"slot {slot}")

@@ -114,7 +114,8 @@ _BLOCK = """<mujoco>
   <option timestep="1e-3" gravity="0 0 -9.81" cone="elliptic" noslip_iterations="20"/>
   <worldbody>
     <geom name="floor" type="plane" size="0 0 1" friction="0.8"/>
-    <body name="block" pos="0 0 0.05"><freejoint/><geom name="block" type="box" size="0.05 0.05 0.05" mass="0.5" friction="0.8"/></body>
+    <body name="block" pos="0 0 0.05"><freejoint/>
+      <geom name="block" type="box" size="0.05 0.05 0.05" mass="0.5" friction="0.8"/></body>
   </worldbody>
 </mujoco>"""
 
@@ -152,7 +153,7 @@ def test_the_slip_detector_finds_the_slide_of_a_mujoco_run() -> None:
     sc = _held(_ramp_hold(1.5 * MU * FN, 0.3), 0.35)
     det = slipguard.SlipDetector(sc.contact, rate=1000.0, mu=0.98 * MU, noise=1e-3)
     run = smj.simulate_mujoco(sc, controller=None)
-    alarms = [det.update(float(a), float(b))[2] for a, b in zip(run.ft, run.fn)]
+    alarms = [det.update(float(a), float(b))[2] for a, b in zip(run.ft, run.fn, strict=True)]
     onset = run.events()[0].onset
     first = run.t[int(np.argmax(alarms))]
     assert any(alarms) and abs(first - onset) < 0.05
@@ -212,8 +213,9 @@ def test_too_old_a_mujoco_is_refused(monkeypatch: pytest.MonkeyPatch) -> None:
         smj.require_mujoco()
 
 
-def test_evaluate_scores_detectors_and_controllers_on_mujoco_runs(tmp_path: Path,
-                                                                  capsys: pytest.CaptureFixture[str]) -> None:  # fmt: skip
+def test_evaluate_scores_detectors_and_controllers_on_mujoco_runs(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     import json
 
     out = tmp_path / "scores.json"

@@ -105,7 +105,9 @@ def scenarios(draw, contact=None, grip=None, sensor=None) -> Scenario:
     load = Signal() if c.fixed_object else draw(signals(scale=3.0, duration=duration))
     base = draw(signals(kinds=("constant", "ramp", "sine", "table"), scale=2e-3, duration=duration))
     # normal force mostly positive, sometimes through 0 (no contact)
-    grip = grip if grip is not None else draw(signals(scale=1.5, duration=duration, offset=draw(st.one_of(st.just(0.0), between(0.05, 4.0)))))
+    if grip is None:
+        offset = draw(st.one_of(st.just(0.0), between(0.05, 4.0)))
+        grip = draw(signals(scale=1.5, duration=duration, offset=offset))
     mu = draw(st.one_of(
         st.just(Signal(default=1.0)),
         signals(kinds=("constant", "step", "ramp", "sine", "table"), scale=0.3, duration=duration, offset=1.0,

@@ -12,8 +12,8 @@ from slipguard.scenario.schema import Truth
 from slipguard.sim.truth import (
     SlipEvent,
     cumulative_trapezoid,
-    slip_events,
     sliding_flags,
+    slip_events,
     utilisation_and_sliding_velocity,
 )
 

@@ -5,6 +5,10 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # numpy is imported where it is used: `slipguard bench --help` starts without it
+    from numpy.typing import ArrayLike
 
 __all__ = ["BenchRow", "best_time", "format_rows", "trivial_call_seconds", "lfilter_rate"]
 
@@ -94,8 +98,8 @@ def format_rows(rows: Sequence[BenchRow]) -> str:
          r.target, "-" if r.met is None else ("yes" if r.met else "NO"))
         for r in rows
     ]  # fmt: skip
-    widths = [max(len(str(x)) for x in col) for col in zip(head, *body)]
-    lines = ["  ".join(str(x).ljust(w) for x, w in zip(line, widths)) for line in (head, *body)]
+    widths = [max(len(str(x)) for x in col) for col in zip(head, *body, strict=True)]
+    lines = ["  ".join(str(x).ljust(w) for x, w in zip(line, widths, strict=True)) for line in (head, *body)]
     lines.insert(1, "  ".join("-" * w for w in widths))
     return "\n".join(lines)
 
@@ -131,7 +135,7 @@ def trivial_call_seconds(args: Sequence[Sequence[float]], repeat: int = 3) -> fl
     return best
 
 
-def lfilter_rate(x: Sequence[float], repeat: int = 3) -> float:
+def lfilter_rate(x: ArrayLike, repeat: int = 3) -> float:
     """Samples per second of ``scipy.signal.lfilter`` of order 6 over ``x`` (the batch detector's floor).
 
     Parameters
@@ -145,5 +149,5 @@ def lfilter_rate(x: Sequence[float], repeat: int = 3) -> float:
     from scipy.signal import butter, lfilter
 
     b, a = butter(6, 0.1)
-    x = np.asarray(x, dtype=float)
-    return len(x) / best_time(lambda: lfilter(b, a, x), repeat)
+    samples = np.asarray(x, dtype=np.float64)
+    return len(samples) / best_time(lambda: lfilter(b, a, samples), repeat)

@@ -17,17 +17,27 @@ long intervals (1 % of the samples lost from the log).
 from __future__ import annotations
 
 import time
+from typing import TypedDict
 
 import numpy as np
 
 from slipguard.bench.common import BenchRow, lfilter_rate, trivial_call_seconds
-
 from slipguard.estimation.detector import SlipDetector, detect
 from slipguard.estimation.kalman import steady_state
 from slipguard.estimation.stick_model import discretise, stick_model
 from slipguard.scenario import Contact
 
 __all__ = ["run"]
+
+
+class _Floor(TypedDict):
+    """The floor fields of a :class:`BenchRow` (see there)."""
+
+    floor: float
+    floor_name: str
+    vs_floor: float
+    target: str
+    met: bool
 
 
 def _data(n: int, seed: int = 0) -> dict[str, np.ndarray]:
@@ -119,7 +129,7 @@ def _timed_batch(d: dict[str, np.ndarray], contact: Contact, repeat: int) -> flo
         t0 = time.perf_counter()
         detect(log, contact, mu=0.588, noise=0.004, rate=1000.0)
         best = min(best, time.perf_counter() - t0)
-    return best / keep.sum()
+    return best / int(keep.sum())
 
 
 def _timed_streaming(d: dict[str, np.ndarray], contact: Contact, repeat: int) -> float:
@@ -178,9 +188,9 @@ def run(quick: bool = False) -> list[BenchRow]:
     floor_us = 1e6 * trivial_call_seconds([small["ft"].tolist(), small["fn"].tolist(), small["base"].tolist()],
                                           repeat)  # fmt: skip
     lf_rate = lfilter_rate(big["ft"], repeat) / 1e6
-    s_floor = {"floor": floor_us, "floor_name": "trivial compiled call", "vs_floor": s_us / floor_us,
+    s_floor: _Floor = {"floor": floor_us, "floor_name": "trivial compiled call", "vs_floor": s_us / floor_us,
                "target": "<= 3x floor", "met": s_us <= 3.0 * floor_us}  # fmt: skip
-    b_floor = {"floor": lf_rate, "floor_name": "lfilter order 6, same ft", "vs_floor": lf_rate / b_rate,
+    b_floor: _Floor = {"floor": lf_rate, "floor_name": "lfilter order 6, same ft", "vs_floor": lf_rate / b_rate,
                "target": "<= 4x floor", "met": lf_rate <= 4.0 * b_rate}  # fmt: skip
     rows = [
         BenchRow("detector streaming update", s_us, "us/call", numpy_us, "numpy predict/update loop",

@@ -57,7 +57,7 @@ def _radau_seconds(log: Log, contact: Contact, prefix: float) -> float:
         t0 = time.perf_counter()
         reference_states(replay, t)
         elapsed = time.perf_counter() - t0
-    return elapsed * (log.t[-1] - log.t[0]) / (t[-1] - t[0])
+    return elapsed * float(log.t[-1] - log.t[0]) / float(t[-1] - t[0])
 
 
 def _one_simulation_seconds(log: Log, contact: Contact) -> float:

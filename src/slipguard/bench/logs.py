@@ -97,7 +97,7 @@ def _measure(argv: list[str]) -> tuple[float, float]:
         t0 = time.perf_counter()
         with err.open("w") as fh:
             code = subprocess.call([sys.executable, "-c", _PEAK, str(peak), *argv], stdout=subprocess.DEVNULL,
-                                   stderr=fh, env=env)  # noqa: S603  # fmt: skip
+                                   stderr=fh, env=env)  # fmt: skip
         wall = time.perf_counter() - t0
         if code != 0:
             msg = f"benchmark command failed: {' '.join(argv[:4])}: {err.read_text().strip()}"

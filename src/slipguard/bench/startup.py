@@ -88,5 +88,6 @@ def run(quick: bool = False) -> list[BenchRow]:
     for args in (("scenarios",), ("detect", "--help")):
         took = _best([sys.executable, "-m", "slipguard.cli.main", *args], repeat)
         rows.append(BenchRow(f"start-up: slipguard {' '.join(args)}", took, "s", floor=floor,
-                             floor_name="python -c pass", vs_floor=took / floor, target="< 1 s", met=took < 1.0))  # fmt: skip
+                             floor_name="python -c pass", vs_floor=took / floor,
+                             target="< 1 s", met=took < 1.0))  # fmt: skip
     return rows

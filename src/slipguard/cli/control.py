@@ -32,7 +32,7 @@ example:
   slipguard control lift-and-shake -o cl.csv --explore explore-fn1.5 explore-fn3 explore-fn4.5"""
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("control", help="simulate a scenario with a grip controller in the loop",
                        description=DESCRIPTION, epilog=EPILOG,
                        formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip

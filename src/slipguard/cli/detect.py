@@ -56,7 +56,7 @@ example:
   slipguard detect run.csv --contact ramp-to-slip --mu 0.588 -o alarms.csv --plot alarms.png"""
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("detect", help="detect slip in a recorded force log", description=DESCRIPTION, epilog=EPILOG,
                        formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     p.add_argument("log", help="the log: CSV, Parquet or ROS 2 bag (folder or .mcap/.db3)")
@@ -77,8 +77,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.add_argument("--plot", metavar="PNG",
                    help="also draw forces, residual, statistic and alarms (default: no figure; reads the log whole)")
     p.add_argument("--timing", choices=("auto", "grid", "stamps"), default="auto",
-                   help="time stamps that jitter: auto uses the regular grid they jitter around when they fit one "
-                        "(stamping noise), else the stamps; grid requires it; stamps takes them as they are (default auto)")  # fmt: skip
+                   help="time stamps that jitter: auto uses the regular grid they jitter around when they fit "
+                        "one (stamping noise), else the stamps; grid requires it; stamps takes them as they "
+                        "are (default auto)")  # fmt: skip
     p.add_argument("--chunk-rows", type=int, metavar="N",
                    help="read the log N rows at a time (default: in chunks of 250000 above about "
                         f"{AUTO_CHUNK_ROWS} rows; 0: always whole)")  # fmt: skip
@@ -142,7 +143,7 @@ def _chunk_rows(args: argparse.Namespace) -> int:
     """Rows per chunk for this log, or 0 to read it whole."""
     from slipguard.io.logs import CHUNK_ROWS, estimated_rows
 
-    rows = getattr(args, "chunk_rows", None)
+    rows: int | None = getattr(args, "chunk_rows", None)
     if rows is not None:
         if rows < 0:
             msg = f"--chunk-rows must be >= 0 (0: read the log whole), got {rows}"

@@ -12,10 +12,10 @@ import argparse
 import json
 from pathlib import Path
 
+from slipguard.engines import ENGINES
 from slipguard.errors import EstimationError
 from slipguard.evaluation.control_scores import add_control_arguments, run_control_cli
 from slipguard.evaluation.suite import SETTINGS, evaluate, format_table
-from slipguard.engines import ENGINES
 
 #: plain-text description of ``slipguard evaluate --help``
 DESCRIPTION = """\
@@ -38,7 +38,7 @@ example:
   slipguard evaluate --control lift-and-shake --controllers kf,cone --mu 0.588"""
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("evaluate", help="score the slip detectors on simulated scenarios", description=DESCRIPTION,
                        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     p.add_argument("suite", nargs="+", metavar="SUITE",
@@ -46,7 +46,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.add_argument("--methods", default="kf,cone,highpass,innovation",
                    help="comma-separated detection methods (default kf,cone,highpass,innovation)")
     p.add_argument("--setting", choices=(*SETTINGS, "both"), default="both",
-                   help="mu: with the stand-in mu_hat (mu_d lowered by 2 %%), force: force only, or both (default)")  # fmt: skip
+                   help="mu: with the stand-in mu_hat (mu_d lowered by 2 %%), force: force only, "
+                        "or both (default)")  # fmt: skip
     p.add_argument("--json", metavar="PATH", help="also write the scores as JSON (default: printed only)")
     p.add_argument("--engine", choices=ENGINES, default="lugre",
                    help="simulate on slipguard's LuGre model (default) or on MuJoCo's contact (slipguard[mujoco]); "

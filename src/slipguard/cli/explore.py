@@ -39,7 +39,7 @@ example:
   slipguard explore explore-fn1.5 explore-fn3 explore-fn4.5 --json mu.json --plot mu.png"""
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("explore", help="estimate the friction coefficient by exploration", description=DESCRIPTION,
                        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     p.add_argument("scenarios", nargs="*", metavar="SCENARIO",

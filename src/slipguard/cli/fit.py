@@ -58,7 +58,7 @@ example:
   slipguard fit log.csv --contact explore-fn3 --free sigma0,sigma1,mu_s,mu_d,nu0 -o fitted.toml --report fit.png"""
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("fit", help="fit contact parameters to a recorded log", description=DESCRIPTION, epilog=EPILOG,
                        formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     p.add_argument("log", help="the log (CSV, Parquet or ROS 2 bag; columns t in s, ft and fn in N, and base in m "

@@ -19,7 +19,7 @@ example:
   slipguard simulate ramp-to-slip -o run.csv --plot run.png"""
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("simulate", help="simulate a scenario, write its table", description=DESCRIPTION,
                        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     p.add_argument("scenario", help="scenario file (TOML) or built-in name (see: slipguard scenarios)")

@@ -29,9 +29,10 @@ example:
   slipguard warmup --jobs 2"""
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("warmup", help="compile the kernels now (a first run compiles them otherwise)",
-                       description=DESCRIPTION, epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+                       description=DESCRIPTION, epilog=EPILOG,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     p.add_argument("--jobs", type=int, default=2, metavar="N",
                    help="processes compiling at once, >= 1 (default 2)")
     p.add_argument("--quiet", action="store_true",

@@ -1,4 +1,6 @@
-"""Baseline grip controllers (docs/method.md section 4), with the API of :class:`~slipguard.control.grip.GripController`.
+"""Baseline grip controllers (docs/method.md section 4).
+
+They have the API of :class:`~slipguard.control.grip.GripController`.
 
 - :class:`ConstantGrip`: always ``fn_max``; never slips where anything holds,
   and squeezes as hard as it can.

@@ -645,7 +645,8 @@ class GripController:
         self._cmd = self._fn_start = math.nan
         self._floor = 0.0
         self._age = self._short = 0
-        self._mu_before, self._readings = self.mu_hat, []
+        self._mu_before = self.mu_hat
+        self._readings: list[float] = []
         self._ft_win: deque[float] = deque(maxlen=s.window)
         self._fn_win: deque[float] = deque(maxlen=s.window)
         self._check: tuple[float, ...] | None = None  # the state before an episode opened, for _undo_spike

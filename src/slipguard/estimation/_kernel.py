@@ -61,8 +61,24 @@ from numba import types as nt
 __all__ = ["step", "run", "ST_ROWS", "N_SC", "N_PAR", "NMAX", "N_CST", "NPRED", "ROW_PHI", "ROW_G0", "ROW_G1", "ROW_GX",
            "ROW_H", "ROW_HB", "ROW_PX", "ROW_PB", "ROW_W", "ROW_U", "ROW_V"]  # fmt: skip
 
-from slipguard.estimation._layout import (N_CST, N_PAR, N_SC, NMAX, NPRED, ROW_G0, ROW_G1, ROW_GX, ROW_H, ROW_HB,
-                                          ROW_PB, ROW_PHI, ROW_PX, ROW_U, ROW_V, ROW_W)  # fmt: skip
+from slipguard.estimation._layout import (
+    N_CST,
+    N_PAR,
+    N_SC,
+    NMAX,
+    NPRED,
+    ROW_G0,
+    ROW_G1,
+    ROW_GX,
+    ROW_H,
+    ROW_HB,
+    ROW_PB,
+    ROW_PHI,
+    ROW_PX,
+    ROW_U,
+    ROW_V,
+    ROW_W,
+)
 from slipguard.estimation._logic import alarm as _alarm
 from slipguard.estimation._logic import cusum as _cusum
 from slipguard.estimation._unrolled import _gate, _predict, _predictive, _steady1, _steady_loop

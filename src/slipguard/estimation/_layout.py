@@ -138,7 +138,8 @@ def _loop_source(n: int) -> str:
         L.append(f"        e{a} = f_t - ({terms} + HB{a}_0 * xb_prev + HB{a}_1 * vb + D{a}_0 * x_b + D{a}_1 * vb)")
         for i in range(n):
             terms = " + ".join(f"P{a}_{j}_{i} * s{a}_{j}" for j in range(n))
-            L.append(f"        t{a}_{i} = {terms} + G0{a}_{i} * xb_prev + G1{a}_{i} * vb + GX{a}_{i} * x_b + K{a}_{i} * f_t")
+            L.append(f"        t{a}_{i} = {terms} + G0{a}_{i} * xb_prev + G1{a}_{i} * vb"
+                     f" + GX{a}_{i} * x_b + K{a}_{i} * f_t")
         L += [f"        s{a}_{i} = t{a}_{i}" for i in range(n)]
     s1 = ", ".join(f"s1_{j}" for j in range(n))
     L += ["        z0 = e0 * iz0", "        z1 = e1 * iz1",

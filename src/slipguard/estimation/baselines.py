@@ -50,7 +50,7 @@ _RVA = nt.Array(nt.float64, 1, "A", readonly=True)  # read only here (a writable
 
 
 @numba.njit((nt.float64[::1],) + (nt.float64,) * 4, cache=True)
-def _cone_step(sc, ft, fn, mu, sigma):  # type: ignore[no-untyped-def]
+def _cone_step(sc: NDArray[np.float64], ft: float, fn: float, mu: float, sigma: float) -> tuple[float, float, bool]:
     if math.isnan(ft) or math.isnan(fn):
         return math.nan, sc[1], sc[0] != 0.0
     limit = 0.95 * mu * max(fn, 0.0)
@@ -66,7 +66,7 @@ def _cone_step(sc, ft, fn, mu, sigma):  # type: ignore[no-untyped-def]
 
 
 @numba.njit((nt.float64[::1],) + (nt.float64,) * 4, cache=True)
-def _highpass_step(sc, ft, a, h, s_hp):  # type: ignore[no-untyped-def]
+def _highpass_step(sc: NDArray[np.float64], ft: float, a: float, h: float, s_hp: float) -> tuple[float, float, bool]:
     # sc: alarm, statistic, y, previous ft, started
     if math.isnan(ft):
         return math.nan, sc[1], sc[0] != 0.0
@@ -85,7 +85,7 @@ def _highpass_step(sc, ft, a, h, s_hp):  # type: ignore[no-untyped-def]
 
 
 @numba.njit((nt.float64[::1],) + (nt.float64,) * 4, cache=True)
-def _innovation_step(sc, ft, K, S, h):  # type: ignore[no-untyped-def]
+def _innovation_step(sc: NDArray[np.float64], ft: float, K: float, S: float, h: float) -> tuple[float, float, bool]:
     # sc: alarm, statistic, estimate, started
     if math.isnan(ft):
         return math.nan, sc[1], sc[0] != 0.0
@@ -151,21 +151,24 @@ def streaming_baseline(method: str, contact: Contact, rate: float, mu: float | N
 
 
 @numba.njit((_RVA, _RVA, nt.float64, nt.float64, nt.float64[:], nt.float64[:], nt.boolean[:]), cache=True)
-def _run_cone(ft, fn, mu, sigma, res, stat, alarm):  # type: ignore[no-untyped-def]
+def _run_cone(ft: NDArray[np.float64], fn: NDArray[np.float64], mu: float, sigma: float,
+              res: NDArray[np.float64], stat: NDArray[np.float64], alarm: NDArray[np.bool_]) -> None:
     sc = np.zeros(5)
     for i in range(ft.shape[0]):
         res[i], stat[i], alarm[i] = _cone_step(sc, ft[i], fn[i], mu, sigma)
 
 
 @numba.njit((_RVA, nt.float64, nt.float64, nt.float64, nt.float64[:], nt.float64[:], nt.boolean[:]), cache=True)
-def _run_highpass(ft, a, h, s_hp, res, stat, alarm):  # type: ignore[no-untyped-def]
+def _run_highpass(ft: NDArray[np.float64], a: float, h: float, s_hp: float,
+                  res: NDArray[np.float64], stat: NDArray[np.float64], alarm: NDArray[np.bool_]) -> None:
     sc = np.zeros(5)
     for i in range(ft.shape[0]):
         res[i], stat[i], alarm[i] = _highpass_step(sc, ft[i], a, h, s_hp)
 
 
 @numba.njit((_RVA, nt.float64, nt.float64, nt.float64, nt.float64[:], nt.float64[:], nt.boolean[:]), cache=True)
-def _run_innovation(ft, K, S, h, res, stat, alarm):  # type: ignore[no-untyped-def]
+def _run_innovation(ft: NDArray[np.float64], K: float, S: float, h: float,
+                    res: NDArray[np.float64], stat: NDArray[np.float64], alarm: NDArray[np.bool_]) -> None:
     sc = np.zeros(5)
     for i in range(ft.shape[0]):
         res[i], stat[i], alarm[i] = _innovation_step(sc, ft[i], K, S, h)

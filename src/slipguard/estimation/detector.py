@@ -24,8 +24,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterator, Sequence
-from functools import lru_cache
 from dataclasses import dataclass, field
+from functools import lru_cache
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -38,8 +38,14 @@ from slipguard.errors import EstimationError
 from slipguard.estimation import _kernel, _sampling
 from slipguard.estimation.kalman import steady_state
 from slipguard.estimation.methods import METHODS
-from slipguard.estimation.stick_model import (DiscreteModel, SampledTable, StickModel, discretise, reduce_fast,
-                                              stick_model)  # fmt: skip
+from slipguard.estimation.stick_model import (
+    DiscreteModel,
+    SampledTable,
+    StickModel,
+    discretise,
+    reduce_fast,
+    stick_model,
+)
 from slipguard.io.subsample import blocks_of
 from slipguard.scenario.schema import Contact
 
@@ -49,6 +55,8 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["DetectorSettings", "SlipDetector", "DetectionResult", "detect", "estimate_noise", "estimate_noise_blocks",
            "cusum_threshold", "METHODS", "fit_grid", "Grid", "TIMINGS"]  # fmt: skip
 
+#: what a block of samples gives: residual (N), statistic (-) and alarm per sample
+_Outputs = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]
 
 
 @dataclass(frozen=True)
@@ -401,7 +409,7 @@ class _Design:
         phi_s = phi * d[None, :] / d[:, None]
         h_s = h * d
         w_s = solve_discrete_lyapunov(phi_s.T, np.outer(h_s, h_s))
-        w = w_s / np.outer(d, d)
+        w: NDArray[np.float64] = w_s / np.outer(d, d)
         return 0.5 * (w + w.T)
 
     def _start_motion(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -589,7 +597,7 @@ class _KFEngine:
         if regular and self.timing == "stamps":
             self.clock = "regular"
             return dt
-        return np.array([self._interval(float(a), float(b)) for a, b in zip(t, dt)])
+        return np.array([self._interval(float(a), float(b)) for a, b in zip(t, dt, strict=True)])
 
     def _interval(self, t: float, dt: float) -> float:
         """The interval the filters take before the sample at ``t`` (s), ``dt`` after the previous stamp.
@@ -624,7 +632,7 @@ class _KFEngine:
         return dt
 
     def block(self, ft: NDArray[np.float64], fn: NDArray[np.float64], xb: NDArray[np.float64],
-              t: NDArray[np.float64] | None) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:  # fmt: skip
+              t: NDArray[np.float64] | None) -> _Outputs:  # fmt: skip
         """:func:`_kernel.run` over a block, carrying this engine's state (as ``update`` per sample)."""
         d = self.design
         n = len(ft)
@@ -797,7 +805,7 @@ class SlipDetector:
         raise NotImplementedError  # replaced per instance in __init__  # pragma: no cover
 
     def update_many(self, ft: ArrayLike, fn: ArrayLike, base: ArrayLike | None = None,
-                    t: ArrayLike | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:  # fmt: skip
+                    t: ArrayLike | None = None) -> _Outputs:  # fmt: skip
         """Process a block of consecutive samples, carrying the state to the next call.
 
         The outputs equal calling :meth:`update` on each sample in turn, so a
@@ -977,7 +985,7 @@ class DetectionResult:
     @property
     def outliers(self) -> NDArray[np.float64]:
         """Times of the samples rejected as outliers, s."""
-        return self.t[self._status() == 2]
+        return self.t[np.flatnonzero(self._status() == 2)]
 
     @property
     def restarts(self) -> NDArray[np.float64]:

@@ -478,7 +478,8 @@ def check_plateau(s: NDArray[np.float64], aft: NDArray[np.float64], base: NDArra
             kin = "the pad's stuck stiffness is unknown (no contact given and no loading seen in the log)"
         elif ks * net < st.beyond * force:
             kin = (f"the base travelled {1e3 * net:.3g} mm over the plateau, less than {st.beyond:g} of the "
-                   f"pad's elastic deflection at {force:.3g} N ({1e3 * force / ks:.3g} mm at {ks:.4g} N/m)")  # fmt: skip
+                   f"pad's elastic deflection at {force:.3g} N "
+                   f"({1e3 * force / ks:.3g} mm at {ks:.4g} N/m)")  # fmt: skip
         elif abs(f_last - f_first) >= st.follow * ks * net:
             kin = (f"|ft| follows the base over the plateau ({abs(f_last - f_first):.3g} N for "
                    f"{1e3 * net:.3g} mm): the pad is stuck")  # fmt: skip

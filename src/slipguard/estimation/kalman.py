@@ -12,6 +12,8 @@ The compiled steps work in place on 1-D state arrays and 2-D covariances.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numba
 import numpy as np
 from numpy.typing import NDArray
@@ -98,7 +100,7 @@ def _doubling(F: NDArray[np.float64], C: NDArray[np.float64], Q: NDArray[np.floa
 
 
 def _solve(F: NDArray[np.float64], C: NDArray[np.float64], Q: NDArray[np.float64], R: float,
-           d: NDArray[np.float64], doubling: bool = False) -> NDArray[np.float64] | None:  # fmt: skip
+           d: NDArray[np.floating[Any]], doubling: bool = False) -> NDArray[np.float64] | None:  # fmt: skip
     """The stabilising prior covariance in the realisation ``x = diag(d) z``, checked; None if it fails."""
     Fz, Cz, Qz = F * d[None, :] / d[:, None], C * d, Q / np.outer(d, d)
     Qz = 0.5 * (Qz + Qz.T)
@@ -145,7 +147,7 @@ def predict(
 def gain(P: NDArray[np.float64], C: NDArray[np.float64], R: float) -> tuple[NDArray[np.float64], float]:
     """The gain ``K = P C' / S`` and innovation variance ``S = C P C' + R``."""
     PC = P @ C
-    S = C @ PC + R
+    S = float(C @ PC) + R
     return PC / S, S
 
 

@@ -233,7 +233,7 @@ def _compose(a: tuple[NDArray[np.float64], ...], b: tuple[NDArray[np.float64], .
     Fa, Ba, *Qa = a
     Fb, Bb, *Qb = b
     B = Fb @ Ba + np.column_stack([Bb[:, 0], ta * Bb[:, 0] + Bb[:, 1]])
-    return (Fb @ Fa, B, *(Fb @ qa @ Fb.T + qb for qa, qb in zip(Qa, Qb)))
+    return (Fb @ Fa, B, *(Fb @ qa @ Fb.T + qb for qa, qb in zip(Qa, Qb, strict=True)))
 
 
 #: the direct (two-exponential) sampling is used while ``max |lambda| dt`` stays below this
@@ -418,7 +418,7 @@ class SampledTable:
             table[0] = _pack(self._identity(m, c))
         build(step, self.h, self.fine, self.coarse, self.powers)
         T = J1 * J2 * self.h
-        self.poly = np.ascontiguousarray(np.stack([_pack(e) for e in zip(*poly)]))
+        self.poly = np.ascontiguousarray(np.stack([_pack(e) for e in zip(*poly, strict=True)]))
         self.longest = T * (2.0**48 - 1.0)
         self.m, self.channels = m, c
 

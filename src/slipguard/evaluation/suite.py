@@ -14,8 +14,9 @@ Two settings:
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -136,12 +137,12 @@ def evaluate(
     return rows
 
 
-def summarise(rows: Sequence[dict[str, object]]) -> DetectionScore:
+def summarise(rows: Sequence[Mapping[str, Any]]) -> DetectionScore:
     """One score summed over rows (delays pooled)."""
-    delays: list[float] = [d for r in rows for d in r["delays"]]  # type: ignore[attr-defined]
-    return DetectionScore(sum(int(r["events"]) for r in rows), sum(int(r["detected"]) for r in rows),  # type: ignore[call-overload]
-                          delays, sum(int(r["false_alarms"]) for r in rows),  # type: ignore[call-overload]
-                          sum(float(r["minutes"]) for r in rows))  # type: ignore[arg-type]  # fmt: skip
+    delays: list[float] = [d for r in rows for d in r["delays"]]
+    return DetectionScore(sum(int(r["events"]) for r in rows), sum(int(r["detected"]) for r in rows),
+                          delays, sum(int(r["false_alarms"]) for r in rows),
+                          sum(float(r["minutes"]) for r in rows))  # fmt: skip
 
 
 def _ms(delays: Sequence[float], q: float) -> str:

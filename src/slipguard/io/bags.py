@@ -166,7 +166,7 @@ def _reader_errors(path: str | Path) -> Iterator[None]:
         yield
     except LogError:
         raise
-    except Exception as exc:  # noqa: BLE001 - see the docstring
+    except Exception as exc:
         msg = f"{path}: cannot read the ROS 2 bag ({type(exc).__name__}: {exc}); is the file truncated or not a bag?"
         raise LogError(msg) from exc
 

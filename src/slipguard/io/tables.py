@@ -135,7 +135,7 @@ def write_parquet(path: str | Path, data: Mapping[str, NDArray[Any]]) -> None:
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    table = pa.table({name: np.asarray(values) for name, values in data.items()})
+    table = pa.table({name: pa.array(np.asarray(values)) for name, values in data.items()})
     with atomic_path(path) as tmp:
         pq.write_table(table, tmp)
 
@@ -177,9 +177,10 @@ class TableWriter:
             if self.parquet:
                 self._writer = pq.ParquetWriter(self._tmp, table.schema)
             else:
-                self._fh = open(self._tmp, "wb")  # noqa: SIM115 - closed in __exit__
+                self._fh = open(self._tmp, "wb")
                 self._fh.write(_csv_header(list(data)))
-                self._writer = pcsv.CSVWriter(self._fh, table.schema, write_options=pcsv.WriteOptions(include_header=False))
+                options = pcsv.WriteOptions(include_header=False)
+                self._writer = pcsv.CSVWriter(self._fh, table.schema, write_options=options)
         self._writer.write_table(table)
         self.rows += table.num_rows
 

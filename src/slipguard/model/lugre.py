@@ -39,7 +39,7 @@ def stribeck(v: ArrayLike, fn: ArrayLike, mu_s: float, mu_d: float, nu0: float) 
 
 def bristle_rate(v: ArrayLike, z: ArrayLike, s: ArrayLike, sigma0: float) -> NDArray[np.float64]:
     """Bristle dynamics n = v - sigma0 |v| z / s, m/s (eq. 5)."""
-    v, z, s = (np.asarray(a, dtype=float) for a in (v, z, s))
+    v, z, s = (np.asarray(a, dtype=np.float64) for a in (v, z, s))
     return v - sigma0 * np.abs(v) * z / s
 
 
@@ -50,7 +50,7 @@ def friction_force(
 
     Where ``s <= 0`` (no contact) the force is zero.
     """
-    v, z, s = (np.asarray(a, dtype=float) for a in (v, z, s))
+    v, z, s = (np.asarray(a, dtype=np.float64) for a in (v, z, s))
     contact = s > 0
     safe = np.where(contact, s, 1.0)
     g = sigma0 * z + sigma1 * bristle_rate(v, z, safe, sigma0) + sigma2 * v
@@ -61,5 +61,6 @@ def steady_state_friction(
     v: ArrayLike, fn: float, mu_s: float, mu_d: float, nu0: float, sigma2: float
 ) -> NDArray[np.float64]:
     """Steady-state friction at constant sliding velocity, Fss(v) = sign(v) s(v) + sigma2 v, N."""
-    v = np.asarray(v, dtype=float)
-    return np.sign(v) * stribeck(v, fn, mu_s, mu_d, nu0) + sigma2 * v
+    v = np.asarray(v, dtype=np.float64)
+    ss: NDArray[np.float64] = np.sign(v) * stribeck(v, fn, mu_s, mu_d, nu0) + sigma2 * v
+    return ss

@@ -8,6 +8,7 @@ the key and what was expected.
 from __future__ import annotations
 
 import difflib
+import itertools
 import math
 import tomllib
 from importlib import resources
@@ -179,7 +180,7 @@ def _table(c: _Checker, item: dict[str, Any], where: str) -> dict[str, float | t
             f"{where}.value",
             f"has {len(arrays['value'])} entries; expected as many as {where}.t ({len(arrays['t'])})",
         )
-    if any(b <= a for a, b in zip(arrays["t"], arrays["t"][1:])):
+    if any(b <= a for a, b in itertools.pairwise(arrays["t"])):
         raise c.fail(f"{where}.t", f"= {list(arrays['t'])!r} must be strictly increasing")
     return dict(arrays)
 

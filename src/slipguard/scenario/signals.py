@@ -63,24 +63,26 @@ class Component:
 
     def value(self, t: ArrayLike) -> NDArray[np.float64]:
         """The component's value at times ``t`` (s)."""
-        t = np.asarray(t, dtype=float)
+        t = np.asarray(t, dtype=np.float64)
         if self.kind == "constant":
             return np.full_like(t, self._p("value"))
         if self.kind == "step":
             return np.where(t >= self._p("time"), self._p("value"), 0.0)
         if self.kind == "ramp":
             start, stop = self._p("start"), self._p("stop")
-            return self._p("rate") * (np.clip(t, start, stop) - start)
+            ramp: NDArray[np.float64] = self._p("rate") * (np.clip(t, start, stop) - start)
+            return ramp
         if self.kind == "sine":
             start = self._p("start")
             phase = 2.0 * np.pi * self._p("frequency") * (t - start) + self._p("phase")
             return np.where(t >= start, self._p("amplitude") * np.sin(phase), 0.0)
         tt, vv = np.asarray(self.params["t"]), np.asarray(self.params["value"])
-        return np.interp(t, tt, vv)
+        table: NDArray[np.float64] = np.interp(t, tt, vv)
+        return table
 
     def derivative(self, t: ArrayLike) -> NDArray[np.float64]:
         """The component's time derivative at ``t`` (right-hand side at kinks)."""
-        t = np.asarray(t, dtype=float)
+        t = np.asarray(t, dtype=np.float64)
         if self.kind in ("constant", "step"):
             return np.zeros_like(t)
         if self.kind == "ramp":
@@ -127,17 +129,20 @@ class Signal:
     default: float = 0.0
 
     def __call__(self, t: ArrayLike) -> NDArray[np.float64]:
-        t = np.asarray(t, dtype=float)
+        """Value of the signal at ``t`` (s): the sum of its components, or ``default`` if it has none."""
+        t = np.asarray(t, dtype=np.float64)
         if not self.components:
             return np.full_like(t, self.default)
-        return np.sum([c.value(t) for c in self.components], axis=0)
+        total: NDArray[np.float64] = np.sum([c.value(t) for c in self.components], axis=0)
+        return total
 
     def derivative(self, t: ArrayLike) -> NDArray[np.float64]:
         """Time derivative of the signal at ``t``."""
-        t = np.asarray(t, dtype=float)
+        t = np.asarray(t, dtype=np.float64)
         if not self.components:
             return np.zeros_like(t)
-        return np.sum([c.derivative(t) for c in self.components], axis=0)
+        total: NDArray[np.float64] = np.sum([c.derivative(t) for c in self.components], axis=0)
+        return total
 
     def breakpoints(self) -> tuple[float, ...]:
         """Sorted times where the signal or its derivative jumps."""

@@ -129,7 +129,8 @@ def _after(tt, t):  # type: ignore[no-untyped-def]
 
 
 @nb.njit((_RVA, _RVA, _F8, _F8), cache=True, nogil=True)
-def _eval_row(row: NDArray[np.float64], table: NDArray[np.float64], t: float, tseg: float) -> tuple[float, float, float]:
+def _eval_row(row: NDArray[np.float64], table: NDArray[np.float64], t: float,
+              tseg: float) -> tuple[float, float, float]:
     """Value, first and second derivative of one packed component at ``t``."""
     code = int(row[0])
     if code == 0:
@@ -168,7 +169,8 @@ def _eval_row(row: NDArray[np.float64], table: NDArray[np.float64], t: float, ts
 
 
 @nb.njit((_RMA, _RVA, _F8, _F8), cache=True, nogil=True)
-def signal_eval(comps: NDArray[np.float64], table: NDArray[np.float64], t: float, tseg: float) -> tuple[float, float, float]:
+def signal_eval(comps: NDArray[np.float64], table: NDArray[np.float64], t: float,
+                tseg: float) -> tuple[float, float, float]:
     """Value, first and second time derivative of a packed signal at ``t``.
 
     ``comps`` and ``table`` are what :func:`slipguard.scenario.signals.pack`
@@ -199,7 +201,7 @@ def pack_inputs(signals: tuple) -> tuple[NDArray[np.float64], NDArray[np.float64
     rows = []
     tables = []
     offset = 0
-    for slot, signal in zip((0, 3, 5, 7), signals):
+    for slot, signal in zip((0, 3, 5, 7), signals, strict=True):
         comps, table = pack(signal)
         comps = comps.copy()
         comps[comps[:, 0] == 4, 1] += offset

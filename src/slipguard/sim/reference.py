@@ -14,8 +14,8 @@ from scipy.integrate import solve_ivp
 from slipguard.model.lugre import CONTACT_FORCE_MIN, bristle_rate, friction_force, stribeck
 from slipguard.scenario.schema import Scenario
 from slipguard.scenario.signals import Signal
-from slipguard.sim.simulate import fill_prescribed, input_breakpoints, output_columns, sample_times
 from slipguard.sim.run import Run
+from slipguard.sim.simulate import fill_prescribed, input_breakpoints, output_columns, sample_times
 
 __all__ = ["reference_states", "simulate_reference"]
 

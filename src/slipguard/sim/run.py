@@ -50,7 +50,7 @@ class Run:
     stats: dict[str, int] = field(default_factory=dict)
 
     def __getattr__(self, name: str) -> NDArray[Any]:
-        data = self.__dict__.get("data", {})
+        data: dict[str, NDArray[Any]] = self.__dict__.get("data", {})
         if name in data:
             return data[name]
         msg = f"{type(self).__name__!s} has no column or attribute {name!r}"
