@@ -263,7 +263,7 @@ def test_negative_fn_tolerance_on_the_subsample_agrees_with_the_whole_log() -> N
 
 def test_ordinary_files_take_the_pyarrow_path(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """Python's csv module is the fallback only: a well-formed file never reaches it (it is 50x slower)."""
-    import slipguard.io.logs as logs
+    import slipguard.io.csv_log as logs
 
     def refuse(*args: object, **kwargs: object) -> None:
         raise AssertionError("the Python CSV reader was used for a well-formed file")

@@ -21,7 +21,8 @@ from typing import Any
 
 from slipguard.errors import EstimationError
 from slipguard.estimation.methods import METHODS
-from slipguard.io.logs import EPOCH_MIN, add_log_arguments, log_from_args, shift_note
+from slipguard.cli.log_args import add_log_arguments, log_from_args
+from slipguard.io.logs import EPOCH_MIN, shift_note
 from slipguard.io.tables import check_outputs, write_table
 from slipguard.scenario import load_scenario
 
@@ -165,7 +166,8 @@ def _run_chunked(args: argparse.Namespace, contact: Any, chunk_rows: int) -> int
     from tqdm import tqdm
 
     from slipguard.estimation.detector import DetectorSettings, SlipDetector, estimate_noise_blocks, nominal_rate
-    from slipguard.io.logs import estimated_rows, stream_from_args
+    from slipguard.cli.log_args import stream_from_args
+    from slipguard.io.logs import estimated_rows
     from slipguard.io.tables import TableWriter
 
     stream = stream_from_args(args.log, args, chunk_rows)

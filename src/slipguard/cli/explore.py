@@ -18,7 +18,8 @@ import sys
 from pathlib import Path
 
 from slipguard.errors import EstimationError
-from slipguard.io.logs import add_log_arguments, log_from_args, log_notes
+from slipguard.cli.log_args import add_log_arguments, log_from_args
+from slipguard.io.logs import log_notes
 from slipguard.io.tables import check_outputs
 
 #: plain-text description of ``slipguard explore --help``

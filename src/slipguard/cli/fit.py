@@ -28,7 +28,8 @@ from pathlib import Path
 
 from slipguard.errors import SlipguardError
 from slipguard.estimation.identification import DEFAULT_FREE, FITTABLE, FN_CUTOFF, KEEP, FitRefusedError, fit
-from slipguard.io.logs import add_log_arguments, log_from_args, log_notes
+from slipguard.cli.log_args import add_log_arguments, log_from_args
+from slipguard.io.logs import log_notes
 from slipguard.io.tables import atomic_path, check_outputs, temp_beside
 from slipguard.scenario import load_scenario
 

@@ -2,6 +2,11 @@
 
 The submodules (``logs``, ``tables``, ``bags``, ...) are imported on first
 use: ``slipguard.io.logs.read_log`` works after ``import slipguard``.
+``logs`` gathers the log reader's public names; the pieces are one module per
+job: ``log_model`` (the :class:`Log` and the rules every format is checked
+by), ``csv_log``, ``parquet_log``, ``bag_log`` (one per format, ``bags`` the
+ROS 2 layer beneath), ``reader`` (``read_log``) and ``stream`` (logs read in
+chunks).
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
 This module knows about rosbags and ROS message types, and nothing about
 forces, units or what a valid log is: it returns the header stamps and the
 (x, y, z) vector of every message on a topic, in the order they are stored.
-:mod:`slipguard.io.logs` turns that into a :class:`~slipguard.io.logs.Log`.
+:mod:`slipguard.io.bag_log` turns that into a :class:`~slipguard.io.log_model.Log`.
 
 rosbags is an optional dependency (``pip install 'slipguard[ros]'``), imported
 only when a bag is read.
