@@ -8,8 +8,22 @@ from __future__ import annotations
 
 import warnings
 
-from slipguard.plot import (ALARM_MIN_WIDTH, STYLE, Style, draw_measured, label_panel, legend_right, new_figure,
-                            plot_detection, plot_run, save, shade_alarms, shade_events, style, styled)  # fmt: skip
+from slipguard.plot import (
+    ALARM_MIN_WIDTH,
+    STYLE,
+    Style,
+    draw_measured,
+    label_panel,
+    legend_right,
+    new_figure,
+    plot_detection,
+    plot_run,
+    save,
+    shade_alarms,
+    shade_events,
+    style,
+    styled,
+)
 
 __all__ = ["ALARM_MIN_WIDTH", "STYLE", "Style", "draw_measured", "label_panel", "legend_right", "new_figure",
            "plot_detection", "plot_run", "save", "shade_alarms", "shade_events", "style", "styled"]  # fmt: skip

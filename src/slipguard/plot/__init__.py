@@ -22,8 +22,21 @@ from slipguard.plot.detection import plot_detection, plot_detection_result
 from slipguard.plot.exploration import plot_exploration
 from slipguard.plot.identification import plot_fit
 from slipguard.plot.run import plot_run
-from slipguard.plot.style import (ALARM_MIN_WIDTH, STYLE, Style, draw_measured, drawn, label_panel, legend_right,
-                                  new_figure, save, shade_alarms, shade_events, style, styled)  # fmt: skip
+from slipguard.plot.style import (
+    ALARM_MIN_WIDTH,
+    STYLE,
+    Style,
+    draw_measured,
+    drawn,
+    label_panel,
+    legend_right,
+    new_figure,
+    save,
+    shade_alarms,
+    shade_events,
+    style,
+    styled,
+)
 
 __all__ = ["ALARM_MIN_WIDTH", "STYLE", "Style", "draw_measured", "drawn", "label_panel", "legend_right", "new_figure",
            "plot_detection", "plot_detection_result", "plot_exploration", "plot_fit", "plot_run", "save",

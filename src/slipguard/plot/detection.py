@@ -15,8 +15,16 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from slipguard.plot.style import (STYLE, draw_measured, drawn, label_panel, legend_right, new_figure, shade_alarms,
-                                  shade_events)  # fmt: skip
+from slipguard.plot.style import (
+    STYLE,
+    draw_measured,
+    drawn,
+    label_panel,
+    legend_right,
+    new_figure,
+    shade_alarms,
+    shade_events,
+)
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
@@ -83,7 +91,7 @@ def _draw_result(result: DetectionResult) -> Figure:
     ax_s.set_ylabel("statistic (–)")
     ax_s.set_xlabel("time t (s)")
     texts = ("forces and the friction limit", "residual", "detection statistic")
-    for i, (ax, text) in enumerate(zip((ax_f, ax_r, ax_s), texts)):
+    for i, (ax, text) in enumerate(zip((ax_f, ax_r, ax_s), texts, strict=True)):
         shade_alarms(ax, t, result.alarm, label="alarm" if i == 0 else None)
         label_panel(ax, i, text)
         legend_right(ax)
@@ -176,7 +184,7 @@ def _draw_detection(run: Run, residual: NDArray[Any], alarm: NDArray[Any], stati
         texts.append("detection statistic and alarms")
     events = run.events()
     shade_alarms(axes[0], t, alarm)  # where the eye goes first, as in the residual and statistic panels
-    for i, (ax, text) in enumerate(zip(axes, texts)):
+    for i, (ax, text) in enumerate(zip(axes, texts, strict=True)):
         shade_events(ax, events, label="slip event (truth)" if i == 0 else None)
         label_panel(ax, i, text)
         legend_right(ax)

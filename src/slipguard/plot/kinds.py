@@ -27,8 +27,13 @@ __all__ = ["BreakAwayLike", "DetectionLike", "ExplorationLike", "FitLike", "RunL
 class RunLike(Protocol):
     """A run's table: its scenario, its columns of format v1, its ground-truth slip events."""
 
-    scenario: Scenario
-    data: Mapping[str, NDArray[Any]]
+    @property
+    def scenario(self) -> Scenario:
+        """The simulated scenario."""
+
+    @property
+    def data(self) -> Mapping[str, NDArray[Any]]:
+        """The columns of format v1, by name (SI units)."""
 
     def events(self) -> list[SlipEvent]:
         """The ground-truth slip events."""
@@ -38,31 +43,89 @@ class RunLike(Protocol):
 class DetectionLike(Protocol):
     """A detector's output over a log: the forces it read, residual, statistic, threshold and alarm."""
 
-    t: NDArray[np.float64]
-    ft: NDArray[np.float64]
-    fn: NDArray[np.float64]
-    residual: NDArray[np.float64]
-    statistic: NDArray[np.float64]
-    alarm: NDArray[np.bool_]
-    threshold: float
-    method: str
-    noise: float
-    mu: float | None
-    near: float | None
-    release: float | None
+    @property
+    def t(self) -> NDArray[np.float64]:
+        """Sample times, s."""
+
+    @property
+    def ft(self) -> NDArray[np.float64]:
+        """Tangential force read, N."""
+
+    @property
+    def fn(self) -> NDArray[np.float64]:
+        """Normal force read, N."""
+
+    @property
+    def residual(self) -> NDArray[np.float64]:
+        """Residual per sample, N."""
+
+    @property
+    def statistic(self) -> NDArray[np.float64]:
+        """Detection statistic per sample (dimensionless)."""
+
+    @property
+    def alarm(self) -> NDArray[np.bool_]:
+        """Alarm per sample."""
+
+    @property
+    def threshold(self) -> float:
+        """The statistic's alarm level."""
+
+    @property
+    def method(self) -> str:
+        """The method that produced it."""
+
+    @property
+    def noise(self) -> float:
+        """The noise standard deviation used, N."""
+
+    @property
+    def mu(self) -> float | None:
+        """The friction estimate mu_hat the detector was given (None: none)."""
+
+    @property
+    def near(self) -> float | None:
+        """Utilisation |ft| / (mu fn) from which the slow filter may raise the alarm."""
+
+    @property
+    def release(self) -> float | None:
+        """Utilisation below which a latched alarm may release."""
 
 
 class BreakAwayLike(Protocol):
     """One exploration run's break-away and sliding plateau (forces N, times s)."""
 
-    t: float
-    ft: float
-    fn: float
-    t_alarm: float
-    ratio_alarm: float
-    ft_d: float
-    fn_d: float
-    t_end: float
+    @property
+    def t(self) -> float:
+        """Time of the break-away, s."""
+
+    @property
+    def ft(self) -> float:
+        """|ft| there, N."""
+
+    @property
+    def fn(self) -> float:
+        """fn there, N."""
+
+    @property
+    def t_alarm(self) -> float:
+        """When the slip was announced, s."""
+
+    @property
+    def ratio_alarm(self) -> float:
+        """|ft| / fn at the announcement."""
+
+    @property
+    def ft_d(self) -> float:
+        """|ft| on the sliding plateau, N."""
+
+    @property
+    def fn_d(self) -> float:
+        """fn on the sliding plateau, N."""
+
+    @property
+    def t_end(self) -> float:
+        """End of the slip event, s."""
 
     @property
     def ratio(self) -> float:
@@ -78,21 +141,59 @@ class BreakAwayLike(Protocol):
 class ExplorationLike(Protocol):
     """A friction estimate by exploration: the coefficients, each run's break-away and its trace."""
 
-    mu: float
-    mu_std: float
-    mu_d: float
-    mu_d_std: float
-    points: Sequence[BreakAwayLike]
-    traces: Sequence[Mapping[str, Any]]
+    @property
+    def mu(self) -> float:
+        """Break-away friction coefficient."""
+
+    @property
+    def mu_std(self) -> float:
+        """Its standard error."""
+
+    @property
+    def mu_d(self) -> float:
+        """Kinetic (sliding plateau) coefficient."""
+
+    @property
+    def mu_d_std(self) -> float:
+        """Its standard error."""
+
+    @property
+    def points(self) -> Sequence[BreakAwayLike]:
+        """One break-away per run."""
+
+    @property
+    def traces(self) -> Sequence[Mapping[str, Any]]:
+        """Per run, ``t, ft, fn`` and the smoothed ratio."""
 
 
 class FitLike(Protocol):
     """A fit of the model to a log: the measured and simulated ft, the fn input, the RMS residual (N, s)."""
 
-    source: str
-    free: Sequence[str]
-    t: NDArray[np.float64]
-    fn: NDArray[np.float64]
-    measured: NDArray[np.float64]
-    simulated: NDArray[np.float64]
-    rms: float
+    @property
+    def source(self) -> str:
+        """The log's source, for labels."""
+
+    @property
+    def free(self) -> Sequence[str]:
+        """The free parameters, in order."""
+
+    @property
+    def t(self) -> NDArray[np.float64]:
+        """Log times, s."""
+
+    @property
+    def fn(self) -> NDArray[np.float64]:
+        """The normal force that drove the model, N."""
+
+    @property
+    def measured(self) -> NDArray[np.float64]:
+        """Measured ft, N."""
+
+    @property
+    def simulated(self) -> NDArray[np.float64]:
+        """Simulated ft at the solution, N."""
+
+    @property
+    def rms(self) -> float:
+        """Root mean square of the residual, N."""
+

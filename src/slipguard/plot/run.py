@@ -8,8 +8,16 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from slipguard.plot.style import (STYLE, draw_measured, drawn, label_panel, legend_right, new_figure, shade_alarms,
-                                  shade_events)  # fmt: skip
+from slipguard.plot.style import (
+    STYLE,
+    draw_measured,
+    drawn,
+    label_panel,
+    legend_right,
+    new_figure,
+    shade_alarms,
+    shade_events,
+)
 from slipguard.sim.truth import LOST_MM
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -25,7 +33,7 @@ __all__ = ["plot_run"]
 def _limit(run: Run) -> NDArray[np.float64]:
     """The kinetic friction limit mu_d * fn_true * mu_scale(t), N (0 without contact)."""
     sc = run.scenario
-    fn = np.maximum(np.asarray(run.data["fn_true"], dtype=float), 0.0)
+    fn = np.maximum(np.asarray(run.data["fn_true"], dtype=np.float64), 0.0)
     return sc.contact.mu_d * fn * sc.mu_scale(run.data["t"])
 
 

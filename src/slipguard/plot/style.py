@@ -37,6 +37,7 @@ from numpy.typing import ArrayLike
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
+    from matplotlib.typing import RcKeyType
 
     from slipguard.sim.truth import SlipEvent
 
@@ -104,7 +105,7 @@ class Style:
         """The colour of a quantity (black for one without its own)."""
         return self.colors.get(quantity, "#000000")
 
-    def rc(self) -> dict[str, Any]:
+    def rc(self) -> dict[RcKeyType, Any]:
         """The matplotlib rc parameters of the style."""
         return {
             "font.size": self.font_size,

@@ -75,8 +75,8 @@ from slipguard.sim.truth import cumulative_trapezoid, sliding_flags
 if TYPE_CHECKING:  # pragma: no cover
     from slipguard.control.protocol import Controller
 
-__all__ = ["MujocoSettings", "DEFAULT_SETTINGS", "GLIDE_LIMIT", "MIN_VERSION", "require_mujoco", "build_mjcf", "build_model",
-           "pad_forces", "simulate_mujoco"]  # fmt: skip
+__all__ = ["MujocoSettings", "DEFAULT_SETTINGS", "GLIDE_LIMIT", "MIN_VERSION", "require_mujoco", "build_mjcf",
+           "build_model", "pad_forces", "simulate_mujoco"]  # fmt: skip
 
 #: the oldest MuJoCo this module's tests pass with (3.1.6, 3.2.0 and 4.1.0 pass; 3.0.0 and 3.1.0 do not:
 #: their contact forces read back as zero)
@@ -119,9 +119,11 @@ def require_mujoco() -> ModuleType:
         msg = f'the MuJoCo engine needs the mujoco package (>= {MIN_VERSION}): pip install "slipguard[mujoco]" ({exc})'
         raise MujocoUnavailable(msg) from exc
     if _version(mujoco.__version__) < _version(MIN_VERSION):
-        msg = f'mujoco {mujoco.__version__} is too old; the MuJoCo engine needs >= {MIN_VERSION}: pip install "slipguard[mujoco]"'
+        msg = (f"mujoco {mujoco.__version__} is too old; the MuJoCo engine needs >= {MIN_VERSION}: "
+               'pip install "slipguard[mujoco]"')
         raise MujocoUnavailable(msg)
-    return mujoco
+    module: ModuleType = mujoco  # mujoco has no type information (see pyproject.toml)
+    return module
 
 
 @dataclass(frozen=True)
@@ -265,7 +267,8 @@ def build_mjcf(scenario: Scenario, settings: MujocoSettings = DEFAULT_SETTINGS, 
   </worldbody>
   <contact>
     <pair name="grip" geom1="pad" geom2="object" condim="3" friction="{mu:.12g} {mu:.12g} 0.005 0.0001 0.0001"
-          solref="{_fmt(settings.solref)}" solreffriction="{settings.friction_timeconst:.12g} 1" solimp="{_fmt(settings.solimp)}"/>
+          solref="{_fmt(settings.solref)}" solreffriction="{settings.friction_timeconst:.12g} 1"
+          solimp="{_fmt(settings.solimp)}"/>
   </contact>
   <actuator>
     <motor name="grip" joint="pad_z" gear="-1"/>
@@ -463,7 +466,7 @@ def simulate_mujoco(scenario: Scenario | str | Path, *, controller: Controller |
         which Coulomb friction cannot do.  Over :data:`GLIDE_LIMIT` the run
         is flagged with a ``RuntimeWarning``.
     """
-    from slipguard.sim.closed_loop import _Sensor, _command, actuator_force
+    from slipguard.sim.closed_loop import _command, _Sensor, actuator_force
     from slipguard.sim.open_loop import sample_times
 
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
@@ -499,7 +502,7 @@ def simulate_mujoco(scenario: Scenario | str | Path, *, controller: Controller |
         f_fric[i], fn_true[i] = f_t, f_n
         ft_true[i] = f_t if scene.rigid else scene.k * (x1 - base[i, 0]) + scene.beta * (x2 - dbase[i, 0])
         if closed:
-            assert sensor is not None  # noqa: S101 - narrowing
+            assert sensor is not None and controller is not None  # noqa: S101 - narrowing
             ft_meas[i], fn_meas[i] = sensor.read(i, ft_true, fn_true)
             command = _command(float(controller.update(ft_meas[i], fn_meas[i], float(base[i, 0]))), i, act)
             record["fn_cmd"][i] = command
@@ -526,7 +529,8 @@ def simulate_mujoco(scenario: Scenario | str | Path, *, controller: Controller |
     glide = _glide(data, sc)
     if glide > GLIDE_LIMIT:
         warnings.warn(f"{sc.label}: on MuJoCo the contact moved {1e3 * glide:.3g} mm with its friction below the "
-                      f"limit (rho < {sc.truth.utilisation:g}), which a Coulomb contact cannot: {_glide_cause(settings, scene)}; "
+                      f"limit (rho < {sc.truth.utilisation:g}), which a Coulomb contact cannot: "
+                      f"{_glide_cause(settings, scene)}; "
                       "its slip figures are not those of Coulomb friction (docs/foreign-contacts.md)",
                       RuntimeWarning, stacklevel=2)  # fmt: skip
     return Run(sc, data, {"steps": n * n_sub, "substeps": n_sub, "glide_um": int(round(1e6 * glide))})

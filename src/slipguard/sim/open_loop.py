@@ -9,6 +9,7 @@ door is :func:`slipguard.sim.simulate.simulate`.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -121,7 +122,7 @@ def output_columns(
     x: NDArray[np.float64],
     fn_true: NDArray[np.float64] | None = None,
     measured: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
-) -> dict[str, NDArray]:
+) -> dict[str, NDArray[Any]]:
     """The output columns of format v1 from the states (and, in closed loop, fn and the measurements)."""
     c = scenario.contact
     base = scenario.base(t)
@@ -136,7 +137,7 @@ def output_columns(
     ft, fn = apply_sensor(ft_true, fn_true, scenario.sensor) if measured is None else measured
     rho, w = utilisation_and_sliding_velocity(v, x[:, 4], s, c.sigma0)
     sliding = sliding_flags(rho, w, scenario.truth)
-    data: dict[str, NDArray] = {"t": t, "ft": ft, "fn": fn, "ft_true": ft_true, "fn_true": fn_true,
+    data: dict[str, NDArray[Any]] = {"t": t, "ft": ft, "fn": fn, "ft_true": ft_true, "fn_true": fn_true,
                                 "load": scenario.load(t), "base": base}  # fmt: skip
     for i in range(5):
         data[f"x{i + 1}"] = x[:, i]

@@ -91,7 +91,7 @@ def slip_events(t: NDArray[np.float64], sliding: NDArray[np.integer], truth: Tru
     # depend on the rounding of t = i / rate: compare with a tolerance
     tol = 1e-12 * max(1.0, float(np.max(np.abs(t))))
     merged: list[list[int]] = [[int(starts[0]), int(ends[0])]]
-    for a, b in zip(starts[1:], ends[1:]):
+    for a, b in zip(starts[1:], ends[1:], strict=True):
         # gap: time from the last sliding sample to the next first one
         if t[a] - t[merged[-1][1]] < truth.merge_gap - tol:
             merged[-1][1] = int(b)

@@ -195,7 +195,7 @@ class _Coordinates:
         return np.array([math.log(theta[n] / self._origin(n)) for n in self.free])
 
     def values(self, x: NDArray[np.float64]) -> dict[str, float]:
-        theta = {n: self._origin(n) * math.exp(float(v)) for n, v in zip(self.free, x)}
+        theta = {n: self._origin(n) * math.exp(float(v)) for n, v in zip(self.free, x, strict=True)}
         if self.ratio:
             theta["mu_d"] = theta["mu_d"] * theta["mu_s"]
         return theta
@@ -284,11 +284,11 @@ class _Problem:
         _, hi = self.coords.bounds()
         cols_at = list(range(x.size)) if only is None else list(only)
         steps = np.array([-_DIFF_STEP if x[i] + _DIFF_STEP > hi[i] else _DIFF_STEP for i in cols_at])
-        shifted = [x + np.eye(x.size)[i] * h for i, h in zip(cols_at, steps)]
+        shifted = [x + np.eye(x.size)[i] * h for i, h in zip(cols_at, steps, strict=True)]
         self.nfev += len(shifted)
         if self.workers > 1:
             with ThreadPoolExecutor(max_workers=self.workers) as pool:
                 cols = list(pool.map(lambda xi: self.simulate(xi)[self.valid] - self.target, shifted))
         else:
             cols = [self.simulate(xi)[self.valid] - self.target for xi in shifted]
-        return np.column_stack([(c - r0) / h for c, h in zip(cols, steps)])
+        return np.column_stack([(c - r0) / h for c, h in zip(cols, steps, strict=True)])

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -20,6 +21,9 @@ from slipguard.estimation.identification.problem import _TINY, _Coordinates, _Pr
 from slipguard.estimation.identification.result import FitRefusedError, FitResult, _relative
 from slipguard.io.logs import Log
 from slipguard.scenario.schema import Contact
+
+if TYPE_CHECKING:  # pragma: no cover
+    from scipy.optimize import OptimizeResult
 
 __all__ = ["REL_SE_LIMIT", "CORR_LIMIT", "FOLLOW_CORR", "MISFIT_RATIO", "MISFIT_REFUSE", "MISFIT_SIGNAL"]
 
@@ -112,7 +116,7 @@ def _noise_level(ft: NDArray[np.float64]) -> float:
     return float(np.median(np.abs(d - np.median(d)))) / (0.6745 * math.sqrt(2.0))
 
 
-def _rivals(problem: _Problem, coords: _Coordinates, sols: list, best, s2: float,  # type: ignore[no-untyped-def]
+def _rivals(problem: _Problem, coords: _Coordinates, sols: list[OptimizeResult], best: OptimizeResult, s2: float,
             se: dict[str, float]) -> dict[str, str]:
     """Parameters on which another fit of as good a cost disagrees by more than two standard errors."""
     from scipy.stats import chi2
@@ -151,7 +155,7 @@ class _Assessed:
     fell: dict[str, str] = field(default_factory=dict)  # determined in the full fit, not in the refit
 
 
-def _assess(problem: _Problem, coords: _Coordinates, sols: list) -> _Assessed:  # type: ignore[type-arg]
+def _assess(problem: _Problem, coords: _Coordinates, sols: list[OptimizeResult]) -> _Assessed:
     """The best of ``sols`` with its uncertainties and the verdict per parameter (rules 1-5, and bounds)."""
     names = coords.free
     sol = min(sols, key=lambda s: float(s.cost))
