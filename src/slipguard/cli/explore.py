@@ -17,8 +17,8 @@ import math
 import sys
 from pathlib import Path
 
-from slipguard.errors import EstimationError
 from slipguard.cli.log_args import add_log_arguments, log_from_args
+from slipguard.errors import EstimationError
 from slipguard.io.logs import log_notes
 from slipguard.io.tables import check_outputs
 

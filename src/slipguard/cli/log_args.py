@@ -5,8 +5,6 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-
-
 from slipguard.io.log_model import FORCE_UNITS, TIME_UNITS, Log
 from slipguard.io.reader import _check_options, _format_of, read_log
 from slipguard.io.stream import CHUNK_ROWS, LogStream
@@ -70,8 +68,9 @@ def stream_from_args(path: str | Path, args: argparse.Namespace, chunk_rows: int
     p = Path(path)
     options = {name: getattr(args, name, None) for name in
                ("topic", "normal", "tangential", "base_topic", "base_axis", "base_column")}  # fmt: skip
-    options["time_unit"] = getattr(args, "time_unit", "s")
+    time_unit: str = getattr(args, "time_unit", "s")
+    options["time_unit"] = time_unit
     kind = _format_of(p)
     _check_options(p, kind, options)
     return LogStream(p, chunk_rows=chunk_rows, base_column=options["base_column"],
-                     force_unit=getattr(args, "force_unit", "N"), time_unit=options["time_unit"])  # fmt: skip
+                     force_unit=getattr(args, "force_unit", "N"), time_unit=time_unit)  # fmt: skip

@@ -14,7 +14,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from slipguard.errors import LogError
-
 from slipguard.io.bags import StampedSeries, read_bag
 from slipguard.io.log_model import (
     Log,
@@ -99,7 +98,9 @@ def _interpolate_base(
         msg = f"{path}: {label}, message {i + 1}: {float(values[i])}; the base position must be finite, m"
         raise LogError(msg)
     origin = forces.stamps[0]
-    return np.interp((forces.stamps - origin).astype(float), (base.stamps - origin).astype(float), values)
+    at, stamps = (forces.stamps - origin).astype(float), (base.stamps - origin).astype(float)
+    on_forces: NDArray[np.float64] = np.interp(at, stamps, values)
+    return on_forces
 
 
 def _log_from_bag(

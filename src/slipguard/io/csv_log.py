@@ -22,7 +22,6 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from slipguard.errors import LogError
-
 from slipguard.io.log_model import (
     _LOAD_COLUMN,
     _REQUIRED,
@@ -39,7 +38,7 @@ __all__ = ["write_log_csv"]
 _CSV_BLOCK = 1 << 20
 
 
-class _Fallback(Exception):  # noqa: N818 - a signal, not an error
+class _Fallback(Exception):
     """pyarrow cannot read this CSV as the rules allow: use the Python reader."""
 
 
@@ -199,7 +198,7 @@ def _csv_column(
     lost_ok = name in ("ft", "fn")
     values = [
         _csv_cell(path, cell, name, line, lost_ok, k == last and not complete)
-        for k, (cell, (line, _)) in enumerate(zip(cells, records))
+        for k, (cell, (line, _)) in enumerate(zip(cells, records, strict=True))
     ]
     return np.array(values, dtype=float)
 
@@ -229,7 +228,10 @@ def _arrow_options(index: Mapping[str, int], width: int, block_size: int | None)
     import pyarrow.csv as pcsv
 
     names = [f"c{k}" for k in range(width)]
-    read = pcsv.ReadOptions(column_names=names, skip_rows=1, **({} if block_size is None else {"block_size": block_size}))
+    if block_size is None:
+        read = pcsv.ReadOptions(column_names=names, skip_rows=1)
+    else:
+        read = pcsv.ReadOptions(column_names=names, skip_rows=1, block_size=block_size)
     parse = pcsv.ParseOptions()
     wanted = [f"c{index[name]}" for name in index]
     convert = pcsv.ConvertOptions(include_columns=wanted, column_types={c: pa.float64() for c in wanted},

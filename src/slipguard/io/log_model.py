@@ -273,7 +273,7 @@ def _build(
     ft_si = _si(ft, force_scale, owned)
     fn_si = _si(fn, force_scale, owned)
     has_base = base is not None
-    base_si = _si(base, 1.0, owned) if has_base else np.zeros_like(t_si)
+    base_si = _si(base, 1.0, owned) if base is not None else np.zeros_like(t_si)
     _check_shapes(t_si, ft_si, fn_si, base_si, ctx)
     _check_times(t_si, ctx)
     _check_forces_finite(ft_si, fn_si, ctx)

@@ -14,7 +14,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from slipguard.errors import LogError
-
 from slipguard.io.csv_log import _check_required
 from slipguard.io.log_model import (
     _LOAD_COLUMN,

@@ -11,7 +11,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from slipguard.errors import LogError
-
 from slipguard.io.csv_log import _csv_chunks, _CsvLines, _Fallback
 from slipguard.io.log_model import (
     _DEFAULT_BASE_COLUMN,
