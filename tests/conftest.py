@@ -22,7 +22,7 @@ VALID_DOC: dict[str, Any] = {
         "m": 0.002, "k": 2000.0, "beta": 2.0, "M": 0.1, "pad": "compliant",
         "sigma0": 1.0e4, "sigma1": 10.0, "sigma2": 0.1,
         "mu_s": 0.8, "mu_d": 0.6, "nu0": 1.0e-3,
-    },  # fmt: skip
+    },
     "sensor": {"rate": 1000.0},
     "load": [{"kind": "ramp", "rate": 1.0}],
     "grip": [{"kind": "constant", "value": 2.0}],

@@ -21,7 +21,7 @@ from slipguard.sim import simulate
 DOC: dict[str, Any] = {
     "duration": 0.5,
     "contact": {"m": 0.002, "k": 2000.0, "beta": 2.0, "M": 0.1, "sigma0": 1.0e4, "sigma1": 10.0,
-                "sigma2": 0.1, "mu_s": 0.8, "mu_d": 0.6, "nu0": 1.0e-3},  # fmt: skip
+                "sigma2": 0.1, "mu_s": 0.8, "mu_d": 0.6, "nu0": 1.0e-3},
     "sensor": {"rate": 1000.0, "noise_t": 0.004, "noise_n": 0.004, "seed": 7},
     "load": [{"kind": "ramp", "rate": 4.0}],
     "grip": [{"kind": "constant", "value": 2.0}],

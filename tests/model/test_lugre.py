@@ -126,7 +126,7 @@ CONTACTS = {
     "compliant-fixed": Contact(M="fixed"),
     "rigid-free": Contact(pad="rigid"),
     "stiff-canudas": Contact(m=1.0, k=2.0, beta=0.0, M=1.0, sigma0=1e5, sigma1=math.sqrt(1e5), sigma2=0.4,
-                             mu_s=1.5, mu_d=1.0, nu0=1e-3),  # fmt: skip
+                             mu_s=1.5, mu_d=1.0, nu0=1e-3),
 }
 
 

@@ -121,7 +121,7 @@ def trivial_call_seconds(args: Sequence[Sequence[float]], repeat: int = 3) -> fl
     import numba
 
     @numba.njit(cache=False)
-    def trivial(a, b, c):  # type: ignore[no-untyped-def]
+    def trivial(a: float, b: float, c: float) -> tuple[float, float, bool]:
         return a + b, c, False
 
     a, b, c = args

@@ -16,6 +16,7 @@ import time
 import warnings
 
 import numpy as np
+from numpy.typing import NDArray
 
 from slipguard.bench.common import BenchRow, best_time
 from slipguard.scenario.schema import Contact, Scenario, Sensor
@@ -71,7 +72,7 @@ def _rhs_floor_seconds(states: np.ndarray, contact: Contact, steps: int, rejecte
     from slipguard.sim.integrator import pack_contact, rhs_jac
 
     @numba.njit(cache=False)
-    def evaluate(states, p, n_rhs, n_jac):  # type: ignore[no-untyped-def]
+    def evaluate(states: NDArray[np.float64], p: NDArray[np.float64], n_rhs: int, n_jac: int) -> float:
         u = np.array([0.0, 0.0, 0.0, 0.8, 0.0, 2.5, 0.0, 1.0, 0.0])
         f, jac, ft = np.zeros(5), np.zeros((5, 5)), np.zeros(5)
         acc = 0.0

@@ -428,15 +428,9 @@ class SampledTable:
 
     @staticmethod
     def _exact(model: StickModel, h: float) -> tuple[NDArray[np.float64], ...]:
-        F = B = None
-        Qs = []
-        for i in range(model.G.shape[1]):
-            q = np.zeros(model.G.shape[1])
-            q[i] = 1.0
-            dm = discretise(model, h, q)
-            F, B = dm.F, dm.B
-            Qs.append(dm.Q)
-        return F, B, np.stack(Qs)  # type: ignore[return-value]
+        # one discretisation per unit noise density: F and B are the same in each, Q one slice each
+        dms = [discretise(model, h, q) for q in np.eye(model.G.shape[1])]
+        return dms[-1].F, dms[-1].B, np.stack([dm.Q for dm in dms])
 
     def args(self) -> tuple[Any, ...]:
         """``h`` and the packed arrays, as :func:`slipguard.estimation._sampling.sampled` takes them after ``dt``."""
