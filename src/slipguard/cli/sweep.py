@@ -21,8 +21,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from slipguard.errors import SlipguardError
 from slipguard.control.registry import CONTROLLER_NAMES
+from slipguard.errors import SlipguardError
 from slipguard.estimation.methods import METHODS
 from slipguard.evaluation.sweep import parse_vary, sweep
 from slipguard.io.tables import check_outputs
@@ -54,7 +54,8 @@ example:
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("sweep", help="run a grid of scenario variations on Dask and tabulate the scores",
-                       description=DESCRIPTION, epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+                       description=DESCRIPTION, epilog=EPILOG,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     p.add_argument("scenario", help="scenario file (TOML) or built-in name")
     p.add_argument("--vary", action="append", default=[], metavar="NAME=LO:HI:N",
                    help="required, at least one: a varied parameter, its range in the parameter's own SI unit and "
@@ -74,7 +75,8 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
                    help="worker processes of the local cluster (default: cores; 0: serially, no Dask)")
     p.add_argument("--timeout", type=float, metavar="S",
                    help="give up after S seconds of waiting for results (default: wait as long as it takes)")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar (default: a bar on standard error when it is a terminal)")
+    p.add_argument("--no-progress", action="store_true",
+                   help="no progress bar (default: a bar on standard error when it is a terminal)")
     p.add_argument("--json", metavar="PATH", help="also write the result as JSON (default: printed only)")
     p.set_defaults(func=run)
 

@@ -143,7 +143,8 @@ def resolve_name(name: str, spec: str | None = None) -> str:
     if len(matches) == 1:
         return matches[0]
     names = ", ".join(sorted(p.split(".")[-1] for p in PARAMETERS))
-    msg = f"--vary {spec or name!r}: {key!r} is no such scenario parameter; expected one of {names} (or dotted, e.g. contact.mu_s)"
+    msg = (f"--vary {spec or name!r}: {key!r} is no such scenario parameter; expected one of {names} "
+           "(or dotted, e.g. contact.mu_s)")
     raise ScenarioError(msg)
 
 
@@ -289,7 +290,7 @@ def sweep_points(vary: Sequence[Vary], samples: int | None = None, seed: int = 0
         raise ScenarioError(msg)
     mesh = np.meshgrid(*(v.grid() for v in vary), indexing="ij")
     flat = [m.ravel() for m in mesh]
-    return [{v.name: float(col[i]) for v, col in zip(vary, flat)} for i in range(size)]
+    return [{v.name: float(col[i]) for v, col in zip(vary, flat, strict=True)} for i in range(size)]
 
 
 def _draws(rng: np.random.Generator, v: Vary, n: int) -> np.ndarray:
@@ -504,7 +505,8 @@ def _gather(client: Any, scenarios: Sequence[Scenario], method: str, controller:
 
 
 def _run_dask(scenarios: Sequence[Scenario], method: str, controller: str | None, progress: bool,
-              scheduler: Any, workers: int | None, timeout: float | None) -> tuple[list[dict[str, Any]], dict[str, Any]]:  # fmt: skip
+              scheduler: Any, workers: int | None,
+              timeout: float | None) -> tuple[list[dict[str, Any]], dict[str, Any]]:  # fmt: skip
     distributed = _distributed()
     t0 = time.perf_counter()
     if hasattr(scheduler, "submit"):  # an existing distributed.Client
@@ -617,8 +619,8 @@ class SweepResult:
         keys = ["index", *_param_keys(self.rows), *self.columns]
         body = [[_cell(r.get(k)) for k in keys] for r in self.rows]
         heads = [_HEADS.get(k, k) for k in keys]
-        widths = [max(len(x) for x in col) for col in zip(heads, *body)]
-        lines = ["  ".join(x.rjust(w) for x, w in zip(line, widths)) for line in (heads, *body)]
+        widths = [max(len(x) for x in col) for col in zip(heads, *body, strict=True)]
+        lines = ["  ".join(x.rjust(w) for x, w in zip(line, widths, strict=True)) for line in (heads, *body)]
         lines.insert(1, "  ".join("-" * w for w in widths))
         return "\n".join(lines)
 
@@ -659,7 +661,7 @@ def _json_default(x: Any) -> Any:
 def _rows(points: Sequence[Mapping[str, float]], scenarios: Sequence[Scenario], scores: Sequence[dict[str, Any]],
           clamped: bool) -> list[dict[str, Any]]:  # fmt: skip
     rows = []
-    for values, s, sc in zip(points, scenarios, scores):
+    for values, s, sc in zip(points, scenarios, scores, strict=True):
         row: dict[str, Any] = {"index": sc["index"]}
         row.update({k.split(".")[-1]: v for k, v in values.items()})
         if clamped:
@@ -689,7 +691,8 @@ def _check_mode(scenario: Scenario, method: str, controller: str | None) -> None
 
 
 def _execute(scenarios: Sequence[Scenario], method: str, controller: str | None, progress: bool, scheduler: Any,
-             workers: int | None, timeout: float | None) -> tuple[list[dict[str, Any]], dict[str, Any], list[str]]:  # fmt: skip
+             workers: int | None,
+             timeout: float | None) -> tuple[list[dict[str, Any]], dict[str, Any], list[str]]:  # fmt: skip
     notes: list[str] = []
     if workers == 0 and scheduler is None:
         return _run_serial(scenarios, method, controller, progress), {"backend": "serial", "workers": 0}, notes
