@@ -203,8 +203,8 @@ def _check_base_continuous(c: _Checker, base: Signal) -> None:
     if abs(x0) > 1e-12:
         raise c.fail("[[base]]", f"starts at {x0!r} m; expected 0 (all states start at 0, the pad at the base)")
     for i, comp in enumerate(base.components):
-        if comp.kind == "sine" and float(comp.params["start"]) > 0:  # type: ignore[arg-type]
-            jump = float(comp.params["amplitude"]) * math.sin(float(comp.params["phase"]))  # type: ignore[arg-type]
+        if comp.kind == "sine" and comp.number("start") > 0:
+            jump = comp.number("amplitude") * math.sin(comp.number("phase"))
             if abs(jump) > 1e-12:
                 raise c.fail(
                     f"base[{i}].phase",
@@ -302,7 +302,7 @@ def _check_signals(c: _Checker, signals: dict[str, Signal], duration: float, rat
     nyquist = rate / 2.0
     for name, signal in signals.items():
         for i, comp in enumerate(signal.components):
-            f = float(comp.params.get("frequency", 0.0))  # type: ignore[arg-type]
+            f = comp.number("frequency") if "frequency" in comp.params else 0.0
             if comp.kind == "sine" and f > nyquist:
                 raise c.fail(
                     f"{name}[{i}].frequency",

@@ -76,6 +76,7 @@ class Contact:
         **changes : float or str
             New values, by field name (``mu_s=0.9``).
         """
+        # mypy checks **changes against every field's type at once; __post_init__ checks each field
         return replace(self, **changes)  # type: ignore[arg-type]
 
 
@@ -207,4 +208,5 @@ class Scenario:
         **changes : object
             New values, by field name (``duration=1.0``, ``contact=...``).
         """
+        # mypy checks **changes against every field's type at once; __post_init__ checks each field
         return replace(self, **changes)  # type: ignore[arg-type]

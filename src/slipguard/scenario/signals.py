@@ -58,24 +58,59 @@ class Component:
             raise ValueError(msg)
         object.__setattr__(self, "params", full)
 
-    def _p(self, key: str) -> float:
-        return float(self.params[key])  # type: ignore[arg-type]
+    def number(self, key: str) -> float:
+        """Scalar parameter ``key`` (in the signal's unit, or s for a time).
+
+        Parameters
+        ----------
+        key : str
+            The parameter's name (``"value"``, ``"start"``, ...).
+
+        Returns
+        -------
+        float
+            Its value.
+        """
+        value = self.params[key]
+        if not isinstance(value, (int, float)):
+            msg = f"signal kind {self.kind!r}: {key} is a table; expected a number"
+            raise ValueError(msg)
+        return float(value)
+
+    def series(self, key: str) -> tuple[float, ...]:
+        """Table parameter ``key`` of a ``table`` component (``t`` in s, or ``value``).
+
+        Parameters
+        ----------
+        key : str
+            ``"t"`` or ``"value"``.
+
+        Returns
+        -------
+        tuple of float
+            Its values.
+        """
+        value = self.params[key]
+        if isinstance(value, (int, float)):
+            msg = f"signal kind {self.kind!r}: {key} is a number; expected a table"
+            raise ValueError(msg)
+        return tuple(float(x) for x in value)
 
     def value(self, t: ArrayLike) -> NDArray[np.float64]:
         """The component's value at times ``t`` (s)."""
         t = np.asarray(t, dtype=np.float64)
         if self.kind == "constant":
-            return np.full_like(t, self._p("value"))
+            return np.full_like(t, self.number("value"))
         if self.kind == "step":
-            return np.where(t >= self._p("time"), self._p("value"), 0.0)
+            return np.where(t >= self.number("time"), self.number("value"), 0.0)
         if self.kind == "ramp":
-            start, stop = self._p("start"), self._p("stop")
-            ramp: NDArray[np.float64] = self._p("rate") * (np.clip(t, start, stop) - start)
+            start, stop = self.number("start"), self.number("stop")
+            ramp: NDArray[np.float64] = self.number("rate") * (np.clip(t, start, stop) - start)
             return ramp
         if self.kind == "sine":
-            start = self._p("start")
-            phase = 2.0 * np.pi * self._p("frequency") * (t - start) + self._p("phase")
-            return np.where(t >= start, self._p("amplitude") * np.sin(phase), 0.0)
+            start = self.number("start")
+            phase = 2.0 * np.pi * self.number("frequency") * (t - start) + self.number("phase")
+            return np.where(t >= start, self.number("amplitude") * np.sin(phase), 0.0)
         tt, vv = np.asarray(self.params["t"]), np.asarray(self.params["value"])
         table: NDArray[np.float64] = np.interp(t, tt, vv)
         return table
@@ -86,12 +121,12 @@ class Component:
         if self.kind in ("constant", "step"):
             return np.zeros_like(t)
         if self.kind == "ramp":
-            start, stop = self._p("start"), self._p("stop")
-            return np.where((t >= start) & (t < stop), self._p("rate"), 0.0)
+            start, stop = self.number("start"), self.number("stop")
+            return np.where((t >= start) & (t < stop), self.number("rate"), 0.0)
         if self.kind == "sine":
-            start, omega = self._p("start"), 2.0 * np.pi * self._p("frequency")
-            phase = omega * (t - start) + self._p("phase")
-            return np.where(t >= start, self._p("amplitude") * omega * np.cos(phase), 0.0)
+            start, omega = self.number("start"), 2.0 * np.pi * self.number("frequency")
+            phase = omega * (t - start) + self.number("phase")
+            return np.where(t >= start, self.number("amplitude") * omega * np.cos(phase), 0.0)
         tt, vv = np.asarray(self.params["t"]), np.asarray(self.params["value"])
         if len(tt) < 2:  # a one-point table is a constant
             return np.zeros_like(t)
@@ -103,13 +138,13 @@ class Component:
     def breakpoints(self) -> tuple[float, ...]:
         """Times where the component or its derivative jumps."""
         if self.kind == "step":
-            return (self._p("time"),)
+            return (self.number("time"),)
         if self.kind == "ramp":
-            return tuple(x for x in (self._p("start"), self._p("stop")) if np.isfinite(x))
+            return tuple(x for x in (self.number("start"), self.number("stop")) if np.isfinite(x))
         if self.kind == "sine":
-            return (self._p("start"),)
+            return (self.number("start"),)
         if self.kind == "table":
-            return tuple(float(x) for x in self.params["t"])  # type: ignore[union-attr]
+            return self.series("t")
         return ()
 
 
@@ -170,9 +205,9 @@ class Signal:
         """
         times = [np.array([t0, t1]), np.array([b for b in self.breakpoints() if t0 <= b <= t1])]
         for c in self.components:
-            if c.kind != "sine" or c._p("frequency") <= 0:
+            if c.kind != "sine" or c.number("frequency") <= 0:
                 continue
-            start, f, phase = c._p("start"), c._p("frequency"), c._p("phase")
+            start, f, phase = c.number("start"), c.number("frequency"), c.number("phase")
             # peaks and troughs: 2 pi f (t - start) + phase = pi/2 + k pi
             lo = max(t0, start)
             offset = (phase - math.pi / 2.0) / math.pi
@@ -235,21 +270,19 @@ def pack(signal: Signal) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     table: list[float] = []
     components = signal.components or (Component("constant", {"value": signal.default}),)
     for c in components:
-        p = c.params
+        p = c.number
         code = float(KIND_CODES[c.kind])
         if c.kind == "constant":
-            rows.append([code, float(p["value"]), 0, 0, 0, 0])  # type: ignore[arg-type]
+            rows.append([code, p("value"), 0, 0, 0, 0])
         elif c.kind == "step":
-            rows.append([code, float(p["time"]), float(p["value"]), 0, 0, 0])  # type: ignore[arg-type]
+            rows.append([code, p("time"), p("value"), 0, 0, 0])
         elif c.kind == "ramp":
-            rows.append([code, float(p["rate"]), float(p["start"]), float(p["stop"]), 0, 0])  # type: ignore[arg-type]
+            rows.append([code, p("rate"), p("start"), p("stop"), 0, 0])
         elif c.kind == "sine":
-            rows.append(
-                [code, float(p["amplitude"]), float(p["frequency"]), float(p["phase"]), float(p["start"]), 0]  # type: ignore[arg-type]
-            )
+            rows.append([code, p("amplitude"), p("frequency"), p("phase"), p("start"), 0])
         else:
-            tt, vv = p["t"], p["value"]
-            rows.append([code, float(len(table)), float(len(tt)), 0, 0, 0])  # type: ignore[arg-type]
-            table.extend(float(x) for x in tt)  # type: ignore[union-attr]
-            table.extend(float(x) for x in vv)  # type: ignore[union-attr]
+            tt, vv = c.series("t"), c.series("value")
+            rows.append([code, float(len(table)), float(len(tt)), 0, 0, 0])
+            table.extend(tt)
+            table.extend(vv)
     return np.asarray(rows, dtype=np.float64), np.asarray(table or [0.0], dtype=np.float64)

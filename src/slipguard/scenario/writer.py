@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import numbers
 
 from slipguard.scenario.schema import Contact, Scenario
 
@@ -19,7 +20,10 @@ def _toml_value(value: object) -> str:
         return "true" if value else "false"
     if isinstance(value, int):
         return str(value)
-    x = float(value)  # type: ignore[arg-type]
+    if not isinstance(value, numbers.Real):
+        msg = f"cannot write {value!r} ({type(value).__name__}) as a TOML value"
+        raise TypeError(msg)
+    x = float(value)
     if math.isinf(x):
         return "inf" if x > 0 else "-inf"
     return repr(x)
