@@ -6,6 +6,7 @@ import copy
 import importlib.util
 import json
 import math
+import os
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -13,6 +14,10 @@ from types import ModuleType
 from typing import Any
 
 import pytest
+
+# the kernels compile (or load from the cache) in the test processes, as in numba's own behaviour:
+# the interpreter-while-compiling mode of a first run (slipguard._jit) has its own tests
+os.environ.setdefault("SLIPGUARD_JIT", "compile")
 
 #: a valid scenario document of format v1 (the default contact of docs/format.md)
 VALID_DOC: dict[str, Any] = {

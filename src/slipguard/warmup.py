@@ -1,17 +1,21 @@
 """Compile the kernels ahead of use: ``slipguard warmup``, and the demo's first step.
 
-slipguard's simulator, detector and baseline detectors are compiled with numba
-the first time they are imported in an environment (one explicit signature
-each), then loaded from numba's cache (see :mod:`slipguard._cache` for where it
-is).  :func:`warmup` does that work up front, saying what it is doing, and
-compiles the groups in parallel worker processes (they write the cache, this
-process then loads from it).
+slipguard's simulator, detector, baseline detectors and sampled-model table
+are compiled with numba (one explicit signature each) and loaded from numba's
+cache (see :mod:`slipguard._cache` for where it is).  Until the cache holds
+them, a run interprets them while a background process compiles them (see
+:mod:`slipguard._jit`).  :func:`warmup` does that work up front, saying what it
+is doing, and compiles the groups in parallel worker processes (they write the
+cache, this process then loads from it); the background compile is
+:func:`warmup` run by :func:`_background`.
 """
 
 from __future__ import annotations
 
 import importlib
+import json
 import os
+import resource
 import subprocess
 import sys
 import time
@@ -19,7 +23,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-__all__ = ["KERNELS", "warmup", "is_cached"]
+__all__ = ["KERNELS", "warmup", "is_cached", "last_compile"]
 
 #: the groups of compiled kernels and the module whose import compiles (or loads) each,
 #: the longest to compile first
@@ -27,6 +31,7 @@ KERNELS = {
     "detector": "slipguard.estimation._kernel",
     "simulator": "slipguard.sim.integrator",
     "baselines": "slipguard.estimation.baselines",
+    "sampling": "slipguard.estimation._sampling",
 }
 
 
@@ -102,9 +107,11 @@ def warmup(groups: Sequence[str] | None = None, *, jobs: int = 2,
         Seconds each group took to be ready in this process, s (the workers'
         compile time included).
     """
-    from slipguard import _cache
+    from slipguard import _cache, _jit
 
     _cache.configure()
+    _jit.wait_background("warmup" if echo is not None else None)
+    _jit.require()  # compile here (or load), also what this process imported interpreted
     names = list(KERNELS) if groups is None else list(groups)
     for name in names:
         if name not in KERNELS:
@@ -119,7 +126,8 @@ def warmup(groups: Sequence[str] | None = None, *, jobs: int = 2,
     # the biggest cold groups compile in worker processes (they write the cache)
     # while this process compiles the others; then this process loads theirs
     background = [name for name in KERNELS if name in cold][: max(jobs - 1, 0)] if len(cold) > 1 else []
-    workers = {name: subprocess.Popen([sys.executable, "-c", f"import {KERNELS[name]}"], env=dict(os.environ),
+    env = dict(os.environ, SLIPGUARD_JIT="compile")
+    workers = {name: subprocess.Popen([sys.executable, "-c", f"import {KERNELS[name]}"], env=env,
                                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
                for name in background}  # fmt: skip
     done: dict[str, float] = {}
@@ -134,3 +142,48 @@ def warmup(groups: Sequence[str] | None = None, *, jobs: int = 2,
     if cold:
         _say(echo, f"kernels ready in {time.perf_counter() - t0:.1f} s")
     return done
+
+
+def _note(folder: Path | None = None) -> Path:
+    """The file where the last background compile (for a cache folder) recorded what it cost."""
+    from slipguard import _jit
+
+    return _jit._lock_path(folder).with_suffix(".json")
+
+
+def last_compile(folder: Path | None = None) -> dict[str, float] | None:
+    """What the last background compile of the kernels cost (see :mod:`slipguard._jit`), or None.
+
+    Parameters
+    ----------
+    folder : Path, optional
+        The ``NUMBA_CACHE_DIR`` it compiled into (default: this process's cache folder).
+
+    Returns
+    -------
+    dict or None
+        ``wall`` and ``cpu`` (its processor time, user + system), s, and
+        ``finished`` (Unix time, s).
+    """
+    try:
+        data = json.loads(_note(folder).read_text())
+        return {key: float(data[key]) for key in ("wall", "cpu", "finished")}
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+
+
+def _background(lock: str) -> int:
+    """The background compile: every group in this process, at low priority; removes ``lock`` when done."""
+    t0 = time.perf_counter()
+    try:
+        try:
+            os.nice(10)
+        except OSError:  # pragma: no cover
+            pass
+        warmup(jobs=1)
+        usage = resource.getrusage(resource.RUSAGE_SELF)
+        cpu = usage.ru_utime + usage.ru_stime
+        _note().write_text(json.dumps({"wall": time.perf_counter() - t0, "cpu": cpu, "finished": time.time()}))
+    finally:
+        Path(lock).unlink(missing_ok=True)
+    return 0

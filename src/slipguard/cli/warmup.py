@@ -1,9 +1,10 @@
 """``slipguard warmup [--jobs N] [--quiet]``: compile the kernels now, not on first use.
 
-The simulator, the detector and the baseline detectors are compiled the first
-time they are used in an environment (a new virtual environment, CI job or
-container), then loaded from numba's cache.  Run this once after installing
-(e.g. in a Dockerfile) so that no later command waits for the compiler.  The
+The simulator, the detector and the baseline detectors are compiled once in
+an environment (a new virtual environment, CI job or container), then loaded
+from numba's cache; until then a run interprets them while a background
+process compiles them.  Run this once after installing (e.g. in a Dockerfile)
+so that no later command runs them interpreted or waits for them.  The
 cache is next to the package's sources, or, when those are read only, in
 ``~/.cache/slipguard/numba`` (``NUMBA_CACHE_DIR`` overrides both).
 """
@@ -16,10 +17,14 @@ import sys
 #: plain-text description of ``slipguard warmup --help``
 DESCRIPTION = """\
 Compile the simulator, the detector and the baseline detectors now.  They
-are compiled the first time they are used in an environment (a new virtual
-environment, CI job or container; minutes), then loaded from numba's cache.
-Run this once after installing (e.g. in a Dockerfile) so that no later
-command waits for the compiler.  The cache is next to the package's sources,
+are compiled once in an environment (a new virtual environment, CI job or
+container; some 20 s of processor time), then loaded from numba's cache;
+until then a command runs them in the interpreter (same results, slower per
+sample) and starts a background process that compiles them, and a job of
+more than 50,000 samples waits for it.  Run this once after installing (e.g.
+in a Dockerfile) so that no later command runs them interpreted or waits.
+Setting SLIPGUARD_JIT=compile makes a command compile them itself instead.
+The cache is next to the package's sources,
 or, when those are read only, in ~/.cache/slipguard/numba (the environment
 variable NUMBA_CACHE_DIR overrides both).  Prints the compile time of each
 group of kernels."""

@@ -54,9 +54,10 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 from numba import types as nt
+
+from slipguard._jit import njit
 
 __all__ = ["step", "run", "ST_ROWS", "N_SC", "N_PAR", "NMAX", "N_CST", "NPRED", "ROW_PHI", "ROW_G0", "ROW_G1", "ROW_GX",
            "ROW_H", "ROW_HB", "ROW_PX", "ROW_PB", "ROW_W", "ROW_U", "ROW_V"]  # fmt: skip
@@ -101,7 +102,7 @@ _R4 = nt.Array(nt.float64, 4, "C", readonly=True)
 _RVA = nt.Array(nt.float64, 1, "A", readonly=True)
 
 
-@numba.njit((_R3, _RV, _A3, _I8, _F8, _F8), cache=True)
+@njit((_R3, _RV, _A3, _I8, _F8, _F8), cache=True)
 def _start(cst, par, st, f, ft, xb):  # type: ignore[no-untyped-def]
     n = st.shape[2]
     for i in range(n):
@@ -114,7 +115,7 @@ def _start(cst, par, st, f, ft, xb):  # type: ignore[no-untyped-def]
         st[f, i, i] += cst[f, 2 * n + 5, i]
 
 
-@numba.njit((_R3, _RV, _A3, _V, _F8, _F8), cache=True)
+@njit((_R3, _RV, _A3, _V, _F8, _F8), cache=True)
 def _restart(cst, par, st, sc, ft, xb):  # type: ignore[no-untyped-def]
     """Start both filters from this sample, as at the first one (docs/detection.md, section 2.1)."""
     _start(cst, par, st, 0, ft, xb)
@@ -134,7 +135,7 @@ def _restart(cst, par, st, sc, ft, xb):  # type: ignore[no-untyped-def]
     sc[20] = 0.0
 
 
-@numba.njit((_R3, _A3, _F8), cache=True)
+@njit((_R3, _A3, _F8), cache=True)
 def _moving_start(cst, st, vb):  # type: ignore[no-untyped-def]
     """At the first interval after a start: the contact may already move with the base.
 
@@ -152,7 +153,7 @@ def _moving_start(cst, st, vb):  # type: ignore[no-untyped-def]
                 st[f, i, j] += vb * vb * cst[f, ROW_U, i] * cst[f, ROW_U, j]
 
 
-@numba.njit((_R4, _R3, _A3, _V, _I8, _I8, nt.boolean), cache=True)
+@njit((_R4, _R3, _A3, _V, _I8, _I8, nt.boolean), cache=True)
 def _innovation_variance(mats, cst, st, sc, f, k, alarmed):  # type: ignore[no-untyped-def]
     """Filter f's predicted innovation variance for this sample, N^2, without touching its state."""
     n = st.shape[2]
@@ -176,7 +177,7 @@ def _innovation_variance(mats, cst, st, sc, f, k, alarmed):  # type: ignore[no-u
     return S
 
 
-@numba.njit((_R4, _R3, _RV, _A3, _I8, _I8, _F8, nt.boolean, _F8, _F8), cache=True)
+@njit((_R4, _R3, _RV, _A3, _I8, _I8, _F8, nt.boolean, _F8, _F8), cache=True)
 def _tv_update(mats, cst, par, st, f, k, ft, alarmed, e, dt):  # type: ignore[no-untyped-def]
     """Time-varying covariance: predict, then a Joseph-form update when ft is finite.
 
@@ -262,7 +263,7 @@ def _tv_update(mats, cst, par, st, f, k, ft, alarmed, e, dt):  # type: ignore[no
     return S
 
 
-@numba.njit((_R4, _R3, _RV, _A3, _V, _I8, _I8, _F8, _F8, _F8, nt.boolean, _F8), cache=True)
+@njit((_R4, _R3, _RV, _A3, _V, _I8, _I8, _F8, _F8, _F8, nt.boolean, _F8), cache=True)
 def _filter(mats, cst, par, st, sc, f, k, ft, xb, vb, alarmed, dt):  # type: ignore[no-untyped-def]
     """Predict and update filter f; returns (innovation N, its variance N^2)."""
     n = st.shape[2]
@@ -284,7 +285,7 @@ def _filter(mats, cst, par, st, sc, f, k, ft, xb, vb, alarmed, dt):  # type: ign
     return e, S
 
 
-@numba.njit((_R4, _R3, _RV, _A3, _V, _I8, _F8, _F8, nt.boolean, _F8), cache=True)
+@njit((_R4, _R3, _RV, _A3, _V, _I8, _F8, _F8, nt.boolean, _F8), cache=True)
 def _lost(mats, cst, par, st, sc, k, xb, dt, alarmed, status):  # type: ignore[no-untyped-def]
     """A sample without a usable force: both filters predict and do not update.
 
@@ -309,7 +310,7 @@ def _lost(mats, cst, par, st, sc, k, xb, dt, alarmed, status):  # type: ignore[n
     return math.nan, sc[10], alarmed
 
 
-@numba.njit((_R4, _R3, _RV, _A3, _V, _F8, _F8, _F8, _I8, _F8), cache=True)
+@njit((_R4, _R3, _RV, _A3, _V, _F8, _F8, _F8, _I8, _F8), cache=True)
 def step(mats, cst, par, st, sc, ft, fn, xb, k, dt):  # type: ignore[no-untyped-def]
     """One sample: returns (residual N, statistic, alarm).
 
@@ -396,7 +397,7 @@ def step(mats, cst, par, st, sc, ft, fn, xb, k, dt):  # type: ignore[no-untyped-
     return e1, stat, alarmed or pred >= (par[23] if settling else 1.0)
 
 
-@numba.njit((_R4, _R3, _RV, _A3, _V, _RVA, _RVA, _RVA, nt.Array(nt.int32, 1, "A", readonly=True), _RVA, _VA, _VA,
+@njit((_R4, _R3, _RV, _A3, _V, _RVA, _RVA, _RVA, nt.Array(nt.int32, 1, "A", readonly=True), _RVA, _VA, _VA,
              nt.boolean[:], nt.int8[:]), cache=True)
 def run(mats, cst, par, st, sc, ft, fn, xb, kidx, dts, residual, statistic, alarm, status):  # type: ignore[no-untyped-def]
     """:func:`step` over whole arrays; writes the four outputs in place.

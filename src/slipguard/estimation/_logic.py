@@ -5,8 +5,9 @@ See docs/detection.md, section 5.
 
 from __future__ import annotations
 
-import numba
 from numba import types as nt
+
+from slipguard._jit import njit
 
 __all__ = ["cusum", "alarm"]
 
@@ -16,7 +17,7 @@ _R = nt.Array(nt.float64, 1, "C", readonly=True)  # read only here (a writable a
 
 
 # one explicit signature each: compiled once, at import (or loaded from the cache)
-@numba.njit((_V, nt.int64, _F8, _F8, _F8), cache=True)
+@njit((_V, nt.int64, _F8, _F8, _F8), cache=True)
 def cusum(sc, i, z, kappa, cap):  # type: ignore[no-untyped-def]
     gp = min(max(0.0, sc[i] + z - kappa), cap)
     gm = min(max(0.0, sc[i + 1] - z - kappa), cap)
@@ -25,7 +26,7 @@ def cusum(sc, i, z, kappa, cap):  # type: ignore[no-untyped-def]
     return max(gp, gm)
 
 
-@numba.njit((_R, _F8, _F8, _F8, _F8, nt.boolean), cache=True)
+@njit((_R, _F8, _F8, _F8, _F8, nt.boolean), cache=True)
 def alarm(par, ft, fn, gf, gs, alarmed):  # type: ignore[no-untyped-def]
     """The statistic (alarm level 1) and the latched alarm."""
     mu = par[3]

@@ -14,9 +14,10 @@ The time-invariant model's entries commute, so the order is free.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 from numba import types as nt
+
+from slipguard._jit import njit
 
 __all__ = ["compose", "sampled", "sampled_into", "fill", "build"]
 
@@ -26,7 +27,7 @@ _M = nt.float64[:, ::1]
 _T = nt.float64[:, :, ::1]
 
 
-@numba.njit((_M, _F8, _M, _M, _M), cache=True)
+@njit((_M, _F8, _M, _M, _M), cache=True)
 def compose(Ea, ta, Eb, E, tmp):  # type: ignore[no-untyped-def]
     """Write into ``E`` the entry over ``ta + tb`` from ``Ea`` (over ``ta``) and ``Eb`` (over ``tb``).
 
@@ -65,7 +66,7 @@ def compose(Ea, ta, Eb, E, tmp):  # type: ignore[no-untyped-def]
                 E[j, o + i] = v
 
 
-@numba.njit((_F8, _F8, _T, _T, _T, _T, _M, _M, _M), cache=True)
+@njit((_F8, _F8, _T, _T, _T, _T, _M, _M, _M), cache=True)
 def sampled_into(dt, h, poly, fine, coarse, powers, E, E2, tmp):  # type: ignore[no-untyped-def]
     """The entry over ``dt`` (s) into ``E`` (``E2``, ``tmp``: work arrays).
 
@@ -120,7 +121,7 @@ def sampled_into(dt, h, poly, fine, coarse, powers, E, E2, tmp):  # type: ignore
                 E[i, j] = E2[i, j]
 
 
-@numba.njit((_F8, _F8, _T, _T, _T, _T), cache=True)
+@njit((_F8, _F8, _T, _T, _T, _T), cache=True)
 def sampled(dt, h, poly, fine, coarse, powers):  # type: ignore[no-untyped-def]
     """The packed entry ``F | B | Q_0 | ..`` over ``dt`` (s) (see :func:`sampled_into`)."""
     m, w = poly.shape[1], poly.shape[2]
@@ -129,7 +130,7 @@ def sampled(dt, h, poly, fine, coarse, powers):  # type: ignore[no-untyped-def]
     return E
 
 
-@numba.njit((nt.float64[:, :, :, ::1], nt.int64, nt.float64[::1], _M, _F8, _T, _T, _T, _T), cache=True)
+@njit((nt.float64[:, :, :, ::1], nt.int64, nt.float64[::1], _M, _F8, _T, _T, _T, _T), cache=True)
 def fill(mats, k0, dts, weights, h, poly, fine, coarse, powers):  # type: ignore[no-untyped-def]
     """Write the packed ``F' | Q | B | slide Q`` of both filters for ``dts`` into ``mats[:, k0:]``.
 
@@ -164,7 +165,7 @@ def fill(mats, k0, dts, weights, h, poly, fine, coarse, powers):  # type: ignore
                     o[2 * n + 2 + i, j] = s
 
 
-@numba.njit((_M, _F8, _T, _T, _T), cache=True)
+@njit((_M, _F8, _T, _T, _T), cache=True)
 def build(step, h, fine, coarse, powers):  # type: ignore[no-untyped-def]
     """Fill the tables from the exact entry ``step`` over ``h`` (s): multiples, then doublings.
 

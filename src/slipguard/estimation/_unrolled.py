@@ -7,9 +7,9 @@ Do not edit; see :mod:`slipguard.estimation._layout`.
 # fmt: off
 import math
 
-import numba
 from numba import types as nt
 
+from slipguard._jit import njit
 from slipguard.estimation._logic import alarm as _alarm
 
 # one explicit signature each (compiled once, at import, or loaded from the cache);
@@ -24,7 +24,7 @@ _RM = nt.Array(nt.float64, 2, "C", readonly=True)
 _R3 = nt.Array(nt.float64, 3, "C", readonly=True)
 _RVA = nt.Array(nt.float64, 1, "A", readonly=True)
 
-@numba.njit((_RM, _RM, _V, _V, _F8, _F8, _F8), cache=True)
+@njit((_RM, _RM, _V, _V, _F8, _F8, _F8), cache=True)
 def _predict(m, c, x, xp, xb_prev, xb, vb):
     x0 = x[0]
     x1 = x[1]
@@ -47,12 +47,12 @@ def _predict(m, c, x, xp, xb_prev, xb, vb):
     return c[14, 0] * xb + c[14, 1] * vb + c[12, 0] * p0 + c[12, 1] * p1 + c[12, 2] * p2 + c[12, 3] * p3 + c[12, 4] * p4 + c[12, 5] * p5
 
 
-@numba.njit((_F8,) * 7, cache=True)
+@njit((_F8,) * 7, cache=True)
 def _gate(pg, pl, fn, b0, b1, b2, b3):
     return fn > 0.0 and pg * abs(2.0 * b0 - 5.0 * b1 + 4.0 * b2 - b3) >= pl * fn
 
 
-@numba.njit((_R3, _RV) + (_F8,) * 12, cache=True)
+@njit((_R3, _RV) + (_F8,) * 12, cache=True)
 def _predictive(cst, par, ft, fn, b0, b1, b2, b3, x0, x1, x2, x3, x4, x5):
     u = abs(ft)
     p0 = cst[1, 29, 0] * x0 + cst[1, 30, 0] * x1 + cst[1, 31, 0] * x2 + cst[1, 32, 0] * x3 + cst[1, 33, 0] * x4 + cst[1, 34, 0] * x5 + cst[1, 35, 0] * b0 + cst[1, 36, 0] * b1 + cst[1, 37, 0] * b2 + cst[1, 38, 0] * b3
@@ -66,7 +66,7 @@ def _predictive(cst, par, ft, fn, b0, b1, b2, b3, x0, x1, x2, x3, x4, x5):
     return u / (par[4] * (par[3] * fn))
 
 
-@numba.njit((_R3, _A3, nt.int64, _F8, _F8, _F8, _F8), cache=True)
+@njit((_R3, _A3, nt.int64, _F8, _F8, _F8, _F8), cache=True)
 def _steady1(cst, st, f, ft, xb_prev, xb, vb):
     s0_0 = st[f, 6, 0]
     s0_1 = st[f, 6, 1]
@@ -84,7 +84,7 @@ def _steady1(cst, st, f, ft, xb_prev, xb, vb):
     return e0
 
 
-@numba.njit((_R3, _RV, _A3, _V, _RVA, _RVA, _RVA, nt.Array(nt.int32, 1, "A", readonly=True), _F8, nt.int64, _VA, _VA, nt.boolean[:]), cache=True)
+@njit((_R3, _RV, _A3, _V, _RVA, _RVA, _RVA, nt.Array(nt.int32, 1, "A", readonly=True), _F8, nt.int64, _VA, _VA, nt.boolean[:]), cache=True)
 def _steady_loop(cst, par, st, sc, ft, fn, xb, kidx, dt, i0, residual, statistic, alarm):
     s0_0 = st[0, 6, 0]
     s0_1 = st[0, 6, 1]

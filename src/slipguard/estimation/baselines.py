@@ -17,12 +17,13 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 from numba import types as nt
 from numpy.typing import NDArray
 from scipy.special import ndtri
 
+from slipguard import _jit
+from slipguard._jit import njit
 from slipguard.errors import EstimationError
 from slipguard.scenario.schema import Contact
 
@@ -49,7 +50,7 @@ def band(rate: float, false_alarm_rate: float = BASELINE_RATE) -> float:
 _RVA = nt.Array(nt.float64, 1, "A", readonly=True)  # read only here (a writable array converts to it)
 
 
-@numba.njit((nt.float64[::1],) + (nt.float64,) * 4, cache=True)
+@njit((nt.float64[::1],) + (nt.float64,) * 4, cache=True)
 def _cone_step(sc: NDArray[np.float64], ft: float, fn: float, mu: float, sigma: float) -> tuple[float, float, bool]:
     if math.isnan(ft) or math.isnan(fn):
         return math.nan, sc[1], sc[0] != 0.0
@@ -65,7 +66,7 @@ def _cone_step(sc: NDArray[np.float64], ft: float, fn: float, mu: float, sigma: 
     return abs(ft) - limit, stat, on
 
 
-@numba.njit((nt.float64[::1],) + (nt.float64,) * 4, cache=True)
+@njit((nt.float64[::1],) + (nt.float64,) * 4, cache=True)
 def _highpass_step(sc: NDArray[np.float64], ft: float, a: float, h: float, s_hp: float) -> tuple[float, float, bool]:
     # sc: alarm, statistic, y, previous ft, started
     if math.isnan(ft):
@@ -84,7 +85,7 @@ def _highpass_step(sc: NDArray[np.float64], ft: float, a: float, h: float, s_hp:
     return y, stat, on
 
 
-@numba.njit((nt.float64[::1],) + (nt.float64,) * 4, cache=True)
+@njit((nt.float64[::1],) + (nt.float64,) * 4, cache=True)
 def _innovation_step(sc: NDArray[np.float64], ft: float, K: float, S: float, h: float) -> tuple[float, float, bool]:
     # sc: alarm, statistic, estimate, started
     if math.isnan(ft):
@@ -150,7 +151,7 @@ def streaming_baseline(method: str, contact: Contact, rate: float, mu: float | N
     return _Baseline(method, contact, rate, mu, sigma)
 
 
-@numba.njit((_RVA, _RVA, nt.float64, nt.float64, nt.float64[:], nt.float64[:], nt.boolean[:]), cache=True)
+@njit((_RVA, _RVA, nt.float64, nt.float64, nt.float64[:], nt.float64[:], nt.boolean[:]), cache=True)
 def _run_cone(ft: NDArray[np.float64], fn: NDArray[np.float64], mu: float, sigma: float,
               res: NDArray[np.float64], stat: NDArray[np.float64], alarm: NDArray[np.bool_]) -> None:
     sc = np.zeros(5)
@@ -158,7 +159,7 @@ def _run_cone(ft: NDArray[np.float64], fn: NDArray[np.float64], mu: float, sigma
         res[i], stat[i], alarm[i] = _cone_step(sc, ft[i], fn[i], mu, sigma)
 
 
-@numba.njit((_RVA, nt.float64, nt.float64, nt.float64, nt.float64[:], nt.float64[:], nt.boolean[:]), cache=True)
+@njit((_RVA, nt.float64, nt.float64, nt.float64, nt.float64[:], nt.float64[:], nt.boolean[:]), cache=True)
 def _run_highpass(ft: NDArray[np.float64], a: float, h: float, s_hp: float,
                   res: NDArray[np.float64], stat: NDArray[np.float64], alarm: NDArray[np.bool_]) -> None:
     sc = np.zeros(5)
@@ -166,7 +167,7 @@ def _run_highpass(ft: NDArray[np.float64], a: float, h: float, s_hp: float,
         res[i], stat[i], alarm[i] = _highpass_step(sc, ft[i], a, h, s_hp)
 
 
-@numba.njit((_RVA, nt.float64, nt.float64, nt.float64, nt.float64[:], nt.float64[:], nt.boolean[:]), cache=True)
+@njit((_RVA, nt.float64, nt.float64, nt.float64, nt.float64[:], nt.float64[:], nt.boolean[:]), cache=True)
 def _run_innovation(ft: NDArray[np.float64], K: float, S: float, h: float,
                     res: NDArray[np.float64], stat: NDArray[np.float64], alarm: NDArray[np.bool_]) -> None:
     sc = np.zeros(5)
@@ -179,6 +180,7 @@ def batch_baseline(
     rate: float, mu: float | None, sigma: float,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
     """A baseline over whole arrays: ``(residual, statistic, alarm)``."""
+    _jit.for_size(len(t), f"the {method} baseline")
     res, stat = np.empty(len(t)), np.empty(len(t))
     alarm = np.zeros(len(t), dtype=np.bool_)
     if method == "cone":

@@ -34,6 +34,7 @@ from numba.core.errors import TypingError as NumbaTypingError
 from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import expm, solve_discrete_lyapunov
 
+from slipguard import _jit
 from slipguard.errors import EstimationError
 from slipguard.estimation import _kernel, _sampling
 from slipguard.estimation.kalman import steady_state
@@ -636,6 +637,7 @@ class _KFEngine:
         """:func:`_kernel.run` over a block, carrying this engine's state (as ``update`` per sample)."""
         d = self.design
         n = len(ft)
+        _jit.for_size(n, "detection")
         if t is None:
             kidx, table = np.zeros(n, dtype=np.int32), np.array([d.dt])
         else:
@@ -1275,6 +1277,7 @@ def detect(log: Any, contact: Contact, method: str = "kf", mu: float | None = No
         (with ``t``; with the grid's times where ``clock`` is ``"grid"``).
     """
     t, ft, fn, base, dt = _arrays(log)
+    _jit.for_size(len(t), "detection")
     if method not in METHODS:
         msg = f"unknown detection method {method!r}; expected one of {', '.join(METHODS)}"
         raise EstimationError(msg)

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from slipguard import _jit
 from slipguard.control.protocol import Controller
 from slipguard.errors import SlipguardError
 from slipguard.scenario.schema import Actuator, Scenario
@@ -247,6 +248,7 @@ def simulate_closed_loop(scenario: Scenario, controller: Controller, *, tol: Tol
     act = scenario.actuator or Actuator()
     t = sample_times(scenario)
     n = len(t)
+    _jit.for_size(n, "a closed loop")  # before the controller's detector takes its first step
     p = pack_contact(scenario.contact)
     rows, table = pack_inputs((scenario.base, scenario.load, scenario.grip, scenario.mu_scale))
     rows = np.vstack([rows[rows[:, 0] != _GRIP_SLOT], np.zeros((1, 7))])

@@ -18,11 +18,11 @@ from __future__ import annotations
 
 import math
 
-import numba as nb
 import numpy as np
 from numba import types as nt
 from numpy.typing import NDArray
 
+from slipguard._jit import njit
 from slipguard.model.lugre import CONTACT_FORCE_MIN
 from slipguard.scenario.schema import Contact
 
@@ -88,7 +88,7 @@ def pack_contact(contact: Contact) -> NDArray[np.float64]:
     )
 
 
-@nb.njit((_RVA, _F8), cache=True, nogil=True)
+@njit((_RVA, _F8), cache=True, nogil=True)
 def _actuator_row(row: NDArray[np.float64], t: float) -> tuple[float, float, float]:
     """The actuator's normal force on one sample interval (code 5).
 
@@ -114,7 +114,7 @@ def _actuator_row(row: NDArray[np.float64], t: float) -> tuple[float, float, flo
     return c - e * decay, e / tau * decay, -e / (tau * tau) * decay
 
 
-@nb.njit((_RVA, _F8), cache=True, nogil=True)
+@njit((_RVA, _F8), cache=True, nogil=True)
 def _after(tt, t):  # type: ignore[no-untyped-def]
     """The number of entries of the increasing ``tt`` that are <= ``t`` (``searchsorted`` side right)."""
     lo = 0
@@ -128,7 +128,7 @@ def _after(tt, t):  # type: ignore[no-untyped-def]
     return lo
 
 
-@nb.njit((_RVA, _RVA, _F8, _F8), cache=True, nogil=True)
+@njit((_RVA, _RVA, _F8, _F8), cache=True, nogil=True)
 def _eval_row(row: NDArray[np.float64], table: NDArray[np.float64], t: float,
               tseg: float) -> tuple[float, float, float]:
     """Value, first and second derivative of one packed component at ``t``."""
@@ -168,7 +168,7 @@ def _eval_row(row: NDArray[np.float64], table: NDArray[np.float64], t: float,
     return val, d1, 0.0
 
 
-@nb.njit((_RMA, _RVA, _F8, _F8), cache=True, nogil=True)
+@njit((_RMA, _RVA, _F8, _F8), cache=True, nogil=True)
 def signal_eval(comps: NDArray[np.float64], table: NDArray[np.float64], t: float,
                 tseg: float) -> tuple[float, float, float]:
     """Value, first and second time derivative of a packed signal at ``t``.
@@ -211,7 +211,7 @@ def pack_inputs(signals: tuple) -> tuple[NDArray[np.float64], NDArray[np.float64
     return np.vstack(rows), np.concatenate(tables)
 
 
-@nb.njit((_F8, _RVA, _RVA, _RVA, _VA, _MA, _VA, nt.boolean), cache=True, nogil=True)
+@njit((_F8, _RVA, _RVA, _RVA, _VA, _MA, _VA, nt.boolean), cache=True, nogil=True)
 def rhs_jac(
     t: float,
     y: NDArray[np.float64],
@@ -309,7 +309,7 @@ def rhs_jac(
                 jac[3, 1] = dg_dv / M
 
 
-@nb.njit((_F8, _F8, _RMA, _RVA, _V), cache=True, nogil=True)
+@njit((_F8, _F8, _RMA, _RVA, _V), cache=True, nogil=True)
 def _inputs(t, tseg, rows, table, u):  # type: ignore[no-untyped-def]
     """Fill ``u`` (see :func:`rhs_jac`) from the packed inputs of :func:`pack_inputs`.
 
@@ -349,7 +349,7 @@ def _inputs(t, tseg, rows, table, u):  # type: ignore[no-untyped-def]
             u[2] += c
 
 
-@nb.njit((_M, _IV), cache=True, nogil=True)
+@njit((_M, _IV), cache=True, nogil=True)
 def _lu(a, piv):  # type: ignore[no-untyped-def]
     """In-place LU with partial pivoting of a small matrix."""
     n = a.shape[0]
@@ -375,7 +375,7 @@ def _lu(a, piv):  # type: ignore[no-untyped-def]
                     a[i, j] -= li * a[c, j]
 
 
-@nb.njit((_M, _IV, _V), cache=True, nogil=True)
+@njit((_M, _IV, _V), cache=True, nogil=True)
 def _solve(a, piv, b):  # type: ignore[no-untyped-def]
     """Solve with the factors of :func:`_lu`, ``b`` in place."""
     n = a.shape[0]
@@ -397,7 +397,7 @@ def _solve(a, piv, b):  # type: ignore[no-untyped-def]
         b[i] = acc / a[i, i]
 
 
-@nb.njit((_F8, _F8, _F8, _V, _RVA, _RMA, _RVA, _V, _M, _V, _V, _M, _IV, _M, _V, _V, _V), cache=True, nogil=True)
+@njit((_F8, _F8, _F8, _V, _RVA, _RMA, _RVA, _V, _M, _V, _V, _M, _IV, _M, _V, _V, _V), cache=True, nogil=True)
 def _rodas4_step(t, h, tseg, y, p, rows, table, f0, jac, tv, u, w, piv, stages, ytmp, ftmp, scratch):  # type: ignore[no-untyped-def]
     """One RODAS4 step from (t, y): fills ``stages`` (6, n); returns nothing.
 
@@ -435,7 +435,7 @@ def _rodas4_step(t, h, tseg, y, p, rows, table, f0, jac, tv, u, w, piv, stages, 
         _solve(w, piv, stages[s])
 
 
-@nb.njit((_RVA, _RVA, _RVA, _RMA, _RVA, _F8, _RVA, _F8, _RVA, _F8), cache=True, nogil=True)
+@njit((_RVA, _RVA, _RVA, _RMA, _RVA, _F8, _RVA, _F8, _RVA, _F8), cache=True, nogil=True)
 def integrate(
     t_out: NDArray[np.float64],
     stops: NDArray[np.float64],

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from slipguard import _jit
 from slipguard.engines import ENGINES
 from slipguard.errors import ScenarioError
 from slipguard.model.lugre import CONTACT_FORCE_MIN, friction_force, stribeck
@@ -111,6 +112,7 @@ def integrate_states(
     rows, table = pack_inputs((scenario.base, scenario.load, scenario.grip, scenario.mu_scale))
     stops = input_breakpoints(scenario, float(t[-1]))
     y0 = np.zeros(5)
+    _jit.for_size(len(t), "a simulation")
     states, _, _, steps, rejected = integrate(t, stops, p, rows, table, tol.rtol, tol.atol(), H_MAX, y0, 1e-5)
     fill_prescribed(scenario, t, states)
     return states, {"steps": int(steps), "rejected": int(rejected)}
