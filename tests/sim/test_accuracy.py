@@ -3,7 +3,9 @@
 Issue 2's accuracy contract, on every built-in scenario: max |delta ft_true|
 <= 1e-3 N, slip-event onsets within 2 ms, ``sliding`` equal on >= 99.5 % of
 the samples.  The reference (``solve_ivp`` Radau, rtol 1e-9, atol 1e-12) has
-its own right-hand side, written from the equations in numpy.
+its own right-hand side and output formulas, written from the equations in
+numpy (it imports neither ``slipguard.model.lugre`` nor the simulator's output
+columns).
 """
 
 from __future__ import annotations
@@ -44,13 +46,30 @@ def test_matches_radau_reference(name: str) -> None:
 
 
 def test_short_run_matches_reference_closely() -> None:
-    """A fast check for every test run: ramp to slip, 1.6 s, past the break-away."""
+    """A fast check for every test run: ramp to slip, 1.6 s, past the break-away.
+
+    Measured: max |delta ft_true| 3.2e-7 N, max |delta x5| 3.0e-11 m, the onset on the same sample;
+    tolerances 1e-6 N, 1e-10 m and half a sample.  The reference's own error is far below: Radau and
+    LSODA at the same tolerances agree to 6.5e-9 N and 6.6e-13 m.
+    """
     scenario = load_scenario("ramp-to-slip").replace(duration=1.6)
     ref = simulate_reference(scenario)
     run = simulate(scenario)
-    np.testing.assert_allclose(run.ft_true, ref.ft_true, rtol=0, atol=1e-4)
-    np.testing.assert_allclose(run.x5, ref.x5, rtol=0, atol=1e-9)
-    assert [e.onset for e in run.events()] == pytest.approx([e.onset for e in ref.events()], abs=1e-3)
+    np.testing.assert_allclose(run.ft_true, ref.ft_true, rtol=0, atol=1e-6)
+    np.testing.assert_allclose(run.x5, ref.x5, rtol=0, atol=1e-10)
+    onsets = [e.onset for e in run.events()]
+    assert len(onsets) == 1
+    assert onsets == pytest.approx([e.onset for e in ref.events()], abs=0.5 / scenario.sensor.rate)
+    np.testing.assert_array_equal(run.sliding, ref.sliding)
+
+
+def test_reference_solvers_agree() -> None:
+    """Radau and LSODA on the reference's right-hand side: its error is well below what it is used to check."""
+    scenario = load_scenario("ramp-to-slip").replace(duration=1.6)
+    radau = simulate_reference(scenario)
+    lsoda = simulate_reference(scenario, method="LSODA")
+    np.testing.assert_allclose(lsoda.ft_true, radau.ft_true, rtol=0, atol=3e-8)
+    np.testing.assert_allclose(lsoda.x5, radau.x5, rtol=0, atol=3e-12)
 
 
 def test_tighter_tolerance_converges() -> None:
