@@ -36,8 +36,9 @@ def test_scenarios_lists_every_builtin_with_its_duration_and_loop(capsys: pytest
 
 
 @pytest.mark.parametrize("name", ["ramp-to-slip", "canon-stick-slip", "wet-surface"])
-def test_scenarios_show_prints_a_file_that_loads_to_the_same_scenario(name: str,
-                                                                      capsys: pytest.CaptureFixture[str]) -> None:  # fmt: skip
+def test_scenarios_show_prints_a_file_that_loads_to_the_same_scenario(
+    name: str, capsys: pytest.CaptureFixture[str]
+) -> None:
     assert main(["scenarios", "--show", name]) == 0
     text = capsys.readouterr().out
     assert parse_scenario(tomllib.loads(text), name) == load_scenario(name)

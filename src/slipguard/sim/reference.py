@@ -35,6 +35,8 @@ piece that starts at its time, a kink's derivative to the piece after it.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -45,7 +47,10 @@ from slipguard.scenario.signals import Component, Signal
 from slipguard.sim.run import Run
 from slipguard.sim.sensor import apply_sensor
 
-__all__ = ["reference_states", "simulate_reference", "reference_columns", "CONTACT_FREE"]
+__all__ = ["reference_states", "simulate_reference", "reference_columns", "CONTACT_FREE", "Method"]
+
+#: the stiff solvers of ``solve_ivp`` the reference may use
+Method = Literal["Radau", "LSODA", "BDF"]
 
 #: at or below this normal force times mu_scale, N, there is no contact (docs/model.md: a 1 nN floor)
 CONTACT_FREE = 1e-9
@@ -94,13 +99,13 @@ def _breakpoints(scenario: Scenario, t_end: float) -> list[float]:
 # --------------------------------------------------------------------------- equations (1)-(6)
 
 
-def _stribeck(v: NDArray[np.float64] | float, fn: NDArray[np.float64] | float, scenario: Scenario):  # type: ignore[no-untyped-def]
+def _stribeck(v: NDArray[np.float64] | float, fn: NDArray[np.float64] | float, scenario: Scenario) -> Any:
     """s = fn (mu_d + (mu_s - mu_d) exp(-(v / nu0)^2)), N (``fn`` already times mu_scale)."""
     c = scenario.contact
     return fn * c.mu_d + fn * (c.mu_s - c.mu_d) * np.exp(-np.square(np.divide(v, c.nu0)))
 
 
-def _rhs(scenario: Scenario, t_mid: float):  # type: ignore[no-untyped-def]
+def _rhs(scenario: Scenario, t_mid: float) -> Callable[[float, NDArray[np.float64]], NDArray[np.float64]]:
     """dy/dt of y = (x1, x2, x3, x4, z) on the smooth piece around ``t_mid``."""
     c = scenario.contact
     s0, s1, s2 = c.sigma0, c.sigma1, c.sigma2
@@ -147,7 +152,7 @@ def _base_at(scenario: Scenario, t: NDArray[np.float64]) -> tuple[NDArray[np.flo
 
 def reference_states(
     scenario: Scenario, t: NDArray[np.float64] | None = None, rtol: float = 1e-9, atol: float = 1e-12,
-    method: str = "Radau",
+    method: Method = "Radau",
 ) -> NDArray[np.float64]:
     """States x1..x5 at ``t``, integrated by ``solve_ivp``, restarted at every input discontinuity.
 
@@ -177,7 +182,7 @@ def reference_states(
     stops = [float(t[0]), *_breakpoints(scenario, float(t[-1]))]
     out = np.zeros((len(t), 5))
     y = np.zeros(5)
-    for a, b in zip(stops[:-1], stops[1:]):
+    for a, b in zip(stops[:-1], stops[1:], strict=True):
         mask = (t > a) & (t <= b) if a > t[0] else (t >= a) & (t <= b)
         t_eval = np.union1d(t[mask], [b])
         sol = solve_ivp(_rhs(scenario, 0.5 * (a + b)), (a, b), y, method=method, rtol=rtol, atol=atol, t_eval=t_eval)
@@ -194,7 +199,7 @@ def reference_states(
     return out
 
 
-def reference_columns(scenario: Scenario, t: NDArray[np.float64], x: NDArray[np.float64]) -> dict[str, NDArray]:
+def reference_columns(scenario: Scenario, t: NDArray[np.float64], x: NDArray[np.float64]) -> dict[str, NDArray[Any]]:
     """The output columns of format v1 from reference states, by this module's own formulas.
 
     Parameters
@@ -229,18 +234,18 @@ def reference_columns(scenario: Scenario, t: NDArray[np.float64], x: NDArray[np.
     w = np.where(contact, c.sigma0 * np.abs(v) * z / s, v)
     sliding = ((rho >= scenario.truth.utilisation) & (np.abs(w) >= scenario.truth.min_sliding_velocity)).astype(np.int8)
     ft, fn = apply_sensor(ft_true, fn_true, scenario.sensor)
-    data: dict[str, NDArray] = {"t": t, "ft": ft, "fn": fn, "ft_true": ft_true, "fn_true": fn_true,
+    data: dict[str, NDArray[Any]] = {"t": t, "ft": ft, "fn": fn, "ft_true": ft_true, "fn_true": fn_true,
                                 "load": scenario.load(t), "base": xb}  # fmt: skip
     for i in range(5):
         data[f"x{i + 1}"] = x[:, i]
     data["v_rel"], data["rho"], data["w"] = v, rho, w
-    data["slip_disp"] = cumulative_trapezoid(np.abs(w), t, initial=0.0)
+    data["slip_disp"] = cumulative_trapezoid(np.abs(w).astype(float), t, initial=0)
     data["sliding"] = sliding
-    data["gross_slip"] = cumulative_trapezoid(np.abs(w) * sliding, t, initial=0.0)
+    data["gross_slip"] = cumulative_trapezoid((np.abs(w) * sliding).astype(float), t, initial=0)
     return data
 
 
-def simulate_reference(scenario: Scenario, rtol: float = 1e-9, atol: float = 1e-12, method: str = "Radau") -> Run:
+def simulate_reference(scenario: Scenario, rtol: float = 1e-9, atol: float = 1e-12, method: Method = "Radau") -> Run:
     """The full output table of a scenario from the reference (noise as in :func:`slipguard.sim.simulate`).
 
     Parameters
