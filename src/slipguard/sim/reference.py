@@ -61,16 +61,15 @@ CONTACT_FREE = 1e-9
 
 def _slope(c: Component, t: float) -> float:
     """The component's time derivative at ``t``, from the right at a kink (format v1's components)."""
-    p = c.params
     if c.kind == "ramp":
-        return float(p["rate"]) if float(p["start"]) <= t < float(p["stop"]) else 0.0  # type: ignore[arg-type]
+        return c.number("rate") if c.number("start") <= t < c.number("stop") else 0.0
     if c.kind == "sine":
-        start, omega = float(p["start"]), 2.0 * math.pi * float(p["frequency"])  # type: ignore[arg-type]
+        start, omega = c.number("start"), 2.0 * math.pi * c.number("frequency")
         if t < start:
             return 0.0
-        return float(p["amplitude"]) * omega * math.cos(omega * (t - start) + float(p["phase"]))  # type: ignore[arg-type]
+        return c.number("amplitude") * omega * math.cos(omega * (t - start) + c.number("phase"))
     if c.kind == "table":
-        tt, vv = np.asarray(p["t"], dtype=float), np.asarray(p["value"], dtype=float)
+        tt, vv = np.asarray(c.series("t")), np.asarray(c.series("value"))
         i = int(np.searchsorted(tt, t, side="right")) - 1
         return float((vv[i + 1] - vv[i]) / (tt[i + 1] - tt[i])) if 0 <= i < len(tt) - 1 else 0.0
     return 0.0  # constant, step
