@@ -26,7 +26,8 @@ if TYPE_CHECKING:
     from slipguard.estimation.exploration import FrictionEstimate, explore
     from slipguard.estimation.identification import FitResult, fit
     from slipguard.scenario import Contact, Scenario, builtin_names, load_scenario
-    from slipguard.sim import Run, simulate, simulate_many
+    from slipguard.sim import Run, simulate_many
+    from slipguard.sim.simulate import simulate  # the function: via slipguard.sim, mypy binds the submodule
 
 __version__ = "0.1.0"
 

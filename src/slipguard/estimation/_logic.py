@@ -5,9 +5,15 @@ See docs/detection.md, section 5.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from numba import types as nt
 
 from slipguard._jit import njit
+
+if TYPE_CHECKING:  # pragma: no cover
+    import numpy as np
+    from numpy.typing import NDArray
 
 __all__ = ["cusum", "alarm"]
 
@@ -18,16 +24,16 @@ _R = nt.Array(nt.float64, 1, "C", readonly=True)  # read only here (a writable a
 
 # one explicit signature each: compiled once, at import (or loaded from the cache)
 @njit((_V, nt.int64, _F8, _F8, _F8), cache=True)
-def cusum(sc, i, z, kappa, cap):  # type: ignore[no-untyped-def]
-    gp = min(max(0.0, sc[i] + z - kappa), cap)
-    gm = min(max(0.0, sc[i + 1] - z - kappa), cap)
+def cusum(sc: NDArray[np.float64], i: int, z: float, kappa: float, cap: float) -> float:
+    gp: float = min(max(0.0, sc[i] + z - kappa), cap)
+    gm: float = min(max(0.0, sc[i + 1] - z - kappa), cap)
     sc[i] = gp
     sc[i + 1] = gm
     return max(gp, gm)
 
 
 @njit((_R, _F8, _F8, _F8, _F8, nt.boolean), cache=True)
-def alarm(par, ft, fn, gf, gs, alarmed):  # type: ignore[no-untyped-def]
+def alarm(par: NDArray[np.float64], ft: float, fn: float, gf: float, gs: float, alarmed: bool) -> tuple[float, bool]:
     """The statistic (alarm level 1) and the latched alarm."""
     mu = par[3]
     limit = mu * max(fn, 0.0)  # mu_hat fn, N

@@ -30,10 +30,9 @@ from numpy.typing import NDArray
 from slipguard import _jit
 from slipguard.control.protocol import Controller
 from slipguard.errors import SlipguardError
-from slipguard.scenario.schema import Actuator, Scenario
 from slipguard.model.lugre import CONTACT_FORCE_MIN
+from slipguard.scenario.schema import Actuator, Scenario
 from slipguard.sim.integrator import integrate, pack_contact, pack_inputs
-from slipguard.sim.run import Run
 from slipguard.sim.open_loop import (
     DEFAULT_TOLERANCE,
     H_MAX,
@@ -43,6 +42,7 @@ from slipguard.sim.open_loop import (
     output_columns,
     sample_times,
 )
+from slipguard.sim.run import Run
 
 __all__ = ["Controller", "SensorFaults", "fault_masks", "simulate_closed_loop", "actuator_force"]
 
@@ -187,7 +187,7 @@ class _Sensor:
         if self.resolution > 0:
             ft = round(ft / self.resolution) * self.resolution
             fn = round(fn / self.resolution) * self.resolution
-        if self.spike_t is not None and self.spike_t[i] != 0.0:
+        if self.spike_t is not None and self.spike_n is not None and self.spike_t[i] != 0.0:
             ft, fn = ft + float(self.spike_t[i]), fn + float(self.spike_n[i])
         return ft, fn
 
@@ -205,14 +205,16 @@ def _ft_true(scenario: Scenario, x: NDArray[np.float64], i: int, fn: float, inpu
     """The true tangential force of one state at sample ``i`` (docs/format.md's sensor force)."""
     c = scenario.contact
     if not c.rigid_pad:
-        return c.k * (x[0] - inputs.base[i]) + c.beta * (x[1] - inputs.dbase[i])
+        spring: float = c.k * (x[0] - inputs.base[i]) + c.beta * (x[1] - inputs.dbase[i])
+        return spring
     v = inputs.dbase[i] - x[3]
     f_lim = fn * inputs.scale[i]
     if f_lim <= CONTACT_FORCE_MIN:
         return 0.0
     s = f_lim * (c.mu_d + (c.mu_s - c.mu_d) * math.exp(-((v / c.nu0) ** 2)))
     dz = v - c.sigma0 * abs(v) * x[4] / s
-    return -(c.sigma0 * x[4] + c.sigma1 * dz + c.sigma2 * v)
+    friction: float = -(c.sigma0 * x[4] + c.sigma1 * dz + c.sigma2 * v)
+    return friction
 
 
 def _command(value: float, i: int, actuator: Actuator) -> float:

@@ -17,6 +17,7 @@ threads.  Packed parameter vector ``p`` (see :func:`pack_contact`)::
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numba import types as nt
@@ -25,6 +26,9 @@ from numpy.typing import NDArray
 from slipguard._jit import njit
 from slipguard.model.lugre import CONTACT_FORCE_MIN
 from slipguard.scenario.schema import Contact
+
+if TYPE_CHECKING:  # pragma: no cover
+    from slipguard.scenario.signals import Signal
 
 __all__ = ["pack_contact", "pack_inputs", "integrate", "signal_eval", "rhs_jac"]
 
@@ -65,6 +69,9 @@ _IV = nt.int64[::1]
 # read only here (a writable array converts to these)
 _RVA = nt.Array(nt.float64, 1, "A", readonly=True)
 _RMA = nt.Array(nt.float64, 2, "A", readonly=True)
+# what mypy sees of them: float arrays of any rank, and the pivots
+_Arr = NDArray[np.float64]
+_Piv = NDArray[np.int64]
 
 
 def pack_contact(contact: Contact) -> NDArray[np.float64]:
@@ -115,7 +122,7 @@ def _actuator_row(row: NDArray[np.float64], t: float) -> tuple[float, float, flo
 
 
 @njit((_RVA, _F8), cache=True, nogil=True)
-def _after(tt, t):  # type: ignore[no-untyped-def]
+def _after(tt: _Arr, t: float) -> int:
     """The number of entries of the increasing ``tt`` that are <= ``t`` (``searchsorted`` side right)."""
     lo = 0
     hi = tt.shape[0]
@@ -189,7 +196,7 @@ def signal_eval(comps: NDArray[np.float64], table: NDArray[np.float64], t: float
     return val, d1, d2
 
 
-def pack_inputs(signals: tuple) -> tuple[NDArray[np.float64], NDArray[np.float64]]:  # type: ignore[type-arg]
+def pack_inputs(signals: tuple[Signal, Signal, Signal, Signal]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Pack the base, load, grip and mu_scale signals into one table for :func:`integrate`.
 
     Returns ``rows`` of shape (n, 7), ``[slot, code, p1, ..., p5]`` where slot
@@ -310,7 +317,7 @@ def rhs_jac(
 
 
 @njit((_F8, _F8, _RMA, _RVA, _V), cache=True, nogil=True)
-def _inputs(t, tseg, rows, table, u):  # type: ignore[no-untyped-def]
+def _inputs(t: float, tseg: float, rows: _Arr, table: _Arr, u: _Arr) -> None:
     """Fill ``u`` (see :func:`rhs_jac`) from the packed inputs of :func:`pack_inputs`.
 
     Constants, ramps and sines, the common components, are evaluated inline;
@@ -350,7 +357,7 @@ def _inputs(t, tseg, rows, table, u):  # type: ignore[no-untyped-def]
 
 
 @njit((_M, _IV), cache=True, nogil=True)
-def _lu(a, piv):  # type: ignore[no-untyped-def]
+def _lu(a: _Arr, piv: _Piv) -> None:
     """In-place LU with partial pivoting of a small matrix."""
     n = a.shape[0]
     for c in range(n):
@@ -376,7 +383,7 @@ def _lu(a, piv):  # type: ignore[no-untyped-def]
 
 
 @njit((_M, _IV, _V), cache=True, nogil=True)
-def _solve(a, piv, b):  # type: ignore[no-untyped-def]
+def _solve(a: _Arr, piv: _Piv, b: _Arr) -> None:
     """Solve with the factors of :func:`_lu`, ``b`` in place."""
     n = a.shape[0]
     for c in range(n):
@@ -398,7 +405,9 @@ def _solve(a, piv, b):  # type: ignore[no-untyped-def]
 
 
 @njit((_F8, _F8, _F8, _V, _RVA, _RMA, _RVA, _V, _M, _V, _V, _M, _IV, _M, _V, _V, _V), cache=True, nogil=True)
-def _rodas4_step(t, h, tseg, y, p, rows, table, f0, jac, tv, u, w, piv, stages, ytmp, ftmp, scratch):  # type: ignore[no-untyped-def]
+def _rodas4_step(t: float, h: float, tseg: float, y: _Arr, p: _Arr, rows: _Arr, table: _Arr, f0: _Arr, jac: _Arr,
+                 tv: _Arr, u: _Arr, w: _Arr, piv: _Piv, stages: _Arr, ytmp: _Arr, ftmp: _Arr,
+                 scratch: _Arr) -> None:
     """One RODAS4 step from (t, y): fills ``stages`` (6, n); returns nothing.
 
     ``f0``, ``jac`` and ``tv`` are f, its Jacobian and its time derivative at
