@@ -19,7 +19,8 @@ def test_explore_public_scenarios(tmp_path: Path, capsys: pytest.CaptureFixture[
     data = json.loads(out.read_text())
     assert set(data) >= {"mu", "mu_std", "mu_d", "mu_d_std", "points"}
     assert len(data["points"]) == 3 and all({"t", "ft", "fn"} <= set(p) for p in data["points"])
-    assert data["mu"] == pytest.approx(0.6, rel=0.03)
+    # the truth at 3 mm/s is the plateau, mu_d = 0.6 (no Stribeck peak); measured 0.17 % off, tolerance 0.6 %
+    assert data["mu"] == pytest.approx(0.6, rel=6e-3)
     assert png.stat().st_size > 1000
     assert "mu   =" in capsys.readouterr().out
 

@@ -29,15 +29,20 @@ def public_runs() -> list[sg.Run]:
     return [sg.simulate(n) for n in PUBLIC]
 
 
-def test_public_exploration_within_3_percent(public_runs: list[sg.Run]) -> None:
+def test_public_exploration_against_the_truth(public_runs: list[sg.Run]) -> None:
+    """mu_hat and mu_hat_d against the runs' true |ft|/fn (no Stribeck peak at 3 mm/s: both near mu_d).
+
+    Measured: mu_hat 0.15 % off, mu_hat_d 0.017 %, the points 0.11-0.52 %; tolerances 0.5 %, 0.05 %, 1.5 %
+    (before: 3 % each).
+    """
     est = explore(public_runs)
     truths = [_truth(r) for r in public_runs]
     mu_true = float(np.mean([t[0] for t in truths]))
     mud_true = float(np.mean([t[1] for t in truths]))
-    assert est.mu == pytest.approx(mu_true, rel=0.03)
-    assert est.mu_d == pytest.approx(mud_true, rel=0.03)
+    assert est.mu == pytest.approx(mu_true, rel=5e-3)
+    assert est.mu_d == pytest.approx(mud_true, rel=5e-4)
     for p, (m, _) in zip(est.points, truths, strict=True):
-        assert p.ratio == pytest.approx(m, rel=0.03)
+        assert p.ratio == pytest.approx(m, rel=0.015)
     assert len(est.points) == 3 and est.mu_std >= 0 and math.isfinite(est.mu_std)
 
 
@@ -156,8 +161,8 @@ def _stribeck(fn: float, seed: int) -> sg.Scenario:
 def test_a_real_stribeck_peak_is_read() -> None:
     """mu_hat against the truth: the slope through the origin of the true peak |ft| against fn.
 
-    Measured: mu_hat 0.8-0.9 % below it (the 15 ms smoothing trims the top), mu_hat_d 0.02 % off;
-    the tolerances are about three times that.
+    Measured: mu_hat 0.87 % below it (the 15 ms smoothing trims the top), mu_hat_d 0.011 % off;
+    tolerances 3 % and 0.04 % (mu_hat_d's was 0.2 %).
     """
     runs = [sg.simulate(_stribeck(fn, seed)) for seed, fn in enumerate((1.5, 3.0, 4.5))]
     est = explore(runs)
@@ -166,7 +171,7 @@ def test_a_real_stribeck_peak_is_read() -> None:
     plateaus = np.array([float(np.mean(np.abs(r.ft_true[-300:]) / r.fn_true[-300:])) for r in runs])
     assert np.all(peaks > 0.75) and np.all(plateaus < 0.61)  # the peak is there
     assert est.mu == pytest.approx(float(np.sum(fn**2 * peaks) / np.sum(fn**2)), rel=0.03)
-    assert est.mu_d == pytest.approx(float(np.mean(plateaus)), rel=0.002)
+    assert est.mu_d == pytest.approx(float(np.mean(plateaus)), rel=4e-4)
     assert est.mu > 1.2 * est.mu_d
 
 

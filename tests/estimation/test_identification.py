@@ -65,17 +65,28 @@ def _error(result: FitResult, truth: Contact, name: str) -> float:
     return abs(result.estimates[name] / getattr(truth, name) - 1.0)
 
 
+#: relative standard errors of the exploration fit, three times what was measured (before: 5 % for each)
+EXPLORE_PRECISION = {"sigma0": 0.011, "mu_s": 0.04, "mu_d": 2e-4, "nu0": 0.03}
+
+
 def test_exploration_recovers_what_it_excites(explore: tuple[Log, Contact], explore_fit: FitResult) -> None:
+    """Each determined parameter within three of its standard errors of the truth, and that precise.
+
+    Measured: errors 0.34 % (sigma0), 0.93 % (mu_s), 0.009 % (mu_d), 0.82 % (nu0), that is 0.94, 0.75, 1.5
+    and 0.81 standard errors; relative standard errors 0.36 %, 1.2 %, 0.006 %, 1.0 %.
+    """
     _, truth = explore
-    for name in ("sigma0", "mu_s", "mu_d", "nu0"):
+    for name, precision in EXPLORE_PRECISION.items():
         assert explore_fit.well_determined[name], explore_fit.reasons[name]
-        assert _error(explore_fit, truth, name) < 0.05, name
-        assert explore_fit.std_errors[name] < 0.05 * explore_fit.estimates[name]
+        assert _error(explore_fit, truth, name) * getattr(truth, name) < 3.0 * explore_fit.std_errors[name], name
+        assert explore_fit.std_errors[name] < precision * explore_fit.estimates[name], name
     assert not explore_fit.well_determined["sigma1"]
     assert "relative standard error" in explore_fit.reasons["sigma1"]
 
 
 def test_exploration_residual_is_the_noise(explore_fit: FitResult) -> None:
+    # the RMS of 2001 samples of N(0, 0.004^2) has a relative spread of 1 / sqrt(2 N) = 1.6 %: 3 of it, 5 %
+    # (measured -1.3 %)
     assert explore_fit.rms == pytest.approx(0.004, rel=0.05)
     assert explore_fit.n_samples == 2001 and explore_fit.simulated.shape == explore_fit.t.shape
     assert not explore_fit.warnings
@@ -107,9 +118,12 @@ def test_load_ramp_determines_only_mu_d(ramp: tuple[Log, Contact], seed: int) ->
 def test_load_ramp_sliding_parameters(ramp: tuple[Log, Contact]) -> None:
     log, truth = ramp
     result = fit(log, perturbed(truth, ("mu_d", "sigma2"), seed=2), ("mu_d", "sigma2"), starts=1)
-    for name in ("mu_d", "sigma2"):
+    # measured: errors 0.0097 % (mu_d) and 0.13 % (sigma2), 0.46 and 0.65 standard errors; relative standard
+    # errors 0.021 % and 0.20 % (before: 5 % each)
+    for name, precision in (("mu_d", 6e-4), ("sigma2", 6e-3)):
         assert result.well_determined[name], result.reasons[name]
-        assert _error(result, truth, name) < 0.05, name
+        assert _error(result, truth, name) * getattr(truth, name) < 3.0 * result.std_errors[name], name
+        assert result.std_errors[name] < precision * result.estimates[name], name
 
 
 def test_load_ramp_needs_the_load(ramp: tuple[Log, Contact]) -> None:

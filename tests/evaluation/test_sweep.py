@@ -202,12 +202,17 @@ def client() -> Any:
             yield c
 
 
+# A two-process cluster costs 110-200 s of the fast lane's wall time on a loaded 2-core machine (its workers
+# start interpreters and load the compiled kernels): these two run in the slow lane; the one-worker Dask run
+# below stays in the fast one.
+@pytest.mark.slow
 def test_two_dask_workers_give_the_serial_table(client: Any, scenario: Scenario, serial: sw.SweepResult) -> None:
     res = sw.sweep(scenario, VARY, seed=3, scheduler=client, progress=False, timeout=TIMEOUT)
     assert res.rows == serial.rows
     assert res.meta["workers"] == 2
 
 
+@pytest.mark.slow
 def test_scheduler_address_and_random_draws(client: Any, scenario: Scenario) -> None:
     vary = ["mu_s=0.7:0.9", "noise_t=0.002:0.006"]
     local = sw.sweep(scenario, vary, samples=4, seed=11, workers=0, progress=False)
