@@ -39,8 +39,9 @@ example:
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    p = sub.add_parser("evaluate", help="score the slip detectors on simulated scenarios", description=DESCRIPTION,
-                       epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    p = sub.add_parser("evaluate", help="score the slip detectors (or, with --control, the grip controllers) on "
+                       "simulated scenarios", description=DESCRIPTION, epilog=EPILOG,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     p.add_argument("suite", nargs="+", metavar="SUITE",
                    help="scenario files, folders of them, built-in names, or builtin (every built-in scenario)")
     p.add_argument("--methods", default="kf,cone,highpass,innovation",

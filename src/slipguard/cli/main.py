@@ -29,7 +29,7 @@ HELP = {
     "warmup": "compile the kernels now (a first run compiles them otherwise)",
     "bench": "measure speed and memory against baselines",
     "detect": "detect slip in a recorded force log",
-    "evaluate": "score the slip detectors on simulated scenarios",
+    "evaluate": "score the slip detectors (or, with --control, the grip controllers) on simulated scenarios",
     "sweep": "run a grid of scenario variations on Dask and tabulate the scores",
     "fit": "fit contact parameters to a recorded log",
     "explore": "estimate the friction coefficient by exploration",
