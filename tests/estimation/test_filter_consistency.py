@@ -8,7 +8,9 @@
    steady-state gain, so every sample runs its time-varying filter: equal to
    2e-11 N (rounding; the noise is 4e-3 N).  With the default ``tv_tol`` it
    is equal up to the hand-back and within 1 % of one innovation's standard
-   deviation at every later sample (docs/detection.md, "Handing back").
+   deviation at every later sample (docs/detection.md, "Handing back").  The
+   posterior states and covariances of both filters (fast and slow) equal
+   filterpy's too, read from the streaming detector after every sample.
 
 2. **Statistics.** On a stuck run drawn from the filter's own model (its own
    process and measurement noise, seeded), the normalised innovations
@@ -70,8 +72,8 @@ def _stuck_run(model, dm, n: int, noise: float, seed: int, ft0: float = 0.5) -> 
     return y
 
 
-def _filterpy_innovations(model, dm, y: np.ndarray, noise: float, settings: DetectorSettings) -> np.ndarray:  # type: ignore[no-untyped-def]
-    """filterpy's innovations from the detector's start (docs/detection.md, section 2.1).
+def _filterpy(model, dm, y0: float, noise: float, settings: DetectorSettings):  # type: ignore[no-untyped-def]
+    """filterpy's KalmanFilter at the detector's start (docs/detection.md, section 2.1).
 
     The start state is the contact at rest reading the first ft; its
     covariance the steady prior, widened by ``init_load^2`` along the load
@@ -91,8 +93,14 @@ def _filterpy_innovations(model, dm, y: np.ndarray, noise: float, settings: Dete
             widen[i] = (settings.init_rate * per_newton[model.load_index]) ** 2
     kf = KalmanFilter(dim_x=model.n, dim_z=1)
     kf.F, kf.Q, kf.H, kf.R = dm.F, dm.Q, dm.C[None, :], np.array([[R]])
-    kf.x = (per_newton * y[0])[:, None]
+    kf.x = (per_newton * y0)[:, None]
     kf.P = P_ss + settings.init_load**2 * np.outer(per_newton, per_newton) + np.diag(widen)
+    return kf
+
+
+def _filterpy_innovations(model, dm, y: np.ndarray, noise: float, settings: DetectorSettings) -> np.ndarray:  # type: ignore[no-untyped-def]
+    """filterpy's innovations, the detector's start at the first sample."""
+    kf = _filterpy(model, dm, y[0], noise, settings)
     e = np.zeros(len(y))  # the detector's residual is 0 at the sample that starts it
     for i in range(1, len(y)):
         kf.predict()
@@ -123,6 +131,54 @@ def test_time_varying_filter_equals_filterpy(family: str) -> None:
     streaming = SlipDetector(contact, RATE, noise=noise, settings=settings)
     residual, _, _ = streaming.update_many(y, np.full(len(y), 10.0))
     np.testing.assert_allclose(residual, e, rtol=1e-9, atol=2e-11)
+
+
+def _posterior(detector: SlipDetector, f: int, m: int) -> tuple[np.ndarray, np.ndarray]:
+    """Filter f's posterior state and covariance inside a streaming detector.
+
+    Read from the compiled kernel's state array, laid out as its module
+    docstring says (``slipguard.estimation._kernel``: ``st[f]`` holds ``P``
+    in its first n rows, then ``x``; the model's m states come first).
+    """
+    st = detector.engine.st
+    n = st.shape[2]
+    return st[f, n, :m].copy(), st[f, :m, :m].copy()
+
+
+@pytest.mark.parametrize("family", CONTACTS)
+def test_both_filters_state_estimates_equal_filterpy(family: str) -> None:
+    """tv_tol = 0, streaming: after every sample both filters' state and covariance are filterpy's.
+
+    The fast filter (``q_fast``) is checked here only: its innovations are not the detector's residual.
+    Measured on 600 samples, worst over the three families: states to 6.0e-10 of each state's largest value,
+    covariances to 2.2e-10 of their largest entry (the slow filter of the rigid pad); tolerances 2e-9 and 1e-9.
+    """
+    contact, noise = CONTACTS[family], 0.004
+    settings = DetectorSettings(tv_tol=0.0)
+    model, dm = _model(contact, settings)
+    y = _stuck_run(model, dm, 600, noise, seed=14)
+    sampled = [discretise(model, 1.0 / RATE, np.asarray(q)) for q in (settings.q_fast, settings.q_slow)]
+    kfs = [_filterpy(model, d, y[0], noise, settings) for d in sampled]
+    det = SlipDetector(contact, RATE, noise=noise, settings=settings)
+    xs: list[list[np.ndarray]] = [[], []]
+    refs: list[list[np.ndarray]] = [[], []]
+    worst_p = [0.0, 0.0]
+    for i, yi in enumerate(y):
+        _, _, alarm = det.update(float(yi), 10.0)
+        assert not alarm
+        for f, kf in enumerate(kfs):
+            if i > 0:
+                kf.predict()
+                kf.update(np.array([[yi]]))
+            x, P = _posterior(det, f, model.n)
+            xs[f].append(x)
+            refs[f].append(kf.x[:, 0].copy())
+            worst_p[f] = max(worst_p[f], float(np.abs(P - kf.P).max() / np.abs(kf.P).max()))
+    for f in range(2):
+        got, want = np.array(xs[f]), np.array(refs[f])
+        scale = np.abs(want).max(axis=0)
+        assert np.all(np.abs(got - want) <= 2e-9 * scale), (f, (np.abs(got - want) / scale).max())
+        assert worst_p[f] <= 1e-9, (f, worst_p[f])
 
 
 @pytest.mark.parametrize("family", CONTACTS)
