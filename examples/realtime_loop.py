@@ -105,7 +105,7 @@ class Step:
         if cls is not None:
             self.controller = cls(scenario.contact, rate, mu, method=method, actuator=scenario.actuator, noise=noise)
         else:
-            self.detector = slipguard.SlipDetector(scenario.contact, rate, method, mu=mu, noise=noise)
+            self.detector = slipguard.SlipDetector(scenario.contact, rate=rate, mu=mu, method=method, noise=noise)
         self.alarms = 0
         self.cmd_min, self.cmd_max = math.inf, -math.inf
 

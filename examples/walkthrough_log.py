@@ -63,7 +63,7 @@ def main(argv: list[str] | None = None) -> int:
     mu = 0.98 * scenario.contact.mu_d
     print(f"4. detectors given the contact and mu_hat = {mu:.3f}:")
     for method in ("kf", "cone", "highpass", "innovation"):
-        result = slipguard.detect(log, scenario.contact, method, mu)
+        result = slipguard.detect(log, scenario.contact, mu=mu, method=method)
         s = score_detection(log.t, result.alarm, events)
         delay = f"{1e3 * min(s.delays):.0f} ms" if s.delays else "-"
         print(f"   {method:10s} found {s.detected}/{s.events}, first delay {delay}, false alarms {s.false_alarms}")

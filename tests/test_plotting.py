@@ -296,7 +296,7 @@ def test_save_writes_the_format_of_the_suffix(tmp_path: Path, suffix: str) -> No
 
 
 def test_import_slipguard_does_not_import_matplotlib() -> None:
-    code = "import sys, slipguard, slipguard.plotting, slipguard.demo; print('matplotlib' in sys.modules)"
+    code = "import sys, slipguard, slipguard.plot, slipguard.demo; print('matplotlib' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
 

@@ -25,6 +25,7 @@ if TYPE_CHECKING:
     from slipguard.estimation import SlipDetector, detect
     from slipguard.estimation.exploration import FrictionEstimate, explore
     from slipguard.estimation.identification import FitResult, fit
+    from slipguard.io import Log, read_log
     from slipguard.scenario import Contact, Scenario, builtin_names, load_scenario
     from slipguard.sim import Run, simulate_many
     from slipguard.sim.simulate import simulate  # the function: via slipguard.sim, mypy binds the submodule
@@ -47,6 +48,8 @@ _LAZY = {
     "FitResult": "slipguard.estimation.identification",
     "fit": "slipguard.estimation.identification",
     "GripController": "slipguard.control",
+    "Log": "slipguard.io",
+    "read_log": "slipguard.io",
 }
 #: subpackages reachable as attributes (``slipguard.io.logs.read_log``) without an import of their own
 _SUBPACKAGES = ("bench", "control", "estimation", "evaluation", "io", "model", "scenario", "sim")
@@ -57,6 +60,7 @@ __all__ = [
     "FrictionEstimate",
     "GripController",
     "FitResult",
+    "Log",
     "LogError",
     "Run",
     "Scenario",
@@ -68,6 +72,7 @@ __all__ = [
     "detect",
     "explore",
     "load_scenario",
+    "read_log",
     "simulate",
     "simulate_many",
 ]

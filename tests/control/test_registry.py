@@ -28,8 +28,8 @@ def test_a_name_builds_what_the_object_is() -> None:
     # the same controller given by name and as an object: the same run, sample for sample
     sc = sg.load_scenario("payload-bump")
     by_name = sg.simulate(sc, controller="kf", mu=MU)
-    by_object = sg.simulate(sc, controller=GripController(sc.contact, sc.sensor.rate, MU, actuator=sc.actuator))
-    through_eval = closed_loop_run(sc, GripController(sc.contact, sc.sensor.rate, MU, actuator=sc.actuator))
+    by_object = sg.simulate(sc, controller=GripController(sc.contact, rate=sc.sensor.rate, mu=MU, actuator=sc.actuator))
+    through_eval = closed_loop_run(sc, GripController(sc.contact, rate=sc.sensor.rate, mu=MU, actuator=sc.actuator))
     for col in ("fn_cmd", "fn_true", "ft", "residual"):
         np.testing.assert_array_equal(by_name[col], by_object[col])
         np.testing.assert_array_equal(by_name[col], through_eval[col])
@@ -43,7 +43,7 @@ def test_resolve_refuses_what_it_cannot_stand_behind() -> None:
     with pytest.raises(EstimationError, match="unknown controller 'pid'"):
         resolve_controller("pid", sc, mu=MU)
     with pytest.raises(EstimationError, match="mu would be ignored"):
-        resolve_controller(GripController(sc.contact, sc.sensor.rate, MU), sc, mu=MU)
+        resolve_controller(GripController(sc.contact, rate=sc.sensor.rate, mu=MU), sc, mu=MU)
     with pytest.raises(EstimationError, match="update"):
         resolve_controller(object(), sc)  # type: ignore[arg-type]
     with pytest.raises(ScenarioError, match="no controller is given"):

@@ -127,7 +127,7 @@ def test_load_ramp_to_gross_slip_is_refused() -> None:
     """ramp-to-slip: the object accelerates away, |ft|/fn keeps rising (1.3 at the end, mu_d is 0.6)."""
     with pytest.raises(EstimationError, match="never settles on a sliding plateau") as info:
         explore([sg.simulate("ramp-to-slip")])
-    assert "--free mu_d,sigma2" in str(info.value)
+    assert "free=('mu_d', 'sigma2')" in str(info.value)
 
 
 def test_no_base_and_no_contact_is_refused(public_runs: list[sg.Run]) -> None:

@@ -256,25 +256,25 @@ def test_csv_negative_fn(tmp_path: Path) -> None:
 def test_csv_forces_1000x_too_large(tmp_path: Path) -> None:
     path = tmp_path / "mN.csv"
     write_log_csv(path, _t(), 1000 * _ft(), 1000 * _fn())  # recorded in mN
-    _raises(path, "column fn", "too large", "--force-unit mN")
+    _raises(path, "column fn", "too large", "force_unit='mN'")
     assert read_log(path, force_unit="mN").fn[0] == pytest.approx(2.0)
 
 
 def test_csv_forces_1000x_too_small(tmp_path: Path) -> None:
     path = tmp_path / "N.csv"
     write_log_csv(path, _t(), _ft(), _fn())
-    _raises(path, "column fn", "too small", "--force-unit N", force_unit="mN")
+    _raises(path, "column fn", "too small", "force_unit='N'", force_unit="mN")
 
 
 def test_csv_time_unit_implausible(tmp_path: Path) -> None:
     rows = [(i, 0.1, 2.0) for i in range(N)]  # 1 kHz stamped in ms
-    _raises(_write(tmp_path / "ms.csv", _csv_text(rows)), "column t", "1 Hz", "--time-unit ms")
+    _raises(_write(tmp_path / "ms.csv", _csv_text(rows)), "column t", "1 Hz", "time_unit='ms'")
 
 
 def test_csv_time_unit_too_fast(tmp_path: Path) -> None:
     path = tmp_path / "s.csv"
     write_log_csv(path, _t(), _ft(), _fn())
-    _raises(path, "column t", "outside", "--time-unit s", time_unit="ns")
+    _raises(path, "column t", "outside", "time_unit='s'", time_unit="ns")
 
 
 @pytest.mark.parametrize("cut", ["0.049,0.5", "0.049,0.5,", "0.04"])
@@ -499,7 +499,7 @@ def test_bag_force_unit(tmp_path: Path, storage: str) -> None:
     log = read_log(bag, force_unit="mN")
     np.testing.assert_allclose(log.fn, 2.0)
     np.testing.assert_allclose(log.ft, 0.1)
-    _raises(bag, "topic /ft, fn (= -wrench.force.z)", "too large", "--force-unit mN")
+    _raises(bag, "topic /ft, fn (= -wrench.force.z)", "too large", "force_unit='mN'")
 
 
 @pytest.mark.parametrize("msgtype", ["geometry_msgs/msg/PointStamped", "geometry_msgs/msg/PoseStamped"])
@@ -539,7 +539,7 @@ def test_bag_picks_its_only_wrench_topic(tmp_path: Path) -> None:
 
 def test_bag_several_wrench_topics_need_topic(tmp_path: Path, storage: str) -> None:
     bag = write_bag(tmp_path / "bag", storage, {"/a": (WRENCH, _wrench_samples()), "/b": (WRENCH, _wrench_samples())})
-    _raises(bag, "several", "/a, /b", "--topic")
+    _raises(bag, "several", "/a, /b", "topic=")
     assert len(read_log(bag, topic="/b")) == N
 
 

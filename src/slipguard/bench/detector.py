@@ -87,7 +87,7 @@ def _streaming(d: dict[str, np.ndarray], contact: Contact, repeat: int) -> float
     best = np.inf
     ft, fn, xb = d["ft"].tolist(), d["fn"].tolist(), d["base"].tolist()
     for _ in range(repeat):
-        det = SlipDetector(contact, 1000.0, mu=0.588, noise=0.004)
+        det = SlipDetector(contact, rate=1000.0, mu=0.588, noise=0.004)
         update = det.update
         update(ft[0], fn[0], xb[0])
         t0 = time.perf_counter()
@@ -137,7 +137,7 @@ def _timed_streaming(d: dict[str, np.ndarray], contact: Contact, repeat: int) ->
     ft, fn, xb, t = (d[k][keep].tolist() for k in ("ft", "fn", "base", "t"))
     best = np.inf
     for _ in range(repeat):
-        det = SlipDetector(contact, 1000.0, mu=0.588, noise=0.004)
+        det = SlipDetector(contact, rate=1000.0, mu=0.588, noise=0.004)
         update = det.update
         t0 = time.perf_counter()
         for i in range(len(ft)):

@@ -74,9 +74,10 @@ def run(quick: bool = False) -> list[BenchRow]:
     """The fit's wall time, its recovery error, and the Radau baseline."""
     log, truth = exploration_log(1.0 if quick else 2.0)
     start = perturbed(truth, DEFAULT_FREE, seed=0)
-    fit(Log.from_arrays(log.t[:200], log.ft[:200], log.fn[:200], log.base[:200]), start, ("mu_d",), starts=1)  # compile
+    head = Log.from_arrays(log.t[:200], log.ft[:200], log.fn[:200], log.base[:200])
+    fit(head, start, free=("mu_d",), starts=1)  # compile
     t0 = time.perf_counter()
-    result = fit(log, start, DEFAULT_FREE)
+    result = fit(log, start, free=DEFAULT_FREE)
     elapsed = time.perf_counter() - t0
     radau = _radau_seconds(log, truth, 0.05 if quick else 0.1) * result.nfev
     floor = _one_simulation_seconds(log, truth) * result.nfev

@@ -19,9 +19,9 @@ import argparse
 import sys
 from typing import Any
 
+from slipguard.cli.log_args import add_log_arguments, log_from_args
 from slipguard.errors import EstimationError
 from slipguard.estimation.methods import METHODS
-from slipguard.cli.log_args import add_log_arguments, log_from_args
 from slipguard.io.logs import EPOCH_MIN, shift_note
 from slipguard.io.tables import check_outputs, write_table
 from slipguard.scenario import load_scenario
@@ -107,7 +107,7 @@ def run(args: argparse.Namespace) -> int:
     log = log_from_args(args.log, args)
     if log.t_start >= EPOCH_MIN:  # lost samples are in the fault report below
         print(f"slipguard detect: {shift_note(log.source, log.t_start)}", file=sys.stderr)
-    result = detect(log, contact, args.method, args.mu, noise=args.noise, timing=args.timing)
+    result = detect(log, contact, mu=args.mu, method=args.method, noise=args.noise, timing=args.timing)
     write_table(args.output, {"t": result.t, "residual": result.residual, "statistic": result.statistic,
                               "alarm": result.alarm.astype("int8")})  # fmt: skip
     if args.plot:
@@ -165,8 +165,8 @@ def _run_chunked(args: argparse.Namespace, contact: Any, chunk_rows: int) -> int
     import numpy as np
     from tqdm import tqdm
 
-    from slipguard.estimation.detector import DetectorSettings, SlipDetector, estimate_noise_blocks, nominal_rate
     from slipguard.cli.log_args import stream_from_args
+    from slipguard.estimation.detector import DetectorSettings, SlipDetector, estimate_noise_blocks, nominal_rate
     from slipguard.io.logs import estimated_rows
     from slipguard.io.tables import TableWriter
 
@@ -179,8 +179,8 @@ def _run_chunked(args: argparse.Namespace, contact: Any, chunk_rows: int) -> int
         print(f"slipguard detect: {shift_note(args.log, stream.t_start)}", file=sys.stderr)
     floor = DetectorSettings().noise_floor
     noise = estimate_noise_blocks(stream.ft_blocks, floor) if args.noise is None else max(float(args.noise), floor)
-    detector = SlipDetector(contact, nominal_rate(np.diff(stream.first_t)), args.method, args.mu, noise=noise,
-                            timing=args.timing)  # fmt: skip
+    detector = SlipDetector(contact, rate=nominal_rate(np.diff(stream.first_t)), mu=args.mu, method=args.method,
+                            noise=noise, timing=args.timing)  # fmt: skip
     edges, first, before = 0, None, False
     bar = tqdm(total=stream.n, unit="sample", unit_scale=True, file=sys.stderr, leave=False,
                disable=quiet, desc="detect")  # fmt: skip

@@ -26,9 +26,9 @@ import sys
 import time
 from pathlib import Path
 
+from slipguard.cli.log_args import add_log_arguments, log_from_args
 from slipguard.errors import SlipguardError
 from slipguard.estimation.identification import DEFAULT_FREE, FITTABLE, FN_CUTOFF, KEEP, FitRefusedError, fit
-from slipguard.cli.log_args import add_log_arguments, log_from_args
 from slipguard.io.logs import log_notes
 from slipguard.io.tables import atomic_path, check_outputs, temp_beside
 from slipguard.scenario import load_scenario
@@ -121,7 +121,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"slipguard fit: {note}", file=sys.stderr)
     cutoff = args.fn_cutoff if args.fn_cutoff and args.fn_cutoff > 0 else None
     try:
-        result = fit(log, initial.contact, args.free, fn_cutoff=cutoff, starts=args.starts, keep=args.keep,
+        result = fit(log, initial.contact, free=args.free, fn_cutoff=cutoff, starts=args.starts, keep=args.keep,
                      object_mass=target)  # fmt: skip
     except FitRefusedError as exc:
         if exc.result is not None:

@@ -3,7 +3,8 @@
 Each command module defines ``add_parser(subparsers)``, which registers its
 sub-parser with ``func=run`` where ``run(args) -> int`` does the work.  A
 :class:`~slipguard.errors.SlipguardError` becomes one message on standard
-error and exit status 2.
+error (the parameters it names spelled as this command line's options,
+:func:`slipguard.cli.flags.as_flags`) and exit status 2.
 
 Only the module of the command being run is imported (the others are listed
 by name and one-line help from :data:`HELP`), and the command modules import
@@ -96,7 +97,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.func(args) or 0)
     except SlipguardError as exc:
-        print(f"slipguard {args.command}: error: {exc}", file=sys.stderr)
+        from slipguard.cli.flags import as_flags
+
+        print(f"slipguard {args.command}: error: {as_flags(str(exc))}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:  # pragma: no cover - interactive
         return 130

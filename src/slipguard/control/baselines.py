@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 
+from slipguard._api import positional_deprecated
 from slipguard.control.grip import GripSettings, check_mu, grip_target, release_limit, track, tracker_gains
 from slipguard.errors import EstimationError
 from slipguard.scenario.schema import Actuator, Contact
@@ -51,7 +52,8 @@ class ConstantGrip:
         Gives ``fn_max`` (default 20 N).
     """
 
-    def __init__(self, contact: Contact, rate: float, mu: float, method: str = "kf",
+    @positional_deprecated(2, ("rate", "mu", "method", "actuator"))
+    def __init__(self, contact: Contact, *, rate: float, mu: float, method: str = "kf",
                  actuator: Actuator | None = None, **_: object) -> None:  # fmt: skip
         self.rate = _check_rate(rate)
         self.mu_hat = check_mu(mu)
@@ -85,7 +87,8 @@ class IncreaseOnlyGrip:
         Noise std on ft, N (default: estimated by the detector).
     """
 
-    def __init__(self, contact: Contact, rate: float, mu: float, method: str = "kf",
+    @positional_deprecated(2, ("rate", "mu", "method", "actuator", "step", "noise"))
+    def __init__(self, contact: Contact, *, rate: float, mu: float, method: str = "kf",
                  actuator: Actuator | None = None, step: float = 0.5, noise: float | None = None,
                  **_: object) -> None:  # fmt: skip
         from slipguard.estimation.detector import SlipDetector
@@ -96,7 +99,7 @@ class IncreaseOnlyGrip:
             msg = f"the increase-only step must be > 0 N, got {step!r}"
             raise EstimationError(msg)
         self.actuator, self.step = actuator or Actuator(), float(step)
-        self.detector = SlipDetector(contact, self.rate, method, mu=self.mu_hat, noise=noise)
+        self.detector = SlipDetector(contact, rate=self.rate, mu=self.mu_hat, method=method, noise=noise)
         self.residual = math.nan
         self.alarm = False
         self._cmd = math.nan
@@ -137,8 +140,9 @@ class ConeGrip:
         ``delta``, ``bandwidth`` and ``release_rate`` as in the KF law.
     """
 
-    def __init__(self, contact: Contact, rate: float, mu: float, method: str = "kf",
-                 actuator: Actuator | None = None, settings: GripSettings | None = None,
+    @positional_deprecated(2, ("rate", "mu", "method", "actuator", "settings"))
+    def __init__(self, contact: Contact, *, rate: float, mu: float, method: str = "kf",
+                 settings: GripSettings | None = None, actuator: Actuator | None = None,
                  **_: object) -> None:  # fmt: skip
         self.rate = _check_rate(rate)
         self.mu_hat = check_mu(mu)

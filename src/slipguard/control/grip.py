@@ -46,6 +46,7 @@ from typing import Any
 
 import numpy as np
 
+from slipguard._api import positional_deprecated
 from slipguard.errors import EstimationError
 from slipguard.scenario.schema import Actuator, Contact
 
@@ -609,8 +610,10 @@ class GripController:
     :func:`blind_command`.
     """
 
-    def __init__(self, contact: Contact, rate: float, mu: float, method: str = "kf", actuator: Actuator | None = None,
-                 delay: int = 0, noise: float | None = None, settings: GripSettings | None = None) -> None:  # fmt: skip
+    @positional_deprecated(2, ("rate", "mu", "method", "actuator", "delay", "noise", "settings"))
+    def __init__(self, contact: Contact, *, rate: float, mu: float, method: str = "kf",
+                 settings: GripSettings | None = None, actuator: Actuator | None = None, delay: int = 0,
+                 noise: float | None = None) -> None:  # fmt: skip
         self.mu0 = check_mu(mu)
         if not (math.isfinite(rate) and rate > 0):
             msg = f"the control rate must be > 0 Hz, got {rate!r}"
@@ -663,7 +666,7 @@ class GripController:
     def _new_detector(self) -> Any:
         from slipguard.estimation.detector import SlipDetector
 
-        return SlipDetector(self.contact, self.rate, self.method, mu=self.mu0, noise=self._noise)
+        return SlipDetector(self.contact, rate=self.rate, mu=self.mu0, method=self.method, noise=self._noise)
 
     # -- the sensor feed
 

@@ -12,13 +12,15 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING, Any
 
+from slipguard._api import positional_deprecated
 from slipguard.control.protocol import Controller
 from slipguard.errors import EstimationError
 
 if TYPE_CHECKING:  # pragma: no cover
     from slipguard.scenario.schema import Actuator, Contact, Scenario
 
-__all__ = ["CONTROLLERS", "CONTROLLER_NAMES", "check_controller", "controller_class", "make_controller",
+# CONTROLLERS is built on first use by the module's __getattr__
+__all__ = ["CONTROLLERS", "CONTROLLER_NAMES", "check_controller", "controller_class", "make_controller",  # noqa: F822
            "resolve_controller"]  # fmt: skip
 
 #: the controllers by name (the KF law and the three baselines) -> (module, class), imported on first use so that
@@ -65,7 +67,8 @@ def check_controller(name: str) -> str:
     return name
 
 
-def make_controller(name: str, contact: Contact, rate: float, mu: float, actuator: Actuator | None = None,
+@positional_deprecated(2, ("rate", "mu", "actuator"))
+def make_controller(name: str, contact: Contact, *, rate: float, mu: float, actuator: Actuator | None = None,
                     **kwargs: Any) -> Any:  # fmt: skip
     """A fresh controller by name (:data:`CONTROLLER_NAMES`).
 
@@ -84,7 +87,7 @@ def make_controller(name: str, contact: Contact, rate: float, mu: float, actuato
     **kwargs
         Passed to the controller.
     """
-    return controller_class(name)(contact, rate, mu, actuator=actuator, **kwargs)
+    return controller_class(name)(contact, rate=rate, mu=mu, actuator=actuator, **kwargs)
 
 
 def resolve_controller(controller: Controller | str, scenario: Scenario, *, mu: float | None = None,
@@ -115,11 +118,12 @@ def resolve_controller(controller: Controller | str, scenario: Scenario, *, mu: 
             raise EstimationError(msg)
         if controller == "kf" and scenario.sensor.delay:
             kwargs.setdefault("delay", scenario.sensor.delay)
-        return make_controller(controller, scenario.contact, scenario.sensor.rate, mu, actuator=scenario.actuator,
-                               **kwargs)  # fmt: skip
-    if not isinstance(controller, Controller):
-        msg = f"a controller must be a name ({', '.join(CONTROLLER_NAMES)}) or an object with update(ft, fn, base), " \
-              f"got {type(controller).__name__}"  # fmt: skip
+        built: Controller = make_controller(controller, scenario.contact, rate=scenario.sensor.rate, mu=mu,
+                                            actuator=scenario.actuator, **kwargs)  # fmt: skip
+        return built
+    if not callable(getattr(controller, "update", None)):  # the annotation is not checked at run time
+        msg = (f"a controller must be a name ({', '.join(CONTROLLER_NAMES)}) or an object with update(ft, fn, base), "
+               f"got {type(controller).__name__}")  # fmt: skip
         raise EstimationError(msg)
     if mu is not None or kwargs:
         given = ", ".join(["mu"] * (mu is not None) + sorted(kwargs))

@@ -34,9 +34,11 @@ from numba.core.errors import TypingError as NumbaTypingError
 from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import expm, solve_discrete_lyapunov
 
+import slipguard.estimation._kernel as _kernel
+import slipguard.estimation._sampling as _sampling
 from slipguard import _jit
+from slipguard._api import positional_deprecated
 from slipguard.errors import EstimationError
-from slipguard.estimation import _kernel, _sampling
 from slipguard.estimation.kalman import steady_state
 from slipguard.estimation.methods import METHODS
 from slipguard.estimation.stick_model import (
@@ -732,8 +734,9 @@ class SlipDetector:
     predict and do not update, it raises no alarm and the detector goes on.
     """
 
-    def __init__(self, contact: Contact, rate: float, method: str = "kf", mu: float | None = None,
-                 noise: float | None = None, settings: DetectorSettings | None = None,
+    @positional_deprecated(2, ("rate", "method", "mu", "noise", "settings", "timing"))
+    def __init__(self, contact: Contact, *, rate: float, mu: float | None = None, method: str = "kf",
+                 settings: DetectorSettings | None = None, noise: float | None = None,
                  timing: str = "auto") -> None:  # fmt: skip
         if method not in METHODS:
             msg = f"unknown detection method {method!r}; expected one of {', '.join(METHODS)}"
@@ -1238,14 +1241,15 @@ TIMINGS = ("auto", "grid", "stamps")
 _CHUNK = 1024
 
 
-def detect(log: Any, contact: Contact, method: str = "kf", mu: float | None = None, *,
-           noise: float | None = None, rate: float | None = None,
-           settings: DetectorSettings | None = None, timing: str = "auto") -> DetectionResult:  # fmt: skip
+@positional_deprecated(2, ("method", "mu"))
+def detect(data: Any, contact: Contact, *, rate: float | None = None, mu: float | None = None, method: str = "kf",
+           settings: DetectorSettings | None = None, noise: float | None = None,
+           timing: str = "auto") -> DetectionResult:  # fmt: skip
     """Run a slip detector over a whole log.
 
     Parameters
     ----------
-    log : Log, Run or mapping
+    data : Log, Run or mapping
         Anything with columns ``t`` (s), ``ft``, ``fn`` (N) and optionally
         ``base`` (m; 0 when absent).  Other columns are ignored.
     contact : Contact
@@ -1276,7 +1280,7 @@ def detect(log: Any, contact: Contact, method: str = "kf", mu: float | None = No
         :class:`SlipDetector` built with the same noise sample by sample
         (with ``t``; with the grid's times where ``clock`` is ``"grid"``).
     """
-    t, ft, fn, base, dt = _arrays(log)
+    t, ft, fn, base, dt = _arrays(data)
     _jit.for_size(len(t), "detection")
     if method not in METHODS:
         msg = f"unknown detection method {method!r}; expected one of {', '.join(METHODS)}"

@@ -371,7 +371,7 @@ def _announcement(log: Any, t: NDArray[np.float64], contact: Contact | None,
     from slipguard.estimation.detector import detect
 
     data = {"t": t, "ft": log["ft"], "fn": log["fn"], "base": log["base"]}
-    alarm = np.asarray(detect(data, contact, st.method).alarm, dtype=bool)
+    alarm = np.asarray(detect(data, contact, method=st.method).alarm, dtype=bool)
     hits = np.flatnonzero(alarm)
     return (int(hits[0]) if hits.size else None), alarm
 
@@ -463,7 +463,7 @@ def check_plateau(s: NDArray[np.float64], aft: NDArray[np.float64], base: NDArra
                f"{length:.2f} s it {how} from {first:.3f} to {last:.3f} (more than {100 * st.steady:g} %). "
                f"A slip that accelerates (a load ramped to gross slip: the sliding speed, and with it the viscous "
                f"friction, grows) gives no friction coefficient; slide the finger at a steady speed, or fit mu_d "
-               f"and sigma2 to the log (slipguard fit LOG --free mu_d,sigma2)")  # fmt: skip
+               f"and sigma2 to the log (fit with free=('mu_d', 'sigma2'))")  # fmt: skip
         raise EstimationError(msg)
     kin = ""
     if base is not None and fixed is not False:
@@ -600,13 +600,13 @@ def _as_log(item: Any) -> tuple[Any, Contact | None, str]:
     return item, contact, name
 
 
-def explore(runs_or_logs: Iterable[Any] | Any, contact: Contact | None = None, *,
+def explore(data: Iterable[Any] | Any, contact: Contact | None = None, *,
             settings: ExplorationSettings | None = None) -> FrictionEstimate:  # fmt: skip
     """Estimate the friction coefficients from exploration runs.
 
     Parameters
     ----------
-    runs_or_logs : Run, Log, mapping, Scenario, str, or an iterable of them
+    data : Run, Log, mapping, Scenario, str, or an iterable of them
         Exploration runs at one or several normal forces: simulated runs,
         recorded logs (columns ``t, ft, fn[, base]``), or scenarios (files or
         built-in names, simulated here).  Only the measured ``t, ft, fn,
@@ -629,7 +629,7 @@ def explore(runs_or_logs: Iterable[Any] | Any, contact: Contact | None = None, *
     EstimationError
         No runs, a run without a break-away, or unusable columns.
     """
-    items = _items(runs_or_logs)
+    items = _items(data)
     if not items:
         msg = "no exploration runs or logs given: at least one is needed"
         raise EstimationError(msg)

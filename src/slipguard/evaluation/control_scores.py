@@ -89,7 +89,7 @@ def friction_estimate(mu: float | None = None, explore_items: Sequence[str | Pat
     from slipguard.control.grip import check_mu
 
     if mu is not None:
-        return check_mu(mu, "--mu")
+        return check_mu(mu, "mu")
     from slipguard.estimation.exploration import explore
 
     items: list[Any] = list(explore_items or EXPLORATION)
@@ -113,7 +113,7 @@ def with_delay(scenario: Scenario, delay: int | None) -> Scenario:
 def closed_loop_run(scenario: Scenario | str | Path, controller: Controller | str, mu: float | None = None, *,
                     engine: str = "lugre", faults: SensorFaults | None = None, delay: int | None = None,
                     **kwargs: Any) -> Run:  # fmt: skip
-    """Simulate a scenario with a controller (one given by name knows the actuator and the sensor's delay, as a robot does).
+    """Simulate a scenario with a controller (one given by name knows the actuator and the sensor's delay).
 
     Parameters
     ----------
@@ -195,7 +195,7 @@ def oracle_slip(scenario: Scenario | str | Path, mu: float) -> dict[str, Any]:
     if sliding.size == 0:
         return {"scenario": sc.label, "onset": None, "slip_mm": 0.0, "kf_slip_mm": kf}
     i0 = int(sliding[0])
-    oracle = _Oracle(GripController(sc.contact, sc.sensor.rate, mu, actuator=act), i0, act.fn_max)
+    oracle = _Oracle(GripController(sc.contact, rate=sc.sensor.rate, mu=mu, actuator=act), i0, act.fn_max)
     run = simulate(sc, controller=oracle)
     return {"scenario": sc.label, "onset": float(first.data["t"][i0]), "slip_mm": 1e3 * float(run.data["gross_slip"][-1]),
             "kf_slip_mm": kf}  # fmt: skip
@@ -321,7 +321,7 @@ def run_control_cli(args: argparse.Namespace) -> int:
     """``slipguard evaluate --control SUITE... [--json out.json]``: print the table, write the rows."""
     controllers = [c.strip() for c in str(args.controllers).split(",") if c.strip()]
     if not controllers:
-        msg = "--controllers is empty"
+        msg = "no controllers given; expected one name or more, separated by commas"
         raise EstimationError(msg)
     faults = faults_from_args(args)
     rows = evaluate_control(args.suite, controllers, args.mu, args.explore, getattr(args, "engine", "lugre"),

@@ -96,7 +96,7 @@ def evaluate_runs(
         mu = MU_FACTOR * contact.mu_d if setting == "mu" else None
         events = run.events()
         for method in methods:
-            result = detect(log, given, method, mu, settings=settings)
+            result = detect(log, given, mu=mu, method=method, settings=settings)
             score = score_detection(run.t, result.alarm, events)
             rows.append({"scenario": run.scenario.label, "method": _label(method, setting), "setting": setting,
                          **score.as_dict()})  # fmt: skip

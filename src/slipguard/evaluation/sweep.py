@@ -388,7 +388,7 @@ def _detection_scores(scenario: Scenario, method: str) -> dict[str, Any]:
 
     run = simulate(scenario)
     log = {"t": run.t, "ft": run.ft, "fn": run.fn, "base": run.base}
-    result = detect(log, scenario.contact, method, MU_FACTOR * scenario.contact.mu_d)
+    result = detect(log, scenario.contact, mu=MU_FACTOR * scenario.contact.mu_d, method=method)
     score = score_detection(run.t, result.alarm, run.events())
     median = 1e3 * float(np.median(score.delays)) if score.delays else None
     return {"events": score.events, "detected": score.detected, "delay_median_ms": median,

@@ -199,7 +199,7 @@ def _choose_force_topic(
     if not wrenches:
         msg = f"{path}: no {WRENCH} topic in the bag; {_describe_topics(conns)}"
     else:
-        msg = f"{path}: several {WRENCH} topics ({', '.join(wrenches)}); choose one with --topic"
+        msg = f"{path}: several {WRENCH} topics ({', '.join(wrenches)}); choose one, topic='NAME'"
     raise LogError(msg)
 
 

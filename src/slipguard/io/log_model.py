@@ -51,7 +51,6 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from slipguard.errors import LogError
-
 from slipguard.io.subsample import blocks_of
 
 __all__ = [
@@ -422,13 +421,13 @@ def _check_rate(step: float, ctx: _Context, time_unit: str) -> None:
 
 
 def _suggest_time_unit(raw_step: float, current: str) -> str:
-    """``; if the times are in ms, pass --time-unit ms`` for the unit giving the most usual rate."""
+    """``; if the times are in ms, pass time_unit='ms'`` for the unit giving the most usual rate."""
     candidates = {u: 1.0 / (raw_step * f) for u, f in TIME_UNITS.items() if u != current}
     plausible = {u: r for u, r in candidates.items() if MIN_RATE <= r <= MAX_RATE}
     if not plausible:
         return ""
     best = min(plausible, key=lambda u: abs(math.log10(plausible[u] / 1000.0)))
-    return f"; if the times are in {best}, pass --time-unit {best}"
+    return f"; if the times are in {best}, pass time_unit='{best}'"
 
 
 def _peak_fn(fn_blocks: Sequence[NDArray[np.float64]]) -> float:
@@ -445,12 +444,12 @@ def _check_force_scale(peak: float, ctx: _Context, force_unit: str) -> None:
             f"forces look too large: 99th percentile of |fn| = {peak:.6g} N > {MAX_PEAK_FN:g} N "
             f"with force unit {force_unit}"
         )
-        hint = "; if the log is in mN, pass --force-unit mN" if force_unit == "N" else ""
+        hint = "; if the log is in mN, pass force_unit='mN'" if force_unit == "N" else ""
         raise ctx.fail("fn", what + hint)
     if force_unit == "mN" and peak < MIN_PEAK_FN_MILLI:
         what = (
             f"forces look too small: 99th percentile of |fn| = {peak:.6g} N < {MIN_PEAK_FN_MILLI:g} N "
-            f"with force unit mN (sensor noise level); if the log is in N, pass --force-unit N"
+            f"with force unit mN (sensor noise level); if the log is in N, pass force_unit='N'"
         )
         raise ctx.fail("fn", what)
 

@@ -6,9 +6,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-
 from slipguard.errors import LogError
-
 from slipguard.io.bag_log import _DEFAULT_BASE_AXIS, _DEFAULT_NORMAL, _DEFAULT_TANGENTIAL, _log_from_bag
 from slipguard.io.bags import is_bag
 from slipguard.io.csv_log import _log_from_csv
@@ -59,7 +57,7 @@ def _check_options(path: Path, kind: str, options: Mapping[str, Any]) -> None:
             msg = f"{path}: {name} ({flag}) applies only to {what}, and this is a {_KIND_NAMES[kind]}"
             raise LogError(msg)
     if kind == "bag" and options["time_unit"] != "s":
-        msg = f"{path}: time_unit (--time-unit) does not apply to a ROS 2 bag (header stamps are s + ns)"
+        msg = f"{path}: time_unit does not apply to a ROS 2 bag (header stamps are s + ns)"
         raise LogError(msg)
 
 

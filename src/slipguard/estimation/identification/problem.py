@@ -126,7 +126,7 @@ def _check_columns(log: Log, contact: Contact) -> None:
             raise EstimationError(msg)
         if not log.has_base:
             msg = (f"{log.source}: no base column; a fixed object (M = \"fixed\") moves only through the base, "
-                   f"so the log must record the base position (column base, or --base-column)")  # fmt: skip
+                   f"so the log must record the base position (column base, or base_column='NAME')")  # fmt: skip
             raise EstimationError(msg)
     elif not (log.has_base or log.load is not None):
         msg = (f"{log.source}: neither a base nor a load column; the model needs the input that drove the "

@@ -18,6 +18,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
+from slipguard._api import positional_deprecated
 from slipguard.errors import EstimationError
 from slipguard.estimation.identification.problem import (
     _DIFF_STEP,
@@ -55,11 +56,12 @@ _ROUGH = Tolerance(rtol=1e-4, velocity=1e-13, bristle=1e-12)
 START_SPREAD = 1.5
 
 
+@positional_deprecated(2, ("free",))
 def fit(
-    log: Log,
+    data: Log,
     contact: Contact,
-    free: Sequence[str] | str = DEFAULT_FREE,
     *,
+    free: Sequence[str] | str = DEFAULT_FREE,
     fn_cutoff: float | None = FN_CUTOFF,
     tol: Tolerance = DEFAULT_TOLERANCE,
     max_nfev: int = 100,
@@ -82,7 +84,7 @@ def fit(
 
     Parameters
     ----------
-    log : Log
+    data : Log
         The recorded log (``t``, ``ft``, ``fn``; ``base`` and ``load`` optional).
     contact : Contact
         The starting point of the free parameters and the values of the
@@ -145,15 +147,15 @@ def fit(
         msg = f"keep = {keep!r}; expected one of {', '.join(KEEP)}"
         raise EstimationError(msg)
     names = _check_free(free, contact)
-    measured = np.asarray(log.ft, dtype=float)
+    measured = np.asarray(data.ft, dtype=float)
     n = int(np.isfinite(measured).sum())
     if n <= len(names):
-        msg = f"{log.source}: {n} samples for {len(names)} free parameters; expected more samples than parameters"
+        msg = f"{data.source}: {n} samples for {len(names)} free parameters; expected more samples than parameters"
         raise EstimationError(msg)
-    replay = fit_scenario(log, contact, fn_cutoff=fn_cutoff)
+    replay = fit_scenario(data, contact, fn_cutoff=fn_cutoff)
     notes: list[str] = []
     if mu_from_log:
-        contact = _mu_start(log, contact, names, notes)
+        contact = _mu_start(data, contact, names, notes)
     coords = _Coordinates.build(names, contact)
     workers = max(1, min(workers or os.cpu_count() or 1, len(names)))
     problem = _Problem(replay, coords, measured, tol, workers)
@@ -188,9 +190,9 @@ def fit(
         written, sub, limits, extra = _bound_scan(replay, measured, tol, workers, coords, full, max_nfev, noise,
                                                   notes)  # fmt: skip
         nfev += extra
-    result = _result(log, problem, coords, full, sub, written, keep, nfev, noise, notes, object_mass, limits)
+    result = _result(data, problem, coords, full, sub, written, keep, nfev, noise, notes, object_mass, limits)
     result = _with_elapsed(result, time.perf_counter() - t_start)
-    return _handover_checks(log, result, refuse)
+    return _handover_checks(data, result, refuse)
 
 
 def _bound_scan(replay: Scenario, measured: NDArray[np.float64], tol: Tolerance, workers: int,
