@@ -113,6 +113,95 @@ def test_detector_matrices_nominal_exact_others_from_the_table() -> None:
                                        atol=1e-9 * np.abs(slide).max())  # fmt: skip
 
 
+@pytest.mark.parametrize("contact", CONTACTS)
+def test_jitter_band_matches_the_exact_exponential(contact: Contact) -> None:
+    """Intervals within the band (+-30 %) come from its Taylor segments: checked against expm at 1e-12."""
+    dt0 = 1e-3
+    model = reduce_fast(stick_model(contact), dt0)
+    table = SampledTable(model, dt0)
+    G = table.band.shape[0]
+    assert G > 0 and table.band_bound <= SampledTable.BAND_TOL
+    lo, seg = table.band_lo, table.band_seg
+    assert lo <= 0.8 * dt0 and lo + G * seg >= 1.2 * dt0
+    rng = np.random.default_rng(7)
+    # random intervals, the band's ends and both ends of a segment (where |d| is largest)
+    dts = [*rng.uniform(0.8, 1.2, 12) * dt0, lo, lo + G * seg * (1 - 1e-12), lo + 5 * seg, lo + 5 * seg * (1 - 1e-12)]
+    for dt in dts:
+        F, B, Q = table(dt)
+        Fx, Bx, Qx = _exact(model, dt)
+        _close(F, Fx, table.scale, 1e-12)
+        _close(B, Bx, table.scale, 1e-12)
+        for c in range(Q.shape[0]):
+            assert np.abs(Q[c] - Qx[c]).max() <= 1e-12 * np.abs(Qx[c]).max()
+            assert np.allclose(Q[c], Q[c].T, rtol=0, atol=0)
+    # just outside the band the composition serves, as before
+    for dt in (lo * (1 - 1e-9), lo + G * seg * (1 + 1e-9)):
+        F, _, _ = table(dt)
+        _close(F, _exact(model, dt)[0], table.scale, 1e-11)
+
+
+def test_detector_band_in_the_kernels_terms_matches_the_composed_table() -> None:
+    """The band's per-filter coefficients give the packed matrices of the composed table and of discretise."""
+    design = _Design(Contact(), 1000.0, 0.004, 0.588, DetectorSettings())
+    n, m = design.n, design.model.n
+    rng = np.random.default_rng(8)
+    for dt in [*rng.uniform(0.75e-3, 1.25e-3, 6), 0.7e-3, 1.3e-3 * (1 - 1e-12)]:
+        composed = design.mats(np.array([dt]))  # the composition path with the table's own band
+        one = np.zeros_like(composed)
+        design.fill_one(one, 0, dt)
+        np.testing.assert_allclose(one, composed, rtol=1e-12, atol=1e-13 * np.abs(composed).max(axis=(2, 3),
+                                   keepdims=True).max())  # fmt: skip
+        for f, q in enumerate(design.qs):
+            dm = discretise(design.model, dt, np.array(q))
+            np.testing.assert_allclose(one[f, 0, :m, :m], dm.F.T, rtol=1e-11, atol=1e-13 * np.abs(dm.F).max())
+            np.testing.assert_allclose(one[f, 0, n : n + m, :m], dm.Q, rtol=1e-10, atol=1e-12 * np.abs(dm.Q).max())
+            assert np.array_equal(one[f, 0, n : n + m, :m], one[f, 0, n : n + m, :m].T)
+
+
+def _exact_residuals(log: dict[str, np.ndarray], contact: Contact, intervals: np.ndarray) -> np.ndarray:
+    """The detector's step, sample by sample, on each interval's model sampled by scipy's expm (``_exact``)."""
+    from slipguard.estimation import _kernel
+
+    design = _Design(contact, 1000.0, 0.004, 0.588, DetectorSettings())
+    st, sc = design.fresh_state()
+    mats = design.mats(np.array([design.dt, design.dt]))
+    n, m = design.n, design.model.n
+    out = np.empty(len(log["t"]))
+    for i in range(len(out)):
+        k, dt = 0, design.dt
+        if i > 0 and abs(intervals[i - 1] - design.dt) > 1e-6 * design.dt:
+            k, dt = 1, float(intervals[i - 1])
+            F, B, Q = _exact(design.model, dt)
+            for f in range(2):
+                o = mats[f, 1]
+                o[:m, :m], o[2 * n, :m], o[2 * n + 1, :m] = F.T, B[:, 0], B[:, 1]
+                o[n : n + m, :m] = np.tensordot(design.weights[f], Q, axes=1)
+                o[2 * n + 2 : 2 * n + 2 + m, :m] = np.tensordot(design.weights[2], Q, axes=1)
+        out[i] = _kernel.step(mats, design.cst, design.par, st, sc, log["ft"][i], log["fn"][i], log["base"][i], k,
+                              dt)[0]  # fmt: skip
+    return out
+
+
+def test_irregular_residuals_equal_the_exact_exponential_path() -> None:
+    """Batch and streaming on intervals varying by +-20 % (and two outside the band) give exact sampling's residuals."""
+    run = simulate("payload-bump")
+    first = int(np.argmax(detect(run, run.scenario.contact, mu=0.588, noise=0.004).alarm))
+    assert first > 300
+    a, n = first - 300, 500  # the start, and then the alarm and its extra noise, on irregular intervals
+    rng = np.random.default_rng(9)
+    dts = 1e-3 * (1.0 + 0.2 * rng.uniform(-1.0, 1.0, n - 1))
+    dts[[100, 200]] = [3.7e-3, 0.31e-3]  # a long interval and a short one: outside the band
+    log = {"t": np.concatenate(([0.0], np.cumsum(dts))), "ft": run.ft[a : a + n], "fn": run.fn[a : a + n],
+           "base": run.base[a : a + n]}  # fmt: skip
+    batch = detect(log, run.scenario.contact, mu=0.588, noise=0.004, rate=1000.0)
+    assert batch.clock == "irregular" and batch.alarm.any()
+    exact = _exact_residuals(log, run.scenario.contact, dts)
+    np.testing.assert_allclose(batch.residual, exact, rtol=0, atol=1e-10)
+    det = SlipDetector(run.scenario.contact, 1000.0, mu=0.588, noise=0.004, timing="stamps")
+    streamed = [det.update(log["ft"][i], log["fn"][i], log["base"][i], log["t"][i])[0] for i in range(n)]
+    np.testing.assert_allclose(streamed, exact, rtol=0, atol=1e-10)
+
+
 def _late(n: int, rng: np.random.Generator, dt: float = 1e-3, late: float = 0.2) -> np.ndarray:
     return np.arange(n) * dt + rng.uniform(0.0, late * dt, n)
 

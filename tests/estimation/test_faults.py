@@ -253,13 +253,13 @@ def test_a_slip_at_start_is_still_found() -> None:
 
 
 def _run_kernel(run, design, cst):
-    mats = design.mats(np.array([design.dt]))
+    mats = design.mats(np.array([design.dt, design.dt]))
     st, sc = design.fresh_state()
     n = len(run)
     res, stat, alarm, status = np.empty(n), np.empty(n), np.zeros(n, dtype=bool), np.zeros(n, dtype=np.int8)
     kidx = np.zeros(n, dtype=np.int32)
-    _kernel.run(mats, cst, design.par, st, sc, run.ft, run.fn, run.base, kidx, np.array([design.dt]), res, stat,
-                alarm, status)  # fmt: skip
+    _kernel.run(mats, cst, design.par, st, sc, run.ft, run.fn, run.base, kidx, np.array([design.dt]),
+                *design.run_args(False), res, stat, alarm, status)  # fmt: skip
     return res
 
 

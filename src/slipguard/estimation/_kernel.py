@@ -82,6 +82,7 @@ from slipguard.estimation._layout import (
 )
 from slipguard.estimation._logic import alarm as _alarm
 from slipguard.estimation._logic import cusum as _cusum
+from slipguard.estimation._sampling import fill_slot
 from slipguard.estimation._unrolled import _gate, _predict, _predictive, _steady1, _steady_loop
 
 #: rows of ``st[f]``: P, x, predicted x, and the work rows of :func:`_tv_update`
@@ -100,6 +101,7 @@ _RV = nt.Array(nt.float64, 1, "C", readonly=True)
 _R3 = nt.Array(nt.float64, 3, "C", readonly=True)
 _R4 = nt.Array(nt.float64, 4, "C", readonly=True)
 _RVA = nt.Array(nt.float64, 1, "A", readonly=True)
+_RM = nt.Array(nt.float64, 2, "C", readonly=True)
 
 
 @njit((_R3, _RV, _A3, _I8, _F8, _F8), cache=True)
@@ -185,65 +187,59 @@ def _tv_update(mats, cst, par, st, f, k, ft, alarmed, e, dt):  # type: ignore[no
     back to the steady-state gain: the hand-back test of
     docs/detection.md, section 2).  Allocates nothing: ``F P`` goes to the
     work rows ``st[f, WORK..WORK+n-1]``, ``P C`` and ``K`` to the rows after
-    them, and the covariances are symmetric, so only one triangle is
-    computed.
+    them.  Every loop runs over the padded ``NMAX`` states (a constant the
+    compiler unrolls); each symmetric result (the prior, the update) is
+    formed once per pair ``i <= j`` and mirrored.
     """
-    n = st.shape[2]
+    n = NMAX
     m = mats[f, k]  # m[j, i] = F[i, j]
+    P = st[f]
     C = cst[f, 2 * n]
     R = cst[f, 2 * n + 2, 3]
     W = n + 2  # FP: rows W..W+n-1; P C: row W+n; K: row W+n+1
-    PC = st[f, W + n]
-    K = st[f, W + n + 1]
-    # FP = F P (P is symmetric)
+    PC = P[W + n]
+    K = P[W + n + 1]
+    # FP = F P, FP[i, j] = sum_q F[i, q] P[q, j] (one accumulator per entry: the sums run in parallel)
     for i in range(n):
         for j in range(n):
-            st[f, W + i, j] = 0.0
-        for q in range(n):
-            a = m[q, i]
-            for j in range(n):
-                st[f, W + i, j] += a * st[f, q, j]
-    # P = F P F' + Q (+ the extra noise while alarmed), one triangle, mirrored;
-    # written as loops: numpy's @, outer and eye would compile their shape checks
-    for i in range(n):
-        for j in range(i, n):
             acc = 0.0
             for q in range(n):
-                acc += st[f, W + i, q] * m[q, j]
-            acc += 0.5 * (m[n + i, j] + m[n + j, i])
+                acc += m[q, i] * P[q, j]
+            P[W + i, j] = acc
+    # P = FP F' + Q (+ the extra noise while alarmed), one triangle, mirrored: P stays symmetric to the bit
+    for i in range(n):
+        for j in range(i, n):
+            acc = m[n + i, j]
             if alarmed:
-                acc += 0.5 * (m[2 * n + 2 + i, j] + m[2 * n + 2 + j, i])
-            st[f, i, j] = acc
-            st[f, j, i] = acc
+                acc += m[2 * n + 2 + i, j]
+            for q in range(n):
+                acc += P[W + i, q] * m[q, j]
+            P[i, j] = acc
+            P[j, i] = acc
     S = R
     for i in range(n):
         acc = 0.0
         for j in range(n):
-            acc += st[f, i, j] * C[j]
+            acc += P[i, j] * C[j]
         PC[i] = acc
-    for i in range(n):
-        S += C[i] * PC[i]
+        S += C[i] * acc
     if math.isnan(ft):
         for i in range(n):
             st[f, n, i] = st[f, n + 1, i]
         return S
     # Joseph form Pu = (I - K C) P (I - K C)' + R K K', with P symmetric:
-    # T = (I - K C) P has T_ij = P_ij - K_i PC_j and T C = PC - K (S - R), so
-    # Pu_ij = P_ij - K_i PC_j - K_j (PC_i - K_i (S - R)) + R K_i K_j
+    # Pu_ij = P_ij - K_i PC_j - K_j PC_i + (C P C' + R) K_i K_j, and S = C P C' + R
     for i in range(n):
         K[i] = PC[i] / S
-    cpc = S - R
     for i in range(n):
         st[f, n, i] = st[f, n + 1, i] + K[i] * e
     for i in range(n):
-        ti = PC[i] - K[i] * cpc
+        ki = K[i]
+        pi = PC[i]
         for j in range(i, n):
-            tj = PC[j] - K[j] * cpc
-            a = st[f, i, j] - K[i] * PC[j] - K[j] * ti + R * K[i] * K[j]
-            b = st[f, j, i] - K[j] * PC[i] - K[i] * tj + R * K[j] * K[i]
-            v = 0.5 * (a + b)
-            st[f, i, j] = v
-            st[f, j, i] = v
+            v = P[i, j] - ki * PC[j] - K[j] * pi + S * ki * K[j]
+            P[i, j] = v
+            P[j, i] = v
     if k != 0 or alarmed:
         return S
     # hand back once the steady gain would change the later residuals by less
@@ -397,26 +393,45 @@ def step(mats, cst, par, st, sc, ft, fn, xb, k, dt):  # type: ignore[no-untyped-
     return e1, stat, alarmed or pred >= (par[23] if settling else 1.0)
 
 
-@njit((_R4, _R3, _RV, _A3, _V, _RVA, _RVA, _RVA, nt.Array(nt.int32, 1, "A", readonly=True), _RVA, _VA, _VA,
-             nt.boolean[:], nt.int8[:]), cache=True)
-def run(mats, cst, par, st, sc, ft, fn, xb, kidx, dts, residual, statistic, alarm, status):  # type: ignore[no-untyped-def]
+@njit((_A4, _R3, _RV, _A3, _V, _RVA, _RVA, _RVA, nt.Array(nt.int32, 1, "A", readonly=True), _RVA, _F8, _RM,
+             _F8, _A3, _A3, _A3, _A3, _F8, _F8, _A4, _A3, _VA, _VA, nt.boolean[:], nt.int8[:]), cache=True)
+def run(mats, cst, par, st, sc, ft, fn, xb, kidx, dtv, dt0, weights, h, poly, fine, coarse, powers, lo, seg, band,
+        kband, residual, statistic, alarm, status):  # type: ignore[no-untyped-def]
     """:func:`step` over whole arrays; writes the four outputs in place.
 
-    ``status`` (int8, zeroed by the caller) gets what became of each sample
-    (``sc[14]`` of :func:`step`; samples of the steady path are 0).  Runs of
-    steady-state samples go through the generated loop, which computes the
-    same numbers as :func:`step` with its coefficients in registers.
+    ``kidx[i]`` is 0 for a sample at the nominal interval ``dt0`` (s) and 1
+    for one at its own interval ``dtv[i]`` (s): its sampled model is written
+    into ``mats[:, 1]`` from the table (``weights`` to ``kband``, see
+    :func:`slipguard.estimation._sampling.fill_slot`) when it differs
+    from the one there; an interval longer than ``max_gap`` needs none (the
+    filters start again).  ``status`` (int8, zeroed by the caller) gets
+    what became of each sample (``sc[14]`` of :func:`step`; samples of the
+    steady path are 0).  Runs of steady-state samples go through the
+    generated loop, which computes the same numbers as :func:`step` with its
+    coefficients in registers.
     """
     i = 0
     N = ft.shape[0]
+    m, w = poly.shape[1], poly.shape[2]
+    E = np.empty((m, w))
+    E2 = np.empty((m, w))
+    tmp = np.empty((m, m))
+    v = np.empty(max(kband.shape[2], 1))
+    slot = math.nan  # the interval whose model is in mats[:, 1]
     while i < N:
         if sc[1] != 0.0 and sc[6] == 0.0 and sc[7] == 0.0 and sc[8] == 0.0 and sc[15] == 0.0 and kidx[i] == 0:
-            j = _steady_loop(cst, par, st, sc, ft, fn, xb, kidx, dts[0], i, residual, statistic, alarm)
+            j = _steady_loop(cst, par, st, sc, ft, fn, xb, kidx, dt0, i, residual, statistic, alarm)
             if j > i:
                 i = j
                 continue
-        k = kidx[i]
-        r, s, a = step(mats, cst, par, st, sc, ft[i], fn[i], xb[i], k, dts[k])
+        if kidx[i] == 0:
+            r, s, a = step(mats, cst, par, st, sc, ft[i], fn[i], xb[i], 0, dt0)
+        else:
+            dt = dtv[i]
+            if dt != slot and dt <= par[18]:
+                fill_slot(mats, 1, dt, weights, h, poly, fine, coarse, powers, lo, seg, band, kband, E, E2, tmp, v)
+                slot = dt
+            r, s, a = step(mats, cst, par, st, sc, ft[i], fn[i], xb[i], 1, dt)
         residual[i] = r
         statistic[i] = s
         alarm[i] = a

@@ -38,6 +38,13 @@ ROW_V = ROW_U + 1
 N_CST = ROW_V + 1
 
 
+def _tree(terms: list[str]) -> str:
+    """The sum of ``terms`` as a balanced tree of additions (a short chain of dependent adds)."""
+    while len(terms) > 1:
+        terms = [f"({terms[i]} + {terms[i + 1]})" if i + 1 < len(terms) else terms[i] for i in range(0, len(terms), 2)]
+    return terms[0]
+
+
 def _predict_source(n: int) -> str:
     """Source of an unrolled prediction ``xp = F x + B u`` and ``C xp + D u``."""
     lines = ["def _predict(m, c, x, xp, xb_prev, xb, vb):"]
@@ -51,6 +58,28 @@ def _predict_source(n: int) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _steady_terms(n: int, coef, s: str, xb_prev: str, vb: str, xb: str, ft: str) -> tuple[str, list[str]]:  # type: ignore[no-untyped-def]
+    """The steady step's innovation and new posterior state as expressions, ``coef(row, col)`` the coefficients.
+
+    Each sum is a balanced tree, the terms of the known inputs apart from
+    those of the state: the state's chain from one sample to the next is a
+    product and three additions deep rather than ten.  :func:`_steady_source`
+    and :func:`_loop_source` use the same expressions, so the streaming and
+    the batch steps agree to the bit.
+    """
+    pred = _tree([f"{coef(ROW_H, j)} * {s}{j}" for j in range(n)])
+    known = _tree([f"{coef(ROW_HB, 0)} * {xb_prev}", f"{coef(ROW_HB, 1)} * {vb}", f"{coef(2 * n + 2, 0)} * {xb}",
+                   f"{coef(2 * n + 2, 1)} * {vb}"])  # fmt: skip
+    e = f"{ft} - ({pred} + {known})"
+    rows = []
+    for i in range(n):
+        state = _tree([f"{coef(ROW_PHI + j, i)} * {s}{j}" for j in range(n)])
+        known = _tree([f"{coef(ROW_G0, i)} * {xb_prev}", f"{coef(ROW_G1, i)} * {vb}", f"{coef(ROW_GX, i)} * {xb}",
+                       f"{coef(2 * n + 1, i)} * {ft}"])  # fmt: skip
+        rows.append(f"{state} + {known}")
+    return e, rows
+
+
 def _steady_source(n: int, filters: tuple[str, ...]) -> str:
     """Source of the unrolled steady-state step of the given filters (indices as text)."""
     name = "_steady2" if len(filters) == 2 else "_steady1"
@@ -59,14 +88,9 @@ def _steady_source(n: int, filters: tuple[str, ...]) -> str:
     out = []
     for a, f in enumerate(filters):
         lines += [f"    s{a}_{j} = st[{f}, {n}, {j}]" for j in range(n)]
-        terms = " + ".join(f"cst[{f}, {ROW_H}, {j}] * s{a}_{j}" for j in range(n))
-        lines.append(f"    e{a} = ft - ({terms} + cst[{f}, {ROW_HB}, 0] * xb_prev + cst[{f}, {ROW_HB}, 1] * vb"
-                     f" + cst[{f}, {2 * n + 2}, 0] * xb + cst[{f}, {2 * n + 2}, 1] * vb)")
-        for i in range(n):
-            terms = " + ".join(f"cst[{f}, {ROW_PHI + j}, {i}] * s{a}_{j}" for j in range(n))
-            lines.append(f"    st[{f}, {n}, {i}] = {terms} + cst[{f}, {ROW_G0}, {i}] * xb_prev"
-                         f" + cst[{f}, {ROW_G1}, {i}] * vb + cst[{f}, {ROW_GX}, {i}] * xb"
-                         f" + cst[{f}, {2 * n + 1}, {i}] * ft")
+        e, rows = _steady_terms(n, lambda r, c: f"cst[{f}, {r}, {c}]", f"s{a}_", "xb_prev", "vb", "xb", "ft")
+        lines.append(f"    e{a} = {e}")
+        lines += [f"    st[{f}, {n}, {i}] = {rows[i]}" for i in range(n)]
         out.append(f"e{a}")
     lines.append(f"    return {', '.join(out)}")
     return "\n".join(lines) + "\n"
@@ -134,12 +158,20 @@ def _loop_source(n: int) -> str:
           "            break",
           "        vb = (x_b - xb_prev) / dt"]
     for a in range(2):
-        terms = " + ".join(f"H{a}_{j} * s{a}_{j}" for j in range(n))
-        L.append(f"        e{a} = f_t - ({terms} + HB{a}_0 * xb_prev + HB{a}_1 * vb + D{a}_0 * x_b + D{a}_1 * vb)")
-        for i in range(n):
-            terms = " + ".join(f"P{a}_{j}_{i} * s{a}_{j}" for j in range(n))
-            L.append(f"        t{a}_{i} = {terms} + G0{a}_{i} * xb_prev + G1{a}_{i} * vb"
-                     f" + GX{a}_{i} * x_b + K{a}_{i} * f_t")
+        def local(r: int, c: int, a: int = a) -> str:
+            if r == ROW_H:
+                return f"H{a}_{c}"
+            if r == ROW_HB:
+                return f"HB{a}_{c}"
+            if r == 2 * n + 2:
+                return f"D{a}_{c}"
+            if ROW_PHI <= r < ROW_PHI + n:
+                return f"P{a}_{r - ROW_PHI}_{c}"
+            return {ROW_G0: "G0", ROW_G1: "G1", ROW_GX: "GX", 2 * n + 1: "K"}[r] + f"{a}_{c}"
+
+        e, rows = _steady_terms(n, local, f"s{a}_", "xb_prev", "vb", "x_b", "f_t")
+        L.append(f"        e{a} = {e}")
+        L += [f"        t{a}_{i} = {rows[i]}" for i in range(n)]
         L += [f"        s{a}_{i} = t{a}_{i}" for i in range(n)]
     s1 = ", ".join(f"s1_{j}" for j in range(n))
     L += ["        z0 = e0 * iz0", "        z1 = e1 * iz1",

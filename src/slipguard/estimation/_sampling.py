@@ -10,6 +10,11 @@ covariance per noise channel (unit spectral density).  Two entries over
     F = Fb Fa,   B = Fb Ba + Bb [[1, ta], [0, 1]],   Q = Fb Qa Fb' + Qb.
 
 The time-invariant model's entries commute, so the order is free.
+
+Intervals near the nominal one (the jitter band of ``SampledTable``) skip the
+composition: the entry is a Taylor polynomial in ``dt - t_j`` about the
+centre ``t_j`` of the band's segment that holds ``dt`` (``band[j, k]`` the
+coefficient of ``(dt - t_j)^k``), one Horner pass over the packed entry.
 """
 
 from __future__ import annotations
@@ -19,12 +24,13 @@ from numba import types as nt
 
 from slipguard._jit import njit
 
-__all__ = ["compose", "sampled", "sampled_into", "fill", "build"]
+__all__ = ["compose", "sampled", "sampled_into", "fill", "scatter", "band_into", "fill_slot", "build"]
 
 # one explicit signature per function, as in the detector's kernel: each compiles once
 _F8 = nt.float64
 _M = nt.float64[:, ::1]
 _T = nt.float64[:, :, ::1]
+_T4 = nt.float64[:, :, :, ::1]
 
 
 @njit((_M, _F8, _M, _M, _M), cache=True)
@@ -66,16 +72,34 @@ def compose(Ea, ta, Eb, E, tmp):  # type: ignore[no-untyped-def]
                 E[j, o + i] = v
 
 
-@njit((_F8, _F8, _T, _T, _T, _T, _M, _M, _M), cache=True)
-def sampled_into(dt, h, poly, fine, coarse, powers, E, E2, tmp):  # type: ignore[no-untyped-def]
+@njit((_F8, _F8, _T, _T, _T, _T, _F8, _F8, _T4, _M, _M, _M), cache=True)
+def sampled_into(dt, h, poly, fine, coarse, powers, lo, seg, band, E, E2, tmp):  # type: ignore[no-untyped-def]
     """The entry over ``dt`` (s) into ``E`` (``E2``, ``tmp``: work arrays).
 
-    ``dt = q T + j1 H + j2 h + eps`` with ``h`` the fine table's step,
+    Within the jitter band ``lo <= dt < lo + G seg`` (``G = band.shape[0]``
+    segments of ``seg`` s): the Taylor polynomial of segment
+    ``j = floor((dt - lo) / seg)`` in ``dt - (lo + (j + 1/2) seg)``.
+    Elsewhere ``dt = q T + j1 H + j2 h + eps`` with ``h`` the fine table's step,
     ``H = J2 h`` the coarse table's, ``T = J1 H`` its span and
     ``0 <= eps < h`` (to rounding): the entry over ``eps`` is the Taylor
     polynomial ``poly``, the others are read from the tables, and bit ``i``
     of ``q`` adds the entry over ``2^i T``.
     """
+    G = band.shape[0]
+    if G > 0 and dt >= lo:
+        j = int((dt - lo) / seg)
+        if j < G:
+            d = dt - (lo + (j + 0.5) * seg)
+            c = band[j]
+            p = c.shape[0] - 1
+            for i in range(E.shape[0]):  # Horner in d, every entry at once
+                for w in range(E.shape[1]):
+                    E[i, w] = c[p, i, w]
+            for k in range(p - 1, -1, -1):
+                for i in range(E.shape[0]):
+                    for w in range(E.shape[1]):
+                        E[i, w] = E[i, w] * d + c[k, i, w]
+            return
     J2 = fine.shape[0]
     J1 = coarse.shape[0] - 1
     H = J2 * h
@@ -121,18 +145,18 @@ def sampled_into(dt, h, poly, fine, coarse, powers, E, E2, tmp):  # type: ignore
                 E[i, j] = E2[i, j]
 
 
-@njit((_F8, _F8, _T, _T, _T, _T), cache=True)
-def sampled(dt, h, poly, fine, coarse, powers):  # type: ignore[no-untyped-def]
+@njit((_F8, _F8, _T, _T, _T, _T, _F8, _F8, _T4), cache=True)
+def sampled(dt, h, poly, fine, coarse, powers, lo, seg, band):  # type: ignore[no-untyped-def]
     """The packed entry ``F | B | Q_0 | ..`` over ``dt`` (s) (see :func:`sampled_into`)."""
     m, w = poly.shape[1], poly.shape[2]
     E = np.empty((m, w))
-    sampled_into(dt, h, poly, fine, coarse, powers, E, np.empty((m, w)), np.empty((m, m)))
+    sampled_into(dt, h, poly, fine, coarse, powers, lo, seg, band, E, np.empty((m, w)), np.empty((m, m)))
     return E
 
 
-@njit((nt.float64[:, :, :, ::1], nt.int64, nt.float64[::1], _M, _F8, _T, _T, _T, _T), cache=True)
-def fill(mats, k0, dts, weights, h, poly, fine, coarse, powers):  # type: ignore[no-untyped-def]
-    """Write the packed ``F' | Q | B | slide Q`` of both filters for ``dts`` into ``mats[:, k0:]``.
+@njit((_T4, nt.int64, _M, nt.Array(nt.float64, 2, "C", readonly=True)), cache=True)
+def scatter(mats, k, E, weights):  # type: ignore[no-untyped-def]
+    """Write the packed ``F' | Q | B | slide Q`` of both filters from the entry ``E`` into ``mats[:, k]``.
 
     ``weights[f, c]`` is filter f's spectral density on noise channel c
     (``f = 2``: the extra noise while alarmed), N^2/s; the layout is the
@@ -140,29 +164,108 @@ def fill(mats, k0, dts, weights, h, poly, fine, coarse, powers):  # type: ignore
     states first).
     """
     n = mats.shape[3]
+    m = E.shape[0]
+    nc = (E.shape[1] - m - 2) // m
+    for f in range(2):
+        o = mats[f, k]
+        for i in range(m):
+            o[2 * n, i] = E[i, m]
+            o[2 * n + 1, i] = E[i, m + 1]
+            for j in range(m):
+                o[j, i] = E[i, j]
+                v = 0.0
+                s = 0.0
+                for c in range(nc):
+                    q = E[i, m + 2 + c * m + j]
+                    v += weights[f, c] * q
+                    s += weights[2, c] * q
+                o[n + i, j] = v
+                o[2 * n + 2 + i, j] = s
+
+
+@njit((_T4, nt.int64, nt.float64[::1], _M, _F8, _T, _T, _T, _T, _F8, _F8, _T4), cache=True)
+def fill(mats, k0, dts, weights, h, poly, fine, coarse, powers, lo, seg, band):  # type: ignore[no-untyped-def]
+    """Write the packed ``F' | Q | B | slide Q`` of both filters for ``dts`` into ``mats[:, k0:]`` (:func:`scatter`)."""
     m, w = poly.shape[1], poly.shape[2]
-    nc = (w - m - 2) // m
     E = np.empty((m, w))
     E2 = np.empty((m, w))
     tmp = np.empty((m, m))
     for a in range(dts.shape[0]):
-        sampled_into(dts[a], h, poly, fine, coarse, powers, E, E2, tmp)
-        k = k0 + a
-        for f in range(2):
-            o = mats[f, k]
-            for i in range(m):
-                o[2 * n, i] = E[i, m]
-                o[2 * n + 1, i] = E[i, m + 1]
-                for j in range(m):
-                    o[j, i] = E[i, j]
-                    v = 0.0
-                    s = 0.0
-                    for c in range(nc):
-                        q = E[i, m + 2 + c * m + j]
-                        v += weights[f, c] * q
-                        s += weights[2, c] * q
-                    o[n + i, j] = v
-                    o[2 * n + 2 + i, j] = s
+        sampled_into(dts[a], h, poly, fine, coarse, powers, lo, seg, band, E, E2, tmp)
+        scatter(mats, k0 + a, E, weights)
+
+
+@njit((_T4, nt.int64, _F8, _F8, _F8, _T, nt.float64[::1]), cache=True)
+def band_into(mats, k, dt, lo, seg, kband, v):  # type: ignore[no-untyped-def]
+    """Write both filters' packed matrices for ``dt`` (s) into ``mats[:, k]`` from the jitter band, if it holds ``dt``.
+
+    ``kband[j, :, e]`` holds the Taylor coefficients (in ``dt - t_j``,
+    order 0 first) of entry ``e`` of segment ``j``, already in the kernel's terms:
+    ``F'`` (m x m, row by row), the two rows of ``B``, then the upper
+    triangles (row by row) of the fast filter's, the slow filter's and the
+    alarmed ``Q``; the padding states are left as they are (zero).  ``v``
+    is a work array of at least ``kband.shape[2]`` entries.  Returns False
+    (and writes nothing) when ``dt`` is outside the band.
+    """
+    G = kband.shape[0]
+    if G == 0 or not dt >= lo:
+        return False
+    j = int((dt - lo) / seg)
+    if j >= G:
+        return False
+    d = dt - (lo + (j + 0.5) * seg)
+    c = kband[j]
+    p = c.shape[0] - 1
+    L = c.shape[1]
+    for e in range(L):  # Horner in d over every entry at once (independent entries: the inner loop pipelines)
+        v[e] = c[p, e]
+    for q in range(p - 1, -1, -1):
+        for e in range(L):
+            v[e] = v[e] * d + c[q, e]
+    n = mats.shape[3]
+    m = 1
+    while m * m + 2 * m + 3 * (m * (m + 1)) // 2 < L:
+        m += 1
+    e = 0
+    for a in range(m):  # F' and B: the same for both filters
+        for b in range(m):
+            mats[0, k, a, b] = v[e]
+            mats[1, k, a, b] = v[e]
+            e += 1
+    for r in range(2):
+        for b in range(m):
+            mats[0, k, 2 * n + r, b] = v[e]
+            mats[1, k, 2 * n + r, b] = v[e]
+            e += 1
+    for f in range(2):  # each filter's Q
+        for a in range(m):
+            for b in range(a, m):
+                mats[f, k, n + a, b] = v[e]
+                mats[f, k, n + b, a] = v[e]
+                e += 1
+    for a in range(m):  # the extra noise while alarmed, the same for both
+        for b in range(a, m):
+            x = v[e]
+            mats[0, k, 2 * n + 2 + a, b] = x
+            mats[0, k, 2 * n + 2 + b, a] = x
+            mats[1, k, 2 * n + 2 + a, b] = x
+            mats[1, k, 2 * n + 2 + b, a] = x
+            e += 1
+    return True
+
+
+@njit((_T4, nt.int64, _F8, nt.Array(nt.float64, 2, "C", readonly=True), _F8, _T, _T, _T, _T, _F8, _F8, _T4,
+             _T, _M, _M, _M, nt.float64[::1]), cache=True)
+def fill_slot(mats, k, dt, weights, h, poly, fine, coarse, powers, lo, seg, band, kband, E, E2, tmp, v):  # type: ignore[no-untyped-def]
+    """Both filters' packed matrices for one interval ``dt`` (s) into ``mats[:, k]``.
+
+    From the jitter band (:func:`band_into`) when it holds ``dt``, else from
+    the tables (:func:`sampled_into`, :func:`scatter`); ``E``, ``E2``,
+    ``tmp``, ``v`` are work arrays.
+    """
+    if not band_into(mats, k, dt, lo, seg, kband, v):
+        sampled_into(dt, h, poly, fine, coarse, powers, lo, seg, band, E, E2, tmp)
+        scatter(mats, k, E, weights)
 
 
 @njit((_M, _F8, _T, _T, _T), cache=True)

@@ -282,7 +282,7 @@ class _Design:
         self._table: SampledTable | None = None
         self._nominal: NDArray[np.float64] | None = None
         self._table_args: tuple[Any, ...] = ()
-        self._one = np.zeros(1)  # the interval of fill_one
+        self._work: tuple[NDArray[np.float64], ...] = ()  # work arrays of fill_one
         # spectral densities per noise channel (load, load rate) of each filter, and while alarmed
         self.weights = np.array([settings.q_fast, settings.q_slow, (self._slide_noise(), 0.0)], dtype=float)
         for f in range(2):
@@ -477,8 +477,24 @@ class _Design:
         """The sampled model for any interval (built on first use: a regular log never needs it)."""
         if self._table is None:
             self._table = SampledTable(self.model, self.dt)
-            self._table_args = self._table.args()
+            self._table_args = (*self._table.args(), self._kernel_band(self._table))
         return self._table
+
+    def _kernel_band(self, table: SampledTable) -> NDArray[np.float64]:
+        """The table's jitter band in the kernel's terms (see :func:`_sampling.band_into`), ``(G, order + 1, L)``.
+
+        The coefficients are the table's, combined per filter with the
+        spectral densities (the combination is linear, so exact).
+        """
+        b, m = table.band, table.m
+        G, p1 = b.shape[0], b.shape[1]
+        Ft = b[:, :, :, :m].transpose(0, 1, 3, 2).reshape(G, p1, m * m)
+        B = b[:, :, :, m : m + 2].transpose(0, 1, 3, 2).reshape(G, p1, 2 * m)
+        iu = np.triu_indices(m)
+        Qs = [sum(w[c] * b[:, :, :, m + 2 + c * m : m + 2 + (c + 1) * m] for c in range(table.channels))
+              for w in self.weights]  # fmt: skip
+        parts = [Ft, B, *(q[:, :, iu[0], iu[1]] for q in Qs)]
+        return np.ascontiguousarray(np.concatenate(parts, axis=2))
 
     def mats(self, dts: NDArray[np.float64]) -> NDArray[np.float64]:
         """``F | Q | B`` of both filters for each interval in ``dts``, s.
@@ -512,7 +528,7 @@ class _Design:
         if not (np.all(dts > 0) and np.all(dts <= table.longest)):
             msg = f"sample intervals must be > 0 s and at most {table.longest:.3g} s"
             raise EstimationError(msg)
-        _sampling.fill(out, k0, dts, self.weights, *self._table_args)
+        _sampling.fill(out, k0, dts, self.weights, *self._table_args[:-1])
 
     def fill_one(self, out: NDArray[np.float64], k: int, dt: float) -> None:
         """:meth:`fill` for one interval ``dt`` (s) into ``out[:, k]`` (the streaming path: no array checks)."""
@@ -520,12 +536,31 @@ class _Design:
         if not (dt > 0 and dt <= table.longest):
             msg = f"sample intervals must be > 0 s and at most {table.longest:.3g} s"
             raise EstimationError(msg)
-        self._one[0] = dt
-        _sampling.fill(out, k, self._one, self.weights, *self._table_args)
+        if not self._work:
+            m, w = self._table_args[1].shape[1], self._table_args[1].shape[2]
+            self._work = (np.empty((m, w)), np.empty((m, w)), np.empty((m, m)),
+                          np.empty(max(self._table_args[-1].shape[2], 1)))  # fmt: skip
+        _sampling.fill_slot(out, k, dt, self.weights, *self._table_args, *self._work)
+
+    def run_args(self, irregular: bool) -> tuple[Any, ...]:
+        """The arguments of :func:`_kernel.run` after ``dtv``: ``dt0``, the weights and the table's arrays.
+
+        A log without irregular intervals never reads the table: it gets
+        empty stand-ins and the table is not built.
+        """
+        if irregular:
+            self.table  # noqa: B018 (builds the table on first use)
+            return (self.dt, self.weights, *self._table_args)
+        return (self.dt, self.weights, *_NO_TABLE)
 
     def fresh_state(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Zeroed filter states and scalars (the first sample starts them)."""
         return np.zeros((2, _kernel.ST_ROWS, self.n)), np.zeros(_kernel.N_SC)
+
+
+#: stand-ins for the table's arrays where no interval needs them (see :meth:`_Design.run_args`)
+_NO_TABLE = (1.0, np.zeros((1, 1, 1)), np.zeros((1, 1, 1)), np.zeros((2, 1, 1)), np.zeros((1, 1, 1)), 0.0, 0.0,
+             np.zeros((0, 1, 1, 3)), np.zeros((0, 1, 1)))
 
 
 @lru_cache(maxsize=32)
@@ -641,7 +676,7 @@ class _KFEngine:
         n = len(ft)
         _jit.for_size(n, "detection")
         if t is None:
-            kidx, table = np.zeros(n, dtype=np.int32), np.array([d.dt])
+            kidx, dtv = np.zeros(n, dtype=np.int32), np.zeros(1)
         else:
             first = math.isnan(self.t_prev)
             steps = np.diff(t) if first else np.diff(t, prepend=self.t_prev)
@@ -652,18 +687,19 @@ class _KFEngine:
                 msg = f"sample times must increase: got t = {float(t[i])!r} after {float(before)!r}"
                 raise EstimationError(msg)
             steps = self._intervals_of(t[1:] if first else t, steps)
-            kidx, table = _intervals(steps, d.dt)
+            kidx, dtv = _intervals(steps, d.dt)
             if not first:
-                kidx = np.ascontiguousarray(kidx[1:])
+                kidx, dtv = np.ascontiguousarray(kidx[1:]), np.ascontiguousarray(dtv[1:])
             self.t_prev = float(t[-1])
-        # the filters start again after an interval longer than max_gap: it needs no sampled model
-        odd = np.where(table[1:] > d.par[18], d.dt, table[1:])
-        mats = self.mats[:, :1] if table.size == 1 else np.concatenate([self.mats[:, :1], d.mats(odd)], axis=1)
         residual, statistic = np.empty(n), np.empty(n)
         alarm = np.zeros(n, dtype=np.bool_)
         self.status = np.zeros(n, dtype=np.int8)
-        _kernel.run(np.ascontiguousarray(mats), d.cst, d.par, self.st, self.sc, ft, fn, xb, kidx, table,
+        irregular = bool(kidx.any())
+        if irregular:
+            _check_intervals(dtv[kidx != 0], d)
+        _kernel.run(self.mats, d.cst, d.par, self.st, self.sc, ft, fn, xb, kidx, dtv, *d.run_args(irregular),
                     residual, statistic, alarm, self.status)  # fmt: skip
+        self.dt_slot = math.nan  # the run may have written another interval's model into slot 1
         return residual, statistic, alarm
 
     def _timed(self, ft: float, fn: float, base: float, t: float) -> tuple[float, float, bool]:
@@ -1066,17 +1102,26 @@ def _arrays(log: Any) -> tuple[NDArray[np.float64], ...]:
 
 
 def _intervals(dt: NDArray[np.float64], dt0: float) -> tuple[NDArray[np.int32], NDArray[np.float64]]:
-    """Per sample, an index into a table of intervals (0: the nominal one).
+    """Per sample, 0 (the nominal interval ``dt0``) or 1 (its own interval), and those intervals, s.
 
     ``dt`` holds the intervals before samples 1, 2, ... (sample 0 has none).
+    A log without irregular intervals gets a one-entry ``dtv``.
     """
     kidx = np.zeros(len(dt) + 1, dtype=np.int32)
     if len(dt) == 0 or (dt.max() - dt0 <= 1e-6 * dt0 and dt0 - dt.min() <= 1e-6 * dt0):
         return kidx, np.array([dt0])
-    regular = np.abs(dt - dt0) <= 1e-6 * dt0
-    odd = np.unique(dt[~regular])
-    kidx[1:][~regular] = np.searchsorted(odd, dt[~regular]) + 1
-    return kidx, np.concatenate(([dt0], odd))
+    kidx[1:] = np.abs(dt - dt0) > 1e-6 * dt0
+    return kidx, np.concatenate(([dt0], dt))
+
+
+def _check_intervals(dts: NDArray[np.float64], design: _Design) -> None:
+    """Refuse intervals (s) that are not > 0 or too long for the table (those beyond max_gap need none)."""
+    if dts.size == 0:
+        return
+    longest = design.table.longest
+    if not (dts.min() > 0 and not np.any((dts > longest) & (dts <= design.par[18]))):
+        msg = f"sample intervals must be > 0 s and at most {longest:.3g} s"
+        raise EstimationError(msg)
 
 
 def _gaps(t: NDArray[np.float64], used: NDArray[np.bool_], rate: float) -> NDArray[np.float64]:
@@ -1217,8 +1262,11 @@ def _clock(t: NDArray[np.float64], dt: NDArray[np.float64], timing: str,
         raise EstimationError(msg)
     if len(dt) == 0:
         return dt, "regular", 0.0
+    lo, hi = float(dt.min()), float(dt.max())
+    if hi - lo <= 1e-6 * lo:  # then every interval is within 1e-6 of the median: no median needed
+        return dt, "regular", 0.0
     med = float(np.median(dt))
-    if np.abs(dt - med).max() <= 1e-6 * med:
+    if max(hi - med, med - lo) <= 1e-6 * med:
         return dt, "regular", 0.0
     if timing == "stamps":
         return dt, "irregular", 0.0
@@ -1237,8 +1285,6 @@ def _clock(t: NDArray[np.float64], dt: NDArray[np.float64], timing: str,
 
 #: what detect does with time stamps that are not regular (see :func:`detect`)
 TIMINGS = ("auto", "grid", "stamps")
-#: samples per run of the kernel when the intervals vary
-_CHUNK = 1024
 
 
 @positional_deprecated(2, ("method", "mu"))
@@ -1301,20 +1347,14 @@ def detect(data: Any, contact: Contact, *, rate: float | None = None, mu: float 
     residual, statistic = np.empty(len(t)), np.empty(len(t))
     alarm = np.zeros(len(t), dtype=np.bool_)
     status = np.zeros(len(t), dtype=np.int8)
-    # at most _CHUNK distinct intervals at a time: the packed matrices of each take 2 kB, and
-    # the kernel reads them while they are still in the cache; a regular log runs whole
-    d0 = design.dt
-    regular = len(dt) == 0 or (dt.max() - d0 <= 1e-6 * d0 and d0 - dt.min() <= 1e-6 * d0)
-    chunk = max(len(t), 1) if regular else _CHUNK
-    for a in range(0, len(t), chunk):
-        b = min(a + chunk, len(t))
-        kidx, table = _intervals(dt[max(a - 1, 0) : b - 1], design.dt)
-        if a > 0:
-            kidx = np.ascontiguousarray(kidx[1:])
-        # the filters start again after an interval longer than max_gap: it needs no sampled model
-        mats = design.mats(np.where(table > design.par[18], design.dt, table))
-        _kernel.run(mats, design.cst, design.par, st, sc, ft[a:b], fn[a:b], base[a:b], kidx, table, residual[a:b],
-                    statistic[a:b], alarm[a:b], status[a:b])  # fmt: skip
+    kidx, dtv = _intervals(dt, design.dt)
+    irregular = bool(kidx.any())
+    if irregular:
+        _check_intervals(dtv[kidx != 0], design)
+    # the regular nominal model in slot 0, slot 1 for the irregular intervals (the kernel fills it)
+    mats = np.ascontiguousarray(design.mats(np.array([design.dt, design.dt])))
+    _kernel.run(mats, design.cst, design.par, st, sc, ft, fn, base, kidx, dtv, *design.run_args(irregular),
+                residual, statistic, alarm, status)  # fmt: skip
     return DetectionResult(t, residual, statistic, alarm, method, 1.0, ft, fn, design.noise, clock, jitter,
                            status=status, rate=rate, fast_modes=design.model.fast, mu=mu,
                            near=None if mu is None else settings.near,

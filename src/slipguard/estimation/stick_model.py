@@ -365,6 +365,22 @@ class SampledTable:
     add rounding only.  Every entry is finite for any finite ``dt``: no
     exponential of ``-A`` is formed.
 
+    The jitter band.  Intervals in ``[BAND[0] dt0, BAND[1] dt0)`` (a clock
+    whose intervals vary by up to +-30 %) skip the composition: the band is
+    cut into ``G`` segments of ``seg`` s with centres ``t_j``, and each holds
+    the Taylor coefficients of the entry in ``d = dt - t_j``, ``|d| <=
+    seg / 2``, of order ``p`` (:attr:`band_order`, the lowest from
+    ``BAND_ORDER`` that needs at most ``BAND_MAX`` segments): ``[F B](t_j + d) = [F B](t_j) e^(Z
+    d)`` with ``Z`` the generator augmented by the base's ``(xb, vb)`` and
+    ``Q(t_j + d) = Q(t_j) + sum_k d^k / k! L^(k-1)(Q'(t_j))``, ``Q'(t_j) =
+    L(Q(t_j)) + G q G'``.  In the balanced realisation of ``Z`` the
+    truncated terms are bounded by ``b_FB = theta^(p+1) / (p+1)! e^theta``
+    of ``||[F B](t_j)||`` (``theta = ||Z~|| seg / 2``) and by ``b_Q =
+    phi^p / (p+1)! e^phi`` of ``(seg / 2) ||Q'(t_j)||`` (``phi = ||A~||
+    seg``, ``||L~|| <= 2 ||A~||``); ``seg`` is chosen so that both are at
+    most ``BAND_TOL`` (:attr:`band_bound` holds the larger).  Evaluating
+    one interval is one Horner pass over the ``m x (m + 2 + c m)`` entries.
+
     Parameters
     ----------
     model : StickModel
@@ -381,6 +397,15 @@ class SampledTable:
     THETA = 0.25
     #: at most this many fine steps in the span make a single table (else fine and coarse ones)
     SINGLE = 4096
+    #: the jitter band, in nominal intervals
+    BAND = (0.7, 1.3)
+    #: lowest and highest order of the band's Taylor polynomials (a faster model needs a higher one)
+    BAND_ORDER, BAND_ORDER_MAX = 8, 16
+    #: largest relative truncation bound of the band's polynomials
+    BAND_TOL = 1.0e-15
+    #: at most this many segments (a model too fast for them at the highest order gets no band:
+    #: the composition serves)
+    BAND_MAX = 128
 
     def __init__(self, model: StickModel, dt0: float, span: float = 2.0) -> None:
         m, c = model.n, model.G.shape[1]
@@ -421,6 +446,59 @@ class SampledTable:
         self.poly = np.ascontiguousarray(np.stack([_pack(e) for e in zip(*poly, strict=True)]))
         self.longest = T * (2.0**48 - 1.0)
         self.m, self.channels = m, c
+        self._build_band(model)
+
+    def _build_band(self, model: StickModel) -> None:
+        """The Taylor coefficients of the jitter band's segments (see the class docstring)."""
+        from slipguard.estimation._sampling import sampled
+
+        m, c = self.m, self.channels
+        Z = np.zeros((m + 2, m + 2))
+        Z[:m, :m], Z[:m, m:], Z[m, m + 1] = model.A, model.B, 1.0
+        _, (dz, _) = matrix_balance(Z, permute=False, separate=True)
+        nz = max(float(np.linalg.norm(Z * dz[None, :] / dz[:, None], 2)), 1e-300)
+        na = max(float(np.linalg.norm(model.A * dz[None, :m] / dz[:m, None], 2)), 1e-300)
+        lo, hi = self.BAND[0] * self.dt0, self.BAND[1] * self.dt0
+
+        def bound(seg: float, p: int) -> float:
+            theta, phi = 0.5 * nz * seg, na * seg
+            return max(theta ** (p + 1) / math.factorial(p + 1) * math.exp(theta),
+                       phi**p / math.factorial(p + 1) * math.exp(phi))  # fmt: skip
+
+        # the lowest order from BAND_ORDER up whose segments number at most BAND_MAX
+        for p in range(self.BAND_ORDER, self.BAND_ORDER_MAX + 1):
+            seg = 2.0 / na  # shorten until the bound holds (it falls like seg^p)
+            while bound(seg, p) > self.BAND_TOL:
+                seg *= 0.9
+            G = math.ceil((hi - lo) / seg)
+            if G <= self.BAND_MAX:
+                break
+        seg = (hi - lo) / max(G, 1)
+        self.band_lo, self.band_seg, self.band_bound, self.band_order = lo, seg, bound(seg, p), p
+        w = self.poly.shape[2]
+        self.band = np.zeros((0, p + 1, m, w))
+        if G > self.BAND_MAX:
+            self.band_lo = self.band_seg = 0.0
+            return
+        none = (0.0, 0.0, self.band)
+        X = np.stack([np.outer(model.G[:, i], model.G[:, i]) for i in range(c)])
+        band = np.zeros((G, p + 1, m, w))
+        Zk = [np.linalg.matrix_power(Z, k) / math.factorial(k) for k in range(p + 1)]
+        for j in range(G):
+            E = sampled(lo + (j + 0.5) * self.band_seg, *self.args()[:5], *none)
+            FB = E[:, : m + 2]
+            for k in range(p + 1):
+                band[j, k, :, : m + 2] = FB @ Zk[k]
+            for i in range(c):
+                o = m + 2 + i * m
+                Q = E[:, o : o + m]
+                band[j, 0, :, o : o + m] = Q
+                D = model.A @ Q + Q @ model.A.T + X[i]  # Q' at the centre, then L^(k-1) of it
+                for k in range(1, p + 1):
+                    D = 0.5 * (D + D.T)
+                    band[j, k, :, o : o + m] = D / math.factorial(k)
+                    D = model.A @ D + D @ model.A.T
+        self.band = np.ascontiguousarray(band)
 
     @staticmethod
     def _identity(m: int, c: int) -> tuple[NDArray[np.float64], ...]:
@@ -433,8 +511,8 @@ class SampledTable:
         return dms[-1].F, dms[-1].B, np.stack([dm.Q for dm in dms])
 
     def args(self) -> tuple[Any, ...]:
-        """``h`` and the packed arrays, as :func:`slipguard.estimation._sampling.sampled` takes them after ``dt``."""
-        return (self.h, self.poly, self.fine, self.coarse, self.powers)
+        """``h``, the packed arrays and the band, as :func:`slipguard.estimation._sampling.sampled` takes them after ``dt``."""
+        return (self.h, self.poly, self.fine, self.coarse, self.powers, self.band_lo, self.band_seg, self.band)
 
     def __call__(self, dt: float) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """``(F, B, Q)`` over ``dt`` (s), ``Q`` of shape ``(c, n, n)`` (one per noise channel, unit density).
