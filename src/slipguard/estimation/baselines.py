@@ -54,7 +54,7 @@ _RVA = nt.Array(nt.float64, 1, "A", readonly=True)  # read only here (a writable
 def _cone_step(sc: NDArray[np.float64], ft: float, fn: float, mu: float, sigma: float) -> tuple[float, float, bool]:
     if math.isnan(ft) or math.isnan(fn):
         return math.nan, sc[1], sc[0] != 0.0
-    limit = 0.95 * mu * max(fn, 0.0)
+    limit = CONE_FRACTION * mu * max(fn, 0.0)
     stat = abs(ft) / limit if limit > 0 else math.inf
     on = sc[0] != 0.0
     if not on:

@@ -30,7 +30,9 @@ from numpy.typing import NDArray
 from slipguard import _jit
 from slipguard.control.protocol import Controller
 from slipguard.errors import SlipguardError
-from slipguard.model.lugre import CONTACT_FORCE_MIN
+from slipguard.model.actuator import actuator_force, clip_command
+from slipguard.model.contact import tangential_force_at
+from slipguard.model.sensor import OnlineSensor
 from slipguard.scenario.schema import Actuator, Scenario
 from slipguard.sim.integrator import integrate, pack_contact, pack_inputs
 from slipguard.sim.open_loop import (
@@ -42,10 +44,11 @@ from slipguard.sim.open_loop import (
     output_columns,
     sample_times,
 )
-from slipguard.sim.run import Run
+from slipguard.sim.run import CLOSED_LOOP_COLUMNS, Run
 
 __all__ = ["Controller", "SensorFaults", "fault_masks", "simulate_closed_loop", "actuator_force"]
 
+#: the integrator's input slot of the normal force, and the code of the actuator's input (slipguard.sim.integrator)
 _GRIP_SLOT = 5.0
 _ACTUATOR_CODE = 5.0
 
@@ -132,43 +135,14 @@ def fault_masks(faults: SensorFaults, n: int,
     return lost, faults.spike_size * spiked * signs[0], faults.spike_size * spiked * signs[1]
 
 
-def actuator_force(fn0: float, command: float, dt: float, actuator: Actuator) -> float:
-    """The normal force ``dt`` seconds after the command changed (numpy twin of the compiled one).
-
-    Parameters
-    ----------
-    fn0 : float
-        Normal force when the command was given, N.
-    command : float
-        The held command, N (already clipped to the actuator's bounds).
-    dt : float
-        Time since the command was given, s.
-    actuator : Actuator
-        Lag, rate limit and bounds.
-    """
-    e0 = command - fn0
-    sg = 1.0 if e0 > 0 else -1.0
-    rate, tau = actuator.rate_limit, actuator.tau
-    if tau <= 0:
-        return command if rate * dt >= abs(e0) else fn0 + sg * rate * dt
-    t_sat = (abs(e0) - rate * tau) / rate if math.isfinite(rate) else -1.0
-    if dt < t_sat:
-        return fn0 + sg * rate * dt
-    e = e0 if t_sat <= 0 else sg * rate * tau
-    return command - e * math.exp(-(dt - max(t_sat, 0.0)) / tau)
-
-
-class _Sensor:
-    """The sensor effects applied online, drawing the same numbers as :func:`apply_sensor`."""
+class _Sensor(OnlineSensor):
+    """The sensor law applied online (:class:`~slipguard.model.sensor.OnlineSensor`), and the injected faults."""
 
     def __init__(self, scenario: Scenario, faults: SensorFaults | None = None) -> None:
         s, n = scenario.sensor, scenario.n_samples
-        rng = np.random.default_rng(s.seed)
-        self.noise_t = s.noise_t * rng.standard_normal(n) if s.noise_t > 0 else np.zeros(n)
-        self.noise_n = s.noise_n * rng.standard_normal(n) if s.noise_n > 0 else np.zeros(n)
-        self.lost = rng.random(n) < s.dropout if s.dropout > 0 else np.zeros(n, dtype=bool)
-        self.delay, self.resolution = s.delay, s.resolution
-        self.spike_t = self.spike_n = None
+        super().__init__(s, n)
+        self.spike_t: NDArray[np.float64] | None = None
+        self.spike_n: NDArray[np.float64] | None = None
         if faults is not None and faults.any:
             lost, self.spike_t, self.spike_n = fault_masks(faults, n, s.rate)
             self.injected = {"lost": int(np.count_nonzero(lost & ~self.lost)),
@@ -178,16 +152,9 @@ class _Sensor:
             self.injected = {"lost": 0, "spikes": 0}
 
     def read(self, i: int, ft_true: NDArray[np.float64], fn_true: NDArray[np.float64]) -> tuple[float, float]:
-        """The measured (ft, fn) of sample ``i`` from the true forces so far."""
-        if self.lost[i]:
-            return math.nan, math.nan
-        j = max(i - self.delay, 0)
-        ft = float(ft_true[j] + self.noise_t[i])
-        fn = float(fn_true[j] + self.noise_n[i])
-        if self.resolution > 0:
-            ft = round(ft / self.resolution) * self.resolution
-            fn = round(fn / self.resolution) * self.resolution
-        if self.spike_t is not None and self.spike_n is not None and self.spike_t[i] != 0.0:
+        """The measured (ft, fn) of sample ``i``, a spike added where one is injected."""
+        ft, fn = super().read(i, ft_true, fn_true)
+        if self.spike_t is not None and self.spike_n is not None and self.spike_t[i] != 0.0 and math.isfinite(ft):
             ft, fn = ft + float(self.spike_t[i]), fn + float(self.spike_n[i])
         return ft, fn
 
@@ -199,29 +166,6 @@ class _Inputs:
         self.base = scenario.base(t)
         self.dbase = scenario.base.derivative(t)
         self.scale = scenario.mu_scale(t)
-
-
-def _ft_true(scenario: Scenario, x: NDArray[np.float64], i: int, fn: float, inputs: _Inputs) -> float:
-    """The true tangential force of one state at sample ``i`` (docs/format.md's sensor force)."""
-    c = scenario.contact
-    if not c.rigid_pad:
-        spring: float = c.k * (x[0] - inputs.base[i]) + c.beta * (x[1] - inputs.dbase[i])
-        return spring
-    v = inputs.dbase[i] - x[3]
-    f_lim = fn * inputs.scale[i]
-    if f_lim <= CONTACT_FORCE_MIN:
-        return 0.0
-    s = f_lim * (c.mu_d + (c.mu_s - c.mu_d) * math.exp(-((v / c.nu0) ** 2)))
-    dz = v - c.sigma0 * abs(v) * x[4] / s
-    friction: float = -(c.sigma0 * x[4] + c.sigma1 * dz + c.sigma2 * v)
-    return friction
-
-
-def _command(value: float, i: int, actuator: Actuator) -> float:
-    if not math.isfinite(value):
-        msg = f"the controller returned a normal force command of {value!r} at sample {i}; expected a finite number"
-        raise SlipguardError(msg)
-    return min(max(value, actuator.fn_min), actuator.fn_max)
 
 
 def simulate_closed_loop(scenario: Scenario, controller: Controller, *, tol: Tolerance = DEFAULT_TOLERANCE,
@@ -248,10 +192,11 @@ def simulate_closed_loop(scenario: Scenario, controller: Controller, *, tol: Tol
         ``mu_hat``; its ``stats`` count the injected ``lost`` samples and ``spikes``.
     """
     act = scenario.actuator or Actuator()
+    c = scenario.contact
     t = sample_times(scenario)
     n = len(t)
     _jit.for_size(n, "a closed loop")  # before the controller's detector takes its first step
-    p = pack_contact(scenario.contact)
+    p = pack_contact(c)
     rows, table = pack_inputs((scenario.base, scenario.load, scenario.grip, scenario.mu_scale))
     rows = np.vstack([rows[rows[:, 0] != _GRIP_SLOT], np.zeros((1, 7))])
     rows[-1, :2] = (_GRIP_SLOT, _ACTUATOR_CODE)
@@ -268,9 +213,10 @@ def simulate_closed_loop(scenario: Scenario, controller: Controller, *, tol: Tol
     inputs = _Inputs(scenario, t)
     k_break = 0
     for i in range(n):
-        ft_true[i] = _ft_true(scenario, y, i, fn_true[i], inputs)
+        ft_true[i] = tangential_force_at(c, y, float(inputs.base[i]), float(inputs.dbase[i]),
+                                         float(fn_true[i] * inputs.scale[i]))  # fmt: skip
         ft_meas[i], fn_meas[i] = sensor.read(i, ft_true, fn_true)
-        command = _command(float(controller.update(ft_meas[i], fn_meas[i], float(inputs.base[i]))), i, act)
+        command = clip_command(float(controller.update(ft_meas[i], fn_meas[i], float(inputs.base[i]))), i, act)
         record["fn_cmd"][i] = command
         record["residual"][i] = float(getattr(controller, "residual", math.nan))
         record["mu_hat"][i] = float(getattr(controller, "mu_hat", math.nan))
@@ -289,8 +235,6 @@ def simulate_closed_loop(scenario: Scenario, controller: Controller, *, tol: Tol
         fn_true[i + 1] = actuator_force(fn_true[i], command, t[i + 1] - t[i], act)
     fill_prescribed(scenario, t, x)
     data = output_columns(scenario, t, x, fn_true=fn_true, measured=(ft_meas, fn_meas))
-    data["fn_cmd"] = record["fn_cmd"]
-    data["residual"] = record["residual"]
-    data["alarm"] = alarm
-    data["mu_hat"] = record["mu_hat"]
+    columns = {**record, "alarm": alarm}
+    data.update((name, columns[name]) for name in CLOSED_LOOP_COLUMNS)
     return Run(scenario, data, {"steps": steps, "rejected": rejected, **sensor.injected})

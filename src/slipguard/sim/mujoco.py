@@ -66,10 +66,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from slipguard.errors import ScenarioError, SlipguardError
+from slipguard.model.sensor import apply_sensor
 from slipguard.scenario.loader import load_scenario
 from slipguard.scenario.schema import Actuator, Scenario
 from slipguard.sim.run import Run
-from slipguard.sim.sensor import apply_sensor
 from slipguard.sim.truth import cumulative_trapezoid, sliding_flags
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -466,7 +466,8 @@ def simulate_mujoco(scenario: Scenario | str | Path, *, controller: Controller |
         which Coulomb friction cannot do.  Over :data:`GLIDE_LIMIT` the run
         is flagged with a ``RuntimeWarning``.
     """
-    from slipguard.sim.closed_loop import _command, _Sensor, actuator_force
+    from slipguard.model.actuator import actuator_force, clip_command
+    from slipguard.model.sensor import OnlineSensor
     from slipguard.sim.open_loop import sample_times
 
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
@@ -486,7 +487,7 @@ def simulate_mujoco(scenario: Scenario | str | Path, *, controller: Controller |
 
     x = np.full((n, 5), np.nan)
     ft_true, fn_true, f_fric = np.zeros(n), np.zeros(n), np.zeros(n)
-    sensor = _Sensor(sc) if closed else None
+    sensor = OnlineSensor(sc.sensor, sc.n_samples) if closed else None
     ft_meas, fn_meas = np.zeros(n), np.zeros(n)
     record = {key: np.full(n, np.nan) for key in ("fn_cmd", "residual", "mu_hat")}
     alarm = np.zeros(n, dtype=np.int8)
@@ -504,7 +505,7 @@ def simulate_mujoco(scenario: Scenario | str | Path, *, controller: Controller |
         if closed:
             assert sensor is not None and controller is not None  # noqa: S101 - narrowing
             ft_meas[i], fn_meas[i] = sensor.read(i, ft_true, fn_true)
-            command = _command(float(controller.update(ft_meas[i], fn_meas[i], float(base[i, 0]))), i, act)
+            command = clip_command(float(controller.update(ft_meas[i], fn_meas[i], float(base[i, 0]))), i, act)
             record["fn_cmd"][i] = command
             record["residual"][i] = float(getattr(controller, "residual", math.nan))
             record["mu_hat"][i] = float(getattr(controller, "mu_hat", math.nan))

@@ -17,11 +17,11 @@ from numpy.typing import NDArray
 from slipguard import _jit
 from slipguard.engines import ENGINES
 from slipguard.errors import ScenarioError
-from slipguard.model.lugre import CONTACT_FORCE_MIN, friction_force, stribeck
+from slipguard.model.contact import contact_stribeck, tangential_force
+from slipguard.model.sensor import apply_sensor
 from slipguard.scenario.schema import Scenario
 from slipguard.sim.integrator import integrate, pack_contact, pack_inputs
 from slipguard.sim.run import Run
-from slipguard.sim.sensor import apply_sensor
 from slipguard.sim.truth import cumulative_trapezoid, sliding_flags, utilisation_and_sliding_velocity
 
 __all__ = ["DEFAULT_TOLERANCE", "H_MAX", "Tolerance", "check_engine", "fill_prescribed", "input_breakpoints",
@@ -129,13 +129,11 @@ def output_columns(
     c = scenario.contact
     base = scenario.base(t)
     fn_true = scenario.grip(t) if fn_true is None else fn_true
+    dbase = scenario.base.derivative(t)
     v = x[:, 1] - x[:, 3]
     f_lim = fn_true * scenario.mu_scale(t)
-    s = np.where(f_lim > CONTACT_FORCE_MIN, stribeck(v, f_lim, c.mu_s, c.mu_d, c.nu0), 0.0)
-    if c.rigid_pad:
-        ft_true = -friction_force(v, x[:, 4], s, c.sigma0, c.sigma1, c.sigma2)
-    else:
-        ft_true = c.k * (x[:, 0] - base) + c.beta * (x[:, 1] - scenario.base.derivative(t))
+    s = contact_stribeck(c, v, f_lim)
+    ft_true = tangential_force(c, x, base, dbase, f_lim)
     ft, fn = apply_sensor(ft_true, fn_true, scenario.sensor) if measured is None else measured
     rho, w = utilisation_and_sliding_velocity(v, x[:, 4], s, c.sigma0)
     sliding = sliding_flags(rho, w, scenario.truth)

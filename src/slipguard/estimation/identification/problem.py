@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 
 from slipguard.errors import EstimationError
 from slipguard.io.logs import Log
-from slipguard.model.lugre import friction_force, stribeck
+from slipguard.model.contact import tangential_force
 from slipguard.scenario.schema import Contact, Scenario, Sensor
 from slipguard.scenario.signals import Component, Signal
 from slipguard.sim.simulate import DEFAULT_TOLERANCE, Tolerance, integrate_states
@@ -138,14 +138,9 @@ def _check_columns(log: Log, contact: Contact) -> None:
 
 
 def _tangential_force(scenario: Scenario, t: NDArray[np.float64], x: NDArray[np.float64]) -> NDArray[np.float64]:
-    """The measured tangential force of format v1 from the states, N."""
-    c = scenario.contact
-    if c.rigid_pad:
-        v = x[:, 1] - x[:, 3]
-        fn = scenario.grip(t)
-        s = np.where(fn > 0, stribeck(v, np.maximum(fn, 1e-300), c.mu_s, c.mu_d, c.nu0), 0.0)
-        return -friction_force(v, x[:, 4], s, c.sigma0, c.sigma1, c.sigma2)
-    return c.k * (x[:, 0] - scenario.base(t)) + c.beta * (x[:, 1] - scenario.base.derivative(t))
+    """The measured tangential force of format v1 from the states, N (:func:`slipguard.model.tangential_force`)."""
+    f_lim = scenario.grip(t) * scenario.mu_scale(t)
+    return tangential_force(scenario.contact, x, scenario.base(t), scenario.base.derivative(t), f_lim)
 
 
 def simulate_ft(scenario: Scenario, t: NDArray[np.float64], tol: Tolerance = DEFAULT_TOLERANCE) -> NDArray[np.float64]:
