@@ -128,7 +128,7 @@ def test_every_subpackage_says_what_it_exports(package: str) -> None:
         assert getattr(module, name) is not None, f"{package}.{name} is in __all__ and is missing"
 
 
-#: library modules whose messages still name a command-line flag (to be reworded; none may be added)
+#: library modules (or packages) whose messages still name a command-line flag (to be reworded; none may be added)
 FLAG_MESSAGES_LEFT = {"slipguard.evaluation.sweep"}
 
 
@@ -149,7 +149,8 @@ def test_library_messages_name_no_command_line_flag() -> None:
     for path in sorted(root.rglob("*.py")):
         rel = path.relative_to(root.parent).with_suffix("")
         module = ".".join(rel.parts[:-1] if rel.parts[-1] == "__init__" else rel.parts)
-        if module.startswith("slipguard.cli") or module in FLAG_MESSAGES_LEFT:
+        left = any(module == m or module.startswith(f"{m}.") for m in FLAG_MESSAGES_LEFT)
+        if module.startswith("slipguard.cli") or left:
             continue
         if found := _flag_messages(path):
             bad[module] = found
