@@ -105,7 +105,7 @@ _RM = nt.Array(nt.float64, 2, "C", readonly=True)
 
 
 @njit((_R3, _RV, _A3, _I8, _F8, _F8), cache=True)
-def _start(cst, par, st, f, ft, xb):  # type: ignore[no-untyped-def]
+def _start(cst, par, st, f, ft, xb):  # type: ignore[no-untyped-def]  # numba kernel: typed by its signature
     n = st.shape[2]
     for i in range(n):
         st[f, n, i] = cst[f, 2 * n + 3, i] * ft + cst[f, 2 * n + 4, i] * xb
@@ -118,7 +118,7 @@ def _start(cst, par, st, f, ft, xb):  # type: ignore[no-untyped-def]
 
 
 @njit((_R3, _RV, _A3, _V, _F8, _F8), cache=True)
-def _restart(cst, par, st, sc, ft, xb):  # type: ignore[no-untyped-def]
+def _restart(cst, par, st, sc, ft, xb):  # type: ignore[no-untyped-def]  # numba kernel: typed by its signature
     """Start both filters from this sample, as at the first one (docs/detection.md, section 2.1)."""
     _start(cst, par, st, 0, ft, xb)
     _start(cst, par, st, 1, ft, xb)
@@ -138,7 +138,7 @@ def _restart(cst, par, st, sc, ft, xb):  # type: ignore[no-untyped-def]
 
 
 @njit((_R3, _A3, _F8), cache=True)
-def _moving_start(cst, st, vb):  # type: ignore[no-untyped-def]
+def _moving_start(cst, st, vb):  # type: ignore[no-untyped-def]  # numba kernel: typed by its signature
     """At the first interval after a start: the contact may already move with the base.
 
     The start state is at rest; a stuck free object on a base moving at
@@ -156,7 +156,7 @@ def _moving_start(cst, st, vb):  # type: ignore[no-untyped-def]
 
 
 @njit((_R4, _R3, _A3, _V, _I8, _I8, nt.boolean), cache=True)
-def _innovation_variance(mats, cst, st, sc, f, k, alarmed):  # type: ignore[no-untyped-def]
+def _innovation_variance(mats, cst, st, sc, f, k, alarmed):  # type: ignore[no-untyped-def]  # numba kernel: typed by its signature
     """Filter f's predicted innovation variance for this sample, N^2, without touching its state."""
     n = st.shape[2]
     if sc[7 + f] == 0.0 and k == 0 and not alarmed:
@@ -180,7 +180,7 @@ def _innovation_variance(mats, cst, st, sc, f, k, alarmed):  # type: ignore[no-u
 
 
 @njit((_R4, _R3, _RV, _A3, _I8, _I8, _F8, nt.boolean, _F8, _F8), cache=True)
-def _tv_update(mats, cst, par, st, f, k, ft, alarmed, e, dt):  # type: ignore[no-untyped-def]
+def _tv_update(mats, cst, par, st, f, k, ft, alarmed, e, dt):  # type: ignore[no-untyped-def]  # numba kernel: typed by its signature
     """Time-varying covariance: predict, then a Joseph-form update when ft is finite.
 
     Returns the innovation variance S (negative when the filter may hand
@@ -260,7 +260,7 @@ def _tv_update(mats, cst, par, st, f, k, ft, alarmed, e, dt):  # type: ignore[no
 
 
 @njit((_R4, _R3, _RV, _A3, _V, _I8, _I8, _F8, _F8, _F8, nt.boolean, _F8), cache=True)
-def _filter(mats, cst, par, st, sc, f, k, ft, xb, vb, alarmed, dt):  # type: ignore[no-untyped-def]
+def _filter(mats, cst, par, st, sc, f, k, ft, xb, vb, alarmed, dt):  # type: ignore[no-untyped-def]  # numba kernel: typed by its signature
     """Predict and update filter f; returns (innovation N, its variance N^2)."""
     n = st.shape[2]
     tv_i = 7 + f
@@ -282,7 +282,7 @@ def _filter(mats, cst, par, st, sc, f, k, ft, xb, vb, alarmed, dt):  # type: ign
 
 
 @njit((_R4, _R3, _RV, _A3, _V, _I8, _F8, _F8, nt.boolean, _F8), cache=True)
-def _lost(mats, cst, par, st, sc, k, xb, dt, alarmed, status):  # type: ignore[no-untyped-def]
+def _lost(mats, cst, par, st, sc, k, xb, dt, alarmed, status):  # type: ignore[no-untyped-def]  # numba kernel: typed by its signature
     """A sample without a usable force: both filters predict and do not update.
 
     After ``max_gap`` (``par[18]``, s) without data the filters stop; the
@@ -307,7 +307,7 @@ def _lost(mats, cst, par, st, sc, k, xb, dt, alarmed, status):  # type: ignore[n
 
 
 @njit((_R4, _R3, _RV, _A3, _V, _F8, _F8, _F8, _I8, _F8), cache=True)
-def step(mats, cst, par, st, sc, ft, fn, xb, k, dt):  # type: ignore[no-untyped-def]
+def step(mats, cst, par, st, sc, ft, fn, xb, k, dt):  # type: ignore[no-untyped-def]  # numba kernel: typed by its signature
     """One sample: returns (residual N, statistic, alarm).
 
     ``k`` indexes the interval in ``mats`` and ``dt`` is its length, s.
@@ -395,8 +395,8 @@ def step(mats, cst, par, st, sc, ft, fn, xb, k, dt):  # type: ignore[no-untyped-
 
 @njit((_A4, _R3, _RV, _A3, _V, _RVA, _RVA, _RVA, nt.Array(nt.int32, 1, "A", readonly=True), _RVA, _F8, _RM,
              _F8, _A3, _A3, _A3, _A3, _F8, _F8, _A4, _A3, _VA, _VA, nt.boolean[:], nt.int8[:]), cache=True)
-def run(mats, cst, par, st, sc, ft, fn, xb, kidx, dtv, dt0, weights, h, poly, fine, coarse, powers, lo, seg, band,
-        kband, residual, statistic, alarm, status):  # type: ignore[no-untyped-def]
+def run(mats, cst, par, st, sc, ft, fn, xb, kidx, dtv, dt0, weights, h, poly, fine, coarse, powers, lo, seg, band,  # type: ignore[no-untyped-def]  # numba kernel: typed by its signature
+        kband, residual, statistic, alarm, status):
     """:func:`step` over whole arrays; writes the four outputs in place.
 
     ``kidx[i]`` is 0 for a sample at the nominal interval ``dt0`` (s) and 1

@@ -88,7 +88,7 @@ def _steady_source(n: int, filters: tuple[str, ...]) -> str:
     out = []
     for a, f in enumerate(filters):
         lines += [f"    s{a}_{j} = st[{f}, {n}, {j}]" for j in range(n)]
-        e, rows = _steady_terms(n, lambda r, c: f"cst[{f}, {r}, {c}]", f"s{a}_", "xb_prev", "vb", "xb", "ft")
+        e, rows = _steady_terms(n, lambda r, c, f=f: f"cst[{f}, {r}, {c}]", f"s{a}_", "xb_prev", "vb", "xb", "ft")
         lines.append(f"    e{a} = {e}")
         lines += [f"    st[{f}, {n}, {i}] = {rows[i]}" for i in range(n)]
         out.append(f"e{a}")

@@ -34,7 +34,7 @@ _T4 = nt.float64[:, :, :, ::1]
 
 
 @njit((_M, _F8, _M, _M, _M), cache=True)
-def compose(Ea, ta, Eb, E, tmp):  # type: ignore[no-untyped-def]
+def compose(Ea, ta, Eb, E, tmp):  # type: ignore[no-untyped-def]  # numba kernel: typed by its signature
     """Write into ``E`` the entry over ``ta + tb`` from ``Ea`` (over ``ta``) and ``Eb`` (over ``tb``).
 
     ``E`` must not alias the inputs; ``tmp`` is an (m, m) work array.
@@ -73,7 +73,7 @@ def compose(Ea, ta, Eb, E, tmp):  # type: ignore[no-untyped-def]
 
 
 @njit((_F8, _F8, _T, _T, _T, _T, _F8, _F8, _T4, _M, _M, _M), cache=True)
-def sampled_into(dt, h, poly, fine, coarse, powers, lo, seg, band, E, E2, tmp):  # type: ignore[no-untyped-def]
+def sampled_into(dt, h, poly, fine, coarse, powers, lo, seg, band, E, E2, tmp):  # type: ignore[no-untyped-def]  # numba kernel: typed by its signature
     """The entry over ``dt`` (s) into ``E`` (``E2``, ``tmp``: work arrays).
 
     Within the jitter band ``lo <= dt < lo + G seg`` (``G = band.shape[0]``
@@ -146,7 +146,7 @@ def sampled_into(dt, h, poly, fine, coarse, powers, lo, seg, band, E, E2, tmp): 
 
 
 @njit((_F8, _F8, _T, _T, _T, _T, _F8, _F8, _T4), cache=True)
-def sampled(dt, h, poly, fine, coarse, powers, lo, seg, band):  # type: ignore[no-untyped-def]
+def sampled(dt, h, poly, fine, coarse, powers, lo, seg, band):  # type: ignore[no-untyped-def]  # numba kernel: typed by its signature
     """The packed entry ``F | B | Q_0 | ..`` over ``dt`` (s) (see :func:`sampled_into`)."""
     m, w = poly.shape[1], poly.shape[2]
     E = np.empty((m, w))
@@ -155,7 +155,7 @@ def sampled(dt, h, poly, fine, coarse, powers, lo, seg, band):  # type: ignore[n
 
 
 @njit((_T4, nt.int64, _M, nt.Array(nt.float64, 2, "C", readonly=True)), cache=True)
-def scatter(mats, k, E, weights):  # type: ignore[no-untyped-def]
+def scatter(mats, k, E, weights):  # type: ignore[no-untyped-def]  # numba kernel: typed by its signature
     """Write the packed ``F' | Q | B | slide Q`` of both filters from the entry ``E`` into ``mats[:, k]``.
 
     ``weights[f, c]`` is filter f's spectral density on noise channel c
@@ -184,7 +184,7 @@ def scatter(mats, k, E, weights):  # type: ignore[no-untyped-def]
 
 
 @njit((_T4, nt.int64, nt.float64[::1], _M, _F8, _T, _T, _T, _T, _F8, _F8, _T4), cache=True)
-def fill(mats, k0, dts, weights, h, poly, fine, coarse, powers, lo, seg, band):  # type: ignore[no-untyped-def]
+def fill(mats, k0, dts, weights, h, poly, fine, coarse, powers, lo, seg, band):  # type: ignore[no-untyped-def]  # numba kernel: typed by its signature
     """Write the packed ``F' | Q | B | slide Q`` of both filters for ``dts`` into ``mats[:, k0:]`` (:func:`scatter`)."""
     m, w = poly.shape[1], poly.shape[2]
     E = np.empty((m, w))
@@ -196,7 +196,7 @@ def fill(mats, k0, dts, weights, h, poly, fine, coarse, powers, lo, seg, band): 
 
 
 @njit((_T4, nt.int64, _F8, _F8, _F8, _T, nt.float64[::1]), cache=True)
-def band_into(mats, k, dt, lo, seg, kband, v):  # type: ignore[no-untyped-def]
+def band_into(mats, k, dt, lo, seg, kband, v):  # type: ignore[no-untyped-def]  # numba kernel: typed by its signature
     """Write both filters' packed matrices for ``dt`` (s) into ``mats[:, k]`` from the jitter band, if it holds ``dt``.
 
     ``kband[j, :, e]`` holds the Taylor coefficients (in ``dt - t_j``,
@@ -256,7 +256,7 @@ def band_into(mats, k, dt, lo, seg, kband, v):  # type: ignore[no-untyped-def]
 
 @njit((_T4, nt.int64, _F8, nt.Array(nt.float64, 2, "C", readonly=True), _F8, _T, _T, _T, _T, _F8, _F8, _T4,
              _T, _M, _M, _M, nt.float64[::1]), cache=True)
-def fill_slot(mats, k, dt, weights, h, poly, fine, coarse, powers, lo, seg, band, kband, E, E2, tmp, v):  # type: ignore[no-untyped-def]
+def fill_slot(mats, k, dt, weights, h, poly, fine, coarse, powers, lo, seg, band, kband, E, E2, tmp, v):  # type: ignore[no-untyped-def]  # numba kernel: typed by its signature
     """Both filters' packed matrices for one interval ``dt`` (s) into ``mats[:, k]``.
 
     From the jitter band (:func:`band_into`) when it holds ``dt``, else from
@@ -269,7 +269,7 @@ def fill_slot(mats, k, dt, weights, h, poly, fine, coarse, powers, lo, seg, band
 
 
 @njit((_M, _F8, _T, _T, _T), cache=True)
-def build(step, h, fine, coarse, powers):  # type: ignore[no-untyped-def]
+def build(step, h, fine, coarse, powers):  # type: ignore[no-untyped-def]  # numba kernel: typed by its signature
     """Fill the tables from the exact entry ``step`` over ``h`` (s): multiples, then doublings.
 
     ``fine[j]`` is the entry over ``j h`` (``fine[0]`` the identity, set by

@@ -281,7 +281,7 @@ class _Design:
         self._cache: dict[tuple[float, int], DiscreteModel] = {}
         self._table: SampledTable | None = None
         self._nominal: NDArray[np.float64] | None = None
-        self._table_args: tuple[Any, ...] = ()
+        self._table_args: _KernelTable = _NO_TABLE  # the table's, once it is built
         self._work: tuple[NDArray[np.float64], ...] = ()  # work arrays of fill_one
         # spectral densities per noise channel (load, load rate) of each filter, and while alarmed
         self.weights = np.array([settings.q_fast, settings.q_slow, (self._slide_noise(), 0.0)], dtype=float)
@@ -542,7 +542,7 @@ class _Design:
                           np.empty(max(self._table_args[-1].shape[2], 1)))  # fmt: skip
         _sampling.fill_slot(out, k, dt, self.weights, *self._table_args, *self._work)
 
-    def run_args(self, irregular: bool) -> tuple[Any, ...]:
+    def run_args(self, irregular: bool) -> _RunArgs:
         """The arguments of :func:`_kernel.run` after ``dtv``: ``dt0``, the weights and the table's arrays.
 
         A log without irregular intervals never reads the table: it gets
@@ -558,9 +558,14 @@ class _Design:
         return np.zeros((2, _kernel.ST_ROWS, self.n)), np.zeros(_kernel.N_SC)
 
 
+_Arr = NDArray[np.float64]
+#: the table's arrays as the kernels take them (:meth:`SampledTable.args`, then the band in the kernel's terms)
+_KernelTable = tuple[float, _Arr, _Arr, _Arr, _Arr, float, float, _Arr, _Arr]
+#: the arguments of :func:`_kernel.run` after ``dtv``: ``dt0`` (s), the weights, the table's arrays
+_RunArgs = tuple[float, _Arr, float, _Arr, _Arr, _Arr, _Arr, float, float, _Arr, _Arr]
 #: stand-ins for the table's arrays where no interval needs them (see :meth:`_Design.run_args`)
-_NO_TABLE = (1.0, np.zeros((1, 1, 1)), np.zeros((1, 1, 1)), np.zeros((2, 1, 1)), np.zeros((1, 1, 1)), 0.0, 0.0,
-             np.zeros((0, 1, 1, 3)), np.zeros((0, 1, 1)))
+_NO_TABLE: _KernelTable = (1.0, np.zeros((1, 1, 1)), np.zeros((1, 1, 1)), np.zeros((2, 1, 1)), np.zeros((1, 1, 1)),
+                           0.0, 0.0, np.zeros((0, 1, 1, 3)), np.zeros((0, 1, 1)))
 
 
 @lru_cache(maxsize=32)
@@ -607,7 +612,7 @@ class _KFEngine:
         def update(ft: float, fn: float, base: float = 0.0, t: float | None = None) -> tuple[float, float, bool]:
             try:
                 if t is None:
-                    return step(mats, cst, par, st, sc, ft, fn, base, 0, dt)  # type: ignore[no-any-return]
+                    return step(mats, cst, par, st, sc, ft, fn, base, 0, dt)  # type: ignore[no-any-return]  # the untyped numba kernel
                 return self._timed(ft, fn, base, t)
             except (TypeError, ValueError, NumbaTypingError):
                 # the compiled step refuses the types before it runs: the state is untouched
@@ -712,7 +717,7 @@ class _KFEngine:
             raise EstimationError(msg)
         prev, self.t_prev = self.t_prev, t
         if math.isnan(prev):
-            return _kernel.step(self.mats, d.cst, d.par, self.st, self.sc, ft, fn, base, 0, d.dt)  # type: ignore[no-any-return]
+            return _kernel.step(self.mats, d.cst, d.par, self.st, self.sc, ft, fn, base, 0, d.dt)  # type: ignore[no-any-return]  # the untyped numba kernel
         dt = t - prev
         if not dt > 0:
             self.t_prev = prev
@@ -720,14 +725,14 @@ class _KFEngine:
             raise EstimationError(msg)
         dt = self._interval(t, dt)
         if abs(dt - d.dt) <= 1e-6 * d.dt:
-            return _kernel.step(self.mats, d.cst, d.par, self.st, self.sc, ft, fn, base, 0, d.dt)  # type: ignore[no-any-return]
+            return _kernel.step(self.mats, d.cst, d.par, self.st, self.sc, ft, fn, base, 0, d.dt)  # type: ignore[no-any-return]  # the untyped numba kernel
         if dt > d.par[18]:
             # a pause longer than the filters bridge: the step starts them again, no sampled model needed
-            return _kernel.step(self.mats, d.cst, d.par, self.st, self.sc, ft, fn, base, 0, dt)  # type: ignore[no-any-return]
+            return _kernel.step(self.mats, d.cst, d.par, self.st, self.sc, ft, fn, base, 0, dt)  # type: ignore[no-any-return]  # the untyped numba kernel
         if dt != self.dt_slot:
             d.fill_one(self.mats, 1, dt)
             self.dt_slot = dt
-        return _kernel.step(self.mats, d.cst, d.par, self.st, self.sc, ft, fn, base, 1, dt)  # type: ignore[no-any-return]
+        return _kernel.step(self.mats, d.cst, d.par, self.st, self.sc, ft, fn, base, 1, dt)  # type: ignore[no-any-return]  # the untyped numba kernel
 
 
 class SlipDetector:
@@ -787,7 +792,7 @@ class SlipDetector:
         if noise is None:
             self._buffer = []
             self._warmup = max(int(round(0.25 * rate)), 8)
-            self.update = self._buffered  # type: ignore[method-assign]
+            self.update = self._buffered  # type: ignore[method-assign]  # per-instance dispatch, one call less per sample
         else:
             self._build(float(noise))
 
@@ -799,7 +804,7 @@ class SlipDetector:
             from slipguard.estimation.baselines import streaming_baseline
 
             self.engine = streaming_baseline(self.method, self.contact, self.rate, self.mu, noise)
-        self.update = self.engine.update  # type: ignore[method-assign]
+        self.update = self.engine.update  # type: ignore[method-assign]  # per-instance dispatch, one call less per sample
 
     def _buffered(self, ft: float, fn: float, base: float = 0.0, t: float | None = None) -> tuple[float, float, bool]:
         assert self._buffer is not None  # noqa: S101 - internal state, not validation

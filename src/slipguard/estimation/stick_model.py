@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -343,6 +342,11 @@ def reduce_fast(model: StickModel, dt: float, limit: float = FAST_LIMIT) -> Stic
                       states.index(model.states[model.load_index]), tuple(complex(v) for v in lam[is_fast]))
 
 
+_Arr = NDArray[np.float64]
+#: what :meth:`SampledTable.args` gives: h (s), poly, fine, coarse, powers, band start (s), band segment (s), band
+TableArgs = tuple[float, _Arr, _Arr, _Arr, _Arr, float, float, _Arr]
+
+
 class SampledTable:
     """The sampled model ``(F, B, Q)`` as a function of the interval, cheap for any ``dt``.
 
@@ -510,8 +514,12 @@ class SampledTable:
         dms = [discretise(model, h, q) for q in np.eye(model.G.shape[1])]
         return dms[-1].F, dms[-1].B, np.stack([dm.Q for dm in dms])
 
-    def args(self) -> tuple[Any, ...]:
-        """``h``, the packed arrays and the band, as :func:`slipguard.estimation._sampling.sampled` takes them after ``dt``."""
+    def args(self) -> TableArgs:
+        """``h``, the packed arrays and the band, as :func:`~slipguard.estimation._sampling.sampled` takes them.
+
+        They follow ``dt`` in its arguments: ``h`` (s), ``poly``, ``fine``, ``coarse``, ``powers``, the band's
+        start and segment (s) and the band.
+        """
         return (self.h, self.poly, self.fine, self.coarse, self.powers, self.band_lo, self.band_seg, self.band)
 
     def __call__(self, dt: float) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
