@@ -15,7 +15,7 @@ from __future__ import annotations
 import functools
 import warnings
 from collections.abc import Callable
-from typing import Any, TypeVar
+from typing import Any, TypeVar, cast
 
 __all__ = ["positional_deprecated"]
 
@@ -62,6 +62,6 @@ def positional_deprecated(n: int, old: tuple[str, ...]) -> Callable[[F], F]:
                 args = args[:n]
             return func(*args, **kwargs)
 
-        return wrapper  # type: ignore[return-value]
+        return cast(F, wrapper)  # functools.wraps keeps the signature the type says
 
     return decorate

@@ -50,7 +50,8 @@ def controller_class(name: str) -> type:
         A controller's name.
     """
     module, cls = _CLASSES[check_controller(name)]
-    return getattr(importlib.import_module(module), cls)  # type: ignore[no-any-return]
+    found: type = getattr(importlib.import_module(module), cls)
+    return found
 
 
 def check_controller(name: str) -> str:

@@ -9,6 +9,9 @@ Regenerate with ``python -m slipguard.estimation._layout``.
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Callable
+
 __all__ = ["N_SC", "N_PAR", "NMAX", "N_CST", "ROW_PHI", "ROW_G0", "ROW_G1", "ROW_GX", "ROW_H", "ROW_HB",
            "ROW_PX", "ROW_PB", "ROW_W", "ROW_U", "ROW_V", "NPRED", "generated_module"]  # fmt: skip
 
@@ -58,7 +61,8 @@ def _predict_source(n: int) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _steady_terms(n: int, coef, s: str, xb_prev: str, vb: str, xb: str, ft: str) -> tuple[str, list[str]]:  # type: ignore[no-untyped-def]
+def _steady_terms(n: int, coef: Callable[[int, int], str], s: str, xb_prev: str, vb: str, xb: str,
+                  ft: str) -> tuple[str, list[str]]:
     """The steady step's innovation and new posterior state as expressions, ``coef(row, col)`` the coefficients.
 
     Each sum is a balanced tree, the terms of the known inputs apart from
@@ -88,7 +92,8 @@ def _steady_source(n: int, filters: tuple[str, ...]) -> str:
     out = []
     for a, f in enumerate(filters):
         lines += [f"    s{a}_{j} = st[{f}, {n}, {j}]" for j in range(n)]
-        e, rows = _steady_terms(n, lambda r, c, f=f: f"cst[{f}, {r}, {c}]", f"s{a}_", "xb_prev", "vb", "xb", "ft")
+        coef = functools.partial("cst[{}, {}, {}]".format, f)
+        e, rows = _steady_terms(n, coef, f"s{a}_", "xb_prev", "vb", "xb", "ft")
         lines.append(f"    e{a} = {e}")
         lines += [f"    st[{f}, {n}, {i}] = {rows[i]}" for i in range(n)]
         out.append(f"e{a}")
