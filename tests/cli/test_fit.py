@@ -50,8 +50,10 @@ def test_round_trip(files: dict[str, Path], tmp_path: Path, capsys: pytest.Captu
     assert "sigma0 =" in text and "mu_d   =" in text and "+/-" in text
     assert "determined" in text and "residual RMS" in text
     fitted = load_scenario(out)
-    assert fitted.contact.mu_d == pytest.approx(0.6, rel=0.01)
-    assert fitted.contact.sigma0 == pytest.approx(1e4, rel=0.05)
+    # measured: mu_d 0.007 % off (standard error 0.0098 %), sigma0 0.029 % (standard error 0.08 %):
+    # tolerances of about three standard errors
+    assert fitted.contact.mu_d == pytest.approx(0.6, rel=3e-4)
+    assert fitted.contact.sigma0 == pytest.approx(1e4, rel=2.5e-3)
     assert fitted.sensor.rate == 50.0  # INITIAL's other sections are kept
     assert report.stat().st_size > 10_000
     assert sorted(p.name for p in tmp_path.iterdir()) == ["fit.png", "fitted.toml"]  # no temporary left

@@ -113,7 +113,8 @@ def test_noise_estimate_ignores_smooth_signals() -> None:
     rng = np.random.default_rng(0)
     t = np.arange(20000) / 1000.0
     x = 0.8 * np.sin(2 * np.pi * 2 * t) + 0.5 * (t > 7) + 0.003 * rng.standard_normal(t.size)
-    assert estimate_noise(x) == pytest.approx(0.003, rel=0.05)
+    # on 20 000 samples of pure noise the estimate spreads by 0.93 % (std over 200 seeds): 3 of it; measured 0.15 %
+    assert estimate_noise(x) == pytest.approx(0.003, rel=0.028)
     assert estimate_noise(np.zeros(100)) == DetectorSettings().noise_floor
 
 

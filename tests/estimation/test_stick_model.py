@@ -80,5 +80,5 @@ def test_stick_model_predicts_the_inertial_force_of_a_shaken_object() -> None:
     late = run.t > 1.0  # the start-up ringing (base velocity jump at t = 0) has died out
     true = run.ft_true[late] - run.ft_true[late].mean()
     model = pred[late] - pred[late].mean()  # the start-up creep leaves a constant offset in LuGre
-    assert 0.5 * np.ptp(true) == pytest.approx(inertia, rel=0.05)
-    assert np.abs(model - true).max() < 0.05 * inertia
+    assert 0.5 * np.ptp(true) == pytest.approx(inertia, rel=0.05)  # measured 2.2 %
+    assert np.abs(model - true).max() < 0.03 * inertia  # measured 1.1 %
