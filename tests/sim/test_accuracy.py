@@ -33,16 +33,36 @@ def _pair(name: str):  # type: ignore[no-untyped-def]
     return simulate(scenario), ref
 
 
+#: max |delta ft_true| measured against the reference (its own formulas), N; each scenario is held to three
+#: times its figure, under the contract's 1e-3 N.  grip-release is the reference's own floor: Radau moves by
+#: about as much between rtol 1e-9 and 1e-11 there (docs/model.md)
+MEASURED_FT = {
+    "canon-presliding": 4.4e-8, "canon-stick-slip": 3.7e-7, "explore-fn1.5": 5.5e-7, "explore-fn3": 9.0e-7,
+    "explore-fn4.5": 1.2e-6, "grip-release": 3.9e-4, "hold-shake-noslip": 3.0e-6, "hold-shake-slip": 6.5e-6,
+    "lift-and-shake": 5.8e-6, "load-steps-noslip": 1.7e-6, "payload-bump": 8.3e-7, "ramp-to-slip": 3.2e-7,
+    "wet-surface": 7.5e-5,
+}  # fmt: skip
+
+
+def test_every_builtin_has_a_measured_accuracy() -> None:
+    assert set(MEASURED_FT) == set(builtin_names())
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("name", builtin_names())
 def test_matches_radau_reference(name: str) -> None:
+    """The contract (1e-3 N, onsets within 2 ms, sliding equal on 99.5 %), and three times what was measured.
+
+    Measured: every onset on the reference's sample and sliding equal on 100 % of the samples of every
+    scenario; those are held to half a sample and 99.9 %.
+    """
     run, ref = _pair(name)
-    np.testing.assert_allclose(run.ft_true, ref.ft_true, rtol=0, atol=1e-3)
-    assert np.mean(run.sliding == ref.sliding) >= 0.995
+    np.testing.assert_allclose(run.ft_true, ref.ft_true, rtol=0, atol=min(1e-3, 3.0 * MEASURED_FT.get(name, 1e-3)))
+    assert np.mean(run.sliding == ref.sliding) >= 0.999
     onsets = np.array([e.onset for e in run.events()])
     ref_onsets = np.array([e.onset for e in ref.events()])
     assert len(onsets) == len(ref_onsets)
-    np.testing.assert_allclose(onsets, ref_onsets, rtol=0, atol=2e-3 + 1e-12)
+    np.testing.assert_allclose(onsets, ref_onsets, rtol=0, atol=0.5 / run.scenario.sensor.rate)
 
 
 def test_short_run_matches_reference_closely() -> None:
