@@ -1,4 +1,6 @@
-"""Long logs: ``slipguard detect`` on a 3 M-row CSV against pyarrow read + write; the same as ``slipguard bench --only logs``.
+"""Long logs: ``slipguard detect`` on a 3 M-row CSV against pyarrow read + write.
+
+The same as ``slipguard bench --only logs``.
 
 Run: ``python benchmarks/bench_logs.py [--quick]``.
 """

@@ -1,4 +1,6 @@
-"""First run with an empty compiled-code cache against a warm one, and command start-up; as ``slipguard bench --only startup``.
+"""First run with an empty compiled-code cache against a warm one, and command start-up.
+
+The same as ``slipguard bench --only startup``.
 
 Run: ``python benchmarks/bench_startup.py [--quick]``.
 """

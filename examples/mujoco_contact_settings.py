@@ -85,10 +85,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     int
         0.
     """
-    print(f"{'variant':46s} {'stick v m/s':>12s} {'drift m':>10s} {'slide fn err N':>15s} {'onset s':>8s} {'creep after m':>14s}")
+    print(f"{'variant':46s} {'stick v m/s':>12s} {'drift m':>10s} {'slide fn err N':>15s} {'onset s':>8s} "
+          f"{'creep after m':>14s}")
     for label, settings in VARIANTS:
         r = measure(settings)
-        print(f"{label:46s} {r['stick_v']:12.2g} {r['drift']:10.2g} {r['slide_fn_err']:15.3g} {r['onset']:8.3f} {r['creep_after']:14.2g}")
+        print(f"{label:46s} {r['stick_v']:12.2g} {r['drift']:10.2g} {r['slide_fn_err']:15.3g} {r['onset']:8.3f} "
+              f"{r['creep_after']:14.2g}")
     return 0
 
 

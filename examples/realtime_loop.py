@@ -205,7 +205,8 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     """The command line."""
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("log", nargs="?", help="a CSV log (t, ft, fn[, base]) to replay; default: simulate --scenario")
-    p.add_argument("--scenario", default="lift-and-shake", help="built-in scenario to simulate (default lift-and-shake)")
+    p.add_argument("--scenario", default="lift-and-shake",
+                   help="built-in scenario to simulate (default lift-and-shake)")
     p.add_argument("--contact", help="scenario giving the contact (default: --scenario)")
     p.add_argument("--mu", type=float, help="friction estimate mu_hat (default 0.98 * the contact's mu_d)")
     p.add_argument("--noise", type=float, help="noise std on ft, N (default: from the log's first 0.1 s)")

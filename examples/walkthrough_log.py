@@ -28,9 +28,9 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-import slipguard  # noqa: E402 - after choosing the backend
-from slipguard.evaluation.scores import score_detection  # noqa: E402
-from slipguard.io.logs import read_log, write_log_csv  # noqa: E402
+import slipguard
+from slipguard.evaluation.scores import score_detection
+from slipguard.io.logs import read_log, write_log_csv
 
 
 def main(argv: list[str] | None = None) -> int:
