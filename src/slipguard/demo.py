@@ -261,10 +261,6 @@ DETECTION_COLUMNS = (
     Column("false_alarms_per_min", "false alarms (/min)", "{:.2f}"),
 )
 
-#: the friction estimate the demo's detector gets, as a fraction of the contact's mu_d
-DETECTION_MU_FRACTION = 0.98
-
-
 def detection_row(run: Run, alarm: Any) -> dict[str, Any]:
     """The detection scores of one run (docs/format.md, "Slip events and scores").
 
@@ -301,23 +297,25 @@ def detection_step(context: DemoContext) -> StepResult:
     """Run the Kalman-filter detector on every run with slip events (``det-<name>.png``).
 
     The detector (method ``"kf"``) gets the contact of the scenario and
-    mu = 0.98 mu_d; the figure shows the forces, the residual, the statistic
+    mu = 0.98 mu_d (:data:`slipguard.evaluation.suite.MU_FACTOR`, the
+    stand-in friction estimate of ``slipguard evaluate``); the figure shows the forces, the residual, the statistic
     and the alarms with the ground-truth slip events shaded.
     """
     from slipguard.estimation.detector import detect
+    from slipguard.evaluation.suite import MU_FACTOR  # the stand-in mu_hat of ``slipguard evaluate``
     from slipguard.plot import plot_detection
 
     result = StepResult("Slip detection (Kalman filter, method kf)", "detection", DETECTION_COLUMNS)
     slipping = [run for run in context.runs if run.events()]
     for run in context.iterate(slipping, "detection"):
-        mu = DETECTION_MU_FRACTION * run.scenario.contact.mu_d
+        mu = MU_FACTOR * run.scenario.contact.mu_d
         found = detect(run, run.scenario.contact, method="kf", mu=mu)
         path = context.folder / f"det-{run.scenario.label}.png"
         plot_detection(run, found.residual, found.alarm, statistic=found.statistic, threshold=found.threshold,
                        mu=mu, near=found.near, release=found.release, path=path)  # fmt: skip
         result.figures.append(path)
         result.rows.append(detection_row(run, found.alarm))
-    result.notes.append(f"mu given to the detector: {DETECTION_MU_FRACTION:g} mu_d of each contact; "
+    result.notes.append(f"mu given to the detector: {MU_FACTOR:g} mu_d of each contact; "
                         "delay: first alarm minus onset (negative: announced early).")  # fmt: skip
     return result
 

@@ -12,9 +12,9 @@ import argparse
 import json
 from pathlib import Path
 
+from slipguard.cli.evaluate_control import add_control_arguments, run_control_cli
 from slipguard.engines import ENGINES
 from slipguard.errors import EstimationError
-from slipguard.evaluation.control_scores import add_control_arguments, run_control_cli
 from slipguard.evaluation.suite import SETTINGS, evaluate, format_table
 
 #: plain-text description of ``slipguard evaluate --help``
