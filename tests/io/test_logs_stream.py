@@ -253,7 +253,7 @@ def test_noise_estimate_on_the_subsample_agrees_with_the_whole_log() -> None:
 
 
 def test_negative_fn_tolerance_on_the_subsample_agrees_with_the_whole_log() -> None:
-    from slipguard.io.logs import _noise_std
+    from slipguard.noise import white_noise_std_blocks as _noise_std
 
     f = _long_force(3_000_000, 0.02)
     sub = _noise_std(blocks_of(f))

@@ -49,7 +49,7 @@ from slipguard.estimation.stick_model import (
     reduce_fast,
     stick_model,
 )
-from slipguard.io.subsample import blocks_of
+from slipguard.noise import white_noise_std, white_noise_std_blocks
 from slipguard.scenario.schema import Contact
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -203,13 +203,15 @@ def cusum_threshold(false_alarm_rate: float, rate: float, kappa: float) -> float
 def estimate_noise(ft: ArrayLike, floor: float = 1.0e-3) -> float:
     """Standard deviation of the white noise on a force, N, from the data.
 
-    The median absolute second difference, which a smooth force barely moves:
-    for white noise of standard deviation s it is ``0.6745 * sqrt(6) * s``.
-    A log longer than :data:`slipguard.io.subsample.MAX_SAMPLES` (200 000)
-    samples is estimated on its bounded subsample: evenly spaced blocks of
-    10 000 samples (:func:`slipguard.io.subsample.block_ranges`), which cost
-    a fixed time however long the log; on a stationary noise it agrees with
-    the whole-log figure to well under 1 % (tests/estimation/test_noise_subsample.py).
+    slipguard's one noise estimator, :func:`slipguard.noise.white_noise_std`,
+    with the detector's floor: the median absolute second difference, which a
+    smooth force barely moves; for white noise of standard deviation s it is
+    ``0.6745 * sqrt(6) * s``.  A log longer than
+    :data:`slipguard.io.subsample.MAX_SAMPLES` (200 000) samples is estimated
+    on its bounded subsample: evenly spaced blocks of 10 000 samples
+    (:func:`slipguard.io.subsample.block_ranges`), which cost a fixed time
+    however long the log; on a stationary noise it agrees with the whole-log
+    figure to well under 1 % (tests/io/test_logs_stream.py).
 
     Parameters
     ----------
@@ -223,11 +225,13 @@ def estimate_noise(ft: ArrayLike, floor: float = 1.0e-3) -> float:
     float
         The noise standard deviation, N, at least ``floor``.
     """
-    return estimate_noise_blocks(blocks_of(ft), floor)
+    return white_noise_std(ft, floor)
 
 
 def estimate_noise_blocks(blocks: Sequence[ArrayLike], floor: float = 1.0e-3) -> float:
     """:func:`estimate_noise` from the blocks of a subsample (a log read in chunks).
+
+    :func:`slipguard.noise.white_noise_std_blocks` with the detector's floor.
 
     Parameters
     ----------
@@ -243,16 +247,7 @@ def estimate_noise_blocks(blocks: Sequence[ArrayLike], floor: float = 1.0e-3) ->
     float
         The noise standard deviation, N, at least ``floor``.
     """
-    d2 = []
-    for block in blocks:
-        x = np.asarray(block, dtype=float)
-        x = x[np.isfinite(x)]
-        if x.size >= 3:
-            d2.append(np.diff(x, 2))
-    if not d2:
-        return floor
-    steps = np.concatenate(d2)
-    return max(float(np.median(np.abs(steps))) / (0.6744897501960817 * math.sqrt(6.0)), floor)
+    return white_noise_std_blocks(blocks, floor)
 
 
 class _Design:

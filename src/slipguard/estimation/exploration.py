@@ -50,6 +50,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from slipguard.errors import EstimationError
+from slipguard.noise import white_noise_std
 from slipguard.scenario.schema import Contact
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -355,14 +356,6 @@ def _columns(log: Any) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArra
     return t, ft, fn, base
 
 
-def _noise(x: NDArray[np.float64]) -> float:
-    """White-noise std of a signal from its second differences (robust to smooth trends), N."""
-    d2 = np.diff(x[np.isfinite(x)], 2)
-    if d2.size == 0:
-        return 0.0
-    return float(np.median(np.abs(d2))) / (0.6744897501960817 * math.sqrt(6.0))
-
-
 def _announcement(log: Any, t: NDArray[np.float64], contact: Contact | None,
                   st: ExplorationSettings) -> tuple[int | None, NDArray[np.bool_] | None]:  # fmt: skip
     """Index of the detector's first alarm (None: none, or no detector), and its alarm (None: no detector)."""
@@ -539,7 +532,7 @@ def read_breakaway(log: Any, contact: Contact | None = None, settings: Explorati
     ft_s, fn_s = moving_mean(aft, width), moving_mean(fnc, width)
     with np.errstate(invalid="ignore", divide="ignore"):
         s = ft_s / fn_s
-    sigma_t, sigma_n = _noise(ft), _noise(fn)
+    sigma_t, sigma_n = white_noise_std(ft), white_noise_std(fn)
     with np.errstate(invalid="ignore", divide="ignore"):
         noise_s = np.sqrt(sigma_t**2 + (s * sigma_n) ** 2) / np.abs(fn_s) / math.sqrt(width | 1)
     noise_s = np.where(np.isfinite(noise_s), noise_s, 0.0)

@@ -18,9 +18,9 @@ header is line 1); in-memory arrays are named by their 0-based index.
   near zero, so fn is refused only below ``-tolerance`` with
   ``tolerance = max(NEG_FN_FLOOR, NEG_FN_SIGMAS * noise)``, i.e.
   ``max(0.05 N, 5 σ)``, where σ is fn's white-noise std estimated robustly
-  from the log itself (the median absolute deviation of successive
-  differences, ÷ 0.6745 √2; insensitive to steps and slow changes). Values
-  within the tolerance are kept unchanged.
+  from the log itself (:func:`slipguard.noise.white_noise_std`: the median
+  absolute second difference ÷ 0.6745 √6; insensitive to steps and slow
+  changes). Values within the tolerance are kept unchanged.
 - **Force unit plausibility**: the peak normal force (99th percentile of
   |fn|, in N after conversion) must not exceed :data:`MAX_PEAK_FN` (1000 N,
   far above any fingertip; the usual sign of a mN log read as N), and, with
@@ -52,6 +52,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from slipguard.errors import LogError
 from slipguard.io.subsample import blocks_of
+from slipguard.noise import white_noise_std_blocks
 
 __all__ = [
     "Log",
@@ -280,7 +281,7 @@ def _build(
     t_blocks, fn_blocks = blocks_of(t_si), blocks_of(fn_si)
     _check_rate(_median_step(t_blocks), ctx, time_unit)
     _check_force_scale(_peak_fn(fn_blocks), ctx, force_unit)
-    _check_negative_fn(fn_si, _noise_std(fn_blocks), ctx)
+    _check_negative_fn(fn_si, white_noise_std_blocks(fn_blocks), ctx)
     if has_base:
         _check_finite(base_si, "base", ctx, "the base position must be a finite number, m")
     load_si = None if load is None else _si(load, force_scale, owned)
@@ -452,20 +453,6 @@ def _check_force_scale(peak: float, ctx: _Context, force_unit: str) -> None:
             f"with force unit mN (sensor noise level); if the log is in N, pass force_unit='N'"
         )
         raise ctx.fail("fn", what)
-
-
-def _noise_std(blocks: Sequence[NDArray[np.float64]]) -> float:
-    """Robust white-noise std of a signal: MAD of successive differences / (0.6745 √2).
-
-    Taken over a log's subsample (:mod:`slipguard.io.subsample`): differences
-    within each block.
-    """
-    steps = np.concatenate([np.diff(b) for b in blocks])
-    steps = steps[np.isfinite(steps)]
-    if steps.size < 2:
-        return 0.0
-    mad = float(np.median(np.abs(steps - np.median(steps))))
-    return mad / (0.6745 * math.sqrt(2.0))
 
 
 def _fn_tolerance(sigma: float) -> float:

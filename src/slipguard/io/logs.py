@@ -56,7 +56,6 @@ from slipguard.io.log_model import (
     log_notes,
     shift_note,
 )
-from slipguard.io.log_model import _noise_std as _noise_std  # for the tests
 from slipguard.io.reader import read_log
 from slipguard.io.stream import CHUNK_ROWS, LogChunk, LogStream, estimated_rows
 

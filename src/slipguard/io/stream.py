@@ -29,7 +29,6 @@ from slipguard.io.log_model import (
     _fn_tolerance,
     _median_step,
     _negative_fn_error,
-    _noise_std,
     _peak_fn,
     _si,
     _table_labels,
@@ -38,6 +37,7 @@ from slipguard.io.log_model import (
 from slipguard.io.parquet_log import _parquet_batches
 from slipguard.io.reader import _format_of
 from slipguard.io.subsample import BlockSampler
+from slipguard.noise import white_noise_std_blocks
 
 __all__ = ["LogStream", "LogChunk", "estimated_rows", "CHUNK_ROWS"]
 
@@ -144,7 +144,7 @@ class _StreamCheck:
             raise LogError(msg)
         _check_rate(_median_step(self.sampler.blocks("t")), self.ctx, self.time_unit)
         _check_force_scale(_peak_fn(self.sampler.blocks("fn")), self.ctx, self.force_unit)
-        sigma = _noise_std(self.sampler.blocks("fn"))
+        sigma = white_noise_std_blocks(self.sampler.blocks("fn"))
         tolerance = _fn_tolerance(sigma)
         for idx, values in self.lows:
             bad = values < -tolerance

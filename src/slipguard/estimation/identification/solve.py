@@ -37,9 +37,9 @@ from slipguard.estimation.identification.uncertainty import (
     _assess,
     _Assessed,
     _handover_checks,
-    _noise_level,
 )
 from slipguard.io.logs import Log
+from slipguard.noise import white_noise_std
 from slipguard.scenario.schema import Contact, Scenario
 from slipguard.sim.simulate import DEFAULT_TOLERANCE, Tolerance
 
@@ -162,7 +162,7 @@ def fit(
     # the search runs at a looser integrator tolerance (half the time of a stiff contact's simulation, 1e-7 N
     # off); the best fit is then polished, and its Jacobian taken, at the tolerance asked for
     rough = _Problem(replay, coords, measured, _ROUGH, workers) if tol == DEFAULT_TOLERANCE else problem
-    noise = _noise_level(measured)
+    noise = white_noise_std(measured)
     sols = []
     for k, x0 in enumerate(_starts(coords, starts, seed)):
         # the first fit gets the whole budget; the extra starts probe for rival minima (unless the first

@@ -107,15 +107,6 @@ def _verdicts(free: tuple[str, ...], est: dict[str, float], se: dict[str, float]
     return {n: not why[n] for n in free}, why
 
 
-def _noise_level(ft: NDArray[np.float64]) -> float:
-    """White-noise std of the measured ft, N: MAD of successive differences / (0.6745 sqrt 2)."""
-    d = np.diff(ft)
-    d = d[np.isfinite(d)]
-    if d.size < 2:
-        return 0.0
-    return float(np.median(np.abs(d - np.median(d)))) / (0.6745 * math.sqrt(2.0))
-
-
 def _rivals(problem: _Problem, coords: _Coordinates, sols: list[OptimizeResult], best: OptimizeResult, s2: float,
             se: dict[str, float]) -> dict[str, str]:
     """Parameters on which another fit of as good a cost disagrees by more than two standard errors."""
