@@ -1,0 +1,198 @@
+"""Running a sweep's points: one point (simulate and score), serially or on Dask (a local cluster or a scheduler)."""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import os
+import time
+import warnings
+from collections.abc import Iterator, Sequence
+from typing import Any
+
+import numpy as np
+
+from slipguard.errors import SlipguardError
+from slipguard.evaluation.sweep.result import CONTROL_COLUMNS
+from slipguard.scenario import Scenario
+
+__all__ = ["run_point", "warm_up", "local_cluster", "CONNECT_TIMEOUT"]
+
+#: how long to wait for a scheduler or the cluster to start, s
+CONNECT_TIMEOUT = 60.0
+
+
+def _detection_scores(scenario: Scenario, method: str) -> dict[str, Any]:
+    from slipguard.estimation.detector import detect
+    from slipguard.evaluation.scores import score_detection
+    from slipguard.evaluation.suite import MU_FACTOR
+    from slipguard.sim import simulate
+
+    run = simulate(scenario)
+    log = {"t": run.t, "ft": run.ft, "fn": run.fn, "base": run.base}
+    result = detect(log, scenario.contact, mu=MU_FACTOR * scenario.contact.mu_d, method=method)
+    score = score_detection(run.t, result.alarm, run.events())
+    median = 1e3 * float(np.median(score.delays)) if score.delays else None
+    return {"events": score.events, "detected": score.detected, "delay_median_ms": median,
+            "false_alarms": score.false_alarms, "fa_per_min": score.false_alarm_rate,
+            "minutes": score.minutes}  # fmt: skip
+
+
+def _control_scores(scenario: Scenario, controller: str, method: str) -> dict[str, Any]:
+    from slipguard.evaluation.control_scores import closed_loop_run, control_score
+    from slipguard.evaluation.suite import MU_FACTOR
+
+    run = closed_loop_run(scenario, controller, MU_FACTOR * scenario.contact.mu_d, method=method)
+    row = control_score(run, controller)
+    return {k: row[k] for k in (*CONTROL_COLUMNS, "creep_mm")}
+
+
+def warm_up(method: str = "kf", controller: str | None = None) -> float:
+    """Run one tiny point, so that a process has loaded the compiled kernels; seconds it took.
+
+    Parameters
+    ----------
+    method : str
+        Detection method.
+    controller : str, optional
+        Grip controller.
+    """
+    t0 = time.perf_counter()
+    s = Scenario(duration=0.05)
+    if controller is None:
+        _detection_scores(s, method)
+    else:
+        _control_scores(s, controller, method)
+    return time.perf_counter() - t0
+
+
+def run_point(index: int, scenario: Scenario, method: str = "kf", controller: str | None = None) -> dict[str, Any]:
+    """Simulate and score one point (what each Dask task runs).
+
+    Parameters
+    ----------
+    index : int
+        The point's index (returned, to order results).
+    scenario : Scenario
+        The point's scenario.
+    method : str
+        Detection method (of the detector, or of the controller's detector).
+    controller : str, optional
+        Closed loop with this controller; open-loop detection otherwise.
+
+    Returns
+    -------
+    dict
+        ``index`` and the scores (:data:`DETECTION_COLUMNS` or :data:`CONTROL_COLUMNS`).
+    """
+    if controller is None:
+        scores = _detection_scores(scenario, method)
+    else:
+        scores = _control_scores(scenario, controller, method)
+    return {"index": index, **scores}
+
+
+def _distributed() -> Any:
+    try:
+        import distributed
+    except ImportError:
+        return None
+    return distributed
+
+
+def _progress_bar(total: int, enabled: bool) -> Any:
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc="sweep", unit="run", disable=not enabled, leave=False)
+
+
+def _run_serial(scenarios: Sequence[Scenario], method: str, controller: str | None,
+                progress: bool) -> list[dict[str, Any]]:  # fmt: skip
+    out = []
+    with _progress_bar(len(scenarios), progress) as bar:
+        for i, s in enumerate(scenarios):
+            out.append(run_point(i, s, method, controller))
+            bar.update(1)
+    return out
+
+
+def _gather(client: Any, scenarios: Sequence[Scenario], method: str, controller: str | None,
+            progress: bool, timeout: float | None) -> tuple[list[dict[str, Any]], float, float]:  # fmt: skip
+    """The scores of every point on a cluster, the seconds the workers took to warm up and to compute."""
+    from distributed import as_completed
+
+    t0 = time.perf_counter()
+    client.run(warm_up, method, controller)
+    t1 = time.perf_counter()
+    futures = [client.submit(run_point, i, s, method, controller, pure=False) for i, s in enumerate(scenarios)]
+    rows: list[dict[str, Any] | None] = [None] * len(futures)
+    try:
+        with _progress_bar(len(futures), progress) as bar:
+            for fut in as_completed(futures, timeout=timeout):
+                row = fut.result()
+                rows[row["index"]] = row
+                bar.update(1)
+    except SlipguardError:
+        raise
+    except TimeoutError as exc:
+        msg = f"the sweep did not finish within {timeout:g} s"
+        raise SlipguardError(msg) from exc
+    finally:
+        client.cancel(futures)
+    return [r for r in rows if r is not None], t1 - t0, time.perf_counter() - t1
+
+
+def _run_dask(scenarios: Sequence[Scenario], method: str, controller: str | None, progress: bool,
+              scheduler: Any, workers: int | None,
+              timeout: float | None) -> tuple[list[dict[str, Any]], dict[str, Any]]:  # fmt: skip
+    distributed = _distributed()
+    t0 = time.perf_counter()
+    if hasattr(scheduler, "submit"):  # an existing distributed.Client
+        rows, *spent = _gather(scheduler, scenarios, method, controller, progress, timeout)
+        return rows, _timing(t0, spent, _n_workers(scheduler))
+    if scheduler is not None:
+        try:
+            client_cm = distributed.Client(scheduler, timeout=CONNECT_TIMEOUT)
+        except OSError as exc:
+            msg = f"cannot connect to the Dask scheduler at {scheduler!r} ({exc})"
+            raise SlipguardError(msg) from exc
+        with client_cm as client:
+            rows, *spent = _gather(client, scenarios, method, controller, progress, timeout)
+            return rows, _timing(t0, spent, _n_workers(client))
+    n = workers or os.cpu_count() or 1
+    with local_cluster(n) as client:
+        rows, *spent = _gather(client, scenarios, method, controller, progress, timeout)
+        return rows, _timing(t0, spent, n)
+
+
+def _timing(t0: float, spent: Sequence[float], n: int) -> dict[str, Any]:
+    warm, compute = spent
+    total = time.perf_counter() - t0
+    return {"workers": n, "startup_seconds": total - warm - compute, "warmup_seconds": warm,
+            "compute_seconds": compute}  # fmt: skip
+
+
+@contextlib.contextmanager
+def local_cluster(workers: int) -> Iterator[Any]:
+    """A Dask client on a local cluster of ``workers`` processes, one thread each; closed on exit.
+
+    Parameters
+    ----------
+    workers : int
+        Worker processes, >= 1.
+    """
+    distributed = _distributed()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)  # "port in use": harmless, another cluster's dashboard
+        cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                           dashboard_address=None, silence_logs=logging.CRITICAL)  # fmt: skip
+    with cluster, distributed.Client(cluster, timeout=CONNECT_TIMEOUT) as client:
+        client.wait_for_workers(workers, timeout=CONNECT_TIMEOUT)
+        yield client
+
+
+def _n_workers(client: Any) -> int:
+    try:
+        return len(client.scheduler_info().get("workers", {}))
+    except Exception:  # noqa: BLE001 - an informational figure only
+        return 0

@@ -1,0 +1,329 @@
+"""The specification of a sweep: the parameters it may vary and their rules, the points, their scenarios.
+
+See :mod:`slipguard.evaluation.sweep` for the naming of parameters, the rules
+between two fields and the reproducibility of the points.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from slipguard.errors import ScenarioError
+from slipguard.scenario import Actuator, Scenario
+from slipguard.scenario.loader import check_simulable
+
+__all__ = ["Vary", "parse_vary", "resolve_name", "sweep_points", "point_scenarios", "PARAMETERS", "MAX_POINTS"]
+
+#: the largest number of points a sweep may have
+MAX_POINTS = 100_000
+_SECTIONS = ("contact", "sensor", "actuator", "truth")
+_POSITIVE, _NONNEG = (0.0, math.inf, False, True), (0.0, math.inf, True, True)
+
+
+def _rule(lo: float, hi: float, lo_closed: bool, hi_closed: bool, integer: bool = False) -> dict[str, Any]:
+    return {"lo": lo, "hi": hi, "lo_closed": lo_closed, "hi_closed": hi_closed, "integer": integer}
+
+
+#: every parameter a sweep may vary: dotted name -> its rule of the format (an interval, whole or not)
+PARAMETERS: dict[str, dict[str, Any]] = {
+    "duration": _rule(*_POSITIVE),
+    **{f"contact.{k}": _rule(*_POSITIVE) for k in ("m", "k", "M", "sigma0", "mu_s", "mu_d", "nu0")},
+    **{f"contact.{k}": _rule(*_NONNEG) for k in ("beta", "sigma1", "sigma2")},
+    "sensor.rate": _rule(*_POSITIVE),
+    **{f"sensor.{k}": _rule(*_NONNEG) for k in ("noise_t", "noise_n", "resolution")},
+    "sensor.dropout": _rule(0.0, 1.0, True, False),
+    "sensor.seed": _rule(0.0, math.inf, True, True, integer=True),
+    "sensor.delay": _rule(0.0, math.inf, True, True, integer=True),
+    "actuator.tau": _rule(*_NONNEG),
+    "actuator.rate_limit": _rule(0.0, math.inf, False, True),
+    "actuator.fn_min": _rule(*_NONNEG),
+    "actuator.fn_max": _rule(*_POSITIVE),
+    "truth.utilisation": _rule(0.0, 1.0, False, True),
+    **{f"truth.{k}": _rule(*_NONNEG) for k in ("min_sliding_velocity", "min_event", "merge_gap")},
+}
+_NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|[-+]?inf"
+
+
+@dataclass(frozen=True)
+class Vary:
+    """One varied parameter and its range.
+
+    Parameters
+    ----------
+    name : str
+        Dotted name, e.g. ``"contact.mu_s"`` (see :data:`PARAMETERS`).
+    lo, hi : float
+        The range, in the parameter's unit (SI), ``lo <= hi``.
+    n : int
+        Grid values, ``numpy.linspace(lo, hi, n)`` (ignored by random draws).
+    """
+
+    name: str
+    lo: float
+    hi: float
+    n: int = 1
+
+    def grid(self) -> np.ndarray:
+        """The grid values of this parameter."""
+        return np.linspace(self.lo, self.hi, self.n)
+
+
+def resolve_name(name: str, spec: str | None = None) -> str:
+    """The dotted name of a parameter given bare (``mu_s``) or dotted (``contact.mu_s``).
+
+    Parameters
+    ----------
+    name : str
+        The name.
+    spec : str, optional
+        The whole ``--vary`` text, for the message.
+
+    Raises
+    ------
+    ScenarioError
+        When no parameter of the scenario has that name.
+    """
+    key = name.strip()
+    if key in PARAMETERS:
+        return key
+    matches = [p for p in PARAMETERS if p.split(".")[-1] == key]
+    if len(matches) == 1:
+        return matches[0]
+    names = ", ".join(sorted(p.split(".")[-1] for p in PARAMETERS))
+    msg = (f"--vary {spec or name!r}: {key!r} is no such scenario parameter; expected one of {names} "
+           "(or dotted, e.g. contact.mu_s)")
+    raise ScenarioError(msg)
+
+
+def _number(text: str, spec: str) -> float:
+    if not re.fullmatch(_NUMBER, text.strip()):
+        msg = f"--vary {spec!r}: {text.strip()!r} is not a number; expected NAME=LO:HI:N, e.g. mu_s=0.5:1.0:6"
+        raise ScenarioError(msg)
+    return float(text)
+
+
+def parse_vary(spec: str, *, samples: bool = False) -> Vary:
+    """Parse ``NAME=LO:HI:N`` (grid), ``NAME=LO:HI`` (random draws only) or ``NAME=VALUE``.
+
+    Parameters
+    ----------
+    spec : str
+        The ``--vary`` text.
+    samples : bool
+        Whether the sweep draws random points (then ``N`` may be left out and is ignored).
+
+    Returns
+    -------
+    Vary
+        Checked against the rule of the format of its parameter.
+    """
+    name, sep, rng = spec.partition("=")
+    if not sep or not name.strip():
+        msg = f"--vary {spec!r}: expected NAME=LO:HI:N, e.g. mu_s=0.5:1.0:6"
+        raise ScenarioError(msg)
+    dotted = resolve_name(name, spec)
+    parts = rng.split(":")
+    if len(parts) == 1:
+        v = _number(parts[0], spec)
+        return _checked(Vary(dotted, v, v, 1), spec)
+    if len(parts) == 2 and not samples:
+        msg = f"--vary {spec!r}: a grid needs the number of values, NAME=LO:HI:N (LO:HI alone only with --samples)"
+        raise ScenarioError(msg)
+    if len(parts) not in (2, 3):
+        msg = f"--vary {spec!r}: expected NAME=LO:HI:N, e.g. mu_s=0.5:1.0:6"
+        raise ScenarioError(msg)
+    lo, hi = _number(parts[0], spec), _number(parts[1], spec)
+    n = 2 if len(parts) == 2 else _count(parts[2], spec)
+    return _checked(Vary(dotted, lo, hi, n), spec)
+
+
+def _count(text: str, spec: str) -> int:
+    if not re.fullmatch(r"\s*\d+\s*", text) or int(text) < 1:
+        msg = f"--vary {spec!r}: N = {text.strip()!r} must be a whole number >= 1"
+        raise ScenarioError(msg)
+    return int(text)
+
+
+def _describe(rule: Mapping[str, Any]) -> str:
+    left = "[" if rule["lo_closed"] else "("
+    right = "]" if rule["hi_closed"] and math.isfinite(rule["hi"]) else ")"
+    hi = "inf" if math.isinf(rule["hi"]) else f"{rule['hi']:g}"
+    kind = "a whole number in " if rule["integer"] else ""
+    return f"{kind}{left}{rule['lo']:g}, {hi}{right}"
+
+
+def _inside(value: float, rule: Mapping[str, Any]) -> bool:
+    lo_ok = value >= rule["lo"] if rule["lo_closed"] else value > rule["lo"]
+    hi_ok = value <= rule["hi"] if rule["hi_closed"] else value < rule["hi"]
+    return bool(lo_ok and hi_ok and (not rule["integer"] or float(value).is_integer()))
+
+
+def _checked(v: Vary, spec: str) -> Vary:
+    if not (math.isfinite(v.lo) and math.isfinite(v.hi)):
+        msg = f"--vary {spec!r}: the range must be finite"
+        raise ScenarioError(msg)
+    if v.lo > v.hi:
+        msg = f"--vary {spec!r}: LO = {v.lo:g} must be <= HI = {v.hi:g}"
+        raise ScenarioError(msg)
+    if v.n > 1 and v.lo == v.hi:
+        msg = f"--vary {spec!r}: LO = HI gives {v.n} equal values; give one value, NAME={v.lo:g}"
+        raise ScenarioError(msg)
+    rule = PARAMETERS[v.name]
+    for end in (v.lo, v.hi):
+        if not _inside(end, rule):
+            msg = f"--vary {spec!r}: {v.name} = {end:g} is outside its range; {v.name} must be {_describe(rule)}"
+            raise ScenarioError(msg)
+    if rule["integer"] and v.n > 1 and not np.all(np.linspace(v.lo, v.hi, v.n) % 1 == 0):
+        msg = (f"--vary {spec!r}: {v.name} takes whole numbers, but linspace({v.lo:g}, {v.hi:g}, {v.n}) "
+               "does not give whole numbers; choose N so that (HI - LO) / (N - 1) is whole")  # fmt: skip
+        raise ScenarioError(msg)
+    return v
+
+
+def _as_vary(items: Mapping[str, Any] | Sequence[Vary | str], samples: bool) -> list[Vary]:
+    """Normalise the ``vary`` argument of :func:`sweep`."""
+    if isinstance(items, Mapping):
+        out = [_from_mapping(name, value, samples) for name, value in items.items()]
+    else:
+        out = [parse_vary(v, samples=samples) if isinstance(v, str) else _checked(v, v.name) for v in items]
+    if not out:
+        msg = "a sweep needs at least one --vary NAME=LO:HI:N"
+        raise ScenarioError(msg)
+    names = [v.name for v in out]
+    for name in names:
+        if names.count(name) > 1:
+            msg = f"--vary: {name} is given twice; give each parameter once"
+            raise ScenarioError(msg)
+    return out
+
+
+def _from_mapping(name: str, value: Any, samples: bool) -> Vary:
+    dotted = resolve_name(name)
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return _checked(Vary(dotted, float(value), float(value), 1), name)
+    if isinstance(value, str):
+        return parse_vary(f"{name}={value}", samples=samples)
+    parts = tuple(value)
+    if len(parts) == 2 and samples:
+        parts = (*parts, 2)
+    if len(parts) != 3:
+        msg = f"vary[{name!r}] = {value!r}: expected (lo, hi, n), a number, or 'LO:HI:N'"
+        raise ScenarioError(msg)
+    return _checked(Vary(dotted, float(parts[0]), float(parts[1]), int(parts[2])), name)
+
+
+def sweep_points(vary: Sequence[Vary], samples: int | None = None, seed: int = 0) -> list[dict[str, float]]:
+    """The points of a sweep: one dict of dotted name -> value per point, in index order.
+
+    Parameters
+    ----------
+    vary : sequence of Vary
+        The varied parameters.
+    samples : int, optional
+        Random draws instead of the grid (uniform in each range).
+    seed : int
+        Seed of :func:`numpy.random.default_rng` for the draws.
+    """
+    if samples is not None:
+        if not (isinstance(samples, int) and samples >= 1):
+            msg = f"--samples = {samples!r} must be a whole number >= 1"
+            raise ScenarioError(msg)
+        rng = np.random.default_rng(seed)
+        cols = {v.name: _draws(rng, v, samples) for v in vary}
+        return [{name: float(col[i]) for name, col in cols.items()} for i in range(samples)]
+    size = math.prod(v.n for v in vary)
+    if size > MAX_POINTS:
+        msg = f"the grid has {size} points; at most {MAX_POINTS} (use fewer values or --samples)"
+        raise ScenarioError(msg)
+    mesh = np.meshgrid(*(v.grid() for v in vary), indexing="ij")
+    flat = [m.ravel() for m in mesh]
+    return [{v.name: float(col[i]) for v, col in zip(vary, flat, strict=True)} for i in range(size)]
+
+
+def _draws(rng: np.random.Generator, v: Vary, n: int) -> np.ndarray:
+    if PARAMETERS[v.name]["integer"]:
+        return rng.integers(int(v.lo), int(v.hi), size=n, endpoint=True).astype(float)
+    return rng.uniform(v.lo, v.hi, size=n)
+
+
+def _noise_seed(seed: int, index: int) -> int:
+    """The sensor seed of point ``index``: independent streams from ``(seed, index)``."""
+    return int(np.random.SeedSequence([int(seed), int(index)]).generate_state(1, np.uint32)[0])
+
+
+def _section(scenario: Scenario, name: str) -> Any:
+    if name == "actuator":
+        return scenario.actuator or Actuator()
+    return getattr(scenario, name)
+
+
+def _apply(scenario: Scenario, values: Mapping[str, float], index: int) -> tuple[Scenario, list[str]]:
+    """The scenario of one point, with its notes (clamps)."""
+    changes: dict[str, dict[str, Any]] = {s: {} for s in _SECTIONS}
+    top: dict[str, Any] = {}
+    for name, value in values.items():
+        section, _, key = name.rpartition(".")
+        target = changes[section] if section else top
+        target[key] = int(value) if PARAMETERS[name]["integer"] else float(value)
+    for section, ch in changes.items():
+        if ch:
+            top[section] = replace(_section(scenario, section), **ch)
+    out = scenario.replace(**top)
+    return _cross_rules(out, values, index)
+
+
+def _cross_rules(s: Scenario, values: Mapping[str, float], index: int) -> tuple[Scenario, list[str]]:
+    notes: list[str] = []
+    c = s.contact
+    if c.mu_d > c.mu_s:
+        if "contact.mu_d" in values:
+            msg = (f"sweep point {index} ({_point_text(values)}): contact.mu_d = {c.mu_d:g} must be <= "
+                   f"contact.mu_s = {c.mu_s:g}; narrow the ranges")  # fmt: skip
+            raise ScenarioError(msg)
+        notes.append(f"point {index}: mu_d clamped from {c.mu_d:g} to mu_s = {c.mu_s:g}")
+        s = s.replace(contact=c.replace(mu_d=c.mu_s))
+    a = s.actuator
+    if a is not None and not a.fn_max > a.fn_min:
+        msg = (f"sweep point {index} ({_point_text(values)}): actuator.fn_max = {a.fn_max:g} must be > "
+               f"actuator.fn_min = {a.fn_min:g}; narrow the ranges")  # fmt: skip
+        raise ScenarioError(msg)
+    check_simulable(s, f"sweep point {index} ({_point_text(values)})")  # the rules slipguard adds (format.md)
+    return s, notes
+
+
+def _point_text(values: Mapping[str, float]) -> str:
+    return ", ".join(f"{k.split('.')[-1]}={v:g}" for k, v in values.items())
+
+
+def point_scenarios(scenario: Scenario, points: Sequence[Mapping[str, float]], seed: int = 0,
+                    common_noise: bool = False) -> tuple[list[Scenario], list[str]]:  # fmt: skip
+    """The scenario of every point, in index order, and the notes (clamped values).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The base scenario.
+    points : sequence of mapping
+        From :func:`sweep_points`.
+    seed : int
+        Each point's sensor seed is drawn from ``(seed, index)`` (unless
+        ``sensor.seed`` is varied, or ``common_noise``).
+    common_noise : bool
+        Keep the scenario's own sensor seed at every point (the same noise
+        realisation everywhere, scaled: common random numbers).
+    """
+    out: list[Scenario] = []
+    notes: list[str] = []
+    for i, values in enumerate(points):
+        s, n = _apply(scenario, values, i)
+        if not common_noise and "sensor.seed" not in values:
+            s = s.replace(sensor=replace(s.sensor, seed=_noise_seed(seed, i)))
+        out.append(s.replace(name=f"{scenario.label}[{i}]"))
+        notes.extend(n)
+    return out, notes
