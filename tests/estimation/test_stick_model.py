@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from slipguard.errors import EstimationError
+from slipguard.errors import ScenarioError
 from slipguard.estimation.stick_model import discretise, stick_model
 from slipguard.scenario import Contact, load_scenario
 from slipguard.scenario.signals import Component, Signal
@@ -23,7 +23,8 @@ def test_equilibrium_reads_the_force_and_is_at_rest(contact: Contact) -> None:
 
 
 def test_rigid_pad_on_a_fixed_object_is_refused() -> None:
-    with pytest.raises(EstimationError, match="rigid pad on a fixed object"):
+    # refused where the contact is built (slipguard.scenario.rules), before any model could be asked of it
+    with pytest.raises(ScenarioError, match="nothing could move"):
         stick_model(Contact(pad="rigid", M="fixed"))
 
 

@@ -2,7 +2,9 @@
 
 Every rule of the format is checked here; a broken rule raises
 :class:`~slipguard.errors.ScenarioError` with one message that names the file,
-the key and what was expected.
+the key and what was expected.  The ranges of the numbers and the rules
+between two fields are those of :mod:`slipguard.scenario.rules` (the
+dataclasses check the same on construction, the sweep on its ranges).
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from slipguard.errors import ScenarioError
+from slipguard.scenario.rules import cross_failures, field_failure
 from slipguard.scenario.schema import Actuator, Contact, Scenario, Sensor, Truth
 from slipguard.scenario.signals import KINDS, Component, Signal
 
@@ -78,6 +81,18 @@ class _Checker:
             raise self.fail(name, f"= {value!r} must be >= 0")
         return value
 
+    def rule(self, value: float, name: str) -> None:
+        """The rule of field ``name`` (:data:`slipguard.scenario.rules.FIELDS`)."""
+        failure = field_failure(name, value)
+        if failure is not None:
+            raise self.fail(name, failure)
+
+    def cross(self, section: str, values: dict[str, float]) -> None:
+        """The rules between two fields of a section (:data:`slipguard.scenario.rules.CROSS_RULES`)."""
+        for rule in cross_failures(section, values):
+            key, other = rule.key.partition(".")[2], rule.other.partition(".")[2]
+            raise ScenarioError(f"{self.source}: {rule.text(repr(values[key]), repr(values[other]))}")
+
     def positive(self, value: float, name: str) -> None:
         if not value > 0:
             raise self.fail(name, f"= {value!r} must be > 0")
@@ -112,12 +127,9 @@ def _contact(c: _Checker, doc: dict[str, Any]) -> Contact:
     for key in ("m", "k", "beta", "sigma0", "sigma1", "sigma2", "mu_s", "mu_d", "nu0"):
         optional = pad == "rigid" and key in _RIGID_OPTIONAL
         values[key] = c.number(table, key, "contact", getattr(defaults, key) if optional else None)
-    for key in ("m", "k", "sigma0", "mu_s", "mu_d", "nu0"):
-        c.positive(values[key], f"contact.{key}")
-    for key in ("beta", "sigma1", "sigma2"):
-        c.nonnegative(values[key], f"contact.{key}")
-    if values["mu_d"] > values["mu_s"]:
-        raise c.fail("contact.mu_d", f"= {values['mu_d']!r} must be <= contact.mu_s = {values['mu_s']!r}")
+    for key in ("m", "k", "sigma0", "mu_s", "mu_d", "nu0", "beta", "sigma1", "sigma2"):
+        c.rule(values[key], f"contact.{key}")
+    c.cross("contact", values)
     _check_nu0(c, values["nu0"])
     return Contact(M=M, pad=pad, **values)
 
@@ -128,12 +140,10 @@ def _sensor(c: _Checker, doc: dict[str, Any]) -> Sensor:
     table = c.table(doc, "sensor")
     c.unknown(table, ("rate", "noise_t", "noise_n", "seed", "resolution", "delay", "dropout"), "sensor")
     rate = c.number(table, "rate", "sensor")
-    c.positive(rate, "sensor.rate")
+    c.rule(rate, "sensor.rate")
     values = {key: c.number(table, key, "sensor", 0.0) for key in ("noise_t", "noise_n", "resolution", "dropout")}
-    for key in ("noise_t", "noise_n", "resolution"):
-        c.nonnegative(values[key], f"sensor.{key}")
-    if not 0.0 <= values["dropout"] < 1.0:
-        raise c.fail("sensor.dropout", f"= {values['dropout']!r} must be in [0, 1)")
+    for key in ("noise_t", "noise_n", "resolution", "dropout"):
+        c.rule(values[key], f"sensor.{key}")
     seed = c.integer(table, "seed", "sensor", 0)
     delay = c.integer(table, "delay", "sensor", 0)
     return Sensor(rate=rate, seed=seed, delay=delay, **values)
@@ -219,14 +229,13 @@ def _actuator(c: _Checker, doc: dict[str, Any]) -> Actuator | None:
     table = c.table(doc, "actuator")
     c.unknown(table, ("tau", "rate_limit", "fn_min", "fn_max"), "actuator")
     tau = c.number(table, "tau", "actuator", 0.0)
-    c.nonnegative(tau, "actuator.tau")
+    c.rule(tau, "actuator.tau")
     rate_limit = c.number(table, "rate_limit", "actuator", math.inf)
-    c.positive(rate_limit, "actuator.rate_limit")
+    c.rule(rate_limit, "actuator.rate_limit")
     fn_min = c.number(table, "fn_min", "actuator", 0.0)
-    c.nonnegative(fn_min, "actuator.fn_min")
+    c.rule(fn_min, "actuator.fn_min")
     fn_max = c.number(table, "fn_max", "actuator", 20.0)
-    if not fn_max > fn_min:
-        raise c.fail("actuator.fn_max", f"= {fn_max!r} must be > actuator.fn_min = {fn_min!r}")
+    c.cross("actuator", {"fn_min": fn_min, "fn_max": fn_max})  # fn_min >= 0 and fn_max > fn_min: fn_max > 0
     return Actuator(tau=tau, rate_limit=rate_limit, fn_min=fn_min, fn_max=fn_max)
 
 
@@ -236,10 +245,8 @@ def _truth(c: _Checker, doc: dict[str, Any]) -> Truth:
     keys = ("utilisation", "min_sliding_velocity", "min_event", "merge_gap")
     c.unknown(table, keys, "truth")
     values = {key: c.number(table, key, "truth", getattr(defaults, key)) for key in keys}
-    if not 0.0 < values["utilisation"] <= 1.0:
-        raise c.fail("truth.utilisation", f"= {values['utilisation']!r} must be in (0, 1]")
-    for key in keys[1:]:
-        c.nonnegative(values[key], f"truth.{key}")
+    for key in keys:
+        c.rule(values[key], f"truth.{key}")
     return Truth(**values)
 
 
@@ -341,7 +348,7 @@ def parse_scenario(doc: dict[str, Any], source: str = "<scenario>") -> Scenario:
     if not isinstance(name, str):
         raise c.fail("name", f"= {name!r} must be a string")
     duration = c.number(doc, "duration", "")
-    c.positive(duration, "duration")
+    c.rule(duration, "duration")
     contact = _contact(c, doc)
     sensor = _sensor(c, doc)
     actuator = _actuator(c, doc)

@@ -3,12 +3,37 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 
+from slipguard.errors import ScenarioError
+from slipguard.scenario.rules import FIELDS, cross_failures, field_failure
 from slipguard.scenario.signals import Signal
 
 __all__ = ["Contact", "Sensor", "Actuator", "Truth", "Scenario"]
+
+
+def _validate(section: str, obj: object) -> None:
+    """Every rule of :mod:`slipguard.scenario.rules` on one section's fields, on construction.
+
+    A file's loader words its own message (with the file and the key); this
+    is the same rule for a section built in code.
+    """
+    values: dict[str, float] = {}
+    for f in fields(obj):  # type: ignore[arg-type]
+        name = f"{section}.{f.name}" if section else f.name
+        value = getattr(obj, f.name)
+        if name not in FIELDS or isinstance(value, str):
+            continue
+        failure = field_failure(name, value)
+        if failure is not None:
+            msg = f"{name} {failure}"
+            raise ScenarioError(msg)
+        values[f.name] = value
+    for rule in cross_failures(section, values):
+        key, other = rule.key.partition(".")[2], rule.other.partition(".")[2]
+        msg = rule.text(repr(values[key]), repr(values[other]))
+        raise ScenarioError(msg)
 
 
 @dataclass(frozen=True)
@@ -52,6 +77,18 @@ class Contact:
     mu_d: float = 0.6
     nu0: float = 1.0e-3
     pad: str = "compliant"
+
+    def __post_init__(self) -> None:
+        if self.pad not in ("compliant", "rigid"):
+            msg = f"contact.pad = {self.pad!r} must be \"compliant\" or \"rigid\""
+            raise ScenarioError(msg)
+        if isinstance(self.M, str) and self.M != "fixed":
+            msg = f"contact.M = {self.M!r} must be a number > 0 or \"fixed\""
+            raise ScenarioError(msg)
+        if self.M == "fixed" and self.pad == "rigid":
+            msg = "contact.M = \"fixed\" cannot go with contact.pad = \"rigid\": nothing could move"
+            raise ScenarioError(msg)
+        _validate("contact", self)
 
     @property
     def fixed_object(self) -> bool:
@@ -108,6 +145,9 @@ class Sensor:
     delay: int = 0
     dropout: float = 0.0
 
+    def __post_init__(self) -> None:
+        _validate("sensor", self)
+
 
 @dataclass(frozen=True)
 class Actuator:
@@ -127,6 +167,9 @@ class Actuator:
     rate_limit: float = math.inf
     fn_min: float = 0.0
     fn_max: float = 20.0
+
+    def __post_init__(self) -> None:
+        _validate("actuator", self)
 
 
 @dataclass(frozen=True)
@@ -149,6 +192,9 @@ class Truth:
     min_sliding_velocity: float = 1.0e-3
     min_event: float = 0.005
     merge_gap: float = 0.02
+
+    def __post_init__(self) -> None:
+        _validate("truth", self)
 
 
 @dataclass(frozen=True)
@@ -187,6 +233,9 @@ class Scenario:
     truth: Truth = field(default_factory=Truth)
     name: str = ""
     source: str = "<scenario>"
+
+    def __post_init__(self) -> None:
+        _validate("", self)
 
     @property
     def n_samples(self) -> int:

@@ -10,7 +10,7 @@ Jacobian.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
@@ -149,6 +149,19 @@ def simulate_ft(scenario: Scenario, t: NDArray[np.float64], tol: Tolerance = DEF
     return _tangential_force(scenario, t, x)
 
 
+def _ordered(start: Contact, values: Mapping[str, float], *, lower_mu_d: bool = False) -> Contact:
+    """``start`` with ``values``, built with mu_d <= mu_s (a :class:`Contact` refuses mu_d > mu_s).
+
+    Where mu_d would pass mu_s, mu_s is raised to mu_d (the fit's rule where a
+    fitted mu_d passes a kept mu_s) or, with ``lower_mu_d``, mu_d is lowered to
+    mu_s (a fixed mu_s, met by a bound to within rounding).
+    """
+    mu_s, mu_d = values.get("mu_s", start.mu_s), values.get("mu_d", start.mu_d)
+    if mu_d > mu_s:
+        values = {**values, "mu_d": mu_s} if lower_mu_d else {**values, "mu_s": mu_d}
+    return start.replace(**values)
+
+
 @dataclass(frozen=True)
 class _Coordinates:
     """Log coordinates of the free parameters: x_i = ln(theta_i / theta_i,start), 0 at the start.
@@ -196,7 +209,7 @@ class _Coordinates:
         return theta
 
     def contact(self, x: NDArray[np.float64]) -> Contact:
-        return self.start.replace(**self.values(x))
+        return _ordered(self.start, self.values(x), lower_mu_d="mu_s" not in self.free)
 
     def bounds(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         lo = np.full(len(self.free), math.log(_TINY))

@@ -27,6 +27,7 @@ from slipguard.estimation.identification.problem import (
     FN_CUTOFF,
     _check_free,
     _Coordinates,
+    _ordered,
     _Problem,
     fit_scenario,
     simulate_ft,
@@ -221,9 +222,7 @@ def _bound_scan(replay: Scenario, measured: NDArray[np.float64], tol: Tolerance,
     trial = full
     for decade in range(1, int(round(-math.log10(_TINY)))):
         limits = {n: float(getattr(start, n)) * 10.0 ** (direction[n] * decade) for n in at}
-        base = start.replace(**{n: full.est[n] for n in rest}, **limits)
-        if base.mu_d > base.mu_s:
-            base = base.replace(mu_s=base.mu_d)
+        base = _ordered(start, {**{n: full.est[n] for n in rest}, **limits})
         if rest:
             sub_coords = _Coordinates.build(rest, base)
             problem = _Problem(replay.replace(contact=base), sub_coords, measured, tol, max(1, min(workers, len(rest))))
@@ -322,9 +321,8 @@ def _sliding_stage(problem: _Problem, coords: _Coordinates, x0: NDArray[np.float
     origin = np.array([getattr(start, n) for n in first])
 
     def contact(sub: NDArray[np.float64]) -> Contact:
-        values = dict(zip(first, origin * np.exp(sub)))
-        c = start.replace(**values)
-        return c.replace(mu_s=max(c.mu_s, c.mu_d)) if "mu_s" in coords.free else c
+        values = dict(zip(first, (float(v) for v in origin * np.exp(sub))))
+        return _ordered(start, values, lower_mu_d="mu_s" not in coords.free)
 
     def residuals(sub: NDArray[np.float64]) -> NDArray[np.float64]:
         return problem.residuals(coords.encode(contact(sub)))
@@ -374,10 +372,13 @@ def _refit_determined(replay: Scenario, measured: NDArray[np.float64], tol: Tole
         if not kept:
             return (), sub, nfev
         dropped = [n for n in names if n not in kept]
-        base = coords.start.replace(**{n: values[n] for n in kept})
-        if "mu_d" in kept and base.mu_d > base.mu_s:  # mu_s kept at a start below the fitted mu_d
-            base = base.replace(mu_s=base.mu_d)
+        chosen = {n: values[n] for n in kept}
+        passed = chosen.get("mu_d", coords.start.mu_d) > chosen.get("mu_s", coords.start.mu_s)
+        base = _ordered(coords.start, chosen, lower_mu_d="mu_d" not in kept)
+        if passed and "mu_d" in kept:  # mu_s kept at a start below the fitted mu_d
             notes.append(f"mu_s raised from its start to mu_d = {base.mu_d:.4g} (mu_d <= mu_s)")
+        elif passed:  # mu_d kept at a start above the fitted mu_s
+            notes.append(f"mu_d lowered from its start to mu_s = {base.mu_s:.4g} (mu_d <= mu_s)")
         sub_coords = _Coordinates.build(kept, base)
         problem = _Problem(replay.replace(contact=base), sub_coords, measured, tol, max(1, min(workers, len(kept))))
         sol = _solve(problem, sub_coords, max_nfev, sub_coords.x0())
@@ -404,9 +405,7 @@ def _result(log: Log, problem: _Problem, coords: _Coordinates, full: _Assessed, 
     for name in written:  # the values written come from the refit (the same fit with keep="all")
         if name in sub.est:
             est[name], se[name], good[name], why[name] = sub.est[name], sub.se[name], sub.good[name], sub.why[name]
-    contact = coords.start.replace(**{n: est[n] for n in written if n not in limits}, **limits)
-    if contact.mu_d > contact.mu_s:
-        contact = contact.replace(mu_s=contact.mu_d)
+    contact = _ordered(coords.start, {**{n: est[n] for n in written if n not in limits}, **limits})
     simulated = simulate_ft(problem.replay.replace(contact=contact), problem.t, problem.tol)
     r = simulated[problem.valid] - problem.target
     rms = math.sqrt(float(r @ r) / r.size)

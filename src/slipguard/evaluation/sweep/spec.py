@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 import re
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 from typing import Any
 
 import numpy as np
@@ -17,36 +17,16 @@ import numpy as np
 from slipguard.errors import ScenarioError
 from slipguard.scenario import Actuator, Scenario
 from slipguard.scenario.loader import check_simulable
+from slipguard.scenario.rules import FIELDS, cross_failures
 
 __all__ = ["Vary", "parse_vary", "resolve_name", "sweep_points", "point_scenarios", "PARAMETERS", "MAX_POINTS"]
 
 #: the largest number of points a sweep may have
 MAX_POINTS = 100_000
 _SECTIONS = ("contact", "sensor", "actuator", "truth")
-_POSITIVE, _NONNEG = (0.0, math.inf, False, True), (0.0, math.inf, True, True)
-
-
-def _rule(lo: float, hi: float, lo_closed: bool, hi_closed: bool, integer: bool = False) -> dict[str, Any]:
-    return {"lo": lo, "hi": hi, "lo_closed": lo_closed, "hi_closed": hi_closed, "integer": integer}
-
-
-#: every parameter a sweep may vary: dotted name -> its rule of the format (an interval, whole or not)
-PARAMETERS: dict[str, dict[str, Any]] = {
-    "duration": _rule(*_POSITIVE),
-    **{f"contact.{k}": _rule(*_POSITIVE) for k in ("m", "k", "M", "sigma0", "mu_s", "mu_d", "nu0")},
-    **{f"contact.{k}": _rule(*_NONNEG) for k in ("beta", "sigma1", "sigma2")},
-    "sensor.rate": _rule(*_POSITIVE),
-    **{f"sensor.{k}": _rule(*_NONNEG) for k in ("noise_t", "noise_n", "resolution")},
-    "sensor.dropout": _rule(0.0, 1.0, True, False),
-    "sensor.seed": _rule(0.0, math.inf, True, True, integer=True),
-    "sensor.delay": _rule(0.0, math.inf, True, True, integer=True),
-    "actuator.tau": _rule(*_NONNEG),
-    "actuator.rate_limit": _rule(0.0, math.inf, False, True),
-    "actuator.fn_min": _rule(*_NONNEG),
-    "actuator.fn_max": _rule(*_POSITIVE),
-    "truth.utilisation": _rule(0.0, 1.0, False, True),
-    **{f"truth.{k}": _rule(*_NONNEG) for k in ("min_sliding_velocity", "min_event", "merge_gap")},
-}
+#: every parameter a sweep may vary: dotted name -> its rule of the format (an interval, whole or not), as a
+#: mapping; the rules themselves are :data:`slipguard.scenario.rules.FIELDS`
+PARAMETERS: dict[str, dict[str, Any]] = {name: rule.as_dict() for name, rule in FIELDS.items()}
 _NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|[-+]?inf"
 
 
@@ -150,20 +130,6 @@ def _count(text: str, spec: str) -> int:
     return int(text)
 
 
-def _describe(rule: Mapping[str, Any]) -> str:
-    left = "[" if rule["lo_closed"] else "("
-    right = "]" if rule["hi_closed"] and math.isfinite(rule["hi"]) else ")"
-    hi = "inf" if math.isinf(rule["hi"]) else f"{rule['hi']:g}"
-    kind = "a whole number in " if rule["integer"] else ""
-    return f"{kind}{left}{rule['lo']:g}, {hi}{right}"
-
-
-def _inside(value: float, rule: Mapping[str, Any]) -> bool:
-    lo_ok = value >= rule["lo"] if rule["lo_closed"] else value > rule["lo"]
-    hi_ok = value <= rule["hi"] if rule["hi_closed"] else value < rule["hi"]
-    return bool(lo_ok and hi_ok and (not rule["integer"] or float(value).is_integer()))
-
-
 def _checked(v: Vary, spec: str) -> Vary:
     if not (math.isfinite(v.lo) and math.isfinite(v.hi)):
         msg = f"--vary {spec!r}: the range must be finite"
@@ -174,12 +140,12 @@ def _checked(v: Vary, spec: str) -> Vary:
     if v.n > 1 and v.lo == v.hi:
         msg = f"--vary {spec!r}: LO = HI gives {v.n} equal values; give one value, NAME={v.lo:g}"
         raise ScenarioError(msg)
-    rule = PARAMETERS[v.name]
+    rule = FIELDS[v.name]
     for end in (v.lo, v.hi):
-        if not _inside(end, rule):
-            msg = f"--vary {spec!r}: {v.name} = {end:g} is outside its range; {v.name} must be {_describe(rule)}"
+        if not rule.contains(end):
+            msg = f"--vary {spec!r}: {v.name} = {end:g} is outside its range; {v.name} must be {rule.interval()}"
             raise ScenarioError(msg)
-    if rule["integer"] and v.n > 1 and not np.all(np.linspace(v.lo, v.hi, v.n) % 1 == 0):
+    if rule.integer and v.n > 1 and not np.all(np.linspace(v.lo, v.hi, v.n) % 1 == 0):
         msg = (f"--vary {spec!r}: {v.name} takes whole numbers, but linspace({v.lo:g}, {v.hi:g}, {v.n}) "
                "does not give whole numbers; choose N so that (HI - LO) / (N - 1) is whole")  # fmt: skip
         raise ScenarioError(msg)
@@ -247,7 +213,7 @@ def sweep_points(vary: Sequence[Vary], samples: int | None = None, seed: int = 0
 
 
 def _draws(rng: np.random.Generator, v: Vary, n: int) -> np.ndarray:
-    if PARAMETERS[v.name]["integer"]:
+    if FIELDS[v.name].integer:
         return rng.integers(int(v.lo), int(v.hi), size=n, endpoint=True).astype(float)
     return rng.uniform(v.lo, v.hi, size=n)
 
@@ -264,37 +230,38 @@ def _section(scenario: Scenario, name: str) -> Any:
 
 
 def _apply(scenario: Scenario, values: Mapping[str, float], index: int) -> tuple[Scenario, list[str]]:
-    """The scenario of one point, with its notes (clamps)."""
+    """The scenario of one point, with its notes (clamps); the rules between two fields hold before it is built."""
     changes: dict[str, dict[str, Any]] = {s: {} for s in _SECTIONS}
     top: dict[str, Any] = {}
     for name, value in values.items():
         section, _, key = name.rpartition(".")
         target = changes[section] if section else top
-        target[key] = int(value) if PARAMETERS[name]["integer"] else float(value)
+        target[key] = int(value) if FIELDS[name].integer else float(value)
+    notes: list[str] = []
     for section, ch in changes.items():
         if ch:
-            top[section] = replace(_section(scenario, section), **ch)
+            current = _section(scenario, section)
+            merged = {f.name: getattr(current, f.name) for f in fields(current)} | ch
+            top[section] = type(current)(**_cross_rules(section, merged, values, index, notes))
     out = scenario.replace(**top)
-    return _cross_rules(out, values, index)
+    check_simulable(out, f"sweep point {index} ({_point_text(values)})")  # the rules slipguard adds (format.md)
+    return out, notes
 
 
-def _cross_rules(s: Scenario, values: Mapping[str, float], index: int) -> tuple[Scenario, list[str]]:
-    notes: list[str] = []
-    c = s.contact
-    if c.mu_d > c.mu_s:
-        if "contact.mu_d" in values:
-            msg = (f"sweep point {index} ({_point_text(values)}): contact.mu_d = {c.mu_d:g} must be <= "
-                   f"contact.mu_s = {c.mu_s:g}; narrow the ranges")  # fmt: skip
-            raise ScenarioError(msg)
-        notes.append(f"point {index}: mu_d clamped from {c.mu_d:g} to mu_s = {c.mu_s:g}")
-        s = s.replace(contact=c.replace(mu_d=c.mu_s))
-    a = s.actuator
-    if a is not None and not a.fn_max > a.fn_min:
-        msg = (f"sweep point {index} ({_point_text(values)}): actuator.fn_max = {a.fn_max:g} must be > "
-               f"actuator.fn_min = {a.fn_min:g}; narrow the ranges")  # fmt: skip
+def _cross_rules(section: str, merged: dict[str, Any], values: Mapping[str, float], index: int,
+                 notes: list[str]) -> dict[str, Any]:  # fmt: skip
+    """A section's fields with the rules between two of them held: mu_d clamped to a varied mu_s, else an error."""
+    numbers = {k: v for k, v in merged.items() if isinstance(v, (int, float))}
+    for rule in cross_failures(section, numbers):
+        key, other = rule.key.partition(".")[2], rule.other.partition(".")[2]
+        if rule.key == "contact.mu_d" and rule.key not in values:  # mu_s varied alone: mu_d follows it down
+            notes.append(f"point {index}: mu_d clamped from {merged[key]:g} to mu_s = {merged[other]:g}")
+            merged = {**merged, key: merged[other]}
+            continue
+        text = rule.text(f"{merged[key]:g}", f"{merged[other]:g}")
+        msg = f"sweep point {index} ({_point_text(values)}): {text}; narrow the ranges"
         raise ScenarioError(msg)
-    check_simulable(s, f"sweep point {index} ({_point_text(values)})")  # the rules slipguard adds (format.md)
-    return s, notes
+    return merged
 
 
 def _point_text(values: Mapping[str, float]) -> str:
