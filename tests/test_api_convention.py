@@ -129,7 +129,7 @@ def test_every_subpackage_says_what_it_exports(package: str) -> None:
 
 
 #: library modules (or packages) whose messages still name a command-line flag (to be reworded; none may be added)
-FLAG_MESSAGES_LEFT = {"slipguard.evaluation.sweep"}
+FLAG_MESSAGES_LEFT: set[str] = set()
 
 
 def _flag_messages(path: Path) -> list[str]:

@@ -22,9 +22,9 @@ import argparse
 import sys
 
 from slipguard.control.registry import CONTROLLER_NAMES
-from slipguard.errors import SlipguardError
+from slipguard.errors import ScenarioError, SlipguardError
 from slipguard.estimation.methods import METHODS
-from slipguard.evaluation.sweep import parse_vary, sweep
+from slipguard.evaluation.sweep import SweepArgumentError, parse_vary, sweep
 from slipguard.io.tables import check_outputs
 
 #: plain-text description of ``slipguard sweep --help``
@@ -50,6 +50,10 @@ example:
   slipguard sweep hold-shake-slip --vary mu_s=0.6:1.0:3 --workers 0
   slipguard sweep lift-and-shake --vary mu_s=0.6:1.0:2 --controller kf --workers 2 --json sweep.json"""
 
+
+
+#: the flag of each argument of sweep() (the words of this command's messages)
+_FLAGS = {"vary": "--vary", "samples": "--samples", "workers": "--workers", "scheduler": "--scheduler"}
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -89,11 +93,14 @@ def run(args: argparse.Namespace) -> int:
     if args.scheduler is not None and args.workers is not None:
         msg = "--workers applies to the local cluster; with --scheduler the cluster's workers run the sweep"
         raise SlipguardError(msg)
-    vary = [parse_vary(v, samples=args.samples is not None) for v in args.vary]
     progress = not args.no_progress and sys.stderr.isatty()
-    result = sweep(args.scenario, vary, samples=args.samples, seed=args.seed, controller=args.controller,
-                   method=args.method, scheduler=args.scheduler, workers=args.workers, progress=progress,
-                   common_noise=args.common_noise, timeout=args.timeout)  # fmt: skip
+    try:
+        vary = [parse_vary(v, samples=args.samples is not None) for v in args.vary]
+        result = sweep(args.scenario, vary, samples=args.samples, seed=args.seed, controller=args.controller,
+                       method=args.method, scheduler=args.scheduler, workers=args.workers, progress=progress,
+                       common_noise=args.common_noise, timeout=args.timeout)  # fmt: skip
+    except SweepArgumentError as exc:  # the library names sweep()'s arguments; here they are flags
+        raise ScenarioError(exc.worded(_FLAGS)) from None
     for note in _short_notes(result.notes):
         print(f"note: {note}", file=sys.stderr)
     m = result.meta

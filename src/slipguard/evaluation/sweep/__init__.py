@@ -1,9 +1,9 @@
 """Parameter sweeps: a grid (or random draws) of scenarios, run on Dask, scored.
 
-A sweep takes one scenario and varies some of its numbers: each ``--vary``
-names a parameter and a range.  On a grid, the points are the product of
-``numpy.linspace(lo, hi, n)`` over the parameters (the last one varies
-fastest); with ``samples=N`` they are ``N`` draws uniform in ``[lo, hi]``
+A sweep takes one scenario and varies some of its numbers: each ``vary``
+item (``--vary`` on the command line) names a parameter and a range.  On a
+grid, the points are the product of ``numpy.linspace(lo, hi, n)`` over the
+parameters (the last one varies fastest); with ``samples=N`` they are ``N`` draws uniform in ``[lo, hi]``
 from ``numpy.random.default_rng(seed)`` (whole-number parameters: uniform
 integers in ``[lo, hi]``).  Each point is simulated, open loop and scored as
 a detection run (as ``slipguard evaluate`` scores it, with the stand-in
@@ -53,8 +53,11 @@ from slipguard.evaluation.sweep.executors import local_cluster as local_cluster
 from slipguard.evaluation.sweep.executors import warm_up as warm_up
 from slipguard.evaluation.sweep.result import CONTROL_COLUMNS, DETECTION_COLUMNS, SweepResult, _rows
 from slipguard.evaluation.sweep.spec import (
+    _ARG,
+    ARGUMENT_NAMES,
     MAX_POINTS,
     PARAMETERS,
+    SweepArgumentError,
     Vary,
     _as_vary,
     parse_vary,
@@ -64,8 +67,9 @@ from slipguard.evaluation.sweep.spec import (
 )
 from slipguard.scenario import Scenario, load_scenario
 
-__all__ = ["Vary", "SweepResult", "sweep", "parse_vary", "resolve_name", "sweep_points", "point_scenarios",
-           "run_point", "PARAMETERS", "MAX_POINTS", "CONTROL_COLUMNS", "DETECTION_COLUMNS"]  # fmt: skip
+__all__ = ["SweepArgumentError", "ARGUMENT_NAMES", "Vary", "SweepResult", "sweep", "parse_vary", "resolve_name",
+           "sweep_points", "point_scenarios", "run_point", "PARAMETERS", "MAX_POINTS", "CONTROL_COLUMNS",
+           "DETECTION_COLUMNS"]  # fmt: skip
 
 
 def _check_mode(scenario: Scenario, method: str, controller: str | None) -> None:
@@ -91,8 +95,8 @@ def _execute(scenarios: Sequence[Scenario], method: str, controller: str | None,
         return _run_serial(scenarios, method, controller, progress), {"backend": "serial", "workers": 0}, notes
     if _distributed() is None:
         if scheduler is not None:
-            msg = "--scheduler needs Dask: pip install 'slipguard[sweep]'"
-            raise SlipguardError(msg)
+            msg = f"{_ARG['scheduler']} needs Dask: pip install 'slipguard[sweep]'"
+            raise SweepArgumentError(msg)
         note = "Dask is not installed (pip install 'slipguard[sweep]'): the sweep runs serially in this process"
         warnings.warn(note, RuntimeWarning, stacklevel=3)
         notes.append(note)
@@ -166,8 +170,8 @@ def sweep(
     items = _as_vary(vary, samples is not None)
     _check_mode(base, method, controller)
     if workers is not None and workers < 0:
-        msg = f"--workers = {workers} must be >= 0 (0: serially, in this process)"
-        raise SlipguardError(msg)
+        msg = f"{_ARG['workers']} = {workers} must be >= 0 (0: serially, in this process)"
+        raise SweepArgumentError(msg)
     points = sweep_points(items, samples, seed)
     scenarios, notes = point_scenarios(base, points, seed, common_noise)
     t0 = time.perf_counter()

@@ -19,7 +19,50 @@ from slipguard.scenario import Actuator, Scenario
 from slipguard.scenario.loader import check_simulable
 from slipguard.scenario.rules import FIELDS, cross_failures
 
-__all__ = ["Vary", "parse_vary", "resolve_name", "sweep_points", "point_scenarios", "PARAMETERS", "MAX_POINTS"]
+__all__ = ["SweepArgumentError", "ARGUMENT_NAMES", "Vary", "parse_vary", "resolve_name", "sweep_points",
+           "point_scenarios", "PARAMETERS", "MAX_POINTS"]  # fmt: skip
+
+#: how messages name the arguments of :func:`~slipguard.evaluation.sweep.sweep` (markers, worded on raising)
+_ARG = {name: f"\x1f{name}\x1f" for name in ("vary", "samples", "workers", "scheduler")}
+#: the words of the library: the arguments' own names
+ARGUMENT_NAMES = {name: name for name in _ARG}
+
+
+class SweepArgumentError(ScenarioError):
+    """A bad argument of a sweep, in a message that names the argument as its caller knows it.
+
+    ``str()`` names the arguments of :func:`~slipguard.evaluation.sweep.sweep`
+    (``vary``, ``samples``, ``workers``, ``scheduler``); :meth:`worded` names
+    them as another caller does (the command line: its flags).
+
+    Parameters
+    ----------
+    template : str
+        The message, with the argument names as markers.
+    """
+
+    def __init__(self, template: str) -> None:
+        self.template = template
+        super().__init__(self.worded(ARGUMENT_NAMES))
+
+    def worded(self, names: Mapping[str, str]) -> str:
+        """The message with each argument named by ``names`` (those not given by their own name).
+
+        Parameters
+        ----------
+        names : mapping of str to str
+            Argument name -> the word for it, e.g. ``{"vary": "--vary"}``.
+
+        Returns
+        -------
+        str
+            The message.
+        """
+        text = self.template
+        for key, marker in _ARG.items():
+            text = text.replace(marker, names.get(key, key))
+        return text
+
 
 #: the largest number of points a sweep may have
 MAX_POINTS = 100_000
@@ -62,7 +105,7 @@ def resolve_name(name: str, spec: str | None = None) -> str:
     name : str
         The name.
     spec : str, optional
-        The whole ``--vary`` text, for the message.
+        The whole ``vary`` item (``NAME=LO:HI:N``), for the message.
 
     Raises
     ------
@@ -76,15 +119,15 @@ def resolve_name(name: str, spec: str | None = None) -> str:
     if len(matches) == 1:
         return matches[0]
     names = ", ".join(sorted(p.split(".")[-1] for p in PARAMETERS))
-    msg = (f"--vary {spec or name!r}: {key!r} is no such scenario parameter; expected one of {names} "
+    msg = (f"{_ARG['vary']} {spec or name!r}: {key!r} is no such scenario parameter; expected one of {names} "
            "(or dotted, e.g. contact.mu_s)")
-    raise ScenarioError(msg)
+    raise SweepArgumentError(msg)
 
 
 def _number(text: str, spec: str) -> float:
     if not re.fullmatch(_NUMBER, text.strip()):
-        msg = f"--vary {spec!r}: {text.strip()!r} is not a number; expected NAME=LO:HI:N, e.g. mu_s=0.5:1.0:6"
-        raise ScenarioError(msg)
+        msg = f"{_ARG['vary']} {spec!r}: {text.strip()!r} is not a number; expected NAME=LO:HI:N, e.g. mu_s=0.5:1.0:6"
+        raise SweepArgumentError(msg)
     return float(text)
 
 
@@ -94,7 +137,7 @@ def parse_vary(spec: str, *, samples: bool = False) -> Vary:
     Parameters
     ----------
     spec : str
-        The ``--vary`` text.
+        The ``vary`` item.
     samples : bool
         Whether the sweep draws random points (then ``N`` may be left out and is ignored).
 
@@ -105,19 +148,20 @@ def parse_vary(spec: str, *, samples: bool = False) -> Vary:
     """
     name, sep, rng = spec.partition("=")
     if not sep or not name.strip():
-        msg = f"--vary {spec!r}: expected NAME=LO:HI:N, e.g. mu_s=0.5:1.0:6"
-        raise ScenarioError(msg)
+        msg = f"{_ARG['vary']} {spec!r}: expected NAME=LO:HI:N, e.g. mu_s=0.5:1.0:6"
+        raise SweepArgumentError(msg)
     dotted = resolve_name(name, spec)
     parts = rng.split(":")
     if len(parts) == 1:
         v = _number(parts[0], spec)
         return _checked(Vary(dotted, v, v, 1), spec)
     if len(parts) == 2 and not samples:
-        msg = f"--vary {spec!r}: a grid needs the number of values, NAME=LO:HI:N (LO:HI alone only with --samples)"
-        raise ScenarioError(msg)
+        msg = (f"{_ARG['vary']} {spec!r}: a grid needs the number of values, NAME=LO:HI:N (LO:HI alone only with "
+               f"{_ARG['samples']})")
+        raise SweepArgumentError(msg)
     if len(parts) not in (2, 3):
-        msg = f"--vary {spec!r}: expected NAME=LO:HI:N, e.g. mu_s=0.5:1.0:6"
-        raise ScenarioError(msg)
+        msg = f"{_ARG['vary']} {spec!r}: expected NAME=LO:HI:N, e.g. mu_s=0.5:1.0:6"
+        raise SweepArgumentError(msg)
     lo, hi = _number(parts[0], spec), _number(parts[1], spec)
     n = 2 if len(parts) == 2 else _count(parts[2], spec)
     return _checked(Vary(dotted, lo, hi, n), spec)
@@ -125,30 +169,31 @@ def parse_vary(spec: str, *, samples: bool = False) -> Vary:
 
 def _count(text: str, spec: str) -> int:
     if not re.fullmatch(r"\s*\d+\s*", text) or int(text) < 1:
-        msg = f"--vary {spec!r}: N = {text.strip()!r} must be a whole number >= 1"
-        raise ScenarioError(msg)
+        msg = f"{_ARG['vary']} {spec!r}: N = {text.strip()!r} must be a whole number >= 1"
+        raise SweepArgumentError(msg)
     return int(text)
 
 
 def _checked(v: Vary, spec: str) -> Vary:
     if not (math.isfinite(v.lo) and math.isfinite(v.hi)):
-        msg = f"--vary {spec!r}: the range must be finite"
-        raise ScenarioError(msg)
+        msg = f"{_ARG['vary']} {spec!r}: the range must be finite"
+        raise SweepArgumentError(msg)
     if v.lo > v.hi:
-        msg = f"--vary {spec!r}: LO = {v.lo:g} must be <= HI = {v.hi:g}"
-        raise ScenarioError(msg)
+        msg = f"{_ARG['vary']} {spec!r}: LO = {v.lo:g} must be <= HI = {v.hi:g}"
+        raise SweepArgumentError(msg)
     if v.n > 1 and v.lo == v.hi:
-        msg = f"--vary {spec!r}: LO = HI gives {v.n} equal values; give one value, NAME={v.lo:g}"
-        raise ScenarioError(msg)
+        msg = f"{_ARG['vary']} {spec!r}: LO = HI gives {v.n} equal values; give one value, NAME={v.lo:g}"
+        raise SweepArgumentError(msg)
     rule = FIELDS[v.name]
     for end in (v.lo, v.hi):
         if not rule.contains(end):
-            msg = f"--vary {spec!r}: {v.name} = {end:g} is outside its range; {v.name} must be {rule.interval()}"
-            raise ScenarioError(msg)
+            msg = (f"{_ARG['vary']} {spec!r}: {v.name} = {end:g} is outside its range; {v.name} must be "
+                   f"{rule.interval()}")
+            raise SweepArgumentError(msg)
     if rule.integer and v.n > 1 and not np.all(np.linspace(v.lo, v.hi, v.n) % 1 == 0):
-        msg = (f"--vary {spec!r}: {v.name} takes whole numbers, but linspace({v.lo:g}, {v.hi:g}, {v.n}) "
+        msg = (f"{_ARG['vary']} {spec!r}: {v.name} takes whole numbers, but linspace({v.lo:g}, {v.hi:g}, {v.n}) "
                "does not give whole numbers; choose N so that (HI - LO) / (N - 1) is whole")  # fmt: skip
-        raise ScenarioError(msg)
+        raise SweepArgumentError(msg)
     return v
 
 
@@ -159,13 +204,13 @@ def _as_vary(items: Mapping[str, Any] | Sequence[Vary | str], samples: bool) -> 
     else:
         out = [parse_vary(v, samples=samples) if isinstance(v, str) else _checked(v, v.name) for v in items]
     if not out:
-        msg = "a sweep needs at least one --vary NAME=LO:HI:N"
-        raise ScenarioError(msg)
+        msg = f"a sweep needs at least one {_ARG['vary']} NAME=LO:HI:N"
+        raise SweepArgumentError(msg)
     names = [v.name for v in out]
     for name in names:
         if names.count(name) > 1:
-            msg = f"--vary: {name} is given twice; give each parameter once"
-            raise ScenarioError(msg)
+            msg = f"{_ARG['vary']}: {name} is given twice; give each parameter once"
+            raise SweepArgumentError(msg)
     return out
 
 
@@ -180,7 +225,7 @@ def _from_mapping(name: str, value: Any, samples: bool) -> Vary:
         parts = (*parts, 2)
     if len(parts) != 3:
         msg = f"vary[{name!r}] = {value!r}: expected (lo, hi, n), a number, or 'LO:HI:N'"
-        raise ScenarioError(msg)
+        raise SweepArgumentError(msg)
     return _checked(Vary(dotted, float(parts[0]), float(parts[1]), int(parts[2])), name)
 
 
@@ -198,15 +243,15 @@ def sweep_points(vary: Sequence[Vary], samples: int | None = None, seed: int = 0
     """
     if samples is not None:
         if not (isinstance(samples, int) and samples >= 1):
-            msg = f"--samples = {samples!r} must be a whole number >= 1"
-            raise ScenarioError(msg)
+            msg = f"{_ARG['samples']} = {samples!r} must be a whole number >= 1"
+            raise SweepArgumentError(msg)
         rng = np.random.default_rng(seed)
         cols = {v.name: _draws(rng, v, samples) for v in vary}
         return [{name: float(col[i]) for name, col in cols.items()} for i in range(samples)]
     size = math.prod(v.n for v in vary)
     if size > MAX_POINTS:
-        msg = f"the grid has {size} points; at most {MAX_POINTS} (use fewer values or --samples)"
-        raise ScenarioError(msg)
+        msg = f"the grid has {size} points; at most {MAX_POINTS} (use fewer values or {_ARG['samples']})"
+        raise SweepArgumentError(msg)
     mesh = np.meshgrid(*(v.grid() for v in vary), indexing="ij")
     flat = [m.ravel() for m in mesh]
     return [{v.name: float(col[i]) for v, col in zip(vary, flat, strict=True)} for i in range(size)]
