@@ -197,7 +197,7 @@ def test_irregular_residuals_equal_the_exact_exponential_path() -> None:
     assert batch.clock == "irregular" and batch.alarm.any()
     exact = _exact_residuals(log, run.scenario.contact, dts)
     np.testing.assert_allclose(batch.residual, exact, rtol=0, atol=1e-10)
-    det = SlipDetector(run.scenario.contact, 1000.0, mu=0.588, noise=0.004, timing="stamps")
+    det = SlipDetector(run.scenario.contact, rate=1000.0, mu=0.588, noise=0.004, timing="stamps")
     streamed = [det.update(log["ft"][i], log["fn"][i], log["base"][i], log["t"][i])[0] for i in range(n)]
     np.testing.assert_allclose(streamed, exact, rtol=0, atol=1e-10)
 

@@ -82,7 +82,7 @@ from slipguard.estimation._layout import (
 )
 from slipguard.estimation._logic import alarm as _alarm
 from slipguard.estimation._logic import cusum as _cusum
-from slipguard.estimation._sampling import fill_slot
+from slipguard.estimation._sampling import band_into, fill
 from slipguard.estimation._unrolled import _gate, _predict, _predictive, _steady1, _steady_loop
 
 #: rows of ``st[f]``: P, x, predicted x, and the work rows of :func:`_tv_update`
@@ -101,7 +101,7 @@ _RV = nt.Array(nt.float64, 1, "C", readonly=True)
 _R3 = nt.Array(nt.float64, 3, "C", readonly=True)
 _R4 = nt.Array(nt.float64, 4, "C", readonly=True)
 _RVA = nt.Array(nt.float64, 1, "A", readonly=True)
-_RM = nt.Array(nt.float64, 2, "C", readonly=True)
+_M = nt.float64[:, ::1]
 
 
 @njit((_R3, _RV, _A3, _I8, _F8, _F8), cache=True)
@@ -393,16 +393,17 @@ def step(mats, cst, par, st, sc, ft, fn, xb, k, dt):  # type: ignore[no-untyped-
     return e1, stat, alarmed or pred >= (par[23] if settling else 1.0)
 
 
-@njit((_A4, _R3, _RV, _A3, _V, _RVA, _RVA, _RVA, nt.Array(nt.int32, 1, "A", readonly=True), _RVA, _F8, _RM,
-             _F8, _A3, _A3, _A3, _A3, _F8, _F8, _A4, _A3, _VA, _VA, nt.boolean[:], nt.int8[:]), cache=True)
-def run(mats, cst, par, st, sc, ft, fn, xb, kidx, dtv, dt0, weights, h, poly, fine, coarse, powers, lo, seg, band,  # type: ignore[no-untyped-def]  # numba kernel: typed by its signature
-        kband, residual, statistic, alarm, status):
+@njit((_A4, _R3, _RV, _A3, _V, _RVA, _RVA, _RVA, nt.Array(nt.int32, 1, "A", readonly=True), _RVA, _F8, _M,
+             _F8, _A3, _A3, _A3, _A3, _F8, _F8, _A3, _VA, _VA, nt.boolean[:], nt.int8[:]), cache=True)
+def run(mats, cst, par, st, sc, ft, fn, xb, kidx, dtv, dt0, weights, h, poly, fine, coarse, powers, lo, seg, kband,  # type: ignore[no-untyped-def]  # numba kernel: typed by its signature
+        residual, statistic, alarm, status):
     """:func:`step` over whole arrays; writes the four outputs in place.
 
     ``kidx[i]`` is 0 for a sample at the nominal interval ``dt0`` (s) and 1
     for one at its own interval ``dtv[i]`` (s): its sampled model is written
-    into ``mats[:, 1]`` from the table (``weights`` to ``kband``, see
-    :func:`slipguard.estimation._sampling.fill_slot`) when it differs
+    into ``mats[:, 1]`` from the table (``weights`` to ``kband``: the
+    jitter band, :func:`slipguard.estimation._sampling.band_into`, else the
+    composition, ``fill``) when it differs
     from the one there; an interval longer than ``max_gap`` needs none (the
     filters start again).  ``status`` (int8, zeroed by the caller) gets
     what became of each sample (``sc[14]`` of :func:`step`; samples of the
@@ -412,11 +413,8 @@ def run(mats, cst, par, st, sc, ft, fn, xb, kidx, dtv, dt0, weights, h, poly, fi
     """
     i = 0
     N = ft.shape[0]
-    m, w = poly.shape[1], poly.shape[2]
-    E = np.empty((m, w))
-    E2 = np.empty((m, w))
-    tmp = np.empty((m, m))
     v = np.empty(max(kband.shape[2], 1))
+    one = np.empty(1)
     slot = math.nan  # the interval whose model is in mats[:, 1]
     while i < N:
         if sc[1] != 0.0 and sc[6] == 0.0 and sc[7] == 0.0 and sc[8] == 0.0 and sc[15] == 0.0 and kidx[i] == 0:
@@ -429,7 +427,9 @@ def run(mats, cst, par, st, sc, ft, fn, xb, kidx, dtv, dt0, weights, h, poly, fi
         else:
             dt = dtv[i]
             if dt != slot and dt <= par[18]:
-                fill_slot(mats, 1, dt, weights, h, poly, fine, coarse, powers, lo, seg, band, kband, E, E2, tmp, v)
+                if not band_into(mats, 1, dt, lo, seg, kband, v):  # outside the band: the composed table
+                    one[0] = dt
+                    fill(mats, 1, one, weights, h, poly, fine, coarse, powers)
                 slot = dt
             r, s, a = step(mats, cst, par, st, sc, ft[i], fn[i], xb[i], 1, dt)
         residual[i] = r

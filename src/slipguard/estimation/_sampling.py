@@ -12,9 +12,9 @@ covariance per noise channel (unit spectral density).  Two entries over
 The time-invariant model's entries commute, so the order is free.
 
 Intervals near the nominal one (the jitter band of ``SampledTable``) skip the
-composition: the entry is a Taylor polynomial in ``dt - t_j`` about the
-centre ``t_j`` of the band's segment that holds ``dt`` (``band[j, k]`` the
-coefficient of ``(dt - t_j)^k``), one Horner pass over the packed entry.
+composition: :func:`band_into` evaluates a Taylor polynomial in ``dt - t_j``
+about the centre ``t_j`` of the band's segment that holds ``dt``, one Horner
+pass over both filters' packed matrices.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ from numba import types as nt
 
 from slipguard._jit import njit
 
-__all__ = ["compose", "sampled", "sampled_into", "fill", "scatter", "band_into", "fill_slot", "build"]
+__all__ = ["compose", "sampled", "sampled_into", "fill", "band_into", "build"]
 
 # one explicit signature per function, as in the detector's kernel: each compiles once
 _F8 = nt.float64
@@ -72,34 +72,16 @@ def compose(Ea, ta, Eb, E, tmp):  # type: ignore[no-untyped-def]  # numba kernel
                 E[j, o + i] = v
 
 
-@njit((_F8, _F8, _T, _T, _T, _T, _F8, _F8, _T4, _M, _M, _M), cache=True)
-def sampled_into(dt, h, poly, fine, coarse, powers, lo, seg, band, E, E2, tmp):  # type: ignore[no-untyped-def]  # numba kernel: typed by its signature
+@njit((_F8, _F8, _T, _T, _T, _T, _M, _M, _M), cache=True)
+def sampled_into(dt, h, poly, fine, coarse, powers, E, E2, tmp):  # type: ignore[no-untyped-def]  # numba kernel: typed by its signature
     """The entry over ``dt`` (s) into ``E`` (``E2``, ``tmp``: work arrays).
 
-    Within the jitter band ``lo <= dt < lo + G seg`` (``G = band.shape[0]``
-    segments of ``seg`` s): the Taylor polynomial of segment
-    ``j = floor((dt - lo) / seg)`` in ``dt - (lo + (j + 1/2) seg)``.
-    Elsewhere ``dt = q T + j1 H + j2 h + eps`` with ``h`` the fine table's step,
+    ``dt = q T + j1 H + j2 h + eps`` with ``h`` the fine table's step,
     ``H = J2 h`` the coarse table's, ``T = J1 H`` its span and
     ``0 <= eps < h`` (to rounding): the entry over ``eps`` is the Taylor
     polynomial ``poly``, the others are read from the tables, and bit ``i``
     of ``q`` adds the entry over ``2^i T``.
     """
-    G = band.shape[0]
-    if G > 0 and dt >= lo:
-        j = int((dt - lo) / seg)
-        if j < G:
-            d = dt - (lo + (j + 0.5) * seg)
-            c = band[j]
-            p = c.shape[0] - 1
-            for i in range(E.shape[0]):  # Horner in d, every entry at once
-                for w in range(E.shape[1]):
-                    E[i, w] = c[p, i, w]
-            for k in range(p - 1, -1, -1):
-                for i in range(E.shape[0]):
-                    for w in range(E.shape[1]):
-                        E[i, w] = E[i, w] * d + c[k, i, w]
-            return
     J2 = fine.shape[0]
     J1 = coarse.shape[0] - 1
     H = J2 * h
@@ -145,18 +127,18 @@ def sampled_into(dt, h, poly, fine, coarse, powers, lo, seg, band, E, E2, tmp): 
                 E[i, j] = E2[i, j]
 
 
-@njit((_F8, _F8, _T, _T, _T, _T, _F8, _F8, _T4), cache=True)
-def sampled(dt, h, poly, fine, coarse, powers, lo, seg, band):  # type: ignore[no-untyped-def]  # numba kernel: typed by its signature
+@njit((_F8, _F8, _T, _T, _T, _T), cache=True)
+def sampled(dt, h, poly, fine, coarse, powers):  # type: ignore[no-untyped-def]  # numba kernel: typed by its signature
     """The packed entry ``F | B | Q_0 | ..`` over ``dt`` (s) (see :func:`sampled_into`)."""
     m, w = poly.shape[1], poly.shape[2]
     E = np.empty((m, w))
-    sampled_into(dt, h, poly, fine, coarse, powers, lo, seg, band, E, np.empty((m, w)), np.empty((m, m)))
+    sampled_into(dt, h, poly, fine, coarse, powers, E, np.empty((m, w)), np.empty((m, m)))
     return E
 
 
-@njit((_T4, nt.int64, _M, nt.Array(nt.float64, 2, "C", readonly=True)), cache=True)
-def scatter(mats, k, E, weights):  # type: ignore[no-untyped-def]  # numba kernel: typed by its signature
-    """Write the packed ``F' | Q | B | slide Q`` of both filters from the entry ``E`` into ``mats[:, k]``.
+@njit((nt.float64[:, :, :, ::1], nt.int64, nt.float64[::1], _M, _F8, _T, _T, _T, _T), cache=True)
+def fill(mats, k0, dts, weights, h, poly, fine, coarse, powers):  # type: ignore[no-untyped-def]  # numba kernel: typed by its signature
+    """Write the packed ``F' | Q | B | slide Q`` of both filters for ``dts`` into ``mats[:, k0:]``.
 
     ``weights[f, c]`` is filter f's spectral density on noise channel c
     (``f = 2``: the extra noise while alarmed), N^2/s; the layout is the
@@ -164,35 +146,29 @@ def scatter(mats, k, E, weights):  # type: ignore[no-untyped-def]  # numba kerne
     states first).
     """
     n = mats.shape[3]
-    m = E.shape[0]
-    nc = (E.shape[1] - m - 2) // m
-    for f in range(2):
-        o = mats[f, k]
-        for i in range(m):
-            o[2 * n, i] = E[i, m]
-            o[2 * n + 1, i] = E[i, m + 1]
-            for j in range(m):
-                o[j, i] = E[i, j]
-                v = 0.0
-                s = 0.0
-                for c in range(nc):
-                    q = E[i, m + 2 + c * m + j]
-                    v += weights[f, c] * q
-                    s += weights[2, c] * q
-                o[n + i, j] = v
-                o[2 * n + 2 + i, j] = s
-
-
-@njit((_T4, nt.int64, nt.float64[::1], _M, _F8, _T, _T, _T, _T, _F8, _F8, _T4), cache=True)
-def fill(mats, k0, dts, weights, h, poly, fine, coarse, powers, lo, seg, band):  # type: ignore[no-untyped-def]  # numba kernel: typed by its signature
-    """Write the packed ``F' | Q | B | slide Q`` of both filters for ``dts`` into ``mats[:, k0:]`` (:func:`scatter`)."""
     m, w = poly.shape[1], poly.shape[2]
+    nc = (w - m - 2) // m
     E = np.empty((m, w))
     E2 = np.empty((m, w))
     tmp = np.empty((m, m))
     for a in range(dts.shape[0]):
-        sampled_into(dts[a], h, poly, fine, coarse, powers, lo, seg, band, E, E2, tmp)
-        scatter(mats, k0 + a, E, weights)
+        sampled_into(dts[a], h, poly, fine, coarse, powers, E, E2, tmp)
+        k = k0 + a
+        for f in range(2):
+            o = mats[f, k]
+            for i in range(m):
+                o[2 * n, i] = E[i, m]
+                o[2 * n + 1, i] = E[i, m + 1]
+                for j in range(m):
+                    o[j, i] = E[i, j]
+                    v = 0.0
+                    s = 0.0
+                    for c in range(nc):
+                        q = E[i, m + 2 + c * m + j]
+                        v += weights[f, c] * q
+                        s += weights[2, c] * q
+                    o[n + i, j] = v
+                    o[2 * n + 2 + i, j] = s
 
 
 @njit((_T4, nt.int64, _F8, _F8, _F8, _T, nt.float64[::1]), cache=True)
@@ -252,20 +228,6 @@ def band_into(mats, k, dt, lo, seg, kband, v):  # type: ignore[no-untyped-def]  
             mats[1, k, 2 * n + 2 + b, a] = x
             e += 1
     return True
-
-
-@njit((_T4, nt.int64, _F8, nt.Array(nt.float64, 2, "C", readonly=True), _F8, _T, _T, _T, _T, _F8, _F8, _T4,
-             _T, _M, _M, _M, nt.float64[::1]), cache=True)
-def fill_slot(mats, k, dt, weights, h, poly, fine, coarse, powers, lo, seg, band, kband, E, E2, tmp, v):  # type: ignore[no-untyped-def]  # numba kernel: typed by its signature
-    """Both filters' packed matrices for one interval ``dt`` (s) into ``mats[:, k]``.
-
-    From the jitter band (:func:`band_into`) when it holds ``dt``, else from
-    the tables (:func:`sampled_into`, :func:`scatter`); ``E``, ``E2``,
-    ``tmp``, ``v`` are work arrays.
-    """
-    if not band_into(mats, k, dt, lo, seg, kband, v):
-        sampled_into(dt, h, poly, fine, coarse, powers, lo, seg, band, E, E2, tmp)
-        scatter(mats, k, E, weights)
 
 
 @njit((_M, _F8, _T, _T, _T), cache=True)

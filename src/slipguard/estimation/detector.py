@@ -472,7 +472,8 @@ class _Design:
         """The sampled model for any interval (built on first use: a regular log never needs it)."""
         if self._table is None:
             self._table = SampledTable(self.model, self.dt)
-            self._table_args = (*self._table.args(), self._kernel_band(self._table))
+            t = self._table
+            self._table_args = (*t.args(), t.band_lo, t.band_seg, self._kernel_band(t))
         return self._table
 
     def _kernel_band(self, table: SampledTable) -> NDArray[np.float64]:
@@ -523,7 +524,7 @@ class _Design:
         if not (np.all(dts > 0) and np.all(dts <= table.longest)):
             msg = f"sample intervals must be > 0 s and at most {table.longest:.3g} s"
             raise EstimationError(msg)
-        _sampling.fill(out, k0, dts, self.weights, *self._table_args[:-1])
+        _sampling.fill(out, k0, dts, self.weights, *self._table_args[:5])
 
     def fill_one(self, out: NDArray[np.float64], k: int, dt: float) -> None:
         """:meth:`fill` for one interval ``dt`` (s) into ``out[:, k]`` (the streaming path: no array checks)."""
@@ -532,10 +533,12 @@ class _Design:
             msg = f"sample intervals must be > 0 s and at most {table.longest:.3g} s"
             raise EstimationError(msg)
         if not self._work:
-            m, w = self._table_args[1].shape[1], self._table_args[1].shape[2]
-            self._work = (np.empty((m, w)), np.empty((m, w)), np.empty((m, m)),
-                          np.empty(max(self._table_args[-1].shape[2], 1)))  # fmt: skip
-        _sampling.fill_slot(out, k, dt, self.weights, *self._table_args, *self._work)
+            self._work = (np.empty(1), np.empty(max(self._table_args[-1].shape[2], 1)))
+        one, v = self._work
+        lo, seg, kband = self._table_args[5:]
+        if not _sampling.band_into(out, k, dt, lo, seg, kband, v):
+            one[0] = dt
+            _sampling.fill(out, k, one, self.weights, *self._table_args[:5])
 
     def run_args(self, irregular: bool) -> _RunArgs:
         """The arguments of :func:`_kernel.run` after ``dtv``: ``dt0``, the weights and the table's arrays.
@@ -554,13 +557,14 @@ class _Design:
 
 
 _Arr = NDArray[np.float64]
-#: the table's arrays as the kernels take them (:meth:`SampledTable.args`, then the band in the kernel's terms)
-_KernelTable = tuple[float, _Arr, _Arr, _Arr, _Arr, float, float, _Arr, _Arr]
+#: the table's arrays as the kernels take them (:meth:`SampledTable.args`, then the band's start and segment, s,
+#: and the band in the kernel's terms)
+_KernelTable = tuple[float, _Arr, _Arr, _Arr, _Arr, float, float, _Arr]
 #: the arguments of :func:`_kernel.run` after ``dtv``: ``dt0`` (s), the weights, the table's arrays
-_RunArgs = tuple[float, _Arr, float, _Arr, _Arr, _Arr, _Arr, float, float, _Arr, _Arr]
+_RunArgs = tuple[float, _Arr, float, _Arr, _Arr, _Arr, _Arr, float, float, _Arr]
 #: stand-ins for the table's arrays where no interval needs them (see :meth:`_Design.run_args`)
 _NO_TABLE: _KernelTable = (1.0, np.zeros((1, 1, 1)), np.zeros((1, 1, 1)), np.zeros((2, 1, 1)), np.zeros((1, 1, 1)),
-                           0.0, 0.0, np.zeros((0, 1, 1, 3)), np.zeros((0, 1, 1)))
+                           0.0, 0.0, np.zeros((0, 1, 1)))
 
 
 @lru_cache(maxsize=32)

@@ -343,8 +343,8 @@ def reduce_fast(model: StickModel, dt: float, limit: float = FAST_LIMIT) -> Stic
 
 
 _Arr = NDArray[np.float64]
-#: what :meth:`SampledTable.args` gives: h (s), poly, fine, coarse, powers, band start (s), band segment (s), band
-TableArgs = tuple[float, _Arr, _Arr, _Arr, _Arr, float, float, _Arr]
+#: what :meth:`SampledTable.args` gives: h (s), poly, fine, coarse, powers
+TableArgs = tuple[float, _Arr, _Arr, _Arr, _Arr]
 
 
 class SampledTable:
@@ -484,12 +484,11 @@ class SampledTable:
         if G > self.BAND_MAX:
             self.band_lo = self.band_seg = 0.0
             return
-        none = (0.0, 0.0, self.band)
         X = np.stack([np.outer(model.G[:, i], model.G[:, i]) for i in range(c)])
         band = np.zeros((G, p + 1, m, w))
         Zk = [np.linalg.matrix_power(Z, k) / math.factorial(k) for k in range(p + 1)]
         for j in range(G):
-            E = sampled(lo + (j + 0.5) * self.band_seg, *self.args()[:5], *none)
+            E = sampled(lo + (j + 0.5) * self.band_seg, *self.args())
             FB = E[:, : m + 2]
             for k in range(p + 1):
                 band[j, k, :, : m + 2] = FB @ Zk[k]
@@ -515,12 +514,20 @@ class SampledTable:
         return dms[-1].F, dms[-1].B, np.stack([dm.Q for dm in dms])
 
     def args(self) -> TableArgs:
-        """``h``, the packed arrays and the band, as :func:`~slipguard.estimation._sampling.sampled` takes them.
+        """``h`` and the packed arrays, as :func:`~slipguard.estimation._sampling.sampled` takes them after ``dt``.
 
-        They follow ``dt`` in its arguments: ``h`` (s), ``poly``, ``fine``, ``coarse``, ``powers``, the band's
-        start and segment (s) and the band.
+        ``h`` (s), ``poly``, ``fine``, ``coarse``, ``powers``; the band is evaluated by :meth:`__call__` and, in
+        the detector's terms, by :func:`~slipguard.estimation._sampling.band_into`.
         """
-        return (self.h, self.poly, self.fine, self.coarse, self.powers, self.band_lo, self.band_seg, self.band)
+        return (self.h, self.poly, self.fine, self.coarse, self.powers)
+
+    def in_band(self, dt: float) -> int:
+        """The jitter band's segment that holds ``dt`` (s), or -1."""
+        G = self.band.shape[0]
+        if G == 0 or not dt >= self.band_lo:
+            return -1
+        j = int((dt - self.band_lo) / self.band_seg)
+        return j if j < G else -1
 
     def __call__(self, dt: float) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """``(F, B, Q)`` over ``dt`` (s), ``Q`` of shape ``(c, n, n)`` (one per noise channel, unit density).
@@ -535,7 +542,14 @@ class SampledTable:
         if not (dt > 0 and dt <= self.longest):
             msg = f"the sample interval must be > 0 s and at most {self.longest:.3g} s, got {dt!r}"
             raise EstimationError(msg)
-        E = sampled(float(dt), *self.args())
+        j = self.in_band(float(dt))
+        if j >= 0:  # the band's Taylor polynomial (Horner over the packed entry)
+            d = float(dt) - (self.band_lo + (j + 0.5) * self.band_seg)
+            E = self.band[j, -1].copy()
+            for k in range(self.band.shape[1] - 2, -1, -1):
+                E = E * d + self.band[j, k]
+        else:
+            E = sampled(float(dt), *self.args())
         m = self.m
         return E[:, :m], E[:, m : m + 2], np.stack([E[:, m + 2 + i * m : m + 2 + (i + 1) * m]
                                                      for i in range(self.channels)])  # fmt: skip
