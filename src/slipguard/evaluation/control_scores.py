@@ -42,7 +42,9 @@ EXPLORATION = ("explore-fn1.5", "explore-fn3", "explore-fn4.5")
 def least_grip(run: Run) -> NDArray[np.float64]:
     """The least normal force that holds the transmitted force, ``|ft_true| / (mu_d mu_scale(t))``, N."""
     sc = run.scenario
-    return np.abs(np.asarray(run.data["ft_true"], dtype=float)) / (sc.contact.mu_d * sc.mu_scale(run.data["t"]))
+    least: NDArray[np.float64] = np.abs(np.asarray(run.data["ft_true"], dtype=float)) / (
+        sc.contact.mu_d * sc.mu_scale(run.data["t"]))
+    return least
 
 
 def control_score(run: Run, controller: str) -> dict[str, Any]:
@@ -194,8 +196,8 @@ def oracle_slip(scenario: Scenario | str | Path, mu: float) -> dict[str, Any]:
     i0 = int(sliding[0])
     oracle = _Oracle(GripController(sc.contact, rate=sc.sensor.rate, mu=mu, actuator=act), i0, act.fn_max)
     run = simulate(sc, controller=oracle)
-    return {"scenario": sc.label, "onset": float(first.data["t"][i0]), "slip_mm": 1e3 * float(run.data["gross_slip"][-1]),
-            "kf_slip_mm": kf}  # fmt: skip
+    return {"scenario": sc.label, "onset": float(first.data["t"][i0]),
+            "slip_mm": 1e3 * float(run.data["gross_slip"][-1]), "kf_slip_mm": kf}  # fmt: skip
 
 
 def _closed_loop(scenarios: Iterable[Scenario]) -> list[Scenario]:
@@ -265,7 +267,8 @@ def format_control_table(rows: Sequence[dict[str, Any]], faults: SensorFaults | 
     lines = [head, "-" * len(head)]
     for r in rows:
         lines.append(f"{r['scenario']:18s} {r['controller']:14s} {r['slip_mm']:8.3f} {r['creep_mm']:9.3f} "
-                     f"{r['fn_mean']:8.3f} {r['fn_peak']:8.3f} {r['efficiency']:7.2f} {'yes' if r['lost'] else 'no':>5s}")  # fmt: skip
+                     f"{r['fn_mean']:8.3f} {r['fn_peak']:8.3f} {r['efficiency']:7.2f} "
+                     f"{'yes' if r['lost'] else 'no':>5s}")  # fmt: skip
     if rows:
         lines.append(f"mu_hat = {rows[0].get('mu_hat', math.nan):.4f}; slip = final gross slip (scored), creep = "
                      f"final slip_disp; efficiency = mean fn / mean |ft_true|/(mu_d mu_scale)")  # fmt: skip

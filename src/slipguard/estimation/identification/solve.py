@@ -14,6 +14,7 @@ import math
 import os
 import time
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -43,6 +44,9 @@ from slipguard.io.logs import Log
 from slipguard.noise import white_noise_std
 from slipguard.scenario.schema import Contact, Scenario
 from slipguard.sim.simulate import DEFAULT_TOLERANCE, Tolerance
+
+if TYPE_CHECKING:  # pragma: no cover
+    from scipy.optimize import OptimizeResult
 
 __all__ = ["fit", "KEEP", "START_SPREAD"]
 
@@ -170,7 +174,8 @@ def fit(
         # reaches the noise with every parameter determined), with half of it each
         sols.append(_solve(rough, coords, max_nfev if k == 0 else max(1, max_nfev // 2),
                            _sliding_stage(rough, coords, x0)))  # fmt: skip
-        if k == 0 and starts > 1 and _reached_noise(sols[0], n, noise) and all(_assess(rough, coords, sols).good.values()):
+        if (k == 0 and starts > 1 and _reached_noise(sols[0], n, noise)
+                and all(_assess(rough, coords, sols).good.values())):
             # the rival check (rule 5) can only demote a parameter; with every one determined by rules 1-4 at
             # the noise there is no other minimum to look for (measured: on a load ramp with sigma0, sigma1, nu0
             # poorly determined, a single start also called mu_s determined, 26 % off)
@@ -183,7 +188,8 @@ def fit(
         sols[best] = polished if polished.status != 0 or sols[best].status == 0 else _keep_status(polished)
     full = _assess(problem, coords, sols)
     nfev = problem.nfev + (rough.nfev if rough is not problem else 0)
-    written, sub, limits = names, full, {}
+    limits: dict[str, float] = {}
+    written, sub = names, full
     if keep == "determined":
         written, sub, extra = _refit_determined(replay, measured, tol, workers, coords, full, max_nfev, notes)
         nfev += extra
@@ -246,9 +252,9 @@ def _bound_scan(replay: Scenario, measured: NDArray[np.float64], tol: Tolerance,
     return rest, full, {}, nfev
 
 
-def _keep_status(sol):  # type: ignore[no-untyped-def]
+def _keep_status(sol: OptimizeResult) -> OptimizeResult:
     """A polish that used its whole budget from a converged search: converged all the same (status 2)."""
-    sol.status = 2
+    sol["status"] = 2  # OptimizeResult is a dict whose keys read as attributes
     return sol
 
 
@@ -258,11 +264,11 @@ def _with_elapsed(result: FitResult, elapsed: float) -> FitResult:
     return replace(result, elapsed=elapsed)
 
 
-def _rms(sol, n: int) -> float:  # type: ignore[no-untyped-def]
+def _rms(sol: OptimizeResult, n: int) -> float:
     return math.sqrt(2.0 * float(sol.cost) / n)
 
 
-def _reached_noise(sol, n: int, noise: float) -> bool:  # type: ignore[no-untyped-def]
+def _reached_noise(sol: OptimizeResult, n: int, noise: float) -> bool:
     """The fit converged (not at its evaluation limit) to a residual at the noise level."""
     return bool(sol.status > 0 and noise > 0 and _rms(sol, n) <= MISFIT_RATIO * noise)
 
@@ -321,7 +327,7 @@ def _sliding_stage(problem: _Problem, coords: _Coordinates, x0: NDArray[np.float
     origin = np.array([getattr(start, n) for n in first])
 
     def contact(sub: NDArray[np.float64]) -> Contact:
-        values = dict(zip(first, (float(v) for v in origin * np.exp(sub))))
+        values = dict(zip(first, (float(v) for v in origin * np.exp(sub)), strict=True))
         return _ordered(start, values, lower_mu_d="mu_s" not in coords.free)
 
     def residuals(sub: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -330,13 +336,14 @@ def _sliding_stage(problem: _Problem, coords: _Coordinates, x0: NDArray[np.float
     hi = np.full(len(first), -math.log(_TINY))
     if "mu_d" in first and "mu_s" not in coords.free:
         hi[first.index("mu_d")] = math.log(start.mu_s / start.mu_d)
+    step = np.full(len(first), _DIFF_STEP)  # the relative step of each coordinate
     sol = least_squares(residuals, np.zeros(len(first)), bounds=(np.full(len(first), math.log(_TINY)), hi),
-                        method="trf", diff_step=_DIFF_STEP, max_nfev=20 * len(first), xtol=1e-6, ftol=1e-8)  # fmt: skip
+                        method="trf", diff_step=step, max_nfev=20 * len(first), xtol=1e-6, ftol=1e-8)  # fmt: skip
     lo, hi_all = coords.bounds()
     return np.clip(coords.encode(contact(sol.x)), lo, hi_all)
 
 
-def _solve(problem: _Problem, coords: _Coordinates, max_nfev: int, start: NDArray[np.float64]):  # type: ignore[no-untyped-def]
+def _solve(problem: _Problem, coords: _Coordinates, max_nfev: int, start: NDArray[np.float64]) -> OptimizeResult:
     from scipy.optimize import least_squares
 
     lo, hi = coords.bounds()
@@ -430,7 +437,8 @@ def _result(log: Log, problem: _Problem, coords: _Coordinates, full: _Assessed, 
         contact=contact, estimates={k: est[k] for k in names}, std_errors=se, well_determined=good,
         rms=rms, n_samples=int(problem.valid.sum()), simulated=simulated, t=np.asarray(log.t, dtype=float),
         measured=np.asarray(log.ft, dtype=float), fn=problem.replay.grip(problem.t), start=coords.start,
-        correlation=corr, reasons=why, free=names, nfev=nfev, elapsed=0.0, message=str(getattr(full.sol, "message", "")),
+        correlation=corr, reasons=why, free=names, nfev=nfev, elapsed=0.0,
+        message=str(getattr(full.sol, "message", "")),
         inputs=problem.replay.replace(contact=contact), source=log.source, noise=noise, warnings=tuple(warnings),
         written=written, keep=keep, rms_all=full.rms, notes=tuple(notes),
     )  # fmt: skip
