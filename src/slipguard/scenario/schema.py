@@ -5,22 +5,26 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from slipguard.errors import ScenarioError
 from slipguard.scenario.rules import FIELDS, cross_failures, field_failure
 from slipguard.scenario.signals import Signal
 
+if TYPE_CHECKING:  # pragma: no cover
+    from _typeshed import DataclassInstance
+
 __all__ = ["Contact", "Sensor", "Actuator", "Truth", "Scenario"]
 
 
-def _validate(section: str, obj: object) -> None:
+def _validate(section: str, obj: DataclassInstance) -> None:
     """Every rule of :mod:`slipguard.scenario.rules` on one section's fields, on construction.
 
     A file's loader words its own message (with the file and the key); this
     is the same rule for a section built in code.
     """
     values: dict[str, float] = {}
-    for f in fields(obj):  # type: ignore[arg-type]
+    for f in fields(obj):
         name = f"{section}.{f.name}" if section else f.name
         value = getattr(obj, f.name)
         if name not in FIELDS or isinstance(value, str):
