@@ -49,6 +49,7 @@ from slipguard.estimation.stick_model import (
     reduce_fast,
     stick_model,
 )
+from slipguard.io.log_model import Log, as_log
 from slipguard.noise import white_noise_std, white_noise_std_blocks
 from slipguard.scenario.schema import Contact
 
@@ -1072,26 +1073,8 @@ class DetectionResult:
         return plot_detection_result(self, path)
 
 
-def _column(log: Any, name: str) -> NDArray[np.float64] | None:
-    if isinstance(log, dict):
-        value = log.get(name)
-    else:
-        value = getattr(log, name, None)
-        if value is None and hasattr(log, "data"):
-            value = log.data.get(name)
-    return None if value is None else np.asarray(value, dtype=float)
-
-
-def _arrays(log: Any) -> tuple[NDArray[np.float64], ...]:
-    cols = {name: _column(log, name) for name in ("t", "ft", "fn")}
-    for name, value in cols.items():
-        if value is None:
-            msg = f"the log has no column {name!r}"
-            raise EstimationError(msg)
-    t, ft, fn = cols["t"], cols["ft"], cols["fn"]
-    assert t is not None and ft is not None and fn is not None  # noqa: S101 - narrowing for typing
-    base = _column(log, "base")
-    base = np.zeros_like(t) if base is None else base
+def _arrays(log: Log) -> tuple[NDArray[np.float64], ...]:
+    t, ft, fn, base = log.t, log.ft, log.fn, log.base
     if not (t.ndim == ft.ndim == fn.ndim == base.ndim == 1 and len(t) == len(ft) == len(fn) == len(base)):
         msg = "the log's columns t, ft, fn, base must be 1-D and of one length"
         raise EstimationError(msg)
@@ -1300,8 +1283,10 @@ def detect(data: Any, contact: Contact, *, rate: float | None = None, mu: float 
     Parameters
     ----------
     data : Log, Run or mapping
-        Anything with columns ``t`` (s), ``ft``, ``fn`` (N) and optionally
-        ``base`` (m; 0 when absent).  Other columns are ignored.
+        A :class:`~slipguard.io.logs.Log`, or what :func:`slipguard.io.logs.as_log`
+        makes one of: a simulated run, a mapping or table with columns ``t``
+        (s), ``ft``, ``fn`` (N) and optionally ``base`` (m; 0 when absent).
+        Other columns are ignored.
     contact : Contact
         The contact's model parameters.
     method : {"kf", "cone", "highpass", "innovation"}
@@ -1329,8 +1314,16 @@ def detect(data: Any, contact: Contact, *, rate: float | None = None, mu: float 
         The same residuals (to 1e-9 N) and alarms as feeding a
         :class:`SlipDetector` built with the same noise sample by sample
         (with ``t``; with the grid's times where ``clock`` is ``"grid"``).
+
+    Raises
+    ------
+    TypeError
+        ``data`` is not a log (see :func:`slipguard.io.logs.as_log`).
+    EstimationError
+        Columns not 1-D or of different lengths, an empty log, times not
+        finite and strictly increasing, or an unknown method.
     """
-    t, ft, fn, base, dt = _arrays(data)
+    t, ft, fn, base, dt = _arrays(as_log(data))
     _jit.for_size(len(t), "detection")
     if method not in METHODS:
         msg = f"unknown detection method {method!r}; expected one of {', '.join(METHODS)}"

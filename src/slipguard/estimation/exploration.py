@@ -50,6 +50,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from slipguard.errors import EstimationError
+from slipguard.io.log_model import Log, as_log
 from slipguard.noise import white_noise_std
 from slipguard.scenario.schema import Contact
 
@@ -328,43 +329,29 @@ def _confirm(s: NDArray[np.float64], aft: NDArray[np.float64], base: NDArray[np.
     return None
 
 
-def _columns(log: Any) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
+def _columns(log: Log) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
                                   NDArray[np.float64] | None]:  # fmt: skip
-    def col(name: str) -> NDArray[np.float64] | None:
-        value = log.get(name) if isinstance(log, dict) else getattr(log, name, None)
-        if value is None and hasattr(log, "data") and isinstance(log.data, dict):
-            value = log.data.get(name)
-        return None if value is None else np.asarray(value, dtype=float)
-
-    t, ft, fn = col("t"), col("ft"), col("fn")
-    for name, value in (("t", t), ("ft", ft), ("fn", fn)):
-        if value is None:
-            msg = f"the exploration log has no column {name!r} (needs t, ft, fn and optionally base)"
-            raise EstimationError(msg)
-    assert t is not None and ft is not None and fn is not None  # noqa: S101 - narrowing for typing
+    t, ft, fn = log.t, log.ft, log.fn
     if not (t.ndim == ft.ndim == fn.ndim == 1 and len(t) == len(ft) == len(fn)):
         msg = "the exploration log's columns t, ft, fn must be 1-D and of one length"
         raise EstimationError(msg)
     if len(t) < 3 or not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
         msg = "the exploration log's times must be finite, strictly increasing and at least 3"
         raise EstimationError(msg)
-    base = col("base")
+    base = log.base if log.has_base else None
     if base is not None and (base.shape != t.shape or not np.all(np.isfinite(base))):
-        base = None
-    if getattr(log, "has_base", True) is False:
         base = None
     return t, ft, fn, base
 
 
-def _announcement(log: Any, t: NDArray[np.float64], contact: Contact | None,
+def _announcement(log: Log, t: NDArray[np.float64], contact: Contact | None,
                   st: ExplorationSettings) -> tuple[int | None, NDArray[np.bool_] | None]:  # fmt: skip
     """Index of the detector's first alarm (None: none, or no detector), and its alarm (None: no detector)."""
     if st.method is None or contact is None:
         return None, None
     from slipguard.estimation.detector import detect
 
-    data = {"t": t, "ft": log["ft"], "fn": log["fn"], "base": log["base"]}
-    alarm = np.asarray(detect(data, contact, method=st.method).alarm, dtype=bool)
+    alarm = np.asarray(detect(log, contact, method=st.method).alarm, dtype=bool)
     hits = np.flatnonzero(alarm)
     return (int(hits[0]) if hits.size else None), alarm
 
@@ -502,8 +489,9 @@ def read_breakaway(log: Any, contact: Contact | None = None, settings: Explorati
 
     Parameters
     ----------
-    log : Run, Log or mapping
-        Columns ``t`` (s), ``ft``, ``fn`` (N) and optionally ``base`` (m).
+    log : Log, Run or mapping
+        A :class:`~slipguard.io.logs.Log`, or what :func:`slipguard.io.logs.as_log`
+        makes one of (columns ``t`` (s), ``ft``, ``fn`` (N) and optionally ``base`` (m)).
     contact : Contact, optional
         The contact's model parameters (for the detector and the stuck
         stiffness); without it only the force confirms the slip.
@@ -524,8 +512,9 @@ def read_breakaway(log: Any, contact: Contact | None = None, settings: Explorati
         (:func:`check_plateau`).
     """
     st = settings or ExplorationSettings()
-    t, ft, fn, base = _columns(log)
     name = source or str(getattr(log, "source", "") or "log")
+    log = as_log(log)
+    t, ft, fn, base = _columns(log)
     dt = float(np.median(np.diff(t)))
     aft, fnc = np.abs(ft), np.where(fn > st.min_fn, fn, np.nan)
     width = max(int(round(st.smooth / dt)), 1)
@@ -539,8 +528,7 @@ def read_breakaway(log: Any, contact: Contact | None = None, settings: Explorati
     min_ft = st.min_force * max(sigma_t, 1e-4) / math.sqrt(width | 1)
     n_hold = max(int(round(st.hold / dt)), 2)
     moving = base is not None and float(np.ptp(base)) > 0
-    alarm, alarms = _announcement({"ft": ft, "fn": fn, "base": base if base is not None else np.zeros_like(t)}, t,
-                                  contact, st)  # fmt: skip
+    alarm, alarms = _announcement(Log._viewed(t, ft, fn, base, name), t, contact, st)
     ks = _stuck_stiffness(contact)
     confirmed = _confirm(s, ft_s, base if moving else None, 0 if alarm is None else alarm, n_hold, noise_s, ks, st,
                          min_ft)  # fmt: skip

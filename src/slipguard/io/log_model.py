@@ -50,12 +50,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from slipguard.errors import LogError
+from slipguard.errors import EstimationError, LogError
 from slipguard.io.subsample import blocks_of
 from slipguard.noise import white_noise_std_blocks
 
 __all__ = [
     "Log",
+    "as_log",
+    "MissingColumnError",
     "log_notes",
     "shift_note",
     "EPOCH_MIN",
@@ -160,6 +162,19 @@ class Log:
         return log
 
     @classmethod
+    def _viewed(cls, t: ArrayLike, ft: ArrayLike, fn: ArrayLike, base: ArrayLike | None, source: str,
+                load: ArrayLike | None = None) -> Log:  # fmt: skip
+        """A log of read-only views of the caller's columns (float arrays are not copied; values not checked)."""
+
+        def view(values: ArrayLike) -> NDArray[np.float64]:
+            return np.asarray(values, dtype=float).view()
+
+        t_v = view(t)
+        base_v = np.zeros_like(t_v) if base is None else view(base)
+        return cls._owned(t_v, view(ft), view(fn), base_v, source, base is not None,
+                          None if load is None else view(load))  # fmt: skip
+
+    @classmethod
     def from_arrays(
         cls,
         t: ArrayLike,
@@ -215,6 +230,72 @@ class Log:
     def rate(self) -> float:
         """Nominal sampling rate, Hz: 1 / the median time step."""
         return float(1.0 / np.median(np.diff(self.t)))
+
+
+_COLUMNS = ("t", "ft", "fn", "base", "load")
+
+
+class MissingColumnError(LogError, EstimationError):
+    """A log without a column it needs: a :class:`LogError`, and an ``EstimationError`` as detect and explore raised."""
+
+
+def as_log(data: Any, source: str | None = None) -> Log:
+    """The one input of ``detect``, ``explore`` and ``fit``: a :class:`Log`, from what they accept.
+
+    A :class:`Log` is returned as it is; a simulated run (any object with a
+    ``to_log()`` method, e.g. :class:`slipguard.sim.Run`) as ``to_log()``; a
+    mapping (``{"t": ..., "ft": ..., "fn": ...}``) or an object with those
+    columns as attributes (a :class:`pandas.DataFrame`, a record) as a log of
+    read-only views of its columns, ``base`` and ``load`` optional.  The
+    values are not checked here (:func:`slipguard.io.logs.read_log` and
+    :meth:`Log.from_arrays` check every rule; each estimator checks what it
+    needs).
+
+    Parameters
+    ----------
+    data : Log, Run, mapping or object with columns
+        The log; columns ``t`` (s), ``ft`` and ``fn`` (N), optional ``base``
+        (m) and ``load`` (N).
+    source : str, optional
+        The converted log's :attr:`Log.source` (default ``"<arrays>"``).
+
+    Returns
+    -------
+    Log
+        The log.
+
+    Raises
+    ------
+    TypeError
+        ``data`` is none of these.
+    MissingColumnError
+        A mapping or object without one of the columns ``t``, ``ft``, ``fn``
+        (a :class:`~slipguard.errors.LogError` and an
+        :class:`~slipguard.errors.EstimationError`).
+    """
+    if isinstance(data, Log):
+        return data
+    if callable(getattr(type(data), "to_log", None)):
+        log = data.to_log()
+        if not isinstance(log, Log):
+            msg = f"{type(data).__name__}.to_log() returned a {type(log).__name__}, not a slipguard Log"
+            raise TypeError(msg)
+        return log
+    columns: dict[str, Any]
+    if isinstance(data, Mapping):
+        columns = {name: data.get(name) for name in _COLUMNS}
+    elif any(hasattr(data, name) for name in ("t", "ft", "fn")):
+        columns = {name: getattr(data, name, None) for name in _COLUMNS}
+    else:
+        msg = (f"expected a log: a slipguard Log (slipguard.io.logs.read_log, Log.from_arrays), a simulated Run, "
+               f"or a mapping or table with columns t, ft, fn (base, load optional); got {type(data).__name__}")
+        raise TypeError(msg)
+    name = "<arrays>" if source is None else source
+    for key in ("t", "ft", "fn"):
+        if columns[key] is None:
+            msg = f"{name}: the log has no column {key!r}; expected columns t, ft, fn (base, load optional)"
+            raise MissingColumnError(msg)
+    return Log._viewed(columns["t"], columns["ft"], columns["fn"], columns["base"], name, columns["load"])
 
 
 @dataclass(frozen=True)

@@ -53,6 +53,7 @@ from slipguard.io.log_model import (
     NEG_FN_SIGMAS,
     TIME_UNITS,
     Log,
+    as_log,
     log_notes,
     shift_note,
 )
@@ -61,6 +62,7 @@ from slipguard.io.stream import CHUNK_ROWS, LogChunk, LogStream, estimated_rows
 
 __all__ = [
     "Log",
+    "as_log",
     "read_log",
     "log_notes",
     "shift_note",

@@ -16,6 +16,8 @@ from slipguard.sim.truth import SlipEvent, slip_events
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
 
+    from slipguard.io.log_model import Log
+
 __all__ = ["Run", "COLUMNS", "CLOSED_LOOP_COLUMNS"]
 
 #: the output columns of format v1, in order
@@ -73,6 +75,23 @@ class Run:
     def events(self) -> list[SlipEvent]:
         """The ground-truth slip events (docs/format.md, "Slip events")."""
         return slip_events(self.data["t"], self.data["sliding"], self.scenario.truth)
+
+    def to_log(self) -> Log:
+        """What a robot records of this run, as a log: ``t, ft, fn, base`` and the external ``load``.
+
+        The columns are read-only views of the run's (no copy); the log's
+        source is the scenario's label.  This is what ``detect``, ``explore``
+        and ``fit`` read of a run.
+
+        Returns
+        -------
+        slipguard.io.logs.Log
+            The log (``has_base`` True: a run records its base, at rest or not).
+        """
+        from slipguard.io.log_model import Log
+
+        d = self.data
+        return Log._viewed(d["t"], d["ft"], d["fn"], d["base"], self.scenario.label, d.get("load"))
 
     def to_numpy(self) -> NDArray[np.float64]:
         """The table as one (samples, columns) float array."""

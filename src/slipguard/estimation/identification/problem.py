@@ -13,12 +13,13 @@ import math
 from collections.abc import Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from slipguard.errors import EstimationError
-from slipguard.io.logs import Log
+from slipguard.io.log_model import Log, as_log
 from slipguard.model.contact import tangential_force
 from slipguard.scenario.schema import Contact, Scenario, Sensor
 from slipguard.scenario.signals import Component, Signal
@@ -81,7 +82,7 @@ def _table(t: NDArray[np.float64], values: NDArray[np.float64]) -> Signal:
     return Signal((Component("table", {"t": tuple(t.tolist()), "value": tuple(values.tolist())}),))
 
 
-def fit_scenario(log: Log, contact: Contact, *, fn_cutoff: float | None = FN_CUTOFF) -> Scenario:
+def fit_scenario(log: Log | Any, contact: Contact, *, fn_cutoff: float | None = FN_CUTOFF) -> Scenario:
     """The scenario that replays a log's inputs: fn, and the base and the load where the log has them.
 
     Time is shifted to start at 0 and the base to start at 0 (the model
@@ -90,8 +91,8 @@ def fit_scenario(log: Log, contact: Contact, *, fn_cutoff: float | None = FN_CUT
 
     Parameters
     ----------
-    log : Log
-        The recorded log.
+    log : Log, Run or mapping
+        The recorded log (see :func:`slipguard.io.logs.as_log`).
     contact : Contact
         The contact to simulate.
     fn_cutoff : float or None
@@ -103,6 +104,7 @@ def fit_scenario(log: Log, contact: Contact, *, fn_cutoff: float | None = FN_CUT
         When the log lacks what the contact needs to move (a base for a fixed
         object, a base or a load otherwise) or has a load on a fixed object.
     """
+    log = as_log(log)
     _check_columns(log, contact)
     t = np.asarray(log.t - log.t[0], dtype=float)
     grip = _table(t, smooth_fn(t, np.asarray(log.fn), fn_cutoff))

@@ -14,7 +14,7 @@ import math
 import os
 import time
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -40,7 +40,7 @@ from slipguard.estimation.identification.uncertainty import (
     _Assessed,
     _handover_checks,
 )
-from slipguard.io.logs import Log
+from slipguard.io.log_model import Log, as_log
 from slipguard.noise import white_noise_std
 from slipguard.scenario.schema import Contact, Scenario
 from slipguard.sim.simulate import DEFAULT_TOLERANCE, Tolerance
@@ -63,7 +63,7 @@ START_SPREAD = 1.5
 
 @positional_deprecated(2, ("free",))
 def fit(
-    data: Log,
+    data: Log | Any,
     contact: Contact,
     *,
     free: Sequence[str] | str = DEFAULT_FREE,
@@ -89,8 +89,11 @@ def fit(
 
     Parameters
     ----------
-    data : Log
-        The recorded log (``t``, ``ft``, ``fn``; ``base`` and ``load`` optional).
+    data : Log, Run or mapping
+        The recorded log (``t``, ``ft``, ``fn``; ``base`` and ``load``
+        optional): a :class:`~slipguard.io.logs.Log`, or what
+        :func:`slipguard.io.logs.as_log` makes one of (a simulated run, a
+        mapping or table of columns).
     contact : Contact
         The starting point of the free parameters and the values of the
         fixed ones.
@@ -148,6 +151,7 @@ def fit(
         no slip detector.
     """
     t_start = time.perf_counter()
+    data = as_log(data)
     if keep not in KEEP:
         msg = f"keep = {keep!r}; expected one of {', '.join(KEEP)}"
         raise EstimationError(msg)
@@ -279,9 +283,8 @@ def _mu_start(log: Log, contact: Contact, names: tuple[str, ...], notes: list[st
         return contact
     from slipguard.estimation.exploration import read_breakaway
 
-    data = {"t": log.t, "ft": log.ft, "fn": log.fn, "base": log.base if log.has_base else None}
     try:
-        point, _ = read_breakaway(data, contact, source=log.source)
+        point, _ = read_breakaway(log, contact, source=log.source)
     except EstimationError:
         return contact  # not an exploration: the given start
     mu_d = float(point.ratio_d)
