@@ -82,9 +82,15 @@ def run(args: argparse.Namespace) -> int:
         contact = scenarios[0].contact
     est = explore(items, contact)
     for p in est.points:
-        print(f"{p.source}: slip announced at t = {p.t_alarm:.3f} s (|ft|/fn = {p.ratio_alarm:.4f}), break-away at "
-              f"t = {p.t:.3f} s: |ft| = {p.ft:.4f} N, fn = {p.fn:.4f} N, |ft|/fn = {p.ratio:.4f}; "
-              f"plateau {p.ratio_d:.4f}")  # fmt: skip
+        announced = f"{p.source}: slip announced at t = {p.t_alarm:.3f} s (|ft|/fn = {p.ratio_alarm:.4f}), "
+        if p.peak_resolved:
+            print(f"{announced}static peak (break-away) at t = {p.t:.3f} s: |ft| = {p.ft:.4f} N, fn = {p.fn:.4f} N, "
+                  f"|ft|/fn = {p.ratio:.4f}, {p.peak_excess:.4f} above the plateau {p.ratio_d:.4f} "
+                  f"(noise alone: {p.peak_bound:.4f})")  # fmt: skip
+        else:
+            print(f"{announced}no static peak above the plateau (largest excess {p.peak_excess:+.4f}, noise alone "
+                  f"reaches {p.peak_bound:.4f}): break-away read at the onset of sliding, t = {p.t:.3f} s, "
+                  f"|ft|/fn = plateau {p.ratio_d:.4f}")  # fmt: skip
         print(f"  sliding: {p.evidence}")
     print(f"mu   = {est.mu:.4f} +- {_fmt(est.mu_std)}  (break-away, {len(est.points)} run(s))")
     print(f"mu_d = {est.mu_d:.4f} +- {_fmt(est.mu_d_std)}  (sliding plateau)")

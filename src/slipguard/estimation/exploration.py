@@ -27,10 +27,19 @@ How one run is read (every step from the measured ``t, ft, fn[, base]`` only):
    plateau on the default contact), so the break-away is not read at the
    alarm.  The slip event is followed from the announcement until the ratio
    collapses below ``release`` times its peak (the tangential drive removed)
-   or the log ends; the break-away point is the peak of ``s`` over it (the
-   Stribeck peak where there is one, the plateau where there is none) and the
-   kinetic ratio is the mean of ``s`` over the last half of it.
-4. **Plateau.** That last half must be a sliding plateau
+   or the log ends; the kinetic ratio is the mean of ``s`` over the last half
+   of it.
+4. **Break-away** (:func:`peak_bound`).  The largest ``s`` over the event is a
+   static (Stribeck) peak only if it stands above the plateau's mean by more
+   than the largest excursion noise alone gives over that many samples,
+   ``delta = sigma_s (sqrt(2 ln N) + z) + sigma_s sqrt(w / N_p)``.  Then the
+   break-away is the top of the first excursion of ``s`` above
+   ``plateau + delta`` (the first break-away, not a later stick-slip cycle).
+   Otherwise no peak is resolved (``peak_resolved`` False): the break-away
+   is read at the onset of sliding, the first sample where ``s`` reaches
+   ``plateau - delta`` (the knee), and its ratio is the plateau's, not the
+   maximum of noise (which would bias mu_hat upward).
+5. **Plateau.** That last half must be a sliding plateau
    (:func:`check_plateau`): a steady ratio, and the contact shown to slide
    over it (the base travelling one way far beyond what a stuck pad could
    take while the force stays flat, or the detector's alarm).  Otherwise the
@@ -59,7 +68,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = ["BreakAway", "FrictionEstimate", "ExplorationSettings", "explore", "read_breakaway",
            "slope_through_origin", "moving_mean", "plot_exploration", "check_plateau", "MU_PLAUSIBLE",
-           "mu_warning"]  # fmt: skip
+           "mu_warning", "peak_bound"]  # fmt: skip
 
 #: friction coefficients outside this range are implausible for a fingertip on an object (warned about)
 MU_PLAUSIBLE = (0.05, 2.5)
@@ -129,6 +138,10 @@ class ExplorationSettings:
     alarmed : float
         Without kinematic evidence, the detector's alarm must be on over at
         least this fraction of the plateau.
+    peak_z : float
+        Margin, in noise standard deviations of the smoothed ratio, by which
+        a static peak must exceed the largest excursion expected of noise
+        (:func:`peak_bound`).
     """
 
     smooth: float = 0.015
@@ -145,6 +158,7 @@ class ExplorationSettings:
     monotonic: float = 0.8
     beyond: float = 0.25
     alarmed: float = 0.5
+    peak_z: float = 3.0
 
 
 @dataclass(frozen=True)
@@ -154,9 +168,11 @@ class BreakAway:
     Parameters
     ----------
     t : float
-        Time of the break-away (the peak of |ft|/fn), s.
+        Time of the break-away, s: the static peak of |ft|/fn where one is
+        resolved, else the onset of sliding (the knee).
     ft : float
-        |ft| there (smoothed), N.
+        |ft| there (smoothed), N; without a resolved peak the plateau's ratio
+        times ``fn`` (the noise at one sample is not read as friction).
     fn : float
         fn there (smoothed), N.
     t_alarm : float
@@ -172,6 +188,14 @@ class BreakAway:
     evidence : str
         What shows that the contact slid over the plateau (see
         :func:`check_plateau`).
+    peak_resolved : bool
+        Whether a static peak stands above the plateau beyond the noise.
+    peak_excess : float
+        Largest smoothed |ft|/fn over the slip event minus the plateau's mean
+        ratio (dimensionless).
+    peak_bound : float
+        The excess noise alone may reach, ``delta`` of :func:`peak_bound`
+        (dimensionless).
     """
 
     t: float
@@ -184,6 +208,9 @@ class BreakAway:
     t_end: float
     source: str = ""
     evidence: str = ""
+    peak_resolved: bool = True
+    peak_excess: float = math.nan
+    peak_bound: float = math.nan
 
     @property
     def ratio(self) -> float:
@@ -220,14 +247,16 @@ class FrictionEstimate:
     traces: list[dict[str, Any]] = field(default_factory=list, repr=False)
 
     def as_dict(self) -> dict[str, Any]:
-        """``mu, mu_std, mu_d, mu_d_std`` and ``points`` (each ``t, ft, fn``), plain floats (NaN as None)."""
+        """``mu, mu_std, mu_d, mu_d_std`` and ``points`` (each ``t, ft, fn``, ``peak_resolved``, ...), plain floats (NaN as None)."""
         def num(x: float) -> float | None:
             return None if not math.isfinite(x) else float(x)
 
         return {"mu": num(self.mu), "mu_std": num(self.mu_std), "mu_d": num(self.mu_d),
                 "mu_d_std": num(self.mu_d_std),
                 "points": [{"t": p.t, "ft": p.ft, "fn": p.fn, "t_alarm": p.t_alarm, "ft_d": p.ft_d, "fn_d": p.fn_d,
-                            "source": p.source, "evidence": p.evidence} for p in self.points]}  # fmt: skip
+                            "source": p.source, "evidence": p.evidence, "peak_resolved": p.peak_resolved,
+                            "peak_excess": num(p.peak_excess), "peak_bound": num(p.peak_bound)}
+                           for p in self.points]}  # fmt: skip
 
     def plot(self, path: str | Path | None = None) -> Figure:
         """Each run's forces with its break-away, and the fitted lines (:func:`plot_exploration`).
@@ -290,6 +319,41 @@ def slope_through_origin(x: Sequence[float], y: Sequence[float]) -> tuple[float,
     if xa.size < 2:
         return b, math.nan
     return b, math.sqrt(float(np.sum((ya - b * xa) ** 2)) / (xa.size - 1) / sxx)
+
+
+def peak_bound(sigma: float, n_event: int, n_plateau: int, width: int, z: float = 3.0) -> float:
+    """How far above the plateau's mean noise alone may carry the smoothed ratio's maximum.
+
+    The maximum of ``N`` samples of Gaussian noise of standard deviation
+    ``sigma`` stays below ``sigma sqrt(2 ln N)`` but with vanishing
+    probability (a bound for independent samples, hence also for the
+    correlated samples of a moving mean); ``z`` more standard deviations
+    are the margin, and the plateau's mean itself is uncertain by
+    ``sigma sqrt(w / N_p)`` (``N_p / w`` independent means):
+
+    ``delta = sigma (sqrt(2 ln N) + z) + sigma sqrt(w / N_p)``.
+
+    Parameters
+    ----------
+    sigma : float
+        Noise standard deviation of the smoothed ratio |ft|/fn (dimensionless).
+    n_event : int
+        Samples over which the maximum is taken (the slip event).
+    n_plateau : int
+        Samples averaged into the plateau's mean.
+    width : int
+        Width of the moving mean, samples.
+    z : float
+        Margin, standard deviations.
+
+    Returns
+    -------
+    float
+        ``delta`` (dimensionless); a peak of the ratio is a static peak only
+        above ``plateau + delta``.
+    """
+    n, m = max(int(n_event), 2), max(int(n_plateau), 1)
+    return float(sigma) * (math.sqrt(2.0 * math.log(n)) + float(z) + math.sqrt(max(int(width), 1) / m))
 
 
 def _stuck_stiffness(contact: Contact | None) -> float:
@@ -554,9 +618,28 @@ def read_breakaway(log: Any, contact: Contact | None = None, settings: Explorati
     fixed = None if contact is None else contact.fixed_object
     evidence = check_plateau(s, ft_s, base if moving else None, half, dt, float(np.nanmedian(noise_s[half])), ks,
                              fixed, alarms, st, name)  # fmt: skip
-    point = BreakAway(t=float(t[i_peak]), ft=float(ft_s[i_peak]), fn=float(fn_s[i_peak]), t_alarm=float(t[i_a]),
-                      ratio_alarm=float(s[i_a]), ft_d=float(np.nanmean(aft[half])), fn_d=float(np.nanmean(fnc[half])),
-                      t_end=float(t[i_end]), source=name, evidence=evidence)  # fmt: skip
+    ft_d, fn_d = float(np.nanmean(aft[half])), float(np.nanmean(fnc[half]))
+    plateau = ft_d / fn_d
+    n_plateau = int(np.isfinite(s[half]).sum())
+    delta = peak_bound(float(np.nanmedian(noise_s[half])), i_end - i_a + 1, n_plateau, width | 1, st.peak_z)
+    excess = float(sw[i_peak]) - plateau
+    resolved = excess > delta
+    if resolved:
+        # the top of the first excursion above plateau + delta: the first break-away, not a later stick-slip cycle
+        i_up = i_a + int(np.flatnonzero(sw[i_a : i_end + 1] > plateau + delta)[0])
+        below = np.flatnonzero(sw[i_up : i_end + 1] <= plateau + delta)
+        i_down = i_up + int(below[0]) if below.size else i_end + 1
+        i_break = i_up + int(np.argmax(sw[i_up:i_down]))
+        ft_b, fn_b = float(ft_s[i_break]), float(fn_s[i_break])
+    else:
+        # no static peak: the onset of sliding, where the ratio first reaches the plateau within the noise bound
+        reached = np.flatnonzero((sw[: i_end + 1] >= plateau - delta) & (ft_s[: i_end + 1] >= min_ft))
+        i_break = int(reached[0]) if reached.size else i_a
+        fn_b = float(fn_s[i_break]) if math.isfinite(float(fn_s[i_break])) else fn_d
+        ft_b = plateau * fn_b
+    point = BreakAway(t=float(t[i_break]), ft=ft_b, fn=fn_b, t_alarm=float(t[i_a]), ratio_alarm=float(s[i_a]),
+                      ft_d=ft_d, fn_d=fn_d, t_end=float(t[i_end]), source=name, evidence=evidence,
+                      peak_resolved=bool(resolved), peak_excess=excess, peak_bound=delta)  # fmt: skip
     trace = {"t": t, "ft": ft, "fn": fn, "ratio": s, "source": name}
     return point, trace
 

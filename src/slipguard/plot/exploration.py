@@ -26,10 +26,6 @@ def _pm(value: float, std: float) -> str:
     return f"{value:.{decimals}f} ± {std:.{decimals}f}"
 
 
-#: a break-away peak within this fraction of the plateau's ratio is no peak (the force rose straight to it)
-_NO_PEAK = 0.005
-
-
 def _draw_exploration(est: FrictionEstimate) -> Figure:
     fig, (ax_t, ax_fit, ax_r) = new_figure(3, title="Friction by exploration", sharex=False)
     c = STYLE.color
@@ -46,12 +42,18 @@ def _draw_exploration(est: FrictionEstimate) -> Figure:
         if on.any():
             ax_t.plot(t[on], np.full(on.sum(), p.ft_d), color=c("ft_true"), lw=1.0, ls="--",
                       label="sliding plateau (mean)" if k == 0 else None)  # fmt: skip
-        ax_t.plot([p.t], [p.ft], "o", color=c("limit"), mfc="none", mew=1.3, ms=6,
-                  label="largest |ft|/fn (break-away)" if k == 0 else None)  # fmt: skip
-        no_peak = p.ratio - p.ratio_d <= _NO_PEAK * p.ratio_d
+        no_peak = not p.peak_resolved
+        first_of_kind = no_peak not in flat
         flat.append(no_peak)
-        note = f"{p.ratio:.3f}" + (" (no peak above the plateau)" if no_peak else f", plateau {p.ratio_d:.3f}")
-        ax_t.annotate(note, (p.t, p.ft), textcoords="offset points", xytext=(-4, 5), ha="right", fontsize=7)
+        ax_t.plot([p.t], [p.ft], "s" if no_peak else "o", color=c("limit"), mfc="none", mew=1.3, ms=6,
+                  label=("break-away: onset of sliding (no static peak)" if no_peak
+                         else "break-away: static peak") if first_of_kind else None)  # fmt: skip
+        if no_peak:
+            ax_t.annotate(f"{p.ratio:.3f} = plateau", (p.t, p.ft), textcoords="offset points", xytext=(6, -11),
+                          ha="left", fontsize=7)  # fmt: skip
+        else:
+            ax_t.annotate(f"peak {p.ratio:.3f}, plateau {p.ratio_d:.3f}", (p.t, p.ft), textcoords="offset points",
+                          xytext=(-4, 5), ha="right", fontsize=7)  # fmt: skip
     ax_t.set_xlabel("time (s)")
     ax_t.set_ylabel("force (N)")
     label_panel(ax_t, 0, "each run's forces, the slip announced, the sliding plateau")
@@ -66,7 +68,11 @@ def _draw_exploration(est: FrictionEstimate) -> Figure:
     ax_fit.plot(x, est.mu * x, color=c("limit"), lw=1.0, label=mu_text)
     ax_fit.plot(x, est.mu_d * x, color=c("ft"), lw=1.0, ls="--", label=mu_d_text)
     gap = (est.mu - est.mu_d) / est.mu_d if est.mu_d else math.inf
-    if abs(gap) < 0.02:
+    if flat and all(flat):
+        ax_fit.annotate("no run shows a static peak above its plateau beyond the noise:\n"
+                        r"each break-away is read at the onset of sliding, at the plateau's ratio ($\hat\mu = \hat\mu_d$)",
+                        (0.02, 0.95), xycoords="axes fraction", va="top", fontsize=STYLE.legend_size)  # fmt: skip
+    elif abs(gap) < 0.02:
         ax_fit.annotate(f"the two lines differ by {100 * gap:+.2f} %: see (c)", (0.02, 0.95),
                         xycoords="axes fraction", va="top", fontsize=STYLE.legend_size)  # fmt: skip
     ax_fit.set_xlabel("normal force fn (N)")

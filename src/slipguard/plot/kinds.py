@@ -128,6 +128,10 @@ class BreakAwayLike(Protocol):
         """End of the slip event, s."""
 
     @property
+    def peak_resolved(self) -> bool:
+        """Whether a static peak stands above the plateau beyond the noise (else ``t`` is the onset of sliding)."""
+
+    @property
     def ratio(self) -> float:
         """|ft| / fn at the break-away."""
         ...  # pragma: no cover
