@@ -247,7 +247,7 @@ class FrictionEstimate:
     traces: list[dict[str, Any]] = field(default_factory=list, repr=False)
 
     def as_dict(self) -> dict[str, Any]:
-        """``mu, mu_std, mu_d, mu_d_std`` and ``points`` (each ``t, ft, fn``, ``peak_resolved``, ...), plain floats (NaN as None)."""
+        """``mu, mu_std, mu_d, mu_d_std`` and ``points`` (``t, ft, fn``, ``peak_resolved``, ...), NaN as None."""
         def num(x: float) -> float | None:
             return None if not math.isfinite(x) else float(x)
 

@@ -69,8 +69,8 @@ def _draw_exploration(est: FrictionEstimate) -> Figure:
     ax_fit.plot(x, est.mu_d * x, color=c("ft"), lw=1.0, ls="--", label=mu_d_text)
     gap = (est.mu - est.mu_d) / est.mu_d if est.mu_d else math.inf
     if flat and all(flat):
-        ax_fit.annotate("no run shows a static peak above its plateau beyond the noise:\n"
-                        r"each break-away is read at the onset of sliding, at the plateau's ratio ($\hat\mu = \hat\mu_d$)",
+        ax_fit.annotate("no run shows a static peak above its plateau beyond the noise:\neach break-away is read "
+                        r"at the onset of sliding, at the plateau's ratio ($\hat\mu = \hat\mu_d$)",
                         (0.02, 0.95), xycoords="axes fraction", va="top", fontsize=STYLE.legend_size)  # fmt: skip
     elif abs(gap) < 0.02:
         ax_fit.annotate(f"the two lines differ by {100 * gap:+.2f} %: see (c)", (0.02, 0.95),
