@@ -2,8 +2,8 @@
 
 :func:`actuator_force` is the numpy-side twin of the compiled one the
 integrator evaluates inside a step (``slipguard.sim.integrator``, input code
-5); a test holds the two equal.  :func:`clip_command` is what the actuator
-makes of a controller's command.
+``CODE_ACTUATOR`` of ``slipguard._slots``); a test holds the two equal.
+:func:`clip_command` is what the actuator makes of a controller's command.
 """
 
 from __future__ import annotations

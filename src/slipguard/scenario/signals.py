@@ -14,6 +14,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from slipguard._slots import CODE_CONSTANT, CODE_RAMP, CODE_SINE, CODE_STEP, CODE_TABLE
+
 __all__ = ["Component", "Signal", "KINDS", "pack", "KIND_CODES"]
 
 #: keys of each kind: (required, optional with defaults)
@@ -26,7 +28,13 @@ KINDS: dict[str, tuple[tuple[str, ...], dict[str, float]]] = {
 }
 
 #: integer code of each kind in the packed form
-KIND_CODES = {"constant": 0, "step": 1, "ramp": 2, "sine": 3, "table": 4}
+KIND_CODES = {
+    "constant": CODE_CONSTANT,
+    "step": CODE_STEP,
+    "ramp": CODE_RAMP,
+    "sine": CODE_SINE,
+    "table": CODE_TABLE,
+}
 
 
 @dataclass(frozen=True)
@@ -264,7 +272,7 @@ def pack(signal: Signal) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         is packed as one constant component of value ``default``.
     table : ndarray
         The tables' ``t`` and ``value`` arrays, concatenated; a table row holds
-        ``[4, offset, length, 0, 0, 0]``.
+        ``[CODE_TABLE, offset, length, 0, 0, 0]`` (codes: :mod:`slipguard._slots`).
     """
     rows: list[list[float]] = []
     table: list[float] = []

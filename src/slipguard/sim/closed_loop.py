@@ -28,6 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from slipguard import _jit
+from slipguard._slots import CODE_ACTUATOR, U_GRIP
 from slipguard.control.protocol import Controller
 from slipguard.errors import SlipguardError
 from slipguard.model.actuator import actuator_force, clip_command
@@ -48,9 +49,9 @@ from slipguard.sim.run import CLOSED_LOOP_COLUMNS, Run
 
 __all__ = ["Controller", "SensorFaults", "fault_masks", "simulate_closed_loop", "actuator_force"]
 
-#: the integrator's input slot of the normal force, and the code of the actuator's input (slipguard.sim.integrator)
-_GRIP_SLOT = 5.0
-_ACTUATOR_CODE = 5.0
+#: the integrator's input slot of the normal force, and the code of the actuator's input (slipguard._slots)
+_GRIP_SLOT = float(U_GRIP)
+_ACTUATOR_CODE = float(CODE_ACTUATOR)
 
 
 @dataclass(frozen=True)

@@ -24,6 +24,24 @@ from numba import types as nt
 from numpy.typing import NDArray
 
 from slipguard._jit import njit
+from slipguard._slots import (
+    CODE_ACTUATOR,
+    CODE_CONSTANT,
+    CODE_RAMP,
+    CODE_SINE,
+    CODE_STEP,
+    CODE_TABLE,
+    N_INPUTS,
+    U_BASE,
+    U_BASE_D1,
+    U_BASE_D2,
+    U_GRIP,
+    U_GRIP_D1,
+    U_LOAD,
+    U_LOAD_D1,
+    U_MU,
+    U_MU_D1,
+)
 from slipguard.model.lugre import CONTACT_FORCE_MIN
 from slipguard.scenario.schema import Contact
 
@@ -97,7 +115,7 @@ def pack_contact(contact: Contact) -> NDArray[np.float64]:
 
 @njit((_RVA, _F8), cache=True, nogil=True)
 def _actuator_row(row: NDArray[np.float64], t: float) -> tuple[float, float, float]:
-    """The actuator's normal force on one sample interval (code 5).
+    """The actuator's normal force on one sample interval (``CODE_ACTUATOR``, :mod:`slipguard._slots`).
 
     ``row = [5, t0, fn0, c, tau, rate_limit]``: from ``fn0`` at ``t0`` the
     force follows the held command ``c`` through a first-order lag ``tau``
@@ -140,15 +158,15 @@ def _eval_row(row: NDArray[np.float64], table: NDArray[np.float64], t: float,
               tseg: float) -> tuple[float, float, float]:
     """Value, first and second derivative of one packed component at ``t``."""
     code = int(row[0])
-    if code == 0:
+    if code == CODE_CONSTANT:
         return row[1], 0.0, 0.0
-    if code == 1:
+    if code == CODE_STEP:
         return (row[2] if tseg >= row[1] else 0.0), 0.0, 0.0
-    if code == 2:
+    if code == CODE_RAMP:
         rate, start, stop = row[1], row[2], row[3]
         d1 = rate if start <= tseg < stop else 0.0
         return rate * (min(max(t, start), stop) - start), d1, 0.0
-    if code == 3:
+    if code == CODE_SINE:
         amp, start = row[1], row[4]
         if tseg < start:
             return 0.0, 0.0, 0.0
@@ -156,8 +174,9 @@ def _eval_row(row: NDArray[np.float64], table: NDArray[np.float64], t: float,
         arg = w * (t - start) + row[3]
         sa = amp * math.sin(arg)
         return sa, amp * w * math.cos(arg), -w * w * sa
-    if code == 5:
+    if code == CODE_ACTUATOR:
         return _actuator_row(row, t)
+    # CODE_TABLE
     off, n = int(row[1]), int(row[2])
     tt = table[off : off + n]
     vv = table[off + n : off + 2 * n]
@@ -200,18 +219,19 @@ def pack_inputs(signals: tuple[Signal, Signal, Signal, Signal]) -> tuple[NDArray
     """Pack the base, load, grip and mu_scale signals into one table for :func:`integrate`.
 
     Returns ``rows`` of shape (n, 7), ``[slot, code, p1, ..., p5]`` where slot
-    is the position of the signal's value in the input vector ``u`` (0 base,
-    3 load, 5 grip, 7 mu_scale), and the concatenated ``table`` data.
+    is the position of the signal's value in the input vector ``u`` (``U_BASE``,
+    ``U_LOAD``, ``U_GRIP``, ``U_MU`` of :mod:`slipguard._slots`; its derivative
+    is the slot after it), and the concatenated ``table`` data.
     """
     from slipguard.scenario.signals import pack
 
     rows = []
     tables = []
     offset = 0
-    for slot, signal in zip((0, 3, 5, 7), signals, strict=True):
+    for slot, signal in zip((U_BASE, U_LOAD, U_GRIP, U_MU), signals, strict=True):
         comps, table = pack(signal)
         comps = comps.copy()
-        comps[comps[:, 0] == 4, 1] += offset
+        comps[comps[:, 0] == CODE_TABLE, 1] += offset
         rows.append(np.column_stack([np.full(len(comps), float(slot)), comps]))
         tables.append(table)
         offset += len(table)
@@ -241,9 +261,10 @@ def rhs_jac(
     s0, s1, s2 = p[4], p[5], p[6]
     mus, mud, nu0 = p[7], p[8], p[9]
     rigid, fixed = p[10] > 0.5, p[11] > 0.5
-    xb, dxb, ddxb, load, dload = u[0], u[1], u[2], u[3], u[4]
-    F = u[5] * u[7]
-    dF = u[6] * u[7] + u[5] * u[8]
+    xb, dxb, ddxb = u[U_BASE], u[U_BASE_D1], u[U_BASE_D2]
+    load, dload = u[U_LOAD], u[U_LOAD_D1]
+    F = u[U_GRIP] * u[U_MU]
+    dF = u[U_GRIP_D1] * u[U_MU] + u[U_GRIP] * u[U_MU_D1]
     x1, x2, x4, z = y[0], y[1], y[3], y[4]
     if rigid:
         x1, x2 = xb, dxb
@@ -323,21 +344,21 @@ def _inputs(t: float, tseg: float, rows: _Arr, table: _Arr, u: _Arr) -> None:
     Constants, ramps and sines, the common components, are evaluated inline;
     the rest through :func:`_eval_row`.
     """
-    for i in range(9):
+    for i in range(N_INPUTS):
         u[i] = 0.0
     for i in range(rows.shape[0]):
         slot = int(rows[i, 0])
         code = rows[i, 1]
-        if code == 0.0:
+        if code == CODE_CONSTANT:
             u[slot] += rows[i, 2]
             continue
-        if code == 2.0:
+        if code == CODE_RAMP:
             rate, start, stop = rows[i, 2], rows[i, 3], rows[i, 4]
             u[slot] += rate * (min(max(t, start), stop) - start)
             if start <= tseg < stop:
                 u[slot + 1] += rate
             continue
-        if code == 3.0:
+        if code == CODE_SINE:
             start = rows[i, 5]
             if tseg >= start:
                 amp = rows[i, 2]
@@ -346,14 +367,14 @@ def _inputs(t: float, tseg: float, rows: _Arr, table: _Arr, u: _Arr) -> None:
                 sa = amp * math.sin(arg)
                 u[slot] += sa
                 u[slot + 1] += amp * w * math.cos(arg)
-                if slot == 0:
-                    u[2] -= w * w * sa
+                if slot == U_BASE:
+                    u[U_BASE_D2] -= w * w * sa
             continue
         a, b, c = _eval_row(rows[i, 1:], table, t, tseg)
         u[slot] += a
         u[slot + 1] += b
-        if slot == 0:
-            u[2] += c
+        if slot == U_BASE:
+            u[U_BASE_D2] += c
 
 
 @njit((_M, _IV), cache=True, nogil=True)
