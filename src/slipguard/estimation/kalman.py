@@ -21,7 +21,7 @@ from scipy.linalg import matrix_balance, solve_discrete_are
 
 from slipguard.errors import EstimationError
 
-__all__ = ["steady_state", "predict", "update_joseph", "update_steady", "gain"]
+__all__ = ["steady_state", "predict", "update_joseph", "gain"]
 
 
 def steady_state(
@@ -187,12 +187,3 @@ def update_joseph(
         for j in range(n):
             P[i, j] = 0.5 * (Pn[i, j] + Pn[j, i])
     return e, S
-
-
-@numba.njit(cache=True)
-def update_steady(x: NDArray[np.float64], y: float, yhat: float, K: NDArray[np.float64]) -> float:
-    """Measurement update with a fixed gain, in place; returns the innovation, N."""
-    e = y - yhat
-    for i in range(x.shape[0]):
-        x[i] += K[i] * e
-    return e
