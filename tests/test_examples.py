@@ -31,7 +31,12 @@ def test_realtime_loop_in_real_time_counts_deadline_misses(
     assert module.main(["--seconds", "0.05"]) == 0
     out = capsys.readouterr().out
     assert re.search(r"deadline misses: \d+ of 50", out), out
-    assert "wall time 0.05" in out
+    # Each tick sleeps to its absolute deadline, so the loop cannot end before
+    # the last one (50 ticks at 1 kHz); how much later it ends depends on the
+    # machine's load and is not asserted.
+    wall = re.search(r"wall time ([0-9.]+) s", out)
+    assert wall is not None, out
+    assert float(wall.group(1)) >= 0.050
 
 
 def test_realtime_loop_replays_a_csv_log(
