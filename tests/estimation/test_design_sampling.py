@@ -13,6 +13,7 @@ import pytest
 from scipy.linalg import expm
 
 from slipguard.errors import EstimationError
+from slipguard.estimation._layout import MAT_B0, MAT_B1, MAT_FT, MAT_Q, MAT_SLIDE
 from slipguard.estimation.detector import (
     GRID_RUN,
     DetectorSettings,
@@ -96,20 +97,20 @@ def test_detector_matrices_nominal_exact_others_from_the_table() -> None:
     dts = np.array([1e-3, 1.13e-3, 0.87e-3, 5e-3, 1e-3])
     mats = design.mats(dts)
     assert np.isfinite(mats).all()
-    n, m = design.n, design.model.n
+    m = design.model.n
     for k, dt in enumerate(dts):
         slide = discretise(design.model, dt, np.array([design._slide_noise(), 0.0])).Q
         for f, q in enumerate(design.qs):
             dm = discretise(design.model, dt, np.array(q))
             o = mats[f, k]
             if dt == 1e-3:  # the nominal interval is today's exact sampling, to the bit
-                np.testing.assert_array_equal(o[:m, :m], dm.F.T)
-                np.testing.assert_array_equal(o[n : n + m, :m], dm.Q)
-            np.testing.assert_allclose(o[:m, :m], dm.F.T, rtol=1e-10, atol=1e-12 * np.abs(dm.F).max())
-            np.testing.assert_allclose(o[n : n + m, :m], dm.Q, rtol=1e-9, atol=1e-9 * np.abs(dm.Q).max())
-            np.testing.assert_allclose(o[2 * n, :m], dm.B[:, 0], rtol=1e-10, atol=1e-13)
-            np.testing.assert_allclose(o[2 * n + 1, :m], dm.B[:, 1], rtol=1e-10, atol=1e-16)
-            np.testing.assert_allclose(o[2 * n + 2 : 2 * n + 2 + m, :m], slide, rtol=1e-9,
+                np.testing.assert_array_equal(o[MAT_FT : MAT_FT + m, :m], dm.F.T)
+                np.testing.assert_array_equal(o[MAT_Q : MAT_Q + m, :m], dm.Q)
+            np.testing.assert_allclose(o[MAT_FT : MAT_FT + m, :m], dm.F.T, rtol=1e-10, atol=1e-12 * np.abs(dm.F).max())
+            np.testing.assert_allclose(o[MAT_Q : MAT_Q + m, :m], dm.Q, rtol=1e-9, atol=1e-9 * np.abs(dm.Q).max())
+            np.testing.assert_allclose(o[MAT_B0, :m], dm.B[:, 0], rtol=1e-10, atol=1e-13)
+            np.testing.assert_allclose(o[MAT_B1, :m], dm.B[:, 1], rtol=1e-10, atol=1e-16)
+            np.testing.assert_allclose(o[MAT_SLIDE : MAT_SLIDE + m, :m], slide, rtol=1e-9,
                                        atol=1e-9 * np.abs(slide).max())  # fmt: skip
 
 
@@ -143,7 +144,7 @@ def test_jitter_band_matches_the_exact_exponential(contact: Contact) -> None:
 def test_detector_band_in_the_kernels_terms_matches_the_composed_table() -> None:
     """The band's per-filter coefficients give the packed matrices of the composed table and of discretise."""
     design = _Design(Contact(), 1000.0, 0.004, 0.588, DetectorSettings())
-    n, m = design.n, design.model.n
+    m = design.model.n
     rng = np.random.default_rng(8)
     for dt in [*rng.uniform(0.75e-3, 1.25e-3, 6), 0.7e-3, 1.3e-3 * (1 - 1e-12)]:
         composed = design.mats(np.array([dt]))  # the composition path with the table's own band
@@ -153,9 +154,10 @@ def test_detector_band_in_the_kernels_terms_matches_the_composed_table() -> None
                                    keepdims=True).max())  # fmt: skip
         for f, q in enumerate(design.qs):
             dm = discretise(design.model, dt, np.array(q))
-            np.testing.assert_allclose(one[f, 0, :m, :m], dm.F.T, rtol=1e-11, atol=1e-13 * np.abs(dm.F).max())
-            np.testing.assert_allclose(one[f, 0, n : n + m, :m], dm.Q, rtol=1e-10, atol=1e-12 * np.abs(dm.Q).max())
-            assert np.array_equal(one[f, 0, n : n + m, :m], one[f, 0, n : n + m, :m].T)
+            Ft, Q = one[f, 0, MAT_FT : MAT_FT + m, :m], one[f, 0, MAT_Q : MAT_Q + m, :m]
+            np.testing.assert_allclose(Ft, dm.F.T, rtol=1e-11, atol=1e-13 * np.abs(dm.F).max())
+            np.testing.assert_allclose(Q, dm.Q, rtol=1e-10, atol=1e-12 * np.abs(dm.Q).max())
+            assert np.array_equal(Q, Q.T)
 
 
 def _exact_residuals(log: dict[str, np.ndarray], contact: Contact, intervals: np.ndarray) -> np.ndarray:
@@ -165,7 +167,7 @@ def _exact_residuals(log: dict[str, np.ndarray], contact: Contact, intervals: np
     design = _Design(contact, 1000.0, 0.004, 0.588, DetectorSettings())
     st, sc = design.fresh_state()
     mats = design.mats(np.array([design.dt, design.dt]))
-    n, m = design.n, design.model.n
+    m = design.model.n
     out = np.empty(len(log["t"]))
     for i in range(len(out)):
         k, dt = 0, design.dt
@@ -174,9 +176,9 @@ def _exact_residuals(log: dict[str, np.ndarray], contact: Contact, intervals: np
             F, B, Q = _exact(design.model, dt)
             for f in range(2):
                 o = mats[f, 1]
-                o[:m, :m], o[2 * n, :m], o[2 * n + 1, :m] = F.T, B[:, 0], B[:, 1]
-                o[n : n + m, :m] = np.tensordot(design.weights[f], Q, axes=1)
-                o[2 * n + 2 : 2 * n + 2 + m, :m] = np.tensordot(design.weights[2], Q, axes=1)
+                o[MAT_FT : MAT_FT + m, :m], o[MAT_B0, :m], o[MAT_B1, :m] = F.T, B[:, 0], B[:, 1]
+                o[MAT_Q : MAT_Q + m, :m] = np.tensordot(design.weights[f], Q, axes=1)
+                o[MAT_SLIDE : MAT_SLIDE + m, :m] = np.tensordot(design.weights[2], Q, axes=1)
         out[i] = _kernel.step(mats, design.cst, design.par, st, sc, log["ft"][i], log["fn"][i], log["base"][i], k,
                               dt)[0]  # fmt: skip
     return out

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from slipguard.errors import EstimationError
+from slipguard.estimation._layout import PAR_GATE_MASS
 from slipguard.estimation.detector import (
     DetectorSettings,
     SlipDetector,
@@ -191,10 +192,10 @@ def test_predictive_cone_is_off_for_a_fixed_object_and_without_mu() -> None:
 
     fixed = load_scenario("canon-stick-slip").contact
     assert fixed.fixed_object
-    assert _design(fixed, 1000.0, 0.004, 0.588, DetectorSettings()).par[16] == 0.0
+    assert _design(fixed, 1000.0, 0.004, 0.588, DetectorSettings()).par[PAR_GATE_MASS] == 0.0
     free = load_scenario("hold-shake-slip").contact
-    assert _design(free, 1000.0, 0.004, None, DetectorSettings()).par[16] == 0.0
-    assert _design(free, 1000.0, 0.004, 0.588, DetectorSettings()).par[16] > 0.0
+    assert _design(free, 1000.0, 0.004, None, DetectorSettings()).par[PAR_GATE_MASS] == 0.0
+    assert _design(free, 1000.0, 0.004, 0.588, DetectorSettings()).par[PAR_GATE_MASS] > 0.0
 
 
 def test_predictive_cone_announces_the_shaken_slips_earlier() -> None:

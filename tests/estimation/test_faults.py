@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from slipguard.estimation import _kernel
+from slipguard.estimation._layout import ROW_K
 from slipguard.estimation.detector import DetectorSettings, SlipDetector, _design, detect
 from slipguard.evaluation.scores import rising_edges
 from slipguard.scenario import load_scenario
@@ -270,10 +271,10 @@ def test_the_steady_path_is_entered_and_used(shaken) -> None:
     base = _run_kernel(shaken, design, design.cst)
     np.testing.assert_allclose(base, detect(shaken, shaken.scenario.contact, mu=MU, noise=NOISE).residual, atol=1e-12)
     cst = design.cst.copy()
-    n, m = design.n, design.model.n
+    m = design.model.n
     for f in range(2):
         dm = design._sampled(design.dt, f)
-        design._recursion(cst[f], dm.F, dm.B, dm.C, dm.D, 0.5 * cst[f, 2 * n + 1, :m])
+        design._recursion(cst[f], dm.F, dm.B, dm.C, dm.D, 0.5 * cst[f, ROW_K, :m])
     changed = np.abs(_run_kernel(shaken, design, cst) - base)
     moved = np.flatnonzero(changed > 1e-9)
     assert moved.size > 0.5 * len(shaken)  # most of the run is on the steady path

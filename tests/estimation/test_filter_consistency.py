@@ -37,6 +37,7 @@ import pytest
 from scipy.stats import chi2
 
 from slipguard.estimation import DetectorSettings, SlipDetector, detect
+from slipguard.estimation._layout import ST_P, ST_X
 from slipguard.estimation.kalman import steady_state
 from slipguard.estimation.stick_model import discretise, reduce_fast, stick_model
 from slipguard.scenario import Contact, load_scenario
@@ -136,13 +137,12 @@ def test_time_varying_filter_equals_filterpy(family: str) -> None:
 def _posterior(detector: SlipDetector, f: int, m: int) -> tuple[np.ndarray, np.ndarray]:
     """Filter f's posterior state and covariance inside a streaming detector.
 
-    Read from the compiled kernel's state array, laid out as its module
-    docstring says (``slipguard.estimation._kernel``: ``st[f]`` holds ``P``
-    in its first n rows, then ``x``; the model's m states come first).
+    Read from the compiled kernel's state array, laid out as the kernel's
+    layout names (``slipguard.estimation._layout``: ``st[f]`` holds ``P``
+    in the rows ``ST_P``, ``x`` in ``ST_X``; the model's m states come first).
     """
     st = detector.engine.st
-    n = st.shape[2]
-    return st[f, n, :m].copy(), st[f, :m, :m].copy()
+    return st[f, ST_X, :m].copy(), st[f, ST_P : ST_P + m, :m].copy()
 
 
 @pytest.mark.parametrize("family", CONTACTS)

@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING
 from numba import types as nt
 
 from slipguard._jit import njit
+from slipguard.estimation._layout import PAR_H, PAR_INV_H, PAR_MU, PAR_NEAR, PAR_OFF, PAR_RELEASE
 
 if TYPE_CHECKING:  # pragma: no cover
     import numpy as np
@@ -35,13 +36,13 @@ def cusum(sc: NDArray[np.float64], i: int, z: float, kappa: float, cap: float) -
 @njit((_R, _F8, _F8, _F8, _F8, nt.boolean), cache=True)
 def alarm(par: NDArray[np.float64], ft: float, fn: float, gf: float, gs: float, alarmed: bool) -> tuple[float, bool]:
     """The statistic (alarm level 1) and the latched alarm."""
-    mu = par[3]
+    mu = par[PAR_MU]
     limit = mu * max(fn, 0.0)  # mu_hat fn, N
-    stat = gf * par[12]
-    if mu > 0.0 and abs(ft) >= par[4] * limit:
-        stat = max(stat, gs * par[13])
+    stat = gf * par[PAR_INV_H]
+    if mu > 0.0 and abs(ft) >= par[PAR_NEAR] * limit:
+        stat = max(stat, gs * par[PAR_INV_H + 1])
     if not alarmed:
         alarmed = stat >= 1.0
     else:
-        alarmed = gf >= par[8] * par[1] or (mu > 0.0 and abs(ft) >= par[5] * limit)
+        alarmed = gf >= par[PAR_OFF] * par[PAR_H] or (mu > 0.0 and abs(ft) >= par[PAR_RELEASE] * limit)
     return stat, alarmed

@@ -23,6 +23,7 @@ import numpy as np
 from numba import types as nt
 
 from slipguard._jit import njit
+from slipguard.estimation._layout import MAT_B0, MAT_FT, MAT_Q, MAT_SLIDE
 
 __all__ = ["compose", "sampled", "sampled_into", "fill", "band_into", "build"]
 
@@ -142,10 +143,9 @@ def fill(mats, k0, dts, weights, h, poly, fine, coarse, powers):  # type: ignore
 
     ``weights[f, c]`` is filter f's spectral density on noise channel c
     (``f = 2``: the extra noise while alarmed), N^2/s; the layout is the
-    detector kernel's (``mats[f, k]``, n rows per block, the model's m
+    detector kernel's (``mats[f, k]``, the rows ``MAT_`` of :mod:`~slipguard.estimation._layout`, the model's m
     states first).
     """
-    n = mats.shape[3]
     m, w = poly.shape[1], poly.shape[2]
     nc = (w - m - 2) // m
     E = np.empty((m, w))
@@ -157,18 +157,18 @@ def fill(mats, k0, dts, weights, h, poly, fine, coarse, powers):  # type: ignore
         for f in range(2):
             o = mats[f, k]
             for i in range(m):
-                o[2 * n, i] = E[i, m]
-                o[2 * n + 1, i] = E[i, m + 1]
+                o[MAT_B0, i] = E[i, m]
+                o[MAT_B0 + 1, i] = E[i, m + 1]
                 for j in range(m):
-                    o[j, i] = E[i, j]
+                    o[MAT_FT + j, i] = E[i, j]
                     v = 0.0
                     s = 0.0
                     for c in range(nc):
                         q = E[i, m + 2 + c * m + j]
                         v += weights[f, c] * q
                         s += weights[2, c] * q
-                    o[n + i, j] = v
-                    o[2 * n + 2 + i, j] = s
+                    o[MAT_Q + i, j] = v
+                    o[MAT_SLIDE + i, j] = s
 
 
 @njit((_T4, nt.int64, _F8, _F8, _F8, _T, nt.float64[::1]), cache=True)
@@ -198,34 +198,33 @@ def band_into(mats, k, dt, lo, seg, kband, v):  # type: ignore[no-untyped-def]  
     for q in range(p - 1, -1, -1):
         for e in range(L):
             v[e] = v[e] * d + c[q, e]
-    n = mats.shape[3]
     m = 1
     while m * m + 2 * m + 3 * (m * (m + 1)) // 2 < L:
         m += 1
     e = 0
     for a in range(m):  # F' and B: the same for both filters
         for b in range(m):
-            mats[0, k, a, b] = v[e]
-            mats[1, k, a, b] = v[e]
+            mats[0, k, MAT_FT + a, b] = v[e]
+            mats[1, k, MAT_FT + a, b] = v[e]
             e += 1
     for r in range(2):
         for b in range(m):
-            mats[0, k, 2 * n + r, b] = v[e]
-            mats[1, k, 2 * n + r, b] = v[e]
+            mats[0, k, MAT_B0 + r, b] = v[e]
+            mats[1, k, MAT_B0 + r, b] = v[e]
             e += 1
     for f in range(2):  # each filter's Q
         for a in range(m):
             for b in range(a, m):
-                mats[f, k, n + a, b] = v[e]
-                mats[f, k, n + b, a] = v[e]
+                mats[f, k, MAT_Q + a, b] = v[e]
+                mats[f, k, MAT_Q + b, a] = v[e]
                 e += 1
     for a in range(m):  # the extra noise while alarmed, the same for both
         for b in range(a, m):
             x = v[e]
-            mats[0, k, 2 * n + 2 + a, b] = x
-            mats[0, k, 2 * n + 2 + b, a] = x
-            mats[1, k, 2 * n + 2 + a, b] = x
-            mats[1, k, 2 * n + 2 + b, a] = x
+            mats[0, k, MAT_SLIDE + a, b] = x
+            mats[0, k, MAT_SLIDE + b, a] = x
+            mats[1, k, MAT_SLIDE + a, b] = x
+            mats[1, k, MAT_SLIDE + b, a] = x
             e += 1
     return True
 

@@ -10,6 +10,26 @@ import math
 from numba import types as nt
 
 from slipguard._jit import njit
+from slipguard.estimation._layout import (
+    K_NOMINAL,
+    PAR_GATE_LIMIT,
+    PAR_GATE_MASS,
+    PAR_H,
+    PAR_INV_SD,
+    PAR_KAPPA,
+    PAR_MU,
+    PAR_NEAR,
+    PAR_OUTLIER_MARGIN,
+    PAR_OUTLIER_MU,
+    SC_G_FAST,
+    SC_G_SLOW,
+    SC_LATCH,
+    SC_NBASE,
+    SC_STAT,
+    SC_XB_PREV,
+    SC_XB_PREV2,
+    SC_XB_PREV3,
+)
 from slipguard.estimation._logic import alarm as _alarm
 
 # one explicit signature each (compiled once, at import, or loaded from the cache);
@@ -63,7 +83,7 @@ def _predictive(cst, par, ft, fn, b0, b1, b2, b3, x0, x1, x2, x3, x4, x5):
     u = max(u, abs(p1))
     u = max(u, abs(p2))
     u = max(u, abs(p3))
-    return u / (par[4] * (par[3] * fn))
+    return u / (par[PAR_NEAR] * (par[PAR_MU] * fn))
 
 
 @njit((_R3, _A3, nt.int64, _F8, _F8, _F8, _F8), cache=True)
@@ -238,32 +258,32 @@ def _steady_loop(cst, par, st, sc, ft, fn, xb, kidx, dt, i0, residual, statistic
     G11_5 = cst[1, 25, 5]
     GX1_5 = cst[1, 26, 5]
     K1_5 = cst[1, 13, 5]
-    kappa = par[0]
-    capf = 2.0 * par[1]
-    caps = 2.0 * par[2]
-    iz0 = par[14]
-    iz1 = par[15]
-    gp0 = sc[2]
-    gm0 = sc[3]
-    gp1 = sc[4]
-    gm1 = sc[5]
-    xb_prev = sc[0]
-    b2 = sc[11]
-    b3 = sc[12]
-    nb = sc[13]
-    pg = par[16]
-    pl = par[17]
+    kappa = par[PAR_KAPPA]
+    capf = 2.0 * par[PAR_H]
+    caps = 2.0 * par[PAR_H + 1]
+    iz0 = par[PAR_INV_SD]
+    iz1 = par[PAR_INV_SD + 1]
+    gp0 = sc[SC_G_FAST]
+    gm0 = sc[SC_G_FAST + 1]
+    gp1 = sc[SC_G_SLOW]
+    gm1 = sc[SC_G_SLOW + 1]
+    xb_prev = sc[SC_XB_PREV]
+    b2 = sc[SC_XB_PREV2]
+    b3 = sc[SC_XB_PREV3]
+    nb = sc[SC_NBASE]
+    pg = par[PAR_GATE_MASS]
+    pl = par[PAR_GATE_LIMIT]
     pon = pg > 0.0
-    omu = par[20]
-    omm = par[21]
+    omu = par[PAR_OUTLIER_MU]
+    omm = par[PAR_OUTLIER_MARGIN]
     i = i0
     N = ft.shape[0]
-    stat = sc[10]
+    stat = sc[SC_STAT]
     while i < N:
         f_t = ft[i]
         f_n = fn[i]
         x_b = xb[i]
-        if kidx[i] != 0 or not (math.isfinite(f_t) and math.isfinite(f_n) and math.isfinite(x_b)):
+        if kidx[i] != K_NOMINAL or not (math.isfinite(f_t) and math.isfinite(f_n) and math.isfinite(x_b)):
             break
         if f_n > 0.0 and abs(f_t) > omu * f_n + omm:
             break
@@ -314,7 +334,7 @@ def _steady_loop(cst, par, st, sc, ft, fn, xb, kidx, dt, i0, residual, statistic
         alarm[i] = on or pred >= 1.0
         i += 1
         if on:
-            sc[6] = 1.0
+            sc[SC_LATCH] = 1.0
             break
     st[0, 6, 0] = s0_0
     st[0, 6, 1] = s0_1
@@ -328,13 +348,13 @@ def _steady_loop(cst, par, st, sc, ft, fn, xb, kidx, dt, i0, residual, statistic
     st[1, 6, 3] = s1_3
     st[1, 6, 4] = s1_4
     st[1, 6, 5] = s1_5
-    sc[2] = gp0
-    sc[3] = gm0
-    sc[4] = gp1
-    sc[5] = gm1
-    sc[0] = xb_prev
-    sc[11] = b2
-    sc[12] = b3
-    sc[13] = nb
-    sc[10] = stat
+    sc[SC_G_FAST] = gp0
+    sc[SC_G_FAST + 1] = gm0
+    sc[SC_G_SLOW] = gp1
+    sc[SC_G_SLOW + 1] = gm1
+    sc[SC_XB_PREV] = xb_prev
+    sc[SC_XB_PREV2] = b2
+    sc[SC_XB_PREV3] = b3
+    sc[SC_NBASE] = nb
+    sc[SC_STAT] = stat
     return i

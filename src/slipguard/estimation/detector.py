@@ -39,6 +39,73 @@ import slipguard.estimation._sampling as _sampling
 from slipguard import _jit
 from slipguard._api import positional_deprecated
 from slipguard.errors import EstimationError
+from slipguard.estimation._layout import (
+    COL_D0,
+    COL_R,
+    COL_S,
+    K_NOMINAL,
+    K_OWN,
+    MAT_B0,
+    MAT_B1,
+    MAT_FT,
+    MAT_Q,
+    MAT_SLIDE,
+    N_CST,
+    N_MAT,
+    N_PAR,
+    N_SC,
+    NMAX,
+    NPRED,
+    PAR_GATE_LIMIT,
+    PAR_GATE_MASS,
+    PAR_H,
+    PAR_INIT_LOAD,
+    PAR_INIT_RATE,
+    PAR_INV_H,
+    PAR_INV_SD,
+    PAR_KAPPA,
+    PAR_LOAD_INDEX,
+    PAR_MAX_GAP,
+    PAR_MU,
+    PAR_NEAR,
+    PAR_OFF,
+    PAR_OUTLIER_MARGIN,
+    PAR_OUTLIER_MU,
+    PAR_OUTLIER_Z,
+    PAR_RELEASE,
+    PAR_SETTLE,
+    PAR_SETTLE_LEVEL,
+    PAR_SLIDE,
+    PAR_TV_TOL,
+    ROW_C,
+    ROW_DSR,
+    ROW_E0,
+    ROW_E1,
+    ROW_G0,
+    ROW_G1,
+    ROW_GX,
+    ROW_H,
+    ROW_HB,
+    ROW_K,
+    ROW_P,
+    ROW_PB,
+    ROW_PHI,
+    ROW_POST,
+    ROW_PX,
+    ROW_U,
+    ROW_V,
+    ROW_V0,
+    ROW_W,
+    SC_LOST,
+    SC_OUTLIERS,
+    SC_STARTS,
+    SC_STATUS,
+    ST_ROWS,
+    STATUS_LOST,
+    STATUS_OUTLIER,
+    STATUS_START,
+    STATUS_USED,
+)
 from slipguard.estimation.kalman import steady_state
 from slipguard.estimation.methods import METHODS
 from slipguard.estimation.stick_model import (
@@ -271,8 +338,8 @@ class _Design:
         self.settings = settings
         self.qs = (settings.q_fast, settings.q_slow)
         m = self.model.n
-        n = self.n = _kernel.NMAX  # the model's states, then zeros
-        self.cst = np.zeros((2, _kernel.N_CST, n))
+        n = self.n = NMAX  # the model's states, then zeros
+        self.cst = np.zeros((2, N_CST, n))
         R = self.noise**2
         self._cache: dict[tuple[float, int], DiscreteModel] = {}
         self._table: SampledTable | None = None
@@ -291,35 +358,41 @@ class _Design:
                 raise EstimationError(msg) from exc
             post = P - np.outer(K, K) * S
             c = self.cst[f]
-            c[:m, :m], c[n : n + m, :m] = P, 0.5 * (post + post.T)
-            c[2 * n, :m], c[2 * n + 1, :m] = dm.C, K
-            c[2 * n + 2, :4] = [dm.D[0], dm.D[1], S, R]
-            c[2 * n + 3, :m] = self.model.equilibrium(1.0, 0.0)
-            c[2 * n + 4, :m] = self.model.equilibrium(0.0, 1.0)
-            c[2 * n + 5, :m] = self._startup_variance(settings)
+            c[ROW_P : ROW_P + m, :m], c[ROW_POST : ROW_POST + m, :m] = P, 0.5 * (post + post.T)
+            c[ROW_C, :m], c[ROW_K, :m] = dm.C, K
+            c[ROW_DSR, COL_D0 : COL_R + 1] = [dm.D[0], dm.D[1], S, R]
+            c[ROW_E0, :m] = self.model.equilibrium(1.0, 0.0)
+            c[ROW_E1, :m] = self.model.equilibrium(0.0, 1.0)
+            c[ROW_V0, :m] = self._startup_variance(settings)
             self._recursion(c, dm.F, dm.B, dm.C, dm.D, K)
-            c[_kernel.ROW_W : _kernel.ROW_W + m, :m] = self._gramian(dm.F, dm.C, K, post)
-            c[_kernel.ROW_V, :m], c[_kernel.ROW_U, :m] = self._start_motion()
-        self.par = np.zeros(_kernel.N_PAR)
+            c[ROW_W : ROW_W + m, :m] = self._gramian(dm.F, dm.C, K, post)
+            c[ROW_V, :m], c[ROW_U, :m] = self._start_motion()
         s = settings
-        self.par[:16] = [s.kappa, cusum_threshold(s.false_alarm_rate, rate, s.kappa),
-                         cusum_threshold(s.false_alarm_rate, rate, s.kappa), 0.0 if mu is None else float(mu),
-                         s.near, s.release, s.slide, s.tv_tol, s.off, s.init_load**2,
-                         s.init_rate**2, float(self.model.load_index), 0.0, 0.0, 0.0, 0.0]  # fmt: skip
-        self.par[12:14] = 1.0 / self.par[1:3]
-        self.par[14:16] = 1.0 / np.sqrt(self.cst[:, 2 * n + 2, 2])
-        # the predictive cone (section 5.1): off without mu_hat, on a fixed object, or with no horizon
-        on = mu is not None and not contact.fixed_object and s.predict_horizon > 0
-        self.par[16:18] = [contact.object_mass * self.rate**2 if on else 0.0, s.accel_gate * (mu or 0.0)]
         if not (s.max_gap > 0 and s.outlier_z > 0 and s.outlier_mu > 0):
             msg = "the settings max_gap, outlier_z and outlier_mu must be > 0"
             raise EstimationError(msg)
-        self.par[18:24] = [max(s.max_gap, self.dt), s.outlier_z, s.outlier_mu, s.outlier_z * self.noise,
-                           s.settle, s.settle_level]  # fmt: skip
+        # the predictive cone (section 5.1): off without mu_hat, on a fixed object, or with no horizon
+        on = mu is not None and not contact.fixed_object and s.predict_horizon > 0
+        h = cusum_threshold(s.false_alarm_rate, rate, s.kappa)
+        par = self.par = np.zeros(N_PAR)
+        par[PAR_KAPPA] = s.kappa
+        par[PAR_H : PAR_H + 2] = h  # the fast and the slow filter's
+        par[PAR_MU] = 0.0 if mu is None else float(mu)
+        par[PAR_NEAR], par[PAR_RELEASE], par[PAR_SLIDE] = s.near, s.release, s.slide
+        par[PAR_TV_TOL], par[PAR_OFF] = s.tv_tol, s.off
+        par[PAR_INIT_LOAD], par[PAR_INIT_RATE] = s.init_load**2, s.init_rate**2
+        par[PAR_LOAD_INDEX] = float(self.model.load_index)
+        par[PAR_INV_H : PAR_INV_H + 2] = 1.0 / par[PAR_H : PAR_H + 2]
+        par[PAR_INV_SD : PAR_INV_SD + 2] = 1.0 / np.sqrt(self.cst[:, ROW_DSR, COL_S])
+        par[PAR_GATE_MASS] = contact.object_mass * self.rate**2 if on else 0.0
+        par[PAR_GATE_LIMIT] = s.accel_gate * (mu or 0.0)
+        par[PAR_MAX_GAP], par[PAR_OUTLIER_Z], par[PAR_OUTLIER_MU] = max(s.max_gap, self.dt), s.outlier_z, s.outlier_mu
+        par[PAR_OUTLIER_MARGIN] = s.outlier_z * self.noise
+        par[PAR_SETTLE], par[PAR_SETTLE_LEVEL] = s.settle, s.settle_level
         if on:
             px, pb = self.prediction_rows(s.predict_horizon)
-            self.cst[1, _kernel.ROW_PX : _kernel.ROW_PX + m, : _kernel.NPRED] = px.T
-            self.cst[1, _kernel.ROW_PB : _kernel.ROW_PB + 4, : _kernel.NPRED] = pb.T
+            self.cst[1, ROW_PX : ROW_PX + m, :NPRED] = px.T
+            self.cst[1, ROW_PB : ROW_PB + 4, :NPRED] = pb.T
 
     def prediction_rows(self, horizon: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """The stuck contact's ft at ``horizon * (1..NPRED) / NPRED`` ahead, as rows.
@@ -354,9 +427,9 @@ class _Design:
                       [11.0 / 6.0 / dt, -3.0 / dt, 1.5 / dt, -1.0 / 3.0 / dt],
                       [2.0 / dt**2, -5.0 / dt**2, 4.0 / dt**2, -1.0 / dt**2],
                       [1.0 / dt**3, -3.0 / dt**3, 3.0 / dt**3, -1.0 / dt**3]])  # fmt: skip
-        px, pb = np.zeros((_kernel.NPRED, m)), np.zeros((_kernel.NPRED, 4))
-        for h in range(_kernel.NPRED):
-            row = out @ expm(big * (horizon * (h + 1) / _kernel.NPRED))
+        px, pb = np.zeros((NPRED, m)), np.zeros((NPRED, 4))
+        for h in range(NPRED):
+            row = out @ expm(big * (horizon * (h + 1) / NPRED))
             px[h], pb[h] = row[:m], row[m:] @ w
         return px, pb
 
@@ -382,12 +455,12 @@ class _Design:
         """The steady-state filter as one recursion of the posterior state (see ``_kernel``)."""
         m = len(K)
         IKC = np.eye(m) - np.outer(K, C)
-        c[_kernel.ROW_PHI : _kernel.ROW_PHI + m, :m] = (IKC @ F).T
-        c[_kernel.ROW_G0, :m] = IKC @ B[:, 0]
-        c[_kernel.ROW_G1, :m] = IKC @ B[:, 1] - K * D[1]
-        c[_kernel.ROW_GX, :m] = -K * D[0]
-        c[_kernel.ROW_H, :m] = C @ F
-        c[_kernel.ROW_HB, :2] = C @ B
+        c[ROW_PHI : ROW_PHI + m, :m] = (IKC @ F).T
+        c[ROW_G0, :m] = IKC @ B[:, 0]
+        c[ROW_G1, :m] = IKC @ B[:, 1] - K * D[1]
+        c[ROW_GX, :m] = -K * D[0]
+        c[ROW_H, :m] = C @ F
+        c[ROW_HB, :2] = C @ B
 
     @staticmethod
     def _gramian(F: NDArray[np.float64], C: NDArray[np.float64], K: NDArray[np.float64],
@@ -466,7 +539,7 @@ class _Design:
     @property
     def thresholds(self) -> tuple[float, float]:
         """The CUSUM thresholds of the fast and slow filters, standard deviations."""
-        return float(self.par[1]), float(self.par[2])
+        return float(self.par[PAR_H]), float(self.par[PAR_H + 1])
 
     @property
     def table(self) -> SampledTable:
@@ -502,20 +575,20 @@ class _Design:
         """
         n, m = self.n, self.model.n
         dts = np.ascontiguousarray(dts, dtype=float)
-        out = np.zeros((2, len(dts), 3 * n + 2, n))
+        out = np.zeros((2, len(dts), N_MAT, n))
         nominal = dts == self.dt
         if not nominal.all():
             self.fill(out, 0, dts)
         if nominal.any():
             if self._nominal is None:
                 slide = discretise(self.model, self.dt, np.array([self._slide_noise(), 0.0])).Q
-                self._nominal = np.zeros((2, 3 * n + 2, n))
+                self._nominal = np.zeros((2, N_MAT, n))
                 for f in range(2):
                     dm = self._sampled(self.dt, f)
                     o = self._nominal[f]
-                    o[:m, :m], o[n : n + m, :m] = dm.F.T, dm.Q
-                    o[2 * n, :m], o[2 * n + 1, :m] = dm.B[:, 0], dm.B[:, 1]
-                    o[2 * n + 2 : 2 * n + 2 + m, :m] = slide
+                    o[MAT_FT : MAT_FT + m, :m], o[MAT_Q : MAT_Q + m, :m] = dm.F.T, dm.Q
+                    o[MAT_B0, :m], o[MAT_B1, :m] = dm.B[:, 0], dm.B[:, 1]
+                    o[MAT_SLIDE : MAT_SLIDE + m, :m] = slide
             out[:, nominal] = self._nominal[:, None]
         return out
 
@@ -554,7 +627,7 @@ class _Design:
 
     def fresh_state(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Zeroed filter states and scalars (the first sample starts them)."""
-        return np.zeros((2, _kernel.ST_ROWS, self.n)), np.zeros(_kernel.N_SC)
+        return np.zeros((2, ST_ROWS, self.n)), np.zeros(N_SC)
 
 
 _Arr = NDArray[np.float64]
@@ -612,7 +685,7 @@ class _KFEngine:
         def update(ft: float, fn: float, base: float = 0.0, t: float | None = None) -> tuple[float, float, bool]:
             try:
                 if t is None:
-                    return step(mats, cst, par, st, sc, ft, fn, base, 0, dt)  # type: ignore[no-any-return]  # the untyped numba kernel
+                    return step(mats, cst, par, st, sc, ft, fn, base, K_NOMINAL, dt)
                 return self._timed(ft, fn, base, t)
             except (TypeError, ValueError, NumbaTypingError):
                 # the compiled step refuses the types before it runs: the state is untouched
@@ -717,7 +790,7 @@ class _KFEngine:
             raise EstimationError(msg)
         prev, self.t_prev = self.t_prev, t
         if math.isnan(prev):
-            return _kernel.step(self.mats, d.cst, d.par, self.st, self.sc, ft, fn, base, 0, d.dt)  # type: ignore[no-any-return]  # the untyped numba kernel
+            return _kernel.step(self.mats, d.cst, d.par, self.st, self.sc, ft, fn, base, K_NOMINAL, d.dt)
         dt = t - prev
         if not dt > 0:
             self.t_prev = prev
@@ -725,14 +798,14 @@ class _KFEngine:
             raise EstimationError(msg)
         dt = self._interval(t, dt)
         if abs(dt - d.dt) <= 1e-6 * d.dt:
-            return _kernel.step(self.mats, d.cst, d.par, self.st, self.sc, ft, fn, base, 0, d.dt)  # type: ignore[no-any-return]  # the untyped numba kernel
-        if dt > d.par[18]:
+            return _kernel.step(self.mats, d.cst, d.par, self.st, self.sc, ft, fn, base, K_NOMINAL, d.dt)
+        if dt > d.par[PAR_MAX_GAP]:
             # a pause longer than the filters bridge: the step starts them again, no sampled model needed
-            return _kernel.step(self.mats, d.cst, d.par, self.st, self.sc, ft, fn, base, 0, dt)  # type: ignore[no-any-return]  # the untyped numba kernel
+            return _kernel.step(self.mats, d.cst, d.par, self.st, self.sc, ft, fn, base, K_NOMINAL, dt)
         if dt != self.dt_slot:
-            d.fill_one(self.mats, 1, dt)
+            d.fill_one(self.mats, K_OWN, dt)
             self.dt_slot = dt
-        return _kernel.step(self.mats, d.cst, d.par, self.st, self.sc, ft, fn, base, 1, dt)  # type: ignore[no-any-return]  # the untyped numba kernel
+        return _kernel.step(self.mats, d.cst, d.par, self.st, self.sc, ft, fn, base, K_OWN, dt)
 
 
 class SlipDetector:
@@ -921,22 +994,22 @@ class SlipDetector:
     @property
     def lost(self) -> int:
         """Samples lost so far (a non-finite ft, fn or base), not counting outliers (``kf`` only)."""
-        return self._count(17)
+        return self._count(SC_LOST)
 
     @property
     def outliers(self) -> int:
         """Samples rejected so far as outliers and treated as lost (``kf`` only)."""
-        return self._count(18)
+        return self._count(SC_OUTLIERS)
 
     @property
     def restarts(self) -> int:
         """How many times the filters started again after a gap (``kf`` only)."""
-        return max(self._count(19) - 1, 0)
+        return max(self._count(SC_STARTS) - 1, 0)
 
     @property
     def status(self) -> int:
         """What became of the last sample: 0 used, 1 lost, 2 outlier, 3 (re)start (``kf`` only)."""
-        return self._count(14)
+        return self._count(SC_STATUS)
 
 
 @dataclass(frozen=True, eq=False)
@@ -1026,22 +1099,22 @@ class DetectionResult:
     @property
     def lost(self) -> int:
         """Samples lost (a non-finite ft, fn or base)."""
-        return int(np.count_nonzero(self._status() == 1))
+        return int(np.count_nonzero(self._status() == STATUS_LOST))
 
     @property
     def outliers(self) -> NDArray[np.float64]:
         """Times of the samples rejected as outliers, s."""
-        return self.t[np.flatnonzero(self._status() == 2)]
+        return self.t[np.flatnonzero(self._status() == STATUS_OUTLIER)]
 
     @property
     def restarts(self) -> NDArray[np.float64]:
         """Times at which the filters started again after a gap, s."""
-        return self.t[np.flatnonzero(self._status() == 3)[1:]]
+        return self.t[np.flatnonzero(self._status() == STATUS_START)[1:]]
 
     @property
     def gaps(self) -> NDArray[np.float64]:
         """Stretches without a usable sample: rows ``(start, length)``, s."""
-        return _gaps(self.t, np.isin(self._status(), (0, 3)), self.rate)
+        return _gaps(self.t, np.isin(self._status(), (STATUS_USED, STATUS_START)), self.rate)
 
     def faults(self) -> str:
         """One line on the sensor faults met: lost samples, outliers, gaps and restarts."""
@@ -1097,7 +1170,7 @@ def _intervals(dt: NDArray[np.float64], dt0: float) -> tuple[NDArray[np.int32], 
     kidx = np.zeros(len(dt) + 1, dtype=np.int32)
     if len(dt) == 0 or (dt.max() - dt0 <= 1e-6 * dt0 and dt0 - dt.min() <= 1e-6 * dt0):
         return kidx, np.array([dt0])
-    kidx[1:] = np.abs(dt - dt0) > 1e-6 * dt0
+    kidx[1:] = np.where(np.abs(dt - dt0) > 1e-6 * dt0, K_OWN, K_NOMINAL)
     return kidx, np.concatenate(([dt0], dt))
 
 
@@ -1106,7 +1179,7 @@ def _check_intervals(dts: NDArray[np.float64], design: _Design) -> None:
     if dts.size == 0:
         return
     longest = design.table.longest
-    if not (dts.min() > 0 and not np.any((dts > longest) & (dts <= design.par[18]))):
+    if not (dts.min() > 0 and not np.any((dts > longest) & (dts <= design.par[PAR_MAX_GAP]))):
         msg = f"sample intervals must be > 0 s and at most {longest:.3g} s"
         raise EstimationError(msg)
 
