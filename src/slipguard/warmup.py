@@ -32,6 +32,7 @@ KERNELS = {
     "simulator": "slipguard.sim.integrator",
     "baselines": "slipguard.estimation.baselines",
     "sampling": "slipguard.estimation._sampling",
+    "sliding": "slipguard.estimation.sliding",
 }
 
 

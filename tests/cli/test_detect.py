@@ -36,7 +36,7 @@ def test_detect_writes_the_table_and_the_figure(log_csv: Path, tmp_path: Path, c
     assert code == 0
     with out.open() as fh:
         reader = csv.reader(fh)
-        assert next(reader) == ["t", "residual", "statistic", "alarm"]
+        assert next(reader) == ["t", "residual", "statistic", "alarm", "sliding", "slip_velocity", "slip_displacement"]
         rows = np.array([[float(x) for x in r] for r in reader])
     assert len(rows) == 3501
     alarm_t = rows[rows[:, 3] == 1, 0]
@@ -106,7 +106,10 @@ def test_chunked_detect_writes_the_one_shot_table(log_csv: Path, tmp_path: Path,
     assert main([*args, "-o", str(parts), "--chunk-rows", "1264"]) == 0  # a boundary at the onset
     second = capsys.readouterr().out
     a, b = _table(whole), _table(parts)
-    assert list(a) == list(b) == ["t", "residual", "statistic", "alarm"]
+    assert list(a) == list(b) == ["t", "residual", "statistic", "alarm", "sliding", "slip_velocity",
+                                  "slip_displacement"]  # fmt: skip
+    np.testing.assert_array_equal(a["sliding"], b["sliding"])
+    np.testing.assert_allclose(b["slip_velocity"], a["slip_velocity"], rtol=0, atol=1e-12, equal_nan=True)
     np.testing.assert_array_equal(a["t"], b["t"])
     np.testing.assert_allclose(b["residual"], a["residual"], rtol=0, atol=1e-12, equal_nan=True)
     np.testing.assert_array_equal(a["alarm"], b["alarm"])

@@ -2,7 +2,8 @@
 
 Run a slip detector over a recorded log (columns ``t, ft, fn`` and optionally
 ``base``; other columns are ignored) with the contact parameters of a scenario
-file's ``[contact]``; write ``t, residual, statistic, alarm``.  The report
+file's ``[contact]``; write ``t, residual, statistic, alarm, sliding,
+slip_velocity, slip_displacement``.  The report
 names the sensor faults met (lost samples, outliers, gaps in the data and
 where the filters started again; docs/detection.md, "Sensor faults").
 
@@ -34,7 +35,9 @@ DESCRIPTION = f"""\
 Run a slip detector over a recorded force log (columns t in s, ft and fn in
 N, and optionally base in m; other columns are ignored) with the contact
 parameters of a scenario's [contact], and write the table t, residual,
-statistic, alarm (0/1).  Prints the number of alarms and the first one, how
+statistic, alarm (0/1: the onset alarm), sliding (0/1: sliding now, until the
+contact sticks again), slip_velocity (m/s, pad minus object) and
+slip_displacement (m, since the first sample).  Prints the number of alarms and the first one, how
 the sample times were taken, and the sensor faults met (lost samples,
 outliers, gaps in the data and where the filters started again; see
 docs/detection.md, "Sensor faults").
@@ -74,7 +77,8 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p.add_argument("--noise", type=float, metavar="N",
                    help="noise standard deviation of ft, N (default: estimated from the log)")
     p.add_argument("-o", "--output", required=True, metavar="TABLE",
-                   help="required: output table, .csv or .parquet (t, residual, statistic, alarm)")
+                   help="required: output table, .csv or .parquet (t, residual, statistic, alarm, sliding, slip_velocity, "
+                        "slip_displacement)")  # fmt: skip
     p.add_argument("--plot", metavar="PNG",
                    help="also draw forces, residual, statistic and alarms (default: no figure; reads the log whole)")
     p.add_argument("--timing", choices=("auto", "grid", "stamps"), default="auto",
@@ -109,13 +113,16 @@ def run(args: argparse.Namespace) -> int:
         print(f"slipguard detect: {shift_note(log.source, log.t_start)}", file=sys.stderr)
     result = detect(log, contact, mu=args.mu, method=args.method, noise=args.noise, timing=args.timing)
     write_table(args.output, {"t": result.t, "residual": result.residual, "statistic": result.statistic,
-                              "alarm": result.alarm.astype("int8")})  # fmt: skip
+                              "alarm": result.alarm.astype("int8"), "sliding": result.sliding.astype("int8"),
+                              "slip_velocity": result.slip_velocity,
+                              "slip_displacement": result.slip_displacement})  # fmt: skip
     if args.plot:
         result.plot(args.plot)
     edges = rising_edges(result.alarm)
     first = f", first at t = {result.t[edges[0]]:.3f} s" if edges.size else ""
     print(f"{args.log}: {len(result)} samples, method {args.method}, noise {1e3 * result.noise:.2f} mN, "
           f"{edges.size} alarm(s){first} -> {args.output}")  # fmt: skip
+    _print_sliding(args.log, result.t, result.sliding, float(result.slip_displacement[-1]))
     _print_clock(args.log, result.clock, result.jitter)
     print(f"{args.log}: sensor faults: {result.faults()}")
     for start, length in result.gaps[:5].tolist():
@@ -129,6 +136,17 @@ def run(args: argparse.Namespace) -> int:
               f"sampling resolves (up to {fastest:.3g} /s, {fastest * dt:.3g} e-folds per sample) and are held "
               "quasi-static")  # fmt: skip
     return 0
+
+
+def _print_sliding(log: str, t: Any, sliding: Any, displacement: float) -> None:
+    """Say how long the contact was estimated to slide, and how far."""
+    import numpy as np
+
+    on = np.asarray(sliding, dtype=bool)
+    spans = int(np.count_nonzero(on & ~np.concatenate(([False], on[:-1]))))
+    dt = float(t[-1] - t[0]) / max(len(t) - 1, 1)
+    print(f"{log}: sliding {spans} time(s), {on.sum() * dt:.3f} s in all, slip displacement "
+          f"{1e3 * displacement:.3f} mm (estimated)")
 
 
 def _print_clock(log: str, clock: str, jitter: float) -> None:
@@ -180,14 +198,17 @@ def _run_chunked(args: argparse.Namespace, contact: Any, chunk_rows: int) -> int
     floor = DetectorSettings().noise_floor
     noise = estimate_noise_blocks(stream.ft_blocks, floor) if args.noise is None else max(float(args.noise), floor)
     detector = SlipDetector(contact, rate=nominal_rate(np.diff(stream.first_t)), mu=args.mu, method=args.method,
-                            noise=noise, timing=args.timing)  # fmt: skip
+                            noise=noise, timing=args.timing, sliding=True)  # fmt: skip
     edges, first, before = 0, None, False
     bar = tqdm(total=stream.n, unit="sample", unit_scale=True, file=sys.stderr, leave=False,
                disable=quiet, desc="detect")  # fmt: skip
     with bar, TableWriter(args.output) as out:
         for chunk in stream.chunks():
             residual, statistic, alarm = detector.update_many(chunk.ft, chunk.fn, chunk.base, chunk.t)
-            out.write({"t": chunk.t, "residual": residual, "statistic": statistic, "alarm": alarm.astype("int8")})
+            assert detector.sliding_block is not None  # noqa: S101 - built with sliding=True
+            sliding, velocity, disp = detector.sliding_block
+            out.write({"t": chunk.t, "residual": residual, "statistic": statistic, "alarm": alarm.astype("int8"),
+                       "sliding": sliding.astype("int8"), "slip_velocity": velocity, "slip_displacement": disp})
             rising = np.flatnonzero(alarm & ~np.concatenate(([before], alarm[:-1])))
             if rising.size and first is None:
                 first = float(chunk.t[rising[0]])

@@ -836,6 +836,14 @@ class SlipDetector:
         as they are otherwise; ``"grid"`` always from the grid (a stamp off
         it is refused); ``"stamps"`` always as they are.  :attr:`clock` says
         which the last sample got.
+    sliding : bool
+        Also run the sliding observer behind the alarm
+        (:class:`slipguard.estimation.sliding.SlidingObserver`): after each
+        :meth:`update` the attributes ``sliding`` (bool), ``slip_velocity``
+        (m/s) and ``slip_displacement`` (m) hold its estimate for that
+        sample, and after :meth:`update_many` ``sliding_block`` holds the
+        three arrays of the block (what :func:`detect` reports).  Off by
+        default: it costs a second compiled call per sample.
 
     Notes
     -----
@@ -851,7 +859,7 @@ class SlipDetector:
     @positional_deprecated(2, ("rate", "method", "mu", "noise", "settings", "timing"))
     def __init__(self, contact: Contact, *, rate: float, mu: float | None = None, method: str = "kf",
                  settings: DetectorSettings | None = None, noise: float | None = None,
-                 timing: str = "auto") -> None:  # fmt: skip
+                 timing: str = "auto", sliding: bool = False) -> None:  # fmt: skip
         if method not in METHODS:
             msg = f"unknown detection method {method!r}; expected one of {', '.join(METHODS)}"
             raise EstimationError(msg)
@@ -862,6 +870,16 @@ class SlipDetector:
         self.contact, self.rate, self.method, self.mu = contact, float(rate), method, mu
         self.settings = settings or DetectorSettings()
         self._buffer: list[tuple[float, float, float, float | None]] | None = None
+        self._observer: Any = None
+        #: the sliding observer's estimate at the last sample (with ``sliding=True``): sliding, m/s, m
+        self.sliding, self.slip_velocity, self.slip_displacement = False, 0.0, 0.0
+        #: its arrays over the last :meth:`update_many` block: sliding, slip velocity (m/s), displacement (m)
+        self.sliding_block: tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]] | None = None
+        if sliding:
+            from slipguard.estimation.sliding import SlidingObserver
+
+            self._observer = SlidingObserver(contact, rate=self.rate)
+            self._t_last = math.nan
         if noise is None:
             self._buffer = []
             self._warmup = max(int(round(0.25 * rate)), 8)
@@ -878,6 +896,27 @@ class SlipDetector:
 
             self.engine = streaming_baseline(self.method, self.contact, self.rate, self.mu, noise)
         self.update = self.engine.update  # type: ignore[method-assign]  # per-instance dispatch, one call less per sample
+        if self._observer is not None:
+            self.update = self._with_sliding(self.engine.update)  # type: ignore[method-assign]
+
+    def _with_sliding(self, inner: Any) -> Any:
+        """``inner`` (an update), followed by the sliding observer on the same sample."""
+        observer, dt0 = self._observer, 1.0 / self.rate
+
+        def update(ft: float, fn: float, base: float = 0.0, t: float | None = None) -> tuple[float, float, bool]:
+            out = inner(ft, fn, base, t)
+            dt = dt0
+            if t is not None:
+                if not math.isnan(self._t_last):
+                    dt = float(t) - self._t_last
+                self._t_last = float(t)
+            lost = not (math.isfinite(ft) and math.isfinite(fn) and math.isfinite(base))
+            status = self.status if self.method == "kf" else int(lost)
+            self.sliding, self.slip_velocity, self.slip_displacement = observer.update(ft, fn, base, out[2], status,
+                                                                                        dt)  # fmt: skip
+            return out  # type: ignore[no-any-return]
+
+        return update
 
     def _buffered(self, ft: float, fn: float, base: float = 0.0, t: float | None = None) -> tuple[float, float, bool]:
         assert self._buffer is not None  # noqa: S101 - internal state, not validation
@@ -965,14 +1004,31 @@ class SlipDetector:
             raise EstimationError(msg)
         residual, statistic = np.empty(n), np.empty(n)
         alarm = np.zeros(n, dtype=np.bool_)
+        observer = self._observer
+        if observer is not None:
+            slide, velocity, disp = np.zeros(n, dtype=np.bool_), np.zeros(n), np.zeros(n)
         i = 0
         while i < n and (self._buffer is not None or self.method != "kf"):
             residual[i], statistic[i], alarm[i] = self.update(cols[0][i], cols[1][i], xb[i],
                                                               None if tt is None else tt[i])  # fmt: skip
+            if observer is not None:
+                slide[i], velocity[i], disp[i] = self.sliding, self.slip_velocity, self.slip_displacement
             i += 1
         if i < n:
             rest = self.engine.block(cols[0][i:], cols[1][i:], xb[i:], None if tt is None else tt[i:])
             residual[i:], statistic[i:], alarm[i:] = rest
+            if observer is not None:
+                dt = np.full(n - i, 1.0 / self.rate)
+                if tt is not None:
+                    dt = np.diff(tt[i:], prepend=self._t_last if not math.isnan(self._t_last) else tt[i] - dt[0])
+                    self._t_last = float(tt[-1])
+                out = observer.update_many(cols[0][i:], cols[1][i:], xb[i:], alarm[i:], self.engine.status, dt)
+                slide[i:], velocity[i:], disp[i:] = out
+        if observer is not None:
+            self.sliding_block = (slide, velocity, disp)
+            if n:
+                self.sliding, self.slip_velocity, self.slip_displacement = (bool(slide[-1]), float(velocity[-1]),
+                                                                            float(disp[-1]))  # fmt: skip
         return residual, statistic, alarm
 
     @property
@@ -1059,6 +1115,19 @@ class DetectionResult:
         from which the slow filter may raise the alarm, and below which a
         latched alarm may release (the hysteresis that holds it), for the
         figure.
+    sliding : ndarray of bool
+        Whether the contact slides at each sample: on from the onset the
+        alarm announces until the contact sticks again, unlike the alarm,
+        which announces the onset (:mod:`slipguard.estimation.sliding`,
+        docs/detection.md, section 11).  Empty: not estimated.
+    slip_velocity : ndarray
+        The estimated relative sliding velocity ``x2 - x4`` (pad minus
+        object, the format's ``v_rel``), m/s: 0 while stuck, NaN at lost
+        samples.  Empty: not estimated.
+    slip_displacement : ndarray
+        The estimated slip displacement since the first sample,
+        ``integral |slip_velocity| dt`` while sliding, m.  Empty: not
+        estimated.
 
     Attributes
     ----------
@@ -1092,6 +1161,9 @@ class DetectionResult:
     mu: float | None = None
     near: float | None = None
     release: float | None = None
+    sliding: NDArray[np.bool_] = field(default_factory=lambda: np.zeros(0, dtype=np.bool_))
+    slip_velocity: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+    slip_displacement: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
 
     def _status(self) -> NDArray[np.int8]:
         return self.status if len(self.status) == len(self.t) else np.zeros(len(self.t), dtype=np.int8)
@@ -1410,8 +1482,10 @@ def detect(data: Any, contact: Contact, *, rate: float | None = None, mu: float 
 
         res, stat, alarm = batch_baseline(method, t, ft, fn, contact, rate, mu, sigma)
         status = (~(np.isfinite(ft) & np.isfinite(fn) & np.isfinite(base))).astype(np.int8)
+        slide = _sliding(t, dt, ft, fn, base, alarm, status, contact, rate)
         return DetectionResult(t, res, stat, alarm, method, 1.0, ft, fn, sigma, clock, jitter, status=status, rate=rate,
-                               mu=mu)  # fmt: skip
+                               mu=mu, sliding=slide[0], slip_velocity=slide[1],
+                               slip_displacement=slide[2])  # fmt: skip
     design = _design(contact, rate, sigma, mu, settings)
     st, sc = design.fresh_state()
     residual, statistic = np.empty(len(t)), np.empty(len(t))
@@ -1425,7 +1499,19 @@ def detect(data: Any, contact: Contact, *, rate: float | None = None, mu: float 
     mats = np.ascontiguousarray(design.mats(np.array([design.dt, design.dt])))
     _kernel.run(mats, design.cst, design.par, st, sc, ft, fn, base, kidx, dtv, *design.run_args(irregular),
                 residual, statistic, alarm, status)  # fmt: skip
+    slide = _sliding(t, dt, ft, fn, base, alarm, status, contact, rate)
     return DetectionResult(t, residual, statistic, alarm, method, 1.0, ft, fn, design.noise, clock, jitter,
                            status=status, rate=rate, fast_modes=design.model.fast, mu=mu,
                            near=None if mu is None else settings.near,
-                           release=None if mu is None else settings.release)  # fmt: skip
+                           release=None if mu is None else settings.release, sliding=slide[0],
+                           slip_velocity=slide[1], slip_displacement=slide[2])  # fmt: skip
+
+
+def _sliding(t: NDArray[np.float64], dt: NDArray[np.float64], ft: NDArray[np.float64], fn: NDArray[np.float64],
+             base: NDArray[np.float64], alarm: NDArray[np.bool_], status: NDArray[np.int8], contact: Contact,
+             rate: float) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]:  # fmt: skip
+    """The sliding observer behind the alarm (:mod:`slipguard.estimation.sliding`) over the intervals ``dt`` (s)."""
+    from slipguard.estimation.sliding import SlidingObserver
+
+    steps = np.concatenate(([1.0 / rate], dt)) if len(dt) == len(t) - 1 else np.full(len(t), 1.0 / rate)
+    return SlidingObserver(contact, rate=rate).update_many(ft, fn, base, alarm, status, steps)

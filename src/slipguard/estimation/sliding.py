@@ -1,0 +1,471 @@
+"""Is the contact sliding now, how fast and how far: a switching observer behind the onset alarm.
+
+The Kalman detector's alarm (:mod:`slipguard.estimation.detector`) says *that*
+a slip started.  This module follows it: from the onset until the contact
+sticks again it estimates the relative sliding velocity ``v = x2 - x4`` (m/s,
+pad minus object, the format's ``v_rel``) and the slip displacement
+(``integral |v| dt`` while sliding, m), and a ``sliding`` state, on while the
+contact slides and off once it sticks again.  The alarm is left exactly as it
+is.  The derivation and the measured figures are docs/detection.md,
+section 11.
+
+The observer uses equations (1)-(3) of the contact with the measured forces:
+
+- the pad's deflection ``e = x1 - xb`` solves ``beta e' + k e = ft``, so the
+  pad's velocity ``x2 = xb' + e'`` comes from the force and the known base
+  (``e'`` low-passed against the noise, ``velocity_tau``);
+- the friction on the object is ``g = -ft - m x2'`` (the pad's equation);
+- while stuck the object moves with the pad, so the load is
+  ``L = M x2' - g``: its level and trend are tracked (Brown's double
+  exponential smoothing, ``load_tau``);
+- once the alarm rises the object is integrated on its own,
+  ``M x4' = g + L``, with the load held on the trend it had ``lookback``
+  seconds before the alarm (the alarm may come after the onset; the samples
+  since are replayed), so ``v = x2 - x4``.  On a fixed object ``v = x2``.
+
+It sticks again where the estimated velocity returns through zero (the
+object caught up with the pad), or where the friction force falls clearly
+below the level it kept while sliding (``stick_drop``): a sliding contact
+transmits the kinetic friction, a stuck one only what holds the load.
+``sliding`` is on while the observer is in its sliding mode and
+``|v| >= min_velocity`` (the ground truth's own threshold, docs/format.md).
+
+It needs no friction estimate: the sliding friction is read from the forces
+(a wet surface makes any prior ``mu_hat`` wrong just when it matters).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import types as nt
+from numpy.typing import ArrayLike, NDArray
+
+from slipguard._jit import njit
+from slipguard.errors import EstimationError
+from slipguard.scenario.schema import Contact
+
+__all__ = ["SlidingSettings", "SlidingObserver", "estimate_sliding", "residual_sliding"]
+
+
+@dataclass(frozen=True)
+class SlidingSettings:
+    """Tuning constants of the sliding observer (docs/detection.md, section 11).
+
+    Parameters
+    ----------
+    velocity_tau : float
+        Time constant of the low-pass on the pad's deflection rate ``e'``, s
+        (noise of ``ft / beta`` per sample against lag).
+    load_tau : float
+        Time constant of the stuck load's level and trend, s.
+    lookback : float
+        The sliding mode starts this long before the alarm's rising edge, s,
+        from the load trend of that time (the alarm may rise after the onset;
+        the samples since are replayed).
+    min_velocity : float
+        ``sliding`` is on where ``|v| >= min_velocity``, m/s.
+    stick_drop : float
+        The contact sticks again where the friction's utilisation
+        ``|g| / fn`` (fast low-pass) falls below ``1 - stick_drop`` times
+        its level while sliding (slow low-pass).
+    stick_tau : tuple of float
+        Time constants of the fast and the slow low-pass of ``|g| / fn``, s.
+    """
+
+    velocity_tau: float = 0.005
+    load_tau: float = 0.05
+    lookback: float = 0.02
+    min_velocity: float = 1.0e-3
+    stick_drop: float = 0.15
+    stick_tau: tuple[float, float] = (0.005, 0.05)
+
+
+# ------------------------------------------------------------------------------------------- the kernel
+# constants c: 0 k, 1 beta, 2 m, 3 M (0: fixed object), 4 rigid (1/0), 5 velocity_tau, 6 load_tau,
+#   7 lookback samples, 8 min_velocity, 9 stick_drop, 10 fast tau, 11 slow tau
+C_N = 12
+# state s: 0 started, 1 xb_prev, 2 vb_prev, 3 e, 4 ft_prev, 5 edot_lp, 6 S1, 7 S2, 8 mode (0 stuck, 1 slide),
+#   9 x4 (object velocity), 10 direction (0 until |v| first reaches min_velocity), 11 alarm_prev,
+#   12 blocked (re-stuck while the alarm stays on), 13 util fast, 14 util slow, 15 displacement,
+#   16 v_prev, 17 sliding_prev, 18 ring position, 19 samples in ring, 20 vb known, 21 mode time, s,
+#   22 least slow utilisation since the guard (0: none yet), 23 time since the direction was set, s
+S_N = 24
+# ring rows: dt, g, x2, L, r, util
+R_N = 6
+
+
+@njit((nt.float64[::1], nt.float64[::1], nt.float64[:, ::1], nt.float64, nt.float64, nt.float64, nt.float64,
+       nt.boolean, nt.int64), cache=True)  # fmt: skip
+def _step(c: NDArray[np.float64], s: NDArray[np.float64], ring: NDArray[np.float64], ft: float, fn: float,
+          xb: float, dt: float, alarm: bool, status: int) -> tuple[bool, float, float]:  # fmt: skip
+    """One sample of the observer: ``(sliding, velocity m/s, displacement m)``."""
+    k, beta, m, M, rigid = c[0], c[1], c[2], c[3], c[4] != 0.0
+    vmin = c[8]
+    usable = (status == 0 or status == 3) and not (math.isnan(ft) or math.isnan(fn) or math.isnan(xb))
+    if not usable:
+        # a lost sample: hold everything, report no velocity
+        return s[17] != 0.0, math.nan, s[15]
+    if status == 3 or s[0] == 0.0:
+        # (re)start: the contact at rest, stuck, the measured force all load
+        s[0], s[1], s[2], s[20] = 1.0, xb, 0.0, 0.0
+        s[3] = 0.0 if rigid else ft / k
+        s[4], s[5] = ft, 0.0
+        s[6] = s[7] = ft
+        s[8], s[9], s[10], s[11], s[12] = 0.0, 0.0, 0.0, 1.0 if alarm else 0.0, 0.0
+        s[13] = s[14] = 0.0
+        s[16], s[17], s[18], s[19] = 0.0, 0.0, 0.0, 0.0
+        return False, 0.0, s[15]
+    # the base's velocity and acceleration (backward differences)
+    vb = (xb - s[1]) / dt
+    ab = (vb - s[2]) / dt if s[20] != 0.0 else 0.0
+    s[1], s[2], s[20] = xb, vb, 1.0
+    # the pad: deflection e from beta e' + k e = ft (exact for ft linear over the interval), its rate low-passed
+    if rigid:
+        edot = 0.0
+    else:
+        e_prev = s[3]
+        if beta > 0.0:
+            tau = beta / k
+            a = math.exp(-dt / tau)
+            u0, u1 = s[4] / k, ft / k
+            slope = (u1 - u0) / dt
+            e = a * (e_prev - u0 + tau * slope) + u1 - tau * slope
+        else:
+            e = ft / k
+        s[3] = e
+        edot = (e - e_prev) / dt
+    s[4] = ft
+    lv = math.exp(-dt / c[5])
+    ed_prev = s[5]
+    s[5] = lv * s[5] + (1.0 - lv) * edot
+    x2 = vb + s[5]
+    a2 = ab + (s[5] - ed_prev) / dt
+    g = -ft - m * a2  # friction on the object (rigid pad: m = 0)
+    fixed = M == 0.0
+    # utilisation of the friction, fast and slow
+    util = abs(g) / fn if fn > 0.0 else 0.0
+    lf, ls = math.exp(-dt / c[10]), math.exp(-dt / c[11])
+    s[13] = lf * s[13] + (1.0 - lf) * util
+    # the stuck load's level and trend (Brown's double exponential smoothing), only while stuck
+    ll = math.exp(-dt / c[6])
+    if s[8] == 0.0:
+        y = 0.0 if fixed else M * a2 - g
+        s[6] = ll * s[6] + (1.0 - ll) * y
+        s[7] = ll * s[7] + (1.0 - ll) * s[6]
+        level = 2.0 * s[6] - s[7]
+        trend = (s[6] - s[7]) * (1.0 - ll) / (ll * dt)
+    else:
+        level = trend = 0.0  # not used: the sliding mode's load is held
+    # the ring of the last samples (for the replay at an alarm)
+    nring = ring.shape[0]
+    pos = int(s[18])
+    ring[pos, 0], ring[pos, 1], ring[pos, 2], ring[pos, 3], ring[pos, 4], ring[pos, 5] = dt, g, x2, level, trend, util
+    s[18] = float((pos + 1) % nring)
+    s[19] = min(s[19] + 1.0, float(nring))
+    rising = alarm and s[11] == 0.0
+    if not alarm:
+        s[12] = 0.0
+    s[11] = 1.0 if alarm else 0.0
+    added = 0.0
+    entered = False
+    if s[8] == 0.0 and alarm and (rising or s[12] == 0.0):
+        # into the sliding mode, from the ring's oldest sample (lookback before now)
+        s[8], s[10], s[21] = 1.0, 0.0, 0.0
+        entered = True
+        count = int(s[19])
+        first = (pos - count + 1) % nring
+        load0, rate0 = ring[first, 3], ring[first, 4]
+        x4 = ring[first, 2]
+        elapsed = 0.0
+        v = 0.0
+        for j in range(1, count):
+            r = (first + j) % nring
+            h = ring[r, 0]
+            elapsed += h
+            if not fixed:
+                x4 += h * (ring[r, 1] + load0 + rate0 * elapsed) / M
+            vj = ring[r, 2] - (0.0 if fixed else x4)
+            if s[10] == 0.0 and abs(vj) >= vmin:
+                s[10] = 1.0 if vj > 0.0 else -1.0
+                s[14], s[22], s[23] = ring[r, 5], 0.0, 0.0
+            elif s[10] != 0.0:
+                s[23] += h
+                s[14] = ls * s[14] + (1.0 - ls) * ring[r, 5]
+                if s[23] > c[11]:
+                    s[22] = s[14] if s[22] == 0.0 else min(s[22], s[14])
+            if abs(vj) >= vmin and s[10] != 0.0:
+                added += h * 0.5 * (abs(vj) + abs(v))
+            v = vj
+        s[9] = x4
+        s[21] = elapsed
+        s[6], s[7] = load0, rate0  # the sliding mode's load: level and trend at its start
+        s[16] = v
+    elif s[8] != 0.0:
+        s[21] += dt
+        load = s[6] + s[7] * s[21]
+        if not fixed:
+            s[9] += dt * (g + load) / M
+    if s[8] == 0.0:
+        s[16] = 0.0
+        s[17] = 0.0
+        return False, 0.0, s[15]
+    v = x2 - (0.0 if fixed else s[9])
+    if s[10] == 0.0 and abs(v) >= vmin:
+        s[10] = 1.0 if v > 0.0 else -1.0
+        s[14], s[22], s[23] = s[13], 0.0, 0.0
+    elif s[10] != 0.0 and not entered:
+        s[23] += dt
+        s[14] = ls * s[14] + (1.0 - ls) * s[13]  # the utilisation's level while sliding
+        if s[23] > c[11]:
+            s[22] = s[14] if s[22] == 0.0 else min(s[22], s[14])
+    stuck = s[10] != 0.0 and v * s[10] <= 0.0  # back through zero: the object caught up with the pad
+    stuck = stuck or (s[10] != 0.0 and s[13] < (1.0 - c[9]) * s[22])  # the friction fell below its sliding level
+    if not alarm and s[10] == 0.0:
+        stuck = True  # the alarm fell before any sliding built up
+    if stuck:
+        s[8], s[10], s[16], s[17] = 0.0, 0.0, 0.0, 0.0
+        s[12] = 1.0 if alarm else 0.0
+        y = 0.0 if fixed else M * a2 - g
+        s[6] = s[7] = y  # the load trend starts again from the stuck contact's load
+        s[15] += added
+        return False, 0.0, s[15]
+    on = abs(v) >= vmin
+    if on and s[17] != 0.0:
+        added += dt * 0.5 * (abs(v) + abs(s[16]))
+    elif on:
+        added += dt * abs(v)
+    s[15] += added
+    s[16] = v
+    s[17] = 1.0 if on else 0.0
+    return on, v, s[15]
+
+
+_RF = nt.Array(nt.float64, 1, "A", readonly=True)  # read only here (a writable array converts to it)
+
+
+@njit((nt.float64[::1], nt.float64[::1], nt.float64[:, ::1], _RF, _RF, _RF, _RF,
+       nt.Array(nt.boolean, 1, "A", readonly=True), nt.Array(nt.int8, 1, "A", readonly=True), nt.boolean[::1],
+       nt.float64[::1], nt.float64[::1]), cache=True)  # fmt: skip
+def _run(c: NDArray[np.float64], s: NDArray[np.float64], ring: NDArray[np.float64], ft: NDArray[np.float64],
+         fn: NDArray[np.float64], xb: NDArray[np.float64], dt: NDArray[np.float64], alarm: NDArray[np.bool_],
+         status: NDArray[np.int8], sliding: NDArray[np.bool_], velocity: NDArray[np.float64],
+         displacement: NDArray[np.float64]) -> None:  # fmt: skip
+    """:func:`_step` over a block (``dt[i]``: the interval before sample i, s)."""
+    for i in range(ft.shape[0]):
+        sliding[i], velocity[i], displacement[i] = _step(c, s, ring, ft[i], fn[i], xb[i], dt[i], alarm[i],
+                                                         int(status[i]))  # fmt: skip
+
+
+def _constants(contact: Contact, rate: float, settings: SlidingSettings) -> tuple[NDArray[np.float64], int]:
+    """The kernel's constants and the ring's length (samples) for a contact at ``rate`` (Hz)."""
+    st = settings
+    if not (rate > 0 and st.velocity_tau > 0 and st.load_tau > 0 and st.lookback >= 0 and st.min_velocity > 0
+            and 0 < st.stick_drop < 1 and min(st.stick_tau) > 0):  # fmt: skip
+        msg = ("the sliding observer needs rate > 0, velocity_tau, load_tau, min_velocity and stick_tau > 0, "
+               f"lookback >= 0 and 0 < stick_drop < 1; got rate {rate!r} and {settings}")
+        raise EstimationError(msg)
+    rigid = contact.rigid_pad
+    c = np.array([0.0 if rigid else contact.k, 0.0 if rigid else contact.beta, 0.0 if rigid else contact.m,
+                  0.0 if contact.fixed_object else contact.object_mass, 1.0 if rigid else 0.0, st.velocity_tau,
+                  st.load_tau, 0.0, st.min_velocity, st.stick_drop, st.stick_tau[0], st.stick_tau[1]])  # fmt: skip
+    n = int(round(st.lookback * rate)) + 1
+    c[7] = n - 1
+    return c, n
+
+
+class SlidingObserver:
+    """The sliding observer for a control loop: one :meth:`update` per sample, after the detector's.
+
+    Parameters
+    ----------
+    contact : Contact
+        The contact's model parameters (those the detector was given).
+    rate : float
+        Sensor rate, Hz.
+    settings : SlidingSettings, optional
+        Tuning constants.
+
+    Notes
+    -----
+    ``update(ft, fn, base, alarm, status=0, dt=None)`` takes the measured
+    forces (N), the base position (m), the detector's alarm and the status
+    of the sample (0 used, 1 lost, 2 outlier, 3 the filters started on it:
+    :attr:`SlipDetector.status`) and returns ``(sliding, velocity,
+    displacement)``: whether the contact slides, the relative velocity
+    ``x2 - x4`` (m/s; 0 while stuck, NaN for a lost sample) and the slip
+    displacement so far (m).
+    """
+
+    def __init__(self, contact: Contact, *, rate: float, settings: SlidingSettings | None = None) -> None:
+        self.contact, self.rate = contact, float(rate)
+        self.settings = settings or SlidingSettings()
+        self._c, n = _constants(contact, self.rate, self.settings)
+        self._s = np.zeros(S_N)
+        self._ring = np.zeros((n, R_N))
+        self._dt = 1.0 / self.rate
+
+    def update(self, ft: float, fn: float, base: float, alarm: bool, status: int = 0,
+               dt: float | None = None) -> tuple[bool, float, float]:  # fmt: skip
+        """Process one sample (see the class notes).
+
+        Parameters
+        ----------
+        ft, fn : float
+            Measured tangential and normal force, N.
+        base : float
+            Base position, m.
+        alarm : bool
+            The detector's alarm at this sample.
+        status : int
+            The detector's status of this sample (0 used, 1 lost, 2 outlier, 3 (re)start).
+        dt : float, optional
+            Interval since the previous sample, s (default ``1 / rate``).
+
+        Returns
+        -------
+        sliding : bool
+            Whether the contact slides.
+        velocity : float
+            Relative sliding velocity ``x2 - x4``, m/s (0 while stuck, NaN for a lost sample).
+        displacement : float
+            Slip displacement since the start, m.
+        """
+        on, v, d = _step(self._c, self._s, self._ring, float(ft), float(fn), float(base),
+                         self._dt if dt is None else float(dt), bool(alarm), int(status))  # fmt: skip
+        return bool(on), float(v), float(d)
+
+    def update_many(self, ft: ArrayLike, fn: ArrayLike, base: ArrayLike, alarm: ArrayLike,
+                    status: ArrayLike | None = None,
+                    dt: ArrayLike | None = None) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]:  # fmt: skip
+        """:meth:`update` over a block of consecutive samples, carrying the state.
+
+        Parameters
+        ----------
+        ft, fn : array_like, shape (n,)
+            Measured forces, N.
+        base : array_like, shape (n,)
+            Base position, m.
+        alarm : array_like of bool, shape (n,)
+            The detector's alarm.
+        status : array_like of int, shape (n,), optional
+            The detector's status per sample (default all 0).
+        dt : array_like, shape (n,), optional
+            Interval before each sample, s (default ``1 / rate``).
+
+        Returns
+        -------
+        sliding : ndarray of bool
+            Whether the contact slides.
+        velocity : ndarray
+            Relative sliding velocity, m/s.
+        displacement : ndarray
+            Slip displacement so far, m.
+        """
+        cols = [np.ascontiguousarray(v, dtype=float) for v in (ft, fn, base)]
+        n = cols[0].size
+        on = np.ascontiguousarray(alarm, dtype=np.bool_)
+        stat = np.zeros(n, dtype=np.int8) if status is None else np.ascontiguousarray(status, dtype=np.int8)
+        dts = np.full(n, self._dt) if dt is None else np.ascontiguousarray(dt, dtype=float)
+        if any(v.shape != (n,) for v in (*cols, on, stat, dts)):
+            msg = "SlidingObserver.update_many: ft, fn, base, alarm, status and dt must be 1-D arrays of one length"
+            raise EstimationError(msg)
+        sliding = np.zeros(n, dtype=np.bool_)
+        velocity, displacement = np.empty(n), np.empty(n)
+        _run(self._c, self._s, self._ring, *cols, dts, on, stat, sliding, velocity, displacement)
+        return sliding, velocity, displacement
+
+
+def estimate_sliding(t: ArrayLike, ft: ArrayLike, fn: ArrayLike, base: ArrayLike, alarm: ArrayLike,
+                     contact: Contact, *, rate: float | None = None, status: ArrayLike | None = None,
+                     settings: SlidingSettings | None = None,
+                     ) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]:  # fmt: skip
+    """The sliding observer over a whole log (what :func:`slipguard.detect` adds to its result).
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Sample times, s, increasing.
+    ft, fn : array_like, shape (n,)
+        Measured tangential and normal force, N.
+    base : array_like, shape (n,)
+        Base position, m.
+    alarm : array_like of bool, shape (n,)
+        The detector's alarm.
+    contact : Contact
+        The contact's model parameters.
+    rate : float, optional
+        Nominal sample rate, Hz (default: one over the median interval).
+    status : array_like of int, shape (n,), optional
+        The detector's status per sample (0 used, 1 lost, 2 outlier, 3 (re)start).
+    settings : SlidingSettings, optional
+        Tuning constants.
+
+    Returns
+    -------
+    sliding : ndarray of bool
+        Whether the contact slides, per sample.
+    velocity : ndarray
+        Relative sliding velocity ``x2 - x4``, m/s (0 while stuck, NaN at lost samples).
+    displacement : ndarray
+        Slip displacement since the first sample, m.
+    """
+    tt = np.asarray(t, dtype=float)
+    steps = np.diff(tt)
+    if rate is None:
+        rate = 1.0 / float(np.median(steps)) if steps.size else 1.0
+    dt = np.concatenate(([1.0 / rate], steps))
+    observer = SlidingObserver(contact, rate=rate, settings=settings)
+    return observer.update_many(ft, fn, base, alarm, status, dt)
+
+
+def residual_sliding(t: ArrayLike, residual: ArrayLike, alarm: ArrayLike, base: ArrayLike,
+                     contact: Contact) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]:  # fmt: skip
+    """The baseline the observer is measured against: the alarm as the sliding state, the residual integrated.
+
+    While the alarm is on, a free object's relative velocity is taken as
+    ``integral residual dt / M`` from the alarm's rising edge (the residual
+    is the force the stuck model cannot explain: the load's excess over the
+    friction, with the sign of ``x2 - x4``); a fixed object's as the base's
+    velocity (the finger slides at the speed it is driven).  0 while the
+    alarm is off.
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Sample times, s.
+    residual : array_like, shape (n,)
+        The detector's residual, N (NaN at lost samples: taken as 0).
+    alarm : array_like of bool, shape (n,)
+        The detector's alarm.
+    base : array_like, shape (n,)
+        Base position, m.
+    contact : Contact
+        The contact's model parameters.
+
+    Returns
+    -------
+    sliding : ndarray of bool
+        The alarm.
+    velocity : ndarray
+        The baseline's relative velocity, m/s.
+    displacement : ndarray
+        Its integral of ``|velocity|`` while the alarm is on, m.
+    """
+    tt = np.asarray(t, dtype=float)
+    on = np.asarray(alarm, dtype=bool)
+    dt = np.diff(tt, prepend=tt[0] if tt.size else 0.0)
+    if contact.fixed_object:
+        v = np.gradient(np.asarray(base, dtype=float), tt) if tt.size > 1 else np.zeros(tt.size)
+        v = np.where(on, v, 0.0)
+    else:
+        r = np.nan_to_num(np.asarray(residual, dtype=float))
+        v = np.zeros(tt.size)
+        acc = 0.0
+        for i in range(tt.size):
+            acc = acc + r[i] * dt[i] / contact.object_mass if on[i] else 0.0
+            v[i] = acc
+    disp = np.cumsum(np.abs(v) * dt * on)
+    return on.copy(), v, disp

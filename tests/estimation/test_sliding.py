@@ -1,0 +1,101 @@
+"""The sliding observer behind the alarm, against the simulator's ground truth and closed forms."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import slipguard
+from slipguard.errors import EstimationError
+from slipguard.estimation.sliding import SlidingObserver, SlidingSettings, estimate_sliding, residual_sliding
+
+
+@pytest.fixture(scope="module")
+def wet() -> slipguard.Run:
+    return slipguard.simulate("wet-surface")
+
+
+def _detect(run: slipguard.Run) -> slipguard.DetectionResult:
+    contact = run.scenario.contact
+    return slipguard.detect(run, contact, mu=0.98 * contact.mu_d)
+
+
+def test_a_friction_drop_slides_to_the_end_at_the_true_velocity(wet: slipguard.Run) -> None:
+    # the alarm is an onset latch: 9 samples; the object slides for 1406
+    res = _detect(wet)
+    truth = wet.data["sliding"].astype(bool)
+    assert res.alarm.sum() < 20 < truth.sum()
+    assert np.mean(res.sliding == truth) > 0.99
+    v, vt = res.slip_velocity[truth], wet.data["v_rel"][truth]
+    assert np.median(np.abs(v - vt) / np.abs(vt)) < 0.05
+    fast = np.abs(vt) > 0.01
+    assert np.mean(np.sign(v[fast]) == np.sign(vt[fast])) > 0.99
+    gross = float(wet.data["gross_slip"][-1])
+    assert abs(res.slip_displacement[-1] - gross) < 0.02 * gross
+    assert np.all(np.diff(res.slip_displacement) >= 0)
+
+
+def test_a_finger_slid_over_a_fixed_surface_slides_at_the_base_speed() -> None:
+    # closed form: in steady sliding over a fixed surface the pad moves at the base's 3 mm/s
+    run = slipguard.simulate("explore-fn3")
+    res = _detect(run)
+    late = run.t > 1.0
+    assert res.sliding[late].all()
+    assert np.median(res.slip_velocity[late]) == pytest.approx(0.003, rel=0.05)
+    truth = run.data["sliding"].astype(bool)
+    assert np.mean(res.sliding == truth) > 0.95
+
+
+@pytest.mark.parametrize("name", ["hold-shake-noslip", "load-steps-noslip"])
+def test_a_stuck_contact_never_slides(name: str) -> None:
+    run = slipguard.simulate(name)
+    res = _detect(run)
+    assert not res.sliding.any()
+    assert np.all(res.slip_velocity == 0.0)
+    assert res.slip_displacement[-1] == 0.0
+
+
+def test_streaming_and_blocks_equal_the_batch(wet: slipguard.Run) -> None:
+    contact = wet.scenario.contact
+    res = _detect(wet)
+    det = slipguard.SlipDetector(contact, rate=1000.0, mu=0.98 * contact.mu_d, noise=res.noise, sliding=True)
+    got = []
+    for ft, fn, xb in zip(wet.ft, wet.fn, wet.base, strict=True):
+        out = det.update(ft, fn, xb)
+        assert len(out) == 3  # the return is unchanged
+        got.append((det.sliding, det.slip_velocity, det.slip_displacement))
+    s, v, d = (np.array(c) for c in zip(*got, strict=True))
+    np.testing.assert_array_equal(s, res.sliding)
+    np.testing.assert_allclose(v, res.slip_velocity, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(d, res.slip_displacement, rtol=0, atol=1e-9)
+    blocks = slipguard.SlipDetector(contact, rate=1000.0, mu=0.98 * contact.mu_d, noise=res.noise, sliding=True)
+    parts = []
+    for i in range(0, len(wet.t), 997):
+        blocks.update_many(wet.ft[i : i + 997], wet.fn[i : i + 997], wet.base[i : i + 997])
+        assert blocks.sliding_block is not None
+        parts.append(blocks.sliding_block)
+    np.testing.assert_array_equal(np.concatenate([p[0] for p in parts]), res.sliding)
+    np.testing.assert_allclose(np.concatenate([p[1] for p in parts]), res.slip_velocity, rtol=0, atol=1e-9)
+
+
+def test_lost_samples_give_no_velocity_and_hold_the_rest(wet: slipguard.Run) -> None:
+    ft = wet.ft.copy()
+    ft[2000:2005] = np.nan
+    res = slipguard.detect({"t": wet.t, "ft": ft, "fn": wet.fn, "base": wet.base}, wet.scenario.contact, mu=0.588)
+    assert np.all(np.isnan(res.slip_velocity[2000:2005]))
+    assert res.sliding[2000:2005].all()  # held through the lost samples
+    assert np.all(np.diff(res.slip_displacement) >= 0)
+
+
+def test_the_observer_beats_the_residual_integrator(wet: slipguard.Run) -> None:
+    res = _detect(wet)
+    truth = wet.data["sliding"].astype(bool)
+    on, v, _ = residual_sliding(wet.t, res.residual, res.alarm, wet.base, wet.scenario.contact)
+    assert np.mean(on == truth) < 0.6 < np.mean(res.sliding == truth)
+
+
+def test_bad_settings_are_refused(wet: slipguard.Run) -> None:
+    with pytest.raises(EstimationError, match="stick_drop"):
+        SlidingObserver(wet.scenario.contact, rate=1000.0, settings=SlidingSettings(stick_drop=1.5))
+    with pytest.raises(EstimationError, match="one length"):
+        estimate_sliding(wet.t, wet.ft, wet.fn[:-1], wet.base, np.zeros(len(wet.t), bool), wet.scenario.contact)
