@@ -77,8 +77,8 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p.add_argument("--noise", type=float, metavar="N",
                    help="noise standard deviation of ft, N (default: estimated from the log)")
     p.add_argument("-o", "--output", required=True, metavar="TABLE",
-                   help="required: output table, .csv or .parquet (t, residual, statistic, alarm, sliding, slip_velocity, "
-                        "slip_displacement)")  # fmt: skip
+                   help="required: output table, .csv or .parquet (t, residual, statistic, alarm, sliding, "
+                        "slip_velocity, slip_displacement)")  # fmt: skip
     p.add_argument("--plot", metavar="PNG",
                    help="also draw forces, residual, statistic and alarms (default: no figure; reads the log whole)")
     p.add_argument("--timing", choices=("auto", "grid", "stamps"), default="auto",

@@ -49,6 +49,9 @@ from slipguard.scenario.schema import Contact
 
 __all__ = ["SlidingSettings", "SlidingObserver", "estimate_sliding", "residual_sliding"]
 
+#: what the observer gives per sample: sliding (bool), relative sliding velocity (m/s), slip displacement (m)
+_Sliding = tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]
+
 
 @dataclass(frozen=True)
 class SlidingSettings:
@@ -339,7 +342,7 @@ class SlidingObserver:
 
     def update_many(self, ft: ArrayLike, fn: ArrayLike, base: ArrayLike, alarm: ArrayLike,
                     status: ArrayLike | None = None,
-                    dt: ArrayLike | None = None) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]:  # fmt: skip
+                    dt: ArrayLike | None = None) -> _Sliding:  # fmt: skip
         """:meth:`update` over a block of consecutive samples, carrying the state.
 
         Parameters
@@ -374,14 +377,14 @@ class SlidingObserver:
             raise EstimationError(msg)
         sliding = np.zeros(n, dtype=np.bool_)
         velocity, displacement = np.empty(n), np.empty(n)
-        _run(self._c, self._s, self._ring, *cols, dts, on, stat, sliding, velocity, displacement)
+        _run(self._c, self._s, self._ring, *cols, dts, on, stat, sliding, velocity, displacement)  # type: ignore[call-arg]  # the numba kernel
         return sliding, velocity, displacement
 
 
 def estimate_sliding(t: ArrayLike, ft: ArrayLike, fn: ArrayLike, base: ArrayLike, alarm: ArrayLike,
                      contact: Contact, *, rate: float | None = None, status: ArrayLike | None = None,
                      settings: SlidingSettings | None = None,
-                     ) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]:  # fmt: skip
+                     ) -> _Sliding:  # fmt: skip
     """The sliding observer over a whole log (what :func:`slipguard.detect` adds to its result).
 
     Parameters
@@ -422,7 +425,7 @@ def estimate_sliding(t: ArrayLike, ft: ArrayLike, fn: ArrayLike, base: ArrayLike
 
 
 def residual_sliding(t: ArrayLike, residual: ArrayLike, alarm: ArrayLike, base: ArrayLike,
-                     contact: Contact) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]:  # fmt: skip
+                     contact: Contact) -> _Sliding:  # fmt: skip
     """The baseline the observer is measured against: the alarm as the sliding state, the residual integrated.
 
     While the alarm is on, a free object's relative velocity is taken as
