@@ -198,6 +198,8 @@ def _step(c: NDArray[np.float64], s: NDArray[np.float64], ring: NDArray[np.float
                 s[23] += h
                 s[14] = ls * s[14] + (1.0 - ls) * ring[r, 5]
                 if s[23] > c[11]:
+                    if s[22] == 0.0:
+                        s[14] = ring[r, 5]  # the level starts once the break-away's transient is over
                     s[22] = s[14] if s[22] == 0.0 else min(s[22], s[14])
             if abs(vj) >= vmin and s[10] != 0.0:
                 added += h * 0.5 * (abs(vj) + abs(v))
@@ -223,6 +225,8 @@ def _step(c: NDArray[np.float64], s: NDArray[np.float64], ring: NDArray[np.float
         s[23] += dt
         s[14] = ls * s[14] + (1.0 - ls) * s[13]  # the utilisation's level while sliding
         if s[23] > c[11]:
+            if s[22] == 0.0:
+                s[14] = s[13]  # the level starts once the break-away's transient is over
             s[22] = s[14] if s[22] == 0.0 else min(s[22], s[14])
     stuck = s[10] != 0.0 and v * s[10] <= 0.0  # back through zero: the object caught up with the pad
     stuck = stuck or (s[10] != 0.0 and s[13] < (1.0 - c[9]) * s[22])  # the friction fell below its sliding level
