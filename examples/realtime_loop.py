@@ -103,7 +103,8 @@ class Step:
         self.controller = None
         self.detector = None
         if cls is not None:
-            self.controller = cls(scenario.contact, rate, mu, method=method, actuator=scenario.actuator, noise=noise)
+            self.controller = cls(scenario.contact, rate=rate, mu=mu, method=method, actuator=scenario.actuator,
+                                  noise=noise)
         else:
             self.detector = slipguard.SlipDetector(scenario.contact, rate=rate, mu=mu, method=method, noise=noise)
         self.alarms = 0

@@ -13,6 +13,8 @@ import ast
 import importlib
 import inspect
 import pkgutil
+import sys
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -91,27 +93,130 @@ def test_no_synonyms_of_the_common_options(name: str, obj: Callable[..., Any]) -
     assert not names & SYNONYMS, f"{name} names {sorted(names & SYNONYMS)}; the API says {ORDER} and data"
 
 
-def test_the_older_positional_orders_still_work_with_a_warning() -> None:
+def _feed(obj: Any, n: int = 400) -> list[Any]:
+    """What a streaming object returns for the same seeded samples: a held load, then a slide."""
+    rng = np.random.default_rng(3)
+    out = []
+    for i in range(n):
+        fn = 1.5 + 0.004 * rng.standard_normal()
+        ft = (0.4 if i < n // 2 else 0.55 * fn) + 0.004 * rng.standard_normal()
+        out.append(obj.update(ft, fn, 0.0))
+    return out
+
+
+#: every deprecated positional form, exactly once: (name, the old call, the keyword call, the warning it raises);
+#: each call takes (contact, actuator, run) and gives an object fed by _feed, or a result of the run
+DEPRECATED: list[tuple[str, Callable[..., Any], Callable[..., Any], str]] = [
+    ("SlipDetector", lambda c, a, r: SlipDetector(c, 1000.0, "kf", 0.6, 0.004),
+     lambda c, a, r: SlipDetector(c, rate=1000.0, mu=0.6, method="kf", noise=0.004),
+     r"SlipDetector\(\): passing rate, method, mu, noise by position is deprecated; pass rate=, method=, mu=, noise="),
+    ("GripController", lambda c, a, r: GripController(c, 500.0, 0.7, actuator=a, noise=0.004),
+     lambda c, a, r: GripController(c, rate=500.0, mu=0.7, actuator=a, noise=0.004),
+     r"GripController\(\): passing rate, mu by position is deprecated; pass rate=, mu= by keyword"),
+    ("ConstantGrip", lambda c, a, r: ConstantGrip(c, 1000.0, 0.6, "kf", a),
+     lambda c, a, r: ConstantGrip(c, rate=1000.0, mu=0.6, method="kf", actuator=a),
+     r"ConstantGrip\(\): passing rate, mu, method, actuator by position"),
+    ("IncreaseOnlyGrip", lambda c, a, r: IncreaseOnlyGrip(c, 1000.0, 0.6, actuator=a),
+     lambda c, a, r: IncreaseOnlyGrip(c, rate=1000.0, mu=0.6, actuator=a),
+     r"IncreaseOnlyGrip\(\): passing rate, mu by position"),
+    ("ConeGrip", lambda c, a, r: ConeGrip(c, 1000.0, 0.6, actuator=a),
+     lambda c, a, r: ConeGrip(c, rate=1000.0, mu=0.6, actuator=a),
+     r"ConeGrip\(\): passing rate, mu by position"),
+    ("make_controller", lambda c, a, r: make_controller("cone", c, 1000.0, 0.6, a),
+     lambda c, a, r: make_controller("cone", c, rate=1000.0, mu=0.6, actuator=a),
+     r"make_controller\(\): passing rate, mu, actuator by position"),
+    ("detect", lambda c, a, r: detect(r, r.scenario.contact, "kf", 0.6, noise=0.004),
+     lambda c, a, r: detect(r, r.scenario.contact, mu=0.6, method="kf", noise=0.004),
+     r"detect\(\): passing method, mu by position is deprecated; pass method=, mu= by keyword"),
+    ("fit", lambda c, a, r: fit(r.to_log(), r.scenario.contact.replace(mu_d=0.5), ("mu_d",), starts=1),
+     lambda c, a, r: fit(r.to_log(), r.scenario.contact.replace(mu_d=0.5), free=("mu_d",), starts=1),
+     r"fit\(\): passing free by position is deprecated; pass free= by keyword"),
+]
+
+
+@pytest.fixture(scope="module")
+def inputs() -> tuple[Any, Any, Any]:
+    """The contact and actuator of ``grip-release``, and 2 s of ``ramp-to-slip`` (a log that determines mu_d)."""
     sc = slipguard.load_scenario("grip-release")
-    c = sc.contact
-    with pytest.warns(DeprecationWarning, match=r"SlipDetector\(\): passing rate, method, mu by position"):
-        old = SlipDetector(c, 1000.0, "cone", 0.6)
-    new = SlipDetector(c, rate=1000.0, mu=0.6, method="cone")
-    assert (old.rate, old.method, old.mu) == (new.rate, new.method, new.mu) == (1000.0, "cone", 0.6)
-    with pytest.warns(DeprecationWarning, match=r"GripController\(\): passing rate, mu by position"):
-        ctl = GripController(c, 500.0, 0.7, actuator=sc.actuator)
-    assert (ctl.rate, ctl.mu0, ctl.actuator) == (500.0, 0.7, sc.actuator)
-    with pytest.warns(DeprecationWarning, match="make_controller"):
-        assert isinstance(make_controller("cone", c, 1000.0, 0.6), ConeGrip)
-    run = slipguard.simulate(sc)
-    with pytest.warns(DeprecationWarning, match=r"detect\(\): passing method, mu by position"):
-        a = detect(run, c, "kf", 0.6, noise=0.004)
-    b = detect(run, c, mu=0.6, method="kf", noise=0.004)
-    np.testing.assert_array_equal(a.residual, b.residual)
+    return sc.contact, sc.actuator, slipguard.simulate(slipguard.load_scenario("ramp-to-slip").replace(duration=2.0))
+
+
+@pytest.mark.parametrize(("name", "old", "new", "warning"), DEPRECATED, ids=[d[0] for d in DEPRECATED])
+def test_each_older_positional_order_still_works_with_a_warning(
+    inputs: tuple[Any, Any, Any], name: str, old: Callable[..., Any], new: Callable[..., Any], warning: str,
+) -> None:
+    with pytest.warns(DeprecationWarning, match=warning):
+        a = old(*inputs)
+    b = new(*inputs)
+    assert type(a) is type(b)
+    if hasattr(a, "update"):  # a streaming object: the same settings, and the same outputs for the same samples
+        for attr in ("rate", "mu", "mu_hat", "method", "actuator"):
+            assert getattr(a, attr, None) == getattr(b, attr, None), attr
+        np.testing.assert_array_equal(np.array(_feed(a), dtype=float), np.array(_feed(b), dtype=float))
+    elif name == "detect":
+        for field in ("residual", "statistic", "alarm"):
+            np.testing.assert_array_equal(getattr(a, field), getattr(b, field))
+    else:
+        assert (a.free, a.estimates, a.contact) == (b.free, b.estimates, b.contact)
+
+
+def _deprecating(func: ast.AST) -> bool:
+    return isinstance(func, ast.FunctionDef) and any(
+        isinstance(d, ast.Call) and getattr(d.func, "id", None) == "positional_deprecated" for d in func.decorator_list)
+
+
+def test_every_deprecated_positional_form_is_tested_once() -> None:
+    """The callables decorated with positional_deprecated, read from the sources, are those of DEPRECATED."""
+    decorated = set()
+    for path in Path(slipguard.__file__).parent.rglob("*.py"):
+        for node in ast.parse(path.read_text(encoding="utf-8")).body:
+            if _deprecating(node):
+                decorated.add(node.name)  # type: ignore[attr-defined]
+            elif isinstance(node, ast.ClassDef) and any(_deprecating(f) and f.name == "__init__" for f in node.body):
+                decorated.add(node.name)
+    assert decorated == {d[0] for d in DEPRECATED}
+
+
+def test_a_name_twice_or_too_many_positions_is_a_type_error(inputs: tuple[Any, Any, Any]) -> None:
+    run = inputs[2]
+    c = run.scenario.contact
     with pytest.raises(TypeError, match="both by position and by keyword"):
         SlipDetector(c, 1000.0, rate=1000.0)
     with pytest.raises(TypeError, match="positional arguments"):
         detect(run, c, "kf", 0.6, 1.0)
+
+
+def _fresh_plotting() -> Any:
+    sys.modules.pop("slipguard.plotting", None)
+    return importlib.import_module("slipguard.plotting")
+
+
+def test_the_deprecated_plotting_module_still_re_exports_with_a_warning() -> None:
+    import slipguard.plot
+
+    with pytest.warns(DeprecationWarning, match=r"slipguard\.plotting is deprecated; import the figures from"):
+        plotting = _fresh_plotting()
+    assert all(getattr(plotting, name) is getattr(slipguard.plot, name) for name in plotting.__all__)
+
+
+def test_the_suite_makes_each_slipguard_deprecation_an_error(request: pytest.FixtureRequest,
+                                                            inputs: tuple[Any, Any, Any]) -> None:  # fmt: skip
+    """pyproject's filterwarnings, applied, refuse a deprecated call or import made outside pytest.warns."""
+    entries = [e for e in request.config.getini("filterwarnings") if e.startswith("error:")]
+    with warnings.catch_warnings():
+        warnings.resetwarnings()
+        for entry in entries:
+            action, message, category = entry.split(":")[:3]
+            assert category == "DeprecationWarning"
+            warnings.filterwarnings(action, message, DeprecationWarning)
+        warnings.simplefilter("ignore", append=True)  # below them: what they do not match passes
+        with pytest.raises(DeprecationWarning, match="SlipDetector"):
+            SlipDetector(inputs[0], 1000.0)
+        with pytest.raises(DeprecationWarning, match="fit"):
+            fit(inputs[2].to_log(), inputs[0], ("mu_d",))
+        with pytest.raises(DeprecationWarning, match="slipguard.plotting"):
+            _fresh_plotting()
+        warnings.warn("numpy.foo is deprecated", DeprecationWarning, stacklevel=1)  # another library's: not refused
 
 
 def _subpackages() -> list[str]:

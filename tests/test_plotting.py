@@ -365,7 +365,7 @@ def test_detection_result_figure_draws_the_limit_and_the_hysteresis(runs: dict[s
 
     run = runs["ramp-to-slip"]
     mu = 0.98 * run.scenario.contact.mu_d
-    result = detect(run, run.scenario.contact, "kf", mu)
+    result = detect(run, run.scenario.contact, mu=mu, method="kf")
     assert result.alarm.any()
     fig = result.plot()
     forces = fig.axes[0]
@@ -383,7 +383,7 @@ def test_detection_result_figure_draws_the_limit_and_the_hysteresis(runs: dict[s
     assert "alarm" in _legend_labels(forces)
     plt.close(fig)
     # without mu: no limit drawn, and the title says so
-    fig = detect(run, run.scenario.contact, "kf").plot(tmp_path / "nomu.png")
+    fig = detect(run, run.scenario.contact, method="kf").plot(tmp_path / "nomu.png")
     assert not any("limit" in ln.get_label() for ln in fig.axes[0].get_lines())
     assert "no friction estimate" in fig.get_suptitle()
     assert (tmp_path / "nomu.png").read_bytes()[:8] == PNG_MAGIC

@@ -43,15 +43,15 @@ def test_kf_survives_the_friction_drop_and_lowers_mu() -> None:
 
 def test_increase_only_never_lowers_and_constant_is_fn_max() -> None:
     sc = sg.load_scenario("payload-bump")
-    inc = sg.simulate(sc, controller=IncreaseOnlyGrip(sc.contact, sc.sensor.rate, MU, actuator=sc.actuator))
+    inc = sg.simulate(sc, controller=IncreaseOnlyGrip(sc.contact, rate=sc.sensor.rate, mu=MU, actuator=sc.actuator))
     assert np.all(np.diff(inc.fn_cmd) >= 0)
-    const = sg.simulate(sc, controller=ConstantGrip(sc.contact, sc.sensor.rate, MU, actuator=sc.actuator))
+    const = sg.simulate(sc, controller=ConstantGrip(sc.contact, rate=sc.sensor.rate, mu=MU, actuator=sc.actuator))
     assert np.all(const.fn_cmd == sc.actuator.fn_max)
 
 
 def test_cone_follows_the_static_cone() -> None:
     sc = sg.load_scenario("grip-release")
-    cone = ConeGrip(sc.contact, 1000.0, MU, actuator=sc.actuator)
+    cone = ConeGrip(sc.contact, rate=1000.0, mu=MU, actuator=sc.actuator)
     for _ in range(2000):
         cmd = cone.update(0.9, 3.0)
     # (1 + 0.2) * 0.9 / 0.601
@@ -61,7 +61,7 @@ def test_cone_follows_the_static_cone() -> None:
 def test_slip_episode_raises_the_grip_at_once_and_lowers_mu() -> None:
     """Fed by hand: held 0.8 N at fn 1.6 N, then the contact slides at |ft| = 0.27 fn."""
     sc = sg.load_scenario("wet-surface")
-    ctl = GripController(sc.contact, 1000.0, 0.6, actuator=sc.actuator, noise=0.004)
+    ctl = GripController(sc.contact, rate=1000.0, mu=0.6, actuator=sc.actuator, noise=0.004)
     rng = np.random.default_rng(0)
     for _ in range(500):
         ctl.update(0.8 + 0.004 * rng.standard_normal(), 1.6 + 0.004 * rng.standard_normal())
@@ -79,10 +79,10 @@ def test_slip_episode_raises_the_grip_at_once_and_lowers_mu() -> None:
 def test_unknown_controller_and_bad_mu() -> None:
     sc = sg.load_scenario("grip-release")
     with pytest.raises(EstimationError, match="unknown controller"):
-        make_controller("pid", sc.contact, 1000.0, MU)
+        make_controller("pid", sc.contact, rate=1000.0, mu=MU)
     for bad in (0.0, -1.0):
         with pytest.raises(EstimationError, match="must be a finite number > 0"):
-            GripController(sc.contact, 1000.0, bad)
+            GripController(sc.contact, rate=1000.0, mu=bad)
 
 
 @pytest.mark.slow

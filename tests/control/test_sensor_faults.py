@@ -109,7 +109,7 @@ def _steady(ctl: GripController, n: int, ft: float = 0.8, fn: float = 1.6) -> fl
 
 def test_a_gap_holds_the_command_then_the_safe_grip_never_fn_max() -> None:
     sc = sg.load_scenario("lift-and-shake")
-    ctl = GripController(sc.contact, 1000.0, MU, actuator=sc.actuator, noise=0.004)
+    ctl = GripController(sc.contact, rate=1000.0, mu=MU, actuator=sc.actuator, noise=0.004)
     before = _steady(ctl, 600)
     bridge = int(round(ctl.bridge * 1000.0))
     cmds = [ctl.update(math.nan, math.nan) for _ in range(400)]
@@ -124,7 +124,7 @@ def test_a_gap_holds_the_command_then_the_safe_grip_never_fn_max() -> None:
 
 def test_a_spike_is_taken_as_lost_and_a_lasting_step_as_data() -> None:
     sc = sg.load_scenario("lift-and-shake")
-    ctl = GripController(sc.contact, 1000.0, MU, actuator=sc.actuator, noise=0.004)
+    ctl = GripController(sc.contact, rate=1000.0, mu=MU, actuator=sc.actuator, noise=0.004)
     before = _steady(ctl, 600)
     assert ctl.update(1000.0, 1.6) == before and ctl.update(0.8, -500.0) == before
     assert ctl.faults["outliers"] == 2 and not ctl.alarm
@@ -137,7 +137,7 @@ def test_a_spike_is_taken_as_lost_and_a_lasting_step_as_data() -> None:
 
 def test_a_late_sample_changes_nothing() -> None:
     sc = sg.load_scenario("lift-and-shake")
-    ctl = GripController(sc.contact, 1000.0, MU, actuator=sc.actuator, noise=0.004)
+    ctl = GripController(sc.contact, rate=1000.0, mu=MU, actuator=sc.actuator, noise=0.004)
     rng = np.random.default_rng(1)
     cmd = math.nan
     for i in range(400):
@@ -151,7 +151,7 @@ def test_a_late_sample_changes_nothing() -> None:
 
 def test_a_plausible_spike_that_opens_an_episode_is_undone_at_the_next_sample() -> None:
     sc = sg.load_scenario("lift-and-shake")
-    ctl = GripController(sc.contact, 1000.0, MU, actuator=sc.actuator, noise=0.004)
+    ctl = GripController(sc.contact, rate=1000.0, mu=MU, actuator=sc.actuator, noise=0.004)
     before = _steady(ctl, 600)
     ctl.update(1.8, 1.6)  # +1 N: within what 1.6 N of grip can transmit, so not refused outright
     assert ctl.episode and ctl.faults["outliers"] == 0  # the detector took it for a slip
@@ -165,7 +165,7 @@ def test_a_plausible_spike_that_opens_an_episode_is_undone_at_the_next_sample() 
 
 def test_update_rejects_non_numbers_and_keeps_its_state() -> None:
     sc = sg.load_scenario("lift-and-shake")
-    ctl = GripController(sc.contact, 1000.0, MU, actuator=sc.actuator, noise=0.004)
+    ctl = GripController(sc.contact, rate=1000.0, mu=MU, actuator=sc.actuator, noise=0.004)
     before = _steady(ctl, 300)
     for bad in (None, "1.0"):
         with pytest.raises(TypeError, match="ft must be a number"):
@@ -213,7 +213,7 @@ def test_gaps_spikes_and_delay_keep_the_grip_bounded(clean: dict[str, float]) ->
 
 def test_increase_only_ignores_lost_samples() -> None:
     sc = sg.load_scenario("payload-bump")
-    ctl = IncreaseOnlyGrip(sc.contact, sc.sensor.rate, MU, actuator=sc.actuator)
+    ctl = IncreaseOnlyGrip(sc.contact, rate=sc.sensor.rate, mu=MU, actuator=sc.actuator)
     assert ctl.update(math.nan, math.nan) == sc.actuator.fn_max  # nothing known yet
     first = ctl.update(0.5, 2.0)
     assert ctl.update(math.nan, math.nan) == first == 2.0

@@ -15,7 +15,7 @@ from slipguard.scenario import Contact
 def test_cone_alarms_at_95_percent_of_the_friction_limit() -> None:
     t = np.arange(2000) / 1000.0
     ft, fn = t * 1.0, np.full(t.size, 2.0)  # ramp 1 N/s at 2 N grip
-    result = detect({"t": t, "ft": ft, "fn": fn}, Contact(), "cone", mu=0.5, noise=0.001)
+    result = detect({"t": t, "ft": ft, "fn": fn}, Contact(), method="cone", mu=0.5, noise=0.001)
     first = t[np.argmax(result.alarm)]
     assert first == pytest.approx(0.95 * 0.5 * 2.0, abs=1.5e-3)
     assert result.alarm[t >= first].all()
@@ -24,7 +24,7 @@ def test_cone_alarms_at_95_percent_of_the_friction_limit() -> None:
 def test_cone_without_mu_is_the_mu_d_oracle() -> None:
     t = np.arange(2000) / 1000.0
     log = {"t": t, "ft": t, "fn": np.full(t.size, 1.0)}
-    first = t[np.argmax(detect(log, Contact(mu_d=0.4), "cone", noise=0.001).alarm)]
+    first = t[np.argmax(detect(log, Contact(mu_d=0.4), method="cone", noise=0.001).alarm)]
     assert first == pytest.approx(0.95 * 0.4, abs=1.5e-3)
 
 
@@ -63,5 +63,5 @@ def test_detectors_stay_quiet_on_white_noise() -> None:
     t = np.arange(120_000) / 1000.0
     log = {"t": t, "ft": 0.5 + 0.004 * rng.standard_normal(t.size), "fn": np.full(t.size, 2.0)}
     for method in ("highpass", "innovation"):
-        assert detect(log, Contact(), method, mu=0.6, noise=0.004).alarm.sum() <= 3, method
-    assert detect(log, Contact(), "kf", mu=0.6, noise=0.004).alarm.sum() == 0
+        assert detect(log, Contact(), method=method, mu=0.6, noise=0.004).alarm.sum() <= 3, method
+    assert detect(log, Contact(), method="kf", mu=0.6, noise=0.004).alarm.sum() == 0

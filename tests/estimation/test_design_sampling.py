@@ -267,9 +267,9 @@ def test_streaming_takes_the_grid_after_a_run_of_stamps_on_it() -> None:
     rng = np.random.default_rng(5)
     c = run.scenario.contact
     t = run.t + rng.uniform(-2e-5, 2e-5, len(run))
-    ref = SlipDetector(c, 1000.0, mu=0.588, noise=0.004)
+    ref = SlipDetector(c, rate=1000.0, mu=0.588, noise=0.004)
     want = np.array([ref.update(f, n) for f, n in zip(run.ft.tolist(), run.fn.tolist(), strict=True)])
-    det = SlipDetector(c, 1000.0, mu=0.588, noise=0.004)
+    det = SlipDetector(c, rate=1000.0, mu=0.588, noise=0.004)
     got, clocks = [], []
     for f, n, tt in zip(run.ft.tolist(), run.fn.tolist(), t.tolist(), strict=True):
         got.append(det.update(f, n, 0.0, tt))
@@ -281,14 +281,14 @@ def test_streaming_takes_the_grid_after_a_run_of_stamps_on_it() -> None:
     np.testing.assert_allclose(got[late, 0], want[late, 0], rtol=0, atol=1e-6)
     np.testing.assert_array_equal(got[:, 2], want[:, 2])
     # and the block API takes the same intervals
-    blocks = SlipDetector(c, 1000.0, mu=0.588, noise=0.004)
+    blocks = SlipDetector(c, rate=1000.0, mu=0.588, noise=0.004)
     parts = [blocks.update_many(run.ft[a : a + 700], run.fn[a : a + 700], None, t[a : a + 700])
              for a in range(0, len(run), 700)]  # fmt: skip
     np.testing.assert_allclose(np.concatenate([p[0] for p in parts]), got[:, 0], rtol=0, atol=1e-12)
     # a stamp far off the grid: taken as it is, and the grid anchored again there
     det.update(0.8, 2.0, 0.0, t[-1] + 1.45e-3)
     assert det.clock == "irregular"
-    strict = SlipDetector(c, 1000.0, mu=0.588, noise=0.004, timing="grid")
+    strict = SlipDetector(c, rate=1000.0, mu=0.588, noise=0.004, timing="grid")
     strict.update(0.8, 2.0, 0.0, 0.0)
     strict.update(0.8, 2.0, 0.0, 1.01e-3)
     assert strict.clock == "grid"

@@ -29,7 +29,7 @@ def shaken():
 
 
 def _stream(run, mu, noise, times=False, method="kf"):
-    det = SlipDetector(run.scenario.contact, run.scenario.sensor.rate, method=method, mu=mu, noise=noise)
+    det = SlipDetector(run.scenario.contact, rate=run.scenario.sensor.rate, method=method, mu=mu, noise=noise)
     out = [det.update(f, n, b, t) if times else det.update(f, n, b)
            for f, n, b, t in zip(run.ft.tolist(), run.fn.tolist(), run.base.tolist(), run.t.tolist(),
                                  strict=True)]  # fmt: skip
@@ -40,7 +40,7 @@ def _stream(run, mu, noise, times=False, method="kf"):
 @pytest.mark.parametrize("method", ["kf", "cone", "highpass", "innovation"])
 def test_streaming_equals_batch(shaken, method: str) -> None:
     mu = 0.588
-    result = detect(shaken, shaken.scenario.contact, method, mu, noise=0.004)
+    result = detect(shaken, shaken.scenario.contact, mu=mu, method=method, noise=0.004)
     r, s, a = _stream(shaken, mu, 0.004, method=method)
     np.testing.assert_allclose(r, result.residual, rtol=0, atol=1e-9, equal_nan=True)
     np.testing.assert_array_equal(a, result.alarm)
@@ -87,14 +87,14 @@ def test_streaming_with_irregular_times_equals_batch() -> None:
     log = {"t": t, "ft": run.ft, "fn": run.fn, "base": run.base}
     batch = detect(log, run.scenario.contact, mu=0.588, noise=0.004, rate=1000.0, timing="stamps")
     assert batch.clock == "irregular"
-    det = SlipDetector(run.scenario.contact, 1000.0, mu=0.588, noise=0.004, timing="stamps")
+    det = SlipDetector(run.scenario.contact, rate=1000.0, mu=0.588, noise=0.004, timing="stamps")
     out = [det.update(f, n, 0.0, tt) for f, n, tt in zip(run.ft.tolist(), run.fn.tolist(), t.tolist(), strict=True)]
     np.testing.assert_allclose([o[0] for o in out], batch.residual, rtol=0, atol=1e-9)
     np.testing.assert_array_equal([o[2] for o in out], batch.alarm)
 
 
 def test_time_going_backwards_is_refused() -> None:
-    det = SlipDetector(load_scenario("ramp-to-slip").contact, 1000.0, noise=0.004)
+    det = SlipDetector(load_scenario("ramp-to-slip").contact, rate=1000.0, noise=0.004)
     det.update(0.1, 2.0, 0.0, 0.0)
     det.update(0.1, 2.0, 0.0, 0.001)
     with pytest.raises(EstimationError, match="increase"):
@@ -103,7 +103,7 @@ def test_time_going_backwards_is_refused() -> None:
 
 def test_streaming_without_noise_estimates_it_then_replays() -> None:
     run = simulate("ramp-to-slip")
-    det = SlipDetector(run.scenario.contact, 1000.0, mu=0.588)
+    det = SlipDetector(run.scenario.contact, rate=1000.0, mu=0.588)
     out = [det.update(f, n) for f, n in zip(run.ft.tolist(), run.fn.tolist(), strict=True)]
     assert math.isnan(out[0][0])
     assert det.noise == pytest.approx(0.004, rel=0.2)
@@ -138,9 +138,9 @@ def test_cusum_threshold_gives_the_false_alarm_rate() -> None:
 def test_unknown_method_and_bad_mu_are_refused() -> None:
     contact = load_scenario("ramp-to-slip").contact
     with pytest.raises(EstimationError, match="unknown detection method"):
-        SlipDetector(contact, 1000.0, method="magic", noise=0.004)
+        SlipDetector(contact, rate=1000.0, method="magic", noise=0.004)
     with pytest.raises(EstimationError, match="mu"):
-        SlipDetector(contact, 1000.0, mu=-1.0, noise=0.004)
+        SlipDetector(contact, rate=1000.0, mu=-1.0, noise=0.004)
 
 
 @pytest.mark.parametrize("bad", [

@@ -103,7 +103,7 @@ def test_a_streaming_pause_restarts_the_filters_and_equals_batch(shaken) -> None
     keep = ~((shaken.t > 1.0) & (shaken.t < 1.4))
     log = _log(shaken, keep)
     batch = _detect(log, shaken)
-    det = SlipDetector(shaken.scenario.contact, 1000.0, mu=MU, noise=NOISE)
+    det = SlipDetector(shaken.scenario.contact, rate=1000.0, mu=MU, noise=NOISE)
     out = [det.update(f, n, b, t) for f, n, b, t in zip(log["ft"].tolist(), log["fn"].tolist(),
                                                         log["base"].tolist(), log["t"].tolist(),
                                                         strict=True)]  # fmt: skip
@@ -113,8 +113,8 @@ def test_a_streaming_pause_restarts_the_filters_and_equals_batch(shaken) -> None
 
 
 def test_a_non_finite_streaming_sample_is_lost_and_the_filters_go_on(steps) -> None:
-    det = SlipDetector(steps.scenario.contact, 1000.0, mu=MU, noise=NOISE)
-    ref = SlipDetector(steps.scenario.contact, 1000.0, mu=MU, noise=NOISE)
+    det = SlipDetector(steps.scenario.contact, rate=1000.0, mu=MU, noise=NOISE)
+    ref = SlipDetector(steps.scenario.contact, rate=1000.0, mu=MU, noise=NOISE)
     bad = {700: math.inf, 1200: -math.inf, 1900: math.nan}
     out, clean = [], []
     for i, (f, n) in enumerate(zip(steps.ft.tolist(), steps.fn.tolist(), strict=True)):
@@ -178,7 +178,7 @@ def test_outliers_stream_as_in_batch(steps) -> None:
     ft = steps.ft.copy()
     ft[[700, 1600]] = 1000.0
     batch = _detect(_log(steps, ft=ft), steps)
-    det = SlipDetector(steps.scenario.contact, 1000.0, mu=MU, noise=NOISE)
+    det = SlipDetector(steps.scenario.contact, rate=1000.0, mu=MU, noise=NOISE)
     out = [det.update(f, n) for f, n in zip(ft.tolist(), steps.fn.tolist(), strict=True)]
     np.testing.assert_allclose([o[0] for o in out], batch.residual, rtol=0, atol=1e-9, equal_nan=True)
     assert det.outliers == 2
@@ -200,8 +200,8 @@ def test_clean_runs_have_no_outliers(name: str) -> None:
                                  (0.1, 2.0, "x", None), (0.1, 2.0, 0.0, "0.3")])  # fmt: skip
 def test_non_numbers_are_refused_at_the_call_and_the_state_is_kept(steps, noise, bad) -> None:
     contact = steps.scenario.contact
-    det = SlipDetector(contact, 1000.0, mu=MU, noise=noise)
-    ref = SlipDetector(contact, 1000.0, mu=MU, noise=noise)
+    det = SlipDetector(contact, rate=1000.0, mu=MU, noise=noise)
+    ref = SlipDetector(contact, rate=1000.0, mu=MU, noise=noise)
     timed = bad[3] is not None
     n = 400
     for i, (f, fn) in enumerate(zip(steps.ft[:n].tolist(), steps.fn[:n].tolist(), strict=True)):

@@ -58,7 +58,7 @@ def ramp() -> tuple[Log, Contact]:
 @pytest.fixture(scope="module")
 def explore_fit(explore: tuple[Log, Contact]) -> FitResult:
     log, truth = explore
-    return fit(log, perturbed(truth, DEFAULT_FREE, seed=1), DEFAULT_FREE)
+    return fit(log, perturbed(truth, DEFAULT_FREE, seed=1), free=DEFAULT_FREE)
 
 
 def _error(result: FitResult, truth: Contact, name: str) -> float:
@@ -106,18 +106,18 @@ def test_summary_names_every_parameter_and_verdict(explore_fit: FitResult) -> No
 def test_load_ramp_determines_only_mu_d(ramp: tuple[Log, Contact], seed: int) -> None:
     """Seed 1: a single start at the noise called mu_s determined, 26 % off; the extra starts flag it."""
     log, truth = ramp
-    result = fit(log, perturbed(truth, DEFAULT_FREE, seed=seed), DEFAULT_FREE, keep="all")
+    result = fit(log, perturbed(truth, DEFAULT_FREE, seed=seed), free=DEFAULT_FREE, keep="all")
     assert result.well_determined["mu_d"] and _error(result, truth, "mu_d") < 0.05
     for name in ("sigma0", "sigma1", "mu_s", "nu0"):
         assert not result.well_determined[name], (name, result.estimates[name], result.reasons[name])
     if seed == 0:  # the four set the break-away together: mu_d alone, with them back at this start, misfits
         with pytest.raises(FitRefusedError, match="the log needs what it cannot pin down"):
-            fit(log, perturbed(truth, DEFAULT_FREE, seed=0), DEFAULT_FREE)
+            fit(log, perturbed(truth, DEFAULT_FREE, seed=0), free=DEFAULT_FREE)
 
 
 def test_load_ramp_sliding_parameters(ramp: tuple[Log, Contact]) -> None:
     log, truth = ramp
-    result = fit(log, perturbed(truth, ("mu_d", "sigma2"), seed=2), ("mu_d", "sigma2"), starts=1)
+    result = fit(log, perturbed(truth, ("mu_d", "sigma2"), seed=2), free=("mu_d", "sigma2"), starts=1)
     # measured: errors 0.0097 % (mu_d) and 0.13 % (sigma2), 0.46 and 0.65 standard errors; relative standard
     # errors 0.021 % and 0.20 % (before: 5 % each)
     for name, precision in (("mu_d", 6e-4), ("sigma2", 6e-3)):
@@ -130,7 +130,7 @@ def test_load_ramp_needs_the_load(ramp: tuple[Log, Contact]) -> None:
     log, truth = ramp
     bare = Log.from_arrays(log.t, log.ft, log.fn, source="bare.csv")
     with pytest.raises(EstimationError, match="neither a base nor a load"):
-        fit(bare, truth, ("mu_d",))
+        fit(bare, truth, free=("mu_d",))
 
 
 def test_lost_samples_are_skipped(explore: tuple[Log, Contact]) -> None:
@@ -140,7 +140,7 @@ def test_lost_samples_are_skipped(explore: tuple[Log, Contact]) -> None:
     lost = rng.random(ft.size) < 0.05
     ft[lost] = fn[lost] = np.nan
     holey = Log.from_arrays(log.t, ft, fn, log.base, source="holey")
-    result = fit(holey, truth.replace(mu_d=0.5), ("mu_d",), starts=1)
+    result = fit(holey, truth.replace(mu_d=0.5), free=("mu_d",), starts=1)
     assert result.n_samples == int((~lost).sum())
     assert _error(result, truth, "mu_d") < 0.01 and math.isfinite(result.rms)
 
@@ -153,32 +153,32 @@ def test_lost_samples_are_skipped(explore: tuple[Log, Contact]) -> None:
 def test_bad_free_sets(explore: tuple[Log, Contact], free: object, needle: str) -> None:
     log, truth = explore
     with pytest.raises(EstimationError, match=needle):
-        fit(log, truth, free)  # type: ignore[arg-type]
+        fit(log, truth, free=free)  # type: ignore[arg-type]
 
 
 def test_pad_parameters_refused_with_a_rigid_pad(explore: tuple[Log, Contact]) -> None:
     log, _ = explore
     with pytest.raises(EstimationError, match="rigid pad"):
-        fit(log, Contact(pad="rigid"), ("k",))
+        fit(log, Contact(pad="rigid"), free=("k",))
 
 
 def test_fixed_object_needs_the_base(explore: tuple[Log, Contact]) -> None:
     log, truth = explore
     with pytest.raises(EstimationError, match="no base column"):
-        fit(Log.from_arrays(log.t, log.ft, log.fn, source="nobase"), truth, ("mu_d",))
+        fit(Log.from_arrays(log.t, log.ft, log.fn, source="nobase"), truth, free=("mu_d",))
 
 
 def test_zero_start_refused(explore: tuple[Log, Contact]) -> None:
     log, truth = explore
     with pytest.raises(EstimationError, match="positive first guess"):
-        fit(log, truth.replace(sigma2=0.0), ("sigma2",))
+        fit(log, truth.replace(sigma2=0.0), free=("sigma2",))
 
 
 def test_mu_d_alone_stays_below_a_fixed_mu_s(explore: tuple[Log, Contact]) -> None:
     """The log's mu_d (0.6) is above the fixed mu_s (0.55): mu_d runs to that bound and misfits: refused."""
     log, truth = explore
     with pytest.raises(FitRefusedError, match="does not reproduce the log|none of the free parameters") as info:
-        fit(log, truth.replace(mu_s=0.55, mu_d=0.5), ("mu_d",), starts=1)
+        fit(log, truth.replace(mu_s=0.55, mu_d=0.5), free=("mu_d",), starts=1)
     result = info.value.result
     assert result is not None and result.estimates["mu_d"] <= 0.55 + 1e-12
     assert "ran to its bound mu_d <= mu_s" in result.reasons["mu_d"]
@@ -244,7 +244,7 @@ def test_keep_determined_writes_only_the_determined(explore_fit: FitResult) -> N
 
 def test_keep_all_writes_every_estimate(explore: tuple[Log, Contact]) -> None:
     log, truth = explore
-    result = fit(log, perturbed(truth, DEFAULT_FREE, seed=1), DEFAULT_FREE, keep="all", starts=1)
+    result = fit(log, perturbed(truth, DEFAULT_FREE, seed=1), free=DEFAULT_FREE, keep="all", starts=1)
     assert result.written == DEFAULT_FREE
     for name in DEFAULT_FREE:
         assert getattr(result.contact, name) == result.estimates[name]
@@ -255,7 +255,7 @@ def test_the_written_model_builds_a_detector(explore: tuple[Log, Contact], explo
 
     log, _ = explore
     assert "the model written builds a slip detector (checked)" in explore_fit.notes
-    detect(log, explore_fit.contact, "kf", explore_fit.contact.mu_d)  # does not raise
+    detect(log, explore_fit.contact, mu=explore_fit.contact.mu_d, method="kf")  # does not raise
 
 
 def test_a_model_without_a_detector_is_refused(explore: tuple[Log, Contact], monkeypatch: pytest.MonkeyPatch) -> None:
@@ -269,14 +269,14 @@ def test_a_model_without_a_detector_is_refused(explore: tuple[Log, Contact], mon
     monkeypatch.setattr(detector, "_design", no_design)
     log, truth = explore
     with pytest.raises(FitRefusedError, match="builds no slip detector .the Riccati equation"):
-        fit(log, truth.replace(mu_d=0.5), ("mu_d",), starts=1)
+        fit(log, truth.replace(mu_d=0.5), free=("mu_d",), starts=1)
 
 
 def test_wrong_model_family_is_refused(explore: tuple[Log, Contact]) -> None:
     """A held-object exploration fitted from a free-object contact (M = 0.1 kg): refused, with the hint."""
     log, _ = explore
     with pytest.raises(FitRefusedError, match="does not reproduce the log") as info:
-        fit(log, load_scenario("ramp-to-slip").contact, DEFAULT_FREE)
+        fit(log, load_scenario("ramp-to-slip").contact, free=DEFAULT_FREE)
     text = str(info.value)
     assert 'M = "fixed"' in text and "free object" in text
     result = info.value.result
@@ -285,14 +285,14 @@ def test_wrong_model_family_is_refused(explore: tuple[Log, Contact]) -> None:
 
 def test_wrong_family_flagged_without_refusal(explore: tuple[Log, Contact]) -> None:
     log, _ = explore
-    result = fit(log, load_scenario("ramp-to-slip").contact, ("mu_d",), starts=1, refuse=False)
+    result = fit(log, load_scenario("ramp-to-slip").contact, free=("mu_d",), starts=1, refuse=False)
     assert any("does not reproduce the log" in w for w in result.warnings)
 
 
 def test_object_mass_for_detection(explore: tuple[Log, Contact]) -> None:
     """The contact fitted on a held object, handed over for a free one (M = 0.1 kg)."""
     log, truth = explore
-    result = fit(log, truth.replace(mu_d=0.5), ("mu_d",), starts=1, object_mass=0.1)
+    result = fit(log, truth.replace(mu_d=0.5), free=("mu_d",), starts=1, object_mass=0.1)
     assert result.contact.M == 0.1 and result.start.M == "fixed"
     assert result.contact.mu_d == pytest.approx(0.6, rel=0.005)
     assert any("object set for detection" in n for n in result.notes)
@@ -300,7 +300,7 @@ def test_object_mass_for_detection(explore: tuple[Log, Contact]) -> None:
 
 def test_mu_starts_from_the_plateau(explore: tuple[Log, Contact]) -> None:
     log, truth = explore
-    result = fit(log, truth.replace(mu_d=0.4), ("mu_d",), starts=1)
+    result = fit(log, truth.replace(mu_d=0.4), free=("mu_d",), starts=1)
     assert result.start.mu_d == pytest.approx(0.6, rel=0.01)  # the exploration's plateau, not the 0.4 given
     assert any("from the log's sliding plateau" in n for n in result.notes)
 
@@ -308,7 +308,7 @@ def test_mu_starts_from_the_plateau(explore: tuple[Log, Contact]) -> None:
 def test_unknown_keep_is_an_error(explore: tuple[Log, Contact]) -> None:
     log, truth = explore
     with pytest.raises(EstimationError, match="keep = 'some'"):
-        fit(log, truth, ("mu_d",), keep="some")
+        fit(log, truth, free=("mu_d",), keep="some")
 
 
 def _at_a_bound(result: FitResult) -> list[str]:
@@ -326,7 +326,7 @@ def test_foreign_coulomb_log() -> None:
     from foreign_logs import coulomb_exploration
 
     log, _ = coulomb_exploration(3.0)
-    result = fit(log, load_scenario("explore-fn3").contact, DEFAULT_FREE)
+    result = fit(log, load_scenario("explore-fn3").contact, free=DEFAULT_FREE)
     assert result.estimates["mu_d"] == pytest.approx(0.5 + 0.5 * 0.003 / 3.0, rel=0.002)
     assert result.well_determined["mu_d"]
     assert not result.well_determined["sigma1"] and not result.well_determined["nu0"]  # measured: 270 %, 23 %
@@ -349,9 +349,9 @@ def test_foreign_mujoco_log_the_users_case() -> None:
     log = Log.from_arrays(run.t, run.ft, run.fn, run.base, source="mujoco explore-fn3")
     start = load_scenario("explore-fn3").contact
     with pytest.raises(FitRefusedError, match="the log needs what it cannot pin down") as info:
-        fit(log, start, DEFAULT_FREE)
+        fit(log, start, free=DEFAULT_FREE)
     assert "sigma0: ran to its upper bound" in str(info.value)
-    result = fit(log, start, DEFAULT_FREE, keep="all")
+    result = fit(log, start, free=DEFAULT_FREE, keep="all")
     assert not _at_a_bound(result) and result.contact.sigma0 < 0.99e3 * start.sigma0
     assert result.rms < 1.2 * max(result.rms_all, result.noise)
     assert "the model written builds a slip detector (checked)" in result.notes

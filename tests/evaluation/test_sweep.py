@@ -124,7 +124,7 @@ def _direct(scenario: Scenario, seed: int) -> list[dict[str, Any]]:
     out = []
     for s in sw.point_scenarios(scenario, pts, seed)[0]:
         run = simulate(s)
-        res = detect(run, s.contact, "kf", MU_FACTOR * s.contact.mu_d)
+        res = detect(run, s.contact, mu=MU_FACTOR * s.contact.mu_d, method="kf")
         out.append(score_detection(run.t, res.alarm, run.events()).as_dict())
     return out
 
