@@ -13,7 +13,6 @@ function and append it to :data:`STEPS`.
 
 from __future__ import annotations
 
-import csv
 import math
 import os
 import sys
@@ -393,22 +392,6 @@ def markdown_table(columns: Sequence[Column], rows: Iterable[dict[str, Any]]) ->
     return "\n".join(lines)
 
 
-def _csv_field(value: Any) -> str:
-    """One CSV field: floats at full precision, an empty field for a missing value."""
-    if value is None:
-        return ""
-    return repr(float(value)) if isinstance(value, float) else str(value)
-
-
-def _write_csv(path: Path, result: StepResult) -> None:
-    """A step's rows as CSV, one column per ``Column.key``."""
-    with path.open("w", newline="", encoding="utf-8") as fh:
-        writer = csv.writer(fh)
-        writer.writerow([c.key for c in result.columns])
-        for row in result.rows:
-            writer.writerow([_csv_field(row.get(c.key)) for c in result.columns])
-
-
 def _section(result: StepResult, folder: Path) -> str:
     """A step's section of ``summary.md``: heading, table, notes, figures."""
     parts = [f"## {result.title}", "", markdown_table(result.columns, result.rows), ""]
@@ -444,6 +427,7 @@ def run_demo(
         The report, ``folder/summary.md`` (one section per step); each step's
         table is beside it as ``<table>.csv``, the figures too.
     """
+    from slipguard.io.tables import write_rows
     from slipguard.warmup import warmup
 
     folder = Path(folder)
@@ -453,8 +437,8 @@ def run_demo(
     warmup(jobs=2, echo=(lambda text: print(text, file=sys.stderr, flush=True)) if progress else None)
     context = DemoContext(folder, progress, list(names) if names is not None else builtin_names())
     results = [step(context) for step in (STEPS if steps is None else steps)]
-    for result in results:
-        _write_csv(folder / f"{result.table}.csv", result)
+    for result in results:  # one column per Column.key; floats at full precision, None an empty field
+        write_rows(folder / f"{result.table}.csv", [c.key for c in result.columns], result.rows)
     report = folder / "summary.md"
     sections = [_section(r, folder) for r in results]
     report.write_text("# slipguard demo\n\n" + "\n\n".join(sections) + "\n", encoding="utf-8")

@@ -1,7 +1,8 @@
-"""Output files: the user's umask, and paths checked before any work."""
+"""Output files: the user's umask, paths checked before any work, and the tables of Python values."""
 
 from __future__ import annotations
 
+import csv
 import json
 import os
 import stat
@@ -11,7 +12,15 @@ import numpy as np
 import pytest
 
 from slipguard.errors import SlipguardError
-from slipguard.io.tables import TableWriter, atomic_path, check_outputs, temp_beside, write_csv, write_parquet
+from slipguard.io.tables import (
+    TableWriter,
+    atomic_path,
+    check_outputs,
+    temp_beside,
+    write_csv,
+    write_parquet,
+    write_rows,
+)
 
 
 @pytest.fixture
@@ -40,13 +49,14 @@ def test_outputs_honour_the_umask(tmp_path, mask):
             Path(tmp).write_text(json.dumps({"x": 1}))
         with TableWriter(tmp_path / "b.csv") as out:
             out.write(data)
+        write_rows(tmp_path / "c.csv", ["a"], [{"a": 1.0}])
         with open(tmp_path / "plain.txt", "w") as fh:  # the reference: a file the user creates
             fh.write("x")
     finally:
         os.umask(old)
     expected = 0o666 & ~mask
     assert _mode(tmp_path / "plain.txt") == expected
-    for name in ("a.csv", "a.parquet", "a.json", "b.csv"):
+    for name in ("a.csv", "a.parquet", "a.json", "b.csv", "c.csv"):
         assert _mode(tmp_path / name) == expected, name
 
 
@@ -90,4 +100,27 @@ def test_check_outputs_refuses_an_unknown_figure_format(tmp_path):
 def test_check_outputs_accepts_new_files_and_none(tmp_path):
     check_outputs(("-o", str(tmp_path / "a.csv")), ("--plot", None), ("--report", str(tmp_path / "r.svg")))
     check_outputs(("-o", "relative.csv"))  # a bare name: the current folder
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_write_rows_writes_text_and_full_precision_floats_byte_for_byte(tmp_path):
+    rows = [{"scenario": "lift-and-shake", "n": 3, "x": 12.0, "y": np.float64(0.1) + 0.2, "first": None},
+            {"scenario": 'a "b", c', "n": np.int64(0), "x": float("nan"), "y": -float("inf"), "lost": True}]
+    write_rows(tmp_path / "t.csv", ["scenario", "n", "x", "y", "first"], rows)
+    assert (tmp_path / "t.csv").read_bytes() == (b"scenario,n,x,y,first\r\n"
+                                                 b"lift-and-shake,3,12.0,0.30000000000000004,\r\n"
+                                                 b'"a ""b"", c",0,nan,-inf,\r\n')
+    with (tmp_path / "t.csv").open(newline="") as fh:
+        back = list(csv.DictReader(fh))
+    assert back[1]["scenario"] == 'a "b", c' and float(back[0]["y"]) == 0.1 + 0.2
+
+
+def test_write_rows_leaves_no_file_when_a_row_fails(tmp_path):
+    def rows():
+        yield {"a": 1.0}
+        msg = "the second row cannot be made"
+        raise RuntimeError(msg)
+
+    with pytest.raises(RuntimeError, match="second row"):
+        write_rows(tmp_path / "t.csv", ["a"], rows())
     assert list(tmp_path.iterdir()) == []

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import os
 import tempfile
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -13,7 +13,8 @@ from numpy.typing import NDArray
 
 from slipguard.errors import SlipguardError
 
-__all__ = ["write_csv", "write_parquet", "write_table", "atomic_path", "temp_beside", "TableWriter", "check_outputs"]
+__all__ = ["write_csv", "write_rows", "write_parquet", "write_table", "atomic_path", "temp_beside", "TableWriter",
+           "check_outputs"]
 
 
 def _umask() -> int:
@@ -121,6 +122,45 @@ def write_csv(path: str | Path, data: Mapping[str, NDArray[Any]]) -> None:
         fh.write(_csv_header(list(data)))
         pcsv.write_csv(table, fh, pcsv.WriteOptions(include_header=False))
 
+
+
+def _field(value: Any) -> str:
+    """One field of :func:`write_rows`: a float in its shortest round-trip form, None empty, anything else its str."""
+    if value is None:
+        return ""
+    return repr(float(value)) if isinstance(value, float) else str(value)
+
+
+def write_rows(path: str | Path, columns: Sequence[str], rows: Iterable[Mapping[str, Any]]) -> None:
+    """Write a table of Python values (names, counts, figures) as CSV, one mapping per row.
+
+    A summary table, such as the demo's, holds text as well as numbers,
+    which :func:`write_csv` (numeric columns, through pyarrow) is not for:
+    pyarrow quotes every string and writes the float 12.0 as ``12``.  Here
+    a float (a numpy float too) is written in its shortest round-trip form,
+    ``repr``: 12.0 stays ``12.0``, and NaN and the infinities are ``nan``,
+    ``inf`` and ``-inf``.  None, or a column the row lacks, is an empty
+    field; anything else (text, integers, booleans) is its ``str``.  A field
+    is quoted only when it holds a comma, a quote or a line break, and each
+    line ends in CRLF, as RFC 4180 has it (the :mod:`csv` module's
+    ``excel`` dialect).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file, replaced atomically (no partial file on an error).
+    columns : sequence of str
+        The header, and the key read from each row, in order.
+    rows : iterable of mapping
+        The rows, keyed by column name.
+    """
+    import csv
+
+    with atomic_path(path) as tmp, open(tmp, "w", newline="", encoding="utf-8") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(columns)
+        for row in rows:
+            writer.writerow([_field(row.get(c)) for c in columns])
 
 def write_parquet(path: str | Path, data: Mapping[str, NDArray[Any]]) -> None:
     """Write columns as Parquet.
