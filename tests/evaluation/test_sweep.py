@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import functools
 import json
+import pickle
 import warnings
 from typing import Any
 
@@ -158,6 +160,61 @@ def test_control_scores_match_the_directly_computed_ones(scenario: Scenario) -> 
     assert "slip_mm" in res.table().splitlines()[0]
 
 
+def increase_only(scenario: Scenario, mu_factor: float = MU_FACTOR) -> Any:
+    """A controller factory: the increase-only baseline as the sweep builds it by name."""
+    from slipguard.control import IncreaseOnlyGrip
+
+    return IncreaseOnlyGrip(scenario.contact, rate=scenario.sensor.rate, mu=mu_factor * scenario.contact.mu_d,
+                            actuator=scenario.actuator)  # fmt: skip
+
+
+def test_a_controller_factory_gives_the_rows_of_the_same_controller_by_name(scenario: Scenario) -> None:
+    base = _closed_loop(scenario)
+    vary = ["mu_s=0.7:0.9:2"]
+    named = sw.sweep(base, vary, controller="increase-only", seed=3, workers=0, progress=False)
+    for factory in (increase_only, functools.partial(increase_only, mu_factor=MU_FACTOR)):
+        assert pickle.loads(pickle.dumps(factory))  # what a process executor does with it
+        res = sw.sweep(base, vary, controller=factory, seed=3, workers=0, progress=False)
+        assert res.mode == "control" and res.meta["controller"] == "increase_only"
+        assert res.rows == named.rows
+    other = sw.sweep(base, vary, controller=functools.partial(increase_only, mu_factor=0.5), seed=3, workers=0,
+                     progress=False)  # fmt: skip
+    assert [r["fn_mean"] for r in other.rows] != [r["fn_mean"] for r in named.rows]  # the factory's mu is used
+
+
+def _bad_controllers(scenario: Scenario) -> dict[str, tuple[Any, str, str]]:
+    """Controllers a sweep refuses, before any run: (controller, method, the words of the refusal)."""
+    from slipguard.control import IncreaseOnlyGrip
+
+    one = increase_only(scenario)
+    return {
+        "no-argument": (lambda: one, "kf", "controller: the factory <lambda> is called with one argument, the "
+                                           "point's Scenario, and cannot be"),
+        "not-a-controller": (lambda s: None, "kf", "controller: the factory <lambda> returned NoneType, not a "
+                                                   r"controller \(an object with update"),
+        "the-same-twice": (lambda s: one, "kf", "controller: the factory <lambda> returned the same object twice; "
+                                                "each point needs a fresh controller"),
+        "an-object": (one, "kf", r"controller: a sweep builds a fresh controller for each point, so it takes a name "
+                                 r"\(kf, .*\) or a factory .*, not a controller object \(IncreaseOnlyGrip\)"),
+        "a-class": (IncreaseOnlyGrip, "kf", r"not a controller class \(IncreaseOnlyGrip\)"),
+        "a-number": (42, "kf", r"controller must be a name \(kf, constant, increase-only, cone\) or a factory "
+                               "called with each point's Scenario that returns a fresh controller; got int"),
+        "a-method": (increase_only, "cone", "method='cone' would be ignored: it sets the detector of a controller "
+                                            "given by name, and controller is a factory"),
+    }
+
+
+@pytest.mark.parametrize("case", ["no-argument", "not-a-controller", "the-same-twice", "an-object", "a-class",
+                                  "a-number", "a-method"])  # fmt: skip
+def test_a_bad_controller_is_refused_before_any_run(scenario: Scenario, case: str,
+                                                     monkeypatch: pytest.MonkeyPatch) -> None:  # fmt: skip
+    controller, method, words = _bad_controllers(_closed_loop(scenario))[case]
+    monkeypatch.setattr(sw, "_execute", None)  # no run may start
+    with pytest.raises(sw.SweepArgumentError, match=words):
+        sw.sweep(_closed_loop(scenario), ["mu_s=0.7:0.9:2"], controller=controller, method=method, workers=0,
+                 progress=False)  # fmt: skip
+
+
 def test_unknown_method_or_controller_is_an_error(scenario: Scenario) -> None:
     with pytest.raises(SlipguardError, match="unknown controller"):
         sw.sweep(scenario, ["mu_s=0.7:0.9:2"], controller="pid", workers=0, progress=False)
@@ -210,6 +267,14 @@ def test_two_dask_workers_give_the_serial_table(client: Any, scenario: Scenario,
     res = sw.sweep(scenario, VARY, seed=3, scheduler=client, progress=False, timeout=TIMEOUT)
     assert res.rows == serial.rows
     assert res.meta["workers"] == 2
+    # a controller factory travels to the workers (by cloudpickle; a closure here) and builds there
+    mu_factor = MU_FACTOR
+    base = _closed_loop(scenario)
+    factory = lambda s: increase_only(s, mu_factor)  # noqa: E731 - a closure, pickled by value
+    on_dask = sw.sweep(base, ["mu_s=0.7:0.9:2"], controller=factory, seed=3, scheduler=client, progress=False,
+                       timeout=TIMEOUT)  # fmt: skip
+    serially = sw.sweep(base, ["mu_s=0.7:0.9:2"], controller=factory, seed=3, workers=0, progress=False)
+    assert on_dask.rows == serially.rows and on_dask.meta["backend"] == "dask"
 
 
 @pytest.mark.slow

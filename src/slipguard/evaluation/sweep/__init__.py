@@ -8,7 +8,9 @@ from ``numpy.random.default_rng(seed)`` (whole-number parameters: uniform
 integers in ``[lo, hi]``).  Each point is simulated, open loop and scored as
 a detection run (as ``slipguard evaluate`` scores it, with the stand-in
 friction estimate ``0.98 mu_d``), or, with a controller, closed loop and
-scored as a control run.
+scored as a control run.  The controller is a name (each point builds a
+fresh one with ``0.98 mu_d``) or a factory, a callable that each point calls
+with its scenario for a fresh controller (picklable, to run on Dask workers).
 
 Parameter names address the scenario: ``contact.mu_s``, ``sensor.noise_t``,
 ``actuator.tau``, ``truth.utilisation``, ``duration``, or the bare field name
@@ -40,6 +42,7 @@ Dask), :mod:`.result` (:class:`SweepResult`); :func:`sweep` here runs them.
 
 from __future__ import annotations
 
+import inspect
 import time
 import warnings
 from collections.abc import Mapping, Sequence
@@ -48,7 +51,15 @@ from typing import Any
 
 from slipguard.errors import SlipguardError
 from slipguard.evaluation.sweep.executors import CONNECT_TIMEOUT as CONNECT_TIMEOUT  # importable as before
-from slipguard.evaluation.sweep.executors import _distributed, _run_dask, _run_serial, run_point
+from slipguard.evaluation.sweep.executors import (
+    ControllerFactory,
+    _distributed,
+    _run_dask,
+    _run_serial,
+    built_controller,
+    controller_label,
+    run_point,
+)
 from slipguard.evaluation.sweep.executors import local_cluster as local_cluster
 from slipguard.evaluation.sweep.executors import warm_up as warm_up
 from slipguard.evaluation.sweep.result import CONTROL_COLUMNS, DETECTION_COLUMNS, SweepResult, _rows
@@ -69,10 +80,11 @@ from slipguard.scenario import Scenario, load_scenario
 
 __all__ = ["SweepArgumentError", "ARGUMENT_NAMES", "Vary", "SweepResult", "sweep", "parse_vary", "resolve_name",
            "sweep_points", "point_scenarios", "run_point", "PARAMETERS", "MAX_POINTS", "CONTROL_COLUMNS",
-           "DETECTION_COLUMNS"]  # fmt: skip
+           "DETECTION_COLUMNS", "ControllerFactory"]  # fmt: skip
 
 
-def _check_mode(scenario: Scenario, method: str, controller: str | None) -> None:
+def _check_mode(scenario: Scenario, method: str, controller: object) -> None:
+    """Refuse an unknown method, an unknown controller name, and what is neither a name nor a factory."""
     from slipguard.estimation.detector import METHODS
 
     if method not in METHODS:
@@ -82,13 +94,45 @@ def _check_mode(scenario: Scenario, method: str, controller: str | None) -> None
         return
     from slipguard.control.registry import CONTROLLER_NAMES
 
-    if controller not in CONTROLLER_NAMES:
-        msg = f"unknown controller {controller!r}; expected one of {', '.join(CONTROLLER_NAMES)}"
-        raise SlipguardError(msg)
+    names = ", ".join(CONTROLLER_NAMES)
+    if isinstance(controller, str):
+        if controller not in CONTROLLER_NAMES:
+            msg = f"unknown controller {controller!r}; expected one of {names}"
+            raise SlipguardError(msg)
+        return
+    what = "a factory called with each point's Scenario that returns a fresh controller"
+    if callable(getattr(controller, "update", None)):  # a controller, or a controller's class
+        kind = "class" if isinstance(controller, type) else "object"
+        msg = (f"controller: a sweep builds a fresh controller for each point, so it takes a name ({names}) or "
+               f"{what}, not a controller {kind} ({controller_label(controller)})")  # fmt: skip
+        raise SweepArgumentError(msg)
+    if not callable(controller):
+        msg = f"controller must be a name ({names}) or {what}; got {type(controller).__name__}"
+        raise SweepArgumentError(msg)
+    try:
+        inspect.signature(controller).bind(scenario)
+    except TypeError as exc:
+        msg = (f"controller: the factory {controller_label(controller)} is called with one argument, the point's "
+               f"Scenario, and cannot be ({exc})")  # fmt: skip
+        raise SweepArgumentError(msg) from exc
+    except ValueError:  # a callable whose signature cannot be read: it is tried at the first point
+        pass
+    if method != "kf":
+        msg = (f"method={method!r} would be ignored: it sets the detector of a controller given by name, and "
+               "controller is a factory, which builds its own")  # fmt: skip
+        raise SweepArgumentError(msg)
 
 
-def _execute(scenarios: Sequence[Scenario], method: str, controller: str | None, progress: bool, scheduler: Any,
-             workers: int | None,
+def _check_factory(factory: ControllerFactory, scenario: Scenario) -> None:
+    """Build the first point's controller twice, before any work: a controller each time, a fresh one each time."""
+    if built_controller(factory, scenario) is built_controller(factory, scenario):
+        msg = (f"controller: the factory {controller_label(factory)} returned the same object twice; each point "
+               "needs a fresh controller (a controller keeps the state of the run it commands)")  # fmt: skip
+        raise SweepArgumentError(msg)
+
+
+def _execute(scenarios: Sequence[Scenario], method: str, controller: str | ControllerFactory | None, progress: bool,
+             scheduler: Any, workers: int | None,
              timeout: float | None) -> tuple[list[dict[str, Any]], dict[str, Any], list[str]]:  # fmt: skip
     notes: list[str] = []
     if workers == 0 and scheduler is None:
@@ -112,7 +156,7 @@ def sweep(
     *,
     samples: int | None = None,
     seed: int = 0,
-    controller: str | None = None,
+    controller: str | ControllerFactory | None = None,
     method: str = "kf",
     scheduler: Any = None,
     workers: int | None = None,
@@ -134,12 +178,21 @@ def sweep(
         ``samples`` random draws uniform in each range instead of the grid.
     seed : int
         Seed of the draws and of every point's sensor noise.
-    controller : str, optional
-        Closed loop with this grip controller (``"kf"``, ``"constant"``,
-        ``"increase-only"``, ``"cone"``), scored as control runs; default:
-        open-loop detection runs.
+    controller : str or callable, optional
+        Closed loop, scored as control runs, with this grip controller: a
+        name (``"kf"``, ``"constant"``, ``"increase-only"``, ``"cone"``),
+        built fresh at each point for its contact, sensor rate and actuator,
+        with mu_hat = 0.98 mu_d of the point; or a factory, called with each
+        point's :class:`~slipguard.scenario.Scenario` (and twice with the
+        first one's, beforehand, as a check) that returns a fresh
+        controller, an object with ``update(ft, fn, base)``.  On Dask
+        workers the factory travels by pickle (cloudpickle, which takes
+        functions, ``functools.partial`` objects, lambdas and closures).
+        The rows name it by its ``__name__``.
+        Default: open-loop detection runs.
     method : {"kf", "cone", "highpass", "innovation"}
-        Detection method (of the controller's detector in closed loop).
+        Detection method (of the controller's detector in closed loop; a
+        factory's controller has its own, so only the default goes with one).
     scheduler : str or distributed.Client, optional
         Address of a running Dask scheduler (``"tcp://host:8786"``) or a
         Client; default: a local cluster of ``workers`` processes.
@@ -164,7 +217,10 @@ def sweep(
     ScenarioError
         A bad parameter name or range, or a point that breaks a rule of the format.
     SlipguardError
-        An unknown method or controller, or a scheduler that cannot be reached.
+        An unknown method or controller, or a scheduler that cannot be reached
+        (a :class:`SweepArgumentError`, naming ``controller``, for a factory
+        that cannot be called with a scenario, that returns no controller or
+        the same one twice, and for a controller object).
     """
     base = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     items = _as_vary(vary, samples is not None)
@@ -174,13 +230,16 @@ def sweep(
         raise SweepArgumentError(msg)
     points = sweep_points(items, samples, seed)
     scenarios, notes = point_scenarios(base, points, seed, common_noise)
+    if controller is not None and not isinstance(controller, str):
+        _check_factory(controller, scenarios[0])
     t0 = time.perf_counter()
     scores, info, more = _execute(scenarios, method, controller, progress, scheduler, workers, timeout)
     seconds = time.perf_counter() - t0
     info.setdefault("compute_seconds", seconds)
     clamped = any("mu_d clamped" in n for n in notes)
     rows = _rows(points, scenarios, scores, clamped)
-    meta = {"scenario": base.label, "method": method, "controller": controller, "samples": samples, "seed": seed,
+    label = None if controller is None else controller_label(controller)
+    meta = {"scenario": base.label, "method": method, "controller": label, "samples": samples, "seed": seed,
             "points": len(points), "common_noise": common_noise, "seconds": seconds, **info}  # fmt: skip
     mode = "detection" if controller is None else "control"
     return SweepResult([v.name for v in items], rows, mode, meta, notes + more)

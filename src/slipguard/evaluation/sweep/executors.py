@@ -3,23 +3,67 @@
 from __future__ import annotations
 
 import contextlib
+import functools
 import logging
 import os
 import time
 import warnings
-from collections.abc import Iterator, Sequence
-from typing import Any
+from collections.abc import Callable, Iterator, Sequence
+from typing import Any, TypeAlias
 
 import numpy as np
 
+from slipguard.control.protocol import Controller
 from slipguard.errors import SlipguardError
 from slipguard.evaluation.sweep.result import CONTROL_COLUMNS
+from slipguard.evaluation.sweep.spec import SweepArgumentError
 from slipguard.scenario import Scenario
 
-__all__ = ["run_point", "warm_up", "local_cluster", "CONNECT_TIMEOUT"]
+__all__ = ["run_point", "warm_up", "local_cluster", "CONNECT_TIMEOUT", "ControllerFactory", "controller_label",
+           "built_controller"]  # fmt: skip
 
 #: how long to wait for a scheduler or the cluster to start, s
 CONNECT_TIMEOUT = 60.0
+
+#: what builds the controller of one point: called with the point's Scenario, returns a fresh controller
+ControllerFactory: TypeAlias = Callable[[Scenario], Controller]
+
+
+def controller_label(controller: object) -> str:
+    """The controller as the rows name it: its name, or the factory's (a partial's function's) ``__name__``.
+
+    Parameters
+    ----------
+    controller : str or callable
+        A controller's name, or a factory.
+    """
+    if isinstance(controller, str):
+        return controller
+    func = controller.func if isinstance(controller, functools.partial) else controller
+    return str(getattr(func, "__name__", type(controller).__name__))
+
+
+def built_controller(factory: ControllerFactory, scenario: Scenario) -> Controller:
+    """The factory's controller for one point, refused with a reason if it is not one.
+
+    Parameters
+    ----------
+    factory : callable
+        Called with the point's scenario.
+    scenario : Scenario
+        The point's scenario.
+
+    Raises
+    ------
+    SweepArgumentError
+        The factory returned something without ``update(ft, fn, base)``.
+    """
+    built = factory(scenario)
+    if not callable(getattr(built, "update", None)):
+        msg = (f"controller: the factory {controller_label(factory)} returned {type(built).__name__}, not a "
+               "controller (an object with update(ft, fn, base))")  # fmt: skip
+        raise SweepArgumentError(msg)
+    return built
 
 
 def _detection_scores(scenario: Scenario, method: str) -> dict[str, Any]:
@@ -38,35 +82,41 @@ def _detection_scores(scenario: Scenario, method: str) -> dict[str, Any]:
             "minutes": score.minutes}  # fmt: skip
 
 
-def _control_scores(scenario: Scenario, controller: str, method: str) -> dict[str, Any]:
+def _control_scores(scenario: Scenario, controller: str | ControllerFactory, method: str) -> dict[str, Any]:
     from slipguard.evaluation.control_scores import closed_loop_run, control_score
     from slipguard.evaluation.suite import MU_FACTOR
 
-    run = closed_loop_run(scenario, controller, MU_FACTOR * scenario.contact.mu_d, method=method)
-    row = control_score(run, controller)
+    if isinstance(controller, str):
+        run = closed_loop_run(scenario, controller, MU_FACTOR * scenario.contact.mu_d, method=method)
+    else:
+        run = closed_loop_run(scenario, built_controller(controller, scenario))
+    row = control_score(run, controller_label(controller))
     return {k: row[k] for k in (*CONTROL_COLUMNS, "creep_mm")}
 
 
-def warm_up(method: str = "kf", controller: str | None = None) -> float:
+def warm_up(method: str = "kf", controller: str | ControllerFactory | None = None) -> float:
     """Run one tiny point, so that a process has loaded the compiled kernels; seconds it took.
 
     Parameters
     ----------
     method : str
         Detection method.
-    controller : str, optional
-        Grip controller.
+    controller : str or callable, optional
+        Grip controller, by name; for a factory, the tiny point runs the KF
+        controller instead (the factory may not suit the default scenario,
+        and the closed loop's kernels are the same).
     """
     t0 = time.perf_counter()
     s = Scenario(duration=0.05)
     if controller is None:
         _detection_scores(s, method)
     else:
-        _control_scores(s, controller, method)
+        _control_scores(s, controller if isinstance(controller, str) else "kf", method)
     return time.perf_counter() - t0
 
 
-def run_point(index: int, scenario: Scenario, method: str = "kf", controller: str | None = None) -> dict[str, Any]:
+def run_point(index: int, scenario: Scenario, method: str = "kf",
+              controller: str | ControllerFactory | None = None) -> dict[str, Any]:  # fmt: skip
     """Simulate and score one point (what each Dask task runs).
 
     Parameters
@@ -77,8 +127,9 @@ def run_point(index: int, scenario: Scenario, method: str = "kf", controller: st
         The point's scenario.
     method : str
         Detection method (of the detector, or of the controller's detector).
-    controller : str, optional
-        Closed loop with this controller; open-loop detection otherwise.
+    controller : str or callable, optional
+        Closed loop with this controller (a name, or a factory called with
+        ``scenario``); open-loop detection otherwise.
 
     Returns
     -------
@@ -106,7 +157,7 @@ def _progress_bar(total: int, enabled: bool) -> Any:
     return tqdm(total=total, desc="sweep", unit="run", disable=not enabled, leave=False)
 
 
-def _run_serial(scenarios: Sequence[Scenario], method: str, controller: str | None,
+def _run_serial(scenarios: Sequence[Scenario], method: str, controller: str | ControllerFactory | None,
                 progress: bool) -> list[dict[str, Any]]:  # fmt: skip
     out = []
     with _progress_bar(len(scenarios), progress) as bar:
@@ -116,7 +167,7 @@ def _run_serial(scenarios: Sequence[Scenario], method: str, controller: str | No
     return out
 
 
-def _gather(client: Any, scenarios: Sequence[Scenario], method: str, controller: str | None,
+def _gather(client: Any, scenarios: Sequence[Scenario], method: str, controller: str | ControllerFactory | None,
             progress: bool, timeout: float | None) -> tuple[list[dict[str, Any]], float, float]:  # fmt: skip
     """The scores of every point on a cluster, the seconds the workers took to warm up and to compute."""
     from distributed import as_completed
@@ -142,7 +193,7 @@ def _gather(client: Any, scenarios: Sequence[Scenario], method: str, controller:
     return [r for r in rows if r is not None], t1 - t0, time.perf_counter() - t1
 
 
-def _run_dask(scenarios: Sequence[Scenario], method: str, controller: str | None, progress: bool,
+def _run_dask(scenarios: Sequence[Scenario], method: str, controller: str | ControllerFactory | None, progress: bool,
               scheduler: Any, workers: int | None,
               timeout: float | None) -> tuple[list[dict[str, Any]], dict[str, Any]]:  # fmt: skip
     distributed = _distributed()
