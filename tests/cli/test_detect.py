@@ -179,9 +179,12 @@ def test_detect_reports_lost_samples_gaps_and_outliers(tmp_path: Path, capsys) -
     assert main(["detect", str(log), "--contact", "load-steps-noslip", "--mu", "0.588", "-o",
                  str(tmp_path / "o.csv")]) == 0  # fmt: skip
     out = capsys.readouterr().out
-    assert "3 lost sample(s), 1 outlier(s), 3 gap(s)" in out
+    # each fault once: the lost samples and the missing rows are gaps, the spike is an outlier and no gap
+    assert "3 lost sample(s), 1 outlier(s), 2 gap(s)" in out
     assert "filters restarted 1 time(s)" in out
+    assert "gap at t = 0.299 s, 4.0 ms without data" in out  # rows 0.300 to 0.302 s lost
     assert "gap at t = 1.199 s, 302.0 ms without data" in out  # rows 1.200 to 1.500 s are missing
+    assert "gap at t = 0.899 s" not in out
     assert "0 alarm(s)" in out
 
 

@@ -152,6 +152,21 @@ def test_an_impossible_spike_is_an_outlier_and_raises_no_alarm(steps, spike: flo
     assert not result.alarm.any()
     assert np.isnan(result.residual[[700, 1600, 2500]]).all()
     assert result.lost == 0
+    assert len(result.gaps) == 0  # a sample arrived: an outlier, not also a gap
+
+
+def test_each_fault_is_reported_once(steps) -> None:
+    # a spike, a lost sample and 0.3 s of missing rows, one of each: the spike is an outlier only, the lost
+    # sample and the missing rows are one gap each, from the last sample that arrived to the next one
+    ft = steps.ft.copy()
+    ft[500] += 1000.0
+    ft[1500] = np.nan
+    keep = (steps.t < 1.0 - 1e-9) | (steps.t > 1.3 - 1e-9)
+    result = _detect(_log(steps, keep, ft=ft), steps)
+    np.testing.assert_allclose(result.outliers, [steps.t[500]])
+    assert result.lost == 1
+    np.testing.assert_allclose(result.gaps, [[steps.t[999], 0.301], [steps.t[1499], 0.002]], atol=1e-9)
+    assert result.faults().startswith("1 lost sample(s), 1 outlier(s), 2 gap(s) (longest 301.0 ms at t = 0.999 s)")
 
 
 def test_a_plausible_spike_alarms_briefly_and_the_alarm_falls(steps) -> None:

@@ -104,7 +104,6 @@ from slipguard.estimation._layout import (
     STATUS_LOST,
     STATUS_OUTLIER,
     STATUS_START,
-    STATUS_USED,
 )
 from slipguard.estimation.kalman import steady_state
 from slipguard.estimation.methods import METHODS
@@ -1136,10 +1135,10 @@ class DetectionResult:
     outliers : ndarray
         Times of the samples rejected as outliers, s.
     gaps : ndarray, shape (g, 2)
-        Each stretch without a usable sample, longer than 1.5 nominal
-        intervals (missing rows, lost samples, outliers): its start (the
-        last usable sample's time, or the log's first time) and its length,
-        s.
+        Each stretch without data, longer than 1.5 nominal intervals
+        (missing rows, lost samples): its start (the last time a sample
+        arrived, or the log's first time) and its length, s.  An outlier is
+        a sample that arrived: it is reported in ``outliers``, not as a gap.
     restarts : ndarray
         Times at which the filters started again after a gap, s.
     """
@@ -1185,8 +1184,8 @@ class DetectionResult:
 
     @property
     def gaps(self) -> NDArray[np.float64]:
-        """Stretches without a usable sample: rows ``(start, length)``, s."""
-        return _gaps(self.t, np.isin(self._status(), (STATUS_USED, STATUS_START)), self.rate)
+        """Stretches without data (missing rows, lost samples; not outliers): rows ``(start, length)``, s."""
+        return _gaps(self.t, self._status() != STATUS_LOST, self.rate)
 
     def faults(self) -> str:
         """One line on the sensor faults met: lost samples, outliers, gaps and restarts."""
@@ -1256,12 +1255,12 @@ def _check_intervals(dts: NDArray[np.float64], design: _Design) -> None:
         raise EstimationError(msg)
 
 
-def _gaps(t: NDArray[np.float64], used: NDArray[np.bool_], rate: float) -> NDArray[np.float64]:
-    """Stretches of ``t`` (s) without a used sample, longer than 1.5 nominal intervals: ``(start, length)`` rows."""
+def _gaps(t: NDArray[np.float64], present: NDArray[np.bool_], rate: float) -> NDArray[np.float64]:
+    """Stretches of ``t`` (s) with no ``present`` sample, over 1.5 nominal intervals: ``(start, length)`` rows."""
     if len(t) == 0:
         return np.zeros((0, 2))
     dt0 = 1.0 / rate if rate > 0 else float(np.median(np.diff(t))) if len(t) > 1 else 0.0
-    idx = np.flatnonzero(used)
+    idx = np.flatnonzero(present)
     if idx.size == 0:
         return np.array([[t[0], t[-1] - t[0]]])
     tu = np.asarray(t[idx], dtype=float)
