@@ -139,6 +139,33 @@ def test_a_lost_force_with_a_known_base_keeps_the_base(shaken) -> None:
     assert result.lost == 8 and not result.alarm.any()
 
 
+def test_a_lost_sample_holds_the_statistic_and_the_latch_in_stream_and_batch() -> None:
+    # hold-shake-slip alarms on 9 slips; a force sample lost inside an alarm carries no new evidence:
+    # the statistic is the last one held, the latch holds (an alarm the CUSUMs latched stays on), and
+    # streaming gives what the batch path gives, sample for sample
+    run = simulate("hold-shake-slip")
+    contact = run.scenario.contact
+    clean = detect(run, contact, mu=MU, noise=NOISE)
+    on = np.flatnonzero(clean.alarm)
+    held = np.flatnonzero(clean.alarm & (clean.statistic < 1.0))  # on by the latch's hysteresis
+    pick = lambda idx: idx[np.linspace(5, idx.size - 5, 20).astype(int)]  # noqa: E731
+    lost = np.union1d(pick(on), pick(held))
+    lost = lost[np.concatenate(([True], np.diff(lost) >= 2))]  # each lost sample has a used one before it
+    ft = run.ft.copy()
+    ft[lost] = np.nan
+    batch = _detect(_log(run, ft=ft), run)
+    det = SlipDetector(contact, rate=1000.0, mu=MU, noise=NOISE)
+    out = [det.update(f, n, b) for f, n, b in zip(ft.tolist(), run.fn.tolist(), run.base.tolist(), strict=True)]
+    np.testing.assert_array_equal([o[1] for o in out], batch.statistic)
+    np.testing.assert_array_equal([o[2] for o in out], batch.alarm)
+    assert batch.lost == lost.size and np.isnan(batch.residual[lost]).all()
+    np.testing.assert_array_equal(batch.statistic[lost], batch.statistic[lost - 1])  # held, never reset to 0
+    assert np.isfinite(batch.statistic).all()
+    # below 1 the alarm before the lost sample was the latch's hysteresis: it is kept
+    latched = lost[batch.alarm[lost - 1] & (batch.statistic[lost - 1] < 1.0)]
+    assert latched.size >= 10 and batch.alarm[latched].all()
+
+
 # --- outliers --------------------------------------------------------------------------------------
 
 

@@ -947,7 +947,11 @@ class SlipDetector:
         residual : float
             The residual, N (NaN for a lost sample or an outlier).
         statistic : float
-            The detection statistic; the alarm rises at 1.
+            The detection statistic; the alarm rises at 1.  A lost sample or
+            an outlier brings no evidence: ``kf`` returns the last statistic,
+            held, and its latched alarm (0 and no alarm before the filters
+            start and after a gap longer than ``max_gap``, which restarts
+            them), as the batch path does.
         alarm : bool
             The alarm.
 
@@ -1080,7 +1084,9 @@ class DetectionResult:
     residual : ndarray
         The residual, N (NaN at lost samples).
     statistic : ndarray
-        The detection statistic; the alarm rises where it reaches ``threshold``.
+        The detection statistic; the alarm rises where it reaches
+        ``threshold``.  At a lost sample or an outlier (``kf``): the last
+        statistic, held, with the latched alarm (see :meth:`SlipDetector.update`).
     alarm : ndarray of bool
         The alarm per sample.
     method : str
