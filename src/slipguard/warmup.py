@@ -18,8 +18,10 @@ import os
 import resource
 import subprocess
 import sys
+import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -82,9 +84,42 @@ def is_cached(group: str) -> bool | None:
     return any(folder.glob(f"{source.stem}.*.nbi"))
 
 
+#: seconds between two "still compiling" lines while kernels compile (none when quiet)
+TICK = 5.0
+
+
 def _say(echo: Callable[[str], None] | None, text: str) -> None:
     if echo is not None:
         echo(text)
+
+
+@contextmanager
+def _ticker(echo: Callable[[str], None] | None, what: Callable[[], str]) -> Iterator[None]:
+    """Say every :data:`TICK` s what is still going on (``what()``, read at each tick) and for how long.
+
+    A compile gives no output of its own for tens of seconds; this line is
+    the user's sign that it goes on.  Nothing is said when ``echo`` is None
+    or ``what()`` is empty; nothing after the block ends.
+    """
+    if echo is None:
+        yield
+        return
+    stop = threading.Event()
+    t0 = time.perf_counter()
+
+    def tick() -> None:
+        while not stop.wait(TICK):
+            text = what()
+            if text:
+                echo(f"  {text}: {time.perf_counter() - t0:.0f} s so far")
+
+    thread = threading.Thread(target=tick, name="slipguard-warmup-ticker", daemon=True)
+    thread.start()
+    try:
+        yield
+    finally:
+        stop.set()
+        thread.join()
 
 
 def warmup(groups: Sequence[str] | None = None, *, jobs: int = 2,
@@ -111,8 +146,10 @@ def warmup(groups: Sequence[str] | None = None, *, jobs: int = 2,
     from slipguard import _cache, _jit
 
     _cache.configure()
-    _jit.wait_background("warmup" if echo is not None else None)
-    _jit.require()  # compile here (or load), also what this process imported interpreted
+    with _ticker(echo, lambda: "still waiting for the background compile" if _jit.compile_status() else ""):
+        _jit.wait_background("warmup" if echo is not None else None)
+    with _ticker(echo if _jit.interpreted() else None, lambda: "still compiling the kernels this process imported"):
+        _jit.require()  # compile here (or load), also what this process imported interpreted
     names = list(KERNELS) if groups is None else list(groups)
     for name in names:
         if name not in KERNELS:
@@ -132,14 +169,19 @@ def warmup(groups: Sequence[str] | None = None, *, jobs: int = 2,
                                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
                for name in background}  # fmt: skip
     done: dict[str, float] = {}
-    for name in [*[n for n in names if n not in workers], *workers]:
-        if name in workers:
-            workers[name].wait()  # a failed worker leaves the compiling (and its error) to this process
-        t = time.perf_counter()
-        importlib.import_module(KERNELS[name])
-        done[name] = time.perf_counter() - (t0 if name in workers else t)
-        if name in cold:
-            _say(echo, f"  {name}: ready in {done[name]:.1f} s")
+    def compiling() -> str:
+        left = [n for n in cold if n not in done]
+        return f"still compiling the {', '.join(left)} kernel{'s' if len(left) > 1 else ''}" if left else ""
+
+    with _ticker(echo if cold else None, compiling):
+        for name in [*[n for n in names if n not in workers], *workers]:
+            if name in workers:
+                workers[name].wait()  # a failed worker leaves the compiling (and its error) to this process
+            t = time.perf_counter()
+            importlib.import_module(KERNELS[name])
+            done[name] = time.perf_counter() - (t0 if name in workers else t)
+            if name in cold:
+                _say(echo, f"  {name}: ready in {done[name]:.1f} s")
     if cold:
         _say(echo, f"kernels ready in {time.perf_counter() - t0:.1f} s")
     return done

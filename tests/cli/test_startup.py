@@ -11,6 +11,7 @@ import json
 import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -140,3 +141,42 @@ def test_bench_row_as_dict_is_json_with_numpy_scalars() -> None:
     assert json.loads(json.dumps(row.as_dict())) == {
         "name": "x", "value": 2.0, "unit": "s", "baseline": None, "baseline_name": "", "ratio": None,
         "target": "<= 3", "met": True, "floor": None, "floor_name": "", "vs_floor": 1.5}
+
+
+def test_warmup_says_every_few_seconds_that_a_slow_compile_goes_on(tmp_path: Path, monkeypatch) -> None:
+    # a fake kernel group whose "compile" (its import) takes 1.2 s, and a tick of 0.2 s: the user sees
+    # the group named with a growing elapsed time while it compiles, then that it is ready, then nothing
+    from slipguard import warmup as w
+
+    (tmp_path / "slipguard_fake_slow.py").write_text("import time\ntime.sleep(1.2)\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setattr(w, "KERNELS", {"fake": "slipguard_fake_slow"})
+    monkeypatch.setattr(w, "TICK", 0.2)
+    lines: list[str] = []
+    times = w.warmup(["fake"], jobs=1, echo=lines.append)
+    assert times["fake"] >= 1.2
+    ticks = [line for line in lines if line.startswith("  still compiling the fake kernel: ")]
+    assert 3 <= len(ticks) <= 7, lines  # about 1.2 / 0.2 of them
+    elapsed = [float(line.split(": ")[1].split(" s")[0]) for line in ticks]
+    assert elapsed == sorted(elapsed) and elapsed[-1] >= 1.0
+    assert lines[0].startswith("compiling the fake kernels") and lines[-1].startswith("kernels ready in ")
+    assert lines.index(ticks[-1]) < lines.index(next(line for line in lines if line.startswith("  fake: ready in")))
+    n = len(lines)
+    time.sleep(0.5)
+    assert len(lines) == n  # the ticker stopped with the compile
+
+
+def test_a_quiet_warmup_starts_no_ticker(tmp_path: Path, monkeypatch) -> None:
+    import threading
+
+    from slipguard import warmup as w
+
+    (tmp_path / "slipguard_fake_quiet.py").write_text("import time\ntime.sleep(0.3)\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setattr(w, "KERNELS", {"fake": "slipguard_fake_quiet"})
+    monkeypatch.setattr(w, "TICK", 0.05)
+    seen = []
+    real = threading.Thread.start
+    monkeypatch.setattr(threading.Thread, "start", lambda self: (seen.append(self.name), real(self))[1])
+    w.warmup(["fake"], jobs=1, echo=None)
+    assert "slipguard-warmup-ticker" not in seen
