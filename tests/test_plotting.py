@@ -413,3 +413,13 @@ def test_exploration_figure_prints_enough_digits_and_separates_the_fits(runs: di
     assert len(announced) == len(est.points)
     for ln, p in zip(announced, est.points, strict=True):
         assert ln.get_xdata()[0] == pytest.approx(p.t_alarm) and p.t_alarm < p.t
+    # each "0.600 = plateau" label clears every run's grip line and sliding plateau (both flat, known
+    # levels): its box, in force units, holds none of them
+    fig.draw_without_rendering()
+    renderer = fig.canvas.get_renderer()
+    texts = [a for a in forces.texts if a.get_text().endswith("= plateau")]
+    assert len(texts) == sum(not p.peak_resolved for p in est.points) > 0
+    levels = [p.fn for p in est.points] + [p.ft_d for p in est.points]
+    for text in texts:
+        box = text.get_window_extent(renderer).transformed(forces.transData.inverted())
+        assert not any(box.y0 <= level <= box.y1 for level in levels), (text.get_text(), box, levels)

@@ -11,7 +11,9 @@ import numpy as np
 from slipguard.plot.style import STYLE, drawn, label_panel, legend_right, new_figure
 
 if TYPE_CHECKING:  # pragma: no cover
+    from matplotlib.axes import Axes
     from matplotlib.figure import Figure
+    from matplotlib.text import Annotation
 
     from slipguard.plot.kinds import ExplorationLike as FrictionEstimate
 
@@ -26,10 +28,50 @@ def _pm(value: float, std: float) -> str:
     return f"{value:.{decimals}f} ± {std:.{decimals}f}"
 
 
+#: where a break-away's label may go, offset from its marker (points): below, above, then further out
+LABEL_OFFSETS = ((6.0, -11.0), (6.0, 5.0), (6.0, -20.0), (6.0, 14.0))
+
+
+def _crossings(ax: Axes, ann: Annotation, margin: float) -> int:
+    """How many drawn points of ``ax``'s lines (markers with their size) fall within ``margin`` points of ``ann``."""
+    fig = ax.figure
+    box = ann.get_window_extent(fig.canvas.get_renderer())  # type: ignore[attr-defined]  # Agg's canvas
+    hits = 0
+    for line in ax.get_lines():
+        xy = line.get_transform().transform(np.column_stack([np.asarray(v, dtype=float) for v in line.get_data()]))
+        pad = margin + (0.5 * line.get_markersize() if line.get_marker() not in (None, "", "None") else 0.0)
+        pad *= fig.dpi / 72.0
+        inside = ((xy[:, 0] >= box.x0 - pad) & (xy[:, 0] <= box.x1 + pad)
+                  & (xy[:, 1] >= box.y0 - pad) & (xy[:, 1] <= box.y1 + pad))  # fmt: skip
+        hits += int(np.count_nonzero(inside))
+    return hits
+
+
+def _place_clear(ax: Axes, labels: list[Annotation], margin: float = 1.5) -> None:
+    """Move each label to the first of :data:`LABEL_OFFSETS` where no line or marker of ``ax`` touches it.
+
+    The lines are drawn sample by sample (1 ms apart), so their points are
+    dense enough to stand for them.  Where every offset is touched, the
+    least touched one is kept.
+    """
+    if not labels:
+        return
+    ax.figure.draw_without_rendering()  # type: ignore[union-attr]  # the constrained layout: the panel's final place
+    for ann in labels:
+        counts = []
+        for offset in LABEL_OFFSETS:
+            ann.xyann = offset
+            counts.append(_crossings(ax, ann, margin))
+            if counts[-1] == 0:
+                break
+        ann.xyann = LABEL_OFFSETS[int(np.argmin(counts))]
+
+
 def _draw_exploration(est: FrictionEstimate) -> Figure:
     fig, (ax_t, ax_fit, ax_r) = new_figure(3, title="Friction by exploration", sharex=False)
     c = STYLE.color
     flat = []
+    plateau_labels = []
     for k, (tr, p) in enumerate(zip(est.traces, est.points, strict=True)):
         t, ft, fn = np.asarray(tr["t"]), np.abs(np.asarray(tr["ft"])), np.asarray(tr["fn"])
         ax_t.plot(t, ft, color=c("ft"), lw=1.0, alpha=0.85, label="|ft| measured" if k == 0 else None)
@@ -49,8 +91,8 @@ def _draw_exploration(est: FrictionEstimate) -> Figure:
                   label=("break-away: onset of sliding (no static peak)" if no_peak
                          else "break-away: static peak") if first_of_kind else None)  # fmt: skip
         if no_peak:
-            ax_t.annotate(f"{p.ratio:.3f} = plateau", (p.t, p.ft), textcoords="offset points", xytext=(6, -11),
-                          ha="left", fontsize=7)  # fmt: skip
+            plateau_labels.append(ax_t.annotate(f"{p.ratio:.3f} = plateau", (p.t, p.ft), textcoords="offset points",
+                                                xytext=LABEL_OFFSETS[0], ha="left", fontsize=7))  # fmt: skip
         else:
             ax_t.annotate(f"peak {p.ratio:.3f}, plateau {p.ratio_d:.3f}", (p.t, p.ft), textcoords="offset points",
                           xytext=(-4, 5), ha="right", fontsize=7)  # fmt: skip
@@ -94,6 +136,7 @@ def _draw_exploration(est: FrictionEstimate) -> Figure:
     ax_r.set_ylabel("|ft| / fn (–)")
     label_panel(ax_r, 2, "friction coefficient of each run")
     legend_right(ax_r)
+    _place_clear(ax_t, plateau_labels)  # off the fn lines and the other runs' curves
     return fig
 
 
