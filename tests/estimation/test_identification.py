@@ -31,7 +31,7 @@ from slipguard.estimation.identification import (
 )
 from slipguard.io.logs import Log
 from slipguard.scenario import builtin_names, load_scenario, parse_scenario
-from slipguard.scenario.schema import Contact
+from slipguard.scenario.schema import Contact, Truth
 from slipguard.sim import simulate
 
 
@@ -202,8 +202,19 @@ def test_scenario_toml_keeps_the_template(explore_fit: FitResult) -> None:
 
 def test_replay_scenario_reproduces_the_fit(explore_fit: FitResult, tmp_path: Path) -> None:
     path = explore_fit.write_scenario(tmp_path / "replay.toml")
-    run = simulate(load_scenario(path))
+    back = load_scenario(path)
+    run = simulate(back)
     np.testing.assert_allclose(run.ft_true, explore_fit.simulated, atol=1e-6)
+    # fit -> write -> load: the same parameters, and a sensor like the log's (simulated with 4 mN on both
+    # forces at 1 kHz): the noise measured in the log, not 0, and the rate 1000 Hz, not 1/median(dt)
+    assert back.contact == explore_fit.contact
+    assert back.sensor.rate == 1000.0
+    assert back.sensor.noise_t == explore_fit.noise and back.sensor.noise_n == explore_fit.noise_n
+    assert explore_fit.noise == pytest.approx(0.004, rel=0.1) and explore_fit.noise_n == pytest.approx(0.004, rel=0.1)
+    assert "[truth]" not in path.read_text()  # the defaults: nothing to say
+    # and a scenario whose labelling is not the default keeps it
+    odd = back.replace(truth=Truth(utilisation=0.9))
+    assert parse_scenario(tomllib.loads(scenario_toml(odd)), "odd.toml").truth == odd.truth
 
 
 @pytest.mark.parametrize("name", builtin_names())

@@ -6,7 +6,7 @@ import json
 import math
 import numbers
 
-from slipguard.scenario.schema import Contact, Scenario
+from slipguard.scenario.schema import Contact, Scenario, Truth
 
 __all__ = ["scenario_toml"]
 
@@ -74,6 +74,7 @@ def scenario_toml(scenario: Scenario) -> str:
         lines += _toml_table("[actuator]", {"tau": a.tau, "rate_limit": a.rate_limit, "fn_min": a.fn_min,
                                             "fn_max": a.fn_max})  # fmt: skip
     tr = scenario.truth
-    lines += _toml_table("[truth]", {"utilisation": tr.utilisation, "min_sliding_velocity": tr.min_sliding_velocity,
-                                     "min_event": tr.min_event, "merge_gap": tr.merge_gap})  # fmt: skip
+    if tr != Truth():  # the ground-truth labelling's defaults need no table (the loader fills them in)
+        lines += _toml_table("[truth]", {"utilisation": tr.utilisation, "min_sliding_velocity": tr.min_sliding_velocity,
+                                         "min_event": tr.min_event, "merge_gap": tr.merge_gap})  # fmt: skip
     return "\n".join(lines) + "\n"

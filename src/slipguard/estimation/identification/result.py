@@ -83,6 +83,8 @@ class FitResult:
     notes : tuple of str
         How the start was set from the log, what was refitted, the object
         set for detection, the detector check.
+    noise_n : float
+        White-noise std of the measured fn estimated from the log itself, N.
     """
 
     contact: Contact
@@ -110,6 +112,7 @@ class FitResult:
     keep: str = "all"
     rms_all: float = math.nan
     notes: tuple[str, ...] = ()
+    noise_n: float = 0.0
 
     @property
     def relative_errors(self) -> dict[str, float]:
@@ -150,15 +153,19 @@ class FitResult:
         template : Scenario, optional
             Keep everything of this scenario but its ``[contact]``.  Without
             it: the log's inputs as ``table`` signals over the log's duration
-            (replaying the fit), the sensor at the log's rate with the
-            residual RMS as its tangential noise.
+            (replaying the fit), the sensor at the log's rate (to 12
+            significant digits: 1000 Hz, not 1/median of the time steps'
+            rounding) with the noise of ft and fn measured in the log
+            (``noise``, ``noise_n``), so that a simulation of it looks like
+            the log.
         """
         if template is not None:
             return template.replace(contact=self.contact)
         if self.inputs is None:  # pragma: no cover - fit always sets it
             msg = "this FitResult has no inputs to write; pass a template scenario"
             raise EstimationError(msg)
-        sensor = Sensor(rate=self.inputs.sensor.rate, noise_t=float(self.rms))
+        rate = float(f"{self.inputs.sensor.rate:.12g}")
+        sensor = Sensor(rate=rate, noise_t=float(self.noise), noise_n=float(self.noise_n))
         return self.inputs.replace(contact=self.contact, sensor=sensor)
 
     def to_scenario_toml(self, template: Scenario | None = None) -> str:

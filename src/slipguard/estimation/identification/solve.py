@@ -444,4 +444,5 @@ def _result(log: Log, problem: _Problem, coords: _Coordinates, full: _Assessed, 
         message=str(getattr(full.sol, "message", "")),
         inputs=problem.replay.replace(contact=contact), source=log.source, noise=noise, warnings=tuple(warnings),
         written=written, keep=keep, rms_all=full.rms, notes=tuple(notes),
+        noise_n=white_noise_std(np.asarray(log.fn, dtype=float)),
     )  # fmt: skip
