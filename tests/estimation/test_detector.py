@@ -154,15 +154,6 @@ def test_bad_logs_are_refused(bad) -> None:
         detect(bad, load_scenario("ramp-to-slip").contact)
 
 
-def test_unrolled_module_is_what_the_generator_writes() -> None:
-    from pathlib import Path
-
-    import slipguard.estimation._unrolled as unrolled
-    from slipguard.estimation._layout import generated_module
-
-    assert Path(unrolled.__file__).read_text(encoding="utf-8") == generated_module()
-
-
 def test_predictive_cone_rows_extrapolate_the_stuck_model_at_constant_jerk() -> None:
     # the rows equal integrating the stick model with the base on the cubic
     # through its last four samples (section 5.1)

@@ -1,20 +1,17 @@
-"""Layout of the detector kernel's packed arrays, and the generator of its unrolled steps.
+"""Layout of the detector kernel's packed arrays: every slot, row and code, named once.
 
 Every slot of the scalar state ``sc`` (``SC_``) and of the parameters
 ``par`` (``PAR_``), every row of the packed matrices (``MAT_``, ``ST_``,
 ``ROW_``/``COL_``) and every code (``STATUS_``, ``K_``) is named here, once.
 
 The steady-state path of the detector is unrolled (every coefficient a named
-local, no loops) so that the compiler keeps it in registers;
-:func:`generated_module` writes that code, which lives in
-:mod:`slipguard.estimation._unrolled` (a test checks that the two agree).
-Regenerate with ``python -m slipguard.estimation._layout``.
+local, no loops) so that the compiler keeps it in registers; that code,
+:mod:`slipguard.estimation._unrolled`, is generated from these names by
+``tools/gen_unrolled.py`` in the repository (a development tool, not
+installed; a test checks that the committed module is what it writes).
 """
 
 from __future__ import annotations
-
-import functools
-from collections.abc import Callable
 
 __all__ = [
     "NMAX", "N_SC", "N_PAR", "N_CST", "N_MAT", "ST_ROWS", "NPRED",
@@ -33,7 +30,6 @@ __all__ = [
     "ROW_P", "ROW_POST", "ROW_C", "ROW_K", "ROW_DSR", "COL_D0", "COL_D1", "COL_S", "COL_R", "ROW_E0", "ROW_E1",
     "ROW_V0", "ROW_PHI", "ROW_G0", "ROW_G1", "ROW_GX", "ROW_H", "ROW_HB", "ROW_PX", "ROW_PB", "ROW_W", "ROW_U",
     "ROW_V",
-    "generated_module",
 ]  # fmt: skip
 
 # Every slot, row and code of the detector kernel's packed arrays, named once.  The kernels
@@ -145,207 +141,3 @@ ROW_W = ROW_PB + 4
 ROW_U = ROW_W + NMAX
 ROW_V = ROW_U + 1
 N_CST = ROW_V + 1
-
-
-def _tree(terms: list[str]) -> str:
-    """The sum of ``terms`` as a balanced tree of additions (a short chain of dependent adds)."""
-    while len(terms) > 1:
-        terms = [f"({terms[i]} + {terms[i + 1]})" if i + 1 < len(terms) else terms[i] for i in range(0, len(terms), 2)]
-    return terms[0]
-
-
-def _predict_source(n: int) -> str:
-    """Source of an unrolled prediction ``xp = F x + B u`` and ``C xp + D u``."""
-    lines = ["def _predict(m, c, x, xp, xb_prev, xb, vb):"]
-    lines += [f"    x{j} = x[{j}]" for j in range(n)]
-    for i in range(n):
-        terms = " + ".join(f"m[{j}, {i}] * x{j}" for j in range(n))
-        lines.append(f"    p{i} = m[{MAT_B0}, {i}] * xb_prev + m[{MAT_B1}, {i}] * vb + {terms}")
-    lines += [f"    xp[{i}] = p{i}" for i in range(n)]
-    terms = " + ".join(f"c[{ROW_C}, {i}] * p{i}" for i in range(n))
-    lines.append(f"    return c[{ROW_DSR}, {COL_D0}] * xb + c[{ROW_DSR}, {COL_D1}] * vb + {terms}")
-    return "\n".join(lines) + "\n"
-
-
-def _steady_terms(n: int, coef: Callable[[int, int], str], s: str, xb_prev: str, vb: str, xb: str,
-                  ft: str) -> tuple[str, list[str]]:
-    """The steady step's innovation and new posterior state as expressions, ``coef(row, col)`` the coefficients.
-
-    Each sum is a balanced tree, the terms of the known inputs apart from
-    those of the state: the state's chain from one sample to the next is a
-    product and three additions deep rather than ten.  :func:`_steady_source`
-    and :func:`_loop_source` use the same expressions, so the streaming and
-    the batch steps agree to the bit.
-    """
-    pred = _tree([f"{coef(ROW_H, j)} * {s}{j}" for j in range(n)])
-    known = _tree([f"{coef(ROW_HB, 0)} * {xb_prev}", f"{coef(ROW_HB, 1)} * {vb}", f"{coef(ROW_DSR, COL_D0)} * {xb}",
-                   f"{coef(ROW_DSR, COL_D1)} * {vb}"])  # fmt: skip
-    e = f"{ft} - ({pred} + {known})"
-    rows = []
-    for i in range(n):
-        state = _tree([f"{coef(ROW_PHI + j, i)} * {s}{j}" for j in range(n)])
-        known = _tree([f"{coef(ROW_G0, i)} * {xb_prev}", f"{coef(ROW_G1, i)} * {vb}", f"{coef(ROW_GX, i)} * {xb}",
-                       f"{coef(ROW_K, i)} * {ft}"])  # fmt: skip
-        rows.append(f"{state} + {known}")
-    return e, rows
-
-
-def _steady_source(n: int, filters: tuple[str, ...]) -> str:
-    """Source of the unrolled steady-state step of the given filters (indices as text)."""
-    name = "_steady2" if len(filters) == 2 else "_steady1"
-    args = "cst, st, ft, xb_prev, xb, vb" if len(filters) == 2 else "cst, st, f, ft, xb_prev, xb, vb"
-    lines = [f"def {name}({args}):"]
-    out = []
-    for a, f in enumerate(filters):
-        lines += [f"    s{a}_{j} = st[{f}, {ST_X}, {j}]" for j in range(n)]
-        coef = functools.partial("cst[{}, {}, {}]".format, f)
-        e, rows = _steady_terms(n, coef, f"s{a}_", "xb_prev", "vb", "xb", "ft")
-        lines.append(f"    e{a} = {e}")
-        lines += [f"    st[{f}, {ST_X}, {i}] = {rows[i]}" for i in range(n)]
-        out.append(f"e{a}")
-    lines.append(f"    return {', '.join(out)}")
-    return "\n".join(lines) + "\n"
-
-
-def _predictive_source(n: int) -> str:
-    """Source of the predictive cone (docs/detection.md, section 5.1): its gate and its statistic.
-
-    ``_gate`` is open when the base's acceleration puts more force on the
-    object than the cone's margin, ``M |a_base| >= gate mu_hat fn``, with
-    ``a_base`` the second derivative at sample i of the cubic through the
-    base samples ``b0..b3 = xb[i], xb[i-1], xb[i-2], xb[i-3]`` (``par[PAR_GATE_MASS]``
-    is ``M / dt^2``, ``par[PAR_GATE_LIMIT]`` is ``gate mu_hat``).  ``_predictive``, called
-    only while it is open, is the largest of ``|ft|`` and the predicted
-    ``|ft|`` at the NPRED horizons, over ``near mu_hat fn`` (the alarm level
-    is 1); ``x0..`` is the slow filter's posterior state.
-    """
-    xs = ", ".join(f"x{j}" for j in range(n))
-    L = ["def _gate(pg, pl, fn, b0, b1, b2, b3):",
-         "    return fn > 0.0 and pg * abs(2.0 * b0 - 5.0 * b1 + 4.0 * b2 - b3) >= pl * fn",
-         "", "",
-         f"@njit((_R3, _RV) + (_F8,) * {6 + n}, cache=True)",
-         f"def _predictive(cst, par, ft, fn, b0, b1, b2, b3, {xs}):",
-         "    u = abs(ft)"]
-    for h in range(NPRED):  # horizon h in column h: the compiler may pack the NPRED sums
-        terms = " + ".join(f"cst[1, {ROW_PX + j}, {h}] * x{j}" for j in range(n))
-        bterms = " + ".join(f"cst[1, {ROW_PB + j}, {h}] * b{j}" for j in range(4))
-        L.append(f"    p{h} = {terms} + {bterms}")
-    L += [f"    u = max(u, abs(p{h}))" for h in range(NPRED)]
-    L.append("    return u / (par[PAR_NEAR] * (par[PAR_MU] * fn))")
-    return "\n".join(L) + "\n"
-
-
-def _loop_source(n: int) -> str:
-    """Source of the batch loop over steady-state samples, coefficients held in locals.
-
-    It computes exactly what :func:`step` computes on its steady-state path
-    (the same expressions in the same order) and stops after the first sample
-    that leaves it (an alarm of the latch), or before one that cannot take it
-    (a lost sample, an irregular interval, a force beyond the outlier bound
-    ``par[PAR_OUTLIER_MU] fn + par[PAR_OUTLIER_MARGIN]`` that :func:`step` must test).  The predictive cone's alarm does
-    not latch, so it stays on this path.  Returns the index of the next sample.
-    """
-    L = ["def _steady_loop(cst, par, st, sc, ft, fn, xb, kidx, dt, i0, residual, statistic, alarm):"]
-    for a in range(2):
-        L += [f"    s{a}_{j} = st[{a}, {ST_X}, {j}]" for j in range(n)]
-        L += [f"    H{a}_{j} = cst[{a}, {ROW_H}, {j}]" for j in range(n)]
-        L += [f"    HB{a}_{j} = cst[{a}, {ROW_HB}, {j}]" for j in range(2)]
-        L += [f"    D{a}_{j} = cst[{a}, {ROW_DSR}, {j}]" for j in (COL_D0, COL_D1)]
-        for i in range(n):
-            L += [f"    P{a}_{j}_{i} = cst[{a}, {ROW_PHI + j}, {i}]" for j in range(n)]
-            L += [f"    G0{a}_{i} = cst[{a}, {ROW_G0}, {i}]", f"    G1{a}_{i} = cst[{a}, {ROW_G1}, {i}]",
-                  f"    GX{a}_{i} = cst[{a}, {ROW_GX}, {i}]", f"    K{a}_{i} = cst[{a}, {ROW_K}, {i}]"]
-    L += ["    kappa = par[PAR_KAPPA]", "    capf = 2.0 * par[PAR_H]", "    caps = 2.0 * par[PAR_H + 1]",
-          "    iz0 = par[PAR_INV_SD]", "    iz1 = par[PAR_INV_SD + 1]",
-          "    gp0 = sc[SC_G_FAST]", "    gm0 = sc[SC_G_FAST + 1]", "    gp1 = sc[SC_G_SLOW]",
-          "    gm1 = sc[SC_G_SLOW + 1]", "    xb_prev = sc[SC_XB_PREV]",
-          "    b2 = sc[SC_XB_PREV2]", "    b3 = sc[SC_XB_PREV3]", "    nb = sc[SC_NBASE]",
-          "    pg = par[PAR_GATE_MASS]", "    pl = par[PAR_GATE_LIMIT]", "    pon = pg > 0.0",
-          "    omu = par[PAR_OUTLIER_MU]", "    omm = par[PAR_OUTLIER_MARGIN]",
-          "    i = i0", "    N = ft.shape[0]", "    stat = sc[SC_STAT]",
-          "    while i < N:",
-          "        f_t = ft[i]", "        f_n = fn[i]", "        x_b = xb[i]",
-          "        if kidx[i] != K_NOMINAL or not (math.isfinite(f_t) and math.isfinite(f_n) and math.isfinite(x_b)):",
-          "            break",
-          "        if f_n > 0.0 and abs(f_t) > omu * f_n + omm:",
-          "            break",
-          "        vb = (x_b - xb_prev) / dt"]
-    for a in range(2):
-        def local(r: int, c: int, a: int = a) -> str:
-            if r == ROW_H:
-                return f"H{a}_{c}"
-            if r == ROW_HB:
-                return f"HB{a}_{c}"
-            if r == ROW_DSR:
-                return f"D{a}_{c}"
-            if ROW_PHI <= r < ROW_PHI + n:
-                return f"P{a}_{r - ROW_PHI}_{c}"
-            return {ROW_G0: "G0", ROW_G1: "G1", ROW_GX: "GX", ROW_K: "K"}[r] + f"{a}_{c}"
-
-        e, rows = _steady_terms(n, local, f"s{a}_", "xb_prev", "vb", "x_b", "f_t")
-        L.append(f"        e{a} = {e}")
-        L += [f"        t{a}_{i} = {rows[i]}" for i in range(n)]
-        L += [f"        s{a}_{i} = t{a}_{i}" for i in range(n)]
-    s1 = ", ".join(f"s1_{j}" for j in range(n))
-    L += ["        z0 = e0 * iz0", "        z1 = e1 * iz1",
-          "        gp0 = min(max(0.0, gp0 + z0 - kappa), capf)", "        gm0 = min(max(0.0, gm0 - z0 - kappa), capf)",
-          "        gp1 = min(max(0.0, gp1 + z1 - kappa), caps)", "        gm1 = min(max(0.0, gm1 - z1 - kappa), caps)",
-          "        stat, on = _alarm(par, f_t, f_n, max(gp0, gm0), max(gp1, gm1), False)",
-          "        pred = 0.0",
-          "        if pon and nb >= 3.0 and _gate(pg, pl, f_n, x_b, xb_prev, b2, b3):",
-          f"            pred = _predictive(cst, par, f_t, f_n, x_b, xb_prev, b2, b3, {s1})",
-          "        b3 = b2", "        b2 = xb_prev", "        xb_prev = x_b", "        nb = min(nb + 1.0, 3.0)",
-          "        stat = max(stat, pred)",
-          "        residual[i] = e1", "        statistic[i] = stat", "        alarm[i] = on or pred >= 1.0",
-          "        i += 1",
-          "        if on:", "            sc[SC_LATCH] = 1.0", "            break"]
-    for a in range(2):
-        L += [f"    st[{a}, {ST_X}, {j}] = s{a}_{j}" for j in range(n)]
-    L += ["    sc[SC_G_FAST] = gp0", "    sc[SC_G_FAST + 1] = gm0", "    sc[SC_G_SLOW] = gp1",
-          "    sc[SC_G_SLOW + 1] = gm1", "    sc[SC_XB_PREV] = xb_prev",
-          "    sc[SC_XB_PREV2] = b2", "    sc[SC_XB_PREV3] = b3", "    sc[SC_NBASE] = nb",
-          "    sc[SC_STAT] = stat", "    return i"]
-    return "\n".join(L) + "\n"
-
-
-
-
-#: the names the generated code reads (compile-time constants there)
-_GENERATED_NAMES = ("K_NOMINAL", "PAR_GATE_LIMIT", "PAR_GATE_MASS", "PAR_H", "PAR_INV_SD", "PAR_KAPPA", "PAR_MU",
-                    "PAR_NEAR", "PAR_OUTLIER_MARGIN", "PAR_OUTLIER_MU", "SC_G_FAST", "SC_G_SLOW", "SC_LATCH",
-                    "SC_NBASE", "SC_STAT", "SC_XB_PREV", "SC_XB_PREV2", "SC_XB_PREV3")  # fmt: skip
-
-
-def _names() -> str:
-    """The import list of the generated module, one name a line."""
-    return ",\n    ".join(_GENERATED_NAMES)
-
-
-def generated_module() -> str:
-    """The text of :mod:`slipguard.estimation._unrolled`."""
-    head = (
-        '"""Unrolled steady-state steps of the detector: GENERATED by ``python -m slipguard.estimation._layout``.\n\n'
-        'Do not edit; see :mod:`slipguard.estimation._layout`.\n"""\n\n'
-        "# ruff: noqa\n# fmt: off\nimport math\n\nfrom numba import types as nt\n\n"
-        "from slipguard._jit import njit\nfrom slipguard.estimation._layout import (\n"
-        f"    {_names()},\n)\nfrom slipguard.estimation._logic import alarm as _alarm\n\n"
-        "# one explicit signature each (compiled once, at import, or loaded from the cache);\n"
-        "# no inline=\"always\": LLVM inlines the small callees when it links them\n"
-        "# (\"R\": read only here; a writable array converts to it)\n"
-        "_F8 = nt.float64\n_V = nt.float64[::1]\n_A3 = nt.float64[:, :, ::1]\n_VA = nt.float64[:]\n"
-        "_RV = nt.Array(nt.float64, 1, \"C\", readonly=True)\n_RM = nt.Array(nt.float64, 2, \"C\", readonly=True)\n"
-        "_R3 = nt.Array(nt.float64, 3, \"C\", readonly=True)\n_RVA = nt.Array(nt.float64, 1, \"A\", readonly=True)\n\n"
-    )
-    loop_sig = ("(_R3, _RV, _A3, _V, _RVA, _RVA, _RVA, nt.Array(nt.int32, 1, \"A\", readonly=True), _F8, nt.int64,"
-                " _VA, _VA, nt.boolean[:])")
-    parts = [("@njit((_RM, _RM, _V, _V, _F8, _F8, _F8), cache=True)\n", _predict_source(NMAX)),
-             ("@njit((_F8,) * 7, cache=True)\n", _predictive_source(NMAX)),
-             ("@njit((_R3, _A3, nt.int64, _F8, _F8, _F8, _F8), cache=True)\n", _steady_source(NMAX, ("f",))),
-             (f"@njit({loop_sig}, cache=True)\n", _loop_source(NMAX))]
-    return head + "\n\n".join(deco + src for deco, src in parts)
-
-
-if __name__ == "__main__":  # pragma: no cover
-    from pathlib import Path
-
-    Path(__file__).with_name("_unrolled.py").write_text(generated_module(), encoding="utf-8")
