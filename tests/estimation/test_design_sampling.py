@@ -220,6 +220,13 @@ def test_grid_fit_tells_stamping_noise_from_irregular_sampling() -> None:
     keep[[100, 101, 102, 2000]] = False
     g = fit_grid(_late(n, rng)[keep])
     assert g is not None and sorted(set(np.diff(g.k))) == [1, 2, 4]
+    # stamps jittering +-0.2 ms with 0.3 s of rows missing (seed 0, the case that was read as irregular: the
+    # median interval, 0.4 % off, counted the gap 2 samples long): the grid, with each stamp's true index
+    idx = np.flatnonzero((np.arange(n) < 1000) | (np.arange(n) >= 1300))
+    jittered = np.arange(n) * 1e-3 + np.random.default_rng(0).uniform(-0.2e-3, 0.2e-3, n)
+    g = fit_grid(jittered[idx])
+    assert g is not None and abs(g.step - 1e-3) < 1e-7
+    np.testing.assert_array_equal(g.k - g.k[0], idx)
     # a clock 300 ppm fast, stamped late: a grid at its own step
     g = fit_grid(np.arange(n) / 1000.3 + rng.normal(0.0, 2e-5, n))
     assert g is not None and abs(g.step - 1 / 1000.3) < 1e-9

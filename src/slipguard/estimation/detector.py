@@ -1328,7 +1328,7 @@ def fit_grid(t: ArrayLike, tolerance: float = GRID_TOLERANCE) -> Grid | None:
     regular grid.  A clock that really samples irregularly gives intervals
     that vary independently, and its times wander away from any grid (a
     random walk).  The grid index of each sample is counted from the
-    intervals (rounded to multiples of the median one, so gaps are kept),
+    intervals (rounded to multiples of the mean one-step one, so gaps are kept),
     the grid is fitted to the stamps by least squares and refitted without
     the stamps beyond 5 median absolute deviations; it fits when every
     stamp is within ``tolerance * step`` of its grid time (so each sample's
@@ -1353,10 +1353,16 @@ def fit_grid(t: ArrayLike, tolerance: float = GRID_TOLERANCE) -> Grid | None:
     if t.size < 20:
         return None
     dt = np.diff(t)
-    med = float(np.median(dt[:100_000]))
+    head = dt[:100_000]
+    med = float(np.median(head))
     if not med > 0:
         return None
-    k = np.concatenate(([0], np.cumsum(np.maximum(np.rint(dt / med), 1.0)))).astype(np.int64)
+    # the step that counts the samples missing in a gap: the mean of the one-step intervals, whose runs
+    # telescope (error: the jitter over a run's length), not their median (error: the jitter over sqrt(n),
+    # 0.4 % at +-0.2 ms and 3000 stamps, which miscounted a 0.3 s gap by 2 samples)
+    one = np.rint(head / med) == 1.0
+    step0 = float(head[one].mean()) if one.any() else med
+    k = np.concatenate(([0], np.cumsum(np.maximum(np.rint(dt / step0), 1.0)))).astype(np.int64)
     keep = np.ones(t.size, dtype=bool)
     t0 = step = 0.0
     for _ in range(2):
