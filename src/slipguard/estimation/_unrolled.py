@@ -6,7 +6,10 @@ and rows it reads are named in :mod:`slipguard.estimation._layout`.
 
 # ruff: noqa
 # fmt: off
+from __future__ import annotations
+
 import math
+from typing import TYPE_CHECKING
 
 from numba import types as nt
 
@@ -33,6 +36,12 @@ from slipguard.estimation._layout import (
 )
 from slipguard.estimation._logic import alarm as _alarm
 
+if TYPE_CHECKING:  # the annotations, for mypy (numba compiles to the signatures of the decorators)
+    import numpy as np
+    from numpy.typing import NDArray
+
+    _A = NDArray[np.float64]
+
 # one explicit signature each (compiled once, at import, or loaded from the cache);
 # no inline="always": LLVM inlines the small callees when it links them
 # ("R": read only here; a writable array converts to it)
@@ -46,7 +55,7 @@ _R3 = nt.Array(nt.float64, 3, "C", readonly=True)
 _RVA = nt.Array(nt.float64, 1, "A", readonly=True)
 
 @njit((_RM, _RM, _V, _V, _F8, _F8, _F8), cache=True)
-def _predict(m, c, x, xp, xb_prev, xb, vb):
+def _predict(m: _A, c: _A, x: _A, xp: _A, xb_prev: float, xb: float, vb: float) -> float:
     x0 = x[0]
     x1 = x[1]
     x2 = x[2]
@@ -65,16 +74,17 @@ def _predict(m, c, x, xp, xb_prev, xb, vb):
     xp[3] = p3
     xp[4] = p4
     xp[5] = p5
-    return c[14, 0] * xb + c[14, 1] * vb + c[12, 0] * p0 + c[12, 1] * p1 + c[12, 2] * p2 + c[12, 3] * p3 + c[12, 4] * p4 + c[12, 5] * p5
+    r: float = c[14, 0] * xb + c[14, 1] * vb + c[12, 0] * p0 + c[12, 1] * p1 + c[12, 2] * p2 + c[12, 3] * p3 + c[12, 4] * p4 + c[12, 5] * p5
+    return r
 
 
 @njit((_F8,) * 7, cache=True)
-def _gate(pg, pl, fn, b0, b1, b2, b3):
+def _gate(pg: float, pl: float, fn: float, b0: float, b1: float, b2: float, b3: float) -> bool:
     return fn > 0.0 and pg * abs(2.0 * b0 - 5.0 * b1 + 4.0 * b2 - b3) >= pl * fn
 
 
 @njit((_R3, _RV) + (_F8,) * 12, cache=True)
-def _predictive(cst, par, ft, fn, b0, b1, b2, b3, x0, x1, x2, x3, x4, x5):
+def _predictive(cst: _A, par: _A, ft: float, fn: float, b0: float, b1: float, b2: float, b3: float, x0: float, x1: float, x2: float, x3: float, x4: float, x5: float) -> float:
     u = abs(ft)
     p0 = cst[1, 29, 0] * x0 + cst[1, 30, 0] * x1 + cst[1, 31, 0] * x2 + cst[1, 32, 0] * x3 + cst[1, 33, 0] * x4 + cst[1, 34, 0] * x5 + cst[1, 35, 0] * b0 + cst[1, 36, 0] * b1 + cst[1, 37, 0] * b2 + cst[1, 38, 0] * b3
     p1 = cst[1, 29, 1] * x0 + cst[1, 30, 1] * x1 + cst[1, 31, 1] * x2 + cst[1, 32, 1] * x3 + cst[1, 33, 1] * x4 + cst[1, 34, 1] * x5 + cst[1, 35, 1] * b0 + cst[1, 36, 1] * b1 + cst[1, 37, 1] * b2 + cst[1, 38, 1] * b3
@@ -84,18 +94,19 @@ def _predictive(cst, par, ft, fn, b0, b1, b2, b3, x0, x1, x2, x3, x4, x5):
     u = max(u, abs(p1))
     u = max(u, abs(p2))
     u = max(u, abs(p3))
-    return u / (par[PAR_NEAR] * (par[PAR_MU] * fn))
+    r: float = u / (par[PAR_NEAR] * (par[PAR_MU] * fn))
+    return r
 
 
 @njit((_R3, _A3, nt.int64, _F8, _F8, _F8, _F8), cache=True)
-def _steady1(cst, st, f, ft, xb_prev, xb, vb):
+def _steady1(cst: _A, st: _A, f: int, ft: float, xb_prev: float, xb: float, vb: float) -> float:
     s0_0 = st[f, 6, 0]
     s0_1 = st[f, 6, 1]
     s0_2 = st[f, 6, 2]
     s0_3 = st[f, 6, 3]
     s0_4 = st[f, 6, 4]
     s0_5 = st[f, 6, 5]
-    e0 = ft - ((((cst[f, 27, 0] * s0_0 + cst[f, 27, 1] * s0_1) + (cst[f, 27, 2] * s0_2 + cst[f, 27, 3] * s0_3)) + (cst[f, 27, 4] * s0_4 + cst[f, 27, 5] * s0_5)) + ((cst[f, 28, 0] * xb_prev + cst[f, 28, 1] * vb) + (cst[f, 14, 0] * xb + cst[f, 14, 1] * vb)))
+    e0: float = ft - ((((cst[f, 27, 0] * s0_0 + cst[f, 27, 1] * s0_1) + (cst[f, 27, 2] * s0_2 + cst[f, 27, 3] * s0_3)) + (cst[f, 27, 4] * s0_4 + cst[f, 27, 5] * s0_5)) + ((cst[f, 28, 0] * xb_prev + cst[f, 28, 1] * vb) + (cst[f, 14, 0] * xb + cst[f, 14, 1] * vb)))
     st[f, 6, 0] = (((cst[f, 18, 0] * s0_0 + cst[f, 19, 0] * s0_1) + (cst[f, 20, 0] * s0_2 + cst[f, 21, 0] * s0_3)) + (cst[f, 22, 0] * s0_4 + cst[f, 23, 0] * s0_5)) + ((cst[f, 24, 0] * xb_prev + cst[f, 25, 0] * vb) + (cst[f, 26, 0] * xb + cst[f, 13, 0] * ft))
     st[f, 6, 1] = (((cst[f, 18, 1] * s0_0 + cst[f, 19, 1] * s0_1) + (cst[f, 20, 1] * s0_2 + cst[f, 21, 1] * s0_3)) + (cst[f, 22, 1] * s0_4 + cst[f, 23, 1] * s0_5)) + ((cst[f, 24, 1] * xb_prev + cst[f, 25, 1] * vb) + (cst[f, 26, 1] * xb + cst[f, 13, 1] * ft))
     st[f, 6, 2] = (((cst[f, 18, 2] * s0_0 + cst[f, 19, 2] * s0_1) + (cst[f, 20, 2] * s0_2 + cst[f, 21, 2] * s0_3)) + (cst[f, 22, 2] * s0_4 + cst[f, 23, 2] * s0_5)) + ((cst[f, 24, 2] * xb_prev + cst[f, 25, 2] * vb) + (cst[f, 26, 2] * xb + cst[f, 13, 2] * ft))
@@ -106,7 +117,7 @@ def _steady1(cst, st, f, ft, xb_prev, xb, vb):
 
 
 @njit((_R3, _RV, _A3, _V, _RVA, _RVA, _RVA, nt.Array(nt.int32, 1, "A", readonly=True), _F8, nt.int64, _VA, _VA, nt.boolean[:]), cache=True)
-def _steady_loop(cst, par, st, sc, ft, fn, xb, kidx, dt, i0, residual, statistic, alarm):
+def _steady_loop(cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx: NDArray[np.int32], dt: float, i0: int, residual: _A, statistic: _A, alarm: NDArray[np.bool_]) -> int:
     s0_0 = st[0, 6, 0]
     s0_1 = st[0, 6, 1]
     s0_2 = st[0, 6, 2]
