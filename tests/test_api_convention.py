@@ -200,7 +200,7 @@ def test_the_deprecated_plotting_module_still_re_exports_with_a_warning() -> Non
 
 
 def test_the_suite_makes_each_slipguard_deprecation_an_error(request: pytest.FixtureRequest,
-                                                            inputs: tuple[Any, Any, Any]) -> None:  # fmt: skip
+                                                            inputs: tuple[Any, Any, Any]) -> None:
     """pyproject's filterwarnings, applied, refuse a deprecated call or import made outside pytest.warns."""
     entries = [e for e in request.config.getini("filterwarnings") if e.startswith("error:")]
     with warnings.catch_warnings():

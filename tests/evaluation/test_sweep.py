@@ -165,7 +165,7 @@ def increase_only(scenario: Scenario, mu_factor: float = MU_FACTOR) -> Any:
     from slipguard.control import IncreaseOnlyGrip
 
     return IncreaseOnlyGrip(scenario.contact, rate=scenario.sensor.rate, mu=mu_factor * scenario.contact.mu_d,
-                            actuator=scenario.actuator)  # fmt: skip
+                            actuator=scenario.actuator)
 
 
 def test_a_controller_factory_gives_the_rows_of_the_same_controller_by_name(scenario: Scenario) -> None:
@@ -178,7 +178,7 @@ def test_a_controller_factory_gives_the_rows_of_the_same_controller_by_name(scen
         assert res.mode == "control" and res.meta["controller"] == "increase_only"
         assert res.rows == named.rows
     other = sw.sweep(base, vary, controller=functools.partial(increase_only, mu_factor=0.5), seed=3, workers=0,
-                     progress=False)  # fmt: skip
+                     progress=False)
     assert [r["fn_mean"] for r in other.rows] != [r["fn_mean"] for r in named.rows]  # the factory's mu is used
 
 
@@ -205,14 +205,14 @@ def _bad_controllers(scenario: Scenario) -> dict[str, tuple[Any, str, str]]:
 
 
 @pytest.mark.parametrize("case", ["no-argument", "not-a-controller", "the-same-twice", "an-object", "a-class",
-                                  "a-number", "a-method"])  # fmt: skip
+                                  "a-number", "a-method"])
 def test_a_bad_controller_is_refused_before_any_run(scenario: Scenario, case: str,
-                                                     monkeypatch: pytest.MonkeyPatch) -> None:  # fmt: skip
+                                                     monkeypatch: pytest.MonkeyPatch) -> None:
     controller, method, words = _bad_controllers(_closed_loop(scenario))[case]
     monkeypatch.setattr(sw, "_execute", None)  # no run may start
     with pytest.raises(sw.SweepArgumentError, match=words):
         sw.sweep(_closed_loop(scenario), ["mu_s=0.7:0.9:2"], controller=controller, method=method, workers=0,
-                 progress=False)  # fmt: skip
+                 progress=False)
 
 
 def test_unknown_method_or_controller_is_an_error(scenario: Scenario) -> None:
@@ -272,7 +272,7 @@ def test_two_dask_workers_give_the_serial_table(client: Any, scenario: Scenario,
     base = _closed_loop(scenario)
     factory = lambda s: increase_only(s, mu_factor)  # noqa: E731 - a closure, pickled by value
     on_dask = sw.sweep(base, ["mu_s=0.7:0.9:2"], controller=factory, seed=3, scheduler=client, progress=False,
-                       timeout=TIMEOUT)  # fmt: skip
+                       timeout=TIMEOUT)
     serially = sw.sweep(base, ["mu_s=0.7:0.9:2"], controller=factory, seed=3, workers=0, progress=False)
     assert on_dask.rows == serially.rows and on_dask.meta["backend"] == "dask"
 

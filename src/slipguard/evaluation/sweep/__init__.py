@@ -104,7 +104,7 @@ def _check_mode(scenario: Scenario, method: str, controller: object) -> None:
     if callable(getattr(controller, "update", None)):  # a controller, or a controller's class
         kind = "class" if isinstance(controller, type) else "object"
         msg = (f"controller: a sweep builds a fresh controller for each point, so it takes a name ({names}) or "
-               f"{what}, not a controller {kind} ({controller_label(controller)})")  # fmt: skip
+               f"{what}, not a controller {kind} ({controller_label(controller)})")
         raise SweepArgumentError(msg)
     if not callable(controller):
         msg = f"controller must be a name ({names}) or {what}; got {type(controller).__name__}"
@@ -113,13 +113,13 @@ def _check_mode(scenario: Scenario, method: str, controller: object) -> None:
         inspect.signature(controller).bind(scenario)
     except TypeError as exc:
         msg = (f"controller: the factory {controller_label(controller)} is called with one argument, the point's "
-               f"Scenario, and cannot be ({exc})")  # fmt: skip
+               f"Scenario, and cannot be ({exc})")
         raise SweepArgumentError(msg) from exc
     except ValueError:  # a callable whose signature cannot be read: it is tried at the first point
         pass
     if method != "kf":
         msg = (f"method={method!r} would be ignored: it sets the detector of a controller given by name, and "
-               "controller is a factory, which builds its own")  # fmt: skip
+               "controller is a factory, which builds its own")
         raise SweepArgumentError(msg)
 
 
@@ -127,7 +127,7 @@ def _check_factory(factory: ControllerFactory, scenario: Scenario) -> None:
     """Build the first point's controller twice, before any work: a controller each time, a fresh one each time."""
     if built_controller(factory, scenario) is built_controller(factory, scenario):
         msg = (f"controller: the factory {controller_label(factory)} returned the same object twice; each point "
-               "needs a fresh controller (a controller keeps the state of the run it commands)")  # fmt: skip
+               "needs a fresh controller (a controller keeps the state of the run it commands)")
         raise SweepArgumentError(msg)
 
 

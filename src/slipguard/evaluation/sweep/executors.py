@@ -20,7 +20,7 @@ from slipguard.evaluation.sweep.spec import SweepArgumentError
 from slipguard.scenario import Scenario
 
 __all__ = ["run_point", "warm_up", "local_cluster", "CONNECT_TIMEOUT", "ControllerFactory", "controller_label",
-           "built_controller"]  # fmt: skip
+           "built_controller"]
 
 #: how long to wait for a scheduler or the cluster to start, s
 CONNECT_TIMEOUT = 60.0
@@ -61,7 +61,7 @@ def built_controller(factory: ControllerFactory, scenario: Scenario) -> Controll
     built = factory(scenario)
     if not callable(getattr(built, "update", None)):
         msg = (f"controller: the factory {controller_label(factory)} returned {type(built).__name__}, not a "
-               "controller (an object with update(ft, fn, base))")  # fmt: skip
+               "controller (an object with update(ft, fn, base))")
         raise SweepArgumentError(msg)
     return built
 
@@ -116,7 +116,7 @@ def warm_up(method: str = "kf", controller: str | ControllerFactory | None = Non
 
 
 def run_point(index: int, scenario: Scenario, method: str = "kf",
-              controller: str | ControllerFactory | None = None) -> dict[str, Any]:  # fmt: skip
+              controller: str | ControllerFactory | None = None) -> dict[str, Any]:
     """Simulate and score one point (what each Dask task runs).
 
     Parameters
