@@ -215,6 +215,26 @@ def test_a_bad_controller_is_refused_before_any_run(scenario: Scenario, case: st
                  progress=False)
 
 
+def test_a_factory_that_cannot_be_pickled_is_refused_before_the_cluster_starts(
+    scenario: Scenario, monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    import threading
+
+    pytest.importorskip("distributed")
+    lock = threading.Lock()
+
+    def holding_a_lock(s: Scenario) -> Any:
+        with lock:
+            return increase_only(s)
+
+    monkeypatch.setattr(sw, "_run_dask", None)  # no cluster may start
+    with pytest.raises(sw.SweepArgumentError, match=r"controller: the factory holding_a_lock cannot be pickled for "
+                                                    r"the Dask workers \(TypeError: cannot pickle '_thread.lock'"):
+        sw.sweep(_closed_loop(scenario), ["mu_s=0.7:0.9:2"], controller=holding_a_lock, workers=1, progress=False)
+    res = sw.sweep(_closed_loop(scenario), ["mu_s=0.7:0.9:2"], controller=holding_a_lock, workers=0, progress=False)
+    assert len(res.rows) == 2  # serially it needs no pickling
+
+
 def test_unknown_method_or_controller_is_an_error(scenario: Scenario) -> None:
     with pytest.raises(SlipguardError, match="unknown controller"):
         sw.sweep(scenario, ["mu_s=0.7:0.9:2"], controller="pid", workers=0, progress=False)

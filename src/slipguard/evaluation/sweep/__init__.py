@@ -131,6 +131,18 @@ def _check_factory(factory: ControllerFactory, scenario: Scenario) -> None:
         raise SweepArgumentError(msg)
 
 
+def _check_picklable(factory: ControllerFactory) -> None:
+    """Refuse, before a cluster starts, a factory that cannot travel to the workers (Dask pickles by cloudpickle)."""
+    import cloudpickle
+
+    try:
+        cloudpickle.dumps(factory)
+    except Exception as exc:  # whatever stops the pickler, reported with its reason
+        msg = (f"controller: the factory {controller_label(factory)} cannot be pickled for the Dask workers "
+               f"({type(exc).__name__}: {exc}); make it picklable, or run the sweep serially with workers=0")
+        raise SweepArgumentError(msg) from exc
+
+
 def _execute(scenarios: Sequence[Scenario], method: str, controller: str | ControllerFactory | None, progress: bool,
              scheduler: Any, workers: int | None,
              timeout: float | None) -> tuple[list[dict[str, Any]], dict[str, Any], list[str]]:  # fmt: skip
@@ -145,6 +157,8 @@ def _execute(scenarios: Sequence[Scenario], method: str, controller: str | Contr
         warnings.warn(note, RuntimeWarning, stacklevel=3)
         notes.append(note)
         return _run_serial(scenarios, method, controller, progress), {"backend": "serial", "workers": 0}, notes
+    if controller is not None and not isinstance(controller, str):
+        _check_picklable(controller)
     scores, timing = _run_dask(scenarios, method, controller, progress, scheduler, workers, timeout)
     backend = "dask-local" if scheduler is None else "dask"
     return scores, {"backend": backend, **timing}, notes
@@ -220,7 +234,8 @@ def sweep(
         An unknown method or controller, or a scheduler that cannot be reached
         (a :class:`SweepArgumentError`, naming ``controller``, for a factory
         that cannot be called with a scenario, that returns no controller or
-        the same one twice, and for a controller object).
+        the same one twice, or that cannot be pickled for Dask, and for a
+        controller object).
     """
     base = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     items = _as_vary(vary, samples is not None)
