@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from typing import Any
 
 from slipguard.control.registry import CONTROLLER_NAMES
 from slipguard.io.tables import check_outputs
@@ -47,6 +48,15 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
                         "name after it, so put it last")  # fmt: skip
     p.add_argument("--controller", choices=CONTROLLER_NAMES, default="kf",
                    help="grip controller: kf (the residual law, default) or a baseline")
+    p.add_argument("--dither", action="store_true",
+                   help="add a small periodic grip component (docs/dither.md); its amplitude and frequency are "
+                        "chosen from the actuator and the contact unless given below (default: no dither)")
+    p.add_argument("--dither-amplitude", type=float, metavar="N",
+                   help="the dither's amplitude in fn at the contact, N (implies --dither; default 0.06, lowered "
+                        "to half the actuator's rate limit)")  # fmt: skip
+    p.add_argument("--dither-frequency", type=float, metavar="HZ",
+                   help="the dither's frequency, Hz (implies --dither; default: from the actuator's band and the "
+                        "contact's resonances)")  # fmt: skip
     p.add_argument("-o", "--output", required=True, metavar="TABLE",
                    help="required: output table, .csv or .parquet")
     p.add_argument("--plot", metavar="PNG",
@@ -65,7 +75,12 @@ def run(args: argparse.Namespace) -> int:
 
     if warning := mu_warning(mu, "--mu" if args.mu is not None else "the exploration's mu_hat"):
         print(f"slipguard control: warning: {warning}", file=sys.stderr)
-    run_ = closed_loop_run(scenario, args.controller, mu)
+    extra, said = {}, ""
+    if args.dither or args.dither_amplitude is not None or args.dither_frequency is not None:
+        dither = _dither(args, scenario)
+        extra["dither"] = dither
+        said = f", dither {dither.amplitude:.3g} N at {dither.frequency:.3g} Hz"
+    run_ = closed_loop_run(scenario, args.controller, mu, **extra)
     out = str(args.output)
     if out.endswith(".parquet"):
         run_.to_parquet(out)
@@ -75,7 +90,26 @@ def run(args: argparse.Namespace) -> int:
         run_.plot(args.plot)
     s = control_score(run_, args.controller)
     note = "" if scenario.actuator is not None else " (no [actuator]: ideal actuator, 0-20 N)"
-    print(f"{scenario.label}: controller {args.controller}, mu_hat {mu:.4f}{note}: gross slip {s['slip_mm']:.3f} mm, "
-          f"creep {s['creep_mm']:.3f} mm, fn mean {s['fn_mean']:.3f} N, peak {s['fn_peak']:.3f} N, "
+    print(f"{scenario.label}: controller {args.controller}, mu_hat {mu:.4f}{note}{said}: "
+          f"gross slip {s['slip_mm']:.3f} mm, creep {s['creep_mm']:.3f} mm, fn mean {s['fn_mean']:.3f} N, "
+          f"peak {s['fn_peak']:.3f} N, "
           f"efficiency {s['efficiency']:.2f}, {'LOST' if s['lost'] else 'held'} -> {out}")  # fmt: skip
     return 0
+
+
+def _dither(args: argparse.Namespace, scenario: Any) -> Any:
+    """The dither the options ask for (the defaults of :func:`slipguard.control.dither.default_dither`)."""
+    from slipguard.control.dither import DEFAULT_AMPLITUDE, Dither, default_dither
+    from slipguard.errors import EstimationError
+
+    if args.controller != "kf":
+        msg = f"--dither is an option of the kf controller, not of {args.controller}"
+        raise EstimationError(msg)
+    for flag, v in (("--dither-amplitude", args.dither_amplitude), ("--dither-frequency", args.dither_frequency)):
+        if v is not None and not v > 0:
+            msg = f"{flag} must be > 0, got {v}"
+            raise EstimationError(msg)
+    if args.dither_frequency is None:
+        return default_dither(scenario.contact, scenario.actuator, scenario.sensor.rate, args.dither_amplitude)
+    amplitude = DEFAULT_AMPLITUDE if args.dither_amplitude is None else args.dither_amplitude
+    return Dither(amplitude, args.dither_frequency)

@@ -47,6 +47,7 @@ from typing import Any
 import numpy as np
 
 from slipguard._api import positional_deprecated
+from slipguard.control.dither import Dither, command_amplitude, default_dither
 from slipguard.errors import EstimationError
 from slipguard.scenario.schema import Actuator, Contact
 
@@ -582,6 +583,14 @@ class GripController:
         Noise std on ft, N (default: the detector estimates it).
     settings : GripSettings, optional
         Gains of the law.
+    dither : Dither or bool, optional
+        Add a small periodic grip component (docs/dither.md): a
+        :class:`~slipguard.control.dither.Dither` (amplitude at the contact,
+        N; frequency, Hz), or True for
+        :func:`~slipguard.control.dither.default_dither` of the contact,
+        actuator and rate.  The command gets ``A_cmd sin(2 pi f t)``, its
+        amplitude raised by the actuator's lag (:func:`~slipguard.control.dither.command_amplitude`).
+        None or False (default): no dither, the commands as without the option.
 
     Attributes
     ----------
@@ -613,7 +622,7 @@ class GripController:
     @positional_deprecated(2, ("rate", "mu", "method", "actuator", "delay", "noise", "settings"))
     def __init__(self, contact: Contact, *, rate: float, mu: float, method: str = "kf",
                  settings: GripSettings | None = None, actuator: Actuator | None = None, delay: int = 0,
-                 noise: float | None = None) -> None:  # fmt: skip
+                 noise: float | None = None, dither: Dither | bool | None = None) -> None:  # fmt: skip
         self.mu0 = check_mu(mu)
         if not (math.isfinite(rate) and rate > 0):
             msg = f"the control rate must be > 0 Hz, got {rate!r}"
@@ -662,6 +671,10 @@ class GripController:
         self._implausible = 0  # implausible samples in a row
         self._cmds: deque[float] = deque(maxlen=self.delay + 2 + int(round(s.reinit_gap * self.rate)))
         self._bases: deque[float] = deque(maxlen=self.delay + 1)  # the base when the forces were measured
+        if dither is True:
+            dither = default_dither(contact, self.actuator, self.rate)
+        self.dither: Dither | None = dither or None
+        self._dither_amp = 0.0 if self.dither is None else command_amplitude(self.dither, self.actuator)
 
     def _new_detector(self) -> Any:
         from slipguard.estimation.detector import SlipDetector
@@ -855,6 +868,13 @@ class GripController:
                 raise TypeError(msg)
         ft, fn, base = float(ft), float(fn), float(base)
         now = self._tick * self.dt if t is None else float(t)
+        if self.dither is None:
+            return self._command(ft, fn, base, now)
+        out = self._command(ft, fn, base, now)
+        return out + self._dither_amp * math.sin(2.0 * math.pi * self.dither.frequency * self._t_seen)
+
+    def _command(self, ft: float, fn: float, base: float, now: float) -> float:
+        """The law's command for one sample at time ``now`` (s), without the dither, N."""
         if not now > self._t_seen:  # NaN, or not after the latest sample: too late to matter
             self.faults["late"] += 1
             if math.isfinite(self._cmd):
