@@ -68,12 +68,15 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
                    help="required: scenario file or built-in name whose [contact] (the sensor's pad and the object) "
                         "the detector models")  # fmt: skip
     p.add_argument("--method", choices=METHODS, default="kf",
-                   help="detector: kf (the model-based Kalman detector, default) or a baseline: cone "
-                        "(|ft| >= 0.95 mu_hat fn), highpass, innovation")  # fmt: skip
+                   help="detector: kf (the model-based Kalman detector, default), a baseline: cone "
+                        "(|ft| >= 0.95 mu_hat fn), highpass, innovation; or dither (a lock-in of ft against a "
+                        "periodic grip: sliding and mu_hat with no --mu, docs/dither.md)")  # fmt: skip
     p.add_argument("--mu", type=float, metavar="X",
                    help="friction estimate mu_hat, dimensionless, > 0 (from slipguard explore); left out: force "
                         "only, no friction-cone term, fewer slips found (the cone method then uses the file's "
                         "mu_d, an oracle)")  # fmt: skip
+    p.add_argument("--dither-frequency", type=float, metavar="HZ",
+                   help="method dither: the grip dither's frequency, Hz (default: found in fn; docs/dither.md)")
     p.add_argument("--noise", type=float, metavar="N",
                    help="noise standard deviation of ft, N (default: estimated from the log)")
     p.add_argument("-o", "--output", required=True, metavar="TABLE",
@@ -111,11 +114,14 @@ def run(args: argparse.Namespace) -> int:
     log = log_from_args(args.log, args)
     if log.t_start >= EPOCH_MIN:  # lost samples are in the fault report below
         print(f"slipguard detect: {shift_note(log.source, log.t_start)}", file=sys.stderr)
-    result = detect(log, contact, mu=args.mu, method=args.method, noise=args.noise, timing=args.timing)
-    write_table(args.output, {"t": result.t, "residual": result.residual, "statistic": result.statistic,
-                              "alarm": result.alarm.astype("int8"), "sliding": result.sliding.astype("int8"),
-                              "slip_velocity": result.slip_velocity,
-                              "slip_displacement": result.slip_displacement})  # fmt: skip
+    extra = {} if args.dither_frequency is None else {"dither_frequency": args.dither_frequency}
+    result = detect(log, contact, mu=args.mu, method=args.method, noise=args.noise, timing=args.timing, **extra)
+    columns = {"t": result.t, "residual": result.residual, "statistic": result.statistic,
+               "alarm": result.alarm.astype("int8"), "sliding": result.sliding.astype("int8"),
+               "slip_velocity": result.slip_velocity, "slip_displacement": result.slip_displacement}  # fmt: skip
+    if args.method == "dither":
+        columns.update({"mu_hat": result.mu_hat, "mu_std": result.mu_std, "tellable": result.tellable.astype("int8")})
+    write_table(args.output, columns)
     if args.plot:
         result.plot(args.plot)
     edges = rising_edges(result.alarm)
@@ -124,6 +130,8 @@ def run(args: argparse.Namespace) -> int:
           f"{edges.size} alarm(s){first} -> {args.output}")  # fmt: skip
     _print_sliding(args.log, result.t, result.sliding, float(result.slip_displacement[-1]))
     _print_clock(args.log, result.clock, result.jitter)
+    if args.method == "dither":
+        _print_dither(args.log, result)
     print(f"{args.log}: sensor faults: {result.faults()}")
     for start, length in result.gaps[:5].tolist():
         print(f"  gap at t = {start:.3f} s, {1e3 * length:.1f} ms without data")
@@ -147,6 +155,20 @@ def _print_sliding(log: str, t: Any, sliding: Any, displacement: float) -> None:
     dt = float(t[-1] - t[0]) / max(len(t) - 1, 1)
     print(f"{log}: sliding {spans} time(s), {on.sum() * dt:.3f} s in all, slip displacement "
           f"{1e3 * displacement:.3f} mm (estimated)")
+
+
+def _print_dither(log: str, result: Any) -> None:
+    """What the dither method read: the frequency, fn's amplitude there, where it could tell, mu_hat while sliding."""
+    import numpy as np
+
+    told = float(np.mean(result.tellable))
+    sliding = result.sliding
+    mu = f", mu_hat {np.nanmedian(result.mu_hat):.4f} (median while sliding)" if sliding.any() else ""
+    print(f"{log}: dither at {result.dither_frequency:.4g} Hz, fn amplitude {1e3 * result.dither_amplitude:.3g} mN; "
+          f"sliding told from stuck on {100 * told:.0f} % of the samples, sliding on {int(sliding.sum())}{mu}")
+    if told < 1.0:
+        print(f"{log}: where tellable = 0 (the lock-in settling, a load step, a ring) fn's variation was too small "
+              "against ft's noise and the force beside the dither frequency to tell: those samples say stuck")
 
 
 def _print_clock(log: str, clock: str, jitter: float) -> None:
@@ -195,10 +217,14 @@ def _run_chunked(args: argparse.Namespace, contact: Any, chunk_rows: int) -> int
         stream.scan(bar.update)
     if stream.t_start >= EPOCH_MIN:
         print(f"slipguard detect: {shift_note(args.log, stream.t_start)}", file=sys.stderr)
+    if args.method == "dither" and args.dither_frequency is None:
+        msg = "a log read in chunks needs the dither's frequency given: pass --dither-frequency HZ (or --chunk-rows 0)"
+        raise EstimationError(msg)
     floor = DetectorSettings().noise_floor
     noise = estimate_noise_blocks(stream.ft_blocks, floor) if args.noise is None else max(float(args.noise), floor)
+    extra = {} if args.dither_frequency is None else {"dither_frequency": args.dither_frequency}
     detector = SlipDetector(contact, rate=nominal_rate(np.diff(stream.first_t)), mu=args.mu, method=args.method,
-                            noise=noise, timing=args.timing, sliding=True)  # fmt: skip
+                            noise=noise, timing=args.timing, sliding=True, **extra)  # fmt: skip
     edges, first, before = 0, None, False
     bar = tqdm(total=stream.n, unit="sample", unit_scale=True, file=sys.stderr, leave=False,
                disable=quiet, desc="detect")  # fmt: skip

@@ -817,17 +817,21 @@ class SlipDetector:
         identified: they may be off by tens of percent.
     rate : float
         Sensor rate, Hz.
-    method : {"kf", "cone", "highpass", "innovation"}
-        The Kalman-filter detector or one of the baselines
-        (:mod:`slipguard.estimation.baselines`).
+    method : {"kf", "cone", "highpass", "innovation", "dither"}
+        The Kalman-filter detector, one of the baselines
+        (:mod:`slipguard.estimation.baselines`), or the lock-in of a grip
+        dither (:mod:`slipguard.estimation.dither`; its ``engine`` holds
+        ``sliding``, ``mu_hat`` and ``sigma``).
     mu : float, optional
         Friction estimate mu_hat (from exploration).  ``cone`` needs it.
     noise : float, optional
         Standard deviation of the noise on ft, N.  Without it the detector
         estimates it from its first 0.25 s of samples (:func:`estimate_noise`),
         raising no alarm meanwhile, and then replays them.
-    settings : DetectorSettings, optional
-        Tuning constants of ``kf``.
+    settings : DetectorSettings or DitherSettings, optional
+        Tuning constants of ``kf``, or of ``dither``.
+    dither_frequency : float, optional
+        Method ``dither`` (required there): the dither's frequency, Hz.
     timing : {"auto", "grid", "stamps"}
         Sample times passed as ``t`` that jitter: ``"auto"`` takes the
         intervals from the regular grid at ``rate`` once 32 stamps in a row
@@ -857,8 +861,8 @@ class SlipDetector:
 
     @positional_deprecated(2, ("rate", "method", "mu", "noise", "settings", "timing"))
     def __init__(self, contact: Contact, *, rate: float, mu: float | None = None, method: str = "kf",
-                 settings: DetectorSettings | None = None, noise: float | None = None,
-                 timing: str = "auto", sliding: bool = False) -> None:  # fmt: skip
+                 settings: Any = None, noise: float | None = None, timing: str = "auto", sliding: bool = False,
+                 dither_frequency: float | None = None) -> None:  # fmt: skip
         if method not in METHODS:
             msg = f"unknown detection method {method!r}; expected one of {', '.join(METHODS)}"
             raise EstimationError(msg)
@@ -867,7 +871,20 @@ class SlipDetector:
             raise EstimationError(msg)
         self.timing = timing
         self.contact, self.rate, self.method, self.mu = contact, float(rate), method, mu
-        self.settings = settings or DetectorSettings()
+        if method == "dither":
+            from slipguard.estimation.dither import DitherSettings
+
+            if dither_frequency is None:
+                msg = "method 'dither' streaming needs the dither's frequency: pass dither_frequency (Hz)"
+                raise EstimationError(msg)
+            self.dither_frequency: float | None = float(dither_frequency)
+            self.settings: Any = settings or DitherSettings()
+        else:
+            if dither_frequency is not None:
+                msg = f"dither_frequency is an option of method 'dither', not of {method!r}"
+                raise EstimationError(msg)
+            self.dither_frequency = None
+            self.settings = settings or DetectorSettings()
         self._buffer: list[tuple[float, float, float, float | None]] | None = None
         self._observer: Any = None
         #: the sliding observer's estimate at the last sample (with ``sliding=True``): sliding, m/s, m
@@ -890,6 +907,11 @@ class SlipDetector:
         self.noise = noise
         if self.method == "kf":
             self.engine: Any = _KFEngine(_design(self.contact, self.rate, noise, self.mu, self.settings), self.timing)
+        elif self.method == "dither":
+            from slipguard.estimation.dither import DitherEngine
+
+            assert self.dither_frequency is not None  # noqa: S101 - set in __init__ for this method
+            self.engine = DitherEngine(self.contact, self.rate, noise, self.dither_frequency, self.settings)
         else:
             from slipguard.estimation.baselines import streaming_baseline
 
@@ -924,7 +946,8 @@ class SlipDetector:
         if len(self._buffer) < self._warmup:
             return math.nan, 0.0, False
         samples, self._buffer = self._buffer, None
-        self._build(estimate_noise([s[0] for s in samples], self.settings.noise_floor))  # non-finite ones are left out
+        floor = getattr(self.settings, "noise_floor", DetectorSettings.noise_floor)
+        self._build(estimate_noise([s[0] for s in samples], floor))  # non-finite ones are left out
         out: tuple[float, float, bool] = (math.nan, 0.0, False)
         for s in samples:
             out = self.update(*s)
@@ -1124,7 +1147,8 @@ class DetectionResult:
         Whether the contact slides at each sample: on from the onset the
         alarm announces until the contact sticks again, unlike the alarm,
         which announces the onset (:mod:`slipguard.estimation.sliding`,
-        docs/detection.md, section 11).  Empty: not estimated.
+        docs/detection.md, section 11).  With method ``dither``, the lock-in's
+        own state (docs/dither.md).  Empty: not estimated.
     slip_velocity : ndarray
         The estimated relative sliding velocity ``x2 - x4`` (pad minus
         object, the format's ``v_rel``), m/s: 0 while stuck, NaN at lost
@@ -1133,6 +1157,20 @@ class DetectionResult:
         The estimated slip displacement since the first sample,
         ``integral |slip_velocity| dt`` while sliding, m.  Empty: not
         estimated.
+    mu_hat : ndarray
+        Method ``dither``: the live friction estimate, the coupling ``b`` of
+        ``ft = a + b fn`` at the dither frequency while sliding, NaN
+        otherwise (empty for the other methods).
+    mu_std : ndarray
+        Method ``dither``: the standard deviation of that coupling, per
+        sample (inf before the lock-in settles).
+    tellable : ndarray of bool
+        Method ``dither``: whether the grip's variation at the dither
+        frequency is large enough to tell sliding from stuck there
+        (``h mu_std <= b_on``, docs/dither.md).
+    dither_frequency, dither_amplitude : float or None
+        Method ``dither``: the frequency (Hz) demodulated at, and the
+        median amplitude of fn there (N).
 
     Attributes
     ----------
@@ -1169,6 +1207,11 @@ class DetectionResult:
     sliding: NDArray[np.bool_] = field(default_factory=lambda: np.zeros(0, dtype=np.bool_))
     slip_velocity: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
     slip_displacement: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+    mu_hat: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+    mu_std: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+    tellable: NDArray[np.bool_] = field(default_factory=lambda: np.zeros(0, dtype=np.bool_))
+    dither_frequency: float | None = None
+    dither_amplitude: float | None = None
 
     def _status(self) -> NDArray[np.int8]:
         return self.status if len(self.status) == len(self.t) else np.zeros(len(self.t), dtype=np.int8)
@@ -1432,8 +1475,8 @@ TIMINGS = ("auto", "grid", "stamps")
 
 @positional_deprecated(2, ("method", "mu"))
 def detect(data: Any, contact: Contact, *, rate: float | None = None, mu: float | None = None, method: str = "kf",
-           settings: DetectorSettings | None = None, noise: float | None = None,
-           timing: str = "auto") -> DetectionResult:  # fmt: skip
+           settings: Any = None, noise: float | None = None, timing: str = "auto",
+           dither_frequency: float | None = None) -> DetectionResult:  # fmt: skip
     """Run a slip detector over a whole log.
 
     Parameters
@@ -1445,17 +1488,22 @@ def detect(data: Any, contact: Contact, *, rate: float | None = None, mu: float 
         Other columns are ignored.
     contact : Contact
         The contact's model parameters.
-    method : {"kf", "cone", "highpass", "innovation"}
-        The detector.
+    method : {"kf", "cone", "highpass", "innovation", "dither"}
+        The detector; ``dither`` demodulates ft against fn at the grip's
+        dither frequency and needs no ``mu`` (docs/dither.md).
     mu : float, optional
-        Friction estimate mu_hat.
+        Friction estimate mu_hat (``dither`` does not use it).
     noise : float, optional
         Noise standard deviation on ft, N (default: estimated from the whole
         log with :func:`estimate_noise`).
     rate : float, optional
         Nominal sample rate, Hz (default: from the median interval of t).
-    settings : DetectorSettings, optional
-        Tuning constants of ``kf``.
+    settings : DetectorSettings or DitherSettings, optional
+        Tuning constants of ``kf`` (:class:`DetectorSettings`) or of
+        ``dither`` (:class:`~slipguard.estimation.dither.DitherSettings`).
+    dither_frequency : float, optional
+        Method ``dither``: the frequency to demodulate at, Hz (default: the
+        periodic component of fn, :func:`~slipguard.estimation.dither.find_dither`).
     timing : {"auto", "grid", "stamps"}
         Time stamps that are not regular: ``"auto"`` uses the regular grid
         they jitter around when they fit one (:func:`fit_grid`: stamping
@@ -1477,12 +1525,23 @@ def detect(data: Any, contact: Contact, *, rate: float | None = None, mu: float 
         ``data`` is not a log (see :func:`slipguard.io.logs.as_log`).
     EstimationError
         Columns not 1-D or of different lengths, an empty log, times not
-        finite and strictly increasing, or an unknown method.
+        finite and strictly increasing, or an unknown method; with
+        ``dither``, a log whose fn has no dither, or one too small to tell
+        sliding from stuck anywhere.
     """
     t, ft, fn, base, dt = _arrays(as_log(data))
     _jit.for_size(len(t), "detection")
     if method not in METHODS:
         msg = f"unknown detection method {method!r}; expected one of {', '.join(METHODS)}"
+        raise EstimationError(msg)
+    if method == "dither":
+        dt, clock, jitter = _clock(t, dt, timing, rate)
+        rate = nominal_rate(dt) if rate is None else float(rate)
+        floor = DetectorSettings().noise_floor
+        sigma = estimate_noise(ft, floor) if noise is None else max(float(noise), floor)
+        return _detect_dither(t, dt, ft, fn, base, contact, rate, sigma, clock, jitter, settings, dither_frequency)
+    if dither_frequency is not None:
+        msg = f"dither_frequency is an option of method 'dither', not of {method!r}"
         raise EstimationError(msg)
     settings = settings or DetectorSettings()
     dt, clock, jitter = _clock(t, dt, timing, rate)
@@ -1526,3 +1585,40 @@ def _sliding(t: NDArray[np.float64], dt: NDArray[np.float64], ft: NDArray[np.flo
 
     steps = np.concatenate(([1.0 / rate], dt)) if len(dt) == len(t) - 1 else np.full(len(t), 1.0 / rate)
     return SlidingObserver(contact, rate=rate).update_many(ft, fn, base, alarm, status, steps)
+
+
+def _detect_dither(t: NDArray[np.float64], dt: NDArray[np.float64], ft: NDArray[np.float64], fn: NDArray[np.float64],
+                   base: NDArray[np.float64], contact: Contact, rate: float, sigma: float, clock: str, jitter: float,
+                   settings: Any, frequency: float | None) -> DetectionResult:  # fmt: skip
+    """Method ``dither`` over a whole log (:mod:`slipguard.estimation.dither`)."""
+    from slipguard.estimation.dither import DitherSettings, detect_dither, find_dither
+
+    if settings is not None and not isinstance(settings, DitherSettings):
+        msg = f"method 'dither' takes settings=DitherSettings(...), got {type(settings).__name__}"
+        raise EstimationError(msg)
+    s = settings or DitherSettings()
+    if frequency is None:
+        frequency, _ = find_dither(t, fn, rate, s)
+    elif not (isinstance(frequency, (int, float)) and math.isfinite(frequency) and frequency > 0):
+        msg = f"dither_frequency must be a finite number > 0 Hz, got {frequency!r}"
+        raise EstimationError(msg)
+    res = detect_dither(t, ft, fn, contact, rate, sigma, float(frequency), s)
+    settled = np.isfinite(res.fn_amplitude)
+    amplitude = float(np.median(res.fn_amplitude[settled])) if settled.any() else 0.0
+    if not res.tellable.any():
+        need = float(np.nanmin(res.sigma)) * s.h / s.b_on if np.isfinite(res.sigma).any() else math.inf
+        msg = (f"the grip's variation at {frequency:.4g} Hz is too small to tell sliding from stuck anywhere in the "
+               f"log: fn varies there by {1e3 * amplitude:.3g} mN (median amplitude) against ft's noise of "
+               f"{1e3 * sigma:.3g} mN, so the coupling of ft to fn is known to +-{float(np.nanmin(res.sigma)):.3g} "
+               f"at best and {s.b_on:g} must be {s.h:g} of those; a dither about {need:.3g} times larger "
+               "(or a lower lock-in bandwidth) would do")  # fmt: skip
+        raise EstimationError(msg)
+    status = (~(np.isfinite(ft) & np.isfinite(fn) & np.isfinite(base))).astype(np.int8)
+    mu_hat = np.where(res.sliding, res.b, np.nan)
+    alarm = res.sliding.copy()
+    # the slip velocity and displacement from the sliding observer, told of the slip by this alarm
+    _, velocity, displacement = _sliding(t, dt, ft, fn, base, alarm, status, contact, rate)
+    return DetectionResult(t, res.amplitude, res.statistic, alarm, "dither", 1.0, ft, fn, sigma, clock,
+                           jitter, status=status, rate=rate, sliding=res.sliding, slip_velocity=velocity,
+                           slip_displacement=displacement, mu_hat=mu_hat, mu_std=res.sigma, tellable=res.tellable,
+                           dither_frequency=float(frequency), dither_amplitude=amplitude)  # fmt: skip

@@ -22,6 +22,7 @@ import numpy as np
 
 from slipguard.errors import EstimationError, ScenarioError
 from slipguard.estimation.detector import METHODS, DetectorSettings, detect
+from slipguard.estimation.methods import SUITE_METHODS
 from slipguard.evaluation.scores import DetectionScore, score_detection
 from slipguard.scenario import Contact, Scenario, builtin_names, load_scenario
 from slipguard.sim import Run, simulate_many
@@ -60,7 +61,7 @@ def _label(method: str, setting: str) -> str:
 
 
 def evaluate_runs(
-    runs: Sequence[Run], methods: Sequence[str] = METHODS, setting: str = "mu",
+    runs: Sequence[Run], methods: Sequence[str] = SUITE_METHODS, setting: str = "mu",
     contact_of: Callable[[Contact], Contact] | None = None, settings: DetectorSettings | None = None,
 ) -> list[dict[str, object]]:
     """Score every method on every run.
@@ -104,7 +105,7 @@ def evaluate_runs(
 
 
 def evaluate(
-    suite: Iterable[str | Path], methods: Sequence[str] = METHODS, settings_list: Sequence[str] = SETTINGS,
+    suite: Iterable[str | Path], methods: Sequence[str] = SUITE_METHODS, settings_list: Sequence[str] = SETTINGS,
     engine: str = "lugre",
 ) -> list[dict[str, object]]:
     """Simulate a suite and score every method in every setting (see :func:`evaluate_runs`).
