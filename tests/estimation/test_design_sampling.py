@@ -13,7 +13,24 @@ import pytest
 from scipy.linalg import expm
 
 from slipguard.errors import EstimationError
-from slipguard.estimation._layout import MAT_B0, MAT_B1, MAT_FT, MAT_Q, MAT_SLIDE
+from slipguard.estimation._layout import (
+    COL_BAND_ON,
+    COL_BAND_S,
+    COL_BAND_TOL,
+    COL_R,
+    MAT_B0,
+    MAT_B1,
+    MAT_BAND_K,
+    MAT_BAND_S,
+    MAT_FT,
+    MAT_Q,
+    MAT_SLIDE,
+    ROW_C,
+    ROW_DSR,
+    ROW_POST,
+    SC_BAND,
+    SC_TV,
+)
 from slipguard.estimation.detector import (
     GRID_RUN,
     DetectorSettings,
@@ -150,14 +167,38 @@ def test_detector_band_in_the_kernels_terms_matches_the_composed_table() -> None
         composed = design.mats(np.array([dt]))  # the composition path with the table's own band
         one = np.zeros_like(composed)
         design.fill_one(one, 0, dt)
-        np.testing.assert_allclose(one, composed, rtol=1e-12, atol=1e-13 * np.abs(composed).max(axis=(2, 3),
-                                   keepdims=True).max())  # fmt: skip
+        rows = slice(0, MAT_BAND_K)  # the sampled model; the composition has no band gain
+        np.testing.assert_allclose(one[:, :, rows], composed[:, :, rows], rtol=1e-12,
+                                   atol=1e-13 * np.abs(composed).max(axis=(2, 3), keepdims=True).max())  # fmt: skip
+        assert (composed[:, 0, MAT_BAND_S, COL_BAND_ON] == 0.0).all()
+        _check_band_gain(design, one[:, 0], dt)
         for f, q in enumerate(design.qs):
             dm = discretise(design.model, dt, np.array(q))
             Ft, Q = one[f, 0, MAT_FT : MAT_FT + m, :m], one[f, 0, MAT_Q : MAT_Q + m, :m]
             np.testing.assert_allclose(Ft, dm.F.T, rtol=1e-11, atol=1e-13 * np.abs(dm.F).max())
             np.testing.assert_allclose(Q, dm.Q, rtol=1e-10, atol=1e-12 * np.abs(dm.Q).max())
             assert np.array_equal(Q, Q.T)
+
+
+def _band_gain(design: _Design, f: int, F: np.ndarray, Q: np.ndarray) -> tuple[np.ndarray, float]:
+    """Filter f's band gain K(dt) and its inflated variance (1 + eta) S(dt) (docs/detection.md, 1.3), from F and Q."""
+    m = design.model.n
+    c = design.cst[f]
+    post, C, R = c[ROW_POST : ROW_POST + m, :m], c[ROW_C, :m], c[ROW_DSR, COL_R]
+    P = F @ post @ F.T + Q
+    S = float(C @ P @ C + R)
+    return P @ C / S, (1.0 + design.band_eta[f]) * S
+
+
+def _check_band_gain(design: _Design, mk: np.ndarray, dt: float) -> None:
+    """The band gain rows of both filters' packed matrices ``mk[f]`` for ``dt`` against discretise (scipy's expm)."""
+    m = design.model.n
+    for f, q in enumerate(design.qs):
+        dm = discretise(design.model, dt, np.array(q))
+        K, S = _band_gain(design, f, dm.F, dm.Q)
+        assert mk[f, MAT_BAND_S, COL_BAND_ON] == 1.0 and mk[f, MAT_BAND_S, COL_BAND_TOL] == design.band_eta[f]
+        np.testing.assert_allclose(mk[f, MAT_BAND_K, :m], K, rtol=1e-9, atol=1e-11 * np.abs(K).max())
+        assert abs(mk[f, MAT_BAND_S, COL_BAND_S] - S) <= 1e-10 * S
 
 
 def _exact_residuals(log: dict[str, np.ndarray], contact: Contact, intervals: np.ndarray) -> np.ndarray:
@@ -179,13 +220,22 @@ def _exact_residuals(log: dict[str, np.ndarray], contact: Contact, intervals: np
                 o[MAT_FT : MAT_FT + m, :m], o[MAT_B0, :m], o[MAT_B1, :m] = F.T, B[:, 0], B[:, 1]
                 o[MAT_Q : MAT_Q + m, :m] = np.tensordot(design.weights[f], Q, axes=1)
                 o[MAT_SLIDE : MAT_SLIDE + m, :m] = np.tensordot(design.weights[2], Q, axes=1)
+                on = design.table.in_band(dt) >= 0 and np.isfinite(design.band_eta[f])
+                o[MAT_BAND_S, COL_BAND_ON] = 1.0 if on else 0.0
+                if on:  # the band gain on exact sampling's F and Q
+                    o[MAT_BAND_K, :m], o[MAT_BAND_S, COL_BAND_S] = _band_gain(design, f, F, o[MAT_Q : MAT_Q + m, :m])
+                    o[MAT_BAND_S, COL_BAND_TOL] = design.band_eta[f]
         out[i] = _kernel.step(mats, design.cst, design.par, st, sc, log["ft"][i], log["fn"][i], log["base"][i], k,
                               dt)[0]  # fmt: skip
     return out
 
 
 def test_irregular_residuals_equal_the_exact_exponential_path() -> None:
-    """Batch and streaming on intervals varying by +-20 % (and two outside the band) give exact sampling's residuals."""
+    """Batch and streaming on intervals varying by +-20 % (and two outside the band) give exact sampling's residuals.
+
+    The reference is the detector's step on each interval's model from scipy's expm, with the band gain
+    (section 1.3) computed from that model.  Measured: 5.5e-13 N.
+    """
     run = simulate("payload-bump")
     first = int(np.argmax(detect(run, run.scenario.contact, mu=0.588, noise=0.004).alarm))
     assert first > 300
@@ -200,8 +250,12 @@ def test_irregular_residuals_equal_the_exact_exponential_path() -> None:
     exact = _exact_residuals(log, run.scenario.contact, dts)
     np.testing.assert_allclose(batch.residual, exact, rtol=0, atol=1e-10)
     det = SlipDetector(run.scenario.contact, rate=1000.0, mu=0.588, noise=0.004, timing="stamps")
-    streamed = [det.update(log["ft"][i], log["fn"][i], log["base"][i], log["t"][i])[0] for i in range(n)]
+    streamed, band = [], 0
+    for i in range(n):
+        streamed.append(det.update(log["ft"][i], log["fn"][i], log["base"][i], log["t"][i])[0])
+        band += int(det.engine.sc[SC_TV] == SC_BAND and det.engine.sc[SC_TV + 1] == SC_BAND)
     np.testing.assert_allclose(streamed, exact, rtol=0, atol=1e-10)
+    assert band > 100  # both filters ran the band gain (section 1.3) on a third of the samples (measured 171)
 
 
 def _late(n: int, rng: np.random.Generator, dt: float = 1e-3, late: float = 0.2) -> np.ndarray:

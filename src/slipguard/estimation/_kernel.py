@@ -35,10 +35,17 @@ from slipguard._jit import njit
 __all__ = ["step", "run"]
 
 from slipguard.estimation._layout import (
+    COL_BAND_ON,
+    COL_BAND_S,
+    COL_BAND_TOL,
+    COL_D0,
+    COL_D1,
     COL_R,
     COL_S,
     K_NOMINAL,
     K_OWN,
+    MAT_BAND_K,
+    MAT_BAND_S,
     MAT_FT,
     MAT_Q,
     MAT_SLIDE,
@@ -67,6 +74,7 @@ from slipguard.estimation._layout import (
     ROW_V,
     ROW_V0,
     ROW_W,
+    SC_BAND,
     SC_FIRST_INTERVAL,
     SC_G_FAST,
     SC_G_SLOW,
@@ -97,7 +105,7 @@ from slipguard.estimation._layout import (
 )
 from slipguard.estimation._logic import alarm as _alarm
 from slipguard.estimation._logic import cusum as _cusum
-from slipguard.estimation._sampling import band_into, fill
+from slipguard.estimation._sampling import band_into, fill, gain_states
 from slipguard.estimation._unrolled import _gate, _predict, _predictive, _steady1, _steady_loop
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -258,23 +266,50 @@ def _tv_update(mats: _A, cst: _A, par: _A, st: _A, f: int, k: int, ft: float, al
             v = P[ST_P + i, j] - ki * PC[j] - K[j] * pi + S * ki * K[j]
             P[ST_P + i, j] = v
             P[ST_P + j, i] = v
-    if k != K_NOMINAL or alarmed:
+    if alarmed:
         return S
     # hand back once the steady gain would change the later residuals by less
     # than tv_tol of one innovation (root of the sum of squares, through the
-    # steady recursion's observability Gramian W) and S by less than tv_tol
-    Sss = cst[f, ROW_DSR, COL_S]
-    tol = par[PAR_TV_TOL]
+    # steady recursion's observability Gramian W) and S by less than tv_tol;
+    # on an irregular interval, the same test against the band gain K(dt) and
+    # its S(dt) (docs/detection.md, section 1.3), at the band's tolerance
+    if k == K_NOMINAL:
+        Sss = cst[f, ROW_DSR, COL_S]
+        Kss = cst[f, ROW_K]
+        tol = par[PAR_TV_TOL]
+    else:
+        band = m[MAT_BAND_S]
+        if band[COL_BAND_ON] == 0.0:
+            return S
+        tol = band[COL_BAND_TOL]
+        Sss = band[COL_BAND_S] / (1.0 + tol)
+        Kss = m[MAT_BAND_K]
     if abs(S - Sss) > tol * Sss:
         return S
     w = 0.0
     for i in range(n):
-        di = K[i] - cst[f, ROW_K, i]
+        di = K[i] - Kss[i]
         for j in range(n):
-            w += di * cst[f, ROW_W + i, j] * (K[j] - cst[f, ROW_K, j])
+            w += di * cst[f, ROW_W + i, j] * (K[j] - Kss[j])
     if S * w <= tol * tol * Sss:
         return -S
     return S
+
+
+@njit((_R4, _R3, _A3, _V, _I8, _I8), cache=True)
+def _enter_band(mats: _A, cst: _A, st: _A, sc: _A, f: int, k: int) -> None:
+    """Filter f takes up the band gain: ``ST_P`` is set to the steady posterior widened by the band's tolerance.
+
+    The band gain needs no covariance; should the filter leave it (an
+    alarm, a lost sample, a nominal or an out-of-band interval), the
+    time-varying path starts from this bound of its error covariance.
+    """
+    n = st.shape[2]
+    widen = 1.0 + mats[f, k, MAT_BAND_S, COL_BAND_TOL]
+    for i in range(n):
+        for j in range(n):
+            st[f, ST_P + i, j] = widen * cst[f, ROW_POST + i, j]
+    sc[SC_TV + f] = SC_BAND
 
 
 @njit((_R4, _R3, _RV, _A3, _V, _I8, _I8, _F8, _F8, _F8, nt.boolean, _F8), cache=True)
@@ -283,6 +318,19 @@ def _filter(mats: _A, cst: _A, par: _A, st: _A, sc: _A, f: int, k: int, ft: floa
     """Predict and update filter f; returns (innovation N, its variance N^2)."""
     n = st.shape[2]
     tv_i = SC_TV + f
+    # the band gain (docs/detection.md, section 1.3): an irregular interval in the jitter band, a used
+    # sample, no alarm; the steady filter takes it up at once (its posterior is the one K(dt) is built on)
+    band = k != K_NOMINAL and not alarmed and not math.isnan(ft) and mats[f, k, MAT_BAND_S, COL_BAND_ON] != 0.0
+    if sc[tv_i] == SC_BAND and not band:
+        sc[tv_i] = 1.0  # the time-varying path, from the covariance set on entering the band (ST_P)
+    if sc[tv_i] == 0.0 and band:
+        _enter_band(mats, cst, st, sc, f, k)
+    if sc[tv_i] == SC_BAND:
+        mk = mats[f, k]
+        e = ft - _predict(mk, cst[f], st[f, ST_X], st[f, ST_XP], sc[SC_XB_PREV], xb, vb)
+        for i in range(n):
+            st[f, ST_X, i] = st[f, ST_XP, i] + mk[MAT_BAND_K, i] * e
+        return e, mk[MAT_BAND_S, COL_BAND_S]
     if sc[tv_i] == 0.0 and (k != K_NOMINAL or math.isnan(ft) or alarmed):
         sc[tv_i] = 1.0
         for i in range(n):
@@ -296,8 +344,12 @@ def _filter(mats: _A, cst: _A, par: _A, st: _A, sc: _A, f: int, k: int, ft: floa
         S = -S  # settling after a start (step): stay on the time-varying path
     if S < 0.0:
         S = -S
-        sc[tv_i] = 0.0
+        if k == K_NOMINAL:
+            sc[tv_i] = 0.0
+        else:
+            _enter_band(mats, cst, st, sc, f, k)
     return e, S
+
 
 
 @njit((_R4, _R3, _RV, _A3, _V, _I8, _F8, _F8, nt.boolean, _F8), cache=True)
@@ -416,16 +468,139 @@ def step(mats: _A, cst: _A, par: _A, st: _A, sc: _A, ft: float, fn: float, xb: f
     return e1, stat, alarmed or pred >= (par[PAR_SETTLE_LEVEL] if settling else 1.0)
 
 
+@njit(nt.int64(_R3, _RV, _A3, _V, _RVA, _RVA, _RVA, nt.Array(nt.int32, 1, "A", readonly=True), _RVA, nt.int64,
+               _F8, _F8, _A3, _VA, _VA, nt.boolean[:]), cache=True)
+def _band_loop(cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx: NDArray[np.int32], dtv: _A, i0: int,
+               lo: float, fseg: float, fband: _A, residual: _A, statistic: _A, alarm: NDArray[np.bool_]) -> int:
+    """Samples ``i0, i0 + 1, ..`` while both filters run the band gain; returns the first sample it did not do.
+
+    The same numbers as :func:`step` on the band gain (``_filter``'s band
+    branch: the prediction summed in ``_predict``'s order, then ``x = xp +
+    K(dt) e``, ``z = e / sqrt(S(dt))``), with the states in registers and
+    one Horner pass over ``F'``, ``B`` and the band gains only (the
+    model's m states, not the padded ``NMAX``), straight from the band's
+    coefficients.  It stops at a nominal interval, one outside the band, a
+    non-finite value, a force beyond the outlier bound (the outlier test
+    needs ``Q``) and after a sample that raises the alarm, which
+    :func:`step` then handles.  The caller checks that both filters are on
+    the band gain, nothing is lost and no alarm is on.
+    """
+    G = fband.shape[0]
+    p = fband.shape[1] - 1
+    L = fband.shape[2]
+    m = gain_states(L)
+    v = np.empty(L)
+    x0 = np.empty(m)
+    x1 = np.empty(m)
+    xp = np.empty(m)
+    for a in range(m):
+        x0[a] = st[0, ST_X, a]
+        x1[a] = st[1, ST_X, a]
+    C0, C1 = cst[0, ROW_C], cst[1, ROW_C]
+    D00, D01 = cst[0, ROW_DSR, COL_D0], cst[0, ROW_DSR, COL_D1]
+    D10, D11 = cst[1, ROW_DSR, COL_D0], cst[1, ROW_DSR, COL_D1]
+    kappa = par[PAR_KAPPA]
+    capf = 2.0 * par[PAR_H]
+    caps = 2.0 * par[PAR_H + 1]
+    omu = par[PAR_OUTLIER_MU]
+    omm = par[PAR_OUTLIER_MARGIN]
+    gp0, gm0 = sc[SC_G_FAST], sc[SC_G_FAST + 1]
+    gp1, gm1 = sc[SC_G_SLOW], sc[SC_G_SLOW + 1]
+    xb_prev = sc[SC_XB_PREV]
+    stat = sc[SC_STAT]
+    ob = m * m  # B's rows in v
+    o0 = m * m + 2 * m  # filter 0's band gain, then filter 1's at o0 + m + 3
+    o1 = o0 + m + 3
+    i = i0
+    N = ft.shape[0]
+    while i < N:
+        f_t = ft[i]
+        f_n = fn[i]
+        x_b = xb[i]
+        dt = dtv[i]
+        if kidx[i] == K_NOMINAL or not (math.isfinite(f_t) and math.isfinite(f_n) and math.isfinite(x_b)):
+            break
+        if f_n > 0.0 and abs(f_t) > omu * f_n + omm:
+            break
+        if not dt >= lo:
+            break
+        j = int((dt - lo) / fseg)
+        if j >= G:
+            break
+        d = dt - (lo + (j + 0.5) * fseg)
+        c = fband[j]
+        for e in range(L):  # the Horner pass of band_into, over F', B and the band gains
+            v[e] = c[p, e]
+        for q in range(p - 1, -1, -1):
+            for e in range(L):
+                v[e] = v[e] * d + c[q, e]
+        if v[o0 + m + 1] == 0.0 or v[o1 + m + 1] == 0.0:
+            break  # no band gain here (not met while both filters are on it)
+        vb = (x_b - xb_prev) / dt
+        # filter 0: the prediction as _predict sums it, then the update
+        acc = D00 * x_b + D01 * vb
+        for a in range(m):
+            pa = v[ob + a] * xb_prev + v[ob + m + a] * vb
+            for b in range(m):
+                pa += v[b * m + a] * x0[b]
+            xp[a] = pa
+            acc += C0[a] * pa
+        e0 = f_t - acc
+        for a in range(m):
+            x0[a] = xp[a] + v[o0 + a] * e0
+        acc = D10 * x_b + D11 * vb
+        for a in range(m):
+            pa = v[ob + a] * xb_prev + v[ob + m + a] * vb
+            for b in range(m):
+                pa += v[b * m + a] * x1[b]
+            xp[a] = pa
+            acc += C1[a] * pa
+        e1 = f_t - acc
+        for a in range(m):
+            x1[a] = xp[a] + v[o1 + a] * e1
+        z0 = e0 / math.sqrt(v[o0 + m])
+        z1 = e1 / math.sqrt(v[o1 + m])
+        gp0 = min(max(0.0, gp0 + z0 - kappa), capf)
+        gm0 = min(max(0.0, gm0 - z0 - kappa), capf)
+        gp1 = min(max(0.0, gp1 + z1 - kappa), caps)
+        gm1 = min(max(0.0, gm1 - z1 - kappa), caps)
+        stat, on = _alarm(par, f_t, f_n, max(gp0, gm0), max(gp1, gm1), False)
+        stat = max(stat, 0.0)
+        xb_prev = x_b
+        residual[i] = e1
+        statistic[i] = stat
+        alarm[i] = on
+        i += 1
+        if on:
+            sc[SC_LATCH] = 1.0
+            break
+    if i > i0:
+        for a in range(m):
+            st[0, ST_X, a] = x0[a]
+            st[1, ST_X, a] = x1[a]
+        sc[SC_G_FAST] = gp0
+        sc[SC_G_FAST + 1] = gm0
+        sc[SC_G_SLOW] = gp1
+        sc[SC_G_SLOW + 1] = gm1
+        sc[SC_XB_PREV] = xb_prev
+        sc[SC_NBASE] = 1.0  # an irregular interval: the base history restarts from this sample
+        sc[SC_STAT] = stat
+        sc[SC_STATUS] = STATUS_USED
+    return i
+
+
+
 @njit((_A4, _R3, _RV, _A3, _V, _RVA, _RVA, _RVA, nt.Array(nt.int32, 1, "A", readonly=True), _RVA, _F8, _M,
-             _F8, _A3, _A3, _A3, _A3, _F8, _F8, _A3, _VA, _VA, nt.boolean[:], nt.int8[:]), cache=True)
+             _F8, _A3, _A3, _A3, _A3, _F8, _F8, _A3, _F8, _A3, _VA, _VA, nt.boolean[:], nt.int8[:]), cache=True)
 def run(mats: _A, cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx: NDArray[np.int32], dtv: _A,
         dt0: float, weights: _A, h: float, poly: _A, fine: _A, coarse: _A, powers: _A, lo: float, seg: float,
-        kband: _A, residual: _A, statistic: _A, alarm: NDArray[np.bool_], status: NDArray[np.int8]) -> None:
+        kband: _A, fseg: float, fband: _A, residual: _A, statistic: _A, alarm: NDArray[np.bool_],
+        status: NDArray[np.int8]) -> None:
     """:func:`step` over whole arrays; writes the four outputs in place.
 
     ``kidx[i]`` is ``K_NOMINAL`` for a sample at the nominal interval ``dt0`` (s) and ``K_OWN``
     for one at its own interval ``dtv[i]`` (s): its sampled model is written
-    into ``mats[:, K_OWN]`` from the table (``weights`` to ``kband``: the
+    into ``mats[:, K_OWN]`` from the table (``weights`` to ``fband``: the
     jitter band, :func:`slipguard.estimation._sampling.band_into`, else the
     composition, ``fill``) when it differs
     from the one there; an interval longer than ``max_gap`` needs none (the
@@ -437,9 +612,10 @@ def run(mats: _A, cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx
     """
     i = 0
     N = ft.shape[0]
-    v = np.empty(max(kband.shape[2], 1))
+    v = np.empty(max(kband.shape[2], fband.shape[2], 1))
     one = np.empty(1)
     slot = math.nan  # the interval whose model is in mats[:, K_OWN]
+    whole = True  # whether all of it is (False: its Q rows are stale, the band gain's step does not read them)
     while i < N:
         if (sc[SC_STARTED] != 0.0 and sc[SC_LATCH] == 0.0 and sc[SC_TV] == 0.0 and sc[SC_TV + 1] == 0.0
                 and sc[SC_SINCE_USED] == 0.0 and kidx[i] == K_NOMINAL):
@@ -447,14 +623,31 @@ def run(mats: _A, cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx
             if j > i:
                 i = j
                 continue
+        if (kidx[i] != K_NOMINAL and sc[SC_TV] == SC_BAND and sc[SC_TV + 1] == SC_BAND and sc[SC_LATCH] == 0.0
+                and sc[SC_SINCE_USED] == 0.0):
+            j = _band_loop(cst, par, st, sc, ft, fn, xb, kidx, dtv, i, lo, fseg, fband, residual, statistic, alarm)
+            if j > i:
+                i = j
+                slot = math.nan  # the loop wrote nothing into mats[:, K_OWN]
+                continue
         if kidx[i] == K_NOMINAL:
             r, s, a = step(mats, cst, par, st, sc, ft[i], fn[i], xb[i], K_NOMINAL, dt0)
         else:
             dt = dtv[i]
-            if dt != slot and dt <= par[PAR_MAX_GAP]:
-                if not band_into(mats, K_OWN, dt, lo, seg, kband, v):  # outside the band: the composed table
+            # both filters on the band gain and this sample used by them (no alarm, nothing lost, no outlier
+            # test): they read only F', B and the band gains, so the Horner pass skips the Q rows
+            a_ft, a_fn = ft[i], fn[i]
+            fast = (sc[SC_TV] == SC_BAND and sc[SC_TV + 1] == SC_BAND and sc[SC_LATCH] == 0.0
+                    and sc[SC_SINCE_USED] == 0.0 and math.isfinite(a_ft) and math.isfinite(a_fn)
+                    and math.isfinite(xb[i])
+                    and not (a_fn > 0.0 and abs(a_ft) > par[PAR_OUTLIER_MU] * a_fn + par[PAR_OUTLIER_MARGIN]))
+            if dt <= par[PAR_MAX_GAP] and (dt != slot or not (fast or whole)):
+                if band_into(mats, K_OWN, dt, lo, seg, kband, fseg, fband, v, not fast):
+                    whole = not fast
+                else:  # outside the band: the composed table
                     one[0] = dt
                     fill(mats, K_OWN, one, weights, h, poly, fine, coarse, powers)
+                    whole = True
                 slot = dt
             r, s, a = step(mats, cst, par, st, sc, ft[i], fn[i], xb[i], K_OWN, dt)
         residual[i] = r

@@ -26,7 +26,8 @@ __all__ = [
     # status codes of a sample, interval slots of mats
     "STATUS_USED", "STATUS_LOST", "STATUS_OUTLIER", "STATUS_START", "K_NOMINAL", "K_OWN",
     # rows of mats[f, k], st[f] and cst[f]
-    "MAT_FT", "MAT_Q", "MAT_B0", "MAT_B1", "MAT_SLIDE", "ST_P", "ST_X", "ST_XP", "ST_FP", "ST_PC", "ST_K",
+    "MAT_FT", "MAT_Q", "MAT_B0", "MAT_B1", "MAT_SLIDE", "MAT_BAND_K", "MAT_BAND_S", "COL_BAND_S", "COL_BAND_ON",
+    "COL_BAND_TOL", "SC_BAND", "ST_P", "ST_X", "ST_XP", "ST_FP", "ST_PC", "ST_K",
     "ROW_P", "ROW_POST", "ROW_C", "ROW_K", "ROW_DSR", "COL_D0", "COL_D1", "COL_S", "COL_R", "ROW_E0", "ROW_E1",
     "ROW_V0", "ROW_PHI", "ROW_G0", "ROW_G1", "ROW_GX", "ROW_H", "ROW_HB", "ROW_PX", "ROW_PB", "ROW_W", "ROW_U",
     "ROW_V",
@@ -48,7 +49,9 @@ SC_STARTED = 1  # 1.0 while the filters run (0: nothing to predict from, the nex
 SC_G_FAST = 2  # the fast filter's CUSUM sums g+ and g- (this slot and the next), standard deviations
 SC_G_SLOW = 4  # the slow filter's g+ and g- (this slot and the next)
 SC_LATCH = 6  # 1.0 while the latched alarm (the two CUSUM terms) is on
-SC_TV = 7  # + f: 1.0 while filter f runs the time-varying covariance (0: the steady gain)
+SC_TV = 7  # + f: 1.0 while filter f runs the time-varying covariance (0: the steady gain; SC_BAND: the band gain)
+#: the value of SC_TV + f while filter f runs the band gain on irregular intervals (docs/detection.md, section 1.3)
+SC_BAND = 2.0
 # slot 9 is unused
 SC_STAT = 10  # the last sample's statistic
 SC_XB_PREV2 = 11  # the base sample before SC_XB_PREV, m
@@ -101,7 +104,13 @@ MAT_Q = NMAX  # NMAX rows: the process noise Q
 MAT_B0 = 2 * NMAX  # the column of B of the base position
 MAT_B1 = 2 * NMAX + 1  # the column of B of the base velocity
 MAT_SLIDE = 2 * NMAX + 2  # NMAX rows: the extra process noise while alarmed
-N_MAT = 3 * NMAX + 2
+#: the band gain of an irregular interval in the jitter band (docs/detection.md, section 1.3): filter f's gain
+#: K(dt) from its steady posterior, and in MAT_BAND_S its inflated innovation variance (COL_BAND_S, N^2),
+#: 1.0 where the band gain holds for this interval (COL_BAND_ON) and its hand-over tolerance (COL_BAND_TOL)
+MAT_BAND_K = 3 * NMAX + 2
+MAT_BAND_S = 3 * NMAX + 3
+COL_BAND_S, COL_BAND_ON, COL_BAND_TOL = 0, 1, 2
+N_MAT = 3 * NMAX + 4
 
 # --- rows of st[f] (ST_ROWS, NMAX): filter f's state
 ST_P = 0  # NMAX rows: the covariance P (the posterior once a sample is done)

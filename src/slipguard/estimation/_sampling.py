@@ -14,7 +14,8 @@ The time-invariant model's entries commute, so the order is free.
 Intervals near the nominal one (the jitter band of ``SampledTable``) skip the
 composition: :func:`band_into` evaluates a Taylor polynomial in ``dt - t_j``
 about the centre ``t_j`` of the band's segment that holds ``dt``, one Horner
-pass over both filters' packed matrices.
+pass over both filters' packed matrices (or, for the band gain's step, over
+``F'``, ``B`` and the band gains only).
 """
 
 from __future__ import annotations
@@ -23,9 +24,19 @@ import numpy as np
 from numba import types as nt
 
 from slipguard._jit import njit
-from slipguard.estimation._layout import MAT_B0, MAT_FT, MAT_Q, MAT_SLIDE
+from slipguard.estimation._layout import (
+    COL_BAND_ON,
+    COL_BAND_S,
+    COL_BAND_TOL,
+    MAT_B0,
+    MAT_BAND_K,
+    MAT_BAND_S,
+    MAT_FT,
+    MAT_Q,
+    MAT_SLIDE,
+)
 
-__all__ = ["compose", "sampled", "sampled_into", "fill", "band_into", "build"]
+__all__ = ["compose", "sampled", "sampled_into", "fill", "band_into", "gain_states", "build"]
 
 # one explicit signature per function, as in the detector's kernel: each compiles once
 _F8 = nt.float64
@@ -169,38 +180,54 @@ def fill(mats, k0, dts, weights, h, poly, fine, coarse, powers):  # type: ignore
                         s += weights[2, c] * q
                     o[MAT_Q + i, j] = v
                     o[MAT_SLIDE + i, j] = s
+            o[MAT_BAND_S, COL_BAND_ON] = 0.0  # outside the jitter band: no band gain (the time-varying filter)
 
 
-@njit((_T4, nt.int64, _F8, _F8, _F8, _T, nt.float64[::1]), cache=True)
-def band_into(mats, k, dt, lo, seg, kband, v):  # type: ignore[no-untyped-def]  # numba kernel: typed by its signature
+@njit(nt.int64(nt.int64), cache=True)
+def gain_states(L):  # type: ignore[no-untyped-def]  # numba kernel: typed by its signature
+    """The model's state count m of a band gain table with ``L`` entries per coefficient (see :func:`band_into`)."""
+    m = 1
+    while m * m + 2 * m + 2 * (m + 3) < L:
+        m += 1
+    return m
+
+
+@njit((_T4, nt.int64, _F8, _F8, _F8, _T, _F8, _T, nt.float64[::1], nt.boolean), cache=True)
+def band_into(mats, k, dt, lo, seg, kband, fseg, fband, v, full):  # type: ignore[no-untyped-def]  # numba kernel: typed by its signature
     """Write both filters' packed matrices for ``dt`` (s) into ``mats[:, k]`` from the jitter band, if it holds ``dt``.
 
-    ``kband[j, :, e]`` holds the Taylor coefficients (in ``dt - t_j``,
-    order 0 first) of entry ``e`` of segment ``j``, already in the kernel's terms:
-    ``F'`` (m x m, row by row), the two rows of ``B``, then the upper
-    triangles (row by row) of the fast filter's, the slow filter's and the
-    alarmed ``Q``; the padding states are left as they are (zero).  ``v``
-    is a work array of at least ``kband.shape[2]`` entries.  Returns False
-    (and writes nothing) when ``dt`` is outside the band.
+    ``fband[j, :, e]`` (segments of ``fseg`` s from ``lo``) holds the
+    coefficients (in ``dt - t_j``, order 0 first, ``t_j`` the segment's
+    centre) of entry ``e``, in the kernel's terms: ``F'`` (m x m, row by
+    row), the two rows of ``B``, then per filter its band gain ``K(dt)``
+    (m), the inflated innovation variance, the flag that the band gain
+    holds and its hand-over tolerance (the rows ``MAT_BAND_K``,
+    ``MAT_BAND_S``; docs/detection.md, section 1.3).  ``kband[j, :, e]``
+    (segments of ``seg`` s) holds the Taylor coefficients of the same
+    ``F'`` and ``B``, then the upper triangles (row by row) of the fast
+    filter's, the slow filter's and the alarmed ``Q``, of which only the
+    ``Q`` are read here.  The padding states are left as they are (zero).
+    ``v`` is a work array of at least ``max(kband.shape[2],
+    fband.shape[2])`` entries.  With ``full`` False the ``Q`` rows are not
+    written (they keep what they held): what the band gain's step reads.
+    Returns False (and writes nothing) when ``dt`` is outside the band.
     """
-    G = kband.shape[0]
+    G = fband.shape[0]
     if G == 0 or not dt >= lo:
         return False
-    j = int((dt - lo) / seg)
+    j = int((dt - lo) / fseg)
     if j >= G:
         return False
-    d = dt - (lo + (j + 0.5) * seg)
-    c = kband[j]
+    d = dt - (lo + (j + 0.5) * fseg)
+    c = fband[j]
     p = c.shape[0] - 1
     L = c.shape[1]
+    m = gain_states(L)
     for e in range(L):  # Horner in d over every entry at once (independent entries: the inner loop pipelines)
         v[e] = c[p, e]
     for q in range(p - 1, -1, -1):
         for e in range(L):
             v[e] = v[e] * d + c[q, e]
-    m = 1
-    while m * m + 2 * m + 3 * (m * (m + 1)) // 2 < L:
-        m += 1
     e = 0
     for a in range(m):  # F' and B: the same for both filters
         for b in range(m):
@@ -212,6 +239,28 @@ def band_into(mats, k, dt, lo, seg, kband, v):  # type: ignore[no-untyped-def]  
             mats[0, k, MAT_B0 + r, b] = v[e]
             mats[1, k, MAT_B0 + r, b] = v[e]
             e += 1
+    for f in range(2):  # each filter's band gain, variance, flag and tolerance
+        for b in range(m):
+            mats[f, k, MAT_BAND_K, b] = v[e]
+            e += 1
+        mats[f, k, MAT_BAND_S, COL_BAND_S] = v[e]
+        mats[f, k, MAT_BAND_S, COL_BAND_ON] = v[e + 1]
+        mats[f, k, MAT_BAND_S, COL_BAND_TOL] = v[e + 2]
+        e += 3
+    if not full:
+        return True
+    j = min(max(int((dt - lo) / seg), 0), kband.shape[0] - 1)
+    d = dt - (lo + (j + 0.5) * seg)
+    c = kband[j]
+    p = c.shape[0] - 1
+    o = m * m + 2 * m  # the Q triangles' first entry
+    L = c.shape[1]
+    for e in range(o, L):
+        v[e] = c[p, e]
+    for q in range(p - 1, -1, -1):
+        for e in range(o, L):
+            v[e] = v[e] * d + c[q, e]
+    e = o
     for f in range(2):  # each filter's Q
         for a in range(m):
             for b in range(a, m):

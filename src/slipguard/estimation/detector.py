@@ -32,7 +32,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numba.core.errors import TypingError as NumbaTypingError
 from numpy.typing import ArrayLike, NDArray
-from scipy.linalg import expm, solve_discrete_lyapunov
+from scipy.linalg import expm, matrix_balance, solve_discrete_lyapunov
 
 import slipguard.estimation._kernel as _kernel
 import slipguard.estimation._sampling as _sampling
@@ -345,6 +345,10 @@ class _Design:
         self._nominal: NDArray[np.float64] | None = None
         self._table_args: _KernelTable = _NO_TABLE  # the table's, once it is built
         self._work: tuple[NDArray[np.float64], ...] = ()  # work arrays of fill_one
+        #: each filter's band-gain inflation eta (docs/detection.md, section 1.3; inf: off), once the table is built
+        self.band_eta = [math.nan, math.nan]
+        #: the band gain table's largest relative interpolation error, measured (once the table is built)
+        self.gain_fit = math.nan
         # spectral densities per noise channel (load, load rate) of each filter, and while alarmed
         self.weights = np.array([settings.q_fast, settings.q_slow, (self._slide_noise(), 0.0)], dtype=float)
         for f in range(2):
@@ -546,7 +550,7 @@ class _Design:
         if self._table is None:
             self._table = SampledTable(self.model, self.dt)
             t = self._table
-            self._table_args = (*t.args(), t.band_lo, t.band_seg, self._kernel_band(t))
+            self._table_args = (*t.args(), t.band_lo, t.band_seg, self._kernel_band(t), *self._gain_band(t))
         return self._table
 
     def _kernel_band(self, table: SampledTable) -> NDArray[np.float64]:
@@ -560,10 +564,156 @@ class _Design:
         Ft = b[:, :, :, :m].transpose(0, 1, 3, 2).reshape(G, p1, m * m)
         B = b[:, :, :, m : m + 2].transpose(0, 1, 3, 2).reshape(G, p1, 2 * m)
         iu = np.triu_indices(m)
-        Qs = [sum(w[c] * b[:, :, :, m + 2 + c * m : m + 2 + (c + 1) * m] for c in range(table.channels))
-              for w in self.weights]  # fmt: skip
-        parts = [Ft, B, *(q[:, :, iu[0], iu[1]] for q in Qs)]
+        parts = [Ft, B, *(q[:, :, iu[0], iu[1]] for q in self._band_q(b, table))]
         return np.ascontiguousarray(np.concatenate(parts, axis=2))
+
+    def _band_q(self, b: NDArray[np.float64], table: SampledTable) -> list[NDArray[np.float64]]:
+        """Each filter's (and the alarmed) ``Q`` coefficients of band-shaped coefficients ``b``."""
+        m = table.m
+        return [sum(w[c] * b[..., m + 2 + c * m : m + 2 + (c + 1) * m] for c in range(table.channels))
+                for w in self.weights]  # fmt: skip
+
+    #: the band gain's table (docs/detection.md, section 1.3): order of its polynomials, the bound on the
+    #: relative interpolation error of F and B that sets its segments, and at most this many segments
+    GAIN_ORDER, GAIN_TOL, GAIN_MAX = 4, 1.0e-11, 2048
+    #: the band gain is used by a filter whose measured excess of the true innovation variance over ``S(dt)``,
+    #: times BAND_MARGIN, is at most BAND_ETA_MAX (else that filter runs the time-varying path on the band)
+    BAND_MARGIN, BAND_ETA_MAX = 1.5, 0.1
+
+    def _gain_band(self, table: SampledTable) -> tuple[float, NDArray[np.float64]]:
+        """The band gain's table: its segment (s) and ``(G, order + 1, m^2 + 2 m + 2 (m + 3))`` coefficients.
+
+        Over the jitter band ``[lo, hi)`` cut into ``G`` segments, the
+        polynomials of order ``p`` (``GAIN_ORDER``) in ``d = dt - t_j``
+        through each segment's ``p + 1`` Chebyshev nodes of ``F'``, ``B``,
+        and per filter of ``K(dt) = P(dt) C' / S(dt)`` and the inflated
+        variance ``(1 + eta) S(dt)``, with ``P(dt) = F(dt) P+ F(dt)' +
+        Q(dt)`` from the filter's steady posterior ``P+`` and ``S(dt) = C
+        P(dt) C' + R`` (the values at the nodes from the table's band,
+        exact to about 1e-15), then the constants 1 (the band gain holds)
+        and ``eta`` (:meth:`_band_eta`).  ``G`` is the least for which the
+        interpolation error of ``F`` and ``B``, ``theta^(p+1) e^theta /
+        (2^p (p+1)!)`` of their norm with ``theta = ||Z~|| seg / 2`` (the
+        balanced generator, as the table's band), is at most ``GAIN_TOL``;
+        the largest relative error of every entry (the gains too) at the
+        segments' ends and between their nodes is measured
+        (:attr:`gain_fit`), and ``G`` doubled (up to ``GAIN_MAX``) until it
+        is at most ``GAIN_TOL`` too.  A filter with ``eta > BAND_ETA_MAX``,
+        or a fit error still above ``GAIN_TOL``, gets the flag 0: it stays
+        on the time-varying path on irregular intervals.
+        """
+        b, m = table.band, table.m
+        p = self.GAIN_ORDER
+        L = m * m + 2 * m + 2 * (m + 3)
+        if b.shape[0] == 0:
+            return 0.0, np.zeros((0, p + 1, L))
+        model = self.model
+        Z = np.zeros((m + 2, m + 2))
+        Z[:m, :m], Z[:m, m:], Z[m, m + 1] = model.A, model.B, 1.0
+        _, (dz, _) = matrix_balance(Z, permute=False, separate=True)
+        nz = max(float(np.linalg.norm(Z * dz[None, :] / dz[:, None], 2)), 1e-300)
+        lo, span = table.band_lo, table.band_seg * b.shape[0]
+
+        def bound(G: int) -> float:
+            theta = 0.5 * nz * span / G
+            return theta ** (p + 1) * math.exp(theta) / (2.0**p * math.factorial(p + 1))
+
+        G = 1
+        while bound(G) > self.GAIN_TOL and G < self.GAIN_MAX:
+            G *= 2
+        nodes = np.cos(np.pi * (np.arange(p + 1) + 0.5) / (p + 1))[::-1]
+        checks = np.concatenate([[-1.0], 0.5 * (nodes[1:] + nodes[:-1]), [1.0]])
+
+        def exact(u: NDArray[np.float64], G: int, seg: float) -> tuple[NDArray[np.float64], ...]:
+            """F, B, each filter's Q at the points ``t_j + half u`` of every segment, from the table's band."""
+            dt = lo + (np.arange(G)[:, None] + 0.5 + 0.5 * u[None, :]) * seg  # (G, points)
+            j = np.clip(((dt - lo) / table.band_seg).astype(int), 0, b.shape[0] - 1)
+            d = dt - (lo + (j + 0.5) * table.band_seg)
+            pw = d[..., None] ** np.arange(b.shape[1])  # (G, points, order + 1)
+            E = np.einsum("gpk,gpkiw->gpiw", pw, b[j])
+            Qs = self._band_q(E, table)
+            return E[..., :m], E[..., m : m + 2], *(0.5 * (q + np.swapaxes(q, -1, -2)) for q in Qs[:2])
+
+        def values(u: NDArray[np.float64], eta: NDArray[np.float64], G: int,
+                   seg: float) -> tuple[NDArray[np.float64], Any]:  # fmt: skip
+            F, B, *Q = exact(u, G, seg)
+            cols = [np.swapaxes(F, -1, -2).reshape(*F.shape[:2], m * m),
+                    np.swapaxes(B, -1, -2).reshape(*B.shape[:2], 2 * m)]
+            KS = []
+            for f in range(2):
+                c = self.cst[f]
+                post, C, R = c[ROW_POST : ROW_POST + m, :m], c[ROW_C, :m], c[ROW_DSR, COL_R]
+                Pm = np.einsum("gpij,jk,gplk->gpil", F, post, F) + Q[f]
+                PC = Pm @ C
+                S = PC @ C + R
+                KS.append((F, Q[f], PC / S[..., None], S))
+                ones = np.ones_like(S)
+                cols += [PC / S[..., None], ((1.0 + eta[f]) * S)[..., None], ones[..., None],
+                         (eta[f] * ones)[..., None]]  # fmt: skip
+            return np.concatenate(cols, axis=-1), KS
+
+        _, KS = values(nodes, np.zeros(2), G, span / G)
+        eta = np.array([self._band_eta(F.reshape(-1, m, m), Q.reshape(-1, m, m), K.reshape(-1, m), S.reshape(-1), f)
+                        for f, (F, Q, K, S) in enumerate(KS)])  # fmt: skip
+        V = nodes[:, None] ** np.arange(p + 1)[None, :]
+        W = checks[:, None] ** np.arange(p + 1)[None, :]
+        while True:  # more segments until every entry (the gains too) meets the tolerance between the nodes
+            seg = span / G
+            vals, _ = values(nodes, eta, G, seg)
+            coef = np.linalg.solve(V[None], vals)  # (G, p + 1, L), in u = d / half
+            truth, _ = values(checks, eta, G, seg)
+            scale = np.abs(vals).max(axis=(0, 1))
+            err = np.abs(np.einsum("uk,gke->gue", W, coef) - truth).max(axis=(0, 1)) / np.where(scale > 0, scale, 1.0)
+            self.gain_fit = float(err.max())
+            if self.gain_fit <= self.GAIN_TOL or 2 * G > self.GAIN_MAX:
+                break
+            G *= 2
+        half = 0.5 * seg
+        out = coef / (half ** np.arange(p + 1))[None, :, None]
+        on = [bool(eta[f] <= self.BAND_ETA_MAX and self.gain_fit <= self.GAIN_TOL) for f in range(2)]
+        for f in range(2):
+            o = m * m + 2 * m + f * (m + 3)
+            out[:, :, o + m + 1 : o + m + 3] = 0.0
+            out[:, 0, o + m + 1] = 1.0 if on[f] else 0.0
+            out[:, 0, o + m + 2] = eta[f]
+            self.band_eta[f] = float(eta[f]) if on[f] else math.inf
+        return seg, np.ascontiguousarray(out)
+
+    def _band_eta(self, F: NDArray[np.float64], Q: NDArray[np.float64], K: NDArray[np.float64],
+                  S: NDArray[np.float64], f: int) -> float:  # fmt: skip
+        """Filter f's band-gain inflation ``eta``: F, Q, K, S at the band's nodes, in the order of their dt.
+
+        ``eta`` bounds the true innovation variance of the band gain's filter
+        over ``S(dt)``: the largest excess met while propagating its exact
+        error covariance (from the steady posterior, ``P <- (I - K C)(F P F'
+        + Q)(I - K C)' + R K K'``, each interval's own ``K(dt)``) over two
+        seeded sequences of the band's intervals, 2000 uniform draws and
+        alternating runs of short and long intervals (the lowest and the
+        highest third), each run as long as the filter's memory (up to 1000),
+        times ``BAND_MARGIN``, and at least ``tv_tol``.
+        """
+        c = self.cst[f]
+        m = self.model.n
+        post, C, R, Kss = c[ROW_POST : ROW_POST + m, :m], c[ROW_C, :m], c[ROW_DSR, COL_R], c[ROW_K, :m]
+        rng = np.random.default_rng(0)
+        count = len(S)
+        # the filter's memory: its error covariance forgets at the square of Phi's spectral radius
+        phi = (np.eye(m) - np.outer(Kss, C)) @ F[count // 2]
+        rho = float(np.max(np.abs(np.linalg.eigvals(phi))))
+        run = int(min(1000, max(20, math.ceil(2.0 / max(1.0 - rho * rho, 1e-12)))))
+        third = max(count // 3, 1)
+        low, high = np.arange(third), np.arange(count - third, count)
+        seqs = [rng.integers(0, count, 2000),
+                np.concatenate([rng.choice(part, run) for _ in range(2) for part in (high, low)])]  # fmt: skip
+        worst = 0.0
+        for seq in seqs:
+            P = post.copy()
+            for a in seq:
+                Pm = F[a] @ P @ F[a].T + Q[a]
+                worst = max(worst, float(C @ Pm @ C + R) / S[a] - 1.0)
+                IKC = np.eye(m) - np.outer(K[a], C)
+                P = IKC @ Pm @ IKC.T + R * np.outer(K[a], K[a])
+        return max(self.settings.tv_tol, self.BAND_MARGIN * worst)
 
     def mats(self, dts: NDArray[np.float64]) -> NDArray[np.float64]:
         """``F | Q | B`` of both filters for each interval in ``dts``, s.
@@ -606,10 +756,10 @@ class _Design:
             msg = f"sample intervals must be > 0 s and at most {table.longest:.3g} s"
             raise EstimationError(msg)
         if not self._work:
-            self._work = (np.empty(1), np.empty(max(self._table_args[-1].shape[2], 1)))
+            self._work = (np.empty(1), np.empty(max(self._table_args[7].shape[2], self._table_args[9].shape[2], 1)))
         one, v = self._work
-        lo, seg, kband = self._table_args[5:]
-        if not _sampling.band_into(out, k, dt, lo, seg, kband, v):
+        lo, seg, kband, fseg, fband = self._table_args[5:]
+        if not _sampling.band_into(out, k, dt, lo, seg, kband, fseg, fband, v, True):
             one[0] = dt
             _sampling.fill(out, k, one, self.weights, *self._table_args[:5])
 
@@ -631,13 +781,13 @@ class _Design:
 
 _Arr = NDArray[np.float64]
 #: the table's arrays as the kernels take them (:meth:`SampledTable.args`, then the band's start and segment, s,
-#: and the band in the kernel's terms)
-_KernelTable = tuple[float, _Arr, _Arr, _Arr, _Arr, float, float, _Arr]
+#: the band in the kernel's terms, the band gain table's segment, s, and its coefficients)
+_KernelTable = tuple[float, _Arr, _Arr, _Arr, _Arr, float, float, _Arr, float, _Arr]
 #: the arguments of :func:`_kernel.run` after ``dtv``: ``dt0`` (s), the weights, the table's arrays
-_RunArgs = tuple[float, _Arr, float, _Arr, _Arr, _Arr, _Arr, float, float, _Arr]
+_RunArgs = tuple[float, _Arr, float, _Arr, _Arr, _Arr, _Arr, float, float, _Arr, float, _Arr]
 #: stand-ins for the table's arrays where no interval needs them (see :meth:`_Design.run_args`)
 _NO_TABLE: _KernelTable = (1.0, np.zeros((1, 1, 1)), np.zeros((1, 1, 1)), np.zeros((2, 1, 1)), np.zeros((1, 1, 1)),
-                           0.0, 0.0, np.zeros((0, 1, 1)))
+                           0.0, 0.0, np.zeros((0, 1, 1)), 0.0, np.zeros((0, 1, 1)))
 
 
 @lru_cache(maxsize=32)
