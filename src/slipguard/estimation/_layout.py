@@ -51,7 +51,7 @@ SC_G_SLOW = 4  # the slow filter's g+ and g- (this slot and the next)
 SC_LATCH = 6  # 1.0 while the latched alarm (the two CUSUM terms) is on
 SC_TV = 7  # + f: 1.0 while filter f runs the time-varying covariance (0: the steady gain; SC_BAND: the band gain)
 #: the value of SC_TV + f while filter f runs the band gain on irregular intervals (docs/detection.md, section 1.3)
-SC_BAND = 2.0
+SC_BAND = 2
 # slot 9 is unused
 SC_STAT = 10  # the last sample's statistic
 SC_XB_PREV2 = 11  # the base sample before SC_XB_PREV, m
