@@ -37,10 +37,21 @@ from slipguard.estimation._layout import (
     ROW_H,
     ROW_HB,
     ROW_K,
+    ROW_MB0,
+    ROW_MB1,
+    ROW_MD,
+    ROW_MH,
+    ROW_MHB,
+    ROW_MK,
+    ROW_MO,
+    ROW_MPX,
+    ROW_MV,
+    ROW_MVI,
     ROW_PB,
     ROW_PHI,
     ROW_PX,
     ST_X,
+    ST_Z,
 )
 
 #: the module this script writes
@@ -120,26 +131,27 @@ def _predictive_source(n: int) -> str:
     is ``M / dt^2``, ``par[PAR_GATE_LIMIT]`` is ``gate mu_hat``).  ``_predictive``, called
     only while it is open, is the largest of ``|ft|`` and the predicted
     ``|ft|`` at the NPRED horizons, over ``near mu_hat fn`` (the alarm level
-    is 1); ``x0..`` is the slow filter's posterior state.
+    is 1); ``x0..`` is the slow filter's posterior state, in the coordinates
+    of the rows ``r`` on (``ROW_PX``; ``ROW_MPX``: its modal form).
     """
     xs = ", ".join(f"x{j}: float" for j in range(n))
     L = ["def _gate(pg: float, pl: float, fn: float, b0: float, b1: float, b2: float, b3: float) -> bool:",
          "    return fn > 0.0 and pg * abs(2.0 * b0 - 5.0 * b1 + 4.0 * b2 - b3) >= pl * fn",
          "", "",
-         f"@njit((_R3, _RV) + (_F8,) * {6 + n}, cache=True)",
-         "def _predictive(cst: _A, par: _A, ft: float, fn: float, b0: float, b1: float, b2: float, b3: float, "
+         f"@njit((_R3, _RV, nt.int64) + (_F8,) * {6 + n}, cache=True)",
+         "def _predictive(cst: _A, par: _A, r: int, ft: float, fn: float, b0: float, b1: float, b2: float, b3: float, "
          f"{xs}) -> float:",
          "    u = abs(ft)"]
-    for h in range(NPRED):  # horizon h in column h: the compiler may pack the NPRED sums
-        terms = " + ".join(f"cst[1, {ROW_PX + j}, {h}] * x{j}" for j in range(n))
+    for h in range(NPRED):  # horizon h in column h
+        terms = " + ".join(f"cst[1, r + {j}, {h}] * x{j}" for j in range(n))
         bterms = " + ".join(f"cst[1, {ROW_PB + j}, {h}] * b{j}" for j in range(4))
         L.append(f"    p{h} = {terms} + {bterms}")
     L += [f"    u = max(u, abs(p{h}))" for h in range(NPRED)]
-    L += ["    r: float = u / (par[PAR_NEAR] * (par[PAR_MU] * fn))", "    return r"]
+    L += ["    q: float = u / (par[PAR_NEAR] * (par[PAR_MU] * fn))", "    return q"]
     return "\n".join(L) + "\n"
 
 
-def _loop_source(n: int) -> str:
+def _loop_source(n: int, modal: bool = False) -> str:
     """Source of the batch loop over steady-state samples, coefficients held in locals.
 
     It computes exactly what :func:`step` computes on its steady-state path
@@ -148,11 +160,33 @@ def _loop_source(n: int) -> str:
     (a lost sample, an irregular interval, a force beyond the outlier bound
     ``par[PAR_OUTLIER_MU] fn + par[PAR_OUTLIER_MARGIN]`` that :func:`step` must test).  The predictive cone's alarm does
     not latch, so it stays on this path.  Returns the index of the next sample.
+
+    ``modal``: ``_modal_loop``, the same loop with both filters in their modal
+    form (the ``ROW_M`` rows): the state enters as ``z = V^-1 s`` and leaves
+    as ``s = V z``; each modal state costs 5 products a sample instead of 10,
+    and the residuals differ from the loop as written by rounding only (the
+    modal form is used only where ``V`` is well conditioned, ``MODAL_COND``).
+    It leaves ``z`` in the rows ``ST_Z`` and sets ``SC_MODAL_Z``; the next
+    block starts from them (no round trip through ``s``), so a log detected
+    in blocks gives the numbers of one block to the bit.
     """
-    L = ["def _steady_loop(cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx: NDArray[np.int32], "
+    name = "_modal_loop" if modal else "_steady_loop"
+    L = [f"def {name}(cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx: NDArray[np.int32], "
          "dt: float, i0: int, residual: _A, statistic: _A, alarm: NDArray[np.bool_]) -> int:"]
     for a in range(2):
         L += [f"    s{a}_{j} = st[{a}, {ST_X}, {j}]" for j in range(n)]
+        if modal:
+            for i in range(n):
+                L += [f"    MD{a}_{i} = cst[{a}, {ROW_MD}, {i}]", f"    MO{a}_{i} = cst[{a}, {ROW_MO}, {i}]",
+                      f"    MB0{a}_{i} = cst[{a}, {ROW_MB0}, {i}]", f"    MB1{a}_{i} = cst[{a}, {ROW_MB1}, {i}]",
+                      f"    MK{a}_{i} = cst[{a}, {ROW_MK}, {i}]", f"    MH{a}_{i} = cst[{a}, {ROW_MH}, {i}]"]
+            L += [f"    MHB{a}_{j} = cst[{a}, {ROW_MHB}, {j}]" for j in range(3)]
+            L.append("    if sc[SC_MODAL_Z] != 0.0:  # where the last block left it: the same numbers as one block")
+            L += [f"        z{a}_{i} = st[{a}, {ST_Z}, {i}]" for i in range(n)]
+            L.append("    else:")
+            L += [f"        z{a}_{i} = " + _tree([f"cst[{a}, {ROW_MVI + i}, {j}] * s{a}_{j}" for j in range(n)])
+                  for i in range(n)]
+            continue
         L += [f"    H{a}_{j} = cst[{a}, {ROW_H}, {j}]" for j in range(n)]
         L += [f"    HB{a}_{j} = cst[{a}, {ROW_HB}, {j}]" for j in range(2)]
         L += [f"    D{a}_{j} = cst[{a}, {ROW_DSR}, {j}]" for j in (COL_D0, COL_D1)]
@@ -176,6 +210,14 @@ def _loop_source(n: int) -> str:
           "            break",
           "        vb = (x_b - xb_prev) / dt"]
     for a in range(2):
+        if modal:
+            L.append(f"        e{a} = f_t - (" + _tree([f"MH{a}_{j} * z{a}_{j}" for j in range(n)])
+                     + f" + ((MHB{a}_0 * xb_prev + MHB{a}_1 * vb) + MHB{a}_2 * x_b))")
+            L += [f"        t{a}_{i} = (MD{a}_{i} * z{a}_{i} + MO{a}_{i} * z{a}_{i ^ 1}) + ((MB0{a}_{i} * xb_prev"
+                  f" + MB1{a}_{i} * vb) + MK{a}_{i} * f_t)" for i in range(n)]
+            L += [f"        z{a}_{i} = t{a}_{i}" for i in range(n)]
+            continue
+
         def local(r: int, c: int, a: int = a) -> str:
             if r == ROW_H:
                 return f"H{a}_{c}"
@@ -191,25 +233,34 @@ def _loop_source(n: int) -> str:
         L.append(f"        e{a} = {e}")
         L += [f"        t{a}_{i} = {rows[i]}" for i in range(n)]
         L += [f"        s{a}_{i} = t{a}_{i}" for i in range(n)]
-    s1 = ", ".join(f"s1_{j}" for j in range(n))
+    s1 = ", ".join(f"{'z' if modal else 's'}1_{j}" for j in range(n))
+    cone = ROW_MPX if modal else ROW_PX
     L += ["        z0 = e0 * iz0", "        z1 = e1 * iz1",
           "        gp0 = min(max(0.0, gp0 + z0 - kappa), capf)", "        gm0 = min(max(0.0, gm0 - z0 - kappa), capf)",
           "        gp1 = min(max(0.0, gp1 + z1 - kappa), caps)", "        gm1 = min(max(0.0, gm1 - z1 - kappa), caps)",
           "        stat, on = _alarm(par, f_t, f_n, max(gp0, gm0), max(gp1, gm1), False)",
           "        pred = 0.0",
           "        if pon and nb >= 3.0 and _gate(pg, pl, f_n, x_b, xb_prev, b2, b3):",
-          f"            pred = _predictive(cst, par, f_t, f_n, x_b, xb_prev, b2, b3, {s1})",
+          f"            pred = _predictive(cst, par, {cone}, f_t, f_n, x_b, xb_prev, b2, b3, {s1})",
           "        b3 = b2", "        b2 = xb_prev", "        xb_prev = x_b", "        nb = min(nb + 1.0, 3.0)",
           "        stat = max(stat, pred)",
           "        residual[i] = e1", "        statistic[i] = stat", "        alarm[i] = on or pred >= 1.0",
           "        i += 1",
           "        if on:", "            sc[SC_LATCH] = 1.0", "            break"]
     for a in range(2):
-        L += [f"    st[{a}, {ST_X}, {j}] = s{a}_{j}" for j in range(n)]
+        if modal:
+            L += [f"    st[{a}, {ST_X}, {j}] = " + _tree([f"cst[{a}, {ROW_MV + j}, {i}] * z{a}_{i}" for i in range(n)])
+                  for j in range(n)]
+            L += [f"    st[{a}, {ST_Z}, {i}] = z{a}_{i}" for i in range(n)]
+        else:
+            L += [f"    st[{a}, {ST_X}, {j}] = s{a}_{j}" for j in range(n)]
     L += ["    sc[SC_G_FAST] = gp0", "    sc[SC_G_FAST + 1] = gm0", "    sc[SC_G_SLOW] = gp1",
           "    sc[SC_G_SLOW + 1] = gm1", "    sc[SC_XB_PREV] = xb_prev",
           "    sc[SC_XB_PREV2] = b2", "    sc[SC_XB_PREV3] = b3", "    sc[SC_NBASE] = nb",
-          "    sc[SC_STAT] = stat", "    return i"]
+          "    sc[SC_STAT] = stat"]
+    if modal:
+        L.append("    sc[SC_MODAL_Z] = 1.0")
+    L.append("    return i")
     return "\n".join(L) + "\n"
 
 
@@ -218,7 +269,7 @@ def _loop_source(n: int) -> str:
 #: the names the generated code reads (compile-time constants there)
 _GENERATED_NAMES = ("K_NOMINAL", "PAR_GATE_LIMIT", "PAR_GATE_MASS", "PAR_H", "PAR_INV_SD", "PAR_KAPPA", "PAR_MU",
                     "PAR_NEAR", "PAR_OUTLIER_MARGIN", "PAR_OUTLIER_MU", "SC_G_FAST", "SC_G_SLOW", "SC_LATCH",
-                    "SC_NBASE", "SC_STAT", "SC_XB_PREV", "SC_XB_PREV2", "SC_XB_PREV3")  # fmt: skip
+                    "SC_MODAL_Z", "SC_NBASE", "SC_STAT", "SC_XB_PREV", "SC_XB_PREV2", "SC_XB_PREV3")  # fmt: skip
 
 
 def _names() -> str:
@@ -250,7 +301,8 @@ def generated_module() -> str:
     parts = [("@njit((_RM, _RM, _V, _V, _F8, _F8, _F8), cache=True)\n", _predict_source(NMAX)),
              ("@njit((_F8,) * 7, cache=True)\n", _predictive_source(NMAX)),
              ("@njit((_R3, _A3, nt.int64, _F8, _F8, _F8, _F8), cache=True)\n", _steady_source(NMAX, ("f",))),
-             (f"@njit({loop_sig}, cache=True)\n", _loop_source(NMAX))]
+             (f"@njit({loop_sig}, cache=True)\n", _loop_source(NMAX)),
+             (f"@njit({loop_sig}, cache=True)\n", _loop_source(NMAX, modal=True))]
     return head + "\n\n".join(deco + src for deco, src in parts)
 
 

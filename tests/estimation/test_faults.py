@@ -15,10 +15,10 @@ import numpy as np
 import pytest
 
 from slipguard.estimation import _kernel
-from slipguard.estimation._layout import ROW_K
-from slipguard.estimation.detector import DetectorSettings, SlipDetector, _design, detect
+from slipguard.estimation._layout import MODAL_COND, PAR_MODAL, ROW_K, ROW_MD, ROW_MV, ST_Z
+from slipguard.estimation.detector import DetectorSettings, SlipDetector, _design, detect, modal_form
 from slipguard.evaluation.scores import rising_edges
-from slipguard.scenario import load_scenario
+from slipguard.scenario import builtin_names, load_scenario
 from slipguard.scenario.signals import Component, Signal
 from slipguard.sim import simulate
 
@@ -317,10 +317,71 @@ def test_the_steady_path_is_entered_and_used(shaken) -> None:
     for f in range(2):
         dm = design._sampled(design.dt, f)
         design._recursion(cst[f], dm.F, dm.B, dm.C, dm.D, 0.5 * cst[f, ROW_K, :m])
+        assert modal_form(cst[f], m, design.dt) <= MODAL_COND  # the batch loop's form of the same recursion
     changed = np.abs(_run_kernel(shaken, design, cst) - base)
     moved = np.flatnonzero(changed > 1e-9)
     assert moved.size > 0.5 * len(shaken)  # most of the run is on the steady path
     assert 0.1 < shaken.t[moved[0]] < 0.5  # entered within half a second, after the settling
+    # and the batch loop runs it in its modal form once both filters are steady: the halved gain in
+    # those rows alone moves most of the run (each filter hands back on its own: the step's steady path
+    # carries the first to hand back until the second does)
+    modal_only = design.cst.copy()
+    modal_only[:, ROW_MD:] = cst[:, ROW_MD:]
+    in_loop = np.flatnonzero(np.abs(_run_kernel(shaken, design, modal_only) - base) > 1e-9)
+    assert in_loop.size > 0.5 * len(shaken) and np.isin(in_loop, moved).all()
+
+
+def _kernel_outputs(run, design, par):
+    mats = design.mats(np.array([design.dt, design.dt]))
+    st, sc = design.fresh_state()
+    n = len(run)
+    out = np.empty(n), np.empty(n), np.zeros(n, dtype=bool), np.zeros(n, dtype=np.int8)
+    _kernel.run(mats, design.cst, par, st, sc, run.ft, run.fn, run.base, np.zeros(n, dtype=np.int32),
+                np.array([design.dt]), *design.run_args(False), *out)  # fmt: skip
+    return out, st, sc
+
+
+@pytest.mark.parametrize("name", builtin_names())
+def test_the_modal_loop_equals_the_loop_as_written(name: str) -> None:
+    """The batch loop's modal form against the steady recursion as written, every built-in scenario.
+
+    Both with mu_hat 0.98 mu_d (the predictive cone on where the object is free) and without.  Measured:
+    residuals within 3.8e-14 N (hold-shake-slip), the statistic within 5.2e-12, the same alarms and states;
+    tolerance 1e-10 N.
+    """
+    run = simulate(name)
+    contact = run.scenario.contact
+    for mu in (0.98 * contact.mu_d, None):
+        design = _design(contact, 1000.0, NOISE, mu, SETTINGS)
+        assert design.par[PAR_MODAL] == 1.0 and max(design.modal_cond) < 1e3  # every built-in contact runs it
+        (r, s, a, st), sd, scd = _kernel_outputs(run, design, design.par)
+        dense = design.par.copy()
+        dense[PAR_MODAL] = 0.0
+        (r2, s2, a2, st2), sd2, scd2 = _kernel_outputs(run, design, dense)
+        np.testing.assert_allclose(r, r2, rtol=0, atol=1e-10, equal_nan=True)
+        np.testing.assert_allclose(s, s2, rtol=1e-9, atol=1e-10)
+        np.testing.assert_array_equal(a, a2)
+        np.testing.assert_array_equal(st, st2)
+        np.testing.assert_allclose(sd[:, :ST_Z], sd2[:, :ST_Z], rtol=1e-8, atol=1e-12 * np.abs(sd2).max())
+
+
+def test_an_ill_conditioned_modal_form_falls_back_to_the_loop_as_written(monkeypatch) -> None:
+    # with no condition number accepted the design keeps the recursion as written: then batch equals
+    # streaming to the bit (the loop and the step compute the same expressions)
+    import slipguard.estimation.detector as detector
+
+    run = simulate("hold-shake-slip")
+    monkeypatch.setattr(detector, "MODAL_COND", 0.0)
+    design = detector._Design(run.scenario.contact, 1000.0, NOISE, MU, SETTINGS)
+    assert design.par[PAR_MODAL] == 0.0 and design.modal_cond == (math.inf, math.inf)
+    assert not design.cst[:, ROW_MV:].any()
+    (r, _, a, _), _, _ = _kernel_outputs(run, design, design.par)
+    st, sc = design.fresh_state()
+    mats = design.mats(np.array([design.dt, design.dt]))
+    one = [_kernel.step(mats, design.cst, design.par, st, sc, f, n, b, 0, design.dt)
+           for f, n, b in zip(run.ft, run.fn, run.base, strict=True)]  # fmt: skip
+    np.testing.assert_array_equal(r, [o[0] for o in one])
+    np.testing.assert_array_equal(a, [o[2] for o in one])
 
 
 def test_handing_back_changes_the_residuals_by_less_than_the_tolerance(shaken) -> None:

@@ -57,6 +57,7 @@ from slipguard.estimation._layout import (
     PAR_INV_SD,
     PAR_KAPPA,
     PAR_MAX_GAP,
+    PAR_MODAL,
     PAR_OUTLIER_MARGIN,
     PAR_OUTLIER_MU,
     PAR_OUTLIER_Z,
@@ -70,6 +71,7 @@ from slipguard.estimation._layout import (
     ROW_K,
     ROW_P,
     ROW_POST,
+    ROW_PX,
     ROW_U,
     ROW_V,
     ROW_V0,
@@ -80,6 +82,7 @@ from slipguard.estimation._layout import (
     SC_G_SLOW,
     SC_LATCH,
     SC_LOST,
+    SC_MODAL_Z,
     SC_NBASE,
     SC_OUTLIERS,
     SC_SINCE_START,
@@ -106,7 +109,7 @@ from slipguard.estimation._layout import (
 from slipguard.estimation._logic import alarm as _alarm
 from slipguard.estimation._logic import cusum as _cusum
 from slipguard.estimation._sampling import band_into, fill, gain_states
-from slipguard.estimation._unrolled import _gate, _predict, _predictive, _steady1, _steady_loop
+from slipguard.estimation._unrolled import _gate, _modal_loop, _predict, _predictive, _steady1, _steady_loop
 
 if TYPE_CHECKING:  # pragma: no cover
     from numpy.typing import NDArray
@@ -389,6 +392,7 @@ def step(mats: _A, cst: _A, par: _A, st: _A, sc: _A, ft: float, fn: float, xb: f
     sample (a ``STATUS_`` code): used, lost (a non-finite value), an outlier
     (treated as lost), or the filters (re)started on it.
     """
+    sc[SC_MODAL_Z] = 0.0  # the step moves the state on: ST_Z no longer holds it
     usable = math.isfinite(ft) and math.isfinite(fn)
     if not math.isfinite(xb):  # the base is unknown: hold it, the sample is lost
         xb = sc[SC_XB_PREV]
@@ -455,7 +459,7 @@ def step(mats: _A, cst: _A, par: _A, st: _A, sc: _A, ft: float, fn: float, xb: f
     pred = 0.0
     if (par[PAR_GATE_MASS] > 0.0 and k == K_NOMINAL and sc[SC_NBASE] >= 3.0
             and _gate(par[PAR_GATE_MASS], par[PAR_GATE_LIMIT], fn, xb, b1, b2, sc[SC_XB_PREV3])):
-        pred = _predictive(cst, par, ft, fn, xb, b1, b2, sc[SC_XB_PREV3], st[1, ST_X, 0], st[1, ST_X, 1],
+        pred = _predictive(cst, par, ROW_PX, ft, fn, xb, b1, b2, sc[SC_XB_PREV3], st[1, ST_X, 0], st[1, ST_X, 1],
                            st[1, ST_X, 2], st[1, ST_X, 3], st[1, ST_X, 4], st[1, ST_X, 5])  # fmt: skip
     if k == K_NOMINAL:
         sc[SC_XB_PREV3] = b2
@@ -606,9 +610,12 @@ def run(mats: _A, cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx
     from the one there; an interval longer than ``max_gap`` needs none (the
     filters start again).  ``status`` (int8, zeroed by the caller) gets
     what became of each sample (``sc[SC_STATUS]`` of :func:`step`; samples of the
-    steady path are ``STATUS_USED``).  Runs of steady-state samples go through the
-    generated loop, which computes the same numbers as :func:`step` with its
-    coefficients in registers.
+    steady path are ``STATUS_USED``).  Runs of steady-state samples go through a
+    generated loop with its coefficients in registers: where ``par[PAR_MODAL]``
+    is set, ``_modal_loop``, both filters in their modal form (the same numbers
+    as :func:`step` to rounding: a test holds the residuals within 1e-10 N on
+    every built-in scenario), else ``_steady_loop``, the same numbers as
+    :func:`step` to the bit.
     """
     i = 0
     N = ft.shape[0]
@@ -619,7 +626,10 @@ def run(mats: _A, cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx
     while i < N:
         if (sc[SC_STARTED] != 0.0 and sc[SC_LATCH] == 0.0 and sc[SC_TV] == 0.0 and sc[SC_TV + 1] == 0.0
                 and sc[SC_SINCE_USED] == 0.0 and kidx[i] == K_NOMINAL):
-            j = _steady_loop(cst, par, st, sc, ft, fn, xb, kidx, dt0, i, residual, statistic, alarm)
+            if par[PAR_MODAL] != 0.0:
+                j = _modal_loop(cst, par, st, sc, ft, fn, xb, kidx, dt0, i, residual, statistic, alarm)
+            else:
+                j = _steady_loop(cst, par, st, sc, ft, fn, xb, kidx, dt0, i, residual, statistic, alarm)
             if j > i:
                 i = j
                 continue

@@ -17,8 +17,8 @@ __all__ = [
     "NMAX", "N_SC", "N_PAR", "N_CST", "N_MAT", "ST_ROWS", "NPRED",
     # sc: the scalar state
     "SC_XB_PREV", "SC_STARTED", "SC_G_FAST", "SC_G_SLOW", "SC_LATCH", "SC_TV", "SC_STAT", "SC_XB_PREV2",
-    "SC_XB_PREV3", "SC_NBASE", "SC_STATUS", "SC_SINCE_USED", "SC_FIRST_INTERVAL", "SC_LOST", "SC_OUTLIERS",
-    "SC_STARTS", "SC_SINCE_START",
+    "SC_XB_PREV3", "SC_MODAL_Z", "SC_NBASE", "SC_STATUS", "SC_SINCE_USED", "SC_FIRST_INTERVAL", "SC_LOST",
+    "SC_OUTLIERS", "SC_STARTS", "SC_SINCE_START",
     # par: the parameters
     "PAR_KAPPA", "PAR_H", "PAR_MU", "PAR_NEAR", "PAR_RELEASE", "PAR_SLIDE", "PAR_TV_TOL", "PAR_OFF", "PAR_INIT_LOAD",
     "PAR_INIT_RATE", "PAR_LOAD_INDEX", "PAR_INV_H", "PAR_INV_SD", "PAR_GATE_MASS", "PAR_GATE_LIMIT", "PAR_MAX_GAP",
@@ -27,10 +27,11 @@ __all__ = [
     "STATUS_USED", "STATUS_LOST", "STATUS_OUTLIER", "STATUS_START", "K_NOMINAL", "K_OWN",
     # rows of mats[f, k], st[f] and cst[f]
     "MAT_FT", "MAT_Q", "MAT_B0", "MAT_B1", "MAT_SLIDE", "MAT_BAND_K", "MAT_BAND_S", "COL_BAND_S", "COL_BAND_ON",
-    "COL_BAND_TOL", "SC_BAND", "ST_P", "ST_X", "ST_XP", "ST_FP", "ST_PC", "ST_K",
+    "COL_BAND_TOL", "SC_BAND", "ST_P", "ST_X", "ST_XP", "ST_FP", "ST_PC", "ST_K", "ST_Z",
     "ROW_P", "ROW_POST", "ROW_C", "ROW_K", "ROW_DSR", "COL_D0", "COL_D1", "COL_S", "COL_R", "ROW_E0", "ROW_E1",
     "ROW_V0", "ROW_PHI", "ROW_G0", "ROW_G1", "ROW_GX", "ROW_H", "ROW_HB", "ROW_PX", "ROW_PB", "ROW_W", "ROW_U",
-    "ROW_V",
+    "ROW_V", "ROW_MD", "ROW_MO", "ROW_MB0", "ROW_MB1", "ROW_MK", "ROW_MH", "ROW_MHB", "ROW_MV", "ROW_MVI", "ROW_MPX",
+    "PAR_MODAL", "MODAL_COND",
 ]  # fmt: skip
 
 # Every slot, row and code of the detector kernel's packed arrays, named once.  The kernels
@@ -52,7 +53,7 @@ SC_LATCH = 6  # 1.0 while the latched alarm (the two CUSUM terms) is on
 SC_TV = 7  # + f: 1.0 while filter f runs the time-varying covariance (0: the steady gain; SC_BAND: the band gain)
 #: the value of SC_TV + f while filter f runs the band gain on irregular intervals (docs/detection.md, section 1.3)
 SC_BAND = 2
-# slot 9 is unused
+SC_MODAL_Z = 9  # 1.0 while st's ST_Z rows hold the modal form of ST_X (the batch loop left it; any step clears it)
 SC_STAT = 10  # the last sample's statistic
 SC_XB_PREV2 = 11  # the base sample before SC_XB_PREV, m
 SC_XB_PREV3 = 12  # the one before that, m
@@ -88,7 +89,8 @@ PAR_OUTLIER_MU = 20  # the outlier bound's friction coefficient: |ft| > PAR_OUTL
 PAR_OUTLIER_MARGIN = 21  # outlier_z * noise, N
 PAR_SETTLE = 22  # the settling time after a start, s
 PAR_SETTLE_LEVEL = 23  # the statistic at which the alarm rises while settling
-N_PAR = 24
+PAR_MODAL = 24  # 1.0: the batch loop runs both steady filters in their modal form (the ROW_M rows), 0.0: as written
+N_PAR = 25
 
 # --- codes
 STATUS_USED = 0  # the sample updated the filters
@@ -119,7 +121,8 @@ ST_XP = NMAX + 1  # the predicted state
 ST_FP = NMAX + 2  # NMAX work rows of the time-varying update: F P
 ST_PC = 2 * NMAX + 2  # a work row: P C'
 ST_K = 2 * NMAX + 3  # a work row: the gain K
-ST_ROWS = 2 * NMAX + 4
+ST_Z = 2 * NMAX + 4  # the modal state z = V^-1 x the batch loop left (see SC_MODAL_Z), so that it goes on exactly
+ST_ROWS = 2 * NMAX + 5
 
 # --- rows of cst[f] (N_CST, NMAX): filter f's constants
 ROW_P = 0  # NMAX rows: the steady prior covariance P_ss
@@ -149,4 +152,20 @@ ROW_W = ROW_PB + 4
 #: states themselves (``ROW_V``, ones and zeros)
 ROW_U = ROW_W + NMAX
 ROW_V = ROW_U + 1
-N_CST = ROW_V + 1
+#: the steady recursion in a modal form (the batch loop's, where ``PAR_MODAL`` is set): ``s = V z`` with
+#: ``V^-1 Phi V`` block diagonal in 2x2 blocks (states ``2b, 2b + 1``: a complex pair, or two real modes,
+#: or one and a padding state), so ``z_i+ = md_i z_i + mo_i z_(i^1) + mb0_i xb_prev + mb1_i vb + mk_i ft``
+#: and ``e = ft - (mh . z + (mhb0 xb_prev + mhb1 vb) + mhb2 xb)``.  Each row holds one coefficient per
+#: modal state (column), ``ROW_MHB`` its three in columns 0-2
+ROW_MD = ROW_V + 1  # the coefficient of z_i in z_i+
+ROW_MO = ROW_MD + 1  # the coefficient of the block partner z_(i^1) in z_i+
+ROW_MB0, ROW_MB1, ROW_MK = ROW_MO + 1, ROW_MO + 2, ROW_MO + 3  # the inputs xb_prev, vb and ft
+ROW_MH = ROW_MK + 1  # the innovation's coefficients of z
+ROW_MHB = ROW_MH + 1  # its coefficients of xb_prev, vb and xb
+ROW_MV = ROW_MHB + 1  # NMAX rows: V, cst[f, ROW_MV + j, i] = V[j, i] (s = V z)
+ROW_MVI = ROW_MV + NMAX  # NMAX rows: V^-1 (z = V^-1 s)
+ROW_MPX = ROW_MVI + NMAX  # NMAX rows, cst[1] only: the predictive cone's ROW_PX in the modal states (V' px)
+N_CST = ROW_MPX + NMAX
+#: the largest condition number of ``V`` (columns of unit length in coordinates scaled by the
+#: steady posterior standard deviations) for which the modal form is used (the built-in contacts: below 200)
+MODAL_COND = 1.0e4

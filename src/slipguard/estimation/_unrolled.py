@@ -28,6 +28,7 @@ from slipguard.estimation._layout import (
     SC_G_FAST,
     SC_G_SLOW,
     SC_LATCH,
+    SC_MODAL_Z,
     SC_NBASE,
     SC_STAT,
     SC_XB_PREV,
@@ -83,19 +84,19 @@ def _gate(pg: float, pl: float, fn: float, b0: float, b1: float, b2: float, b3: 
     return fn > 0.0 and pg * abs(2.0 * b0 - 5.0 * b1 + 4.0 * b2 - b3) >= pl * fn
 
 
-@njit((_R3, _RV) + (_F8,) * 12, cache=True)
-def _predictive(cst: _A, par: _A, ft: float, fn: float, b0: float, b1: float, b2: float, b3: float, x0: float, x1: float, x2: float, x3: float, x4: float, x5: float) -> float:
+@njit((_R3, _RV, nt.int64) + (_F8,) * 12, cache=True)
+def _predictive(cst: _A, par: _A, r: int, ft: float, fn: float, b0: float, b1: float, b2: float, b3: float, x0: float, x1: float, x2: float, x3: float, x4: float, x5: float) -> float:
     u = abs(ft)
-    p0 = cst[1, 29, 0] * x0 + cst[1, 30, 0] * x1 + cst[1, 31, 0] * x2 + cst[1, 32, 0] * x3 + cst[1, 33, 0] * x4 + cst[1, 34, 0] * x5 + cst[1, 35, 0] * b0 + cst[1, 36, 0] * b1 + cst[1, 37, 0] * b2 + cst[1, 38, 0] * b3
-    p1 = cst[1, 29, 1] * x0 + cst[1, 30, 1] * x1 + cst[1, 31, 1] * x2 + cst[1, 32, 1] * x3 + cst[1, 33, 1] * x4 + cst[1, 34, 1] * x5 + cst[1, 35, 1] * b0 + cst[1, 36, 1] * b1 + cst[1, 37, 1] * b2 + cst[1, 38, 1] * b3
-    p2 = cst[1, 29, 2] * x0 + cst[1, 30, 2] * x1 + cst[1, 31, 2] * x2 + cst[1, 32, 2] * x3 + cst[1, 33, 2] * x4 + cst[1, 34, 2] * x5 + cst[1, 35, 2] * b0 + cst[1, 36, 2] * b1 + cst[1, 37, 2] * b2 + cst[1, 38, 2] * b3
-    p3 = cst[1, 29, 3] * x0 + cst[1, 30, 3] * x1 + cst[1, 31, 3] * x2 + cst[1, 32, 3] * x3 + cst[1, 33, 3] * x4 + cst[1, 34, 3] * x5 + cst[1, 35, 3] * b0 + cst[1, 36, 3] * b1 + cst[1, 37, 3] * b2 + cst[1, 38, 3] * b3
+    p0 = cst[1, r + 0, 0] * x0 + cst[1, r + 1, 0] * x1 + cst[1, r + 2, 0] * x2 + cst[1, r + 3, 0] * x3 + cst[1, r + 4, 0] * x4 + cst[1, r + 5, 0] * x5 + cst[1, 35, 0] * b0 + cst[1, 36, 0] * b1 + cst[1, 37, 0] * b2 + cst[1, 38, 0] * b3
+    p1 = cst[1, r + 0, 1] * x0 + cst[1, r + 1, 1] * x1 + cst[1, r + 2, 1] * x2 + cst[1, r + 3, 1] * x3 + cst[1, r + 4, 1] * x4 + cst[1, r + 5, 1] * x5 + cst[1, 35, 1] * b0 + cst[1, 36, 1] * b1 + cst[1, 37, 1] * b2 + cst[1, 38, 1] * b3
+    p2 = cst[1, r + 0, 2] * x0 + cst[1, r + 1, 2] * x1 + cst[1, r + 2, 2] * x2 + cst[1, r + 3, 2] * x3 + cst[1, r + 4, 2] * x4 + cst[1, r + 5, 2] * x5 + cst[1, 35, 2] * b0 + cst[1, 36, 2] * b1 + cst[1, 37, 2] * b2 + cst[1, 38, 2] * b3
+    p3 = cst[1, r + 0, 3] * x0 + cst[1, r + 1, 3] * x1 + cst[1, r + 2, 3] * x2 + cst[1, r + 3, 3] * x3 + cst[1, r + 4, 3] * x4 + cst[1, r + 5, 3] * x5 + cst[1, 35, 3] * b0 + cst[1, 36, 3] * b1 + cst[1, 37, 3] * b2 + cst[1, 38, 3] * b3
     u = max(u, abs(p0))
     u = max(u, abs(p1))
     u = max(u, abs(p2))
     u = max(u, abs(p3))
-    r: float = u / (par[PAR_NEAR] * (par[PAR_MU] * fn))
-    return r
+    q: float = u / (par[PAR_NEAR] * (par[PAR_MU] * fn))
+    return q
 
 
 @njit((_R3, _A3, nt.int64, _F8, _F8, _F8, _F8), cache=True)
@@ -335,7 +336,7 @@ def _steady_loop(cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx:
         stat, on = _alarm(par, f_t, f_n, max(gp0, gm0), max(gp1, gm1), False)
         pred = 0.0
         if pon and nb >= 3.0 and _gate(pg, pl, f_n, x_b, xb_prev, b2, b3):
-            pred = _predictive(cst, par, f_t, f_n, x_b, xb_prev, b2, b3, s1_0, s1_1, s1_2, s1_3, s1_4, s1_5)
+            pred = _predictive(cst, par, 29, f_t, f_n, x_b, xb_prev, b2, b3, s1_0, s1_1, s1_2, s1_3, s1_4, s1_5)
         b3 = b2
         b2 = xb_prev
         xb_prev = x_b
@@ -369,4 +370,239 @@ def _steady_loop(cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx:
     sc[SC_XB_PREV3] = b3
     sc[SC_NBASE] = nb
     sc[SC_STAT] = stat
+    return i
+
+
+@njit((_R3, _RV, _A3, _V, _RVA, _RVA, _RVA, nt.Array(nt.int32, 1, "A", readonly=True), _F8, nt.int64, _VA, _VA, nt.boolean[:]), cache=True)
+def _modal_loop(cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx: NDArray[np.int32], dt: float, i0: int, residual: _A, statistic: _A, alarm: NDArray[np.bool_]) -> int:
+    s0_0 = st[0, 6, 0]
+    s0_1 = st[0, 6, 1]
+    s0_2 = st[0, 6, 2]
+    s0_3 = st[0, 6, 3]
+    s0_4 = st[0, 6, 4]
+    s0_5 = st[0, 6, 5]
+    MD0_0 = cst[0, 47, 0]
+    MO0_0 = cst[0, 48, 0]
+    MB00_0 = cst[0, 49, 0]
+    MB10_0 = cst[0, 50, 0]
+    MK0_0 = cst[0, 51, 0]
+    MH0_0 = cst[0, 52, 0]
+    MD0_1 = cst[0, 47, 1]
+    MO0_1 = cst[0, 48, 1]
+    MB00_1 = cst[0, 49, 1]
+    MB10_1 = cst[0, 50, 1]
+    MK0_1 = cst[0, 51, 1]
+    MH0_1 = cst[0, 52, 1]
+    MD0_2 = cst[0, 47, 2]
+    MO0_2 = cst[0, 48, 2]
+    MB00_2 = cst[0, 49, 2]
+    MB10_2 = cst[0, 50, 2]
+    MK0_2 = cst[0, 51, 2]
+    MH0_2 = cst[0, 52, 2]
+    MD0_3 = cst[0, 47, 3]
+    MO0_3 = cst[0, 48, 3]
+    MB00_3 = cst[0, 49, 3]
+    MB10_3 = cst[0, 50, 3]
+    MK0_3 = cst[0, 51, 3]
+    MH0_3 = cst[0, 52, 3]
+    MD0_4 = cst[0, 47, 4]
+    MO0_4 = cst[0, 48, 4]
+    MB00_4 = cst[0, 49, 4]
+    MB10_4 = cst[0, 50, 4]
+    MK0_4 = cst[0, 51, 4]
+    MH0_4 = cst[0, 52, 4]
+    MD0_5 = cst[0, 47, 5]
+    MO0_5 = cst[0, 48, 5]
+    MB00_5 = cst[0, 49, 5]
+    MB10_5 = cst[0, 50, 5]
+    MK0_5 = cst[0, 51, 5]
+    MH0_5 = cst[0, 52, 5]
+    MHB0_0 = cst[0, 53, 0]
+    MHB0_1 = cst[0, 53, 1]
+    MHB0_2 = cst[0, 53, 2]
+    if sc[SC_MODAL_Z] != 0.0:  # where the last block left it: the same numbers as one block
+        z0_0 = st[0, 16, 0]
+        z0_1 = st[0, 16, 1]
+        z0_2 = st[0, 16, 2]
+        z0_3 = st[0, 16, 3]
+        z0_4 = st[0, 16, 4]
+        z0_5 = st[0, 16, 5]
+    else:
+        z0_0 = (((cst[0, 60, 0] * s0_0 + cst[0, 60, 1] * s0_1) + (cst[0, 60, 2] * s0_2 + cst[0, 60, 3] * s0_3)) + (cst[0, 60, 4] * s0_4 + cst[0, 60, 5] * s0_5))
+        z0_1 = (((cst[0, 61, 0] * s0_0 + cst[0, 61, 1] * s0_1) + (cst[0, 61, 2] * s0_2 + cst[0, 61, 3] * s0_3)) + (cst[0, 61, 4] * s0_4 + cst[0, 61, 5] * s0_5))
+        z0_2 = (((cst[0, 62, 0] * s0_0 + cst[0, 62, 1] * s0_1) + (cst[0, 62, 2] * s0_2 + cst[0, 62, 3] * s0_3)) + (cst[0, 62, 4] * s0_4 + cst[0, 62, 5] * s0_5))
+        z0_3 = (((cst[0, 63, 0] * s0_0 + cst[0, 63, 1] * s0_1) + (cst[0, 63, 2] * s0_2 + cst[0, 63, 3] * s0_3)) + (cst[0, 63, 4] * s0_4 + cst[0, 63, 5] * s0_5))
+        z0_4 = (((cst[0, 64, 0] * s0_0 + cst[0, 64, 1] * s0_1) + (cst[0, 64, 2] * s0_2 + cst[0, 64, 3] * s0_3)) + (cst[0, 64, 4] * s0_4 + cst[0, 64, 5] * s0_5))
+        z0_5 = (((cst[0, 65, 0] * s0_0 + cst[0, 65, 1] * s0_1) + (cst[0, 65, 2] * s0_2 + cst[0, 65, 3] * s0_3)) + (cst[0, 65, 4] * s0_4 + cst[0, 65, 5] * s0_5))
+    s1_0 = st[1, 6, 0]
+    s1_1 = st[1, 6, 1]
+    s1_2 = st[1, 6, 2]
+    s1_3 = st[1, 6, 3]
+    s1_4 = st[1, 6, 4]
+    s1_5 = st[1, 6, 5]
+    MD1_0 = cst[1, 47, 0]
+    MO1_0 = cst[1, 48, 0]
+    MB01_0 = cst[1, 49, 0]
+    MB11_0 = cst[1, 50, 0]
+    MK1_0 = cst[1, 51, 0]
+    MH1_0 = cst[1, 52, 0]
+    MD1_1 = cst[1, 47, 1]
+    MO1_1 = cst[1, 48, 1]
+    MB01_1 = cst[1, 49, 1]
+    MB11_1 = cst[1, 50, 1]
+    MK1_1 = cst[1, 51, 1]
+    MH1_1 = cst[1, 52, 1]
+    MD1_2 = cst[1, 47, 2]
+    MO1_2 = cst[1, 48, 2]
+    MB01_2 = cst[1, 49, 2]
+    MB11_2 = cst[1, 50, 2]
+    MK1_2 = cst[1, 51, 2]
+    MH1_2 = cst[1, 52, 2]
+    MD1_3 = cst[1, 47, 3]
+    MO1_3 = cst[1, 48, 3]
+    MB01_3 = cst[1, 49, 3]
+    MB11_3 = cst[1, 50, 3]
+    MK1_3 = cst[1, 51, 3]
+    MH1_3 = cst[1, 52, 3]
+    MD1_4 = cst[1, 47, 4]
+    MO1_4 = cst[1, 48, 4]
+    MB01_4 = cst[1, 49, 4]
+    MB11_4 = cst[1, 50, 4]
+    MK1_4 = cst[1, 51, 4]
+    MH1_4 = cst[1, 52, 4]
+    MD1_5 = cst[1, 47, 5]
+    MO1_5 = cst[1, 48, 5]
+    MB01_5 = cst[1, 49, 5]
+    MB11_5 = cst[1, 50, 5]
+    MK1_5 = cst[1, 51, 5]
+    MH1_5 = cst[1, 52, 5]
+    MHB1_0 = cst[1, 53, 0]
+    MHB1_1 = cst[1, 53, 1]
+    MHB1_2 = cst[1, 53, 2]
+    if sc[SC_MODAL_Z] != 0.0:  # where the last block left it: the same numbers as one block
+        z1_0 = st[1, 16, 0]
+        z1_1 = st[1, 16, 1]
+        z1_2 = st[1, 16, 2]
+        z1_3 = st[1, 16, 3]
+        z1_4 = st[1, 16, 4]
+        z1_5 = st[1, 16, 5]
+    else:
+        z1_0 = (((cst[1, 60, 0] * s1_0 + cst[1, 60, 1] * s1_1) + (cst[1, 60, 2] * s1_2 + cst[1, 60, 3] * s1_3)) + (cst[1, 60, 4] * s1_4 + cst[1, 60, 5] * s1_5))
+        z1_1 = (((cst[1, 61, 0] * s1_0 + cst[1, 61, 1] * s1_1) + (cst[1, 61, 2] * s1_2 + cst[1, 61, 3] * s1_3)) + (cst[1, 61, 4] * s1_4 + cst[1, 61, 5] * s1_5))
+        z1_2 = (((cst[1, 62, 0] * s1_0 + cst[1, 62, 1] * s1_1) + (cst[1, 62, 2] * s1_2 + cst[1, 62, 3] * s1_3)) + (cst[1, 62, 4] * s1_4 + cst[1, 62, 5] * s1_5))
+        z1_3 = (((cst[1, 63, 0] * s1_0 + cst[1, 63, 1] * s1_1) + (cst[1, 63, 2] * s1_2 + cst[1, 63, 3] * s1_3)) + (cst[1, 63, 4] * s1_4 + cst[1, 63, 5] * s1_5))
+        z1_4 = (((cst[1, 64, 0] * s1_0 + cst[1, 64, 1] * s1_1) + (cst[1, 64, 2] * s1_2 + cst[1, 64, 3] * s1_3)) + (cst[1, 64, 4] * s1_4 + cst[1, 64, 5] * s1_5))
+        z1_5 = (((cst[1, 65, 0] * s1_0 + cst[1, 65, 1] * s1_1) + (cst[1, 65, 2] * s1_2 + cst[1, 65, 3] * s1_3)) + (cst[1, 65, 4] * s1_4 + cst[1, 65, 5] * s1_5))
+    kappa = par[PAR_KAPPA]
+    capf = 2.0 * par[PAR_H]
+    caps = 2.0 * par[PAR_H + 1]
+    iz0 = par[PAR_INV_SD]
+    iz1 = par[PAR_INV_SD + 1]
+    gp0 = sc[SC_G_FAST]
+    gm0 = sc[SC_G_FAST + 1]
+    gp1 = sc[SC_G_SLOW]
+    gm1 = sc[SC_G_SLOW + 1]
+    xb_prev = sc[SC_XB_PREV]
+    b2 = sc[SC_XB_PREV2]
+    b3 = sc[SC_XB_PREV3]
+    nb = sc[SC_NBASE]
+    pg = par[PAR_GATE_MASS]
+    pl = par[PAR_GATE_LIMIT]
+    pon = pg > 0.0
+    omu = par[PAR_OUTLIER_MU]
+    omm = par[PAR_OUTLIER_MARGIN]
+    i = i0
+    N = ft.shape[0]
+    stat = sc[SC_STAT]
+    while i < N:
+        f_t = ft[i]
+        f_n = fn[i]
+        x_b = xb[i]
+        if kidx[i] != K_NOMINAL or not (math.isfinite(f_t) and math.isfinite(f_n) and math.isfinite(x_b)):
+            break
+        if f_n > 0.0 and abs(f_t) > omu * f_n + omm:
+            break
+        vb = (x_b - xb_prev) / dt
+        e0 = f_t - ((((MH0_0 * z0_0 + MH0_1 * z0_1) + (MH0_2 * z0_2 + MH0_3 * z0_3)) + (MH0_4 * z0_4 + MH0_5 * z0_5)) + ((MHB0_0 * xb_prev + MHB0_1 * vb) + MHB0_2 * x_b))
+        t0_0 = (MD0_0 * z0_0 + MO0_0 * z0_1) + ((MB00_0 * xb_prev + MB10_0 * vb) + MK0_0 * f_t)
+        t0_1 = (MD0_1 * z0_1 + MO0_1 * z0_0) + ((MB00_1 * xb_prev + MB10_1 * vb) + MK0_1 * f_t)
+        t0_2 = (MD0_2 * z0_2 + MO0_2 * z0_3) + ((MB00_2 * xb_prev + MB10_2 * vb) + MK0_2 * f_t)
+        t0_3 = (MD0_3 * z0_3 + MO0_3 * z0_2) + ((MB00_3 * xb_prev + MB10_3 * vb) + MK0_3 * f_t)
+        t0_4 = (MD0_4 * z0_4 + MO0_4 * z0_5) + ((MB00_4 * xb_prev + MB10_4 * vb) + MK0_4 * f_t)
+        t0_5 = (MD0_5 * z0_5 + MO0_5 * z0_4) + ((MB00_5 * xb_prev + MB10_5 * vb) + MK0_5 * f_t)
+        z0_0 = t0_0
+        z0_1 = t0_1
+        z0_2 = t0_2
+        z0_3 = t0_3
+        z0_4 = t0_4
+        z0_5 = t0_5
+        e1 = f_t - ((((MH1_0 * z1_0 + MH1_1 * z1_1) + (MH1_2 * z1_2 + MH1_3 * z1_3)) + (MH1_4 * z1_4 + MH1_5 * z1_5)) + ((MHB1_0 * xb_prev + MHB1_1 * vb) + MHB1_2 * x_b))
+        t1_0 = (MD1_0 * z1_0 + MO1_0 * z1_1) + ((MB01_0 * xb_prev + MB11_0 * vb) + MK1_0 * f_t)
+        t1_1 = (MD1_1 * z1_1 + MO1_1 * z1_0) + ((MB01_1 * xb_prev + MB11_1 * vb) + MK1_1 * f_t)
+        t1_2 = (MD1_2 * z1_2 + MO1_2 * z1_3) + ((MB01_2 * xb_prev + MB11_2 * vb) + MK1_2 * f_t)
+        t1_3 = (MD1_3 * z1_3 + MO1_3 * z1_2) + ((MB01_3 * xb_prev + MB11_3 * vb) + MK1_3 * f_t)
+        t1_4 = (MD1_4 * z1_4 + MO1_4 * z1_5) + ((MB01_4 * xb_prev + MB11_4 * vb) + MK1_4 * f_t)
+        t1_5 = (MD1_5 * z1_5 + MO1_5 * z1_4) + ((MB01_5 * xb_prev + MB11_5 * vb) + MK1_5 * f_t)
+        z1_0 = t1_0
+        z1_1 = t1_1
+        z1_2 = t1_2
+        z1_3 = t1_3
+        z1_4 = t1_4
+        z1_5 = t1_5
+        z0 = e0 * iz0
+        z1 = e1 * iz1
+        gp0 = min(max(0.0, gp0 + z0 - kappa), capf)
+        gm0 = min(max(0.0, gm0 - z0 - kappa), capf)
+        gp1 = min(max(0.0, gp1 + z1 - kappa), caps)
+        gm1 = min(max(0.0, gm1 - z1 - kappa), caps)
+        stat, on = _alarm(par, f_t, f_n, max(gp0, gm0), max(gp1, gm1), False)
+        pred = 0.0
+        if pon and nb >= 3.0 and _gate(pg, pl, f_n, x_b, xb_prev, b2, b3):
+            pred = _predictive(cst, par, 66, f_t, f_n, x_b, xb_prev, b2, b3, z1_0, z1_1, z1_2, z1_3, z1_4, z1_5)
+        b3 = b2
+        b2 = xb_prev
+        xb_prev = x_b
+        nb = min(nb + 1.0, 3.0)
+        stat = max(stat, pred)
+        residual[i] = e1
+        statistic[i] = stat
+        alarm[i] = on or pred >= 1.0
+        i += 1
+        if on:
+            sc[SC_LATCH] = 1.0
+            break
+    st[0, 6, 0] = (((cst[0, 54, 0] * z0_0 + cst[0, 54, 1] * z0_1) + (cst[0, 54, 2] * z0_2 + cst[0, 54, 3] * z0_3)) + (cst[0, 54, 4] * z0_4 + cst[0, 54, 5] * z0_5))
+    st[0, 6, 1] = (((cst[0, 55, 0] * z0_0 + cst[0, 55, 1] * z0_1) + (cst[0, 55, 2] * z0_2 + cst[0, 55, 3] * z0_3)) + (cst[0, 55, 4] * z0_4 + cst[0, 55, 5] * z0_5))
+    st[0, 6, 2] = (((cst[0, 56, 0] * z0_0 + cst[0, 56, 1] * z0_1) + (cst[0, 56, 2] * z0_2 + cst[0, 56, 3] * z0_3)) + (cst[0, 56, 4] * z0_4 + cst[0, 56, 5] * z0_5))
+    st[0, 6, 3] = (((cst[0, 57, 0] * z0_0 + cst[0, 57, 1] * z0_1) + (cst[0, 57, 2] * z0_2 + cst[0, 57, 3] * z0_3)) + (cst[0, 57, 4] * z0_4 + cst[0, 57, 5] * z0_5))
+    st[0, 6, 4] = (((cst[0, 58, 0] * z0_0 + cst[0, 58, 1] * z0_1) + (cst[0, 58, 2] * z0_2 + cst[0, 58, 3] * z0_3)) + (cst[0, 58, 4] * z0_4 + cst[0, 58, 5] * z0_5))
+    st[0, 6, 5] = (((cst[0, 59, 0] * z0_0 + cst[0, 59, 1] * z0_1) + (cst[0, 59, 2] * z0_2 + cst[0, 59, 3] * z0_3)) + (cst[0, 59, 4] * z0_4 + cst[0, 59, 5] * z0_5))
+    st[0, 16, 0] = z0_0
+    st[0, 16, 1] = z0_1
+    st[0, 16, 2] = z0_2
+    st[0, 16, 3] = z0_3
+    st[0, 16, 4] = z0_4
+    st[0, 16, 5] = z0_5
+    st[1, 6, 0] = (((cst[1, 54, 0] * z1_0 + cst[1, 54, 1] * z1_1) + (cst[1, 54, 2] * z1_2 + cst[1, 54, 3] * z1_3)) + (cst[1, 54, 4] * z1_4 + cst[1, 54, 5] * z1_5))
+    st[1, 6, 1] = (((cst[1, 55, 0] * z1_0 + cst[1, 55, 1] * z1_1) + (cst[1, 55, 2] * z1_2 + cst[1, 55, 3] * z1_3)) + (cst[1, 55, 4] * z1_4 + cst[1, 55, 5] * z1_5))
+    st[1, 6, 2] = (((cst[1, 56, 0] * z1_0 + cst[1, 56, 1] * z1_1) + (cst[1, 56, 2] * z1_2 + cst[1, 56, 3] * z1_3)) + (cst[1, 56, 4] * z1_4 + cst[1, 56, 5] * z1_5))
+    st[1, 6, 3] = (((cst[1, 57, 0] * z1_0 + cst[1, 57, 1] * z1_1) + (cst[1, 57, 2] * z1_2 + cst[1, 57, 3] * z1_3)) + (cst[1, 57, 4] * z1_4 + cst[1, 57, 5] * z1_5))
+    st[1, 6, 4] = (((cst[1, 58, 0] * z1_0 + cst[1, 58, 1] * z1_1) + (cst[1, 58, 2] * z1_2 + cst[1, 58, 3] * z1_3)) + (cst[1, 58, 4] * z1_4 + cst[1, 58, 5] * z1_5))
+    st[1, 6, 5] = (((cst[1, 59, 0] * z1_0 + cst[1, 59, 1] * z1_1) + (cst[1, 59, 2] * z1_2 + cst[1, 59, 3] * z1_3)) + (cst[1, 59, 4] * z1_4 + cst[1, 59, 5] * z1_5))
+    st[1, 16, 0] = z1_0
+    st[1, 16, 1] = z1_1
+    st[1, 16, 2] = z1_2
+    st[1, 16, 3] = z1_3
+    st[1, 16, 4] = z1_4
+    st[1, 16, 5] = z1_5
+    sc[SC_G_FAST] = gp0
+    sc[SC_G_FAST + 1] = gm0
+    sc[SC_G_SLOW] = gp1
+    sc[SC_G_SLOW + 1] = gm1
+    sc[SC_XB_PREV] = xb_prev
+    sc[SC_XB_PREV2] = b2
+    sc[SC_XB_PREV3] = b3
+    sc[SC_NBASE] = nb
+    sc[SC_STAT] = stat
+    sc[SC_MODAL_Z] = 1.0
     return i

@@ -41,6 +41,7 @@ from slipguard._api import positional_deprecated
 from slipguard.errors import EstimationError
 from slipguard.estimation._layout import (
     COL_D0,
+    COL_D1,
     COL_R,
     COL_S,
     K_NOMINAL,
@@ -50,6 +51,7 @@ from slipguard.estimation._layout import (
     MAT_FT,
     MAT_Q,
     MAT_SLIDE,
+    MODAL_COND,
     N_CST,
     N_MAT,
     N_PAR,
@@ -66,6 +68,7 @@ from slipguard.estimation._layout import (
     PAR_KAPPA,
     PAR_LOAD_INDEX,
     PAR_MAX_GAP,
+    PAR_MODAL,
     PAR_MU,
     PAR_NEAR,
     PAR_OFF,
@@ -87,6 +90,16 @@ from slipguard.estimation._layout import (
     ROW_H,
     ROW_HB,
     ROW_K,
+    ROW_MB0,
+    ROW_MB1,
+    ROW_MD,
+    ROW_MH,
+    ROW_MHB,
+    ROW_MK,
+    ROW_MO,
+    ROW_MPX,
+    ROW_MV,
+    ROW_MVI,
     ROW_P,
     ROW_PB,
     ROW_PHI,
@@ -317,6 +330,89 @@ def estimate_noise_blocks(blocks: Sequence[ArrayLike], floor: float = 1.0e-3) ->
     return white_noise_std_blocks(blocks, floor)
 
 
+def modal_form(c: NDArray[np.float64], m: int, dt: float) -> float:
+    """Write the modal form of one steady filter's recursion into its rows ``ROW_MD`` .. ``ROW_MPX`` of ``c``.
+
+    The steady recursion of the posterior state (``ROW_PHI`` .. ``ROW_HB``,
+    see :mod:`slipguard.estimation._layout`) in the coordinates ``z = V^-1
+    s`` of ``Phi``'s eigenvectors: a complex pair ``a +- ib`` becomes the
+    real block ``[[a, b], [-b, a]]`` of the states ``vr, vi`` (the real and
+    imaginary parts of its eigenvector), two real modes a diagonal block.
+    The batch loop then costs 5 products a modal state rather than 10; it is
+    used only when ``V`` is well conditioned, measured with its columns of
+    unit length in coordinates scaled by the steady posterior standard
+    deviations (where the states are of one size), and when ``V^-1 Phi V``
+    is block diagonal to rounding.
+
+    Parameters
+    ----------
+    c : ndarray, shape (N_CST, NMAX)
+        One filter's constants (``cst[f]``), with its steady recursion,
+        posterior covariance and (slow filter) predictive cone rows written.
+    m : int
+        The model's states.
+    dt : float
+        The nominal sample interval, s.
+
+    Returns
+    -------
+    float
+        The condition number (inf where the modal form is not usable: the
+        rows are then left zero).
+    """
+    phi = c[ROW_PHI : ROW_PHI + m, :m].T
+    for r in (ROW_MD, ROW_MO, ROW_MB0, ROW_MB1, ROW_MK, ROW_MH, ROW_MHB):
+        c[r] = 0.0
+    c[ROW_MV : ROW_MPX + NMAX] = 0.0
+    # in coordinates scaled by the posterior standard deviations (the states span ten decades in their units)
+    d = np.sqrt(np.clip(np.diag(c[ROW_POST : ROW_POST + m, :m]), 0.0, None))
+    d[d == 0] = 1.0
+    phi_s = phi * d[None, :] / d[:, None]
+    try:
+        w, vecs = np.linalg.eig(phi_s)
+    except np.linalg.LinAlgError:
+        return math.inf
+    cols: list[NDArray[np.float64]] = []
+    reals: list[NDArray[np.float64]] = []
+    for k in range(m):
+        if w[k].imag > 0.0:  # LAPACK returns each pair together, positive imaginary part first
+            cols += [vecs[:, k].real, vecs[:, k].imag]
+        elif w[k].imag == 0.0:
+            reals.append(vecs[:, k].real)
+    if len(cols) + len(reals) != m:
+        return math.inf
+    v = np.column_stack(cols + reals)
+    norms = np.linalg.norm(v, axis=0)
+    if not np.all(norms > 0):
+        return math.inf
+    v /= norms
+    cond = float(np.linalg.cond(v))
+    if not cond <= MODAL_COND:
+        return math.inf
+    vi = np.linalg.inv(v)
+    A = vi @ phi_s @ v
+    blocks = np.zeros((m, m), dtype=bool)
+    for i in range(m):
+        blocks[i, i] = True
+        if (i ^ 1) < m:
+            blocks[i, i ^ 1] = True
+    if not np.abs(np.where(blocks, 0.0, A)).max(initial=0.0) <= 1e-11 * float(np.abs(A).max()):
+        return math.inf
+    V, Vi = v * d[:, None], vi / d[None, :]  # s = V z, z = Vi s
+    idx = np.arange(m)
+    c[ROW_MD, :m] = A[idx, idx]
+    c[ROW_MO, :m] = [A[i, i ^ 1] if (i ^ 1) < m else 0.0 for i in range(m)]
+    g0, g1, gx, K = c[ROW_G0, :m], c[ROW_G1, :m], c[ROW_GX, :m], c[ROW_K, :m]
+    # the dense recursion's inputs with xb = xb_prev + dt vb
+    c[ROW_MB0, :m], c[ROW_MB1, :m], c[ROW_MK, :m] = Vi @ (g0 + gx), Vi @ (g1 + dt * gx), Vi @ K
+    c[ROW_MH, :m] = c[ROW_H, :m] @ V
+    c[ROW_MHB, :3] = [c[ROW_HB, 0], c[ROW_HB, 1] + c[ROW_DSR, COL_D1], c[ROW_DSR, COL_D0]]
+    c[ROW_MV : ROW_MV + m, :m] = V
+    c[ROW_MVI : ROW_MVI + m, :m] = Vi
+    c[ROW_MPX : ROW_MPX + m, :NPRED] = V.T @ c[ROW_PX : ROW_PX + m, :NPRED]
+    return cond
+
+
 class _Design:
     """The packed matrices of both filters for one contact, rate and noise."""
 
@@ -396,6 +492,9 @@ class _Design:
             px, pb = self.prediction_rows(s.predict_horizon)
             self.cst[1, ROW_PX : ROW_PX + m, :NPRED] = px.T
             self.cst[1, ROW_PB : ROW_PB + 4, :NPRED] = pb.T
+        #: the condition numbers of the two filters' modal forms (the batch loop's, see modal_form)
+        self.modal_cond = tuple(modal_form(self.cst[f], m, self.dt) for f in range(2))
+        par[PAR_MODAL] = 1.0 if max(self.modal_cond) <= MODAL_COND else 0.0
 
     def prediction_rows(self, horizon: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """The stuck contact's ft at ``horizon * (1..NPRED) / NPRED`` ahead, as rows.
