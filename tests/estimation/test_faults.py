@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 
 from slipguard.estimation import _kernel
-from slipguard.estimation._layout import MODAL_COND, PAR_MODAL, ROW_K, ROW_MD, ROW_MV, ST_Z
-from slipguard.estimation.detector import DetectorSettings, SlipDetector, _design, detect, modal_form
+from slipguard.estimation._layout import PAR_MODAL, ROW_K, ROW_MD, ROW_MV, ST_Z
+from slipguard.estimation.detector import MODAL_COND, DetectorSettings, SlipDetector, _design, detect, modal_form
 from slipguard.evaluation.scores import rising_edges
 from slipguard.scenario import builtin_names, load_scenario
 from slipguard.scenario.signals import Component, Signal
@@ -142,7 +142,8 @@ def test_a_lost_force_with_a_known_base_keeps_the_base(shaken) -> None:
 def test_a_lost_sample_holds_the_statistic_and_the_latch_in_stream_and_batch() -> None:
     # hold-shake-slip alarms on 9 slips; a force sample lost inside an alarm carries no new evidence:
     # the statistic is the last one held, the latch holds (an alarm the CUSUMs latched stays on), and
-    # streaming gives what the batch path gives, sample for sample
+    # streaming gives what the batch path gives, sample for sample (to rounding: the batch loop runs the
+    # steady filters in their modal form)
     run = simulate("hold-shake-slip")
     contact = run.scenario.contact
     clean = detect(run, contact, mu=MU, noise=NOISE)
@@ -156,7 +157,7 @@ def test_a_lost_sample_holds_the_statistic_and_the_latch_in_stream_and_batch() -
     batch = _detect(_log(run, ft=ft), run)
     det = SlipDetector(contact, rate=1000.0, mu=MU, noise=NOISE)
     out = [det.update(f, n, b) for f, n, b in zip(ft.tolist(), run.fn.tolist(), run.base.tolist(), strict=True)]
-    np.testing.assert_array_equal([o[1] for o in out], batch.statistic)
+    np.testing.assert_allclose([o[1] for o in out], batch.statistic, rtol=1e-9, atol=1e-12)
     np.testing.assert_array_equal([o[2] for o in out], batch.alarm)
     assert batch.lost == lost.size and np.isnan(batch.residual[lost]).all()
     np.testing.assert_array_equal(batch.statistic[lost], batch.statistic[lost - 1])  # held, never reset to 0

@@ -31,7 +31,7 @@ __all__ = [
     "ROW_P", "ROW_POST", "ROW_C", "ROW_K", "ROW_DSR", "COL_D0", "COL_D1", "COL_S", "COL_R", "ROW_E0", "ROW_E1",
     "ROW_V0", "ROW_PHI", "ROW_G0", "ROW_G1", "ROW_GX", "ROW_H", "ROW_HB", "ROW_PX", "ROW_PB", "ROW_W", "ROW_U",
     "ROW_V", "ROW_MD", "ROW_MO", "ROW_MB0", "ROW_MB1", "ROW_MK", "ROW_MH", "ROW_MHB", "ROW_MV", "ROW_MVI", "ROW_MPX",
-    "PAR_MODAL", "MODAL_COND",
+    "PAR_MODAL",
 ]  # fmt: skip
 
 # Every slot, row and code of the detector kernel's packed arrays, named once.  The kernels
@@ -166,6 +166,3 @@ ROW_MV = ROW_MHB + 1  # NMAX rows: V, cst[f, ROW_MV + j, i] = V[j, i] (s = V z)
 ROW_MVI = ROW_MV + NMAX  # NMAX rows: V^-1 (z = V^-1 s)
 ROW_MPX = ROW_MVI + NMAX  # NMAX rows, cst[1] only: the predictive cone's ROW_PX in the modal states (V' px)
 N_CST = ROW_MPX + NMAX
-#: the largest condition number of ``V`` (columns of unit length in coordinates scaled by the
-#: steady posterior standard deviations) for which the modal form is used (the built-in contacts: below 200)
-MODAL_COND = 1.0e4

@@ -51,7 +51,6 @@ from slipguard.estimation._layout import (
     MAT_FT,
     MAT_Q,
     MAT_SLIDE,
-    MODAL_COND,
     N_CST,
     N_MAT,
     N_PAR,
@@ -328,6 +327,12 @@ def estimate_noise_blocks(blocks: Sequence[ArrayLike], floor: float = 1.0e-3) ->
         The noise standard deviation, N, at least ``floor``.
     """
     return white_noise_std_blocks(blocks, floor)
+
+
+#: the largest condition number of a steady filter's modal basis ``V`` (columns of unit length in coordinates
+#: scaled by the steady posterior standard deviations) for which the batch loop uses the modal form (see
+#: :func:`modal_form`; the built-in contacts: 2.4-196)
+MODAL_COND = 1.0e4
 
 
 def modal_form(c: NDArray[np.float64], m: int, dt: float) -> float:
