@@ -635,6 +635,7 @@ def run(mats: _A, cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx
                 continue
         if (kidx[i] != K_NOMINAL and sc[SC_TV] == SC_BAND and sc[SC_TV + 1] == SC_BAND and sc[SC_LATCH] == 0.0
                 and sc[SC_SINCE_USED] == 0.0):
+            sc[SC_MODAL_Z] = 0.0  # the band loop moves the state on (as a step does): ST_Z no longer holds it
             j = _band_loop(cst, par, st, sc, ft, fn, xb, kidx, dtv, i, lo, fseg, fband, residual, statistic, alarm)
             if j > i:
                 i = j
