@@ -104,3 +104,27 @@ def test_the_command_line_adds_the_dither(tmp_path: Path, capsys: pytest.Capture
     assert main(["control", "payload-bump", "--mu", "0.6", "--controller", "cone", "--dither", "-o",
                  str(tmp_path / "bad.csv")]) == 2
     assert "option of the kf controller" in capsys.readouterr().err
+
+
+def test_without_mu_the_dither_is_required() -> None:
+    c = Contact()
+    with pytest.raises(EstimationError, match="or a dither"):
+        GripController(c, rate=1000.0, mu=None)
+    with pytest.raises(EstimationError, match="runs the dither's lock-in itself"):
+        GripController(c, rate=1000.0, mu=0.6, method="dither", dither=True)
+
+
+@pytest.mark.parametrize(("name", "truth", "tol"), [("payload-bump", 0.6, 0.05), ("wet-surface", 0.6 * 0.45, 0.15)])
+def test_with_a_dither_mu_hat_is_learned_at_the_first_slip(name: str, truth: float, tol: float) -> None:
+    from slipguard.evaluation.control_scores import closed_loop_run, control_score
+
+    sc = sg.load_scenario(name)
+    run = closed_loop_run(sc, "kf", None, dither=True)
+    mu_hat = np.asarray(run["mu_hat"])
+    slid = np.flatnonzero(np.asarray(run["sliding"]).astype(bool))
+    onset = run.t[slid[0]]
+    known = np.flatnonzero(np.isfinite(mu_hat))
+    assert known.size and run.t[known[0]] >= onset  # unknown until the contact has slid
+    assert np.all(np.isfinite(mu_hat[known[0]:]))
+    assert mu_hat[-1] == pytest.approx(truth, rel=tol)  # against the simulator's mu_d (times mu_scale)
+    assert not control_score(run, "kf")["lost"]

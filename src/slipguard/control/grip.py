@@ -459,6 +459,11 @@ def ft_plausible(ft: float, fn: float, mu: float, ratio: float, tol: float) -> b
 
 # --------------------------------------------------------------------------- the controller
 
+#: with no mu_hat yet, a reading |ft| > outlier_ratio * this * fn + outlier_tol is a spike (no contact is that sticky)
+UNKNOWN_MU_BOUND = 2.0
+#: the dither's coupling is taken as mu_hat while its standard deviation is at most this fraction of it
+DITHER_READING = 0.05
+
 
 @dataclass(frozen=True)
 class GripSettings:
@@ -568,8 +573,11 @@ class GripController:
         The contact's model parameters (for the detector).
     rate : float
         Sensor and control rate, Hz.
-    mu : float
-        Friction estimate mu_hat (from exploration), > 0.
+    mu : float, optional
+        Friction estimate mu_hat (from exploration), > 0.  With a dither it
+        may be left out: mu_hat is then unknown (NaN) and the grasp's first
+        force is held until the first slip, where the dither's lock-in (or
+        the boost's |ft|/fn) measures it (docs/dither.md).
     method : str
         Detector method (``"kf"`` or a detector baseline).
     actuator : Actuator, optional
@@ -620,10 +628,17 @@ class GripController:
     """
 
     @positional_deprecated(2, ("rate", "mu", "method", "actuator", "delay", "noise", "settings"))
-    def __init__(self, contact: Contact, *, rate: float, mu: float, method: str = "kf",
+    def __init__(self, contact: Contact, *, rate: float, mu: float | None = None, method: str = "kf",
                  settings: GripSettings | None = None, actuator: Actuator | None = None, delay: int = 0,
                  noise: float | None = None, dither: Dither | bool | None = None) -> None:  # fmt: skip
-        self.mu0 = check_mu(mu)
+        if mu is None and not dither:
+            msg = "the grip controller needs the friction estimate mu, or a dither (dither=True) to measure it"
+            raise EstimationError(msg)
+        if method == "dither":
+            msg = ("the controller's detector is method 'kf' or a baseline; it runs the dither's lock-in itself "
+                   "alongside when given dither=")  # fmt: skip
+            raise EstimationError(msg)
+        self.mu0: float | None = None if mu is None else check_mu(mu)
         if not (math.isfinite(rate) and rate > 0):
             msg = f"the control rate must be > 0 Hz, got {rate!r}"
             raise EstimationError(msg)
@@ -638,7 +653,7 @@ class GripController:
         self.slow_gains = tracker_gains(s.rate_bandwidth, self.dt)
         self._noise = noise
         self.detector = self._new_detector()
-        self.mu_hat = self.mu0
+        self.mu_hat = math.nan if self.mu0 is None else self.mu0
         self.residual = math.nan
         self.alarm = False
         self.episode = False
@@ -675,6 +690,29 @@ class GripController:
             dither = default_dither(contact, self.actuator, self.rate)
         self.dither: Dither | None = dither or None
         self._dither_amp = 0.0 if self.dither is None else command_amplitude(self.dither, self.actuator)
+        self.lockin: Any = None  # the dither's lock-in (estimation.dither.DitherEngine), once the noise is known
+        self._dither_readings: list[float] = []  # its mu readings in the present sliding stretch
+
+    @property
+    def _mu_known(self) -> bool:
+        return not math.isnan(self.mu_hat)
+
+    def _listen(self, ft: float, fn: float, t: float) -> None:
+        """Feed the dither's lock-in; while it reads the contact sliding, mu_hat is its coupling (docs/dither.md)."""
+        if self.lockin is None:
+            noise = getattr(self.detector, "noise", None) if self._noise is None else self._noise
+            if noise is None or self.dither is None:
+                return
+            from slipguard.estimation.dither import DitherEngine
+
+            self.lockin = DitherEngine(self.contact, self.rate, float(noise), self.dither.frequency)
+        self.lockin.update(ft, fn, 0.0, t)
+        lk = self.lockin
+        if lk.sliding and lk.tellable and lk.sigma <= DITHER_READING * lk.b:
+            self._dither_readings.append(lk.b)
+            self.mu_hat = max(median(self._dither_readings), self.settings.mu_floor)
+        elif not lk.sliding:
+            self._dither_readings = []
 
     def _new_detector(self) -> Any:
         from slipguard.estimation.detector import SlipDetector
@@ -691,7 +729,8 @@ class GripController:
         if math.isnan(self._fn_valid):
             return True
         s = self.settings
-        ok = ft_plausible(ft, max(fn, self._fn_valid), max(self.mu0, self.mu_hat), s.outlier_ratio, s.outlier_tol)
+        bound = max(self.mu0 or 0.0, self.mu_hat) if self._mu_known else UNKNOWN_MU_BOUND
+        ok = ft_plausible(ft, max(fn, self._fn_valid), bound, s.outlier_ratio, s.outlier_tol)
         if ok and self._since + self.delay + 1 < (self._cmds.maxlen or 0):
             lo = min(self._fn_valid, *self._cmds) if self._cmds else self._fn_valid
             hi = max(self._fn_valid, *self._cmds) if self._cmds else self._fn_valid
@@ -717,6 +756,8 @@ class GripController:
         data asks for more.
         """
         s, act = self.settings, self.actuator
+        if not self._mu_known:  # nothing to scale a load with: the grasp's first force
+            return max(self._fn_start if math.isfinite(self._fn_start) else act.fn_max, self._floor)
         load = max(self._recent, self._hold)
         return max(grip_target(load, self.mu_hat, s.delta, act.fn_min, act.fn_max), self._floor)
 
@@ -814,10 +855,15 @@ class GripController:
         if short:
             # a reading needs the detector's word that the contact slides now: a stuck contact whose
             # load happens to rise with the grip shows the same window
-            ratio = sliding_ratio(self._ft_win, self._fn_win, s.steady, s.excite) if self.alarm else math.nan
+            told = self.alarm or (self.lockin is not None and self.lockin.sliding)
+            ratio = sliding_ratio(self._ft_win, self._fn_win, s.steady, s.excite) if told else math.nan
             if math.isfinite(ratio):
                 self._readings.append(ratio)
-                self.mu_hat = mu_on_slip(self._mu_before, median(self._readings), s.tol, s.mu_floor)
+                if math.isnan(self._mu_before):  # nothing known yet: the sliding contact's ratio is mu_hat
+                    if not self._dither_readings:
+                        self.mu_hat = max(median(self._readings), s.mu_floor)
+                else:
+                    self.mu_hat = mu_on_slip(self._mu_before, median(self._readings), s.tol, s.mu_floor)
             self._short += 1
             if self._short >= self._n_esc:
                 self._floor = max(self._floor, min((1.0 + s.boost) * fn, self.actuator.fn_max))
@@ -837,6 +883,9 @@ class GripController:
         if not self.episode:
             self._hold = max(self._hold - s.hold_decay * self.dt, 0.0)
         need = max(demand(force, self._slow_rate, self.residual, self.lead, s.k_r), self._hold)
+        if not self._mu_known:  # mu_hat not measured yet: hold the grasp (and a slip episode's floor)
+            start = self._fn_start if math.isfinite(self._fn_start) else act.fn_max
+            return max(start, self._floor)
         target = grip_target(need, self.mu_hat, s.delta, act.fn_min, act.fn_max)
         if math.isnan(self.residual) and math.isfinite(self._fn_start):
             target = max(target, self._fn_start)  # the detector is still learning the noise: hold the grasp
@@ -887,6 +936,11 @@ class GripController:
             return self._blind(now)
         check, self._check = self._check, None
         onset = self._observe(ft, fn, self._bases[0], now)
+        if self.dither is not None:
+            was = self.lockin is not None and self.lockin.sliding
+            self._listen(ft, fn, now - self.delay * self.dt)
+            if self.lockin is not None and self.lockin.sliding and not was:
+                onset = True  # the lock-in reads the contact sliding: a slip the force-only alarm may have missed
         if check is not None:
             self._undo_spike(check, ft)
         if onset:

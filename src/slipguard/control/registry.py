@@ -69,7 +69,7 @@ def check_controller(name: str) -> str:
 
 
 @positional_deprecated(2, ("rate", "mu", "actuator"))
-def make_controller(name: str, contact: Contact, *, rate: float, mu: float, actuator: Actuator | None = None,
+def make_controller(name: str, contact: Contact, *, rate: float, mu: float | None, actuator: Actuator | None = None,
                     **kwargs: Any) -> Any:  # fmt: skip
     """A fresh controller by name (:data:`CONTROLLER_NAMES`).
 
@@ -81,8 +81,8 @@ def make_controller(name: str, contact: Contact, *, rate: float, mu: float, actu
         The contact's model parameters.
     rate : float
         Control rate, Hz.
-    mu : float
-        Friction estimate mu_hat, > 0.
+    mu : float or None
+        Friction estimate mu_hat, > 0 (None: only ``"kf"`` with a ``dither``).
     actuator : Actuator, optional
         The actuator as the robot knows it.
     **kwargs
@@ -104,7 +104,8 @@ def resolve_controller(controller: Controller | str, scenario: Scenario, *, mu: 
     scenario : Scenario
         The scenario the controller will command.
     mu : float, optional
-        Friction estimate mu_hat, > 0; needed for a controller given by name.
+        Friction estimate mu_hat, > 0; needed for a controller given by name
+        (except ``"kf"`` with a ``dither``, which measures it).
     **kwargs
         Passed to a controller built by name (its ``delay``, ``noise``, ...).
 
@@ -114,7 +115,7 @@ def resolve_controller(controller: Controller | str, scenario: Scenario, *, mu: 
     """
     if isinstance(controller, str):
         check_controller(controller)
-        if mu is None:
+        if mu is None and not (controller == "kf" and kwargs.get("dither")):
             msg = f"the controller {controller!r} is given by name, so it needs the friction estimate mu"
             raise EstimationError(msg)
         if controller == "kf" and scenario.sensor.delay:
