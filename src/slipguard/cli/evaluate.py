@@ -53,6 +53,13 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p.add_argument("--engine", choices=ENGINES, default="lugre",
                    help="simulate on slipguard's LuGre model (default) or on MuJoCo's contact (slipguard[mujoco]); "
                         "with --control, MuJoCo's pressing motor is what the controller commands")  # fmt: skip
+    p.add_argument("--dither", action="store_true",
+                   help="add the default grip dither to each scenario and score the dither method (force only, "
+                        "no mu_hat) against kf with mu_hat and the cone with the true mu_d, with its mu_hat "
+                        "against the truth; with --control: the dither's grip cost to the KF law and the law "
+                        "with a dither and no mu_hat (docs/dither.md)")  # fmt: skip
+    p.add_argument("--dither-amplitude", type=float, metavar="N",
+                   help="with --dither: its amplitude in fn, N (default 0.06)")
     add_control_arguments(p)
     p.set_defaults(func=run)
 
@@ -61,6 +68,14 @@ def run(args: argparse.Namespace) -> int:
     from slipguard.io.tables import check_outputs
 
     check_outputs(("--json", args.json))
+    if args.dither_amplitude is not None and not args.dither:
+        msg = "--dither-amplitude goes with --dither"
+        raise EstimationError(msg)
+    if args.dither and args.dither_amplitude is not None and not args.dither_amplitude > 0:
+        msg = f"--dither-amplitude must be > 0, got {args.dither_amplitude}"
+        raise EstimationError(msg)
+    if args.dither:
+        return _run_dither(args)
     if getattr(args, "control", False):
         return run_control_cli(args)
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
@@ -72,6 +87,32 @@ def run(args: argparse.Namespace) -> int:
     if args.engine != "lugre":
         print(f"# runs simulated on {args.engine} (docs/foreign-contacts.md)\n")
     print("\n\n".join(format_table(rows, s) for s in settings))
+    if args.json:
+        Path(args.json).write_text(json.dumps(rows, indent=1) + "\n", encoding="utf-8")
+    return 0
+
+
+def _run_dither(args: argparse.Namespace) -> int:
+    """``evaluate SUITE --dither [--control]``: the dithered suite's detection table, or the dither's grip cost."""
+    from slipguard.evaluation import dither_scores as ds
+
+    if args.engine != "lugre":
+        msg = "--dither is scored on the lugre engine only"
+        raise EstimationError(msg)
+    if getattr(args, "control", False):
+        from slipguard.evaluation.control_scores import friction_estimate
+        from slipguard.evaluation.suite import expand_suite
+
+        closed = [s for s in expand_suite(args.suite) if s.actuator is not None]
+        if not closed:
+            msg = "no closed-loop scenario (with an [actuator]) among the given ones"
+            raise EstimationError(msg)
+        mu = friction_estimate(args.mu, args.explore)
+        rows = ds.grip_cost(closed, mu)
+        print(f"mu_hat {mu:.4f} for the runs given one\n" + ds.format_grip_cost(rows))
+    else:
+        rows = ds.evaluate_dithered(args.suite, args.dither_amplitude)
+        print(ds.format_dithered(rows))
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=1) + "\n", encoding="utf-8")
     return 0
