@@ -33,3 +33,14 @@ def test_the_command_line(capsys: pytest.CaptureFixture[str]) -> None:
     assert "dither (force only, no mu_hat)" in capsys.readouterr().out
     assert main(["evaluate", "ramp-to-slip", "--dither-amplitude", "0.1"]) == 2
     assert "goes with --dither" in capsys.readouterr().err
+
+
+def test_a_given_frequency_and_corner_are_used(capsys: pytest.CaptureFixture[str]) -> None:
+    rows = evaluate_dithered(["ramp-to-slip"], frequency=30.0, bandwidth=4.0)
+    dither = next(r for r in rows if r["method"] == "dither")
+    assert dither["frequency"] == pytest.approx(30.0, abs=0.05)  # found again in fn
+    assert dither["detected"] == 1 and 0 < dither["sigma_stuck"] < 0.02
+    assert main(["evaluate", "ramp-to-slip", "--dither-bandwidth", "4"]) == 2
+    assert "goes with --dither" in capsys.readouterr().err
+    assert main(["evaluate", "--control", "payload-bump", "--dither", "--dither-frequency", "30", "--mu", "0.6"]) == 2
+    assert "without --control" in capsys.readouterr().err

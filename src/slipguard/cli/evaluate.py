@@ -60,6 +60,11 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
                         "with a dither and no mu_hat (docs/dither.md)")  # fmt: skip
     p.add_argument("--dither-amplitude", type=float, metavar="N",
                    help="with --dither: its amplitude in fn, N (default 0.06)")
+    p.add_argument("--dither-frequency", type=float, metavar="HZ",
+                   help="with --dither (not --control): its frequency, Hz (default: from each contact's resonances)")
+    p.add_argument("--dither-bandwidth", type=float, metavar="HZ",
+                   help="with --dither (not --control): the lock-in's corner, Hz (default: a third of the distance "
+                        "to the nearest stuck mode or to half the dither)")  # fmt: skip
     add_control_arguments(p)
     p.set_defaults(func=run)
 
@@ -68,12 +73,18 @@ def run(args: argparse.Namespace) -> int:
     from slipguard.io.tables import check_outputs
 
     check_outputs(("--json", args.json))
-    if args.dither_amplitude is not None and not args.dither:
-        msg = "--dither-amplitude goes with --dither"
-        raise EstimationError(msg)
-    if args.dither and args.dither_amplitude is not None and not args.dither_amplitude > 0:
-        msg = f"--dither-amplitude must be > 0, got {args.dither_amplitude}"
-        raise EstimationError(msg)
+    for flag in ("dither_amplitude", "dither_frequency", "dither_bandwidth"):
+        v = getattr(args, flag)
+        name = "--" + flag.replace("_", "-")
+        if v is not None and not args.dither:
+            msg = f"{name} goes with --dither"
+            raise EstimationError(msg)
+        if v is not None and not v > 0:
+            msg = f"{name} must be > 0, got {v}"
+            raise EstimationError(msg)
+        if v is not None and flag != "dither_amplitude" and getattr(args, "control", False):
+            msg = f"{name} is an option of the dithered detection (--dither without --control)"
+            raise EstimationError(msg)
     if args.dither:
         return _run_dither(args)
     if getattr(args, "control", False):
@@ -111,7 +122,7 @@ def _run_dither(args: argparse.Namespace) -> int:
         rows = ds.grip_cost(closed, mu)
         print(f"mu_hat {mu:.4f} for the runs given one\n" + ds.format_grip_cost(rows))
     else:
-        rows = ds.evaluate_dithered(args.suite, args.dither_amplitude)
+        rows = ds.evaluate_dithered(args.suite, args.dither_amplitude, args.dither_frequency, args.dither_bandwidth)
         print(ds.format_dithered(rows))
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=1) + "\n", encoding="utf-8")

@@ -1863,7 +1863,8 @@ def _detect_dither(t: NDArray[np.float64], dt: NDArray[np.float64], ft: NDArray[
         need = float(np.nanmin(res.sigma)) * s.h / s.b_on if np.isfinite(res.sigma).any() else math.inf
         msg = (f"the grip's variation at {frequency:.4g} Hz is too small to tell sliding from stuck anywhere in the "
                f"log: fn varies there by {1e3 * amplitude:.3g} mN (median amplitude) against ft's noise of "
-               f"{1e3 * sigma:.3g} mN, so the coupling of ft to fn is known to +-{float(np.nanmin(res.sigma)):.3g} "
+               f"{1e3 * sigma:.3g} mN and the force ft shows beside that frequency (a load step, a shake, a ring), "
+               f"so the coupling of ft to fn is known to +-{float(np.nanmin(res.sigma)):.3g} "
                f"at best and {s.b_on:g} must be {s.h:g} of those; a dither about {need:.3g} times larger "
                "(or a lower lock-in bandwidth) would do")  # fmt: skip
         raise EstimationError(msg)

@@ -32,7 +32,7 @@ __all__ = ["MU_TOLERANCE", "dithered", "evaluate_dithered", "format_dithered", "
 MU_TOLERANCE = 0.05
 
 
-def dithered(scenario: Scenario, amplitude: float | None = None) -> Scenario:
+def dithered(scenario: Scenario, amplitude: float | None = None, frequency: float | None = None) -> Scenario:
     """The scenario with the default dither added to its grip (an open-loop ``[[grip]]`` sine).
 
     Parameters
@@ -41,6 +41,8 @@ def dithered(scenario: Scenario, amplitude: float | None = None) -> Scenario:
         The scenario.
     amplitude : float, optional
         Amplitude in fn, N (default :data:`~slipguard.control.dither.DEFAULT_AMPLITUDE`).
+    frequency : float, optional
+        Frequency, Hz (default: the rule's).
 
     Raises
     ------
@@ -48,9 +50,12 @@ def dithered(scenario: Scenario, amplitude: float | None = None) -> Scenario:
         When no dither frequency fits the contact and the sensor
         (:func:`~slipguard.control.dither.default_dither`).
     """
-    from slipguard.control.dither import default_dither
+    from slipguard.control.dither import DEFAULT_AMPLITUDE, Dither, default_dither
 
-    d = default_dither(scenario.contact, None, scenario.sensor.rate, amplitude)
+    if frequency is None:
+        d = default_dither(scenario.contact, None, scenario.sensor.rate, amplitude)
+    else:
+        d = Dither(DEFAULT_AMPLITUDE if amplitude is None else amplitude, frequency)
     sine = Component("sine", {"amplitude": d.amplitude, "frequency": d.frequency})
     return scenario.replace(grip=Signal((*scenario.grip.components, sine), scenario.grip.default),
                             name=f"{scenario.label} (dithered)")  # fmt: skip
@@ -66,7 +71,14 @@ def _mu_scores(run: Any, sliding: np.ndarray, mu_hat: np.ndarray) -> dict[str, f
             "mu_err_median": float(np.median(err))}  # fmt: skip
 
 
-def evaluate_dithered(suite: Iterable[str | Path], amplitude: float | None = None) -> list[dict[str, Any]]:
+def _sigma_stuck(run: Any, res: Any) -> float:
+    """The median uncertainty of the coupling where the contact is truly stuck and the lock-in can tell."""
+    stuck = ~np.asarray(run["sliding"]).astype(bool) & res.tellable
+    return float(np.median(res.mu_std[stuck])) if stuck.any() else float("nan")
+
+
+def evaluate_dithered(suite: Iterable[str | Path], amplitude: float | None = None, frequency: float | None = None,
+                      bandwidth: float | None = None) -> list[dict[str, Any]]:  # fmt: skip
     """Simulate the dithered suite and score ``dither`` (force only) against ``kf`` (mu_hat) and the true cone.
 
     Parameters
@@ -75,16 +87,22 @@ def evaluate_dithered(suite: Iterable[str | Path], amplitude: float | None = Non
         Scenario files, folders, built-in names, or ``builtin``.
     amplitude : float, optional
         The dither's amplitude in fn, N.
+    frequency : float, optional
+        The dither's frequency, Hz (default: the rule's, per scenario).
+    bandwidth : float, optional
+        The lock-in's corner, Hz (default: the rule's).
 
     Returns
     -------
     list of dict
         Per scenario and method: ``scenario, method, events, detected,
         delays (s), false_alarms, minutes`` and for ``dither`` ``mu_samples,
-        mu_within, mu_err_median``; a scenario no dither fits, or whose
+        mu_within, mu_err_median, sigma_stuck`` (the median ``mu_std``
+        where the contact is truly stuck and the lock-in can tell); a scenario no dither fits, or whose
         dither cannot tell, has a row with ``refused`` (the reason).
     """
     from slipguard.estimation.detector import detect
+    from slipguard.estimation.dither import DitherSettings
     from slipguard.evaluation.scores import score_detection
     from slipguard.evaluation.suite import MU_FACTOR, expand_suite
     from slipguard.sim import simulate_many
@@ -93,7 +111,7 @@ def evaluate_dithered(suite: Iterable[str | Path], amplitude: float | None = Non
     rows: list[dict[str, Any]] = []
     for sc in expand_suite(suite):
         try:
-            scenarios.append(dithered(sc, amplitude))
+            scenarios.append(dithered(sc, amplitude, frequency))
         except EstimationError as exc:
             rows.append({"scenario": sc.label, "method": "dither", "refused": str(exc)})
     for run in simulate_many(scenarios):
@@ -101,12 +119,13 @@ def evaluate_dithered(suite: Iterable[str | Path], amplitude: float | None = Non
         contact, events = run.scenario.contact, run.events()
         log = {"t": run.t, "ft": run.ft, "fn": run.fn, "base": run.base}
         try:
-            res = detect(log, contact, method="dither")
+            res = detect(log, contact, method="dither", settings=DitherSettings(bandwidth=bandwidth))
         except EstimationError as exc:
             rows.append({"scenario": label, "method": "dither", "refused": str(exc)})
         else:
             rows.append({"scenario": label, "method": "dither", **score_detection(run.t, res.alarm, events).as_dict(),
-                         **_mu_scores(run, res.sliding, res.mu_hat), "frequency": res.dither_frequency})  # fmt: skip
+                         **_mu_scores(run, res.sliding, res.mu_hat), "frequency": res.dither_frequency,
+                         "sigma_stuck": _sigma_stuck(run, res)})  # fmt: skip
         for method, mu, name in (("kf", MU_FACTOR * contact.mu_d, "kf (mu_hat)"),
                                  ("cone", contact.mu_d, "cone (true mu_d)")):  # fmt: skip
             res = detect(log, contact, mu=mu, method=method)
@@ -119,7 +138,7 @@ def format_dithered(rows: Sequence[dict[str, Any]]) -> str:
     from slipguard.evaluation.suite import summarise
 
     head = (f"{'scenario':20s} {'method':17s} {'events':>6s} {'found':>5s} {'med ms':>7s} {'p95 ms':>7s} "
-            f"{'FA/min':>7s} {'mu<5%':>6s} {'mu err':>7s}")  # fmt: skip
+            f"{'FA/min':>7s} {'mu<5%':>6s} {'mu err':>7s} {'sigma_b':>7s}")  # fmt: skip
     lines = ["dithered scenarios: dither (force only, no mu_hat) against kf (mu_hat) and the cone (true mu_d)", head]
 
     def ms(d: Sequence[float], q: float) -> str:
@@ -134,6 +153,7 @@ def format_dithered(rows: Sequence[dict[str, Any]]) -> str:
         if "mu_within" in r:
             mu = f" {100 * r['mu_within']:5.0f}% {100 * r['mu_err_median']:6.1f}%" if r["mu_samples"] else \
                 f" {'-':>6s} {'-':>7s}"  # fmt: skip
+            mu += f" {r['sigma_stuck']:7.4f}"
         lines.append(f"{r['scenario']:20s} {r['method']:17s} {s.events:6d} {s.detected:5d} {ms(s.delays, 50):>7s} "
                      f"{ms(s.delays, 95):>7s} {s.false_alarm_rate:7.2f}{mu}")  # fmt: skip
     for m in dict.fromkeys(str(r["method"]) for r in rows):
