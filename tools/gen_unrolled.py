@@ -131,23 +131,23 @@ def _predictive_source(n: int) -> str:
     is ``M / dt^2``, ``par[PAR_GATE_LIMIT]`` is ``gate mu_hat``).  ``_predictive``, called
     only while it is open, is the largest of ``|ft|`` and the predicted
     ``|ft|`` at the NPRED horizons, over ``near mu_hat fn`` (the alarm level
-    is 1); ``x0..`` is the slow filter's posterior state, in the coordinates
-    of the rows ``r`` on (``ROW_PX``; ``ROW_MPX``: its modal form).
+    is 1); ``x0..`` is the slow filter's posterior state.  The batch loops
+    write the same expressions inline (:func:`_loop_source`).
     """
     xs = ", ".join(f"x{j}: float" for j in range(n))
     L = ["def _gate(pg: float, pl: float, fn: float, b0: float, b1: float, b2: float, b3: float) -> bool:",
          "    return fn > 0.0 and pg * abs(2.0 * b0 - 5.0 * b1 + 4.0 * b2 - b3) >= pl * fn",
          "", "",
-         f"@njit((_R3, _RV, nt.int64) + (_F8,) * {6 + n}, cache=True)",
-         "def _predictive(cst: _A, par: _A, r: int, ft: float, fn: float, b0: float, b1: float, b2: float, b3: float, "
+         f"@njit((_R3, _RV) + (_F8,) * {6 + n}, cache=True)",
+         "def _predictive(cst: _A, par: _A, ft: float, fn: float, b0: float, b1: float, b2: float, b3: float, "
          f"{xs}) -> float:",
          "    u = abs(ft)"]
     for h in range(NPRED):  # horizon h in column h
-        terms = " + ".join(f"cst[1, r + {j}, {h}] * x{j}" for j in range(n))
+        terms = " + ".join(f"cst[1, {ROW_PX + j}, {h}] * x{j}" for j in range(n))
         bterms = " + ".join(f"cst[1, {ROW_PB + j}, {h}] * b{j}" for j in range(4))
         L.append(f"    p{h} = {terms} + {bterms}")
     L += [f"    u = max(u, abs(p{h}))" for h in range(NPRED)]
-    L += ["    q: float = u / (par[PAR_NEAR] * (par[PAR_MU] * fn))", "    return q"]
+    L += ["    r: float = u / (par[PAR_NEAR] * (par[PAR_MU] * fn))", "    return r"]
     return "\n".join(L) + "\n"
 
 
@@ -194,6 +194,11 @@ def _loop_source(n: int, modal: bool = False) -> str:
             L += [f"    P{a}_{j}_{i} = cst[{a}, {ROW_PHI + j}, {i}]" for j in range(n)]
             L += [f"    G0{a}_{i} = cst[{a}, {ROW_G0}, {i}]", f"    G1{a}_{i} = cst[{a}, {ROW_G1}, {i}]",
                   f"    GX{a}_{i} = cst[{a}, {ROW_GX}, {i}]", f"    K{a}_{i} = cst[{a}, {ROW_K}, {i}]"]
+    cone = ROW_MPX if modal else ROW_PX
+    for h in range(NPRED):  # the predictive cone's coefficients (its rows from ``cone``), as _predictive reads them
+        L += [f"    PX{j}_{h} = cst[1, {cone + j}, {h}]" for j in range(n)]
+        L += [f"    PB{j}_{h} = cst[1, {ROW_PB + j}, {h}]" for j in range(4)]
+    L += ["    near = par[PAR_NEAR]", "    mu = par[PAR_MU]"]
     L += ["    kappa = par[PAR_KAPPA]", "    capf = 2.0 * par[PAR_H]", "    caps = 2.0 * par[PAR_H + 1]",
           "    iz0 = par[PAR_INV_SD]", "    iz1 = par[PAR_INV_SD + 1]",
           "    gp0 = sc[SC_G_FAST]", "    gm0 = sc[SC_G_FAST + 1]", "    gp1 = sc[SC_G_SLOW]",
@@ -233,15 +238,24 @@ def _loop_source(n: int, modal: bool = False) -> str:
         L.append(f"        e{a} = {e}")
         L += [f"        t{a}_{i} = {rows[i]}" for i in range(n)]
         L += [f"        s{a}_{i} = t{a}_{i}" for i in range(n)]
-    s1 = ", ".join(f"{'z' if modal else 's'}1_{j}" for j in range(n))
-    cone = ROW_MPX if modal else ROW_PX
+    x1 = "z1_" if modal else "s1_"
+    # the predictive cone inline (the expressions of _gate and _predictive, in their order: the same numbers
+    # as the step's calls; a call from the loop is not inlined and costs a fifth of the loop)
+    cone_lines = ["            u = abs(f_t)"]
+    for h in range(NPRED):
+        terms = " + ".join([f"PX{j}_{h} * {x1}{j}" for j in range(n)]
+                           + [f"PB{j}_{h} * {b}" for j, b in enumerate(("x_b", "xb_prev", "b2", "b3"))])
+        cone_lines.append(f"            p{h} = {terms}")
+    cone_lines += [f"            u = max(u, abs(p{h}))" for h in range(NPRED)]
+    cone_lines.append("            pred = u / (near * (mu * f_n))")
     L += ["        z0 = e0 * iz0", "        z1 = e1 * iz1",
           "        gp0 = min(max(0.0, gp0 + z0 - kappa), capf)", "        gm0 = min(max(0.0, gm0 - z0 - kappa), capf)",
           "        gp1 = min(max(0.0, gp1 + z1 - kappa), caps)", "        gm1 = min(max(0.0, gm1 - z1 - kappa), caps)",
           "        stat, on = _alarm(par, f_t, f_n, max(gp0, gm0), max(gp1, gm1), False)",
           "        pred = 0.0",
-          "        if pon and nb >= 3.0 and _gate(pg, pl, f_n, x_b, xb_prev, b2, b3):",
-          f"            pred = _predictive(cst, par, {cone}, f_t, f_n, x_b, xb_prev, b2, b3, {s1})",
+          "        if pon and nb >= 3.0 and (f_n > 0.0"
+          " and pg * abs(2.0 * x_b - 5.0 * xb_prev + 4.0 * b2 - b3) >= pl * f_n):",
+          *cone_lines,
           "        b3 = b2", "        b2 = xb_prev", "        xb_prev = x_b", "        nb = min(nb + 1.0, 3.0)",
           "        stat = max(stat, pred)",
           "        residual[i] = e1", "        statistic[i] = stat", "        alarm[i] = on or pred >= 1.0",

@@ -71,7 +71,6 @@ from slipguard.estimation._layout import (
     ROW_K,
     ROW_P,
     ROW_POST,
-    ROW_PX,
     ROW_U,
     ROW_V,
     ROW_V0,
@@ -459,7 +458,7 @@ def step(mats: _A, cst: _A, par: _A, st: _A, sc: _A, ft: float, fn: float, xb: f
     pred = 0.0
     if (par[PAR_GATE_MASS] > 0.0 and k == K_NOMINAL and sc[SC_NBASE] >= 3.0
             and _gate(par[PAR_GATE_MASS], par[PAR_GATE_LIMIT], fn, xb, b1, b2, sc[SC_XB_PREV3])):
-        pred = _predictive(cst, par, ROW_PX, ft, fn, xb, b1, b2, sc[SC_XB_PREV3], st[1, ST_X, 0], st[1, ST_X, 1],
+        pred = _predictive(cst, par, ft, fn, xb, b1, b2, sc[SC_XB_PREV3], st[1, ST_X, 0], st[1, ST_X, 1],
                            st[1, ST_X, 2], st[1, ST_X, 3], st[1, ST_X, 4], st[1, ST_X, 5])  # fmt: skip
     if k == K_NOMINAL:
         sc[SC_XB_PREV3] = b2
