@@ -198,7 +198,8 @@ def _loop_source(n: int, modal: bool = False) -> str:
     for h in range(NPRED):  # the predictive cone's coefficients (its rows from ``cone``), as _predictive reads them
         L += [f"    PX{j}_{h} = cst[1, {cone + j}, {h}]" for j in range(n)]
         L += [f"    PB{j}_{h} = cst[1, {ROW_PB + j}, {h}]" for j in range(4)]
-    L += ["    near = par[PAR_NEAR]", "    mu = par[PAR_MU]"]
+    L += ["    near = par[PAR_NEAR]", "    mu = par[PAR_MU]", "    ih0 = par[PAR_INV_H]",
+          "    ih1 = par[PAR_INV_H + 1]"]
     L += ["    kappa = par[PAR_KAPPA]", "    capf = 2.0 * par[PAR_H]", "    caps = 2.0 * par[PAR_H + 1]",
           "    iz0 = par[PAR_INV_SD]", "    iz1 = par[PAR_INV_SD + 1]",
           "    gp0 = sc[SC_G_FAST]", "    gm0 = sc[SC_G_FAST + 1]", "    gp1 = sc[SC_G_SLOW]",
@@ -251,7 +252,11 @@ def _loop_source(n: int, modal: bool = False) -> str:
     L += ["        z0 = e0 * iz0", "        z1 = e1 * iz1",
           "        gp0 = min(max(0.0, gp0 + z0 - kappa), capf)", "        gm0 = min(max(0.0, gm0 - z0 - kappa), capf)",
           "        gp1 = min(max(0.0, gp1 + z1 - kappa), caps)", "        gm1 = min(max(0.0, gm1 - z1 - kappa), caps)",
-          "        stat, on = _alarm(par, f_t, f_n, max(gp0, gm0), max(gp1, gm1), False)",
+          # the statistic and the rising alarm inline (the expressions of _logic.alarm with the latch off)
+          "        stat = max(gp0, gm0) * ih0",
+          "        if mu > 0.0 and abs(f_t) >= near * (mu * max(f_n, 0.0)):",
+          "            stat = max(stat, max(gp1, gm1) * ih1)",
+          "        on = stat >= 1.0",
           "        pred = 0.0",
           "        if pon and nb >= 3.0 and (f_n > 0.0"
           " and pg * abs(2.0 * x_b - 5.0 * xb_prev + 4.0 * b2 - b3) >= pl * f_n):",
@@ -281,8 +286,8 @@ def _loop_source(n: int, modal: bool = False) -> str:
 
 
 #: the names the generated code reads (compile-time constants there)
-_GENERATED_NAMES = ("K_NOMINAL", "PAR_GATE_LIMIT", "PAR_GATE_MASS", "PAR_H", "PAR_INV_SD", "PAR_KAPPA", "PAR_MU",
-                    "PAR_NEAR", "PAR_OUTLIER_MARGIN", "PAR_OUTLIER_MU", "SC_G_FAST", "SC_G_SLOW", "SC_LATCH",
+_GENERATED_NAMES = ("K_NOMINAL", "PAR_GATE_LIMIT", "PAR_GATE_MASS", "PAR_H", "PAR_INV_H", "PAR_INV_SD", "PAR_KAPPA",
+                    "PAR_MU", "PAR_NEAR", "PAR_OUTLIER_MARGIN", "PAR_OUTLIER_MU", "SC_G_FAST", "SC_G_SLOW", "SC_LATCH",
                     "SC_MODAL_Z", "SC_NBASE", "SC_STAT", "SC_XB_PREV", "SC_XB_PREV2", "SC_XB_PREV3")  # fmt: skip
 
 
@@ -300,7 +305,7 @@ def generated_module() -> str:
         "# ruff: noqa\n# fmt: off\nfrom __future__ import annotations\n\n"
         "import math\nfrom typing import TYPE_CHECKING\n\nfrom numba import types as nt\n\n"
         "from slipguard._jit import njit\nfrom slipguard.estimation._layout import (\n"
-        f"    {_names()},\n)\nfrom slipguard.estimation._logic import alarm as _alarm\n\n"
+        f"    {_names()},\n)\n\n"
         "if TYPE_CHECKING:  # the annotations, for mypy (numba compiles to the signatures of the decorators)\n"
         "    import numpy as np\n    from numpy.typing import NDArray\n\n    _A = NDArray[np.float64]\n\n"
         "# one explicit signature each (compiled once, at import, or loaded from the cache);\n"

@@ -19,6 +19,7 @@ from slipguard.estimation._layout import (
     PAR_GATE_LIMIT,
     PAR_GATE_MASS,
     PAR_H,
+    PAR_INV_H,
     PAR_INV_SD,
     PAR_KAPPA,
     PAR_MU,
@@ -35,7 +36,6 @@ from slipguard.estimation._layout import (
     SC_XB_PREV2,
     SC_XB_PREV3,
 )
-from slipguard.estimation._logic import alarm as _alarm
 
 if TYPE_CHECKING:  # the annotations, for mypy (numba compiles to the signatures of the decorators)
     import numpy as np
@@ -313,6 +313,8 @@ def _steady_loop(cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx:
     PB3_3 = cst[1, 38, 3]
     near = par[PAR_NEAR]
     mu = par[PAR_MU]
+    ih0 = par[PAR_INV_H]
+    ih1 = par[PAR_INV_H + 1]
     kappa = par[PAR_KAPPA]
     capf = 2.0 * par[PAR_H]
     caps = 2.0 * par[PAR_H + 1]
@@ -375,7 +377,10 @@ def _steady_loop(cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx:
         gm0 = min(max(0.0, gm0 - z0 - kappa), capf)
         gp1 = min(max(0.0, gp1 + z1 - kappa), caps)
         gm1 = min(max(0.0, gm1 - z1 - kappa), caps)
-        stat, on = _alarm(par, f_t, f_n, max(gp0, gm0), max(gp1, gm1), False)
+        stat = max(gp0, gm0) * ih0
+        if mu > 0.0 and abs(f_t) >= near * (mu * max(f_n, 0.0)):
+            stat = max(stat, max(gp1, gm1) * ih1)
+        on = stat >= 1.0
         pred = 0.0
         if pon and nb >= 3.0 and (f_n > 0.0 and pg * abs(2.0 * x_b - 5.0 * xb_prev + 4.0 * b2 - b3) >= pl * f_n):
             u = abs(f_t)
@@ -586,6 +591,8 @@ def _modal_loop(cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx: 
     PB3_3 = cst[1, 38, 3]
     near = par[PAR_NEAR]
     mu = par[PAR_MU]
+    ih0 = par[PAR_INV_H]
+    ih1 = par[PAR_INV_H + 1]
     kappa = par[PAR_KAPPA]
     capf = 2.0 * par[PAR_H]
     caps = 2.0 * par[PAR_H + 1]
@@ -648,7 +655,10 @@ def _modal_loop(cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx: 
         gm0 = min(max(0.0, gm0 - z0 - kappa), capf)
         gp1 = min(max(0.0, gp1 + z1 - kappa), caps)
         gm1 = min(max(0.0, gm1 - z1 - kappa), caps)
-        stat, on = _alarm(par, f_t, f_n, max(gp0, gm0), max(gp1, gm1), False)
+        stat = max(gp0, gm0) * ih0
+        if mu > 0.0 and abs(f_t) >= near * (mu * max(f_n, 0.0)):
+            stat = max(stat, max(gp1, gm1) * ih1)
+        on = stat >= 1.0
         pred = 0.0
         if pon and nb >= 3.0 and (f_n > 0.0 and pg * abs(2.0 * x_b - 5.0 * xb_prev + 4.0 * b2 - b3) >= pl * f_n):
             u = abs(f_t)
