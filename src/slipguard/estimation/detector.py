@@ -1520,7 +1520,9 @@ class DetectionResult:
         return plot_detection_result(self, path)
 
 
-def _arrays(log: Log) -> tuple[NDArray[np.float64], ...]:
+def _arrays(log: Log) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
+                               NDArray[np.float64], tuple[float, float]]:  # fmt: skip
+    """The log's columns t, ft, fn, base, its intervals ``np.diff(t)`` and their :func:`_span`, checked."""
     t, ft, fn, base = log.t, log.ft, log.fn, log.base
     if not (t.ndim == ft.ndim == fn.ndim == base.ndim == 1 and len(t) == len(ft) == len(fn) == len(base)):
         msg = "the log's columns t, ft, fn, base must be 1-D and of one length"
@@ -1529,20 +1531,35 @@ def _arrays(log: Log) -> tuple[NDArray[np.float64], ...]:
         msg = "the log is empty"
         raise EstimationError(msg)
     dt = np.diff(t)
-    if not (np.isfinite(t[0]) and np.isfinite(t[-1]) and dt.min(initial=1.0) > 0):
+    span = _span(dt)
+    if not (np.isfinite(t[0]) and np.isfinite(t[-1]) and span[0] > 0):
         msg = "the log's times t must be finite and strictly increasing"
         raise EstimationError(msg)
-    return t, ft, fn, base, dt
+    return t, ft, fn, base, dt, span
 
 
-def _intervals(dt: NDArray[np.float64], dt0: float) -> tuple[NDArray[np.int32], NDArray[np.float64]]:
+def _span(dt: NDArray[np.float64]) -> tuple[float, float]:
+    """The smallest and largest of the intervals ``dt`` (s): (1, 1) for none, NaN where one is NaN.
+
+    Measured once per log and passed on (:func:`_clock`, :func:`_intervals`):
+    a long log's intervals are read twice for them rather than five times.
+    """
+    if len(dt) == 0:
+        return 1.0, 1.0
+    return float(dt.min()), float(dt.max())
+
+
+def _intervals(dt: NDArray[np.float64], dt0: float,
+               span: tuple[float, float] | None = None) -> tuple[NDArray[np.int32], NDArray[np.float64]]:  # fmt: skip
     """Per sample, 0 (the nominal interval ``dt0``) or 1 (its own interval), and those intervals, s.
 
     ``dt`` holds the intervals before samples 1, 2, ... (sample 0 has none).
-    A log without irregular intervals gets a one-entry ``dtv``.
+    A log without irregular intervals gets a one-entry ``dtv``.  ``span``:
+    ``dt``'s :func:`_span`, if known.
     """
     kidx = np.zeros(len(dt) + 1, dtype=np.int32)
-    if len(dt) == 0 or (dt.max() - dt0 <= 1e-6 * dt0 and dt0 - dt.min() <= 1e-6 * dt0):
+    lo, hi = _span(dt) if span is None else span
+    if len(dt) == 0 or (hi - dt0 <= 1e-6 * dt0 and dt0 - lo <= 1e-6 * dt0):
         return kidx, np.array([dt0])
     kidx[1:] = np.where(np.abs(dt - dt0) > 1e-6 * dt0, K_OWN, K_NOMINAL)
     return kidx, np.concatenate(([dt0], dt))
@@ -1688,21 +1705,22 @@ def fit_grid(t: ArrayLike, tolerance: float = GRID_TOLERANCE) -> Grid | None:
     return Grid(t0, step, k, jitter)
 
 
-def _clock(t: NDArray[np.float64], dt: NDArray[np.float64], timing: str,
-           rate: float | None) -> tuple[NDArray[np.float64], str, float]:  # fmt: skip
+def _clock(t: NDArray[np.float64], dt: NDArray[np.float64], timing: str, rate: float | None,
+           span: tuple[float, float] | None = None) -> tuple[NDArray[np.float64], str, float]:  # fmt: skip
     """The intervals the filters use, what the clock is ("regular", "grid", "irregular") and the jitter, s.
 
     On a grid the intervals are whole numbers of its step, or of ``1 / rate``
     when a rate is given and the step is within ``GRID_RATE`` of it (the
     fitted step of a few thousand jittered stamps is uncertain to about
     1e-6 of itself; a crystal clock is within 1e-4 of its nominal rate).
+    ``span``: ``dt``'s :func:`_span`, if known.
     """
     if timing not in TIMINGS:
         msg = f"unknown timing {timing!r}; expected one of {', '.join(TIMINGS)}"
         raise EstimationError(msg)
     if len(dt) == 0:
         return dt, "regular", 0.0
-    lo, hi = float(dt.min()), float(dt.max())
+    lo, hi = _span(dt) if span is None else span
     if hi - lo <= 1e-6 * lo:  # then every interval is within 1e-6 of the median: no median needed
         return dt, "regular", 0.0
     med = float(np.median(dt))
@@ -1783,13 +1801,13 @@ def detect(data: Any, contact: Contact, *, rate: float | None = None, mu: float 
         ``dither``, a log whose fn has no dither, or one too small to tell
         sliding from stuck anywhere.
     """
-    t, ft, fn, base, dt = _arrays(as_log(data))
+    t, ft, fn, base, dt, span = _arrays(as_log(data))
     _jit.for_size(len(t), "detection")
     if method not in METHODS:
         msg = f"unknown detection method {method!r}; expected one of {', '.join(METHODS)}"
         raise EstimationError(msg)
     if method == "dither":
-        dt, clock, jitter = _clock(t, dt, timing, rate)
+        dt, clock, jitter = _clock(t, dt, timing, rate, span)
         rate = nominal_rate(dt) if rate is None else float(rate)
         floor = DetectorSettings().noise_floor
         sigma = estimate_noise(ft, floor) if noise is None else max(float(noise), floor)
@@ -1798,7 +1816,8 @@ def detect(data: Any, contact: Contact, *, rate: float | None = None, mu: float 
         msg = f"dither_frequency is an option of method 'dither', not of {method!r}"
         raise EstimationError(msg)
     settings = settings or DetectorSettings()
-    dt, clock, jitter = _clock(t, dt, timing, rate)
+    steps = dt
+    dt, clock, jitter = _clock(t, dt, timing, rate, span)
     rate = nominal_rate(dt) if rate is None else float(rate)
     sigma = estimate_noise(ft, settings.noise_floor) if noise is None else max(float(noise), settings.noise_floor)
     if method != "kf":
@@ -1815,7 +1834,7 @@ def detect(data: Any, contact: Contact, *, rate: float | None = None, mu: float 
     residual, statistic = np.empty(len(t)), np.empty(len(t))
     alarm = np.zeros(len(t), dtype=np.bool_)
     status = np.zeros(len(t), dtype=np.int8)
-    kidx, dtv = _intervals(dt, design.dt)
+    kidx, dtv = _intervals(dt, design.dt, span if dt is steps else None)  # the grid's are other intervals
     irregular = bool(kidx.any())
     if irregular:
         _check_intervals(dtv[kidx != 0], design)
