@@ -496,6 +496,7 @@ def _band_loop(cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx: N
     x0 = np.empty(m)
     x1 = np.empty(m)
     xp = np.empty(m)
+    xq = np.empty(m)
     for a in range(m):
         x0[a] = st[0, ST_X, a]
         x1[a] = st[1, ST_X, a]
@@ -540,27 +541,25 @@ def _band_loop(cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx: N
         if v[o0 + m + 1] == 0.0 or v[o1 + m + 1] == 0.0:
             break  # no band gain here (not met while both filters are on it)
         vb = (x_b - xb_prev) / dt
-        # filter 0: the prediction as _predict sums it, then the update
-        acc = D00 * x_b + D01 * vb
+        # both filters' predictions in one pass over F' and B (each summed in _predict's order), then the updates
+        acc0 = D00 * x_b + D01 * vb
+        acc1 = D10 * x_b + D11 * vb
         for a in range(m):
-            pa = v[ob + a] * xb_prev + v[ob + m + a] * vb
+            p0 = v[ob + a] * xb_prev + v[ob + m + a] * vb
+            p1 = p0
             for b in range(m):
-                pa += v[b * m + a] * x0[b]
-            xp[a] = pa
-            acc += C0[a] * pa
-        e0 = f_t - acc
+                fab = v[b * m + a]
+                p0 += fab * x0[b]
+                p1 += fab * x1[b]
+            xp[a] = p0
+            xq[a] = p1
+            acc0 += C0[a] * p0
+            acc1 += C1[a] * p1
+        e0 = f_t - acc0
+        e1 = f_t - acc1
         for a in range(m):
             x0[a] = xp[a] + v[o0 + a] * e0
-        acc = D10 * x_b + D11 * vb
-        for a in range(m):
-            pa = v[ob + a] * xb_prev + v[ob + m + a] * vb
-            for b in range(m):
-                pa += v[b * m + a] * x1[b]
-            xp[a] = pa
-            acc += C1[a] * pa
-        e1 = f_t - acc
-        for a in range(m):
-            x1[a] = xp[a] + v[o1 + a] * e1
+            x1[a] = xq[a] + v[o1 + a] * e1
         z0 = e0 / math.sqrt(v[o0 + m])
         z1 = e1 / math.sqrt(v[o1 + m])
         gp0 = min(max(0.0, gp0 + z0 - kappa), capf)
