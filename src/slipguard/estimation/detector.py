@@ -1666,6 +1666,22 @@ def fit_grid(t: ArrayLike, tolerance: float = GRID_TOLERANCE) -> Grid | None:
     t = np.asarray(t, dtype=float)
     if t.size < 20:
         return None
+    # a clock that really samples irregularly wanders off any grid within its first GRID_PREFIX stamps
+    # (+-20 % intervals: by about 10 steps), so refuse it there before fitting the whole log.  A log whose
+    # stamps are within `tolerance` steps of a grid has every prefix within 8/3 of that of the prefix's own
+    # least-squares grid (the fitted line of evenly spread residuals bounded by e strays at most 5/3 e), so a
+    # prefix that fits no grid within 3 tolerances is no grid's: the refusal is the full fit's
+    if t.size > 4 * GRID_PREFIX and _fit_grid(t[:GRID_PREFIX], 3.0 * tolerance, drift=False) is None:
+        return None
+    return _fit_grid(t, tolerance, drift=True)
+
+
+#: the stamps in which a wandering clock is refused before the grid is fitted to the whole log
+GRID_PREFIX = 8192
+
+
+def _fit_grid(t: NDArray[np.float64], tolerance: float, drift: bool) -> Grid | None:
+    """:func:`fit_grid` on ``t`` (at least 20 stamps), with or without its drift test."""
     dt = np.diff(t)
     head = dt[:100_000]
     med = float(np.median(head))
@@ -1697,6 +1713,8 @@ def fit_grid(t: ArrayLike, tolerance: float = GRID_TOLERANCE) -> Grid | None:
     jitter = float(np.abs(res).max())
     if not (step > 0 and np.all(np.diff(k) > 0) and jitter <= tolerance * step):
         return None
+    if not drift:
+        return Grid(t0, step, k, jitter)
     # no drift: stamping noise is stationary, so the residuals' medians over eighths of the log agree;
     # a clock that wanders, or a step in its phase (a real irregular interval), does not
     medians = [float(np.median(part[:: max(part.size // 20_000, 1)])) for part in np.array_split(res, 8)]
