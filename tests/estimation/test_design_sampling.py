@@ -295,6 +295,24 @@ def test_grid_fit_tells_stamping_noise_from_irregular_sampling() -> None:
     assert fit_grid(t[:10]) is None  # too few stamps to tell
 
 
+def test_grid_fit_of_a_long_log_refuses_a_wandering_clock_on_its_prefix() -> None:
+    """Past 4 GRID_PREFIX stamps a wandering clock is refused on its first GRID_PREFIX: as the full fit decides."""
+    from slipguard.estimation.detector import GRID_PREFIX, _fit_grid
+
+    rng = np.random.default_rng(12)
+    n = 5 * GRID_PREFIX
+    for t in (_late(n, rng), _late(n, rng, late=0.3)[np.arange(n) % 997 != 5],  # late stamps, rows missing
+              np.arange(n) * 1e-3 + rng.uniform(-0.2e-3, 0.2e-3, n)):  # fmt: skip
+        g = fit_grid(t)
+        assert g is not None and abs(g.step - 1e-3) < 1e-8
+        full = _fit_grid(t, 0.3, drift=True)
+        assert full is not None and np.array_equal(g.k, full.k)
+    for t in (np.cumsum(1e-3 * (1.0 + 0.2 * rng.uniform(-1.0, 1.0, n))),  # refused on the prefix
+              np.concatenate([np.arange(n // 2), n // 2 + 0.4 + np.arange(n - n // 2)]) * 1e-3):  # a phase step late
+        assert fit_grid(t) is None and _fit_grid(t, 0.3, drift=True) is None
+    assert _fit_grid(np.cumsum(1e-3 * (1.0 + 0.2 * rng.uniform(-1.0, 1.0, GRID_PREFIX))), 0.9, drift=False) is None
+
+
 def test_detect_uses_the_grid_for_stamping_noise_and_says_so() -> None:
     run = simulate("payload-bump")
     rng = np.random.default_rng(4)
