@@ -90,12 +90,13 @@ class SlidingSettings:
 # constants c: 0 k, 1 beta, 2 m, 3 M (0: fixed object), 4 rigid (1/0), 5 velocity_tau, 6 load_tau,
 #   7 lookback samples, 8 min_velocity, 9 stick_drop, 10 fast tau, 11 slow tau
 C_N = 12
-# state s: 0 started, 1 xb_prev, 2 vb_prev, 3 e, 4 ft_prev, 5 edot_lp, 6 S1, 7 S2, 8 mode (0 stuck, 1 slide),
+# state s: 0 started, 1 xb_prev, 2 vb, 3 e, 4 ft_prev, 5 edot_lp, 6 S1, 7 S2, 8 mode (0 stuck, 1 slide),
 #   9 x4 (object velocity), 10 direction (0 until |v| first reaches min_velocity), 11 alarm_prev,
 #   12 blocked (re-stuck while the alarm stays on), 13 util fast, 14 util slow, 15 displacement,
 #   16 v_prev, 17 sliding_prev, 18 ring position, 19 samples in ring, 20 vb known, 21 mode time, s,
-#   22 least slow utilisation since the guard (0: none yet), 23 time since the direction was set, s
-S_N = 24
+#   22 least slow utilisation since the guard (0: none yet), 23 time since the direction was set, s,
+#   24, 25 the base two and three samples before (s[20] counts the base samples held, up to 3)
+S_N = 26
 # ring rows: dt, g, x2, L, r, util
 R_N = 6
 
@@ -113,7 +114,7 @@ def _step(c: NDArray[np.float64], s: NDArray[np.float64], ring: NDArray[np.float
         return s[17] != 0.0, math.nan, s[15]
     if status == 3 or s[0] == 0.0:
         # (re)start: the contact at rest, stuck, the measured force all load
-        s[0], s[1], s[2], s[20] = 1.0, xb, 0.0, 0.0
+        s[0], s[1], s[2], s[20] = 1.0, xb, 0.0, 1.0
         s[3] = 0.0 if rigid else ft / k
         s[4], s[5] = ft, 0.0
         s[6] = s[7] = ft
@@ -122,9 +123,20 @@ def _step(c: NDArray[np.float64], s: NDArray[np.float64], ring: NDArray[np.float
         s[16], s[17], s[18], s[19] = 0.0, 0.0, 0.0, 0.0
         return False, 0.0, s[15]
     # the base's velocity and acceleration (backward differences)
-    vb = (xb - s[1]) / dt
-    ab = (vb - s[2]) / dt if s[20] != 0.0 else 0.0
-    s[1], s[2], s[20] = xb, vb, 1.0
+    # (second order, at this sample: a backward difference of first order lags by half a sample, which on
+    # a base shaken at 3 Hz over 8 mm is 1.4 mm/s of velocity)
+    x1, x2b, x3 = s[1], s[24], s[25]
+    if s[20] >= 3.0:
+        vb = (3.0 * xb - 4.0 * x1 + x2b) / (2.0 * dt)
+        ab = (2.0 * xb - 5.0 * x1 + 4.0 * x2b - x3) / (dt * dt)
+    elif s[20] >= 2.0:
+        vb = (3.0 * xb - 4.0 * x1 + x2b) / (2.0 * dt)
+        ab = (xb - 2.0 * x1 + x2b) / (dt * dt)
+    else:
+        vb = (xb - x1) / dt
+        ab = 0.0
+    s[25], s[24], s[1], s[2] = x2b, x1, xb, vb
+    s[20] = min(s[20] + 1.0, 3.0)
     # the pad: deflection e from beta e' + k e = ft (exact for ft linear over the interval), its rate low-passed
     if rigid:
         edot = 0.0
