@@ -15,7 +15,7 @@ from pathlib import Path
 from slipguard.cli.evaluate_control import add_control_arguments, run_control_cli
 from slipguard.engines import ENGINES
 from slipguard.errors import EstimationError
-from slipguard.evaluation.suite import SETTINGS, evaluate, format_table
+from slipguard.evaluation.suite import SETTINGS, evaluate, format_sliding_table, format_table, json_rows
 
 #: plain-text description of ``slipguard evaluate --help``
 DESCRIPTION = """\
@@ -24,7 +24,12 @@ of them), give the detectors only t, ft, fn, base, score them against the
 ground truth (docs/format.md) and print one table per setting: with the
 stand-in friction estimate (mu_d lowered by 2 %) and force only.  Columns:
 events found, median and 95th-percentile delay (ms, negative: before the
-slip), false alarms per minute.
+slip), false alarms per minute.  Then, per setting, the sliding state,
+velocity and displacement estimated behind the kf alarm (docs/detection.md,
+section 11) against the true gross sliding, beside a baseline (the alarm as
+the sliding state, the residual integrated over the object's mass):
+samples that agree, sliding samples covered, median relative velocity error,
+final displacement.
 
 With --control: simulate the closed-loop scenarios with each grip
 controller in the loop (mu_hat from --mu, or from exploring the exploration
@@ -69,6 +74,11 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p.set_defaults(func=run)
 
 
+def _label_of(method: str, setting: str) -> str:
+    """The method's label in the rows (``cone`` force only is the oracle)."""
+    return "cone (oracle)" if method == "cone" and setting == "force" else method
+
+
 def run(args: argparse.Namespace) -> int:
     from slipguard.io.tables import check_outputs
 
@@ -98,8 +108,10 @@ def run(args: argparse.Namespace) -> int:
     if args.engine != "lugre":
         print(f"# runs simulated on {args.engine} (docs/foreign-contacts.md)\n")
     print("\n\n".join(format_table(rows, s) for s in settings))
+    behind = "kf" if "kf" in methods else methods[0]
+    print("\n\n" + "\n\n".join(format_sliding_table(rows, s, _label_of(behind, s)) for s in settings))
     if args.json:
-        Path(args.json).write_text(json.dumps(rows, indent=1) + "\n", encoding="utf-8")
+        Path(args.json).write_text(json.dumps(json_rows(rows), indent=1) + "\n", encoding="utf-8")
     return 0
 
 

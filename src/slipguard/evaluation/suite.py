@@ -23,11 +23,12 @@ import numpy as np
 from slipguard.errors import EstimationError, ScenarioError
 from slipguard.estimation.detector import METHODS, DetectorSettings, detect
 from slipguard.estimation.methods import SUITE_METHODS
-from slipguard.evaluation.scores import DetectionScore, score_detection
+from slipguard.evaluation.scores import DetectionScore, SlidingScore, pool_sliding, score_detection, score_sliding
 from slipguard.scenario import Contact, Scenario, builtin_names, load_scenario
 from slipguard.sim import Run, simulate_many
 
-__all__ = ["MU_FACTOR", "SETTINGS", "expand_suite", "evaluate_runs", "evaluate", "summarise", "format_table"]
+__all__ = ["MU_FACTOR", "SETTINGS", "expand_suite", "evaluate_runs", "evaluate", "summarise", "format_table",
+           "format_sliding_table", "json_rows"]  # fmt: skip
 
 #: the stand-in friction estimate is mu_d times this (2 % low)
 MU_FACTOR = 0.98
@@ -84,7 +85,11 @@ def evaluate_runs(
     -------
     list of dict
         Per scenario and method: ``scenario, method, setting, events,
-        detected, delays (s), false_alarms, minutes``.
+        detected, delays (s), false_alarms, minutes``, and ``sliding``: the
+        :class:`~slipguard.evaluation.scores.SlidingScore` of the sliding
+        observer behind the method's alarm; for ``kf`` also
+        ``sliding_baseline``, that of the residual integrator
+        (:func:`slipguard.estimation.sliding.residual_sliding`).
     """
     if setting not in SETTINGS:
         msg = f"unknown setting {setting!r}; expected one of {', '.join(SETTINGS)}"
@@ -96,11 +101,20 @@ def evaluate_runs(
         log = {"t": run.t, "ft": run.ft, "fn": run.fn, "base": run.base}
         mu = MU_FACTOR * contact.mu_d if setting == "mu" else None
         events = run.events()
+        d = run.data
+        truth = (d["sliding"], d["v_rel"], d["gross_slip"])
         for method in methods:
             result = detect(log, given, mu=mu, method=method, settings=settings)
             score = score_detection(run.t, result.alarm, events)
-            rows.append({"scenario": run.scenario.label, "method": _label(method, setting), "setting": setting,
-                         **score.as_dict()})  # fmt: skip
+            row: dict[str, object] = {"scenario": run.scenario.label, "method": _label(method, setting),
+                                      "setting": setting, **score.as_dict()}  # fmt: skip
+            row["sliding"] = score_sliding(result.sliding, result.slip_velocity, result.slip_displacement, *truth)
+            if method == "kf":
+                from slipguard.estimation.sliding import residual_sliding
+
+                base = residual_sliding(run.t, result.residual, result.alarm, run.base, given)
+                row["sliding_baseline"] = score_sliding(*base, *truth)
+            rows.append(row)
     return rows
 
 
@@ -168,3 +182,46 @@ def format_table(rows: Sequence[dict[str, object]], setting: str) -> str:
     for m in methods:
         lines.append(_line("TOTAL", m, summarise([r for r in rows if r["method"] == m])))
     return "\n".join(lines)
+
+
+def _pct(x: float) -> str:
+    return "-" if x != x else f"{100.0 * x:.1f}"  # NaN: nothing to score
+
+
+def _sliding_line(name: str, estimator: str, s: SlidingScore) -> str:
+    err = s.displacement_error
+    rel = f"{100.0 * err / s.true_displacement:+.1f}" if s.true_displacement > 0 else "-"
+    return (f"{name:24s} {estimator:12s} {s.samples:7d} {s.sliding:7d} {_pct(s.agreement):>6s} "
+            f"{_pct(s.coverage):>6s} {_pct(s.velocity_error):>7s} {1e3 * s.displacement:11.3f} "
+            f"{1e3 * s.true_displacement:11.3f} {rel:>7s}")  # fmt: skip
+
+
+def format_sliding_table(rows: Sequence[Mapping[str, Any]], setting: str, method: str = "kf") -> str:
+    """The sliding table of one setting: the observer behind ``method``'s alarm and the baseline, per scenario.
+
+    Columns: samples, truly sliding samples, % of samples whose sliding
+    state agrees with the truth, % of the sliding samples covered, median
+    relative velocity error over the sliding samples (%), final
+    displacement estimated and true (mm) and its error (% of the true).
+    """
+    rows = [r for r in rows if r["setting"] == setting and r["method"] == method and "sliding" in r]
+    head = (f"{'scenario':24s} {'estimator':12s} {'samples':>7s} {'sliding':>7s} {'agree%':>6s} {'cover%':>6s} "
+            f"{'|dv|/v%':>7s} {'disp mm':>11s} {'true mm':>11s} {'err%':>7s}")  # fmt: skip
+    title = "with mu_hat = 0.98 mu_d" if setting == "mu" else "force only (no mu_hat)"
+    lines = [f"# sliding state, velocity and displacement behind the {method} alarm, {title}", head, "-" * len(head)]
+    names = [("sliding", "observer"), ("sliding_baseline", "baseline")]
+    for r in rows:
+        for key, label in names:
+            if key in r:
+                lines.append(_sliding_line(str(r["scenario"]), label, r[key]))
+    lines.append("-" * len(head))
+    for key, label in names:
+        scores = [r[key] for r in rows if key in r]
+        if scores:
+            lines.append(_sliding_line("TOTAL", label, pool_sliding(scores)))
+    return "\n".join(lines)
+
+
+def json_rows(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, object]]:
+    """The rows as plain JSON values (each sliding score by :meth:`SlidingScore.as_dict`)."""
+    return [{k: (v.as_dict() if isinstance(v, SlidingScore) else v) for k, v in r.items()} for r in rows]
