@@ -298,7 +298,8 @@ def detection_step(context: DemoContext) -> StepResult:
     The detector (method ``"kf"``) gets the contact of the scenario and
     mu = 0.98 mu_d (:data:`slipguard.evaluation.suite.MU_FACTOR`, the
     stand-in friction estimate of ``slipguard evaluate``); the figure shows the forces, the residual, the statistic
-    and the alarms with the ground-truth slip events shaded.
+    and the alarms with the ground-truth slip events shaded, and the estimated sliding and slip velocity
+    beside the true ones.
     """
     from slipguard.estimation.detector import detect
     from slipguard.evaluation.suite import MU_FACTOR  # the stand-in mu_hat of ``slipguard evaluate``
@@ -311,7 +312,8 @@ def detection_step(context: DemoContext) -> StepResult:
         found = detect(run, run.scenario.contact, method="kf", mu=mu)
         path = context.folder / f"det-{run.scenario.label}.png"
         plot_detection(run, found.residual, found.alarm, statistic=found.statistic, threshold=found.threshold,
-                       mu=mu, near=found.near, release=found.release, path=path)  # fmt: skip
+                       mu=mu, near=found.near, release=found.release, sliding=found.sliding,
+                       slip_velocity=found.slip_velocity, path=path)  # fmt: skip
         result.figures.append(path)
         result.rows.append(detection_row(run, found.alarm))
     result.notes.append(f"mu given to the detector: {MU_FACTOR:g} mu_d of each contact; "

@@ -95,8 +95,9 @@ C_N = 12
 #   12 blocked (re-stuck while the alarm stays on), 13 util fast, 14 util slow, 15 displacement,
 #   16 v_prev, 17 sliding_prev, 18 ring position, 19 samples in ring, 20 vb known, 21 mode time, s,
 #   22 least slow utilisation since the guard (0: none yet), 23 time since the direction was set, s,
-#   24, 25 the base two and three samples before (s[20] counts the base samples held, up to 3)
-S_N = 26
+#   24, 25 the base two and three samples before (s[20] counts the base samples held, up to 3),
+#   26 time since the (re)start, s
+S_N = 27
 # ring rows: dt, g, x2, L, r, util
 R_N = 6
 
@@ -120,7 +121,7 @@ def _step(c: NDArray[np.float64], s: NDArray[np.float64], ring: NDArray[np.float
         s[6] = s[7] = ft
         s[8], s[9], s[10], s[11], s[12] = 0.0, 0.0, 0.0, 1.0 if alarm else 0.0, 0.0
         s[13] = s[14] = 0.0
-        s[16], s[17], s[18], s[19] = 0.0, 0.0, 0.0, 0.0
+        s[16], s[17], s[18], s[19], s[26] = 0.0, 0.0, 0.0, 0.0, 0.0
         return False, 0.0, s[15]
     # the base's velocity and acceleration (backward differences)
     # (second order, at this sample: a backward difference of first order lags by half a sample, which on
@@ -180,13 +181,15 @@ def _step(c: NDArray[np.float64], s: NDArray[np.float64], ring: NDArray[np.float
     ring[pos, 0], ring[pos, 1], ring[pos, 2], ring[pos, 3], ring[pos, 4], ring[pos, 5] = dt, g, x2, level, trend, util
     s[18] = float((pos + 1) % nring)
     s[19] = min(s[19] + 1.0, float(nring))
+    s[26] += dt
     rising = alarm and s[11] == 0.0
     if not alarm:
         s[12] = 0.0
     s[11] = 1.0 if alarm else 0.0
     added = 0.0
     entered = False
-    if s[8] == 0.0 and alarm and (rising or s[12] == 0.0):
+    settled = fixed or s[26] >= 2.0 * c[6]  # a free object's load trend needs two of its time constants
+    if s[8] == 0.0 and alarm and settled and (rising or s[12] == 0.0):
         # into the sliding mode, from the ring's oldest sample (lookback before now)
         s[8], s[10], s[21] = 1.0, 0.0, 0.0
         entered = True

@@ -70,13 +70,47 @@ def _draw_limits(ax: Axes, result: DetectionResult) -> None:
                     label=label if k == 0 else None)  # fmt: skip
 
 
+def _spans(ax: Axes, t: NDArray[np.float64], on: NDArray[np.bool_], lo: float, hi: float, color: str,
+           label: str, hatch: str | None = None) -> None:  # fmt: skip
+    """Shade the spans where ``on`` holds, between the axis fractions ``lo`` and ``hi`` of the panel's height."""
+    if on.any():
+        ax.fill_between(t, lo, hi, where=on, transform=ax.get_xaxis_transform(), color=color, alpha=0.3, lw=0,
+                        hatch=hatch, label=label, step="mid", zorder=0)  # fmt: skip
+
+
+def _draw_sliding(ax: Axes, t: NDArray[np.float64], sliding: NDArray[np.bool_], velocity: NDArray[np.float64],
+                  true_sliding: NDArray[Any] | None = None, v_rel: NDArray[Any] | None = None) -> None:  # fmt: skip
+    """|slip velocity| on a log axis, the estimated sliding shaded (upper half) beside the true one (lower half)."""
+    c = STYLE.color
+    floor = 1e-4
+    if v_rel is not None:
+        vt = np.abs(np.asarray(v_rel, dtype=float))
+        ax.plot(t, np.where(vt >= floor, vt, np.nan), color=c("v_rel"), lw=3.0, alpha=0.55, label="|v_rel| (truth)")
+    v = np.abs(np.asarray(velocity, dtype=float))
+    ax.plot(t, np.where(v >= floor, v, np.nan), color=c("sliding"), lw=1.1, ls="--", zorder=3,
+            label="|slip velocity| (estimated)")  # fmt: skip
+    ax.set_yscale("log")
+    top = max(float(np.nanmax(v, initial=0.0)), float(np.nanmax(np.abs(v_rel), initial=0.0)) if v_rel is not None
+              else 0.0, 1e-2)  # fmt: skip
+    ax.set_ylim(floor, 2.0 * top)
+    if true_sliding is not None:
+        _spans(ax, t, np.asarray(true_sliding).astype(bool), 0.0, 0.5, c("slip"), "sliding (truth): lower half")
+        _spans(ax, t, sliding.astype(bool), 0.5, 1.0, c("sliding"), "sliding (estimated): upper half", "//")
+    else:
+        _spans(ax, t, sliding.astype(bool), 0.0, 1.0, c("sliding"), "sliding (estimated)", "//")
+    ax.set_ylabel("slip velocity (m/s)")
+
+
 def _draw_result(result: DetectionResult) -> Figure:
     c = STYLE.color
     edges = np.flatnonzero(np.diff(np.concatenate(([0], np.asarray(result.alarm, dtype=np.int8)))) == 1)
     alarms = f"{edges.size} alarm(s)" + (f", first at t = {result.t[edges[0]]:.3f} s" if edges.size else "")
     mu = "no friction estimate" if result.mu is None else rf"$\hat\mu$ = {result.mu:.3g}"
     title = f"slip detection, method {result.method}: {alarms}\nnoise {1e3 * result.noise:.2f} mN, {mu}"
-    fig, (ax_f, ax_r, ax_s) = new_figure(3, title=title)
+    sliding = np.asarray(getattr(result, "sliding", np.zeros(0)), dtype=bool)
+    slides = len(sliding) == len(result.t) and len(sliding) > 0
+    fig, axes = new_figure(4 if slides else 3, title=title)
+    ax_f, ax_r, ax_s = axes[:3]
     t = result.t
     if len(result.ft):
         ax_f.plot(t, result.ft, color=c("ft"), lw=1.0, label="ft measured")
@@ -89,14 +123,19 @@ def _draw_result(result: DetectionResult) -> Figure:
     ax_s.plot(t, result.statistic, color=c("residual"), lw=0.8, label="statistic")
     ax_s.axhline(result.threshold, color=c("threshold"), ls="--", lw=1.0, label=f"threshold {result.threshold:g}")
     ax_s.set_ylabel("statistic (–)")
-    ax_s.set_xlabel("time t (s)")
+    axes[-1].set_xlabel("time t (s)")
     texts = ("forces and the friction limit", "residual", "detection statistic")
     for i, (ax, text) in enumerate(zip((ax_f, ax_r, ax_s), texts, strict=True)):
         shade_alarms(ax, t, result.alarm, label="alarm" if i == 0 else None)
         label_panel(ax, i, text)
         legend_right(ax)
+    if slides:
+        _draw_sliding(axes[3], t, sliding, np.asarray(result.slip_velocity, dtype=float))
+        disp = float(np.asarray(result.slip_displacement, dtype=float)[-1])
+        label_panel(axes[3], 3, f"sliding and its velocity (slip displacement {1e3 * disp:.3g} mm)")
+        legend_right(axes[3])
     if len(t):
-        ax_s.set_xlim(float(t[0]), float(t[-1]))
+        axes[-1].set_xlim(float(t[0]), float(t[-1]))
     return fig
 
 
@@ -107,8 +146,10 @@ def plot_detection_result(result: DetectionResult, path: str | Path | None = Non
     and given a friction estimate the limits ±mu_hat·fn with, for ``kf``,
     the utilisations at which the alarm may rise (``near``) and a latched
     alarm may release (``release``): the hysteresis that holds it; (b) the
-    residual, N; (c) the statistic with its threshold.  Alarm spans are
-    shaded (hatched red) in every panel.
+    residual, N; (c) the statistic with its threshold; (d) when the result
+    holds them, the estimated slip velocity's magnitude (m/s, log axis)
+    with the estimated sliding shaded.  Alarm spans are shaded (hatched
+    red) in the first three panels.
 
     Parameters
     ----------
@@ -171,10 +212,16 @@ def _check_lengths(n: int, **arrays: NDArray[Any] | None) -> None:
 
 def _draw_detection(run: Run, residual: NDArray[Any], alarm: NDArray[Any], statistic: NDArray[Any] | None,
                     mu: float | None, threshold: float | None, unit: str, title: str | None,
-                    near: float | None = None, release: float | None = None) -> Figure:  # fmt: skip
+                    near: float | None = None, release: float | None = None, sliding: NDArray[Any] | None = None,
+                    slip_velocity: NDArray[Any] | None = None) -> Figure:  # fmt: skip
     t = run.data["t"]
-    _check_lengths(len(t), residual=residual, alarm=alarm, statistic=statistic)
-    fig, axes = new_figure(2 if statistic is None else 3, title=title or f"{run.scenario.label}: slip detection")
+    _check_lengths(len(t), residual=residual, alarm=alarm, statistic=statistic, sliding=sliding,
+                   slip_velocity=slip_velocity)  # fmt: skip
+    if (sliding is None) != (slip_velocity is None):
+        msg = "give sliding and slip_velocity together"
+        raise ValueError(msg)
+    n = (2 if statistic is None else 3) + (0 if sliding is None else 1)
+    fig, axes = new_figure(n, title=title or f"{run.scenario.label}: slip detection")
     _draw_detection_forces(axes[0], run, mu, near, release)
     texts = ["forces", "residual and alarms"]
     _draw_signal(axes[1], t, residual, alarm, label="residual", ylabel=f"residual ({unit})",
@@ -182,10 +229,15 @@ def _draw_detection(run: Run, residual: NDArray[Any], alarm: NDArray[Any], stati
     if statistic is not None:
         _draw_signal(axes[2], t, statistic, alarm, label="statistic", ylabel="statistic (–)", threshold=threshold)
         texts.append("detection statistic and alarms")
+    if sliding is not None and slip_velocity is not None:
+        _draw_sliding(axes[-1], t, np.asarray(sliding).astype(bool), slip_velocity, run.data["sliding"],
+                      run.data["v_rel"])  # fmt: skip
+        texts.append("sliding, estimated beside the truth, and its velocity")
     events = run.events()
     shade_alarms(axes[0], t, alarm)  # where the eye goes first, as in the residual and statistic panels
     for i, (ax, text) in enumerate(zip(axes, texts, strict=True)):
-        shade_events(ax, events, label="slip event (truth)" if i == 0 else None)
+        if sliding is None or i < len(axes) - 1:
+            shade_events(ax, events, label="slip event (truth)" if i == 0 else None)
         label_panel(ax, i, text)
         legend_right(ax)
     axes[-1].set_xlabel("time t (s)")
@@ -197,13 +249,18 @@ def plot_detection(
     run: Run, residual: ArrayLike, alarm: ArrayLike, *, statistic: ArrayLike | None = None,
     threshold: float | None = None, mu: float | None = None, unit: str = "N", title: str | None = None,
     path: str | Path | None = None, near: float | None = None, release: float | None = None,
+    sliding: ArrayLike | None = None, slip_velocity: ArrayLike | None = None,
 ) -> Figure:
     """Draw a detector's output on a run, the ground-truth slip events shaded.
 
     Panels sharing the time axis (s): (a) the measured and true tangential
     force, the normal force and, given ``mu``, the limits ±mu·fn_true (N);
     (b) the residual with the alarm spans hatched red; (c), given a
-    ``statistic``, the detection statistic with its threshold and the alarms.
+    ``statistic``, the detection statistic with its threshold and the alarms;
+    (d), given ``sliding`` and ``slip_velocity``, the magnitude of the
+    estimated slip velocity beside the true ``|v_rel|`` (m/s, log axis),
+    the estimated sliding shaded in the panel's upper half beside the true
+    sliding (the run's ``sliding``) in its lower half.
 
     Parameters
     ----------
@@ -225,6 +282,12 @@ def plot_detection(
         may rise and below which a latched alarm may release (the
         hysteresis; ``DetectionResult.near`` and ``.release``), drawn as
         ±near·mu·fn_true and ±release·mu·fn_true.
+    sliding : array_like, optional
+        The estimated sliding state, one 0/1 value per sample
+        (``DetectionResult.sliding``).
+    slip_velocity : array_like, optional
+        The estimated relative sliding velocity, m/s, one per sample
+        (``DetectionResult.slip_velocity``); with ``sliding``.
     unit : str
         Unit of the residual, for its axis label.
     title : str, optional
@@ -239,9 +302,13 @@ def plot_detection(
     Raises
     ------
     ValueError
-        If an array does not have one value per sample of the run.
+        If an array does not have one value per sample of the run, or only
+        one of ``sliding`` and ``slip_velocity`` is given.
     """
     res = np.asarray(residual, dtype=float)
     on = np.asarray(alarm, dtype=float)
     stat = None if statistic is None else np.asarray(statistic, dtype=float)
-    return drawn(lambda: _draw_detection(run, res, on, stat, mu, threshold, unit, title, near, release), path)
+    slide = None if sliding is None else np.asarray(sliding, dtype=float)
+    vel = None if slip_velocity is None else np.asarray(slip_velocity, dtype=float)
+    return drawn(lambda: _draw_detection(run, res, on, stat, mu, threshold, unit, title, near, release, slide, vel),
+                 path)  # fmt: skip

@@ -98,6 +98,7 @@ class Style:
             "residual": "#9467bd",  # detector residual: purple
             "alarm": "#d62728",  # alarms: red
             "slip": "#f4a261",  # ground-truth slip events: sand
+            "sliding": "#1b6f66",  # estimated sliding and its velocity: dark teal
         }
     )
 
