@@ -76,6 +76,10 @@ class SlidingSettings:
         its level while sliding (slow low-pass).
     stick_tau : tuple of float
         Time constants of the fast and the slow low-pass of ``|g| / fn``, s.
+    jolt : float
+        A base acceleration from this on, m/s^2, is a jolt (a velocity step
+        of the base): the pad's low-passed rate lags it, so the stuck load
+        is held, not updated, for ``4 velocity_tau`` after it.
     """
 
     velocity_tau: float = 0.005
@@ -84,22 +88,23 @@ class SlidingSettings:
     min_velocity: float = 1.0e-3
     stick_drop: float = 0.15
     stick_tau: tuple[float, float] = (0.005, 0.05)
+    jolt: float = 20.0
 
 
 # ------------------------------------------------------------------------------------------- the kernel
 # constants c: 0 k, 1 beta, 2 m, 3 M (0: fixed object), 4 rigid (1/0), 5 velocity_tau, 6 load_tau,
-#   7 lookback samples, 8 min_velocity, 9 stick_drop, 10 fast tau, 11 slow tau
-C_N = 12
+#   7 lookback samples, 8 min_velocity, 9 stick_drop, 10 fast tau, 11 slow tau, 12 jolt acceleration
+C_N = 13
 # state s: 0 started, 1 xb_prev, 2 vb, 3 e, 4 ft_prev, 5 edot_lp, 6 S1, 7 S2, 8 mode (0 stuck, 1 slide),
 #   9 x4 (object velocity), 10 direction (0 until |v| first reaches min_velocity), 11 alarm_prev,
 #   12 blocked (re-stuck while the alarm stays on), 13 util fast, 14 util slow, 15 displacement,
 #   16 v_prev, 17 sliding_prev, 18 ring position, 19 samples in ring, 20 vb known, 21 mode time, s,
 #   22 least slow utilisation since the guard (0: none yet), 23 time since the direction was set, s,
 #   24, 25 the base two and three samples before (s[20] counts the base samples held, up to 3),
-#   26 time since the (re)start, s
-S_N = 27
-# ring rows: dt, g, x2, L, r, util
-R_N = 6
+#   26 time since the (re)start, s, 27 time since the base last jolted, s, 28 the stuck load, fast low-pass
+S_N = 29
+# ring rows: dt, g, x2, L, r, util, calm (1: not just after a jolt of the base)
+R_N = 7
 
 
 @njit((nt.float64[::1], nt.float64[::1], nt.float64[:, ::1], nt.float64, nt.float64, nt.float64, nt.float64,
@@ -118,10 +123,10 @@ def _step(c: NDArray[np.float64], s: NDArray[np.float64], ring: NDArray[np.float
         s[0], s[1], s[2], s[20] = 1.0, xb, 0.0, 1.0
         s[3] = 0.0 if rigid else ft / k
         s[4], s[5] = ft, 0.0
-        s[6] = s[7] = ft
+        s[6] = s[7] = s[28] = ft
         s[8], s[9], s[10], s[11], s[12] = 0.0, 0.0, 0.0, 1.0 if alarm else 0.0, 0.0
         s[13] = s[14] = 0.0
-        s[16], s[17], s[18], s[19], s[26] = 0.0, 0.0, 0.0, 0.0, 0.0
+        s[16], s[17], s[18], s[19], s[26], s[27] = 0.0, 0.0, 0.0, 0.0, 0.0, math.inf
         return False, 0.0, s[15]
     # the base's velocity and acceleration (backward differences)
     # (second order, at this sample: a backward difference of first order lags by half a sample, which on
@@ -167,10 +172,17 @@ def _step(c: NDArray[np.float64], s: NDArray[np.float64], ring: NDArray[np.float
     s[13] = lf * s[13] + (1.0 - lf) * util
     # the stuck load's level and trend (Brown's double exponential smoothing), only while stuck
     ll = math.exp(-dt / c[6])
+    s[27] = 0.0 if abs(ab) >= c[12] else s[27] + dt
+    y = 0.0 if fixed else M * a2 - g  # the load, were the object stuck to the pad
+    # measured only while the detector says stuck, and not just after a jolt of the base (the pad's rate is
+    # low-passed, and a jolt may set the object creeping)
+    calm = s[27] >= 4.0 * c[5] and not alarm
+    if calm:
+        s[28] = lf * s[28] + (1.0 - lf) * y
     if s[8] == 0.0:
-        y = 0.0 if fixed else M * a2 - g
-        s[6] = ll * s[6] + (1.0 - ll) * y
-        s[7] = ll * s[7] + (1.0 - ll) * s[6]
+        if calm:
+            s[6] = ll * s[6] + (1.0 - ll) * y
+            s[7] = ll * s[7] + (1.0 - ll) * s[6]
         level = 2.0 * s[6] - s[7]
         trend = (s[6] - s[7]) * (1.0 - ll) / (ll * dt)
     else:
@@ -179,6 +191,7 @@ def _step(c: NDArray[np.float64], s: NDArray[np.float64], ring: NDArray[np.float
     nring = ring.shape[0]
     pos = int(s[18])
     ring[pos, 0], ring[pos, 1], ring[pos, 2], ring[pos, 3], ring[pos, 4], ring[pos, 5] = dt, g, x2, level, trend, util
+    ring[pos, 6] = 1.0 if s[27] >= 4.0 * c[5] else 0.0
     s[18] = float((pos + 1) % nring)
     s[19] = min(s[19] + 1.0, float(nring))
     s[26] += dt
@@ -191,9 +204,13 @@ def _step(c: NDArray[np.float64], s: NDArray[np.float64], ring: NDArray[np.float
     settled = fixed or s[26] >= 2.0 * c[6]  # a free object's load trend needs two of its time constants
     if s[8] == 0.0 and alarm and settled and (rising or s[12] == 0.0):
         # into the sliding mode, from the ring's oldest sample (lookback before now)
-        s[8], s[10], s[21] = 1.0, 0.0, 0.0
+        s[8], s[10], s[21], s[22], s[23] = 1.0, 0.0, 0.0, 0.0, 0.0
         entered = True
         count = int(s[19])
+        for j in range(count - 1):  # not from inside a jolt: the pad's rate lags it
+            if ring[(pos - j) % nring, 6] == 0.0:
+                count = max(j, 1)
+                break
         first = (pos - count + 1) % nring
         load0, rate0 = ring[first, 3], ring[first, 4]
         x4 = ring[first, 2]
@@ -206,7 +223,7 @@ def _step(c: NDArray[np.float64], s: NDArray[np.float64], ring: NDArray[np.float
             if not fixed:
                 x4 += h * (ring[r, 1] + load0 + rate0 * elapsed) / M
             vj = ring[r, 2] - (0.0 if fixed else x4)
-            if s[10] == 0.0 and abs(vj) >= vmin:
+            if s[10] == 0.0 and abs(vj) >= vmin and vj * ring[r, 1] > 0.0:
                 s[10] = 1.0 if vj > 0.0 else -1.0
                 s[14], s[22], s[23] = ring[r, 5], 0.0, 0.0
             elif s[10] != 0.0:
@@ -233,7 +250,8 @@ def _step(c: NDArray[np.float64], s: NDArray[np.float64], ring: NDArray[np.float
         s[17] = 0.0
         return False, 0.0, s[15]
     v = x2 - (0.0 if fixed else s[9])
-    if s[10] == 0.0 and abs(v) >= vmin:
+    if s[10] == 0.0 and abs(v) >= vmin and v * g > 0.0:
+        # a slip starts the way the friction points (g has the sign of x2 - x4 while sliding)
         s[10] = 1.0 if v > 0.0 else -1.0
         s[14], s[22], s[23] = s[13], 0.0, 0.0
     elif s[10] != 0.0 and not entered:
@@ -250,11 +268,10 @@ def _step(c: NDArray[np.float64], s: NDArray[np.float64], ring: NDArray[np.float
     if stuck:
         s[8], s[10], s[16], s[17] = 0.0, 0.0, 0.0, 0.0
         s[12] = 1.0 if alarm else 0.0
-        y = 0.0 if fixed else M * a2 - g
-        s[6] = s[7] = y  # the load trend starts again from the stuck contact's load
+        s[6] = s[7] = s[28]  # the load trend starts again from the stuck contact's load (fast low-pass)
         s[15] += added
         return False, 0.0, s[15]
-    on = abs(v) >= vmin
+    on = abs(v) >= vmin and s[10] != 0.0
     if on and s[17] != 0.0:
         added += dt * 0.5 * (abs(v) + abs(s[16]))
     elif on:
@@ -262,7 +279,9 @@ def _step(c: NDArray[np.float64], s: NDArray[np.float64], ring: NDArray[np.float
     s[15] += added
     s[16] = v
     s[17] = 1.0 if on else 0.0
-    return on, v, s[15]
+    # no velocity until a slip has started the way the friction points: an estimate against it means the load
+    # the contact was left with is not the one it has (it changed as the slip began), and is not reported
+    return on, v if s[10] != 0.0 else 0.0, s[15]
 
 
 _RF = nt.Array(nt.float64, 1, "A", readonly=True)  # read only here (a writable array converts to it)
@@ -285,14 +304,14 @@ def _constants(contact: Contact, rate: float, settings: SlidingSettings) -> tupl
     """The kernel's constants and the ring's length (samples) for a contact at ``rate`` (Hz)."""
     st = settings
     if not (rate > 0 and st.velocity_tau > 0 and st.load_tau > 0 and st.lookback >= 0 and st.min_velocity > 0
-            and 0 < st.stick_drop < 1 and min(st.stick_tau) > 0):  # fmt: skip
+            and 0 < st.stick_drop < 1 and min(st.stick_tau) > 0 and st.jolt > 0):  # fmt: skip
         msg = ("the sliding observer needs rate > 0, velocity_tau, load_tau, min_velocity and stick_tau > 0, "
-               f"lookback >= 0 and 0 < stick_drop < 1; got rate {rate!r} and {settings}")
+               f"lookback >= 0, 0 < stick_drop < 1 and jolt > 0; got rate {rate!r} and {settings}")
         raise EstimationError(msg)
     rigid = contact.rigid_pad
     c = np.array([0.0 if rigid else contact.k, 0.0 if rigid else contact.beta, 0.0 if rigid else contact.m,
                   0.0 if contact.fixed_object else contact.object_mass, 1.0 if rigid else 0.0, st.velocity_tau,
-                  st.load_tau, 0.0, st.min_velocity, st.stick_drop, st.stick_tau[0], st.stick_tau[1]])  # fmt: skip
+                  st.load_tau, 0.0, st.min_velocity, st.stick_drop, st.stick_tau[0], st.stick_tau[1], st.jolt])  # fmt: skip
     n = int(round(st.lookback * rate)) + 1
     c[7] = n - 1
     return c, n

@@ -107,7 +107,7 @@ def _draw_result(result: DetectionResult) -> Figure:
     alarms = f"{edges.size} alarm(s)" + (f", first at t = {result.t[edges[0]]:.3f} s" if edges.size else "")
     mu = "no friction estimate" if result.mu is None else rf"$\hat\mu$ = {result.mu:.3g}"
     title = f"slip detection, method {result.method}: {alarms}\nnoise {1e3 * result.noise:.2f} mN, {mu}"
-    sliding = np.asarray(getattr(result, "sliding", np.zeros(0)), dtype=bool)
+    sliding = np.asarray(result.sliding, dtype=bool)
     slides = len(sliding) == len(result.t) and len(sliding) > 0
     fig, axes = new_figure(4 if slides else 3, title=title)
     ax_f, ax_r, ax_s = axes[:3]
@@ -130,8 +130,8 @@ def _draw_result(result: DetectionResult) -> Figure:
         label_panel(ax, i, text)
         legend_right(ax)
     if slides:
-        _draw_sliding(axes[3], t, sliding, np.asarray(result.slip_velocity, dtype=float))
-        disp = float(np.asarray(result.slip_displacement, dtype=float)[-1])
+        _draw_sliding(axes[3], t, sliding, np.asarray(result.slip_velocity, dtype=np.float64))
+        disp = float(np.asarray(result.slip_displacement, dtype=np.float64)[-1])
         label_panel(axes[3], 3, f"sliding and its velocity (slip displacement {1e3 * disp:.3g} mm)")
         legend_right(axes[3])
     if len(t):

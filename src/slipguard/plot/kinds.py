@@ -91,6 +91,18 @@ class DetectionLike(Protocol):
     def release(self) -> float | None:
         """Utilisation below which a latched alarm may release."""
 
+    @property
+    def sliding(self) -> NDArray[np.bool_]:
+        """Estimated sliding state per sample (empty: not estimated)."""
+
+    @property
+    def slip_velocity(self) -> NDArray[np.float64]:
+        """Estimated relative sliding velocity per sample, m/s."""
+
+    @property
+    def slip_displacement(self) -> NDArray[np.float64]:
+        """Estimated slip displacement since the first sample, m."""
+
 
 class BreakAwayLike(Protocol):
     """One exploration run's break-away and sliding plateau (forces N, times s)."""
