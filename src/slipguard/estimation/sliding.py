@@ -311,7 +311,8 @@ def _constants(contact: Contact, rate: float, settings: SlidingSettings) -> tupl
     rigid = contact.rigid_pad
     c = np.array([0.0 if rigid else contact.k, 0.0 if rigid else contact.beta, 0.0 if rigid else contact.m,
                   0.0 if contact.fixed_object else contact.object_mass, 1.0 if rigid else 0.0, st.velocity_tau,
-                  st.load_tau, 0.0, st.min_velocity, st.stick_drop, st.stick_tau[0], st.stick_tau[1], st.jolt])  # fmt: skip
+                  st.load_tau, 0.0, st.min_velocity, st.stick_drop, st.stick_tau[0], st.stick_tau[1],
+                  st.jolt])  # fmt: skip
     n = int(round(st.lookback * rate)) + 1
     c[7] = n - 1
     return c, n
