@@ -309,7 +309,7 @@ def detection_step(context: DemoContext) -> StepResult:
     slipping = [run for run in context.runs if run.events()]
     for run in context.iterate(slipping, "detection"):
         mu = MU_FACTOR * run.scenario.contact.mu_d
-        found = detect(run, run.scenario.contact, method="kf", mu=mu)
+        found = detect(run, run.scenario.contact, method="kf", mu=mu, sliding=True)
         path = context.folder / f"det-{run.scenario.label}.png"
         plot_detection(run, found.residual, found.alarm, statistic=found.statistic, threshold=found.threshold,
                        mu=mu, near=found.near, release=found.release, sliding=found.sliding,

@@ -17,7 +17,7 @@ def wet() -> slipguard.Run:
 
 def _detect(run: slipguard.Run) -> slipguard.DetectionResult:
     contact = run.scenario.contact
-    return slipguard.detect(run, contact, mu=0.98 * contact.mu_d)
+    return slipguard.detect(run, contact, mu=0.98 * contact.mu_d, sliding=True)
 
 
 def test_a_friction_drop_slides_to_the_end_at_the_true_velocity(wet: slipguard.Run) -> None:
@@ -81,7 +81,8 @@ def test_streaming_and_blocks_equal_the_batch(wet: slipguard.Run) -> None:
 def test_lost_samples_give_no_velocity_and_hold_the_rest(wet: slipguard.Run) -> None:
     ft = wet.ft.copy()
     ft[2000:2005] = np.nan
-    res = slipguard.detect({"t": wet.t, "ft": ft, "fn": wet.fn, "base": wet.base}, wet.scenario.contact, mu=0.588)
+    res = slipguard.detect({"t": wet.t, "ft": ft, "fn": wet.fn, "base": wet.base}, wet.scenario.contact, mu=0.588,
+                           sliding=True)
     assert np.all(np.isnan(res.slip_velocity[2000:2005]))
     assert res.sliding[2000:2005].all()  # held through the lost samples
     assert np.all(np.diff(res.slip_displacement) >= 0)
@@ -90,7 +91,7 @@ def test_lost_samples_give_no_velocity_and_hold_the_rest(wet: slipguard.Run) -> 
 def test_the_observer_beats_the_residual_integrator(wet: slipguard.Run) -> None:
     res = _detect(wet)
     truth = wet.data["sliding"].astype(bool)
-    on, v, _ = residual_sliding(wet.t, res.residual, res.alarm, wet.base, wet.scenario.contact)
+    on, _, _ = residual_sliding(wet.t, res.residual, res.alarm, wet.base, wet.scenario.contact)
     assert np.mean(on == truth) < 0.6 < np.mean(res.sliding == truth)
 
 
@@ -99,3 +100,12 @@ def test_bad_settings_are_refused(wet: slipguard.Run) -> None:
         SlidingObserver(wet.scenario.contact, rate=1000.0, settings=SlidingSettings(stick_drop=1.5))
     with pytest.raises(EstimationError, match="one length"):
         estimate_sliding(wet.t, wet.ft, wet.fn[:-1], wet.base, np.zeros(len(wet.t), bool), wet.scenario.contact)
+
+
+def test_detect_leaves_the_observer_out_unless_asked(wet: slipguard.Run) -> None:
+    res = slipguard.detect(wet, wet.scenario.contact, mu=0.588)
+    assert res.sliding.size == res.slip_velocity.size == res.slip_displacement.size == 0
+    with_it = slipguard.detect(wet, wet.scenario.contact, mu=0.588, sliding=True)
+    np.testing.assert_array_equal(with_it.alarm, res.alarm)  # the alarm is not changed by it
+    np.testing.assert_array_equal(with_it.residual, res.residual)
+    assert len(with_it.sliding) == len(wet.t)

@@ -115,7 +115,8 @@ def run(args: argparse.Namespace) -> int:
     if log.t_start >= EPOCH_MIN:  # lost samples are in the fault report below
         print(f"slipguard detect: {shift_note(log.source, log.t_start)}", file=sys.stderr)
     extra = {} if args.dither_frequency is None else {"dither_frequency": args.dither_frequency}
-    result = detect(log, contact, mu=args.mu, method=args.method, noise=args.noise, timing=args.timing, **extra)
+    result = detect(log, contact, mu=args.mu, method=args.method, noise=args.noise, timing=args.timing,
+                    sliding=True, **extra)
     columns = {"t": result.t, "residual": result.residual, "statistic": result.statistic,
                "alarm": result.alarm.astype("int8"), "sliding": result.sliding.astype("int8"),
                "slip_velocity": result.slip_velocity, "slip_displacement": result.slip_displacement}  # fmt: skip

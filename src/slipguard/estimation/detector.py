@@ -1176,19 +1176,26 @@ class SlipDetector:
 
     def _with_sliding(self, inner: Any) -> Any:
         """``inner`` (an update), followed by the sliding observer on the same sample."""
+        from slipguard.estimation.sliding import _step
+
         observer, dt0 = self._observer, 1.0 / self.rate
+        c, st, ring = observer._c, observer._s, observer._ring
+        sc = self.engine.sc if self.method == "kf" else None  # the detector's scalars: the sample's status
+        isfinite = math.isfinite
 
         def update(ft: float, fn: float, base: float = 0.0, t: float | None = None) -> tuple[float, float, bool]:
             out = inner(ft, fn, base, t)
             dt = dt0
             if t is not None:
-                if not math.isnan(self._t_last):
+                if self._t_last == self._t_last:  # not NaN: a previous stamp
                     dt = float(t) - self._t_last
                 self._t_last = float(t)
-            lost = not (math.isfinite(ft) and math.isfinite(fn) and math.isfinite(base))
-            status = self.status if self.method == "kf" else int(lost)
-            self.sliding, self.slip_velocity, self.slip_displacement = observer.update(ft, fn, base, out[2], status,
-                                                                                        dt)  # fmt: skip
+            if sc is not None:
+                status = int(sc[SC_STATUS])
+            else:
+                status = 0 if isfinite(ft) and isfinite(fn) and isfinite(base) else 1
+            on, v, d = _step(c, st, ring, float(ft), float(fn), float(base), dt, bool(out[2]), status)
+            self.sliding, self.slip_velocity, self.slip_displacement = bool(on), v, d
             return out  # type: ignore[no-any-return]
 
         return update
@@ -1402,7 +1409,8 @@ class DetectionResult:
         alarm announces until the contact sticks again, unlike the alarm,
         which announces the onset (:mod:`slipguard.estimation.sliding`,
         docs/detection.md, section 11).  With method ``dither``, the lock-in's
-        own state (docs/dither.md).  Empty: not estimated.
+        own state (docs/dither.md).  Empty: not estimated (``detect(...,
+        sliding=True)`` estimates it behind the other methods' alarms).
     slip_velocity : ndarray
         The estimated relative sliding velocity ``x2 - x4`` (pad minus
         object, the format's ``v_rel``), m/s: 0 while stuck, NaN at lost
@@ -1766,7 +1774,7 @@ TIMINGS = ("auto", "grid", "stamps")
 @positional_deprecated(2, ("method", "mu"))
 def detect(data: Any, contact: Contact, *, rate: float | None = None, mu: float | None = None, method: str = "kf",
            settings: Any = None, noise: float | None = None, timing: str = "auto",
-           dither_frequency: float | None = None) -> DetectionResult:  # fmt: skip
+           dither_frequency: float | None = None, sliding: bool = False) -> DetectionResult:  # fmt: skip
     """Run a slip detector over a whole log.
 
     Parameters
@@ -1801,6 +1809,12 @@ def detect(data: Any, contact: Contact, *, rate: float | None = None, mu: float 
         else the stamps as they are (irregular sampling); ``"grid"``
         requires the grid; ``"stamps"`` always takes the stamps.  The result
         says which (``clock``).
+    sliding : bool
+        Also run the sliding observer behind the alarm
+        (:mod:`slipguard.estimation.sliding`): the result's ``sliding``,
+        ``slip_velocity`` and ``slip_displacement`` (empty without it).  It
+        costs about as much again as the detector's batch path (one more
+        compiled pass over the log; ``slipguard bench --only sliding``).
 
     Returns
     -------
@@ -1843,7 +1857,7 @@ def detect(data: Any, contact: Contact, *, rate: float | None = None, mu: float 
 
         res, stat, alarm = batch_baseline(method, t, ft, fn, contact, rate, mu, sigma)
         status = (~(np.isfinite(ft) & np.isfinite(fn) & np.isfinite(base))).astype(np.int8)
-        slide = _sliding(t, dt, ft, fn, base, alarm, status, contact, rate)
+        slide = _sliding(t, dt, ft, fn, base, alarm, status, contact, rate) if sliding else _NO_SLIDING
         return DetectionResult(t, res, stat, alarm, method, 1.0, ft, fn, sigma, clock, jitter, status=status, rate=rate,
                                mu=mu, sliding=slide[0], slip_velocity=slide[1],
                                slip_displacement=slide[2])  # fmt: skip
@@ -1860,12 +1874,16 @@ def detect(data: Any, contact: Contact, *, rate: float | None = None, mu: float 
     mats = np.ascontiguousarray(design.mats(np.array([design.dt, design.dt])))
     _kernel.run(mats, design.cst, design.par, st, sc, ft, fn, base, kidx, dtv, *design.run_args(irregular),
                 residual, statistic, alarm, status)  # fmt: skip
-    slide = _sliding(t, dt, ft, fn, base, alarm, status, contact, rate)
+    slide = _sliding(t, dt, ft, fn, base, alarm, status, contact, rate) if sliding else _NO_SLIDING
     return DetectionResult(t, residual, statistic, alarm, method, 1.0, ft, fn, design.noise, clock, jitter,
                            status=status, rate=rate, fast_modes=design.model.fast, mu=mu,
                            near=None if mu is None else settings.near,
                            release=None if mu is None else settings.release, sliding=slide[0],
                            slip_velocity=slide[1], slip_displacement=slide[2])  # fmt: skip
+
+
+#: the result's sliding fields when the observer was not run
+_NO_SLIDING = (np.zeros(0, dtype=np.bool_), np.zeros(0), np.zeros(0))
 
 
 def _sliding(t: NDArray[np.float64], dt: NDArray[np.float64], ft: NDArray[np.float64], fn: NDArray[np.float64],

@@ -93,16 +93,19 @@ class SlidingSettings:
 
 # ------------------------------------------------------------------------------------------- the kernel
 # constants c: 0 k, 1 beta, 2 m, 3 M (0: fixed object), 4 rigid (1/0), 5 velocity_tau, 6 load_tau,
-#   7 lookback samples, 8 min_velocity, 9 stick_drop, 10 fast tau, 11 slow tau, 12 jolt acceleration
-C_N = 13
+#   7 lookback samples, 8 min_velocity, 9 stick_drop, 10 fast tau, 11 slow tau, 12 jolt acceleration, 13 1 / k,
+#   14 beta / k, 15 1 / M
+C_N = 16
 # state s: 0 started, 1 xb_prev, 2 vb, 3 e, 4 ft_prev, 5 edot_lp, 6 S1, 7 S2, 8 mode (0 stuck, 1 slide),
 #   9 x4 (object velocity), 10 direction (0 until |v| first reaches min_velocity), 11 alarm_prev,
 #   12 blocked (re-stuck while the alarm stays on), 13 util fast, 14 util slow, 15 displacement,
 #   16 v_prev, 17 sliding_prev, 18 ring position, 19 samples in ring, 20 vb known, 21 mode time, s,
 #   22 least slow utilisation since the guard (0: none yet), 23 time since the direction was set, s,
 #   24, 25 the base two and three samples before (s[20] counts the base samples held, up to 3),
-#   26 time since the (re)start, s, 27 time since the base last jolted, s, 28 the stuck load, fast low-pass
-S_N = 29
+#   26 time since the (re)start, s, 27 time since the base last jolted, s, 28 the stuck load, fast low-pass,
+#   29 the interval the coefficients 30-34 are for, s (pad, velocity, fast and slow utilisation, load),
+#   35 1 / dt, 36 1 / dt^2, 37 the load trend's factor
+S_N = 38
 # ring rows: dt, g, x2, L, r, util, calm (1: not just after a jolt of the base)
 R_N = 7
 
@@ -128,18 +131,28 @@ def _step(c: NDArray[np.float64], s: NDArray[np.float64], ring: NDArray[np.float
         s[13] = s[14] = 0.0
         s[16], s[17], s[18], s[19], s[26], s[27] = 0.0, 0.0, 0.0, 0.0, 0.0, math.inf
         return False, 0.0, s[15]
+    if abs(dt - s[29]) > 1e-9 * dt:
+        # the low-passes' coefficients over this interval (once for a regular log: the intervals of t = i / rate
+        # differ in their last bits, which changes none of them beyond 1e-9 of itself)
+        s[29] = dt
+        s[30] = math.exp(-dt * k / beta) if beta > 0.0 else 0.0
+        s[31], s[32], s[33], s[34] = (math.exp(-dt / c[5]), math.exp(-dt / c[10]), math.exp(-dt / c[11]),
+                                      math.exp(-dt / c[6]))  # fmt: skip
+        s[35], s[36] = 1.0 / dt, 1.0 / (dt * dt)
+        s[37] = (1.0 - s[34]) / (s[34] * dt)
+    inv_dt = s[35]
     # the base's velocity and acceleration (backward differences)
     # (second order, at this sample: a backward difference of first order lags by half a sample, which on
     # a base shaken at 3 Hz over 8 mm is 1.4 mm/s of velocity)
     x1, x2b, x3 = s[1], s[24], s[25]
     if s[20] >= 3.0:
-        vb = (3.0 * xb - 4.0 * x1 + x2b) / (2.0 * dt)
-        ab = (2.0 * xb - 5.0 * x1 + 4.0 * x2b - x3) / (dt * dt)
+        vb = (1.5 * xb - 2.0 * x1 + 0.5 * x2b) * inv_dt
+        ab = (2.0 * xb - 5.0 * x1 + 4.0 * x2b - x3) * s[36]
     elif s[20] >= 2.0:
-        vb = (3.0 * xb - 4.0 * x1 + x2b) / (2.0 * dt)
-        ab = (xb - 2.0 * x1 + x2b) / (dt * dt)
+        vb = (1.5 * xb - 2.0 * x1 + 0.5 * x2b) * inv_dt
+        ab = (xb - 2.0 * x1 + x2b) * s[36]
     else:
-        vb = (xb - x1) / dt
+        vb = (xb - x1) * inv_dt
         ab = 0.0
     s[25], s[24], s[1], s[2] = x2b, x1, xb, vb
     s[20] = min(s[20] + 1.0, 3.0)
@@ -149,29 +162,27 @@ def _step(c: NDArray[np.float64], s: NDArray[np.float64], ring: NDArray[np.float
     else:
         e_prev = s[3]
         if beta > 0.0:
-            tau = beta / k
-            a = math.exp(-dt / tau)
-            u0, u1 = s[4] / k, ft / k
-            slope = (u1 - u0) / dt
-            e = a * (e_prev - u0 + tau * slope) + u1 - tau * slope
+            u0, u1 = s[4] * c[13], ft * c[13]
+            lag = c[14] * (u1 - u0) * inv_dt  # tau times the slope, tau = beta / k
+            e = s[30] * (e_prev - u0 + lag) + u1 - lag
         else:
-            e = ft / k
+            e = ft * c[13]
         s[3] = e
-        edot = (e - e_prev) / dt
+        edot = (e - e_prev) * inv_dt
     s[4] = ft
-    lv = math.exp(-dt / c[5])
+    lv = s[31]
     ed_prev = s[5]
     s[5] = lv * s[5] + (1.0 - lv) * edot
     x2 = vb + s[5]
-    a2 = ab + (s[5] - ed_prev) / dt
+    a2 = ab + (s[5] - ed_prev) * inv_dt
     g = -ft - m * a2  # friction on the object (rigid pad: m = 0)
     fixed = M == 0.0
     # utilisation of the friction, fast and slow
     util = abs(g) / fn if fn > 0.0 else 0.0
-    lf, ls = math.exp(-dt / c[10]), math.exp(-dt / c[11])
+    lf, ls = s[32], s[33]
     s[13] = lf * s[13] + (1.0 - lf) * util
     # the stuck load's level and trend (Brown's double exponential smoothing), only while stuck
-    ll = math.exp(-dt / c[6])
+    ll = s[34]
     s[27] = 0.0 if abs(ab) >= c[12] else s[27] + dt
     y = 0.0 if fixed else M * a2 - g  # the load, were the object stuck to the pad
     # measured only while the detector says stuck, and not just after a jolt of the base (the pad's rate is
@@ -184,7 +195,7 @@ def _step(c: NDArray[np.float64], s: NDArray[np.float64], ring: NDArray[np.float
             s[6] = ll * s[6] + (1.0 - ll) * y
             s[7] = ll * s[7] + (1.0 - ll) * s[6]
         level = 2.0 * s[6] - s[7]
-        trend = (s[6] - s[7]) * (1.0 - ll) / (ll * dt)
+        trend = (s[6] - s[7]) * s[37]
     else:
         level = trend = 0.0  # not used: the sliding mode's load is held
     # the ring of the last samples (for the replay at an alarm)
@@ -244,7 +255,7 @@ def _step(c: NDArray[np.float64], s: NDArray[np.float64], ring: NDArray[np.float
         s[21] += dt
         load = s[6] + s[7] * s[21]
         if not fixed:
-            s[9] += dt * (g + load) / M
+            s[9] += dt * (g + load) * c[15]
     if s[8] == 0.0:
         s[16] = 0.0
         s[17] = 0.0
@@ -312,7 +323,8 @@ def _constants(contact: Contact, rate: float, settings: SlidingSettings) -> tupl
     c = np.array([0.0 if rigid else contact.k, 0.0 if rigid else contact.beta, 0.0 if rigid else contact.m,
                   0.0 if contact.fixed_object else contact.object_mass, 1.0 if rigid else 0.0, st.velocity_tau,
                   st.load_tau, 0.0, st.min_velocity, st.stick_drop, st.stick_tau[0], st.stick_tau[1],
-                  st.jolt])  # fmt: skip
+                  st.jolt, 0.0 if rigid else 1.0 / contact.k, 0.0 if rigid else contact.beta / contact.k,
+                  0.0 if contact.fixed_object else 1.0 / contact.object_mass])  # fmt: skip
     n = int(round(st.lookback * rate)) + 1
     c[7] = n - 1
     return c, n

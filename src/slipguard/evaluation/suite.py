@@ -104,7 +104,7 @@ def evaluate_runs(
         d = run.data
         truth = (d["sliding"], d["v_rel"], d["gross_slip"])
         for method in methods:
-            result = detect(log, given, mu=mu, method=method, settings=settings)
+            result = detect(log, given, mu=mu, method=method, settings=settings, sliding=True)
             score = score_detection(run.t, result.alarm, events)
             row: dict[str, object] = {"scenario": run.scenario.label, "method": _label(method, setting),
                                       "setting": setting, **score.as_dict()}  # fmt: skip
