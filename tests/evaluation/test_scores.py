@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from slipguard.errors import EstimationError
 from slipguard.evaluation.scores import rising_edges, score_detection
 from slipguard.sim.truth import SlipEvent
 
@@ -51,3 +52,24 @@ def test_rising_edges_after_the_late_window_are_false() -> None:
 def test_a_first_sample_alarm_is_a_rising_edge() -> None:
     assert rising_edges([1, 1, 0, 1]).tolist() == [0, 3]
     assert score_detection(T, _alarm((0.0, 0.01)), []).false_alarms == 1
+
+
+def test_sliding_scores_count_what_they_say() -> None:
+    from slipguard.evaluation.scores import pool_sliding, score_sliding
+
+    truth = np.array([0, 1, 1, 1, 0, 0], dtype=np.int8)
+    v_rel = np.array([0.0, -0.1, -0.2, -0.4, 0.0, 0.0])
+    est = np.array([False, False, True, True, True, False])
+    v = np.array([0.0, 0.0, -0.25, np.nan, -0.01, 0.0])  # 0 % is not estimated, 25 % off, NaN: lost
+    disp = np.array([0.0, 0.0, 1e-3, 1e-3, 2e-3, 2e-3])
+    s = score_sliding(est, v, disp, truth, v_rel, np.array([0.0, 0.0, 1e-3, 2e-3, 4e-3, 4e-3]))
+    assert (s.samples, s.agree, s.sliding, s.covered) == (6, 4, 3, 2)
+    assert s.agreement == pytest.approx(4 / 6) and s.coverage == pytest.approx(2 / 3)
+    np.testing.assert_allclose(s.velocity_errors, [1.0, 0.25, 1.0])
+    assert s.velocity_error == pytest.approx(1.0)
+    assert s.displacement_error == pytest.approx(-2e-3)
+    both = pool_sliding([s, s])
+    assert (both.samples, both.covered, both.velocity_errors.size) == (12, 4, 6)
+    assert both.true_displacement == pytest.approx(8e-3)
+    with pytest.raises(EstimationError, match="one length"):
+        score_sliding(est[:-1], v, disp, truth, v_rel, v_rel)
