@@ -135,8 +135,12 @@ def test_find_dither_reads_frequency_and_amplitude() -> None:
 def test_the_command_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     log, out = tmp_path / "log.csv", tmp_path / "out.csv"
     _dithered("ramp-to-slip").to_csv(str(log))
-    assert main(["detect", str(log), "--contact", "ramp-to-slip", "--method", "dither", "-o", str(out)]) == 0
+    png = tmp_path / "out.png"
+    assert main(["detect", str(log), "--contact", "ramp-to-slip", "--method", "dither", "-o", str(out),
+                 "--plot", str(png)]) == 0
+    assert png.stat().st_size > 1000
     said = capsys.readouterr().out
+    assert "slip displacement not estimated" in said
     assert "dither at 40.29 Hz, fn amplitude 59.9 mN" in said and "mu_hat 0.599" in said
     header = out.read_text().splitlines()[0].split(",")
     assert header == ["t", "residual", "statistic", "alarm", "sliding", "slip_velocity", "slip_displacement", "mu_hat",

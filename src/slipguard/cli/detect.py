@@ -154,8 +154,8 @@ def _print_sliding(log: str, t: Any, sliding: Any, displacement: float) -> None:
     on = np.asarray(sliding, dtype=bool)
     spans = int(np.count_nonzero(on & ~np.concatenate(([False], on[:-1]))))
     dt = float(t[-1] - t[0]) / max(len(t) - 1, 1)
-    print(f"{log}: sliding {spans} time(s), {on.sum() * dt:.3f} s in all, slip displacement "
-          f"{1e3 * displacement:.3f} mm (estimated)")
+    how_far = "not estimated" if np.isnan(displacement) else f"{1e3 * displacement:.3f} mm (estimated)"
+    print(f"{log}: sliding {spans} time(s), {on.sum() * dt:.3f} s in all, slip displacement {how_far}")
 
 
 def _print_dither(log: str, result: Any) -> None:

@@ -1414,11 +1414,11 @@ class DetectionResult:
     slip_velocity : ndarray
         The estimated relative sliding velocity ``x2 - x4`` (pad minus
         object, the format's ``v_rel``), m/s: 0 while stuck, NaN at lost
-        samples.  Empty: not estimated.
+        samples.  Empty: not estimated; NaN with method ``dither``.
     slip_displacement : ndarray
         The estimated slip displacement since the first sample,
         ``integral |slip_velocity| dt`` while sliding, m.  Empty: not
-        estimated.
+        estimated; NaN with method ``dither``.
     mu_hat : ndarray
         Method ``dither``: the live friction estimate, the coupling ``b`` of
         ``ft = a + b fn`` at the dither frequency while sliding, NaN
@@ -1926,8 +1926,9 @@ def _detect_dither(t: NDArray[np.float64], dt: NDArray[np.float64], ft: NDArray[
     status = (~(np.isfinite(ft) & np.isfinite(fn) & np.isfinite(base))).astype(np.int8)
     mu_hat = np.where(res.sliding, res.b, np.nan)
     alarm = res.sliding.copy()
-    # the slip velocity and displacement from the sliding observer, told of the slip by this alarm
-    _, velocity, displacement = _sliding(t, dt, ft, fn, base, alarm, status, contact, rate)
+    # not estimated: the sliding observer, told of the slip by the lock-in's late edge, gave 0.021 mm for the
+    # dithered ramp-to-slip, whose object slid 12 m (docs/dither.md, section 7)
+    velocity = displacement = np.full(len(t), np.nan)
     return DetectionResult(t, res.amplitude, res.statistic, alarm, "dither", 1.0, ft, fn, sigma, clock,
                            jitter, status=status, rate=rate, sliding=res.sliding, slip_velocity=velocity,
                            slip_displacement=displacement, mu_hat=mu_hat, mu_std=res.sigma, tellable=res.tellable,

@@ -107,8 +107,13 @@ def _draw_result(result: DetectionResult) -> Figure:
     alarms = f"{edges.size} alarm(s)" + (f", first at t = {result.t[edges[0]]:.3f} s" if edges.size else "")
     mu = "no friction estimate" if result.mu is None else rf"$\hat\mu$ = {result.mu:.3g}"
     title = f"slip detection, method {result.method}: {alarms}\nnoise {1e3 * result.noise:.2f} mN, {mu}"
+    frequency = getattr(result, "dither_frequency", None)
+    if result.method == "dither" and frequency is not None:
+        title += (f", dither at {float(frequency):.4g} Hz, "
+                  f"{1e3 * float(getattr(result, 'dither_amplitude', 0.0) or 0.0):.3g} mN in fn")  # fmt: skip
     sliding = np.asarray(result.sliding, dtype=bool)
-    slides = len(sliding) == len(result.t) and len(sliding) > 0
+    # (the dither's sliding is its alarm, shaded; it has no slip velocity)
+    slides = len(sliding) == len(result.t) and len(sliding) > 0 and result.method != "dither"
     fig, axes = new_figure(4 if slides else 3, title=title)
     ax_f, ax_r, ax_s = axes[:3]
     t = result.t
@@ -117,14 +122,19 @@ def _draw_result(result: DetectionResult) -> Figure:
         ax_f.plot(t, result.fn, color=c("fn"), lw=1.0, alpha=0.85, label="fn measured")
         _draw_limits(ax_f, result)
     ax_f.set_ylabel("force (N)")
-    ax_r.plot(t, result.residual, color=c("residual"), lw=0.7, label="residual")
-    ax_r.axhline(0.0, color=c("threshold"), lw=0.6)
-    ax_r.set_ylabel("residual (N)")
+    texts = ["forces and the friction limit", "residual", "detection statistic"]
+    mu_hat = np.asarray(getattr(result, "mu_hat", ()), dtype=float)
+    if result.method == "dither" and len(mu_hat) == len(t):
+        _draw_dither(ax_r, result, mu_hat)
+        texts[1] = r"$\hat\mu$ from the dither's lock-in (the coupling of ft to fn while sliding)"
+    else:
+        ax_r.plot(t, result.residual, color=c("residual"), lw=0.7, label="residual")
+        ax_r.axhline(0.0, color=c("threshold"), lw=0.6)
+        ax_r.set_ylabel("residual (N)")
     ax_s.plot(t, result.statistic, color=c("residual"), lw=0.8, label="statistic")
     ax_s.axhline(result.threshold, color=c("threshold"), ls="--", lw=1.0, label=f"threshold {result.threshold:g}")
     ax_s.set_ylabel("statistic (–)")
     axes[-1].set_xlabel("time t (s)")
-    texts = ("forces and the friction limit", "residual", "detection statistic")
     for i, (ax, text) in enumerate(zip((ax_f, ax_r, ax_s), texts, strict=True)):
         shade_alarms(ax, t, result.alarm, label="alarm" if i == 0 else None)
         label_panel(ax, i, text)
@@ -139,6 +149,23 @@ def _draw_result(result: DetectionResult) -> Figure:
     return fig
 
 
+def _draw_dither(ax: Axes, result: Any, mu_hat: NDArray[np.float64]) -> None:
+    """mu_hat with its +-sigma band, and the spans where the grip's variation could not tell (method dither)."""
+    c, t = STYLE.color, result.t
+    std = np.asarray(result.mu_std, dtype=float)
+    ax.plot(t, mu_hat, color=c("residual"), lw=1.0, label=r"$\hat\mu$ = b while sliding")
+    ok = np.isfinite(mu_hat) & np.isfinite(std)
+    ax.fill_between(t, mu_hat - std, mu_hat + std, where=ok, color=c("residual"), alpha=0.3, lw=0,
+                    label=r"$\pm\sigma_b$")  # fmt: skip
+    untold = ~np.asarray(result.tellable, dtype=bool)
+    if untold.any():
+        ax.fill_between(t, 0.0, 1.0, where=untold, transform=ax.get_xaxis_transform(), color="0.8", alpha=0.5,
+                        lw=0, label="not tellable")  # fmt: skip
+    finite = mu_hat[np.isfinite(mu_hat)]
+    ax.set_ylim(0.0, max(1.2 * float(finite.max()), 0.2) if finite.size else 1.0)
+    ax.set_ylabel("friction coefficient (–)")
+
+
 def plot_detection_result(result: DetectionResult, path: str | Path | None = None) -> Figure:
     """Draw a :class:`~slipguard.estimation.detector.DetectionResult`; save it when ``path`` is given.
 
@@ -146,10 +173,12 @@ def plot_detection_result(result: DetectionResult, path: str | Path | None = Non
     and given a friction estimate the limits ±mu_hat·fn with, for ``kf``,
     the utilisations at which the alarm may rise (``near``) and a latched
     alarm may release (``release``): the hysteresis that holds it; (b) the
-    residual, N; (c) the statistic with its threshold; (d) when the result
-    holds them, the estimated slip velocity's magnitude (m/s, log axis)
-    with the estimated sliding shaded.  Alarm spans are shaded (hatched
-    red) in the first three panels.
+    residual, N (method ``dither``: mu_hat with its standard deviation, and
+    the spans where the grip's variation could not tell); (c) the statistic
+    with its threshold; (d) when the result holds them, the estimated slip
+    velocity's magnitude (m/s, log axis) with the estimated sliding shaded
+    (not for ``dither``).  Alarm spans are shaded (hatched red) in the
+    first three panels.
 
     Parameters
     ----------
