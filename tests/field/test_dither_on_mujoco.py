@@ -77,3 +77,16 @@ def test_a_stuck_mujoco_contact_is_never_read_as_sliding(name: str) -> None:
     assert not run.events()
     res = sg.detect(run, run.scenario.contact, method="dither")
     assert not res.sliding.any() and not res.alarm.any()
+
+
+def test_the_kf_sliding_estimate_follows_mujocos_slide(ramp) -> None:
+    # the observer behind the kf alarm against MuJoCo's own v_rel and gross slip (measured: 99.8 % of the
+    # sliding samples covered, median velocity error 0.3 %, 20.33 m for 20.28 m)
+    res = sg.detect(ramp, ramp.scenario.contact, mu=0.98 * 0.6, sliding=True)
+    truth = np.asarray(ramp["sliding"]).astype(bool)
+    v_rel = np.asarray(ramp["v_rel"], dtype=float)
+    assert (res.sliding & truth).sum() / truth.sum() > 0.99
+    err = np.abs(res.slip_velocity[truth] - v_rel[truth]) / np.abs(v_rel[truth])
+    assert np.median(err) < 0.01
+    gross = float(ramp["gross_slip"][-1])
+    assert gross > 10.0 and abs(float(res.slip_displacement[-1]) / gross - 1.0) < 0.02
