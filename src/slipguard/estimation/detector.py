@@ -1813,8 +1813,8 @@ def detect(data: Any, contact: Contact, *, rate: float | None = None, mu: float 
         Also run the sliding observer behind the alarm
         (:mod:`slipguard.estimation.sliding`): the result's ``sliding``,
         ``slip_velocity`` and ``slip_displacement`` (empty without it).  It
-        costs about as much again as the detector's batch path (one more
-        compiled pass over the log; ``slipguard bench --only sliding``).
+        costs about twice the detector's own batch path (one more compiled
+        pass over the log; ``slipguard bench --only sliding``).
 
     Returns
     -------
