@@ -86,6 +86,11 @@ def test_lost_samples_give_no_velocity_and_hold_the_rest(wet: slipguard.Run) -> 
     assert np.all(np.isnan(res.slip_velocity[2000:2005]))
     assert res.sliding[2000:2005].all()  # held through the lost samples
     assert np.all(np.diff(res.slip_displacement) >= 0)
+    # the lost samples' intervals are bridged: the velocity after them is the clean run's
+    clean = _detect(wet)
+    after = slice(2005, 2205)
+    np.testing.assert_allclose(res.slip_velocity[after], clean.slip_velocity[after], rtol=1e-2)
+    assert res.slip_displacement[-1] == pytest.approx(clean.slip_displacement[-1], rel=1e-3)
 
 
 def test_the_observer_beats_the_residual_integrator(wet: slipguard.Run) -> None:

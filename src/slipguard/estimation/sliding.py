@@ -104,8 +104,8 @@ C_N = 16
 #   24, 25 the base two and three samples before (s[20] counts the base samples held, up to 3),
 #   26 time since the (re)start, s, 27 time since the base last jolted, s, 28 the stuck load, fast low-pass,
 #   29 the interval the coefficients 30-34 are for, s (pad, velocity, fast and slow utilisation, load),
-#   35 1 / dt, 36 1 / dt^2, 37 the load trend's factor
-S_N = 38
+#   35 1 / dt, 36 1 / dt^2, 37 the load trend's factor, 38 the intervals of lost samples since the last usable one, s
+S_N = 39
 # ring rows: dt, g, x2, L, r, util, calm (1: not just after a jolt of the base)
 R_N = 7
 
@@ -119,8 +119,11 @@ def _step(c: NDArray[np.float64], s: NDArray[np.float64], ring: NDArray[np.float
     vmin = c[8]
     usable = (status == 0 or status == 3) and not (math.isnan(ft) or math.isnan(fn) or math.isnan(xb))
     if not usable:
-        # a lost sample: hold everything, report no velocity
+        # a lost sample: hold everything, report no velocity; its interval goes to the next usable sample
+        s[38] += dt
         return s[17] != 0.0, math.nan, s[15]
+    dt += s[38]
+    s[38] = 0.0
     if status == 3 or s[0] == 0.0:
         # (re)start: the contact at rest, stuck, the measured force all load
         s[0], s[1], s[2], s[20] = 1.0, xb, 0.0, 1.0
