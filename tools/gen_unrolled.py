@@ -42,7 +42,6 @@ from slipguard.estimation._layout import (
     ROW_MD,
     ROW_MH,
     ROW_MHB,
-    ROW_MK,
     ROW_MO,
     ROW_MPX,
     ROW_MV,
@@ -163,7 +162,7 @@ def _loop_source(n: int, modal: bool = False) -> str:
 
     ``modal``: ``_modal_loop``, the same loop with both filters in their modal
     form (the ``ROW_M`` rows): the state enters as ``z = V^-1 s`` and leaves
-    as ``s = V z``; each modal state costs 5 products a sample instead of 10,
+    as ``s = V z``; each modal state costs 4 products a sample instead of 10,
     and the residuals differ from the loop as written by rounding only (the
     modal form is used only where ``V`` is well conditioned, ``MODAL_COND``).
     It leaves ``z`` in the rows ``ST_Z`` and sets ``SC_MODAL_Z``; the next
@@ -179,7 +178,7 @@ def _loop_source(n: int, modal: bool = False) -> str:
             for i in range(n):
                 L += [f"    MD{a}_{i} = cst[{a}, {ROW_MD}, {i}]", f"    MO{a}_{i} = cst[{a}, {ROW_MO}, {i}]",
                       f"    MB0{a}_{i} = cst[{a}, {ROW_MB0}, {i}]", f"    MB1{a}_{i} = cst[{a}, {ROW_MB1}, {i}]",
-                      f"    MK{a}_{i} = cst[{a}, {ROW_MK}, {i}]", f"    MH{a}_{i} = cst[{a}, {ROW_MH}, {i}]"]
+                      f"    MH{a}_{i} = cst[{a}, {ROW_MH}, {i}]"]
             L += [f"    MHB{a}_{j} = cst[{a}, {ROW_MHB}, {j}]" for j in range(3)]
             L.append("    if sc[SC_MODAL_Z] != 0.0:  # where the last block left it: the same numbers as one block")
             L += [f"        z{a}_{i} = st[{a}, {ST_Z}, {i}]" for i in range(n)]
@@ -219,8 +218,9 @@ def _loop_source(n: int, modal: bool = False) -> str:
         if modal:
             L.append(f"        e{a} = f_t - (" + _tree([f"MH{a}_{j} * z{a}_{j}" for j in range(n)])
                      + f" + ((MHB{a}_0 * xb_prev + MHB{a}_1 * vb) + MHB{a}_2 * x_b))")
+            # ft's coefficient is 1 (each modal state is scaled so: modal_form)
             L += [f"        t{a}_{i} = (MD{a}_{i} * z{a}_{i} + MO{a}_{i} * z{a}_{i ^ 1}) + ((MB0{a}_{i} * xb_prev"
-                  f" + MB1{a}_{i} * vb) + MK{a}_{i} * f_t)" for i in range(n)]
+                  f" + MB1{a}_{i} * vb) + f_t)" for i in range(n)]
             L += [f"        z{a}_{i} = t{a}_{i}" for i in range(n)]
             continue
 

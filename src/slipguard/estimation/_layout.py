@@ -159,7 +159,7 @@ ROW_V = ROW_U + 1
 #: modal state (column), ``ROW_MHB`` its three in columns 0-2
 ROW_MD = ROW_V + 1  # the coefficient of z_i in z_i+
 ROW_MO = ROW_MD + 1  # the coefficient of the block partner z_(i^1) in z_i+
-ROW_MB0, ROW_MB1, ROW_MK = ROW_MO + 1, ROW_MO + 2, ROW_MO + 3  # the inputs xb_prev, vb and ft
+ROW_MB0, ROW_MB1, ROW_MK = ROW_MO + 1, ROW_MO + 2, ROW_MO + 3  # the inputs xb_prev, vb and ft (1: each state scaled so)
 ROW_MH = ROW_MK + 1  # the innovation's coefficients of z
 ROW_MHB = ROW_MH + 1  # its coefficients of xb_prev, vb and xb
 ROW_MV = ROW_MHB + 1  # NMAX rows: V, cst[f, ROW_MV + j, i] = V[j, i] (s = V z)

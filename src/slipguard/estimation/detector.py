@@ -343,11 +343,12 @@ def modal_form(c: NDArray[np.float64], m: int, dt: float) -> float:
     s`` of ``Phi``'s eigenvectors: a complex pair ``a +- ib`` becomes the
     real block ``[[a, b], [-b, a]]`` of the states ``vr, vi`` (the real and
     imaginary parts of its eigenvector), two real modes a diagonal block.
-    The batch loop then costs 5 products a modal state rather than 10; it is
+    Each modal state is scaled so that ``ft`` enters it with coefficient 1.
+    The batch loop then costs 4 products a modal state rather than 10; it is
     used only when ``V`` is well conditioned, measured with its columns of
     unit length in coordinates scaled by the steady posterior standard
-    deviations (where the states are of one size), and when ``V^-1 Phi V``
-    is block diagonal to rounding.
+    deviations (where the states are of one size), when ``V^-1 Phi V``
+    is block diagonal to rounding, and when ``ft`` drives every mode.
 
     Parameters
     ----------
@@ -404,12 +405,17 @@ def modal_form(c: NDArray[np.float64], m: int, dt: float) -> float:
     if not np.abs(np.where(blocks, 0.0, A)).max(initial=0.0) <= 1e-11 * float(np.abs(A).max()):
         return math.inf
     V, Vi = v * d[:, None], vi / d[None, :]  # s = V z, z = Vi s
+    g0, g1, gx, K = c[ROW_G0, :m], c[ROW_G1, :m], c[ROW_GX, :m], c[ROW_K, :m]
+    # each modal state scaled so that ft enters it with coefficient 1 (one product less a state and sample)
+    k = Vi @ K
+    if not (np.all(np.isfinite(k)) and np.all(np.abs(k) > 1e-12 * float(np.abs(k).max()))):
+        return math.inf  # a mode ft does not drive: the loop as written
+    V, Vi, A = V * k[None, :], Vi / k[:, None], A * k[None, :] / k[:, None]
     idx = np.arange(m)
     c[ROW_MD, :m] = A[idx, idx]
     c[ROW_MO, :m] = [A[i, i ^ 1] if (i ^ 1) < m else 0.0 for i in range(m)]
-    g0, g1, gx, K = c[ROW_G0, :m], c[ROW_G1, :m], c[ROW_GX, :m], c[ROW_K, :m]
-    # the dense recursion's inputs with xb = xb_prev + dt vb
-    c[ROW_MB0, :m], c[ROW_MB1, :m], c[ROW_MK, :m] = Vi @ (g0 + gx), Vi @ (g1 + dt * gx), Vi @ K
+    # the dense recursion's inputs with xb = xb_prev + dt vb; ft's coefficients are 1 (ROW_MK, for the record)
+    c[ROW_MB0, :m], c[ROW_MB1, :m], c[ROW_MK, :m] = Vi @ (g0 + gx), Vi @ (g1 + dt * gx), 1.0
     c[ROW_MH, :m] = c[ROW_H, :m] @ V
     c[ROW_MHB, :3] = [c[ROW_HB, 0], c[ROW_HB, 1] + c[ROW_DSR, COL_D1], c[ROW_DSR, COL_D0]]
     c[ROW_MV : ROW_MV + m, :m] = V
