@@ -407,10 +407,10 @@ def modal_form(c: NDArray[np.float64], m: int, dt: float) -> float:
     V, Vi = v * d[:, None], vi / d[None, :]  # s = V z, z = Vi s
     g0, g1, gx, K = c[ROW_G0, :m], c[ROW_G1, :m], c[ROW_GX, :m], c[ROW_K, :m]
     # each modal state scaled so that ft enters it with coefficient 1 (one product less a state and sample)
-    k = Vi @ K
-    if not (np.all(np.isfinite(k)) and np.all(np.abs(k) > 1e-12 * float(np.abs(k).max()))):
+    drive = Vi @ K
+    if not (np.all(np.isfinite(drive)) and np.all(np.abs(drive) > 1e-12 * float(np.abs(drive).max()))):
         return math.inf  # a mode ft does not drive: the loop as written
-    V, Vi, A = V * k[None, :], Vi / k[:, None], A * k[None, :] / k[:, None]
+    V, Vi, A = V * drive[None, :], Vi / drive[:, None], A * drive[None, :] / drive[:, None]
     idx = np.arange(m)
     c[ROW_MD, :m] = A[idx, idx]
     c[ROW_MO, :m] = [A[i, i ^ 1] if (i ^ 1) < m else 0.0 for i in range(m)]
