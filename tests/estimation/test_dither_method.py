@@ -113,8 +113,14 @@ def test_what_cannot_be_told_is_refused() -> None:
     run = sg.simulate("ramp-to-slip")
     with pytest.raises(EstimationError, match="no periodic component"):
         sg.detect(run, run.scenario.contact, method="dither")
-    with pytest.raises(EstimationError, match="too small to tell"):
+    with pytest.raises(EstimationError, match="too small to tell.*times larger"):
         sg.detect(run, run.scenario.contact, method="dither", dither_frequency=40.0)
+    # a 10 Hz dither on a shaken object: ft's noise alone would tell, the shake's force beside it does not
+    sc = sg.load_scenario("hold-shake-slip")
+    sine = Component("sine", {"amplitude": 0.06, "frequency": 10.0})
+    shaken = sg.simulate(sc.replace(grip=Signal((*sc.grip.components, sine), sc.grip.default)))
+    with pytest.raises(EstimationError, match="force ft shows beside that frequency.*does not remove"):
+        sg.detect(shaken, sc.contact, method="dither")
     with pytest.raises(EstimationError, match="option of method 'dither'"):
         sg.detect(run, run.scenario.contact, dither_frequency=40.0)
     with pytest.raises(EstimationError, match="needs the dither's frequency"):

@@ -1921,13 +1921,21 @@ def _detect_dither(t: NDArray[np.float64], dt: NDArray[np.float64], ft: NDArray[
     settled = np.isfinite(res.fn_amplitude)
     amplitude = float(np.median(res.fn_amplitude[settled])) if settled.any() else 0.0
     if not res.tellable.any():
-        need = float(np.nanmin(res.sigma)) * s.h / s.b_on if np.isfinite(res.sigma).any() else math.inf
-        msg = (f"the grip's variation at {frequency:.4g} Hz is too small to tell sliding from stuck anywhere in the "
-               f"log: fn varies there by {1e3 * amplitude:.3g} mN (median amplitude) against ft's noise of "
-               f"{1e3 * sigma:.3g} mN and the force ft shows beside that frequency (a load step, a shake, a ring), "
-               f"so the coupling of ft to fn is known to +-{float(np.nanmin(res.sigma)):.3g} "
-               f"at best and {s.b_on:g} must be {s.h:g} of those; a dither about {need:.3g} times larger "
-               "(or a lower lock-in bandwidth) would do")  # fmt: skip
+        finite = res.sigma[np.isfinite(res.sigma)]
+        typical = float(np.median(finite)) if finite.size else math.inf
+        # the sensor noise's part alone: sigma_t sqrt(pi f_c / rate) / A (docs/dither.md, section 2)
+        alone = sigma * math.sqrt(math.pi * res.bandwidth / rate) / amplitude if amplitude > 0 else math.inf
+        head = (f"the grip's variation at {frequency:.4g} Hz is too small to tell sliding from stuck anywhere in the "
+                f"log: fn varies there by {1e3 * amplitude:.3g} mN (median amplitude), the coupling of ft to fn is "
+                f"known to +-{typical:.3g} (median) and {s.b_on:g} must be {s.h:g} of those")  # fmt: skip
+        if s.h * alone <= s.b_on:
+            msg = (f"{head}; against ft's noise of {1e3 * sigma:.3g} mN alone it would be +-{alone:.3g}: what "
+                   "hides the coupling is force ft shows beside that frequency (load steps, a shake, a ring, "
+                   "spikes), which a larger dither does not remove")  # fmt: skip
+        else:
+            need = s.h * alone / s.b_on
+            msg = (f"{head}; ft's noise of {1e3 * sigma:.3g} mN alone allows +-{alone:.3g}: a dither about "
+                   f"{need:.3g} times larger (or a lower lock-in bandwidth) would do")  # fmt: skip
         raise EstimationError(msg)
     status = (~(np.isfinite(ft) & np.isfinite(fn) & np.isfinite(base))).astype(np.int8)
     mu_hat = np.where(res.sliding, res.b, np.nan)
