@@ -11,10 +11,13 @@ Prints the tables of docs/foreign-contacts.md, section 9:
   velocity of both methods against the run's ``sliding`` and ``v_rel``;
 - ``closed``: the KF grip law with the default dither, with mu_hat = 0.6 and
   with none, on the five closed-loop scenarios, on both engines;
+- ``closed-faults``: the same closed loops on LuGre (the only engine whose
+  closed loop takes them) with faults in the controller's sensor feed
+  (:data:`FEED_FAULTS`), the KF law with and without the dither;
 - ``faults``: dithered ``ramp-to-slip``, ``hold-shake-noslip`` and ``explore-fn3`` on both
   engines with one field fault at a time (:func:`inject`), both methods.
 
-Run: ``python examples/field_dither_sliding.py [open|closed|faults ...] [--engine lugre|mujoco]``
+Run: ``python examples/field_dither_sliding.py [open|closed|closed-faults|faults ...] [--engine lugre|mujoco]``
 (MuJoCo: ``pip install "slipguard[mujoco]"``).
 """
 
@@ -115,6 +118,30 @@ def closed_loop(engine: str, names: Sequence[str] = CLOSED, mu: float = 0.6) -> 
             mh = np.asarray(run["mu_hat"], dtype=float)
             rows.append({"engine": engine, "variant": label, **control_score(run, label),
                          "mu_hat": float(mh[-1])})  # fmt: skip
+    return rows
+
+
+def feed_faults() -> Any:
+    """The faults of ``closed-faults``: 1 % of samples lost, 0.5 gaps/s of 20 ms, 0.2 % spikes of +-10 N (seed 1)."""
+    from slipguard.sim.closed_loop import SensorFaults
+
+    return SensorFaults(dropout=0.01, gap_rate=0.5, gap_length=0.02, spike_rate=0.002, spike_size=10.0, seed=1)
+
+
+def closed_faults(names: Sequence[str] = CLOSED, mu: float = 0.6) -> list[dict[str, Any]]:
+    """The KF law (mu_hat given), with the dither, and with the dither and no mu_hat, clean and with feed faults."""
+    from slipguard.evaluation.control_scores import closed_loop_run, control_score
+
+    rows = []
+    variants: tuple[tuple[str, float | None, dict[str, Any]], ...] = (
+        ("kf", mu, {}), ("kf + dither", mu, {"dither": True}), ("kf + dither, no mu", None, {"dither": True}))
+    for name in names:
+        for label, m, extra in variants:
+            for faults in (None, feed_faults()):
+                run = closed_loop_run(name, "kf", m, faults=faults, **extra)
+                mh = np.asarray(run["mu_hat"], dtype=float)
+                rows.append({"engine": "lugre" if faults is None else "lugre, faults", "variant": label,
+                             **control_score(run, label), "mu_hat": float(mh[-1])})  # fmt: skip
     return rows
 
 
@@ -231,10 +258,10 @@ def print_open(rows: Sequence[dict[str, Any]]) -> None:
 
 def print_closed(rows: Sequence[dict[str, Any]]) -> None:
     """The closed-loop table."""
-    print(f"{'scenario':16s} {'engine':6s} {'variant':19s} {'slip mm':>9s} {'fn mean':>8s} {'eff.':>5s} "
+    print(f"{'scenario':16s} {'engine':13s} {'variant':19s} {'slip mm':>9s} {'fn mean':>8s} {'eff.':>5s} "
           f"{'mu_hat':>7s} lost")  # fmt: skip
     for r in rows:
-        print(f"{r['scenario']:16s} {r['engine']:6s} {r['variant']:19s} {r['slip_mm']:9.3f} {r['fn_mean']:8.3f} "
+        print(f"{r['scenario']:16s} {r['engine']:13s} {r['variant']:19s} {r['slip_mm']:9.3f} {r['fn_mean']:8.3f} "
               f"{r['efficiency']:5.2f} {_f(r['mu_hat'], '.4f'):>7s} {'yes' if r['lost'] else 'no'}")  # fmt: skip
 
 
@@ -258,7 +285,8 @@ def print_faults(rows: Sequence[dict[str, Any]]) -> None:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the parts asked for and print their tables."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("parts", nargs="*", default=["open", "closed", "faults"], choices=["open", "closed", "faults"])
+    parts = ["open", "closed", "closed-faults", "faults"]
+    p.add_argument("parts", nargs="*", default=parts, choices=parts)
     p.add_argument("--engine", action="append", choices=["lugre", "mujoco"],
                    help="engines to run (repeatable; default both)")
     args = p.parse_args(argv)
@@ -267,6 +295,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print_open([r for e in engines for r in open_loop(e)])
     if "closed" in args.parts:
         print_closed([r for e in engines for r in closed_loop(e)])
+    if "closed-faults" in args.parts:
+        print_closed(closed_faults())
     if "faults" in args.parts:
         print_faults([r for e in engines for r in faults(e)])
     return 0
