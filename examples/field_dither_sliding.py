@@ -14,10 +14,17 @@ Prints the tables of docs/foreign-contacts.md, section 9:
 - ``closed-faults``: the same closed loops on LuGre (the only engine whose
   closed loop takes them) with faults in the controller's sensor feed
   (:data:`FEED_FAULTS`), the KF law with and without the dither;
+- ``restart``: plain ``ramp-to-slip`` on both engines with the 300 ms gap
+  (the filters start again 80 ms before the slip), and with the gap and
+  jitter: the kf detector's sliding estimate against the truth;
+- ``spike``: one spike of 1000, 10 or 1 N on ft at 2.0 s of the dithered
+  ``ramp-to-slip`` (the object slides): for how long the dither method's
+  ``sliding`` goes off and its samples stop being tellable;
 - ``faults``: dithered ``ramp-to-slip``, ``hold-shake-noslip`` and ``explore-fn3`` on both
   engines with one field fault at a time (:func:`inject`), both methods.
 
-Run: ``python examples/field_dither_sliding.py [open|closed|closed-faults|faults ...] [--engine lugre|mujoco]``
+Run: ``python examples/field_dither_sliding.py [open|closed|closed-faults|restart|spike|faults ...]
+[--engine lugre|mujoco]``
 (MuJoCo: ``pip install "slipguard[mujoco]"``).
 """
 
@@ -220,6 +227,46 @@ def faults(engine: str, names: Sequence[str] = FAULTED) -> list[dict[str, Any]]:
     return rows
 
 
+def restart(engine: str) -> list[str]:
+    """Plain ramp-to-slip, clean, with the gap and with the gap and jitter: the kf sliding estimate's figures."""
+    run = sg.simulate("ramp-to-slip", engine=engine)
+    truth_all, v_all = np.asarray(run["sliding"]).astype(bool), np.asarray(run["v_rel"], dtype=float)
+    lines = []
+    for fault in ("clean", "gap", "jitter+gap"):
+        log, keep = inject(run, "gap" if fault == "gap" else "clean")
+        if fault == "jitter+gap":
+            jittered, _ = inject(run, "jitter")
+            keep = ~((jittered["t"] > 0.8) & (jittered["t"] < 1.1 - 1e-9))
+            log = {c: v[keep] for c, v in jittered.items()}
+        res = _detect(log, run.scenario.contact, mu=MU_FACTOR * run.scenario.contact.mu_d)
+        fig = sliding_figures(res, truth_all[keep], v_all[keep])
+        on = np.flatnonzero(res.sliding)
+        first = f"{log['t'][on[0]]:.3f} s" if on.size else "never"
+        lines.append(f"ramp-to-slip {engine:6s} {fault:10s} covered {fig['covered']:.3f}, median velocity error "
+                     f"{fig['v_err']:.3f}, sliding from {first}, displacement {float(res.slip_displacement[-1]):.2f} m "
+                     f"of {float(run['gross_slip'][-1]):.2f} m")  # fmt: skip
+    return lines
+
+
+def spike(engine: str) -> list[str]:
+    """One spike on ft at 2.0 s of the dithered ramp-to-slip: what the dither method loses against the clean log."""
+    sc = dithered(sg.load_scenario("ramp-to-slip"))
+    run = sg.simulate(sc, engine=engine)
+    log, _ = inject(run, "clean")
+    clean = _detect(log, sc.contact, method="dither")
+    lines = []
+    for size in (1000.0, 10.0, 1.0):
+        ft = log["ft"].copy()
+        ft[np.searchsorted(log["t"], 2.0)] += size
+        res = _detect({**log, "ft": ft}, sc.contact, method="dither")
+        off = np.flatnonzero(clean.sliding & ~res.sliding)
+        blind = np.flatnonzero(clean.tellable & ~res.tellable)
+        span = f"{log['t'][off[0]]:.3f}-{log['t'][off[-1]]:.3f} s" if off.size else "-"
+        lines.append(f"{engine:6s} spike {size:6g} N at 2.0 s: sliding off on {off.size} samples ({span}), "
+                     f"{blind.size} samples no longer tellable, {len(res.outliers)} outlier(s) reported")  # fmt: skip
+    return lines
+
+
 def _f(x: float, fmt: str = ".3f") -> str:
     return "-" if not isinstance(x, (int, float)) or (isinstance(x, float) and math.isnan(x)) else format(x, fmt)
 
@@ -285,7 +332,7 @@ def print_faults(rows: Sequence[dict[str, Any]]) -> None:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the parts asked for and print their tables."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parts = ["open", "closed", "closed-faults", "faults"]
+    parts = ["open", "closed", "closed-faults", "restart", "spike", "faults"]
     p.add_argument("parts", nargs="*", default=parts, choices=parts)
     p.add_argument("--engine", action="append", choices=["lugre", "mujoco"],
                    help="engines to run (repeatable; default both)")
@@ -297,6 +344,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         print_closed([r for e in engines for r in closed_loop(e)])
     if "closed-faults" in args.parts:
         print_closed(closed_faults())
+    if "restart" in args.parts:
+        print("\n".join(line for e in engines for line in restart(e)))
+    if "spike" in args.parts:
+        print("\n".join(line for e in engines for line in spike(e)))
     if "faults" in args.parts:
         print_faults([r for e in engines for r in faults(e)])
     return 0
