@@ -114,3 +114,21 @@ def test_detect_leaves_the_observer_out_unless_asked(wet: slipguard.Run) -> None
     np.testing.assert_array_equal(with_it.alarm, res.alarm)  # the alarm is not changed by it
     np.testing.assert_array_equal(with_it.residual, res.residual)
     assert len(with_it.sliding) == len(wet.t)
+
+
+def test_a_fixed_object_slides_again_at_once_after_a_false_stick() -> None:
+    # a finger slid at 3 mm/s on MuJoCo's contact, with the grip dithered and 10 samples lost: its noisy pad
+    # velocity dips through zero once, while the alarm stays on; a free object would wait for a new alarm (its
+    # velocity is integrated), a fixed one's is measured, so it slides again at once (before: 36 % covered)
+    pytest.importorskip("mujoco")
+    from slipguard.evaluation.dither_scores import dithered
+
+    sc = dithered(slipguard.load_scenario("explore-fn3"))
+    run = slipguard.simulate(sc, engine="mujoco")
+    ft, fn = run.ft.copy(), run.fn.copy()
+    lost = np.random.default_rng(0).choice(np.arange(200, len(ft) - 200), 10, replace=False)
+    ft[lost] = np.nan
+    fn[lost[:5]] = np.nan
+    res = slipguard.detect({"t": run.t, "ft": ft, "fn": fn, "base": run.base}, sc.contact, mu=0.588, sliding=True)
+    truth = np.asarray(run.data["sliding"]).astype(bool)
+    assert (res.sliding & truth).sum() > 0.9 * truth.sum()

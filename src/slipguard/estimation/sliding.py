@@ -281,7 +281,9 @@ def _step(c: NDArray[np.float64], s: NDArray[np.float64], ring: NDArray[np.float
         stuck = True  # the alarm fell before any sliding built up
     if stuck:
         s[8], s[10], s[16], s[17] = 0.0, 0.0, 0.0, 0.0
-        s[12] = 1.0 if alarm else 0.0
+        # a free object slides again only at a new alarm (its velocity is integrated from a load held since before
+        # it); a fixed one's velocity is the pad's, measured, so it may start again at once
+        s[12] = 1.0 if alarm and not fixed else 0.0
         s[6] = s[7] = s[28]  # the load trend starts again from the stuck contact's load (fast low-pass)
         s[15] += added
         return False, 0.0, s[15]
