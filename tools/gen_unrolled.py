@@ -206,7 +206,7 @@ def _loop_source(n: int, modal: bool = False) -> str:
           "    b2 = sc[SC_XB_PREV2]", "    b3 = sc[SC_XB_PREV3]", "    nb = sc[SC_NBASE]",
           "    pg = par[PAR_GATE_MASS]", "    pl = par[PAR_GATE_LIMIT]", "    pon = pg > 0.0",
           "    omu = par[PAR_OUTLIER_MU]", "    omm = par[PAR_OUTLIER_MARGIN]",
-          "    i = i0", "    N = ft.shape[0]", "    stat = sc[SC_STAT]",
+          "    i = i0", "    N = ft.shape[0]", "    stat = sc[SC_STAT]", "    cone = sc[SC_CONE] != 0.0",
           "    while i < N:",
           "        f_t = ft[i]", "        f_n = fn[i]", "        x_b = xb[i]",
           "        if kidx[i] != K_NOMINAL or not (math.isfinite(f_t) and math.isfinite(f_n) and math.isfinite(x_b)):",
@@ -263,7 +263,8 @@ def _loop_source(n: int, modal: bool = False) -> str:
           *cone_lines,
           "        b3 = b2", "        b2 = xb_prev", "        xb_prev = x_b", "        nb = min(nb + 1.0, 3.0)",
           "        stat = max(stat, pred)",
-          "        residual[i] = e1", "        statistic[i] = stat", "        alarm[i] = on or pred >= 1.0",
+          "        cone = pred >= 1.0",
+          "        residual[i] = e1", "        statistic[i] = stat", "        alarm[i] = on or cone",
           "        i += 1",
           "        if on:", "            sc[SC_LATCH] = 1.0", "            break"]
     for a in range(2):
@@ -276,7 +277,7 @@ def _loop_source(n: int, modal: bool = False) -> str:
     L += ["    sc[SC_G_FAST] = gp0", "    sc[SC_G_FAST + 1] = gm0", "    sc[SC_G_SLOW] = gp1",
           "    sc[SC_G_SLOW + 1] = gm1", "    sc[SC_XB_PREV] = xb_prev",
           "    sc[SC_XB_PREV2] = b2", "    sc[SC_XB_PREV3] = b3", "    sc[SC_NBASE] = nb",
-          "    sc[SC_STAT] = stat"]
+          "    sc[SC_STAT] = stat", "    sc[SC_CONE] = 1.0 if cone else 0.0"]
     if modal:
         L.append("    sc[SC_MODAL_Z] = 1.0")
     L.append("    return i")
@@ -287,8 +288,9 @@ def _loop_source(n: int, modal: bool = False) -> str:
 
 #: the names the generated code reads (compile-time constants there)
 _GENERATED_NAMES = ("K_NOMINAL", "PAR_GATE_LIMIT", "PAR_GATE_MASS", "PAR_H", "PAR_INV_H", "PAR_INV_SD", "PAR_KAPPA",
-                    "PAR_MU", "PAR_NEAR", "PAR_OUTLIER_MARGIN", "PAR_OUTLIER_MU", "SC_G_FAST", "SC_G_SLOW", "SC_LATCH",
-                    "SC_MODAL_Z", "SC_NBASE", "SC_STAT", "SC_XB_PREV", "SC_XB_PREV2", "SC_XB_PREV3")  # fmt: skip
+                    "PAR_MU", "PAR_NEAR", "PAR_OUTLIER_MARGIN", "PAR_OUTLIER_MU", "SC_CONE", "SC_G_FAST", "SC_G_SLOW",
+                    "SC_LATCH", "SC_MODAL_Z", "SC_NBASE", "SC_STAT", "SC_XB_PREV", "SC_XB_PREV2",
+                    "SC_XB_PREV3")  # fmt: skip
 
 
 def _names() -> str:

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from slipguard.estimation import _kernel
-from slipguard.estimation._layout import PAR_MODAL, ROW_K, ROW_MD, ROW_MV, ST_Z
+from slipguard.estimation._layout import PAR_MODAL, ROW_K, ROW_MD, ROW_MV, SC_NBASE, ST_Z
 from slipguard.estimation.detector import MODAL_COND, DetectorSettings, SlipDetector, _design, detect, modal_form
 from slipguard.evaluation.scores import rising_edges
 from slipguard.scenario import builtin_names, load_scenario
@@ -165,6 +165,50 @@ def test_a_lost_sample_holds_the_statistic_and_the_latch_in_stream_and_batch() -
     # below 1 the alarm before the lost sample was the latch's hysteresis: it is kept
     latched = lost[batch.alarm[lost - 1] & (batch.statistic[lost - 1] < 1.0)]
     assert latched.size >= 10 and batch.alarm[latched].all()
+
+
+def test_a_lost_force_sample_keeps_the_predictive_cone_in_stream_and_batch() -> None:
+    # the cone's base history is the robot's own motion, known without the force: a force sample lost
+    # inside an alarm keeps the alarm on (a cone alarm is held like the latch), and the cone speaks again at
+    # the next sample (before, it was silent at the lost sample and the three after it: its base history
+    # restarted, and 14 of these 40 lost samples turned the alarm off)
+    run = simulate("hold-shake-slip")
+    contact = run.scenario.contact
+    clean = detect(run, contact, mu=MU, noise=NOISE)
+    on = np.flatnonzero(clean.alarm)
+    inside = on[np.isin(on - 4, on) & np.isin(on + 4, on)]  # four alarmed samples either side
+    lost = inside[np.linspace(0, inside.size - 1, 40).astype(int)]
+    lost = lost[np.concatenate(([True], np.diff(lost) >= 5))]
+    assert lost.size >= 35
+    ft = run.ft.copy()
+    ft[lost] = np.nan
+    batch = _detect(_log(run, ft=ft), run)
+    det = SlipDetector(contact, rate=1000.0, mu=MU, noise=NOISE)
+    out = [det.update(f, n, b) for f, n, b in zip(ft.tolist(), run.fn.tolist(), run.base.tolist(), strict=True)]
+    np.testing.assert_allclose([o[1] for o in out], batch.statistic, rtol=1e-9, atol=1e-12)
+    np.testing.assert_array_equal([o[2] for o in out], batch.alarm)
+    assert batch.lost == lost.size
+    assert batch.alarm[lost].all()  # the alarm does not drop at a lost sample
+    for k in (1, 2, 3):  # after a lost sample the alarm is the clean run's and so is the statistic (the cone
+        after = lost + k  # resumed; the CUSUMs missed one increment), not the CUSUMs' alone (before: ~0 for ~1)
+        np.testing.assert_array_equal(batch.alarm[after], clean.alarm[after])
+        assert np.median(np.abs(batch.statistic[after] / clean.statistic[after] - 1.0)) < 0.01
+    # an outlier in the force is lost the same way
+    spiked = run.ft.copy()
+    spiked[lost] = 1000.0
+    outliers = _detect(_log(run, ft=spiked), run)
+    assert len(outliers.outliers) == lost.size
+    np.testing.assert_array_equal(outliers.alarm, batch.alarm)
+    np.testing.assert_array_equal(outliers.statistic, batch.statistic)
+    # the cone's base history in the kernel: kept through a lost force, restarted by a lost base
+    for col, nbase in (("ft", 3.0), ("base", 0.0)):
+        det = SlipDetector(contact, rate=1000.0, mu=MU, noise=NOISE)
+        for i in range(lost[0]):
+            det.update(run.ft[i], run.fn[i], run.base[i])
+        assert det.engine.sc[SC_NBASE] == 3.0
+        sample = {"ft": run.ft[lost[0]], "fn": run.fn[lost[0]], "base": run.base[lost[0]], col: math.nan}
+        assert det.update(sample["ft"], sample["fn"], sample["base"])[2]  # the alarm held
+        assert det.engine.sc[SC_NBASE] == nbase
 
 
 # --- outliers --------------------------------------------------------------------------------------

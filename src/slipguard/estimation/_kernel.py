@@ -76,6 +76,7 @@ from slipguard.estimation._layout import (
     ROW_V0,
     ROW_W,
     SC_BAND,
+    SC_CONE,
     SC_FIRST_INTERVAL,
     SC_G_FAST,
     SC_G_SLOW,
@@ -157,6 +158,7 @@ def _restart(cst: _A, par: _A, st: _A, sc: _A, ft: float, xb: float) -> None:
     sc[SC_TV + 1] = 1.0
     sc[SC_STAT] = 0.0
     sc[SC_NBASE] = 1.0
+    sc[SC_CONE] = 0.0
     sc[SC_STATUS] = STATUS_START
     sc[SC_SINCE_USED] = 0.0
     sc[SC_FIRST_INTERVAL] = 1.0
@@ -354,14 +356,18 @@ def _filter(mats: _A, cst: _A, par: _A, st: _A, sc: _A, f: int, k: int, ft: floa
 
 
 
-@njit((_R4, _R3, _RV, _A3, _V, _I8, _F8, _F8, nt.boolean, _F8), cache=True)
+@njit((_R4, _R3, _RV, _A3, _V, _I8, _F8, _F8, nt.boolean, _F8, nt.boolean), cache=True)
 def _lost(mats: _A, cst: _A, par: _A, st: _A, sc: _A, k: int, xb: float, dt: float, alarmed: bool,
-          status: float) -> tuple[float, float, bool]:
+          status: float, base_ok: bool) -> tuple[float, float, bool]:
     """A sample without a usable force: both filters predict and do not update.
 
     ``status`` is the sample's STATUS_ code (lost or outlier).  After
     ``max_gap`` (``par[PAR_MAX_GAP]``, s) without data the filters stop; the
-    next usable sample starts them again.
+    next usable sample starts them again.  ``base_ok``: the base sample ``xb``
+    (m) is measured, not held; the predictive cone's base history then goes
+    on through the sample (the base is the robot's own, known without the
+    force), else it restarts.  The statistic is the last one, held, and the
+    alarm the latch OR the predictive cone's alarm at the last used sample.
     """
     sc[SC_STATUS] = status
     sc[SC_SINCE_USED] += dt
@@ -369,16 +375,25 @@ def _lost(mats: _A, cst: _A, par: _A, st: _A, sc: _A, k: int, xb: float, dt: flo
         sc[SC_OUTLIERS] += 1.0
     else:
         sc[SC_LOST] += 1.0
-    sc[SC_NBASE] = 0.0  # the base history restarts after a lost sample
     if sc[SC_SINCE_USED] > par[PAR_MAX_GAP]:
         sc[SC_STARTED] = 0.0
         sc[SC_XB_PREV] = xb
+        sc[SC_NBASE] = 0.0
+        sc[SC_CONE] = 0.0
         return math.nan, 0.0, False
     vb = (xb - sc[SC_XB_PREV]) / dt
     _filter(mats, cst, par, st, sc, 0, k, math.nan, xb, vb, alarmed, dt)
     _filter(mats, cst, par, st, sc, 1, k, math.nan, xb, vb, alarmed, dt)
+    if not base_ok:
+        sc[SC_NBASE] = 0.0  # the base was held, not measured: its history restarts
+    elif k == K_NOMINAL:  # the base history goes on, as at a used sample
+        sc[SC_XB_PREV3] = sc[SC_XB_PREV2]
+        sc[SC_XB_PREV2] = sc[SC_XB_PREV]
+        sc[SC_NBASE] = min(sc[SC_NBASE] + 1.0, 3.0)
+    else:
+        sc[SC_NBASE] = 1.0  # an irregular interval: the history restarts from this sample
     sc[SC_XB_PREV] = xb
-    return math.nan, sc[SC_STAT], alarmed
+    return math.nan, sc[SC_STAT], alarmed or sc[SC_CONE] != 0.0
 
 
 @njit((_R4, _R3, _RV, _A3, _V, _F8, _F8, _F8, _I8, _F8), cache=True)
@@ -393,7 +408,8 @@ def step(mats: _A, cst: _A, par: _A, st: _A, sc: _A, ft: float, fn: float, xb: f
     """
     sc[SC_MODAL_Z] = 0.0  # the step moves the state on: ST_Z no longer holds it
     usable = math.isfinite(ft) and math.isfinite(fn)
-    if not math.isfinite(xb):  # the base is unknown: hold it, the sample is lost
+    base_ok = math.isfinite(xb)
+    if not base_ok:  # the base is unknown: hold it, the sample is lost
         xb = sc[SC_XB_PREV]
         usable = False
         sc[SC_NBASE] = 0.0
@@ -415,7 +431,7 @@ def step(mats: _A, cst: _A, par: _A, st: _A, sc: _A, ft: float, fn: float, xb: f
         return 0.0, 0.0, False
     alarmed = sc[SC_LATCH] != 0.0
     if not usable:
-        return _lost(mats, cst, par, st, sc, k, xb, dt, alarmed, float(STATUS_LOST))
+        return _lost(mats, cst, par, st, sc, k, xb, dt, alarmed, float(STATUS_LOST), base_ok)
     b1 = sc[SC_XB_PREV]
     b2 = sc[SC_XB_PREV2]
     vb = (xb - sc[SC_XB_PREV]) / dt
@@ -426,7 +442,7 @@ def step(mats: _A, cst: _A, par: _A, st: _A, sc: _A, ft: float, fn: float, xb: f
         # beyond what the normal force allows: an outlier if the fast filter cannot explain it either
         e = ft - _predict(mats[0, k], cst[0], st[0, ST_X], st[0, ST_XP], sc[SC_XB_PREV], xb, vb)
         if abs(e) > par[PAR_OUTLIER_Z] * math.sqrt(_innovation_variance(mats, cst, st, sc, 0, k, alarmed)):
-            return _lost(mats, cst, par, st, sc, k, xb, dt, alarmed, float(STATUS_OUTLIER))
+            return _lost(mats, cst, par, st, sc, k, xb, dt, alarmed, float(STATUS_OUTLIER), True)
     sc[SC_STATUS] = STATUS_USED
     sc[SC_SINCE_USED] = 0.0
     if k == K_NOMINAL and not alarmed and sc[SC_TV] == 0.0 and sc[SC_TV + 1] == 0.0:
@@ -468,7 +484,9 @@ def step(mats: _A, cst: _A, par: _A, st: _A, sc: _A, ft: float, fn: float, xb: f
         sc[SC_NBASE] = 1.0  # an irregular interval: the history restarts from this sample
     stat = max(stat, pred)
     sc[SC_STAT] = stat
-    return e1, stat, alarmed or pred >= (par[PAR_SETTLE_LEVEL] if settling else 1.0)
+    cone = pred >= (par[PAR_SETTLE_LEVEL] if settling else 1.0)
+    sc[SC_CONE] = 1.0 if cone else 0.0
+    return e1, stat, alarmed or cone
 
 
 @njit(nt.int64(_R3, _RV, _A3, _V, _RVA, _RVA, _RVA, nt.Array(nt.int32, 1, "A", readonly=True), _RVA, nt.int64,
@@ -586,6 +604,7 @@ def _band_loop(cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx: N
         sc[SC_G_SLOW + 1] = gm1
         sc[SC_XB_PREV] = xb_prev
         sc[SC_NBASE] = 1.0  # an irregular interval: the base history restarts from this sample
+        sc[SC_CONE] = 0.0  # no predictive cone on an irregular interval
         sc[SC_STAT] = stat
         sc[SC_STATUS] = STATUS_USED
     return i

@@ -18,7 +18,7 @@ __all__ = [
     # sc: the scalar state
     "SC_XB_PREV", "SC_STARTED", "SC_G_FAST", "SC_G_SLOW", "SC_LATCH", "SC_TV", "SC_STAT", "SC_XB_PREV2",
     "SC_XB_PREV3", "SC_MODAL_Z", "SC_NBASE", "SC_STATUS", "SC_SINCE_USED", "SC_FIRST_INTERVAL", "SC_LOST",
-    "SC_OUTLIERS", "SC_STARTS", "SC_SINCE_START",
+    "SC_OUTLIERS", "SC_STARTS", "SC_SINCE_START", "SC_CONE",
     # par: the parameters
     "PAR_KAPPA", "PAR_H", "PAR_MU", "PAR_NEAR", "PAR_RELEASE", "PAR_SLIDE", "PAR_TV_TOL", "PAR_OFF", "PAR_INIT_LOAD",
     "PAR_INIT_RATE", "PAR_LOAD_INDEX", "PAR_INV_H", "PAR_INV_SD", "PAR_GATE_MASS", "PAR_GATE_LIMIT", "PAR_MAX_GAP",
@@ -65,7 +65,8 @@ SC_LOST = 17  # count of lost samples (a non-finite ft, fn or base)
 SC_OUTLIERS = 18  # count of outliers (treated as lost)
 SC_STARTS = 19  # count of (re)starts of the filters
 SC_SINCE_START = 20  # time since the last start, s (counted up to PAR_SETTLE)
-N_SC = 21
+SC_CONE = 21  # 1.0 while the predictive cone's alarm was on at the last used sample (held through lost ones)
+N_SC = 22
 
 # --- par: the detector's parameters (a read-only float64 vector, built by ``_Design``)
 PAR_KAPPA = 0  # the CUSUM's drift kappa, standard deviations

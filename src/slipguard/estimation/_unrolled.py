@@ -26,6 +26,7 @@ from slipguard.estimation._layout import (
     PAR_NEAR,
     PAR_OUTLIER_MARGIN,
     PAR_OUTLIER_MU,
+    SC_CONE,
     SC_G_FAST,
     SC_G_SLOW,
     SC_LATCH,
@@ -336,6 +337,7 @@ def _steady_loop(cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx:
     i = i0
     N = ft.shape[0]
     stat = sc[SC_STAT]
+    cone = sc[SC_CONE] != 0.0
     while i < N:
         f_t = ft[i]
         f_n = fn[i]
@@ -398,9 +400,10 @@ def _steady_loop(cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx:
         xb_prev = x_b
         nb = min(nb + 1.0, 3.0)
         stat = max(stat, pred)
+        cone = pred >= 1.0
         residual[i] = e1
         statistic[i] = stat
-        alarm[i] = on or pred >= 1.0
+        alarm[i] = on or cone
         i += 1
         if on:
             sc[SC_LATCH] = 1.0
@@ -426,6 +429,7 @@ def _steady_loop(cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx:
     sc[SC_XB_PREV3] = b3
     sc[SC_NBASE] = nb
     sc[SC_STAT] = stat
+    sc[SC_CONE] = 1.0 if cone else 0.0
     return i
 
 
@@ -602,6 +606,7 @@ def _modal_loop(cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx: 
     i = i0
     N = ft.shape[0]
     stat = sc[SC_STAT]
+    cone = sc[SC_CONE] != 0.0
     while i < N:
         f_t = ft[i]
         f_n = fn[i]
@@ -664,9 +669,10 @@ def _modal_loop(cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx: 
         xb_prev = x_b
         nb = min(nb + 1.0, 3.0)
         stat = max(stat, pred)
+        cone = pred >= 1.0
         residual[i] = e1
         statistic[i] = stat
-        alarm[i] = on or pred >= 1.0
+        alarm[i] = on or cone
         i += 1
         if on:
             sc[SC_LATCH] = 1.0
@@ -704,5 +710,6 @@ def _modal_loop(cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx: 
     sc[SC_XB_PREV3] = b3
     sc[SC_NBASE] = nb
     sc[SC_STAT] = stat
+    sc[SC_CONE] = 1.0 if cone else 0.0
     sc[SC_MODAL_Z] = 1.0
     return i

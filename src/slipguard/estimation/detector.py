@@ -1239,7 +1239,8 @@ class SlipDetector:
         statistic : float
             The detection statistic; the alarm rises at 1.  A lost sample or
             an outlier brings no evidence: ``kf`` returns the last statistic,
-            held, and its latched alarm (0 and no alarm before the filters
+            held, and its alarm (the latch, or the predictive cone's alarm
+            at the last used sample; 0 and no alarm before the filters
             start and after a gap longer than ``max_gap``, which restarts
             them), as the batch path does.
         alarm : bool
@@ -1376,7 +1377,7 @@ class DetectionResult:
     statistic : ndarray
         The detection statistic; the alarm rises where it reaches
         ``threshold``.  At a lost sample or an outlier (``kf``): the last
-        statistic, held, with the latched alarm (see :meth:`SlipDetector.update`).
+        statistic, held, with the alarm held (see :meth:`SlipDetector.update`).
     alarm : ndarray of bool
         The alarm per sample.
     method : str
