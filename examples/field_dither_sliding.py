@@ -11,9 +11,8 @@ Prints the tables of docs/foreign-contacts.md, section 9:
   velocity of both methods against the run's ``sliding`` and ``v_rel``;
 - ``closed``: the KF grip law with the default dither, with mu_hat = 0.6 and
   with none, on the five closed-loop scenarios, on both engines;
-- ``closed-faults``: the same closed loops on LuGre (the only engine whose
-  closed loop takes them) with faults in the controller's sensor feed
-  (:data:`FEED_FAULTS`), the KF law with and without the dither;
+- ``closed-faults``: the same closed loops with faults in the controller's
+  sensor feed (:func:`feed_faults`), the KF law with and without the dither;
 - ``restart``: plain ``ramp-to-slip`` on both engines with the 300 ms gap
   (the filters start again 80 ms before the slip), and with the gap and
   jitter: the kf detector's sliding estimate against the truth;
@@ -135,7 +134,7 @@ def feed_faults() -> Any:
     return SensorFaults(dropout=0.01, gap_rate=0.5, gap_length=0.02, spike_rate=0.002, spike_size=10.0, seed=1)
 
 
-def closed_faults(names: Sequence[str] = CLOSED, mu: float = 0.6) -> list[dict[str, Any]]:
+def closed_faults(engine: str, names: Sequence[str] = CLOSED, mu: float = 0.6) -> list[dict[str, Any]]:
     """The KF law (mu_hat given), with the dither, and with the dither and no mu_hat, clean and with feed faults."""
     from slipguard.evaluation.control_scores import closed_loop_run, control_score
 
@@ -145,9 +144,9 @@ def closed_faults(names: Sequence[str] = CLOSED, mu: float = 0.6) -> list[dict[s
     for name in names:
         for label, m, extra in variants:
             for faults in (None, feed_faults()):
-                run = closed_loop_run(name, "kf", m, faults=faults, **extra)
+                run = closed_loop_run(name, "kf", m, engine=engine, faults=faults, **extra)
                 mh = np.asarray(run["mu_hat"], dtype=float)
-                rows.append({"engine": "lugre" if faults is None else "lugre, faults", "variant": label,
+                rows.append({"engine": engine if faults is None else f"{engine}, faults", "variant": label,
                              **control_score(run, label), "mu_hat": float(mh[-1])})  # fmt: skip
     return rows
 
@@ -343,7 +342,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if "closed" in args.parts:
         print_closed([r for e in engines for r in closed_loop(e)])
     if "closed-faults" in args.parts:
-        print_closed(closed_faults())
+        print_closed([r for e in engines for r in closed_faults(e)])
     if "restart" in args.parts:
         print("\n".join(line for e in engines for line in restart(e)))
     if "spike" in args.parts:

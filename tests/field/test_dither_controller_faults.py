@@ -1,11 +1,13 @@
-"""The KF grip law with the grip dither, fed a sensor with faults (LuGre closed loop; docs/foreign-contacts.md 9.2).
+"""The KF grip law with the grip dither, its sensor feed with faults (LuGre and MuJoCo; docs/foreign-contacts.md 9.2).
 
-The faults go into the controller's feed only (:class:`slipguard.sim.closed_loop.SensorFaults`; the MuJoCo
-engine's closed loop does not take them): 1 % of the samples lost, two 20 ms gaps a second on average, and
-0.2 % of the samples a +-10 N spike on ft and fn.
+The faults go into the controller's feed only (:class:`slipguard.sim.closed_loop.SensorFaults`, the plant
+unchanged): 1 % of the samples lost, a 20 ms gap every 2 s on average, and 0.2 % of the samples a +-10 N
+spike on ft and fn.
 """
 
 from __future__ import annotations
+
+import importlib.util
 
 import numpy as np
 import pytest
@@ -23,3 +25,32 @@ def test_with_mu_hat_given_the_dithered_law_holds_every_object_through_the_fault
     score = control_score(run, "kf + dither")
     assert not score["lost"] and score["slip_mm"] < 0.5
     assert np.isfinite(np.asarray(run["fn_cmd"], dtype=float)).all()
+
+
+mujoco_only = pytest.mark.skipif(importlib.util.find_spec("mujoco") is None,
+                                 reason='needs mujoco: pip install "slipguard[mujoco]"')  # fmt: skip
+
+
+@mujoco_only
+def test_the_mujoco_closed_loop_takes_feed_faults_and_holds_with_the_dithered_law() -> None:
+    # measured: grip-release and payload-bump 0.000 mm with the faults, as without them
+    for name in ("grip-release", "payload-bump"):
+        run = closed_loop_run(name, "kf", 0.6, engine="mujoco", faults=FAULTS, dither=True)
+        lost = int(np.count_nonzero(~np.isfinite(np.asarray(run["ft"], dtype=float))))
+        assert run.stats["lost"] > 0 and run.stats["spikes"] > 0 and lost >= run.stats["lost"]
+        assert np.isfinite(np.asarray(run["fn_true"], dtype=float)).all()
+        score = control_score(run, "kf + dither")
+        assert not score["lost"] and score["slip_mm"] < 0.5
+
+
+@mujoco_only
+def test_no_faults_leave_the_mujoco_closed_loop_as_it_was() -> None:
+    a = closed_loop_run("payload-bump", "kf", 0.6, engine="mujoco", dither=True)
+    b = closed_loop_run("payload-bump", "kf", 0.6, engine="mujoco", faults=SensorFaults(), dither=True)
+    for column in ("ft", "fn", "fn_cmd", "v_rel"):
+        np.testing.assert_array_equal(a[column], b[column])
+    from slipguard.errors import SlipguardError
+    from slipguard.sim.mujoco import simulate_mujoco
+
+    with pytest.raises(SlipguardError, match="give a controller"):
+        simulate_mujoco("ramp-to-slip", faults=FAULTS)

@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from slipguard.control.protocol import Controller
-from slipguard.errors import ScenarioError, SlipguardError
+from slipguard.errors import ScenarioError
 from slipguard.scenario import Scenario
 from slipguard.sim import Run
 from slipguard.sim.closed_loop import SensorFaults
@@ -125,7 +125,7 @@ def closed_loop_run(scenario: Scenario | str | Path, controller: Controller | st
     engine : {"lugre", "mujoco"}
         The simulator the controller commands (:func:`slipguard.simulate`).
     faults : SensorFaults, optional
-        Faults injected into the controller's sensor feed (``lugre`` engine only).
+        Faults injected into the controller's sensor feed.
     delay : int, optional
         Sensor delay, samples (default: the scenario's); the KF law is told it.
     **kwargs
@@ -138,10 +138,11 @@ def closed_loop_run(scenario: Scenario | str | Path, controller: Controller | st
 
     sc = with_delay(scenario if isinstance(scenario, Scenario) else load_scenario(scenario), delay)
     ctl = resolve_controller(controller, sc, mu=mu, **kwargs)
-    if faults is not None and faults.any and engine != "lugre":
-        msg = f"sensor faults are injected only into the lugre engine's closed loop, not {engine!r}"
-        raise SlipguardError(msg)
-    if engine != "lugre":
+    if engine == "mujoco":
+        from slipguard.sim.mujoco import simulate_mujoco
+
+        return simulate_mujoco(sc, controller=ctl, faults=faults)
+    if engine != "lugre":  # (simulate refuses an engine it does not know)
         return simulate(sc, controller=ctl, engine=engine)
     return simulate_closed_loop(sc, ctl, faults=faults)
 

@@ -74,6 +74,7 @@ from slipguard.sim.truth import cumulative_trapezoid, sliding_flags
 
 if TYPE_CHECKING:  # pragma: no cover
     from slipguard.control.protocol import Controller
+    from slipguard.sim.closed_loop import SensorFaults
 
 __all__ = ["MujocoSettings", "DEFAULT_SETTINGS", "GLIDE_LIMIT", "MIN_VERSION", "require_mujoco", "build_mjcf",
            "build_model", "pad_forces", "simulate_mujoco"]  # fmt: skip
@@ -435,7 +436,8 @@ class _Scene:
 
 
 def simulate_mujoco(scenario: Scenario | str | Path, *, controller: Controller | None = None,
-                    settings: MujocoSettings = DEFAULT_SETTINGS) -> Run:  # fmt: skip
+                    settings: MujocoSettings = DEFAULT_SETTINGS,
+                    faults: SensorFaults | None = None) -> Run:  # fmt: skip
     """Simulate a scenario on MuJoCo's contact, in open loop or with a grip controller.
 
     ``slipguard.simulate(scenario, engine="mujoco")`` calls this with the
@@ -456,21 +458,29 @@ def simulate_mujoco(scenario: Scenario | str | Path, *, controller: Controller |
         the LuGre closed loop) and is the motor's force on the pad.
     settings : MujocoSettings
         Contact and solver settings (default: :data:`DEFAULT_SETTINGS`).
+    faults : SensorFaults, optional
+        Closed loop only: faults injected into the controller's sensor feed
+        (lost samples, gaps, spikes; the plant is unchanged), drawn as in the
+        LuGre closed loop (:func:`slipguard.sim.closed_loop.fault_masks`).
 
     Returns
     -------
     Run
         One row per sensor sample; ``stats`` holds ``steps`` (MuJoCo steps),
-        ``substeps`` (steps per sample) and ``glide_um``: the relative
+        ``substeps`` (steps per sample), with a controller the injected
+        ``lost`` samples and ``spikes``, and ``glide_um``: the relative
         motion, um, while the contact moved with its friction below the limit,
         which Coulomb friction cannot do.  Over :data:`GLIDE_LIMIT` the run
         is flagged with a ``RuntimeWarning``.
     """
     from slipguard.model.actuator import actuator_force, clip_command
-    from slipguard.model.sensor import OnlineSensor
+    from slipguard.sim.closed_loop import _Sensor
     from slipguard.sim.open_loop import sample_times
 
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    if faults is not None and faults.any and controller is None:
+        msg = "sensor faults are injected into a controller's feed: give a controller (an open-loop run has none)"
+        raise SlipguardError(msg)
     scene = _Scene(sc, settings)
     mj, d, m = scene.mujoco, scene.data, scene.model
     t = sample_times(sc)
@@ -487,7 +497,7 @@ def simulate_mujoco(scenario: Scenario | str | Path, *, controller: Controller |
 
     x = np.full((n, 5), np.nan)
     ft_true, fn_true, f_fric = np.zeros(n), np.zeros(n), np.zeros(n)
-    sensor = OnlineSensor(sc.sensor, sc.n_samples) if closed else None
+    sensor = _Sensor(sc, faults) if closed else None
     ft_meas, fn_meas = np.zeros(n), np.zeros(n)
     record = {key: np.full(n, np.nan) for key in ("fn_cmd", "residual", "mu_hat")}
     alarm = np.zeros(n, dtype=np.int8)
@@ -534,7 +544,8 @@ def simulate_mujoco(scenario: Scenario | str | Path, *, controller: Controller |
                       f"{_glide_cause(settings, scene)}; "
                       "its slip figures are not those of Coulomb friction (docs/foreign-contacts.md)",
                       RuntimeWarning, stacklevel=2)  # fmt: skip
-    return Run(sc, data, {"steps": n * n_sub, "substeps": n_sub, "glide_um": int(round(1e6 * glide))})
+    injected = sensor.injected if sensor is not None else {}
+    return Run(sc, data, {"steps": n * n_sub, "substeps": n_sub, **injected, "glide_um": int(round(1e6 * glide))})
 
 
 def _glide_cause(settings: MujocoSettings, scene: _Scene) -> str:
