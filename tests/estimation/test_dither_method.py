@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy.signal import lfilter as scipy_lfilter
 
 import slipguard as sg
 from slipguard.cli.main import main
@@ -155,3 +156,91 @@ def test_the_command_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) ->
     assert main(["detect", str(log), "--contact", "ramp-to-slip", "--dither-frequency", "40", "-o", str(bad)]) == 2
     assert "option of method 'dither'" in capsys.readouterr().err
     assert not bad.exists()
+
+
+
+def _spiked(run: sg.sim.Run, k: int, size: float) -> dict[str, np.ndarray]:
+    ft = np.array(run.ft, dtype=float)
+    ft[k] += size
+    return {"t": np.asarray(run.t), "ft": ft, "fn": np.asarray(run.fn), "base": np.asarray(run.base)}
+
+
+def test_a_spike_is_an_outlier_not_a_slide(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # one +-1000 N (or +10 N) sample on ft of the dithered ramp-to-slip: beyond what 2 N of grip can carry and far
+    # from the last sample, it is skipped by the lock-in and reported once (before: 272 samples read as stuck)
+    run = _dithered("ramp-to-slip")
+    contact = run.scenario.contact
+    clean = sg.detect(run, contact, method="dither", noise=0.004)
+    assert len(clean.outliers) == 0 and not np.any(clean.status)
+    k = int(np.searchsorted(run.t, 2.0))
+    assert clean.sliding[k]  # the spike falls inside the slide
+    for size in (1000.0, -1000.0, 10.0):
+        res = sg.detect(_spiked(run, k, size), contact, method="dither", noise=0.004)
+        np.testing.assert_array_equal(res.outliers, [run.t[k]])
+        assert res.status[k] == 2 and res.lost == 0 and len(res.gaps) == 0
+        assert np.count_nonzero(res.sliding != clean.sliding) <= 3, size
+    log, out = tmp_path / "spiked.csv", tmp_path / "out.csv"
+    spiked = _spiked(run, k, 1000.0)
+    np.savetxt(log, np.column_stack([spiked[c] for c in ("t", "ft", "fn", "base")]), delimiter=",",
+               header="t,ft,fn,base", comments="")  # fmt: skip
+    assert main(["detect", str(log), "--contact", "ramp-to-slip", "--method", "dither", "-o", str(out)]) == 0
+    assert "sensor faults: 0 lost sample(s), 1 outlier(s), 0 gap(s)" in capsys.readouterr().out
+
+
+def test_a_skipped_sample_moves_b_by_no_more_than_its_unexplained_difference() -> None:
+    # skipping sample k in both channels moves its differences u_t, u_n to k + 1; the coupled part cancels in the
+    # ratio, the rest r = u_t - c u_n moves c at m >= k by exactly r q_(m-k) / Z_n'(m), q_j = h_(j-1) e^(-j w dt) - h_j
+    run = _dithered("ramp-to-slip")
+    contact, noise = run.scenario.contact, 0.004
+    t, ft, fn = (np.asarray(x, dtype=float) for x in (run.t, run.ft, run.fn))
+    f = default_dither(contact, None, RATE).frequency
+    s = DitherSettings(bandwidth=6.0)
+    k = int(np.searchsorted(t, 2.0))
+    clean = detect_dither(t, ft, fn, contact, RATE, noise, f, s)
+    screened = detect_dither(t, _spiked(run, k, 1000.0)["ft"], fn, contact, RATE, noise, f, s)
+    np.testing.assert_array_equal(np.flatnonzero(screened.outlier), [k])
+    np.testing.assert_array_equal(screened.b[:k], clean.b[:k])
+    zt, zn = lockin(t, ft, fn, f, RATE, s)
+    lost_t, lost_n = ft.copy(), fn.copy()
+    lost_t[k] = lost_n[k] = np.nan
+    _, zn_skip = lockin(t, lost_t, lost_n, f, RATE, s)
+    g = 1.0 - math.exp(-2.0 * math.pi * 6.0 / RATE)
+    h = np.zeros(len(t) - k)
+    h[0] = 1.0
+    for _ in range(s.order):
+        h = np.asarray(scipy_lfilter([g], [1.0, -(1.0 - g)], h))
+    q = np.concatenate(([0.0], h[:-1])) * np.exp(-2j * np.pi * f / RATE) - h
+    c = zt[k:] * np.conj(zn[k:]) / np.abs(zn[k:]) ** 2
+    r = (ft[k] - ft[k - 1]) - c * (fn[k] - fn[k - 1])
+    bound = np.abs(r * q) / (np.abs(zn_skip[k:]) * abs(pad_gain(contact, f)))
+    moved = np.abs(screened.b[k:] - clean.b[k:])
+    ok = np.isfinite(moved)
+    assert ok[k // 2 :].all() and np.all(moved[ok] <= 1.000001 * bound[ok] + 1e-12)
+    # in numbers: well under the coupling's own noise (sigma_b) for a difference of ft's noise
+    assert np.nanmax(moved) < 0.5 * np.nanmedian(clean.sigma[k:])
+
+
+def test_the_screen_is_off_on_clean_dithered_logs() -> None:
+    # no sample of the dithered runs is beyond 3 fn: the screened lock-in is the unscreened one, bit for bit
+    for name in ("ramp-to-slip", "load-steps-noslip"):
+        run = _dithered(name)
+        t, ft, fn = (np.asarray(x, dtype=float) for x in (run.t, run.ft, run.fn))
+        f = default_dither(run.scenario.contact, None, RATE).frequency
+        on = detect_dither(t, ft, fn, run.scenario.contact, RATE, 0.004, f)
+        off = detect_dither(t, ft, fn, run.scenario.contact, RATE, 0.004, f, DitherSettings(outlier_mu=math.inf))
+        assert not on.outlier.any()
+        for a, b in ((on.b, off.b), (on.sigma, off.sigma), (on.statistic, off.statistic)):
+            np.testing.assert_array_equal(a, b)
+
+
+def test_streaming_screens_as_batch() -> None:
+    run = _dithered("payload-bump")
+    spiked = _spiked(run, 1500, 1000.0)
+    res = sg.detect(spiked, run.scenario.contact, method="dither", noise=0.004)
+    assert len(res.outliers) == 1
+    det = sg.SlipDetector(run.scenario.contact, rate=RATE, method="dither", noise=0.004,
+                          dither_frequency=res.dither_frequency)  # fmt: skip
+    out = np.array([det.update(a, b, 0.0, t) for a, b, t in zip(spiked["ft"], run.fn, run.t, strict=True)])
+    np.testing.assert_allclose(out[:, 1], res.statistic, atol=1e-9, equal_nan=True)
+    np.testing.assert_array_equal(out[:, 2].astype(bool), res.alarm)
+    assert det.engine.outliers == 1
