@@ -214,8 +214,7 @@ def test_a_skipped_sample_moves_b_by_no_more_than_its_unexplained_difference() -
     r = (ft[k] - ft[k - 1]) - c * (fn[k] - fn[k - 1])
     bound = np.abs(r * q) / (np.abs(zn_skip[k:]) * abs(pad_gain(contact, f)))
     moved = np.abs(screened.b[k:] - clean.b[k:])
-    ok = np.isfinite(moved)
-    assert ok[k // 2 :].all() and np.all(moved[ok] <= 1.000001 * bound[ok] + 1e-12)
+    assert np.isfinite(moved).all() and np.all(moved <= 1.000001 * bound + 1e-12)
     # in numbers: well under the coupling's own noise (sigma_b) for a difference of ft's noise
     assert np.nanmax(moved) < 0.5 * np.nanmedian(clean.sigma[k:])
 

@@ -1939,6 +1939,7 @@ def _detect_dither(t: NDArray[np.float64], dt: NDArray[np.float64], ft: NDArray[
                    f"{need:.3g} times larger (or a lower lock-in bandwidth) would do")  # fmt: skip
         raise EstimationError(msg)
     status = (~(np.isfinite(ft) & np.isfinite(fn) & np.isfinite(base))).astype(np.int8)
+    status[res.outlier] = STATUS_OUTLIER  # skipped by the lock-in (docs/dither.md, section 3)
     mu_hat = np.where(res.sliding, res.b, np.nan)
     alarm = res.sliding.copy()
     # not estimated: the sliding observer, told of the slip by the lock-in's late edge, gave 0.021 mm for the

@@ -18,13 +18,19 @@ not explain (a load step or a ring: broadband force that is not friction).  The
 contact slides while ``b >= max(b_on, h sigma_b)``, and until ``b`` falls
 below ``b_off``.  Where ``h sigma_b > b_on`` the grip's variation is too
 small to tell (flagged per sample; a log where it is everywhere is refused).
+
+A sample whose ft no contact could carry (``|ft| > outlier_mu fn + outlier_z
+sigma_t``) and that jumps from the last used ft by more than ``outlier_z``
+standard deviations of a difference (``outlier_z sqrt(2) sigma_t``) is an
+outlier: the lock-in skips it in both channels, as a lost sample, and it is
+reported (docs/dither.md, section 3).
 """
 
 from __future__ import annotations
 
 import cmath
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
@@ -63,6 +69,13 @@ class DitherSettings:
     peak_ratio : float
         A dither is a spectral peak of fn's difference this many times the
         median of the band searched.
+    outlier_mu : float
+        No contact transmits more than this many times fn: a sample with
+        ``|ft| > outlier_mu fn + outlier_z sigma_t`` (N) that also jumps from
+        the last used ft by more than ``outlier_z sqrt(2) sigma_t`` (N) is an
+        outlier, skipped by the lock-in (``inf``: no screening).
+    outlier_z : float
+        See ``outlier_mu``, in standard deviations of ft's noise.
     """
 
     bandwidth: float | None = None
@@ -73,6 +86,8 @@ class DitherSettings:
     side: float = 2.0
     search_min: float = 5.0
     peak_ratio: float = 100.0
+    outlier_mu: float = 3.0
+    outlier_z: float = 10.0
 
 
 def pad_gain(contact: Contact, frequency: float) -> complex:
@@ -247,6 +262,8 @@ class DitherResult:
         The dither frequency, Hz.
     bandwidth : float
         The lock-in's corner, Hz.
+    outlier : ndarray of bool
+        The samples skipped as outliers (ft beyond what fn allows and far from the last used ft).
     """
 
     b: NDArray[np.float64]
@@ -258,6 +275,7 @@ class DitherResult:
     fn_amplitude: NDArray[np.float64]
     frequency: float
     bandwidth: float
+    outlier: NDArray[np.bool_] = field(default_factory=lambda: np.zeros(0, dtype=np.bool_))
 
 
 class _Constants:
@@ -274,7 +292,13 @@ class _Constants:
                    "ft does not measure the friction force there")
             raise EstimationError(msg)
         s = settings
+        if not (s.outlier_mu > 0 and s.outlier_z > 0):
+            msg = f"outlier_mu and outlier_z must be > 0, got {s.outlier_mu!r} and {s.outlier_z!r}"
+            raise EstimationError(msg)
         self.settings = s
+        # the screen: ft beyond outlier_mu fn + margin, and a jump from the last used ft beyond `jump` (N)
+        self.margin = s.outlier_z * noise
+        self.jump = s.outlier_z * math.sqrt(2.0) * noise
         self.bandwidth = lockin_bandwidth(contact, frequency) if s.bandwidth is None else float(s.bandwidth)
         self.frequency, self.rate = float(frequency), float(rate)
         self.w, dt = 2.0 * math.pi * frequency, 1.0 / rate
@@ -290,6 +314,37 @@ class _Constants:
         self.settle = int(math.ceil(3.0 * s.order / (2.0 * math.pi * self.bandwidth * dt)))
         self.ws = tuple(2.0 * math.pi * f for f in self.sides)
         self.gdc = 1.0 - math.exp(-2.0 * math.pi * self.bandwidth * dt)
+
+
+def _is_outlier(k: _Constants, ft: float, fn: float, last: float) -> bool:
+    """Whether a sample (N, N) is an outlier, given the last used ft (N; NaN: none yet, the bound alone decides)."""
+    s = k.settings
+    if not (math.isfinite(ft) and math.isfinite(fn) and fn > 0.0):  # (the bound needs the measured fn)
+        return False
+    return abs(ft) > s.outlier_mu * fn + k.margin and not abs(ft - last) <= k.jump
+
+
+def _screen(k: _Constants, ft: NDArray[np.float64], fn: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """The outliers of a whole log, sample by sample as :class:`DitherEngine` finds them."""
+    out = np.zeros(len(ft), dtype=np.bool_)
+    s = k.settings
+    bound = s.outlier_mu * np.where(np.isfinite(fn) & (fn > 0.0), fn, np.inf) + k.margin
+    suspect = np.flatnonzero(np.isfinite(ft) & (np.abs(ft) > bound))  # (rare: the rest need no loop)
+    if not suspect.size:
+        return out
+    # the last used sample before each: the last finite non-suspect one, or a suspect kept since
+    plain = np.isfinite(ft)
+    plain[suspect] = False
+    idx = np.where(plain, np.arange(len(ft)), -1)
+    prev = np.concatenate(([-1], np.maximum.accumulate(idx)[:-1]))
+    kept = -1
+    for i in suspect:
+        j = max(int(prev[i]), kept)
+        if _is_outlier(k, float(ft[i]), float(fn[i]), float(ft[j]) if j >= 0 else math.nan):
+            out[i] = True
+        else:
+            kept = int(i)
+    return out
 
 
 def _decide(k: _Constants, zt: complex, zn: complex, sides: tuple[complex, complex, complex, complex], level: float,
@@ -342,6 +397,9 @@ def detect_dither(t: NDArray[np.float64], ft: NDArray[np.float64], fn: NDArray[n
     """
     k = _Constants(contact, rate, noise, frequency, settings or DitherSettings())
     s = k.settings
+    outlier = _screen(k, ft, fn)
+    if outlier.any():  # skipped in both channels: the difference across it keeps ft's and fn's ratio
+        ft, fn = np.where(outlier, np.nan, ft), np.where(outlier, np.nan, fn)
     ut, un = _differences(ft), _differences(fn)
     e = np.exp(-1j * k.w * t)
     zt, zn = _cascade(ut * e, k.g, s.order), _cascade(un * e, k.g, s.order)
@@ -360,7 +418,8 @@ def detect_dither(t: NDArray[np.float64], ft: NDArray[np.float64], fn: NDArray[n
         b, sig, was, tell, stat, amp = _decide(k, complex(zt[i]), complex(zn[i]), four, float(level[i]), was, i)
         out_b[i], out_s[i], sliding[i], tellable[i], out_stat[i], out_amp[i] = b, sig, was, tell, stat, amp
     amp_n = 2.0 * np.abs(zn) / k.diff_gain
-    return DitherResult(out_b, out_s, sliding, tellable, out_stat, out_amp, amp_n, k.frequency, k.bandwidth)
+    return DitherResult(out_b, out_s, sliding, tellable, out_stat, out_amp, amp_n, k.frequency, k.bandwidth,
+                        outlier)
 
 
 class DitherEngine:
@@ -386,6 +445,10 @@ class DitherEngine:
         The last sample's state (module docstring).
     mu_hat : float
         ``b`` while sliding, NaN otherwise.
+    outliers : int
+        Samples skipped so far as outliers (module docstring).
+    outlier : bool
+        Whether the last sample was one.
     """
 
     def __init__(self, contact: Contact, rate: float, noise: float, frequency: float,
@@ -398,6 +461,7 @@ class DitherEngine:
         self._i = 0
         self.b, self.sigma, self.sliding, self.tellable, self.mu_hat = math.nan, math.inf, False, False, math.nan
         self.clock = "regular"
+        self.outliers, self.outlier = 0, False
 
     def update(self, ft: float, fn: float, base: float = 0.0, t: float | None = None) -> tuple[float, float, bool]:
         """One sample (N, N, m, s): ``(residual, statistic, alarm)``; the residual is the ft amplitude that follows fn.
@@ -413,6 +477,10 @@ class DitherEngine:
         """
         k = self.k
         now = self._i / k.rate if t is None else float(t)
+        self.outlier = _is_outlier(k, ft, fn, self._last_t)
+        if self.outlier:  # skipped in both channels, as a lost sample
+            ft = fn = math.nan
+            self.outliers += 1
         ut = 0.0
         if math.isfinite(ft):
             ut = 0.0 if math.isnan(self._last_t) else ft - self._last_t
