@@ -300,6 +300,44 @@ def test_non_numbers_are_refused_at_the_call_and_the_state_is_kept(steps, noise,
         assert a == b or (math.isnan(a[0]) and math.isnan(b[0]) and a[1:] == b[1:])
 
 
+
+@pytest.mark.parametrize("bad", [np.array(0.1), np.array([0.1]), b"0.1", 1j, [0.1]])
+def test_what_converts_to_a_float_but_is_not_a_number_is_refused(steps, bad) -> None:
+    # the compiled entry point would read a 0-d array or a one-element array as a float: refused before it
+    det = SlipDetector(steps.scenario.contact, rate=1000.0, mu=MU, noise=NOISE)
+    ref = SlipDetector(steps.scenario.contact, rate=1000.0, mu=MU, noise=NOISE)
+    for i, (f, fn) in enumerate(zip(steps.ft[:200].tolist(), steps.fn[:200].tolist(), strict=True)):
+        if i == 50:
+            for args in ((bad, fn), (f, bad), (f, fn, bad), (f, fn, 0.0, bad)):
+                with pytest.raises(TypeError, match="must be a real number"):
+                    det.update(*args)
+        a, b = det.update(f, fn), ref.update(f, fn)
+        assert a == b or (math.isnan(a[0]) and math.isnan(b[0]) and a[1:] == b[1:])
+
+
+@pytest.mark.parametrize("kind", [np.float64, np.float32, int, np.int64, np.bool_])
+def test_numbers_of_other_types_give_the_numbers_of_their_floats(steps, kind) -> None:
+    # not Python floats: the checked path, the same numbers as float() of each, Python floats and a bool back
+    det = SlipDetector(steps.scenario.contact, rate=1000.0, mu=MU, noise=NOISE)
+    ref = SlipDetector(steps.scenario.contact, rate=1000.0, mu=MU, noise=NOISE)
+    scale = 1.0 if kind in (np.float64, np.float32) else 1000.0  # ints and bools: mN, so the forces vary
+    for f, fn in zip(steps.ft[:300].tolist(), steps.fn[:300].tolist(), strict=True):
+        a, b = kind(f * scale), kind(fn * scale)
+        out, want = det.update(a, b, kind(0)), ref.update(float(a), float(b), 0.0)
+        assert out == want or (math.isnan(out[0]) and math.isnan(want[0]) and out[1:] == want[1:])
+        assert [type(v) for v in out] == [float, float, bool]
+
+
+def test_the_step_entry_point_falls_back_to_the_step_on_arrays_it_was_not_compiled_for() -> None:
+    design = _design(load_scenario("load-steps-noslip").contact, 1000.0, NOISE, MU, DetectorSettings())
+    mats = design.mats(np.array([design.dt, design.dt]))
+    st, sc = design.fresh_state()
+    fast = _kernel.step_entry(mats, design.cst, design.par, st, sc)
+    if hasattr(_kernel.step, "overloads"):  # compiled: the overload's own entry point
+        assert fast is next(iter(_kernel.step.overloads.values())).entry_point
+    assert _kernel.step_entry(mats, design.cst, design.par, np.asfortranarray(st), sc) is _kernel._step_late
+    assert _kernel.step_entry(mats, design.cst, design.par, st, sc.astype(np.float32)) is _kernel._step_late
+
 # --- start-up --------------------------------------------------------------------------------------
 
 

@@ -32,7 +32,7 @@ from numba import types as nt
 
 from slipguard._jit import njit
 
-__all__ = ["step", "run"]
+__all__ = ["run", "step", "step_entry"]
 
 from slipguard.estimation._layout import (
     COL_BAND_ON,
@@ -112,6 +112,8 @@ from slipguard.estimation._sampling import band_into, fill, gain_states
 from slipguard.estimation._unrolled import _gate, _modal_loop, _predict, _predictive, _steady1, _steady_loop
 
 if TYPE_CHECKING:  # pragma: no cover
+    from collections.abc import Callable
+
     from numpy.typing import NDArray
 
     _A = NDArray[np.float64]
@@ -487,6 +489,53 @@ def step(mats: _A, cst: _A, par: _A, st: _A, sc: _A, ft: float, fn: float, xb: f
     cone = pred >= (par[PAR_SETTLE_LEVEL] if settling else 1.0)
     sc[SC_CONE] = 1.0 if cone else 0.0
     return e1, stat, alarmed or cone
+
+
+def _step_late(mats: _A, cst: _A, par: _A, st: _A, sc: _A, ft: float, fn: float, xb: float, k: int,
+               dt: float) -> tuple[float, float, bool]:
+    """:func:`step` looked up at each call (the interpreted one until a compiled one is swapped in)."""
+    return step(mats, cst, par, st, sc, ft, fn, xb, k, dt)
+
+
+def step_entry(mats: _A, cst: _A, par: _A, st: _A, sc: _A) -> Callable[..., tuple[float, float, bool]]:
+    """:func:`step` for these five arrays, called without numba's dispatcher where it is compiled.
+
+    The dispatcher works out the numba type of each of ``step``'s ten
+    arguments and picks the overload on every call; the compiled overload's
+    entry point takes them as they are (it only unboxes them), about a third
+    of a streaming call's cost.  The arrays' types are checked here, once,
+    against the signature (the entry point would read any array as the
+    declared one); the caller passes Python floats for ``ft``, ``fn``,
+    ``xb`` and ``dt`` and an int for ``k``, having refused anything else
+    (the entry point would take a string such as ``"1.5"`` as a float).
+
+    Parameters
+    ----------
+    mats, cst, par, st, sc : ndarray
+        The packed arrays :func:`step` takes (float64, C-contiguous: 4-D,
+        3-D, 1-D, 3-D and 1-D); dimensionless (their entries have their own
+        units).
+
+    Returns
+    -------
+    callable
+        ``f(mats, cst, par, st, sc, ft, fn, xb, k, dt)``, the same numbers
+        as :func:`step` (N, dimensionless, bool): its compiled entry point,
+        or, where ``step`` is interpreted or an array does not match the
+        signature, :func:`step` itself (through the module, so that a
+        compiled ``step`` swapped in later is used).
+    """
+    overloads = getattr(step, "overloads", None)
+    if not overloads or len(overloads) != 1:
+        return _step_late
+    import numba
+
+    ((signature, compiled),) = overloads.items()
+    for array, declared in zip((mats, cst, par, st, sc), signature[:5], strict=True):
+        found = numba.typeof(array)  # type: ignore[no-untyped-call]
+        if declared not in (found, found.copy(readonly=True)):
+            return _step_late
+    return compiled.entry_point  # type: ignore[no-any-return]
 
 
 @njit(nt.int64(_R3, _RV, _A3, _V, _RVA, _RVA, _RVA, nt.Array(nt.int32, 1, "A", readonly=True), _RVA, nt.int64,

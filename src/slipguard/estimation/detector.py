@@ -30,7 +30,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from numba.core.errors import TypingError as NumbaTypingError
 from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import expm, matrix_balance, solve_discrete_lyapunov
 
@@ -938,20 +937,27 @@ class _KFEngine:
         self.anchor, self.k_prev, self.consistent = math.nan, 0, 0
         #: how the last timed sample's interval was taken: "regular", "grid" or "irregular"
         self.clock = "regular"
-        cst, par, st, sc, mats, step = design.cst, design.par, self.st, self.sc, self.mats, _kernel.step
-        dt = design.dt
+        cst, par, st, sc, mats, dt = design.cst, design.par, self.st, self.sc, self.mats, design.dt
+        # the compiled step's entry point, its arrays checked once here (see _kernel.step_entry)
+        self.step = step = _kernel.step_entry(mats, cst, par, st, sc)
+        checked, real = self._checked, float
 
         def update(ft: float, fn: float, base: float = 0.0, t: float | None = None) -> tuple[float, float, bool]:
-            try:
-                if t is None:
-                    return step(mats, cst, par, st, sc, ft, fn, base, K_NOMINAL, dt)
-                return self._timed(ft, fn, base, t)
-            except (TypeError, ValueError, NumbaTypingError):
-                # the compiled step refuses the types before it runs: the state is untouched
-                _refuse_non_numbers(ft, fn, base, t)
-                raise
+            # the common case first: three Python floats, no time stamp; anything else is checked
+            if t is None and type(ft) is real and type(fn) is real and type(base) is real:
+                return step(mats, cst, par, st, sc, ft, fn, base, K_NOMINAL, dt)
+            return checked(ft, fn, base, t)
 
         self.update = update
+
+    def _checked(self, ft: object, fn: object, base: object, t: object) -> tuple[float, float, bool]:
+        """``update`` for any arguments: refuses a non-number (the state untouched), then steps as floats."""
+        _refuse_non_numbers(ft, fn, base, t)
+        ft, fn, base = float(ft), float(fn), float(base)  # type: ignore[arg-type]  # checked: real numbers
+        if t is None:
+            d = self.design
+            return self.step(self.mats, d.cst, d.par, self.st, self.sc, ft, fn, base, K_NOMINAL, d.dt)
+        return self._timed(ft, fn, base, float(t))  # type: ignore[arg-type]  # checked: a real number
 
     def _intervals_of(self, t: NDArray[np.float64], dt: NDArray[np.float64]) -> NDArray[np.float64]:
         """:meth:`_interval` over a block (stamps ``t``, each ``dt`` after the one before), s."""
@@ -1040,16 +1046,14 @@ class _KFEngine:
         return residual, statistic, alarm
 
     def _timed(self, ft: float, fn: float, base: float, t: float) -> tuple[float, float, bool]:
-        d = self.design
-        if _not_a_number("t", t):
-            _refuse_non_numbers(ft, fn, base, t)
-        t = float(t)
+        """One sample at time ``t`` (s); ``ft``, ``fn`` (N), ``base`` (m) and ``t`` are Python floats."""
+        d, step = self.design, self.step
         if not math.isfinite(t):
             msg = f"sample times must be finite: got t = {t!r}"
             raise EstimationError(msg)
         prev, self.t_prev = self.t_prev, t
         if math.isnan(prev):
-            return _kernel.step(self.mats, d.cst, d.par, self.st, self.sc, ft, fn, base, K_NOMINAL, d.dt)
+            return step(self.mats, d.cst, d.par, self.st, self.sc, ft, fn, base, K_NOMINAL, d.dt)
         dt = t - prev
         if not dt > 0:
             self.t_prev = prev
@@ -1057,14 +1061,14 @@ class _KFEngine:
             raise EstimationError(msg)
         dt = self._interval(t, dt)
         if abs(dt - d.dt) <= 1e-6 * d.dt:
-            return _kernel.step(self.mats, d.cst, d.par, self.st, self.sc, ft, fn, base, K_NOMINAL, d.dt)
+            return step(self.mats, d.cst, d.par, self.st, self.sc, ft, fn, base, K_NOMINAL, d.dt)
         if dt > d.par[PAR_MAX_GAP]:
             # a pause longer than the filters bridge: the step starts them again, no sampled model needed
-            return _kernel.step(self.mats, d.cst, d.par, self.st, self.sc, ft, fn, base, K_NOMINAL, dt)
+            return step(self.mats, d.cst, d.par, self.st, self.sc, ft, fn, base, K_NOMINAL, dt)
         if dt != self.dt_slot:
             d.fill_one(self.mats, K_OWN, dt)
             self.dt_slot = dt
-        return _kernel.step(self.mats, d.cst, d.par, self.st, self.sc, ft, fn, base, K_OWN, dt)
+        return step(self.mats, d.cst, d.par, self.st, self.sc, ft, fn, base, K_OWN, dt)
 
 
 class SlipDetector:
