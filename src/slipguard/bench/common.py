@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:  # numpy is imported where it is used: `slipguard bench --help` starts without it
     from numpy.typing import ArrayLike
 
-__all__ = ["BenchRow", "best_time", "format_rows", "trivial_call_seconds", "lfilter_rate"]
+__all__ = ["BenchRow", "best_time", "format_rows", "trivial_call_seconds", "trivial_step", "lfilter_rate"]
 
 
 @dataclass(frozen=True)
@@ -104,12 +104,32 @@ def format_rows(rows: Sequence[BenchRow]) -> str:
     return "\n".join(lines)
 
 
+def trivial_step() -> Callable[[float, float, float], tuple[float, float, bool]]:
+    """The floor of :meth:`slipguard.SlipDetector.update`: a trivial compiled per-sample function.
+
+    A numba function taking three floats and returning ``(float, float,
+    bool)``, which is what any compiled per-sample step costs at the least
+    when called from Python; compiled here, once per call of this function.
+
+    Returns
+    -------
+    callable
+        ``f(a, b, c) -> (a + b, c, False)`` (any units).
+    """
+    import numba
+
+    @numba.njit(cache=False)
+    def trivial(a: float, b: float, c: float) -> tuple[float, float, bool]:
+        return a + b, c, False
+
+    trivial(0.0, 0.0, 0.0)
+    return trivial
+
+
 def trivial_call_seconds(args: Sequence[Sequence[float]], repeat: int = 3) -> float:
     """Seconds per call of a trivial compiled function called from Python like a streaming step.
 
-    The floor of :meth:`slipguard.SlipDetector.update`: the same loop calls a
-    numba function taking three floats and returning ``(float, float, bool)``,
-    which is what any compiled per-sample step costs at the least.
+    The loop calls :func:`trivial_step` once per sample.
 
     Parameters
     ----------
@@ -118,14 +138,8 @@ def trivial_call_seconds(args: Sequence[Sequence[float]], repeat: int = 3) -> fl
     repeat : int
         Timed passes; the best is kept.
     """
-    import numba
-
-    @numba.njit(cache=False)
-    def trivial(a: float, b: float, c: float) -> tuple[float, float, bool]:
-        return a + b, c, False
-
+    trivial = trivial_step()
     a, b, c = args
-    trivial(a[0], b[0], c[0])
     best = float("inf")
     for _ in range(repeat):
         t0 = time.perf_counter()

@@ -4,7 +4,8 @@ Each figure is measured against a baseline timed in the same run on the same
 data: a plain numpy predict/update loop of the same filter (streaming) and
 filterpy's KalmanFilter (streaming and batch), and against its floor, the
 least the same work could cost, also timed in the same run: a trivial compiled
-call per sample (streaming), scipy's ``lfilter`` of order 6 over the same
+call per sample (streaming, timed in turns with the detector, block by
+block on the same samples), scipy's ``lfilter`` of order 6 over the same
 array (batch). ``slipguard bench`` calls :func:`run`. Targets: a streaming
 call within 3x its floor, the batch path within 4x.  The "jittered/regular" rows time the same
 log with irregular time stamps against its regular times, batch and
@@ -21,7 +22,7 @@ from typing import TypedDict
 
 import numpy as np
 
-from slipguard.bench.common import BenchRow, lfilter_rate, trivial_call_seconds
+from slipguard.bench.common import BenchRow, lfilter_rate, trivial_step
 from slipguard.estimation.detector import SlipDetector, detect
 from slipguard.estimation.kalman import steady_state
 from slipguard.estimation.stick_model import discretise, stick_model
@@ -83,18 +84,31 @@ def _filterpy(d: dict[str, np.ndarray], contact: Contact) -> float:
     return (time.perf_counter() - t0) / len(ft)
 
 
-def _streaming(d: dict[str, np.ndarray], contact: Contact, repeat: int) -> float:
-    best = np.inf
+def _streaming(d: dict[str, np.ndarray], contact: Contact, repeat: int, block: int = 5000) -> tuple[float, float]:
+    """Seconds per call of ``SlipDetector.update`` and of its floor, timed in turns on the same samples.
+
+    Each block of ``block`` samples is stepped through by the detector and
+    then by the trivial compiled call (:func:`trivial_step`), so that both
+    see the same moment of a shared machine's load; the best block of each
+    over ``repeat`` passes is kept.
+    """
     ft, fn, xb = d["ft"].tolist(), d["fn"].tolist(), d["base"].tolist()
+    trivial = trivial_step()
+    best, floor = np.inf, np.inf
     for _ in range(repeat):
         det = SlipDetector(contact, rate=1000.0, mu=0.588, noise=0.004)
         update = det.update
         update(ft[0], fn[0], xb[0])
-        t0 = time.perf_counter()
-        for i in range(1, len(ft)):
-            update(ft[i], fn[i], xb[i])
-        best = min(best, (time.perf_counter() - t0) / (len(ft) - 1))
-    return best
+        for lo in range(1, len(ft) - block + 1, block):
+            t0 = time.perf_counter()
+            for i in range(lo, lo + block):
+                update(ft[i], fn[i], xb[i])
+            t1 = time.perf_counter()
+            for i in range(lo, lo + block):
+                trivial(ft[i], fn[i], xb[i])
+            t2 = time.perf_counter()
+            best, floor = min(best, (t1 - t0) / block), min(floor, (t2 - t1) / block)
+    return best, floor
 
 
 def _batch(d: dict[str, np.ndarray], contact: Contact, repeat: int) -> float:
@@ -181,12 +195,10 @@ def run(quick: bool = False) -> list[BenchRow]:
     small = _data(20_000 if quick else 100_000)
     big = _data(1_000_000 if quick else 5_000_000)
     repeat = 2 if quick else 5
-    s_us = 1e6 * _streaming(small, contact, repeat)
+    s_us, floor_us = (1e6 * x for x in _streaming(small, contact, repeat))
     numpy_us = 1e6 * _numpy_loop(_data(5_000 if quick else 20_000), contact)
     b_rate = _batch(big, contact, repeat) / 1e6
-    # the floors, same run, same data: a trivial compiled call per sample; an order-6 lfilter over ft
-    floor_us = 1e6 * trivial_call_seconds([small["ft"].tolist(), small["fn"].tolist(), small["base"].tolist()],
-                                          repeat)  # fmt: skip
+    # the batch floor, same run, same data: an order-6 lfilter over ft (the streaming one is timed with it)
     lf_rate = lfilter_rate(big["ft"], repeat) / 1e6
     s_floor: _Floor = {"floor": floor_us, "floor_name": "trivial compiled call", "vs_floor": s_us / floor_us,
                "target": "<= 3x floor", "met": s_us <= 3.0 * floor_us}  # fmt: skip
