@@ -691,6 +691,13 @@ class GripController:
         self.dither: Dither | None = dither or None
         self._dither_amp = 0.0 if self.dither is None else command_amplitude(self.dither, self.actuator)
         self.lockin: Any = None  # the dither's lock-in (estimation.dither.DitherEngine), once the noise is known
+        # with a dither, mu_hat is read over half a dither period (at least ``window`` samples): fn's dither swing
+        # over any half period is at least its amplitude, so the excitation test does not hang on the phase
+        # at which the lock-in's sliding edge arrives (docs/dither.md, section 5)
+        self._read_n = s.window if self.dither is None else max(s.window, math.ceil(0.5 * self.rate /
+                                                                                    self.dither.frequency))
+        self._ft_read: deque[float] = deque(maxlen=self._read_n)
+        self._fn_read: deque[float] = deque(maxlen=self._read_n)
         self._dither_readings: list[float] = []  # its mu readings in the present sliding stretch
 
     @property
@@ -765,8 +772,14 @@ class GripController:
         """A sample that is not data: hold, then go to the safe grip."""
         self._since += 1
         self.residual = math.nan
+        if self.lockin is not None:
+            # the lock-in keeps the sensor's clock: a lost sample is a NaN to it (it differences across the gap),
+            # as in the batch method on the same log; skipping it would shift its filters for a whole window
+            self.lockin.update(math.nan, math.nan, 0.0, now - self.delay * self.dt)
         self._ft_win.append(math.nan)
         self._fn_win.append(math.nan)
+        self._ft_read.append(math.nan)
+        self._fn_read.append(math.nan)
         self._envelope.push(math.nan)
         self._levels.append(math.nan)
         if math.isnan(self._level):  # nothing known of the grasp yet
@@ -801,6 +814,8 @@ class GripController:
             self._fn_start = min(max(fn, act.fn_min), act.fn_max)
         self._ft_win.append(ft)
         self._fn_win.append(fn)
+        self._ft_read.append(ft)
+        self._fn_read.append(fn)
         if math.isnan(self._level):
             self._level = self._slow = abs(ft)
         elif gap > 1.5 * self.dt:
@@ -828,6 +843,7 @@ class GripController:
         self._level, self._rate = resume_tracker(level, rate, ft, 2.0 * self.dt, s.bandwidth, self.bridge)
         self._slow, self._slow_rate = resume_tracker(slow, slow_rate, ft, 2.0 * self.dt, s.rate_bandwidth, self.bridge)
         self._ft_win[-2] = self._fn_win[-2] = math.nan
+        self._ft_read[-2] = self._fn_read[-2] = math.nan
         levels = list(self._levels)[:-2] + [math.nan, abs(self._level)]
         self._envelope = WindowMax(self._envelope.n)
         for v in levels:
@@ -847,16 +863,26 @@ class GripController:
                 self._sign = math.copysign(1.0, ft)
         self._floor = max(self._floor, min((1.0 + s.boost) * fn, self.actuator.fn_max))
 
+    def _read_ratio(self) -> float:
+        """The reading window's |ft|/fn (:func:`sliding_ratio`) over its usable samples, if ``window`` of them."""
+        s = self.settings
+        pairs = [(a, b) for a, b in zip(self._ft_read, self._fn_read, strict=True) if math.isfinite(a + b)]
+        if len(pairs) < s.window:  # (without a dither the window is ``window`` long: a lost sample voids it)
+            return math.nan
+        return sliding_ratio([a for a, _ in pairs], [b for _, b in pairs], s.steady, s.excite)
+
     def _during(self, ft: float, fn: float) -> None:
         """One sample of a slip episode: learn mu from sliding, escalate a lasting deficit, close."""
         s = self.settings
         self._age += 1
         short = ft * self._sign > 0 and abs(ft) < (1.0 - s.deficit) * self._hold
         if short:
-            # a reading needs the detector's word that the contact slides now: a stuck contact whose
-            # load happens to rise with the grip shows the same window
-            told = self.alarm or (self.lockin is not None and self.lockin.sliding)
-            ratio = sliding_ratio(self._ft_win, self._fn_win, s.steady, s.excite) if told else math.nan
+            # a reading needs a word that the contact slides now: a stuck contact whose load happens to rise
+            # with the grip shows the same window.  With a dither that word is the lock-in's alone (its coupling
+            # is 0 stuck): a KF alarm on a stuck contact held near mu fn, or before the lock-in has settled,
+            # must not teach a mu_hat (docs/dither.md, section 5)
+            told = self.lockin.sliding if self.lockin is not None else (self.alarm and self.dither is None)
+            ratio = self._read_ratio() if told else math.nan
             if math.isfinite(ratio):
                 self._readings.append(ratio)
                 if math.isnan(self._mu_before):  # nothing known yet: the sliding contact's ratio is mu_hat
