@@ -54,3 +54,17 @@ def test_no_faults_leave_the_mujoco_closed_loop_as_it_was() -> None:
 
     with pytest.raises(SlipguardError, match="give a controller"):
         simulate_mujoco("ramp-to-slip", faults=FAULTS)
+
+
+@pytest.mark.parametrize("seed", [1, 4])
+def test_without_mu_hat_lost_samples_do_not_keep_the_dithered_law_from_measuring_it(seed: int) -> None:
+    # payload-bump's object slides from 1.23 s; with 1 % of the samples lost (seeds 1 and 4) mu_hat stayed
+    # unknown and the object slid 8.6 mm (lost): the reading's window missed the lock-in's sliding edge.
+    # Measured now: mu_hat 0.6049 (both seeds) at 1.492 s, 4.92 mm of slip; clean 0.6053 at 1.488 s, 4.66 mm
+    run = closed_loop_run("payload-bump", "kf", None, faults=SensorFaults(dropout=0.01, seed=seed), dither=True)
+    mu_hat = np.asarray(run["mu_hat"], dtype=float)
+    known = np.flatnonzero(np.isfinite(mu_hat))
+    assert known.size and run.t[known[0]] < 1.5
+    truth = run.scenario.contact.mu_d  # LuGre's sliding coefficient (mu_scale 1 in payload-bump)
+    assert mu_hat[-1] == pytest.approx(truth, rel=0.02)
+    assert not control_score(run, "kf + dither, no mu")["lost"]

@@ -90,3 +90,19 @@ def test_the_kf_sliding_estimate_follows_mujocos_slide(ramp) -> None:
     assert np.median(err) < 0.01
     gross = float(ramp["gross_slip"][-1])
     assert gross > 10.0 and abs(float(res.slip_displacement[-1]) / gross - 1.0) < 0.02
+
+
+def test_the_dithered_grip_law_learns_no_mu_hat_on_a_stuck_mujoco_contact() -> None:
+    # hold-shake-slip on MuJoCo slides only in the first jolt (4-13 ms); the KF raises false alarms at the shake's
+    # peaks, where MuJoCo holds at 96 % of mu fn.  The boost's |ft|/fn read on such an alarm, before the lock-in
+    # had settled, set mu_hat 0.4664 at 0.316 s (mean grip 2.234 N); with a dither the alarm vouches for a
+    # reading only once the lock-in has a coupling
+    from slipguard.control import GripController
+
+    sc = sg.load_scenario("hold-shake-slip")
+    ctl = GripController(sc.contact, rate=sc.sensor.rate, mu=0.6, actuator=sc.actuator, dither=True)
+    run = sg.simulate(sc, engine="mujoco", controller=ctl)
+    sliding = np.asarray(run["sliding"]).astype(bool)
+    assert not sliding[run.t > 0.05].any()  # the truth: stuck after the jolt
+    assert np.all(np.asarray(run["mu_hat"]) == sc.contact.mu_d)  # MuJoCo's coefficient, 0.6, kept
+    assert float(np.mean(run["fn"])) < 1.9  # measured 1.837 N (1.832 without the dither)

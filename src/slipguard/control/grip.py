@@ -691,11 +691,11 @@ class GripController:
         self.dither: Dither | None = dither or None
         self._dither_amp = 0.0 if self.dither is None else command_amplitude(self.dither, self.actuator)
         self.lockin: Any = None  # the dither's lock-in (estimation.dither.DitherEngine), once the noise is known
-        # with a dither, mu_hat is read over half a dither period (at least ``window`` samples): fn's dither swing
-        # over any half period is at least its amplitude, so the excitation test does not hang on the phase
-        # at which the lock-in's sliding edge arrives (docs/dither.md, section 5)
-        self._read_n = s.window if self.dither is None else max(s.window, math.ceil(0.5 * self.rate /
-                                                                                    self.dither.frequency))
+        # while the lock-in reads sliding, mu_hat may also be read over half a dither period (at least ``window``
+        # samples): fn's dither swing over any half period is at least its amplitude, so the excitation test does
+        # not hang on the phase at which the lock-in's sliding edge arrives (docs/dither.md, section 5)
+        half = 0 if self.dither is None else math.ceil(0.5 * self.rate / self.dither.frequency)
+        self._read_n = max(s.window, half)
         self._ft_read: deque[float] = deque(maxlen=self._read_n)
         self._fn_read: deque[float] = deque(maxlen=self._read_n)
         self._dither_readings: list[float] = []  # its mu readings in the present sliding stretch
@@ -877,12 +877,19 @@ class GripController:
         self._age += 1
         short = ft * self._sign > 0 and abs(ft) < (1.0 - s.deficit) * self._hold
         if short:
-            # a reading needs a word that the contact slides now: a stuck contact whose load happens to rise
-            # with the grip shows the same window.  With a dither that word is the lock-in's alone (its coupling
-            # is 0 stuck): a KF alarm on a stuck contact held near mu fn, or before the lock-in has settled,
-            # must not teach a mu_hat (docs/dither.md, section 5)
-            told = self.lockin.sliding if self.lockin is not None else (self.alarm and self.dither is None)
-            ratio = self._read_ratio() if told else math.nan
+            # a reading needs the detector's word that the contact slides now: a stuck contact whose
+            # load happens to rise with the grip shows the same window.  With a dither the alarm's word counts
+            # only once the lock-in has settled (its coupling is a number): before, the dither's swing of fn passes
+            # the window's excitation test with nothing to check that ft follows it (docs/dither.md, section 5)
+            lk = self.lockin
+            told = (
+                self.alarm
+                if self.dither is None
+                else lk is not None and (lk.sliding or (self.alarm and math.isfinite(lk.b)))
+            )
+            ratio = sliding_ratio(self._ft_win, self._fn_win, s.steady, s.excite) if told else math.nan
+            if math.isnan(ratio) and told and lk is not None and lk.sliding:
+                ratio = self._read_ratio()  # the lock-in's sliding edge: half a dither period, whatever its phase
             if math.isfinite(ratio):
                 self._readings.append(ratio)
                 if math.isnan(self._mu_before):  # nothing known yet: the sliding contact's ratio is mu_hat
