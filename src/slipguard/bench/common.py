@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:  # numpy is imported where it is used: `slipguard bench --help` starts without it
     from numpy.typing import ArrayLike
 
-__all__ = ["BenchRow", "best_time", "format_rows", "trivial_call_seconds", "trivial_step", "lfilter_rate"]
+__all__ = ["BenchRow", "best_time", "format_rows", "trivial_step", "lfilter_rate"]
 
 
 @dataclass(frozen=True)
@@ -124,29 +124,6 @@ def trivial_step() -> Callable[[float, float, float], tuple[float, float, bool]]
 
     trivial(0.0, 0.0, 0.0)
     return trivial
-
-
-def trivial_call_seconds(args: Sequence[Sequence[float]], repeat: int = 3) -> float:
-    """Seconds per call of a trivial compiled function called from Python like a streaming step.
-
-    The loop calls :func:`trivial_step` once per sample.
-
-    Parameters
-    ----------
-    args : sequence of sequences of float
-        The three argument columns (e.g. ft, fn and base as lists).
-    repeat : int
-        Timed passes; the best is kept.
-    """
-    trivial = trivial_step()
-    a, b, c = args
-    best = float("inf")
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        for i in range(1, len(a)):
-            trivial(a[i], b[i], c[i])
-        best = min(best, (time.perf_counter() - t0) / (len(a) - 1))
-    return best
 
 
 def lfilter_rate(x: ArrayLike, repeat: int = 3) -> float:
