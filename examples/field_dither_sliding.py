@@ -48,8 +48,20 @@ from slipguard.sim.truth import slip_events
 MU_FACTOR = 0.98
 #: mu_hat counts as right within this relative error of the truth
 MU_TOLERANCE = 0.05
-SUITE = ("canon-presliding", "explore-fn1.5", "explore-fn3", "explore-fn4.5", "grip-release", "hold-shake-noslip",
-         "hold-shake-slip", "lift-and-shake", "load-steps-noslip", "payload-bump", "ramp-to-slip", "wet-surface")
+SUITE = (
+    "canon-presliding",
+    "explore-fn1.5",
+    "explore-fn3",
+    "explore-fn4.5",
+    "grip-release",
+    "hold-shake-noslip",
+    "hold-shake-slip",
+    "lift-and-shake",
+    "load-steps-noslip",
+    "payload-bump",
+    "ramp-to-slip",
+    "wet-surface",
+)
 CLOSED = ("grip-release", "hold-shake-slip", "lift-and-shake", "payload-bump", "wet-surface")
 FAULTS = ("clean", "nan", "gap", "jitter", "spike", "moving", "all")
 
@@ -72,16 +84,22 @@ def sliding_figures(res: Any, true_sliding: np.ndarray, v_rel: np.ndarray) -> di
     v = np.asarray(res.slip_velocity, dtype=float)
     err = np.abs(v[truth] - v_rel[truth]) / np.abs(v_rel[truth])
     err = np.where(np.isfinite(err), err, 1.0)
-    return {"agree": float(np.mean(est == truth)), "covered": float((est & truth).sum() / truth.sum())
-            if truth.any() else math.nan, "v_err": float(np.median(err)) if err.size else math.nan}  # fmt: skip
+    return {
+        "agree": float(np.mean(est == truth)),
+        "covered": float((est & truth).sum() / truth.sum()) if truth.any() else math.nan,
+        "v_err": float(np.median(err)) if err.size else math.nan,
+    }
 
 
 def mu_figures(res: Any, true_sliding: np.ndarray, mu_true: np.ndarray) -> dict[str, float]:
     """mu_hat against the truth where the method says sliding and the contact slides: samples, within 5 %, median."""
     both = np.asarray(res.sliding, dtype=bool) & true_sliding.astype(bool) & np.isfinite(res.mu_hat)
     err = np.abs(res.mu_hat[both] / mu_true[both] - 1.0)
-    return {"mu_n": int(both.sum()), "mu_within": float(np.mean(err <= MU_TOLERANCE)) if err.size else math.nan,
-            "mu_err": float(np.median(err)) if err.size else math.nan}  # fmt: skip
+    return {
+        "mu_n": int(both.sum()),
+        "mu_within": float(np.mean(err <= MU_TOLERANCE)) if err.size else math.nan,
+        "mu_err": float(np.median(err)) if err.size else math.nan,
+    }
 
 
 def open_loop(engine: str, names: Sequence[str] = SUITE) -> list[dict[str, Any]]:
@@ -103,8 +121,15 @@ def open_loop(engine: str, names: Sequence[str] = SUITE) -> list[dict[str, Any]]
                 rows.append({**row, "refused": str(exc)})
                 continue
             s = score_detection(run.t, res.alarm, events)
-            row.update(events=s.events, found=s.detected, delays=s.delays, fa=s.false_alarms, minutes=s.minutes,
-                       true_sliding=int(truth.sum()), **sliding_figures(res, truth, v_rel))  # fmt: skip
+            row.update(
+                events=s.events,
+                found=s.detected,
+                delays=s.delays,
+                fa=s.false_alarms,
+                minutes=s.minutes,
+                true_sliding=int(truth.sum()),
+                **sliding_figures(res, truth, v_rel),
+            )
             if method == "dither":
                 row.update(mu_figures(res, truth, mu_true))
             rows.append(row)
@@ -122,8 +147,7 @@ def closed_loop(engine: str, names: Sequence[str] = CLOSED, mu: float = 0.6) -> 
             ctl = sg.GripController(sc.contact, rate=sc.sensor.rate, mu=m, actuator=sc.actuator, dither=True)
             run = sg.simulate(sc, engine=engine, controller=ctl)
             mh = np.asarray(run["mu_hat"], dtype=float)
-            rows.append({"engine": engine, "variant": label, **control_score(run, label),
-                         "mu_hat": float(mh[-1])})  # fmt: skip
+            rows.append({"engine": engine, "variant": label, **control_score(run, label), "mu_hat": float(mh[-1])})
     return rows
 
 
@@ -140,14 +164,23 @@ def closed_faults(engine: str, names: Sequence[str] = CLOSED, mu: float = 0.6) -
 
     rows = []
     variants: tuple[tuple[str, float | None, dict[str, Any]], ...] = (
-        ("kf", mu, {}), ("kf + dither", mu, {"dither": True}), ("kf + dither, no mu", None, {"dither": True}))
+        ("kf", mu, {}),
+        ("kf + dither", mu, {"dither": True}),
+        ("kf + dither, no mu", None, {"dither": True}),
+    )
     for name in names:
         for label, m, extra in variants:
             for faults in (None, feed_faults()):
                 run = closed_loop_run(name, "kf", m, engine=engine, faults=faults, **extra)
                 mh = np.asarray(run["mu_hat"], dtype=float)
-                rows.append({"engine": engine if faults is None else f"{engine}, faults", "variant": label,
-                             **control_score(run, label), "mu_hat": float(mh[-1])})  # fmt: skip
+                rows.append(
+                    {
+                        "engine": engine if faults is None else f"{engine}, faults",
+                        "variant": label,
+                        **control_score(run, label),
+                        "mu_hat": float(mh[-1]),
+                    }
+                )
     return rows
 
 
@@ -206,22 +239,36 @@ def faults(engine: str, names: Sequence[str] = FAULTED) -> list[dict[str, Any]]:
                 try:
                     res = _detect(log, sc.contact, method=method, mu=mu)
                 except EstimationError as exc:
-                    rows.append({"scenario": name, "engine": engine, "fault": fault, "method": method,
-                                 "refused": str(exc)})  # fmt: skip
+                    rows.append(
+                        {"scenario": name, "engine": engine, "fault": fault, "method": method, "refused": str(exc)}
+                    )
                     continue
                 s = score_detection(log["t"], res.alarm, events)
                 used = res.status == 0 if len(res.status) else np.ones(len(res.t), dtype=bool)
                 late = used & (log["t"] >= t0 + 0.3)  # past the filters' settling
                 nan = sum(int(np.isnan(np.asarray(x)[late]).sum()) for x in (res.residual, res.statistic))
-                row = {"scenario": name, "engine": engine, "fault": fault, "method": method, "events": s.events,
-                       "found": s.detected, "fa": s.false_alarms, "nan_after": nan,
-                       "v_nan_after": int(np.isnan(res.slip_velocity[late]).sum()),
-                       "alarm_end": bool(res.alarm[-1]), "truth_end": bool(truth[-1]), "lost": res.lost,
-                       "outliers": len(res.outliers), "gaps": len(res.gaps),
-                       **sliding_figures(res, truth, v_rel)}  # fmt: skip
+                row = {
+                    "scenario": name,
+                    "engine": engine,
+                    "fault": fault,
+                    "method": method,
+                    "events": s.events,
+                    "found": s.detected,
+                    "fa": s.false_alarms,
+                    "nan_after": nan,
+                    "v_nan_after": int(np.isnan(res.slip_velocity[late]).sum()),
+                    "alarm_end": bool(res.alarm[-1]),
+                    "truth_end": bool(truth[-1]),
+                    "lost": res.lost,
+                    "outliers": len(res.outliers),
+                    "gaps": len(res.gaps),
+                    **sliding_figures(res, truth, v_rel),
+                }
                 if method == "dither":
-                    row.update(mu_figures(res, truth, sc.contact.mu_d * sc.mu_scale(log["t"])),
-                               tellable=float(np.mean(res.tellable)))  # fmt: skip
+                    row.update(
+                        mu_figures(res, truth, sc.contact.mu_d * sc.mu_scale(log["t"])),
+                        tellable=float(np.mean(res.tellable)),
+                    )
                 rows.append(row)
     return rows
 
@@ -241,9 +288,11 @@ def restart(engine: str) -> list[str]:
         fig = sliding_figures(res, truth_all[keep], v_all[keep])
         on = np.flatnonzero(res.sliding)
         first = f"{log['t'][on[0]]:.3f} s" if on.size else "never"
-        lines.append(f"ramp-to-slip {engine:6s} {fault:10s} covered {fig['covered']:.3f}, median velocity error "
-                     f"{fig['v_err']:.3f}, sliding from {first}, displacement {float(res.slip_displacement[-1]):.2f} m "
-                     f"of {float(run['gross_slip'][-1]):.2f} m")  # fmt: skip
+        lines.append(
+            f"ramp-to-slip {engine:6s} {fault:10s} covered {fig['covered']:.3f}, median velocity error "
+            f"{fig['v_err']:.3f}, sliding from {first}, displacement {float(res.slip_displacement[-1]):.2f} m "
+            f"of {float(run['gross_slip'][-1]):.2f} m"
+        )
     return lines
 
 
@@ -261,8 +310,10 @@ def spike(engine: str) -> list[str]:
         off = np.flatnonzero(clean.sliding & ~res.sliding)
         blind = np.flatnonzero(clean.tellable & ~res.tellable)
         span = f"{log['t'][off[0]]:.3f}-{log['t'][off[-1]]:.3f} s" if off.size else "-"
-        lines.append(f"{engine:6s} spike {size:6g} N at 2.0 s: sliding off on {off.size} samples ({span}), "
-                     f"{blind.size} samples no longer tellable, {len(res.outliers)} outlier(s) reported")  # fmt: skip
+        lines.append(
+            f"{engine:6s} spike {size:6g} N at 2.0 s: sliding off on {off.size} samples ({span}), "
+            f"{blind.size} samples no longer tellable, {len(res.outliers)} outlier(s) reported"
+        )
     return lines
 
 
@@ -272,21 +323,31 @@ def _f(x: float, fmt: str = ".3f") -> str:
 
 def print_open(rows: Sequence[dict[str, Any]]) -> None:
     """The open-loop table, then totals per engine and method."""
-    print(f"{'scenario':18s} {'engine':6s} {'method':6s} {'found':>6s} {'med ms':>6s} {'FA':>3s} "
-          f"{'agree':>6s} {'cover':>6s} {'v err':>6s} {'mu n':>5s} {'mu<5%':>6s} {'mu err':>6s}")  # fmt: skip
+    print(
+        f"{'scenario':18s} {'engine':6s} {'method':6s} {'found':>6s} {'med ms':>6s} {'FA':>3s} "
+        f"{'agree':>6s} {'cover':>6s} {'v err':>6s} {'mu n':>5s} {'mu<5%':>6s} {'mu err':>6s}"
+    )
     for r in rows:
         if "refused" in r:
             print(f"{r['scenario']:18s} {r['engine']:6s} {r['method']:6s} refused: {r['refused'][:80]}")
             continue
         med = f"{1e3 * float(np.median(r['delays'])):.0f}" if r["delays"] else "-"
         mu = f"{r['mu_n']:5d} {_f(r['mu_within'], '.3f'):>6s} {_f(r['mu_err'], '.4f'):>6s}" if "mu_n" in r else ""
-        print(f"{r['scenario']:18s} {r['engine']:6s} {r['method']:6s} {r['found']:>2d}/{r['events']:<3d} {med:>6s} "
-              f"{r['fa']:3d} {_f(r['agree'], '.4f'):>6s} {_f(r['covered']):>6s} {_f(r['v_err']):>6s} {mu}")  # fmt: skip
+        print(
+            f"{r['scenario']:18s} {r['engine']:6s} {r['method']:6s} {r['found']:>2d}/{r['events']:<3d} {med:>6s} "
+            f"{r['fa']:3d} {_f(r['agree'], '.4f'):>6s} {_f(r['covered']):>6s} {_f(r['v_err']):>6s} {mu}"
+        )
     for engine in dict.fromkeys(r["engine"] for r in rows):
         for method in ("dither", "kf"):
             for part in ("all", "fingertip"):
-                rs = [r for r in rows if r["engine"] == engine and r["method"] == method and "refused" not in r
-                      and (part == "all" or not str(r["scenario"]).startswith("canon"))]  # fmt: skip
+                rs = [
+                    r
+                    for r in rows
+                    if r["engine"] == engine
+                    and r["method"] == method
+                    and "refused" not in r
+                    and (part == "all" or not str(r["scenario"]).startswith("canon"))
+                ]
                 if not rs:
                     continue
                 delays = [d for r in rs for d in r["delays"]]
@@ -295,37 +356,47 @@ def print_open(rows: Sequence[dict[str, Any]]) -> None:
                 within = sum(r["mu_within"] * r["mu_n"] for r in rs if r.get("mu_n")) / n if n else math.nan
                 truth = sum(r["true_sliding"] for r in rs)
                 cover = sum(r["covered"] * r["true_sliding"] for r in rs if r["true_sliding"]) / truth
-                print(f"TOTAL {engine} {method} {part}: found {sum(r['found'] for r in rs)}/"
-                      f"{sum(r['events'] for r in rs)}, median delay "
-                      f"{_f(1e3 * float(np.median(delays)) if delays else math.nan, '.0f')} ms, "
-                      f"{sum(r['fa'] for r in rs)} false alarms ({sum(r['fa'] for r in rs) / minutes:.2f}/min), "
-                      f"sliding covered {cover:.3f}, mu within 5 % on {_f(within)} of {n} samples")  # fmt: skip
+                print(
+                    f"TOTAL {engine} {method} {part}: found {sum(r['found'] for r in rs)}/"
+                    f"{sum(r['events'] for r in rs)}, median delay "
+                    f"{_f(1e3 * float(np.median(delays)) if delays else math.nan, '.0f')} ms, "
+                    f"{sum(r['fa'] for r in rs)} false alarms ({sum(r['fa'] for r in rs) / minutes:.2f}/min), "
+                    f"sliding covered {cover:.3f}, mu within 5 % on {_f(within)} of {n} samples"
+                )
 
 
 def print_closed(rows: Sequence[dict[str, Any]]) -> None:
     """The closed-loop table."""
-    print(f"{'scenario':16s} {'engine':13s} {'variant':19s} {'slip mm':>9s} {'fn mean':>8s} {'eff.':>5s} "
-          f"{'mu_hat':>7s} lost")  # fmt: skip
+    print(
+        f"{'scenario':16s} {'engine':13s} {'variant':19s} {'slip mm':>9s} {'fn mean':>8s} {'eff.':>5s} "
+        f"{'mu_hat':>7s} lost"
+    )
     for r in rows:
-        print(f"{r['scenario']:16s} {r['engine']:13s} {r['variant']:19s} {r['slip_mm']:9.3f} {r['fn_mean']:8.3f} "
-              f"{r['efficiency']:5.2f} {_f(r['mu_hat'], '.4f'):>7s} {'yes' if r['lost'] else 'no'}")  # fmt: skip
+        print(
+            f"{r['scenario']:16s} {r['engine']:13s} {r['variant']:19s} {r['slip_mm']:9.3f} {r['fn_mean']:8.3f} "
+            f"{r['efficiency']:5.2f} {_f(r['mu_hat'], '.4f'):>7s} {'yes' if r['lost'] else 'no'}"
+        )
 
 
 def print_faults(rows: Sequence[dict[str, Any]]) -> None:
     """The fault table."""
-    print(f"{'scenario':17s} {'engine':6s} {'fault':7s} {'method':6s} {'found':>5s} {'FA':>3s} {'NaN':>3s} "
-          f"{'vNaN':>4s} {'end':>5s} {'lost':>4s} {'outl':>4s} {'gaps':>4s} {'agree':>6s} {'cover':>6s} "
-          f"{'mu<5%':>6s} {'tell':>5s}")  # fmt: skip
+    print(
+        f"{'scenario':17s} {'engine':6s} {'fault':7s} {'method':6s} {'found':>5s} {'FA':>3s} {'NaN':>3s} "
+        f"{'vNaN':>4s} {'end':>5s} {'lost':>4s} {'outl':>4s} {'gaps':>4s} {'agree':>6s} {'cover':>6s} "
+        f"{'mu<5%':>6s} {'tell':>5s}"
+    )
     for r in rows:
         if "refused" in r:
             print(f"{r['scenario']:17s} {r['engine']:6s} {r['fault']:7s} {r['method']:6s} refused: {r['refused']}")
             continue
         end = f"{int(r['alarm_end'])}/{int(r['truth_end'])}"
-        print(f"{r['scenario']:17s} {r['engine']:6s} {r['fault']:7s} {r['method']:6s} "
-              f"{r['found']:>2d}/{r['events']:<2d} {r['fa']:3d} {r['nan_after']:3d} {r['v_nan_after']:4d} {end:>5s} "
-              f"{r['lost']:4d} {r['outliers']:4d} "
-              f"{r['gaps']:4d} {_f(r['agree'], '.4f'):>6s} {_f(r['covered']):>6s} "
-              f"{_f(r.get('mu_within', math.nan)):>6s} {_f(r.get('tellable', math.nan), '.2f'):>5s}")  # fmt: skip
+        print(
+            f"{r['scenario']:17s} {r['engine']:6s} {r['fault']:7s} {r['method']:6s} "
+            f"{r['found']:>2d}/{r['events']:<2d} {r['fa']:3d} {r['nan_after']:3d} {r['v_nan_after']:4d} {end:>5s} "
+            f"{r['lost']:4d} {r['outliers']:4d} "
+            f"{r['gaps']:4d} {_f(r['agree'], '.4f'):>6s} {_f(r['covered']):>6s} "
+            f"{_f(r.get('mu_within', math.nan)):>6s} {_f(r.get('tellable', math.nan), '.2f'):>5s}"
+        )
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -333,8 +404,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parts = ["open", "closed", "closed-faults", "restart", "spike", "faults"]
     p.add_argument("parts", nargs="*", default=parts, choices=parts)
-    p.add_argument("--engine", action="append", choices=["lugre", "mujoco"],
-                   help="engines to run (repeatable; default both)")
+    p.add_argument(
+        "--engine", action="append", choices=["lugre", "mujoco"], help="engines to run (repeatable; default both)"
+    )
     args = p.parse_args(argv)
     engines = args.engine or ["lugre", "mujoco"]
     if "open" in args.parts:

@@ -40,9 +40,12 @@ VARIANTS: list[tuple[str, smj.MujocoSettings]] = [
 
 
 #: 2 N grip, a 1.5 N load for 50 ms from 0.1 s
-PULSE = Scenario(duration=0.5, grip=Signal((Component("constant", {"value": 2.0}),)),
-                 load=Signal((Component("table", {"t": (0.0, 0.1, 0.1001, 0.15, 0.1501),
-                                                  "value": (0.0, 0.0, 1.5, 1.5, 0.0)}),)), name="pulse")  # fmt: skip
+PULSE = Scenario(
+    duration=0.5,
+    grip=Signal((Component("constant", {"value": 2.0}),)),
+    load=Signal((Component("table", {"t": (0.0, 0.1, 0.1001, 0.15, 0.1501), "value": (0.0, 0.0, 1.5, 1.5, 0.0)}),)),
+    name="pulse",
+)
 
 
 def measure(settings: smj.MujocoSettings) -> dict[str, float]:
@@ -65,11 +68,13 @@ def measure(settings: smj.MujocoSettings) -> dict[str, float]:
     gap = steps.x1 - steps.x3
     sliding = ramp.sliding == 1
     events = ramp.events()
-    return {"stick_v": float(np.max(np.abs(steps.v_rel))),
-            "drift": float(abs(gap[-1] - gap[1600])),
-            "slide_fn_err": float(np.max(np.abs(ramp.fn_true[sliding] - 2.0))) if sliding.any() else 0.0,
-            "onset": events[0].onset if events else float("nan"),
-            "creep_after": float(pulse.slip_disp[-1] - pulse.gross_slip[-1])}  # fmt: skip
+    return {
+        "stick_v": float(np.max(np.abs(steps.v_rel))),
+        "drift": float(abs(gap[-1] - gap[1600])),
+        "slide_fn_err": float(np.max(np.abs(ramp.fn_true[sliding] - 2.0))) if sliding.any() else 0.0,
+        "onset": events[0].onset if events else float("nan"),
+        "creep_after": float(pulse.slip_disp[-1] - pulse.gross_slip[-1]),
+    }
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -85,12 +90,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     int
         0.
     """
-    print(f"{'variant':46s} {'stick v m/s':>12s} {'drift m':>10s} {'slide fn err N':>15s} {'onset s':>8s} "
-          f"{'creep after m':>14s}")
+    print(
+        f"{'variant':46s} {'stick v m/s':>12s} {'drift m':>10s} {'slide fn err N':>15s} {'onset s':>8s} "
+        f"{'creep after m':>14s}"
+    )
     for label, settings in VARIANTS:
         r = measure(settings)
-        print(f"{label:46s} {r['stick_v']:12.2g} {r['drift']:10.2g} {r['slide_fn_err']:15.3g} {r['onset']:8.3f} "
-              f"{r['creep_after']:14.2g}")
+        print(
+            f"{label:46s} {r['stick_v']:12.2g} {r['drift']:10.2g} {r['slide_fn_err']:15.3g} {r['onset']:8.3f} "
+            f"{r['creep_after']:14.2g}"
+        )
     return 0
 
 

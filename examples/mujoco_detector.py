@@ -98,8 +98,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         if alarm and alarm_at is None:
             alarm_at = t
     hold = BOX_MASS * 9.81 / MU
-    print(f"grip {GRIP0} N released at {RELEASE} N/s from 0.5 s: the box can be held down to {hold:.3f} N, "
-          f"reached at {0.5 + (GRIP0 - hold) / RELEASE:.3f} s")  # fmt: skip
+    print(
+        f"grip {GRIP0} N released at {RELEASE} N/s from 0.5 s: the box can be held down to {hold:.3f} N, "
+        f"reached at {0.5 + (GRIP0 - hold) / RELEASE:.3f} s"
+    )
     print(f"the box slid from t = {onset} s" if onset is not None else "the box did not slide")
     print(f"first alarm at t = {alarm_at} s" if alarm_at is not None else "no alarm")
     if onset is not None and alarm_at is not None:

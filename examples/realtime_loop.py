@@ -103,8 +103,9 @@ class Step:
         self.controller = None
         self.detector = None
         if cls is not None:
-            self.controller = cls(scenario.contact, rate=rate, mu=mu, method=method, actuator=scenario.actuator,
-                                  noise=noise)
+            self.controller = cls(
+                scenario.contact, rate=rate, mu=mu, method=method, actuator=scenario.actuator, noise=noise
+            )
         else:
             self.detector = slipguard.SlipDetector(scenario.contact, rate=rate, mu=mu, method=method, noise=noise)
         self.alarms = 0
@@ -189,12 +190,16 @@ def report(latency: np.ndarray, late: np.ndarray, misses: int, realtime: bool, w
     """The latency percentiles (us), the wake-up lateness, the misses and the achieved rate."""
     us = 1e6 * latency
     p50, p90, p99 = np.percentile(us, [50, 90, 99])
-    lines = [f"step latency over {len(us)} samples: p50 {p50:.1f} us, p90 {p90:.1f} us, "
-             f"p99 {p99:.1f} us, max {us.max():.1f} us (at sample {int(us.argmax())})"]  # fmt: skip
+    lines = [
+        f"step latency over {len(us)} samples: p50 {p50:.1f} us, p90 {p90:.1f} us, "
+        f"p99 {p99:.1f} us, max {us.max():.1f} us (at sample {int(us.argmax())})"
+    ]
     if realtime:
         q = 1e6 * np.percentile(late, [50, 99])
-        lines.append(f"wake-up lateness (step start after its tick): p50 {q[0]:.1f} us, p99 {q[1]:.1f} us, "
-                     f"max {1e6 * late.max():.1f} us")  # fmt: skip
+        lines.append(
+            f"wake-up lateness (step start after its tick): p50 {q[0]:.1f} us, p99 {q[1]:.1f} us, "
+            f"max {1e6 * late.max():.1f} us"
+        )
         lines.append(f"deadline misses: {misses} of {len(us)} ({100 * misses / len(us):.2f} %)")
     else:
         lines.append("deadline misses: not counted (--no-realtime: no sleeping)")
@@ -206,8 +211,9 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     """The command line."""
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("log", nargs="?", help="a CSV log (t, ft, fn[, base]) to replay; default: simulate --scenario")
-    p.add_argument("--scenario", default="lift-and-shake",
-                   help="built-in scenario to simulate (default lift-and-shake)")
+    p.add_argument(
+        "--scenario", default="lift-and-shake", help="built-in scenario to simulate (default lift-and-shake)"
+    )
     p.add_argument("--contact", help="scenario giving the contact (default: --scenario)")
     p.add_argument("--mu", type=float, help="friction estimate mu_hat (default 0.98 * the contact's mu_d)")
     p.add_argument("--noise", type=float, help="noise std on ft, N (default: from the log's first 0.1 s)")
@@ -233,8 +239,10 @@ def main(argv: list[str] | None = None) -> int:
     warm_up(scenario, rate, mu, args.method, noise, log)
     step = Step(scenario, rate, mu, args.method, noise)
     mode = "no sleeping" if args.no_realtime else "real time"
-    print(f"replaying {log.source} ({len(log)} samples at {rate:.0f} Hz) for {n} ticks, {mode}; "
-          f"each tick: {step.description}")  # fmt: skip
+    print(
+        f"replaying {log.source} ({len(log)} samples at {rate:.0f} Hz) for {n} ticks, {mode}; "
+        f"each tick: {step.description}"
+    )
     t0 = time.perf_counter()
     latency, late, misses = loop(ReplayDriver(log), step, rate, n, not args.no_realtime)
     wall = time.perf_counter() - t0

@@ -46,8 +46,10 @@ def main(argv: list[str] | None = None) -> int:
     scenario = slipguard.load_scenario(args.scenario)
     run = slipguard.simulate(scenario)
     events = run.events()
-    print(f"1. simulated {scenario.label}: {len(run)} samples over {scenario.duration:g} s, "
-          f"{len(events)} slip event(s): " + ", ".join(f"{e.onset:.3f}-{e.end:.3f} s" for e in events))  # fmt: skip
+    print(
+        f"1. simulated {scenario.label}: {len(run)} samples over {scenario.duration:g} s, "
+        f"{len(events)} slip event(s): " + ", ".join(f"{e.onset:.3f}-{e.end:.3f} s" for e in events)
+    )
     print(f"   final gross slip {1e3 * run.gross_slip[-1]:.2f} mm, creep {1e3 * run.slip_disp[-1]:.2f} mm")
 
     # 2. write what the robot records

@@ -35,8 +35,24 @@ STREAMING: list[type] = [SlipDetector, GripController, ConstantGrip, IncreaseOnl
 #: the options every callable names alike, in this order where it takes them
 ORDER = ("rate", "mu", "method", "settings")
 #: names that would say the same as one of ORDER (or as data) in other words
-SYNONYMS = {"sample_rate", "fs", "hz", "frequency", "mu_hat", "friction", "coefficient", "detector", "kind",
-            "config", "options", "params", "log", "runs_or_logs", "runs", "logs"}
+SYNONYMS = {
+    "sample_rate",
+    "fs",
+    "hz",
+    "frequency",
+    "mu_hat",
+    "friction",
+    "coefficient",
+    "detector",
+    "kind",
+    "config",
+    "options",
+    "params",
+    "log",
+    "runs_or_logs",
+    "runs",
+    "logs",
+}
 
 
 def _params(obj: Callable[..., Any]) -> list[inspect.Parameter]:
@@ -107,30 +123,55 @@ def _feed(obj: Any, n: int = 400) -> list[Any]:
 #: every deprecated positional form, exactly once: (name, the old call, the keyword call, the warning it raises);
 #: each call takes (contact, actuator, run) and gives an object fed by _feed, or a result of the run
 DEPRECATED: list[tuple[str, Callable[..., Any], Callable[..., Any], str]] = [
-    ("SlipDetector", lambda c, a, r: SlipDetector(c, 1000.0, "kf", 0.6, 0.004),
-     lambda c, a, r: SlipDetector(c, rate=1000.0, mu=0.6, method="kf", noise=0.004),
-     r"SlipDetector\(\): passing rate, method, mu, noise by position is deprecated; pass rate=, method=, mu=, noise="),
-    ("GripController", lambda c, a, r: GripController(c, 500.0, 0.7, actuator=a, noise=0.004),
-     lambda c, a, r: GripController(c, rate=500.0, mu=0.7, actuator=a, noise=0.004),
-     r"GripController\(\): passing rate, mu by position is deprecated; pass rate=, mu= by keyword"),
-    ("ConstantGrip", lambda c, a, r: ConstantGrip(c, 1000.0, 0.6, "kf", a),
-     lambda c, a, r: ConstantGrip(c, rate=1000.0, mu=0.6, method="kf", actuator=a),
-     r"ConstantGrip\(\): passing rate, mu, method, actuator by position"),
-    ("IncreaseOnlyGrip", lambda c, a, r: IncreaseOnlyGrip(c, 1000.0, 0.6, actuator=a),
-     lambda c, a, r: IncreaseOnlyGrip(c, rate=1000.0, mu=0.6, actuator=a),
-     r"IncreaseOnlyGrip\(\): passing rate, mu by position"),
-    ("ConeGrip", lambda c, a, r: ConeGrip(c, 1000.0, 0.6, actuator=a),
-     lambda c, a, r: ConeGrip(c, rate=1000.0, mu=0.6, actuator=a),
-     r"ConeGrip\(\): passing rate, mu by position"),
-    ("make_controller", lambda c, a, r: make_controller("cone", c, 1000.0, 0.6, a),
-     lambda c, a, r: make_controller("cone", c, rate=1000.0, mu=0.6, actuator=a),
-     r"make_controller\(\): passing rate, mu, actuator by position"),
-    ("detect", lambda c, a, r: detect(r, r.scenario.contact, "kf", 0.6, noise=0.004),
-     lambda c, a, r: detect(r, r.scenario.contact, mu=0.6, method="kf", noise=0.004),
-     r"detect\(\): passing method, mu by position is deprecated; pass method=, mu= by keyword"),
-    ("fit", lambda c, a, r: fit(r.to_log(), r.scenario.contact.replace(mu_d=0.5), ("mu_d",), starts=1),
-     lambda c, a, r: fit(r.to_log(), r.scenario.contact.replace(mu_d=0.5), free=("mu_d",), starts=1),
-     r"fit\(\): passing free by position is deprecated; pass free= by keyword"),
+    (
+        "SlipDetector",
+        lambda c, a, r: SlipDetector(c, 1000.0, "kf", 0.6, 0.004),
+        lambda c, a, r: SlipDetector(c, rate=1000.0, mu=0.6, method="kf", noise=0.004),
+        r"SlipDetector\(\): passing rate, method, mu, noise by position is deprecated; "
+        r"pass rate=, method=, mu=, noise=",
+    ),
+    (
+        "GripController",
+        lambda c, a, r: GripController(c, 500.0, 0.7, actuator=a, noise=0.004),
+        lambda c, a, r: GripController(c, rate=500.0, mu=0.7, actuator=a, noise=0.004),
+        r"GripController\(\): passing rate, mu by position is deprecated; pass rate=, mu= by keyword",
+    ),
+    (
+        "ConstantGrip",
+        lambda c, a, r: ConstantGrip(c, 1000.0, 0.6, "kf", a),
+        lambda c, a, r: ConstantGrip(c, rate=1000.0, mu=0.6, method="kf", actuator=a),
+        r"ConstantGrip\(\): passing rate, mu, method, actuator by position",
+    ),
+    (
+        "IncreaseOnlyGrip",
+        lambda c, a, r: IncreaseOnlyGrip(c, 1000.0, 0.6, actuator=a),
+        lambda c, a, r: IncreaseOnlyGrip(c, rate=1000.0, mu=0.6, actuator=a),
+        r"IncreaseOnlyGrip\(\): passing rate, mu by position",
+    ),
+    (
+        "ConeGrip",
+        lambda c, a, r: ConeGrip(c, 1000.0, 0.6, actuator=a),
+        lambda c, a, r: ConeGrip(c, rate=1000.0, mu=0.6, actuator=a),
+        r"ConeGrip\(\): passing rate, mu by position",
+    ),
+    (
+        "make_controller",
+        lambda c, a, r: make_controller("cone", c, 1000.0, 0.6, a),
+        lambda c, a, r: make_controller("cone", c, rate=1000.0, mu=0.6, actuator=a),
+        r"make_controller\(\): passing rate, mu, actuator by position",
+    ),
+    (
+        "detect",
+        lambda c, a, r: detect(r, r.scenario.contact, "kf", 0.6, noise=0.004),
+        lambda c, a, r: detect(r, r.scenario.contact, mu=0.6, method="kf", noise=0.004),
+        r"detect\(\): passing method, mu by position is deprecated; pass method=, mu= by keyword",
+    ),
+    (
+        "fit",
+        lambda c, a, r: fit(r.to_log(), r.scenario.contact.replace(mu_d=0.5), ("mu_d",), starts=1),
+        lambda c, a, r: fit(r.to_log(), r.scenario.contact.replace(mu_d=0.5), free=("mu_d",), starts=1),
+        r"fit\(\): passing free by position is deprecated; pass free= by keyword",
+    ),
 ]
 
 
@@ -143,7 +184,11 @@ def inputs() -> tuple[Any, Any, Any]:
 
 @pytest.mark.parametrize(("name", "old", "new", "warning"), DEPRECATED, ids=[d[0] for d in DEPRECATED])
 def test_each_older_positional_order_still_works_with_a_warning(
-    inputs: tuple[Any, Any, Any], name: str, old: Callable[..., Any], new: Callable[..., Any], warning: str,
+    inputs: tuple[Any, Any, Any],
+    name: str,
+    old: Callable[..., Any],
+    new: Callable[..., Any],
+    warning: str,
 ) -> None:
     with pytest.warns(DeprecationWarning, match=warning):
         a = old(*inputs)
@@ -162,7 +207,8 @@ def test_each_older_positional_order_still_works_with_a_warning(
 
 def _deprecating(func: ast.AST) -> bool:
     return isinstance(func, ast.FunctionDef) and any(
-        isinstance(d, ast.Call) and getattr(d.func, "id", None) == "positional_deprecated" for d in func.decorator_list)
+        isinstance(d, ast.Call) and getattr(d.func, "id", None) == "positional_deprecated" for d in func.decorator_list
+    )
 
 
 def test_every_deprecated_positional_form_is_tested_once() -> None:
@@ -199,8 +245,9 @@ def test_the_deprecated_plotting_module_still_re_exports_with_a_warning() -> Non
     assert all(getattr(plotting, name) is getattr(slipguard.plot, name) for name in plotting.__all__)
 
 
-def test_the_suite_makes_each_slipguard_deprecation_an_error(request: pytest.FixtureRequest,
-                                                            inputs: tuple[Any, Any, Any]) -> None:
+def test_the_suite_makes_each_slipguard_deprecation_an_error(
+    request: pytest.FixtureRequest, inputs: tuple[Any, Any, Any]
+) -> None:
     """pyproject's filterwarnings, applied, refuse a deprecated call or import made outside pytest.warns."""
     entries = [e for e in request.config.getini("filterwarnings") if e.startswith("error:")]
     with warnings.catch_warnings():

@@ -15,8 +15,11 @@ import pytest
 
 import slipguard
 
-_SECTION = re.compile(r"^\s*(Parameters|Other Parameters|Attributes)\s*\n\s*-{3,}\s*\n"
-                      r"(.*?)(?:\n\s*\n\s*[A-Z][A-Za-z ]+\n\s*-{3,}|\Z)", re.S | re.M)  # fmt: skip
+_SECTION = re.compile(
+    r"^\s*(Parameters|Other Parameters|Attributes)\s*\n\s*-{3,}\s*\n"
+    r"(.*?)(?:\n\s*\n\s*[A-Z][A-Za-z ]+\n\s*-{3,}|\Z)",
+    re.S | re.M,
+)
 
 
 def _documented(doc: str) -> set[str]:

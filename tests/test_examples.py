@@ -26,7 +26,8 @@ def test_realtime_loop_runs_by_itself_and_reports_percentiles() -> None:
 
 
 def test_realtime_loop_in_real_time_counts_deadline_misses(
-    load_example: Callable[[str], ModuleType], capsys: pytest.CaptureFixture[str]) -> None:
+    load_example: Callable[[str], ModuleType], capsys: pytest.CaptureFixture[str]
+) -> None:
     module = load_example("realtime_loop")
     assert module.main(["--seconds", "0.05"]) == 0
     out = capsys.readouterr().out
@@ -40,7 +41,8 @@ def test_realtime_loop_in_real_time_counts_deadline_misses(
 
 
 def test_realtime_loop_replays_a_csv_log(
-    load_example: Callable[[str], ModuleType], tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    load_example: Callable[[str], ModuleType], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     import slipguard
     from slipguard.io.logs import write_log_csv
 
@@ -53,7 +55,8 @@ def test_realtime_loop_replays_a_csv_log(
 
 
 def test_walkthrough_writes_the_log_and_the_figures(
-    load_example: Callable[[str], ModuleType], tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    load_example: Callable[[str], ModuleType], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     module = load_example("walkthrough_log")
     assert module.main(["--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out

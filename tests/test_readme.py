@@ -139,8 +139,11 @@ def _doc_commands() -> list[tuple[str, list[str]]]:
             for i, raw in enumerate(block.group(1).splitlines()):
                 line = raw.removeprefix("$ ")
                 if line.startswith("slipguard "):
-                    found += [(f"docs/{path.name}:{first + i}", words) for words in _segments(line)
-                              if len(words) > 1 and words[0] == "slipguard" and words[1] in COMMANDS]  # fmt: skip
+                    found += [
+                        (f"docs/{path.name}:{first + i}", words)
+                        for words in _segments(line)
+                        if len(words) > 1 and words[0] == "slipguard" and words[1] in COMMANDS
+                    ]
     return found
 
 
@@ -153,8 +156,9 @@ def test_every_docs_command_parses() -> None:
 
 def _run(line: ConsoleLine, folder: Path) -> tuple[subprocess.CompletedProcess[str], float]:
     start = time.perf_counter()
-    done = subprocess.run(["bash", "-c", line.run], cwd=folder, env=_environment(), capture_output=True, text=True,
-                          check=False)  # fmt: skip
+    done = subprocess.run(
+        ["bash", "-c", line.run], cwd=folder, env=_environment(), capture_output=True, text=True, check=False
+    )
     return done, time.perf_counter() - start
 
 

@@ -78,8 +78,9 @@ def _predict_source(n: int) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _steady_terms(n: int, coef: Callable[[int, int], str], s: str, xb_prev: str, vb: str, xb: str,
-                  ft: str) -> tuple[str, list[str]]:
+def _steady_terms(
+    n: int, coef: Callable[[int, int], str], s: str, xb_prev: str, vb: str, xb: str, ft: str
+) -> tuple[str, list[str]]:
     """The steady step's innovation and new posterior state as expressions, ``coef(row, col)`` the coefficients.
 
     Each sum is a balanced tree, the terms of the known inputs apart from
@@ -89,14 +90,26 @@ def _steady_terms(n: int, coef: Callable[[int, int], str], s: str, xb_prev: str,
     the batch steps agree to the bit.
     """
     pred = _tree([f"{coef(ROW_H, j)} * {s}{j}" for j in range(n)])
-    known = _tree([f"{coef(ROW_HB, 0)} * {xb_prev}", f"{coef(ROW_HB, 1)} * {vb}", f"{coef(ROW_DSR, COL_D0)} * {xb}",
-                   f"{coef(ROW_DSR, COL_D1)} * {vb}"])  # fmt: skip
+    known = _tree(
+        [
+            f"{coef(ROW_HB, 0)} * {xb_prev}",
+            f"{coef(ROW_HB, 1)} * {vb}",
+            f"{coef(ROW_DSR, COL_D0)} * {xb}",
+            f"{coef(ROW_DSR, COL_D1)} * {vb}",
+        ]
+    )
     e = f"{ft} - ({pred} + {known})"
     rows = []
     for i in range(n):
         state = _tree([f"{coef(ROW_PHI + j, i)} * {s}{j}" for j in range(n)])
-        known = _tree([f"{coef(ROW_G0, i)} * {xb_prev}", f"{coef(ROW_G1, i)} * {vb}", f"{coef(ROW_GX, i)} * {xb}",
-                       f"{coef(ROW_K, i)} * {ft}"])  # fmt: skip
+        known = _tree(
+            [
+                f"{coef(ROW_G0, i)} * {xb_prev}",
+                f"{coef(ROW_G1, i)} * {vb}",
+                f"{coef(ROW_GX, i)} * {xb}",
+                f"{coef(ROW_K, i)} * {ft}",
+            ]
+        )
         rows.append(f"{state} + {known}")
     return e, rows
 
@@ -134,13 +147,16 @@ def _predictive_source(n: int) -> str:
     write the same expressions inline (:func:`_loop_source`).
     """
     xs = ", ".join(f"x{j}: float" for j in range(n))
-    L = ["def _gate(pg: float, pl: float, fn: float, b0: float, b1: float, b2: float, b3: float) -> bool:",
-         "    return fn > 0.0 and pg * abs(2.0 * b0 - 5.0 * b1 + 4.0 * b2 - b3) >= pl * fn",
-         "", "",
-         f"@njit((_R3, _RV) + (_F8,) * {6 + n}, cache=True)",
-         "def _predictive(cst: _A, par: _A, ft: float, fn: float, b0: float, b1: float, b2: float, b3: float, "
-         f"{xs}) -> float:",
-         "    u = abs(ft)"]
+    L = [
+        "def _gate(pg: float, pl: float, fn: float, b0: float, b1: float, b2: float, b3: float) -> bool:",
+        "    return fn > 0.0 and pg * abs(2.0 * b0 - 5.0 * b1 + 4.0 * b2 - b3) >= pl * fn",
+        "",
+        "",
+        f"@njit((_R3, _RV) + (_F8,) * {6 + n}, cache=True)",
+        "def _predictive(cst: _A, par: _A, ft: float, fn: float, b0: float, b1: float, b2: float, b3: float, "
+        f"{xs}) -> float:",
+        "    u = abs(ft)",
+    ]
     for h in range(NPRED):  # horizon h in column h
         terms = " + ".join(f"cst[1, {ROW_PX + j}, {h}] * x{j}" for j in range(n))
         bterms = " + ".join(f"cst[1, {ROW_PB + j}, {h}] * b{j}" for j in range(4))
@@ -170,57 +186,97 @@ def _loop_source(n: int, modal: bool = False) -> str:
     in blocks gives the numbers of one block to the bit.
     """
     name = "_modal_loop" if modal else "_steady_loop"
-    L = [f"def {name}(cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx: NDArray[np.int32], "
-         "dt: float, i0: int, residual: _A, statistic: _A, alarm: NDArray[np.bool_]) -> int:"]
+    L = [
+        f"def {name}(cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx: NDArray[np.int32], "
+        "dt: float, i0: int, residual: _A, statistic: _A, alarm: NDArray[np.bool_]) -> int:"
+    ]
     for a in range(2):
         L += [f"    s{a}_{j} = st[{a}, {ST_X}, {j}]" for j in range(n)]
         if modal:
             for i in range(n):
-                L += [f"    MD{a}_{i} = cst[{a}, {ROW_MD}, {i}]", f"    MO{a}_{i} = cst[{a}, {ROW_MO}, {i}]",
-                      f"    MB0{a}_{i} = cst[{a}, {ROW_MB0}, {i}]", f"    MB1{a}_{i} = cst[{a}, {ROW_MB1}, {i}]",
-                      f"    MH{a}_{i} = cst[{a}, {ROW_MH}, {i}]"]
+                L += [
+                    f"    MD{a}_{i} = cst[{a}, {ROW_MD}, {i}]",
+                    f"    MO{a}_{i} = cst[{a}, {ROW_MO}, {i}]",
+                    f"    MB0{a}_{i} = cst[{a}, {ROW_MB0}, {i}]",
+                    f"    MB1{a}_{i} = cst[{a}, {ROW_MB1}, {i}]",
+                    f"    MH{a}_{i} = cst[{a}, {ROW_MH}, {i}]",
+                ]
             L += [f"    MHB{a}_{j} = cst[{a}, {ROW_MHB}, {j}]" for j in range(3)]
             L.append("    if sc[SC_MODAL_Z] != 0.0:  # where the last block left it: the same numbers as one block")
             L += [f"        z{a}_{i} = st[{a}, {ST_Z}, {i}]" for i in range(n)]
             L.append("    else:")
-            L += [f"        z{a}_{i} = " + _tree([f"cst[{a}, {ROW_MVI + i}, {j}] * s{a}_{j}" for j in range(n)])
-                  for i in range(n)]
+            L += [
+                f"        z{a}_{i} = " + _tree([f"cst[{a}, {ROW_MVI + i}, {j}] * s{a}_{j}" for j in range(n)])
+                for i in range(n)
+            ]
             continue
         L += [f"    H{a}_{j} = cst[{a}, {ROW_H}, {j}]" for j in range(n)]
         L += [f"    HB{a}_{j} = cst[{a}, {ROW_HB}, {j}]" for j in range(2)]
         L += [f"    D{a}_{j} = cst[{a}, {ROW_DSR}, {j}]" for j in (COL_D0, COL_D1)]
         for i in range(n):
             L += [f"    P{a}_{j}_{i} = cst[{a}, {ROW_PHI + j}, {i}]" for j in range(n)]
-            L += [f"    G0{a}_{i} = cst[{a}, {ROW_G0}, {i}]", f"    G1{a}_{i} = cst[{a}, {ROW_G1}, {i}]",
-                  f"    GX{a}_{i} = cst[{a}, {ROW_GX}, {i}]", f"    K{a}_{i} = cst[{a}, {ROW_K}, {i}]"]
+            L += [
+                f"    G0{a}_{i} = cst[{a}, {ROW_G0}, {i}]",
+                f"    G1{a}_{i} = cst[{a}, {ROW_G1}, {i}]",
+                f"    GX{a}_{i} = cst[{a}, {ROW_GX}, {i}]",
+                f"    K{a}_{i} = cst[{a}, {ROW_K}, {i}]",
+            ]
     cone = ROW_MPX if modal else ROW_PX
     for h in range(NPRED):  # the predictive cone's coefficients (its rows from ``cone``), as _predictive reads them
         L += [f"    PX{j}_{h} = cst[1, {cone + j}, {h}]" for j in range(n)]
         L += [f"    PB{j}_{h} = cst[1, {ROW_PB + j}, {h}]" for j in range(4)]
-    L += ["    near = par[PAR_NEAR]", "    mu = par[PAR_MU]", "    ih0 = par[PAR_INV_H]",
-          "    ih1 = par[PAR_INV_H + 1]"]
-    L += ["    kappa = par[PAR_KAPPA]", "    capf = 2.0 * par[PAR_H]", "    caps = 2.0 * par[PAR_H + 1]",
-          "    iz0 = par[PAR_INV_SD]", "    iz1 = par[PAR_INV_SD + 1]",
-          "    gp0 = sc[SC_G_FAST]", "    gm0 = sc[SC_G_FAST + 1]", "    gp1 = sc[SC_G_SLOW]",
-          "    gm1 = sc[SC_G_SLOW + 1]", "    xb_prev = sc[SC_XB_PREV]",
-          "    b2 = sc[SC_XB_PREV2]", "    b3 = sc[SC_XB_PREV3]", "    nb = sc[SC_NBASE]",
-          "    pg = par[PAR_GATE_MASS]", "    pl = par[PAR_GATE_LIMIT]", "    pon = pg > 0.0",
-          "    omu = par[PAR_OUTLIER_MU]", "    omm = par[PAR_OUTLIER_MARGIN]",
-          "    i = i0", "    N = ft.shape[0]", "    stat = sc[SC_STAT]", "    cone = sc[SC_CONE] != 0.0",
-          "    while i < N:",
-          "        f_t = ft[i]", "        f_n = fn[i]", "        x_b = xb[i]",
-          "        if kidx[i] != K_NOMINAL or not (math.isfinite(f_t) and math.isfinite(f_n) and math.isfinite(x_b)):",
-          "            break",
-          "        if f_n > 0.0 and abs(f_t) > omu * f_n + omm:",
-          "            break",
-          "        vb = (x_b - xb_prev) / dt"]
+    L += [
+        "    near = par[PAR_NEAR]",
+        "    mu = par[PAR_MU]",
+        "    ih0 = par[PAR_INV_H]",
+        "    ih1 = par[PAR_INV_H + 1]",
+    ]
+    L += [
+        "    kappa = par[PAR_KAPPA]",
+        "    capf = 2.0 * par[PAR_H]",
+        "    caps = 2.0 * par[PAR_H + 1]",
+        "    iz0 = par[PAR_INV_SD]",
+        "    iz1 = par[PAR_INV_SD + 1]",
+        "    gp0 = sc[SC_G_FAST]",
+        "    gm0 = sc[SC_G_FAST + 1]",
+        "    gp1 = sc[SC_G_SLOW]",
+        "    gm1 = sc[SC_G_SLOW + 1]",
+        "    xb_prev = sc[SC_XB_PREV]",
+        "    b2 = sc[SC_XB_PREV2]",
+        "    b3 = sc[SC_XB_PREV3]",
+        "    nb = sc[SC_NBASE]",
+        "    pg = par[PAR_GATE_MASS]",
+        "    pl = par[PAR_GATE_LIMIT]",
+        "    pon = pg > 0.0",
+        "    omu = par[PAR_OUTLIER_MU]",
+        "    omm = par[PAR_OUTLIER_MARGIN]",
+        "    i = i0",
+        "    N = ft.shape[0]",
+        "    stat = sc[SC_STAT]",
+        "    cone = sc[SC_CONE] != 0.0",
+        "    while i < N:",
+        "        f_t = ft[i]",
+        "        f_n = fn[i]",
+        "        x_b = xb[i]",
+        "        if kidx[i] != K_NOMINAL or not (math.isfinite(f_t) and math.isfinite(f_n) and math.isfinite(x_b)):",
+        "            break",
+        "        if f_n > 0.0 and abs(f_t) > omu * f_n + omm:",
+        "            break",
+        "        vb = (x_b - xb_prev) / dt",
+    ]
     for a in range(2):
         if modal:
-            L.append(f"        e{a} = f_t - (" + _tree([f"MH{a}_{j} * z{a}_{j}" for j in range(n)])
-                     + f" + ((MHB{a}_0 * xb_prev + MHB{a}_1 * vb) + MHB{a}_2 * x_b))")
+            L.append(
+                f"        e{a} = f_t - ("
+                + _tree([f"MH{a}_{j} * z{a}_{j}" for j in range(n)])
+                + f" + ((MHB{a}_0 * xb_prev + MHB{a}_1 * vb) + MHB{a}_2 * x_b))"
+            )
             # ft's coefficient is 1 (each modal state is scaled so: modal_form)
-            L += [f"        t{a}_{i} = (MD{a}_{i} * z{a}_{i} + MO{a}_{i} * z{a}_{i ^ 1}) + ((MB0{a}_{i} * xb_prev"
-                  f" + MB1{a}_{i} * vb) + f_t)" for i in range(n)]
+            L += [
+                f"        t{a}_{i} = (MD{a}_{i} * z{a}_{i} + MO{a}_{i} * z{a}_{i ^ 1}) + ((MB0{a}_{i} * xb_prev"
+                f" + MB1{a}_{i} * vb) + f_t)"
+                for i in range(n)
+            ]
             L += [f"        z{a}_{i} = t{a}_{i}" for i in range(n)]
             continue
 
@@ -244,53 +300,94 @@ def _loop_source(n: int, modal: bool = False) -> str:
     # as the step's calls; a call from the loop is not inlined and costs a fifth of the loop)
     cone_lines = ["            u = abs(f_t)"]
     for h in range(NPRED):
-        terms = " + ".join([f"PX{j}_{h} * {x1}{j}" for j in range(n)]
-                           + [f"PB{j}_{h} * {b}" for j, b in enumerate(("x_b", "xb_prev", "b2", "b3"))])
+        terms = " + ".join(
+            [f"PX{j}_{h} * {x1}{j}" for j in range(n)]
+            + [f"PB{j}_{h} * {b}" for j, b in enumerate(("x_b", "xb_prev", "b2", "b3"))]
+        )
         cone_lines.append(f"            p{h} = {terms}")
     cone_lines += [f"            u = max(u, abs(p{h}))" for h in range(NPRED)]
     cone_lines.append("            pred = u / (near * (mu * f_n))")
-    L += ["        z0 = e0 * iz0", "        z1 = e1 * iz1",
-          "        gp0 = min(max(0.0, gp0 + z0 - kappa), capf)", "        gm0 = min(max(0.0, gm0 - z0 - kappa), capf)",
-          "        gp1 = min(max(0.0, gp1 + z1 - kappa), caps)", "        gm1 = min(max(0.0, gm1 - z1 - kappa), caps)",
-          # the statistic and the rising alarm inline (the expressions of _logic.alarm with the latch off)
-          "        stat = max(gp0, gm0) * ih0",
-          "        if mu > 0.0 and abs(f_t) >= near * (mu * max(f_n, 0.0)):",
-          "            stat = max(stat, max(gp1, gm1) * ih1)",
-          "        on = stat >= 1.0",
-          "        pred = 0.0",
-          "        if pon and nb >= 3.0 and (f_n > 0.0"
-          " and pg * abs(2.0 * x_b - 5.0 * xb_prev + 4.0 * b2 - b3) >= pl * f_n):",
-          *cone_lines,
-          "        b3 = b2", "        b2 = xb_prev", "        xb_prev = x_b", "        nb = min(nb + 1.0, 3.0)",
-          "        stat = max(stat, pred)",
-          "        cone = pred >= 1.0",
-          "        residual[i] = e1", "        statistic[i] = stat", "        alarm[i] = on or cone",
-          "        i += 1",
-          "        if on:", "            sc[SC_LATCH] = 1.0", "            break"]
+    L += [
+        "        z0 = e0 * iz0",
+        "        z1 = e1 * iz1",
+        "        gp0 = min(max(0.0, gp0 + z0 - kappa), capf)",
+        "        gm0 = min(max(0.0, gm0 - z0 - kappa), capf)",
+        "        gp1 = min(max(0.0, gp1 + z1 - kappa), caps)",
+        "        gm1 = min(max(0.0, gm1 - z1 - kappa), caps)",
+        # the statistic and the rising alarm inline (the expressions of _logic.alarm with the latch off)
+        "        stat = max(gp0, gm0) * ih0",
+        "        if mu > 0.0 and abs(f_t) >= near * (mu * max(f_n, 0.0)):",
+        "            stat = max(stat, max(gp1, gm1) * ih1)",
+        "        on = stat >= 1.0",
+        "        pred = 0.0",
+        "        if pon and nb >= 3.0 and (f_n > 0.0"
+        " and pg * abs(2.0 * x_b - 5.0 * xb_prev + 4.0 * b2 - b3) >= pl * f_n):",
+        *cone_lines,
+        "        b3 = b2",
+        "        b2 = xb_prev",
+        "        xb_prev = x_b",
+        "        nb = min(nb + 1.0, 3.0)",
+        "        stat = max(stat, pred)",
+        "        cone = pred >= 1.0",
+        "        residual[i] = e1",
+        "        statistic[i] = stat",
+        "        alarm[i] = on or cone",
+        "        i += 1",
+        "        if on:",
+        "            sc[SC_LATCH] = 1.0",
+        "            break",
+    ]
     for a in range(2):
         if modal:
-            L += [f"    st[{a}, {ST_X}, {j}] = " + _tree([f"cst[{a}, {ROW_MV + j}, {i}] * z{a}_{i}" for i in range(n)])
-                  for j in range(n)]
+            L += [
+                f"    st[{a}, {ST_X}, {j}] = " + _tree([f"cst[{a}, {ROW_MV + j}, {i}] * z{a}_{i}" for i in range(n)])
+                for j in range(n)
+            ]
             L += [f"    st[{a}, {ST_Z}, {i}] = z{a}_{i}" for i in range(n)]
         else:
             L += [f"    st[{a}, {ST_X}, {j}] = s{a}_{j}" for j in range(n)]
-    L += ["    sc[SC_G_FAST] = gp0", "    sc[SC_G_FAST + 1] = gm0", "    sc[SC_G_SLOW] = gp1",
-          "    sc[SC_G_SLOW + 1] = gm1", "    sc[SC_XB_PREV] = xb_prev",
-          "    sc[SC_XB_PREV2] = b2", "    sc[SC_XB_PREV3] = b3", "    sc[SC_NBASE] = nb",
-          "    sc[SC_STAT] = stat", "    sc[SC_CONE] = 1.0 if cone else 0.0"]
+    L += [
+        "    sc[SC_G_FAST] = gp0",
+        "    sc[SC_G_FAST + 1] = gm0",
+        "    sc[SC_G_SLOW] = gp1",
+        "    sc[SC_G_SLOW + 1] = gm1",
+        "    sc[SC_XB_PREV] = xb_prev",
+        "    sc[SC_XB_PREV2] = b2",
+        "    sc[SC_XB_PREV3] = b3",
+        "    sc[SC_NBASE] = nb",
+        "    sc[SC_STAT] = stat",
+        "    sc[SC_CONE] = 1.0 if cone else 0.0",
+    ]
     if modal:
         L.append("    sc[SC_MODAL_Z] = 1.0")
     L.append("    return i")
     return "\n".join(L) + "\n"
 
 
-
-
 #: the names the generated code reads (compile-time constants there)
-_GENERATED_NAMES = ("K_NOMINAL", "PAR_GATE_LIMIT", "PAR_GATE_MASS", "PAR_H", "PAR_INV_H", "PAR_INV_SD", "PAR_KAPPA",
-                    "PAR_MU", "PAR_NEAR", "PAR_OUTLIER_MARGIN", "PAR_OUTLIER_MU", "SC_CONE", "SC_G_FAST", "SC_G_SLOW",
-                    "SC_LATCH", "SC_MODAL_Z", "SC_NBASE", "SC_STAT", "SC_XB_PREV", "SC_XB_PREV2",
-                    "SC_XB_PREV3")  # fmt: skip
+_GENERATED_NAMES = (
+    "K_NOMINAL",
+    "PAR_GATE_LIMIT",
+    "PAR_GATE_MASS",
+    "PAR_H",
+    "PAR_INV_H",
+    "PAR_INV_SD",
+    "PAR_KAPPA",
+    "PAR_MU",
+    "PAR_NEAR",
+    "PAR_OUTLIER_MARGIN",
+    "PAR_OUTLIER_MU",
+    "SC_CONE",
+    "SC_G_FAST",
+    "SC_G_SLOW",
+    "SC_LATCH",
+    "SC_MODAL_Z",
+    "SC_NBASE",
+    "SC_STAT",
+    "SC_XB_PREV",
+    "SC_XB_PREV2",
+    "SC_XB_PREV3",
+)
 
 
 def _names() -> str:
@@ -302,7 +399,7 @@ def generated_module() -> str:
     """The text of :mod:`slipguard.estimation._unrolled`."""
     head = (
         '"""Unrolled steady-state steps of the detector: GENERATED by ``python tools/gen_unrolled.py``.\n\n'
-        'Do not edit: change the generator (tools/gen_unrolled.py, in the repository) and run it; the slots\n'
+        "Do not edit: change the generator (tools/gen_unrolled.py, in the repository) and run it; the slots\n"
         'and rows it reads are named in :mod:`slipguard.estimation._layout`.\n"""\n\n'
         "# ruff: noqa\n# fmt: off\nfrom __future__ import annotations\n\n"
         "import math\nfrom typing import TYPE_CHECKING\n\nfrom numba import types as nt\n\n"
@@ -311,19 +408,23 @@ def generated_module() -> str:
         "if TYPE_CHECKING:  # the annotations, for mypy (numba compiles to the signatures of the decorators)\n"
         "    import numpy as np\n    from numpy.typing import NDArray\n\n    _A = NDArray[np.float64]\n\n"
         "# one explicit signature each (compiled once, at import, or loaded from the cache);\n"
-        "# no inline=\"always\": LLVM inlines the small callees when it links them\n"
-        "# (\"R\": read only here; a writable array converts to it)\n"
+        '# no inline="always": LLVM inlines the small callees when it links them\n'
+        '# ("R": read only here; a writable array converts to it)\n'
         "_F8 = nt.float64\n_V = nt.float64[::1]\n_A3 = nt.float64[:, :, ::1]\n_VA = nt.float64[:]\n"
-        "_RV = nt.Array(nt.float64, 1, \"C\", readonly=True)\n_RM = nt.Array(nt.float64, 2, \"C\", readonly=True)\n"
-        "_R3 = nt.Array(nt.float64, 3, \"C\", readonly=True)\n_RVA = nt.Array(nt.float64, 1, \"A\", readonly=True)\n\n"
+        '_RV = nt.Array(nt.float64, 1, "C", readonly=True)\n_RM = nt.Array(nt.float64, 2, "C", readonly=True)\n'
+        '_R3 = nt.Array(nt.float64, 3, "C", readonly=True)\n_RVA = nt.Array(nt.float64, 1, "A", readonly=True)\n\n'
     )
-    loop_sig = ("(_R3, _RV, _A3, _V, _RVA, _RVA, _RVA, nt.Array(nt.int32, 1, \"A\", readonly=True), _F8, nt.int64,"
-                " _VA, _VA, nt.boolean[:])")
-    parts = [("@njit((_RM, _RM, _V, _V, _F8, _F8, _F8), cache=True)\n", _predict_source(NMAX)),
-             ("@njit((_F8,) * 7, cache=True)\n", _predictive_source(NMAX)),
-             ("@njit((_R3, _A3, nt.int64, _F8, _F8, _F8, _F8), cache=True)\n", _steady_source(NMAX, ("f",))),
-             (f"@njit({loop_sig}, cache=True)\n", _loop_source(NMAX)),
-             (f"@njit({loop_sig}, cache=True)\n", _loop_source(NMAX, modal=True))]
+    loop_sig = (
+        '(_R3, _RV, _A3, _V, _RVA, _RVA, _RVA, nt.Array(nt.int32, 1, "A", readonly=True), _F8, nt.int64,'
+        " _VA, _VA, nt.boolean[:])"
+    )
+    parts = [
+        ("@njit((_RM, _RM, _V, _V, _F8, _F8, _F8), cache=True)\n", _predict_source(NMAX)),
+        ("@njit((_F8,) * 7, cache=True)\n", _predictive_source(NMAX)),
+        ("@njit((_R3, _A3, nt.int64, _F8, _F8, _F8, _F8), cache=True)\n", _steady_source(NMAX, ("f",))),
+        (f"@njit({loop_sig}, cache=True)\n", _loop_source(NMAX)),
+        (f"@njit({loop_sig}, cache=True)\n", _loop_source(NMAX, modal=True)),
+    ]
     return head + "\n\n".join(deco + src for deco, src in parts)
 
 

@@ -47,8 +47,10 @@ def positional_deprecated(n: int, old: tuple[str, ...]) -> Callable[[F], F]:
             if len(args) > n:
                 extra = args[n:]
                 if len(extra) > len(old):
-                    msg = f"{name}() takes {n} positional arguments (and {len(old)} deprecated ones), " \
-                          f"but {len(args)} were given"  # fmt: skip
+                    msg = (
+                        f"{name}() takes {n} positional arguments (and {len(old)} deprecated ones), "
+                        f"but {len(args)} were given"
+                    )
                     raise TypeError(msg)
                 names = old[: len(extra)]
                 twice = [k for k in names if k in kwargs]
@@ -56,8 +58,11 @@ def positional_deprecated(n: int, old: tuple[str, ...]) -> Callable[[F], F]:
                     msg = f"{name}() got {', '.join(twice)} both by position and by keyword"
                     raise TypeError(msg)
                 keywords = ", ".join(f"{k}=" for k in names)
-                warnings.warn(f"{name}(): passing {', '.join(names)} by position is deprecated; pass {keywords} "
-                              f"by keyword", DeprecationWarning, stacklevel=2)  # fmt: skip
+                warnings.warn(
+                    f"{name}(): passing {', '.join(names)} by position is deprecated; pass {keywords} by keyword",
+                    DeprecationWarning,
+                    stacklevel=2,
+                )
                 kwargs.update(zip(names, extra, strict=True))
                 args = args[:n]
             return func(*args, **kwargs)

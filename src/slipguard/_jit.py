@@ -37,8 +37,18 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TypeVar
 
-__all__ = ["INTERPRETER_LIMIT", "MODES", "background_compile", "compile_status", "for_size", "interpreted", "mode",
-           "njit", "require", "wait_background"]
+__all__ = [
+    "INTERPRETER_LIMIT",
+    "MODES",
+    "background_compile",
+    "compile_status",
+    "for_size",
+    "interpreted",
+    "mode",
+    "njit",
+    "require",
+    "wait_background",
+]
 
 #: the values of ``SLIPGUARD_JIT``
 MODES = ("auto", "compile", "python")
@@ -240,9 +250,14 @@ def background_compile() -> int | None:
     env = dict(os.environ, SLIPGUARD_JIT="compile")
     code = "import sys; from slipguard.warmup import _background; sys.exit(_background(sys.argv[1]))"
     try:
-        proc = subprocess.Popen([sys.executable, "-c", code, str(path)], env=env, stdin=subprocess.DEVNULL,
-                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                                start_new_session=True)  # fmt: skip
+        proc = subprocess.Popen(
+            [sys.executable, "-c", code, str(path)],
+            env=env,
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            start_new_session=True,
+        )
     except OSError:  # pragma: no cover - cannot start a process: later runs interpret too
         os.close(fd)
         path.unlink(missing_ok=True)
@@ -266,8 +281,12 @@ def wait_background(reason: str | None = None, *, timeout: float = 1800.0) -> No
     if status is None:
         return
     if reason:
-        print(f"slipguard: {reason}: waiting for the kernels to finish compiling in the background "
-              f"(pid {status['pid']}; a first run in this environment)", file=sys.stderr, flush=True)  # fmt: skip
+        print(
+            f"slipguard: {reason}: waiting for the kernels to finish compiling in the background "
+            f"(pid {status['pid']}; a first run in this environment)",
+            file=sys.stderr,
+            flush=True,
+        )
     t0 = time.monotonic()
     while compile_status() is not None and time.monotonic() - t0 < timeout:
         time.sleep(0.2)

@@ -9,9 +9,23 @@ actuator's row) and :mod:`slipguard.scenario.signals` (the packed codes).
 from __future__ import annotations
 
 __all__ = [
-    "U_BASE", "U_BASE_D1", "U_BASE_D2", "U_LOAD", "U_LOAD_D1", "U_GRIP", "U_GRIP_D1", "U_MU", "U_MU_D1", "N_INPUTS",
-    "CODE_CONSTANT", "CODE_STEP", "CODE_RAMP", "CODE_SINE", "CODE_TABLE", "CODE_ACTUATOR",
-]  # fmt: skip
+    "U_BASE",
+    "U_BASE_D1",
+    "U_BASE_D2",
+    "U_LOAD",
+    "U_LOAD_D1",
+    "U_GRIP",
+    "U_GRIP_D1",
+    "U_MU",
+    "U_MU_D1",
+    "N_INPUTS",
+    "CODE_CONSTANT",
+    "CODE_STEP",
+    "CODE_RAMP",
+    "CODE_SINE",
+    "CODE_TABLE",
+    "CODE_ACTUATOR",
+]
 
 # --- slots of the input vector ``u`` (a signal's value, then its derivatives)
 U_BASE = 0  # base position xb, m

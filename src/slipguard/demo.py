@@ -133,7 +133,7 @@ class DemoContext:
         runs: list[Run] = []
         with self.bar("simulate", len(names), "scenario") as bar:
             for start in range(0, len(names), workers):  # one batch per round of threads, to count them
-                batch = simulate_many(names[start:start + workers], workers=workers)
+                batch = simulate_many(names[start : start + workers], workers=workers)
                 runs.extend(batch)
                 bar.update(len(batch))
         return runs
@@ -178,8 +178,9 @@ class DemoContext:
         """
         from tqdm.auto import tqdm
 
-        yield from tqdm(items, desc=desc, total=total, unit="scenario", disable=not self.progress,
-                        file=sys.stderr, leave=False)  # fmt: skip
+        yield from tqdm(
+            items, desc=desc, total=total, unit="scenario", disable=not self.progress, file=sys.stderr, leave=False
+        )
 
 
 #: a demo step: writes its figures into ``context.folder``, returns its rows
@@ -260,6 +261,7 @@ DETECTION_COLUMNS = (
     Column("false_alarms_per_min", "false alarms (/min)", "{:.2f}"),
 )
 
+
 def detection_row(run: Run, alarm: Any) -> dict[str, Any]:
     """The detection scores of one run (docs/format.md, "Slip events and scores").
 
@@ -311,13 +313,25 @@ def detection_step(context: DemoContext) -> StepResult:
         mu = MU_FACTOR * run.scenario.contact.mu_d
         found = detect(run, run.scenario.contact, method="kf", mu=mu, sliding=True)
         path = context.folder / f"det-{run.scenario.label}.png"
-        plot_detection(run, found.residual, found.alarm, statistic=found.statistic, threshold=found.threshold,
-                       mu=mu, near=found.near, release=found.release, sliding=found.sliding,
-                       slip_velocity=found.slip_velocity, path=path)  # fmt: skip
+        plot_detection(
+            run,
+            found.residual,
+            found.alarm,
+            statistic=found.statistic,
+            threshold=found.threshold,
+            mu=mu,
+            near=found.near,
+            release=found.release,
+            sliding=found.sliding,
+            slip_velocity=found.slip_velocity,
+            path=path,
+        )
         result.figures.append(path)
         result.rows.append(detection_row(run, found.alarm))
-    result.notes.append(f"mu given to the detector: {MU_FACTOR:g} mu_d of each contact; "
-                        "delay: first alarm minus onset (negative: announced early).")  # fmt: skip
+    result.notes.append(
+        f"mu given to the detector: {MU_FACTOR:g} mu_d of each contact; "
+        "delay: first alarm minus onset (negative: announced early)."
+    )
     return result
 
 
@@ -373,9 +387,11 @@ def control_step(context: DemoContext) -> StepResult:
                 result.figures.append(path)
             result.rows.append(control_score(run, controller))
             bar.update()
-    result.notes.append(f"mu_hat = {est.mu:.4f} +- {est.mu_std:.4f}, mu_hat_d = {est.mu_d:.4f} from "
-                        f"{', '.join(EXPLORATION)}; "
-                        "efficiency = mean fn / mean least grip |ft_true|/mu_d.")  # fmt: skip
+    result.notes.append(
+        f"mu_hat = {est.mu:.4f} +- {est.mu_std:.4f}, mu_hat_d = {est.mu_d:.4f} from "
+        f"{', '.join(EXPLORATION)}; "
+        "efficiency = mean fn / mean least grip |ft_true|/mu_d."
+    )
     return result
 
 
@@ -387,8 +403,10 @@ STEPS.append(control_step)
 
 def markdown_table(columns: Sequence[Column], rows: Iterable[dict[str, Any]]) -> str:
     """A Markdown table of rows (numbers formatted by each column's ``fmt``)."""
-    lines = ["| " + " | ".join(c.header for c in columns) + " |",
-             "|" + "|".join("---" if c.key == "scenario" else "---:" for c in columns) + "|"]  # fmt: skip
+    lines = [
+        "| " + " | ".join(c.header for c in columns) + " |",
+        "|" + "|".join("---" if c.key == "scenario" else "---:" for c in columns) + "|",
+    ]
     for row in rows:
         lines.append("| " + " | ".join(c.show(row.get(c.key)) for c in columns) + " |")
     return "\n".join(lines)
@@ -399,14 +417,18 @@ def _section(result: StepResult, folder: Path) -> str:
     parts = [f"## {result.title}", "", markdown_table(result.columns, result.rows), ""]
     parts += [f"{note}" for note in result.notes]
     if result.figures:
-        names = ", ".join(p.relative_to(folder).as_posix() if p.is_relative_to(folder) else str(p)
-                          for p in result.figures)  # fmt: skip
+        names = ", ".join(
+            p.relative_to(folder).as_posix() if p.is_relative_to(folder) else str(p) for p in result.figures
+        )
         parts += ["", f"Table: {result.table}.csv. Figures: {names}"]
     return "\n".join(parts)
 
 
 def run_demo(
-    folder: str | Path = DEFAULT_FOLDER, *, steps: Sequence[DemoStep] | None = None, progress: bool = False,
+    folder: str | Path = DEFAULT_FOLDER,
+    *,
+    steps: Sequence[DemoStep] | None = None,
+    progress: bool = False,
     names: Sequence[str] | None = None,
 ) -> Path:
     """Run the demo into a folder.

@@ -25,8 +25,23 @@ from slipguard.plot import (
     styled,
 )
 
-__all__ = ["ALARM_MIN_WIDTH", "STYLE", "Style", "draw_measured", "label_panel", "legend_right", "new_figure",
-           "plot_detection", "plot_run", "save", "shade_alarms", "shade_events", "style", "styled"]  # fmt: skip
+__all__ = [
+    "ALARM_MIN_WIDTH",
+    "STYLE",
+    "Style",
+    "draw_measured",
+    "label_panel",
+    "legend_right",
+    "new_figure",
+    "plot_detection",
+    "plot_run",
+    "save",
+    "shade_alarms",
+    "shade_events",
+    "style",
+    "styled",
+]
 
-warnings.warn("slipguard.plotting is deprecated; import the figures from slipguard.plot", DeprecationWarning,
-              stacklevel=2)  # fmt: skip
+warnings.warn(
+    "slipguard.plotting is deprecated; import the figures from slipguard.plot", DeprecationWarning, stacklevel=2
+)

@@ -122,8 +122,9 @@ def _ticker(echo: Callable[[str], None] | None, what: Callable[[], str]) -> Iter
         thread.join()
 
 
-def warmup(groups: Sequence[str] | None = None, *, jobs: int = 2,
-           echo: Callable[[str], None] | None = None) -> dict[str, float]:  # fmt: skip
+def warmup(
+    groups: Sequence[str] | None = None, *, jobs: int = 2, echo: Callable[[str], None] | None = None
+) -> dict[str, float]:
     """Compile (or load from the cache) the kernels of the given groups.
 
     Parameters
@@ -158,17 +159,27 @@ def warmup(groups: Sequence[str] | None = None, *, jobs: int = 2,
     cold = [name for name in names if is_cached(name) is not True and KERNELS[name] not in sys.modules]
     if cold:
         where = _cache.cache_dir() or "next to the package's sources (__pycache__)"
-        _say(echo, f"compiling the {', '.join(cold)} kernels: the first run in an environment does this "
-                   f"(about a minute on 2 cores), later runs load them from the cache in {where}")  # fmt: skip
+        _say(
+            echo,
+            f"compiling the {', '.join(cold)} kernels: the first run in an environment does this "
+            f"(about a minute on 2 cores), later runs load them from the cache in {where}",
+        )
     t0 = time.perf_counter()
     # the biggest cold groups compile in worker processes (they write the cache)
     # while this process compiles the others; then this process loads theirs
     background = [name for name in KERNELS if name in cold][: max(jobs - 1, 0)] if len(cold) > 1 else []
     env = dict(os.environ, SLIPGUARD_JIT="compile")
-    workers = {name: subprocess.Popen([sys.executable, "-c", f"import {KERNELS[name]}"], env=env,
-                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-               for name in background}  # fmt: skip
+    workers = {
+        name: subprocess.Popen(
+            [sys.executable, "-c", f"import {KERNELS[name]}"],
+            env=env,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+        for name in background
+    }
     done: dict[str, float] = {}
+
     def compiling() -> str:
         left = [n for n in cold if n not in done]
         return f"still compiling the {', '.join(left)} kernel{'s' if len(left) > 1 else ''}" if left else ""

@@ -79,8 +79,9 @@ def test_bench_quick_detector_prints_and_writes_its_rows(tmp_path: Path, capsys:
 
 
 @pytest.mark.slow
-def test_bench_quick_identification_prints_and_writes_its_rows(tmp_path: Path,
-                                                              capsys: pytest.CaptureFixture[str]) -> None:  # fmt: skip
+def test_bench_quick_identification_prints_and_writes_its_rows(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     """--quick --only identification (about 10 s of CPU): the fit's time, its recovery error, its verdicts."""
     out = tmp_path / "bench.json"
     assert main(["bench", "--quick", "--only", "identification", "--json", str(out)]) == 0

@@ -29,8 +29,23 @@ def test_control_bad_mu_exits_2(tmp_path: Path, capsys: pytest.CaptureFixture[st
 
 def test_evaluate_control_json(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "c.json"
-    assert main(["evaluate", "--control", "grip-release", "ramp-to-slip", "--controllers", "kf,constant",
-                 "--mu", "0.6", "--json", str(out)]) == 0
+    assert (
+        main(
+            [
+                "evaluate",
+                "--control",
+                "grip-release",
+                "ramp-to-slip",
+                "--controllers",
+                "kf,constant",
+                "--mu",
+                "0.6",
+                "--json",
+                str(out),
+            ]
+        )
+        == 0
+    )
     rows = json.loads(out.read_text())
     assert [r["controller"] for r in rows] == ["kf", "constant"]  # ramp-to-slip has no [actuator]: skipped
     for r in rows:

@@ -53,8 +53,7 @@ def demo(demo_run: tuple[Path, int, str, str]) -> tuple[Path, int, str]:
     return demo_run[:3]
 
 
-def test_every_stage_of_the_demo_has_a_progress_bar(demo_run: tuple[Path, int, str, str],
-                                                    slipping: list[str]) -> None:  # fmt: skip
+def test_every_stage_of_the_demo_has_a_progress_bar(demo_run: tuple[Path, int, str, str], slipping: list[str]) -> None:
     """Simulating, drawing, detecting, and exploring + closed loop each count their work on standard error."""
     err = demo_run[3]
     n = len(NAMES)

@@ -31,8 +31,9 @@ def _rows(n: int = 200) -> list[list[object]]:
 
 def test_detect_writes_the_table_and_the_figure(log_csv: Path, tmp_path: Path, capsys) -> None:
     out, png = tmp_path / "out.csv", tmp_path / "out.png"
-    code = main(["detect", str(log_csv), "--contact", "ramp-to-slip", "--mu", "0.588", "-o", str(out),
-                 "--plot", str(png)])  # fmt: skip
+    code = main(
+        ["detect", str(log_csv), "--contact", "ramp-to-slip", "--mu", "0.588", "-o", str(out), "--plot", str(png)]
+    )
     assert code == 0
     with out.open() as fh:
         reader = csv.reader(fh)
@@ -48,8 +49,10 @@ def test_detect_writes_the_table_and_the_figure(log_csv: Path, tmp_path: Path, c
 
 @pytest.mark.parametrize("method", ["cone", "highpass", "innovation"])
 def test_detect_runs_every_baseline(log_csv: Path, tmp_path: Path, method: str) -> None:
-    assert main(["detect", str(log_csv), "--contact", "ramp-to-slip", "--method", method, "-o",
-                 str(tmp_path / "o.csv")]) == 0  # fmt: skip
+    assert (
+        main(["detect", str(log_csv), "--contact", "ramp-to-slip", "--method", method, "-o", str(tmp_path / "o.csv")])
+        == 0
+    )
 
 
 def _bad_cases(tmp_path: Path) -> dict[str, tuple[Path, str]]:
@@ -106,8 +109,9 @@ def test_chunked_detect_writes_the_one_shot_table(log_csv: Path, tmp_path: Path,
     assert main([*args, "-o", str(parts), "--chunk-rows", "1264"]) == 0  # a boundary at the onset
     second = capsys.readouterr().out
     a, b = _table(whole), _table(parts)
-    assert list(a) == list(b) == ["t", "residual", "statistic", "alarm", "sliding", "slip_velocity",
-                                  "slip_displacement"]  # fmt: skip
+    assert (
+        list(a) == list(b) == ["t", "residual", "statistic", "alarm", "sliding", "slip_velocity", "slip_displacement"]
+    )
     np.testing.assert_array_equal(a["sliding"], b["sliding"])
     np.testing.assert_allclose(b["slip_velocity"], a["slip_velocity"], rtol=0, atol=1e-12, equal_nan=True)
     np.testing.assert_array_equal(a["t"], b["t"])
@@ -126,8 +130,21 @@ def test_long_logs_go_in_chunks_by_themselves(log_csv: Path, tmp_path: Path, cap
     monkeypatch.setattr(cli, "AUTO_CHUNK_ROWS", 1000)
     assert main(["detect", str(log_csv), "--contact", "ramp-to-slip", "-o", str(tmp_path / "o.csv")]) == 0
     assert "in chunks of 250000" in capsys.readouterr().out
-    assert main(["detect", str(log_csv), "--contact", "ramp-to-slip", "-o", str(tmp_path / "o.csv"),
-                 "--plot", str(tmp_path / "o.png")]) == 0  # fmt: skip
+    assert (
+        main(
+            [
+                "detect",
+                str(log_csv),
+                "--contact",
+                "ramp-to-slip",
+                "-o",
+                str(tmp_path / "o.csv"),
+                "--plot",
+                str(tmp_path / "o.png"),
+            ]
+        )
+        == 0
+    )
     assert "in chunks" not in capsys.readouterr().out
 
 
@@ -176,8 +193,10 @@ def test_detect_reports_lost_samples_gaps_and_outliers(tmp_path: Path, capsys) -
     samples = zip(run.t[keep], ft[keep], fn[keep], strict=True)
     rows = [["t", "ft", "fn"]] + [[t, "" if np.isnan(f) else f, n] for t, f, n in samples]
     log = _write(tmp_path / "faulty.csv", rows)
-    assert main(["detect", str(log), "--contact", "load-steps-noslip", "--mu", "0.588", "-o",
-                 str(tmp_path / "o.csv")]) == 0  # fmt: skip
+    assert (
+        main(["detect", str(log), "--contact", "load-steps-noslip", "--mu", "0.588", "-o", str(tmp_path / "o.csv")])
+        == 0
+    )
     out = capsys.readouterr().out
     # each fault once: the lost samples and the missing rows are gaps, the spike is an outlier and no gap
     assert "3 lost sample(s), 1 outlier(s), 2 gap(s)" in out

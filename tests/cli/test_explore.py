@@ -45,10 +45,16 @@ def test_explore_errors_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str
     assert "no break-away" in err or "not an exploration" in err
 
 
-@pytest.mark.parametrize(("scenario", "needle"), [("hold-shake-noslip", "nothing shows the contact sliding"),
-                                                  ("ramp-to-slip", "never settles on a sliding plateau")])  # fmt: skip
-def test_runs_that_are_not_explorations_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str], scenario: str,
-                                               needle: str) -> None:  # fmt: skip
+@pytest.mark.parametrize(
+    ("scenario", "needle"),
+    [
+        ("hold-shake-noslip", "nothing shows the contact sliding"),
+        ("ramp-to-slip", "never settles on a sliding plateau"),
+    ],
+)
+def test_runs_that_are_not_explorations_exit_2(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], scenario: str, needle: str
+) -> None:
     out = tmp_path / "mu.json"
     assert main(["explore", scenario, "--json", str(out)]) == 2
     err = capsys.readouterr().err

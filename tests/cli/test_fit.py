@@ -43,8 +43,22 @@ def files(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
 
 def test_round_trip(files: dict[str, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out, report = tmp_path / "fitted.toml", tmp_path / "fit.png"
-    rc = main(["fit", str(files["explore"]), "--contact", str(files["initial"]), "--free", "sigma0,mu_d",
-               "-o", str(out), "--report", str(report), "--starts", "1"])  # fmt: skip
+    rc = main(
+        [
+            "fit",
+            str(files["explore"]),
+            "--contact",
+            str(files["initial"]),
+            "--free",
+            "sigma0,mu_d",
+            "-o",
+            str(out),
+            "--report",
+            str(report),
+            "--starts",
+            "1",
+        ]
+    )
     assert rc == 0
     text = capsys.readouterr().out
     assert "sigma0 =" in text and "mu_d   =" in text and "+/-" in text
@@ -61,8 +75,21 @@ def test_round_trip(files: dict[str, Path], tmp_path: Path, capsys: pytest.Captu
 
 def test_replay_output(files: dict[str, Path], tmp_path: Path) -> None:
     out = tmp_path / "replay.toml"
-    rc = main(["fit", str(files["explore"]), "--contact", str(files["initial"]), "--free", "mu_d", "-o", str(out),
-               "--replay", "--starts", "1"])  # fmt: skip
+    rc = main(
+        [
+            "fit",
+            str(files["explore"]),
+            "--contact",
+            str(files["initial"]),
+            "--free",
+            "mu_d",
+            "-o",
+            str(out),
+            "--replay",
+            "--starts",
+            "1",
+        ]
+    )
     assert rc == 0
     replay = load_scenario(out)
     assert replay.sensor.rate == pytest.approx(1000.0) and replay.base.components[0].kind == "table"
@@ -81,13 +108,16 @@ def test_replay_output(files: dict[str, Path], tmp_path: Path) -> None:
     ],
 )
 def test_bad_input_exit_2_one_message_no_output(
-    files: dict[str, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str], log: str, extra: list[str],
+    files: dict[str, Path],
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    log: str,
+    extra: list[str],
     needle: str,
-) -> None:  # fmt: skip
+) -> None:
     out, report = tmp_path / "fitted.toml", tmp_path / "fit.png"
     path = files.get(log, tmp_path / f"{log}.csv")
-    rc = main(["fit", str(path), "--contact", str(files["initial"]), "-o", str(out), "--report", str(report),
-               *extra])  # fmt: skip
+    rc = main(["fit", str(path), "--contact", str(files["initial"]), "-o", str(out), "--report", str(report), *extra])
     err = capsys.readouterr().err
     assert rc == 2
     assert needle in err and err.count("\n") == 1 and err.startswith("slipguard fit: error:")
@@ -103,24 +133,61 @@ def test_bad_initial_scenario(files: dict[str, Path], tmp_path: Path, capsys: py
 
 
 def test_missing_output_folder(files: dict[str, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    rc = main(["fit", str(files["explore"]), "--contact", str(files["initial"]), "--free", "mu_d",
-               "-o", str(tmp_path / "nope" / "o.toml")])  # fmt: skip
+    rc = main(
+        [
+            "fit",
+            str(files["explore"]),
+            "--contact",
+            str(files["initial"]),
+            "--free",
+            "mu_d",
+            "-o",
+            str(tmp_path / "nope" / "o.toml"),
+        ]
+    )
     assert rc == 2 and "does not exist" in capsys.readouterr().err
 
 
-def test_keep_determined_writes_only_the_determined(files: dict[str, Path], tmp_path: Path,
-                                                    capsys: pytest.CaptureFixture[str]) -> None:  # fmt: skip
+def test_keep_determined_writes_only_the_determined(
+    files: dict[str, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     """sigma1 is poorly determined on the exploration: the file keeps INITIAL's 10.0; --keep all writes it."""
     out = tmp_path / "fitted.toml"
-    rc = main(["fit", str(files["explore"]), "--contact", str(files["initial"]), "--free", "sigma0,sigma1,mu_d",
-               "-o", str(out), "--starts", "1"])  # fmt: skip
+    rc = main(
+        [
+            "fit",
+            str(files["explore"]),
+            "--contact",
+            str(files["initial"]),
+            "--free",
+            "sigma0,sigma1,mu_d",
+            "-o",
+            str(out),
+            "--starts",
+            "1",
+        ]
+    )
     assert rc == 0
     text = capsys.readouterr().out
     assert "sigma1" in text and "NOT written: kept at its start 10" in text and "elapsed" in text
     fitted = load_scenario(out).contact
     assert fitted.sigma1 == 10.0 and fitted.mu_d == pytest.approx(0.6, rel=0.01) and fitted.M == "fixed"
-    rc = main(["fit", str(files["explore"]), "--contact", str(files["initial"]), "--free", "sigma0,sigma1,mu_d",
-               "-o", str(out), "--starts", "1", "--keep", "all"])  # fmt: skip
+    rc = main(
+        [
+            "fit",
+            str(files["explore"]),
+            "--contact",
+            str(files["initial"]),
+            "--free",
+            "sigma0,sigma1,mu_d",
+            "-o",
+            str(out),
+            "--starts",
+            "1",
+            "--keep",
+            "all",
+        ]
+    )
     assert rc == 0 and load_scenario(out).contact.sigma1 != 10.0
 
 
@@ -128,19 +195,47 @@ def test_keep_determined_writes_only_the_determined(files: dict[str, Path], tmp_
 def test_object_for_detection(files: dict[str, Path], tmp_path: Path, flag: list[str]) -> None:
     """The contact fitted on the held object, written for a free one of 0.1 kg: detect accepts it."""
     out = tmp_path / "fitted.toml"
-    rc = main(["fit", str(files["explore"]), "--contact", str(files["initial"]), "--free", "mu_d", "-o", str(out),
-               "--starts", "1", *flag])  # fmt: skip
+    rc = main(
+        [
+            "fit",
+            str(files["explore"]),
+            "--contact",
+            str(files["initial"]),
+            "--free",
+            "mu_d",
+            "-o",
+            str(out),
+            "--starts",
+            "1",
+            *flag,
+        ]
+    )
     assert rc == 0
     assert load_scenario(out).contact.M == 0.1
     assert main(["detect", str(files["explore"]), "--contact", str(out), "-o", str(tmp_path / "d.csv")]) == 0
 
 
-def test_wrong_family_exit_2_nothing_written(files: dict[str, Path], tmp_path: Path,
-                                            capsys: pytest.CaptureFixture[str]) -> None:  # fmt: skip
+def test_wrong_family_exit_2_nothing_written(
+    files: dict[str, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     """A held-object exploration fitted from a free-object contact: exit 2, the reason and a hint."""
     out, report = tmp_path / "fitted.toml", tmp_path / "fit.png"
-    rc = main(["fit", str(files["explore"]), "--contact", "ramp-to-slip", "--free", "mu_d", "-o", str(out),
-               "--report", str(report), "--starts", "1"])  # fmt: skip
+    rc = main(
+        [
+            "fit",
+            str(files["explore"]),
+            "--contact",
+            "ramp-to-slip",
+            "--free",
+            "mu_d",
+            "-o",
+            str(out),
+            "--report",
+            str(report),
+            "--starts",
+            "1",
+        ]
+    )
     captured = capsys.readouterr()
     assert rc == 2
     assert captured.err.startswith("slipguard fit: error:") and captured.err.count("\n") == 1
@@ -150,7 +245,19 @@ def test_wrong_family_exit_2_nothing_written(files: dict[str, Path], tmp_path: P
 
 
 def test_bad_object_mass(files: dict[str, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    rc = main(["fit", str(files["explore"]), "--contact", str(files["initial"]), "--free", "mu_d",
-               "--object-mass", "-1", "-o", str(tmp_path / "o.toml")])  # fmt: skip
+    rc = main(
+        [
+            "fit",
+            str(files["explore"]),
+            "--contact",
+            str(files["initial"]),
+            "--free",
+            "mu_d",
+            "--object-mass",
+            "-1",
+            "-o",
+            str(tmp_path / "o.toml"),
+        ]
+    )
     assert rc == 2 and "--object-mass must be a mass > 0 kg" in capsys.readouterr().err
     assert list(tmp_path.iterdir()) == []

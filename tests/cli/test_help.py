@@ -85,9 +85,13 @@ def test_detect_says_what_happens_without_mu() -> None:
 def test_every_option_states_its_default(name: str) -> None:
     """Each option says what it is when left out ("default ...") or that it is required."""
     parser = _sub_parser(name)
-    silent = [a.option_strings[0] for a in parser._actions
-              if a.option_strings and not isinstance(a, (argparse._HelpAction, argparse._VersionAction))
-              and not re.search(r"\b(default|required|left out)\b", a.help or "", re.I)]  # fmt: skip
+    silent = [
+        a.option_strings[0]
+        for a in parser._actions
+        if a.option_strings
+        and not isinstance(a, (argparse._HelpAction, argparse._VersionAction))
+        and not re.search(r"\b(default|required|left out)\b", a.help or "", re.I)
+    ]
     assert not silent, f"slipguard {name}: no default stated for {silent}"
 
 

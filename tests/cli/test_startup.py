@@ -42,9 +42,19 @@ def _probe(*args: str) -> dict[str, object]:
     return json.loads(out.stdout.strip().splitlines()[-1])  # type: ignore[no-any-return]
 
 
-@pytest.mark.parametrize("args", [("scenarios",), ("detect", "--help"), ("simulate", "--help"), ("--help",),
-                                  ("control", "--help"), ("demo", "--help"), ("warmup", "--help"),
-                                  ("bench", "--help")])  # fmt: skip
+@pytest.mark.parametrize(
+    "args",
+    [
+        ("scenarios",),
+        ("detect", "--help"),
+        ("simulate", "--help"),
+        ("--help",),
+        ("control", "--help"),
+        ("demo", "--help"),
+        ("warmup", "--help"),
+        ("bench", "--help"),
+    ],
+)
 def test_light_commands_import_no_compiler(args: tuple[str, ...]) -> None:
     res = _probe(*args)
     assert res["status"] == 0
@@ -52,10 +62,12 @@ def test_light_commands_import_no_compiler(args: tuple[str, ...]) -> None:
 
 
 def test_import_slipguard_is_lazy_and_complete() -> None:
-    code = ("import sys, slipguard; assert 'numba' not in sys.modules; "
-            "names = [n for n in slipguard.__all__ if getattr(slipguard, n) is None]; "
-            "assert not names, names; assert callable(slipguard.io.logs.read_log); "
-            "import slipguard.sim; assert callable(slipguard.sim.simulate)")  # fmt: skip
+    code = (
+        "import sys, slipguard; assert 'numba' not in sys.modules; "
+        "names = [n for n in slipguard.__all__ if getattr(slipguard, n) is None]; "
+        "assert not names, names; assert callable(slipguard.io.logs.read_log); "
+        "import slipguard.sim; assert callable(slipguard.sim.simulate)"
+    )
     subprocess.run([sys.executable, "-c", code], check=True)
 
 
@@ -107,10 +119,12 @@ def test_cache_falls_back_to_the_temporary_folder(monkeypatch: pytest.MonkeyPatc
 
 
 def test_warmup_compiles_into_an_empty_cache(tmp_path: Path) -> None:
-    code = ("from slipguard.warmup import is_cached, warmup; "
-            "assert is_cached('baselines') is False; "
-            "t = warmup(['baselines'], jobs=1); assert set(t) == {'baselines'}; "
-            "assert is_cached('baselines') is True")  # fmt: skip
+    code = (
+        "from slipguard.warmup import is_cached, warmup; "
+        "assert is_cached('baselines') is False; "
+        "t = warmup(['baselines'], jobs=1); assert set(t) == {'baselines'}; "
+        "assert is_cached('baselines') is True"
+    )
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
     subprocess.run([sys.executable, "-c", code], check=True, env=env)
     assert list(tmp_path.rglob("baselines.*.nbi"))
@@ -139,8 +153,18 @@ def test_bench_row_as_dict_is_json_with_numpy_scalars() -> None:
 
     row = BenchRow("x", np.float64(2.0), "s", target="<= 3", met=np.float64(2.0) <= 3.0, vs_floor=np.float64(1.5))
     assert json.loads(json.dumps(row.as_dict())) == {
-        "name": "x", "value": 2.0, "unit": "s", "baseline": None, "baseline_name": "", "ratio": None,
-        "target": "<= 3", "met": True, "floor": None, "floor_name": "", "vs_floor": 1.5}
+        "name": "x",
+        "value": 2.0,
+        "unit": "s",
+        "baseline": None,
+        "baseline_name": "",
+        "ratio": None,
+        "target": "<= 3",
+        "met": True,
+        "floor": None,
+        "floor_name": "",
+        "vs_floor": 1.5,
+    }
 
 
 def test_warmup_says_every_few_seconds_that_a_slow_compile_goes_on(tmp_path: Path, monkeypatch) -> None:

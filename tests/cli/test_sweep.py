@@ -11,16 +11,16 @@ import pytest
 from slipguard.cli.main import main
 
 BAD = [
-    "foo=0.5:1.0:6",        # no such parameter
-    "mu_s=0.5:1.0",         # a grid needs N
-    "mu_s=0.5:x:3",         # not a number
-    "mu_s=1.0:0.5:3",       # lo > hi
-    "mu_s=-0.5:1.0:3",      # outside the rule of the format
-    "mu_s=0.5:1.0:0",       # N < 1
-    "mu_s",                 # no '='
-    "sensor.dropout=0:1:3", # dropout must stay < 1
-    "delay=0:1:3",          # whole numbers only
-]  # fmt: skip
+    "foo=0.5:1.0:6",  # no such parameter
+    "mu_s=0.5:1.0",  # a grid needs N
+    "mu_s=0.5:x:3",  # not a number
+    "mu_s=1.0:0.5:3",  # lo > hi
+    "mu_s=-0.5:1.0:3",  # outside the rule of the format
+    "mu_s=0.5:1.0:0",  # N < 1
+    "mu_s",  # no '='
+    "sensor.dropout=0:1:3",  # dropout must stay < 1
+    "delay=0:1:3",  # whole numbers only
+]
 
 
 def _error_lines(capsys: pytest.CaptureFixture[str]) -> list[str]:
@@ -37,26 +37,39 @@ def test_bad_vary_exits_2_with_one_message(spec: str, capsys: pytest.CaptureFixt
 
 @pytest.mark.parametrize(
     "argv",
-    [["sweep", "ramp-to-slip"],
-     ["sweep", "ramp-to-slip", "--vary", "mu_s=0.6:0.8:2", "--vary", "mu_s=0.6:0.8:2"],
-     ["sweep", "ramp-to-slip", "--vary", "mu_s=0.6:0.8:2", "--vary", "mu_d=0.5:0.7:2"],
-     ["sweep", "no-such-scenario", "--vary", "mu_s=0.6:0.8:2"],
-     ["sweep", "ramp-to-slip", "--vary", "mu_s=0.6:0.8:2", "--scheduler", "tcp://127.0.0.1:1", "--workers", "2"]],
-)  # fmt: skip
+    [
+        ["sweep", "ramp-to-slip"],
+        ["sweep", "ramp-to-slip", "--vary", "mu_s=0.6:0.8:2", "--vary", "mu_s=0.6:0.8:2"],
+        ["sweep", "ramp-to-slip", "--vary", "mu_s=0.6:0.8:2", "--vary", "mu_d=0.5:0.7:2"],
+        ["sweep", "no-such-scenario", "--vary", "mu_s=0.6:0.8:2"],
+        ["sweep", "ramp-to-slip", "--vary", "mu_s=0.6:0.8:2", "--scheduler", "tcp://127.0.0.1:1", "--workers", "2"],
+    ],
+)
 def test_other_bad_requests_exit_2_with_one_message(argv: list[str], capsys: pytest.CaptureFixture[str]) -> None:
     assert main([*argv, "--no-progress"]) == 2
     err = _error_lines(capsys)
     assert len(err) == 1 and err[0].startswith("slipguard sweep: error:")
 
 
-def test_a_small_serial_sweep_prints_and_writes_json(tmp_path: Path, capsys: pytest.CaptureFixture[str],
-                                                     write_scenario: Any,
-                                                     valid_doc: dict[str, Any]) -> None:  # fmt: skip
+def test_a_small_serial_sweep_prints_and_writes_json(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], write_scenario: Any, valid_doc: dict[str, Any]
+) -> None:
     valid_doc["load"] = [{"kind": "ramp", "rate": 4.0}]
     path = write_scenario(valid_doc)
     out = tmp_path / "sweep.json"
-    argv = ["sweep", str(path), "--vary", "mu_s=0.5:0.8:2", "--vary", "noise_t=0.002:0.004:2",
-            "--workers", "0", "--no-progress", "--json", str(out)]  # fmt: skip
+    argv = [
+        "sweep",
+        str(path),
+        "--vary",
+        "mu_s=0.5:0.8:2",
+        "--vary",
+        "noise_t=0.002:0.004:2",
+        "--workers",
+        "0",
+        "--no-progress",
+        "--json",
+        str(out),
+    ]
     assert main(argv) == 0
     cap = capsys.readouterr()
     lines = cap.out.splitlines()

@@ -87,8 +87,9 @@ def test_off_is_off_and_on_adds_the_sine() -> None:
     for i in range(400):
         ft, fn = 0.5 + 0.004 * rng.standard_normal(), 2.0 + 0.004 * rng.standard_normal()
         ca, cb = a.update(ft, fn), b.update(ft, fn)
-        assert cb - ca == pytest.approx(command_amplitude(d, sc.actuator) * math.sin(2 * math.pi * 40.0 * i / 1e3),
-                                        abs=1e-12)
+        assert cb - ca == pytest.approx(
+            command_amplitude(d, sc.actuator) * math.sin(2 * math.pi * 40.0 * i / 1e3), abs=1e-12
+        )
 
 
 def test_the_command_line_adds_the_dither(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -97,12 +98,28 @@ def test_the_command_line_adds_the_dither(tmp_path: Path, capsys: pytest.Capture
     out = tmp_path / "run.csv"
     assert main(["control", "payload-bump", "--mu", "0.6", "--dither", "-o", str(out)]) == 0
     assert "dither 0.06 N at 43.6 Hz" in capsys.readouterr().out
-    assert main(["control", "payload-bump", "--mu", "0.6", "--dither-frequency", "0", "-o",
-                 str(tmp_path / "bad.csv")]) == 2
+    assert (
+        main(["control", "payload-bump", "--mu", "0.6", "--dither-frequency", "0", "-o", str(tmp_path / "bad.csv")])
+        == 2
+    )
     assert "--dither-frequency must be > 0" in capsys.readouterr().err
     assert not (tmp_path / "bad.csv").exists()
-    assert main(["control", "payload-bump", "--mu", "0.6", "--controller", "cone", "--dither", "-o",
-                 str(tmp_path / "bad.csv")]) == 2
+    assert (
+        main(
+            [
+                "control",
+                "payload-bump",
+                "--mu",
+                "0.6",
+                "--controller",
+                "cone",
+                "--dither",
+                "-o",
+                str(tmp_path / "bad.csv"),
+            ]
+        )
+        == 2
+    )
     assert "option of the kf controller" in capsys.readouterr().err
 
 
@@ -125,6 +142,6 @@ def test_with_a_dither_mu_hat_is_learned_at_the_first_slip(name: str, truth: flo
     onset = run.t[slid[0]]
     known = np.flatnonzero(np.isfinite(mu_hat))
     assert known.size and run.t[known[0]] >= onset  # unknown until the contact has slid
-    assert np.all(np.isfinite(mu_hat[known[0]:]))
+    assert np.all(np.isfinite(mu_hat[known[0] :]))
     assert mu_hat[-1] == pytest.approx(truth, rel=tol)  # against the simulator's mu_d (times mu_scale)
     assert not control_score(run, "kf")["lost"]

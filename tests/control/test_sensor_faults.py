@@ -221,8 +221,30 @@ def test_increase_only_ignores_lost_samples() -> None:
 
 def test_evaluate_control_with_faults(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "c.json"
-    assert main(["evaluate", "--control", "grip-release", "--controllers", "kf", "--mu", str(MU), "--dropout", "0.05",
-                 "--spikes", "0.001", "--delay", "1", "--seed", "4", "--json", str(out)]) == 0  # fmt: skip
+    assert (
+        main(
+            [
+                "evaluate",
+                "--control",
+                "grip-release",
+                "--controllers",
+                "kf",
+                "--mu",
+                str(MU),
+                "--dropout",
+                "0.05",
+                "--spikes",
+                "0.001",
+                "--delay",
+                "1",
+                "--seed",
+                "4",
+                "--json",
+                str(out),
+            ]
+        )
+        == 0
+    )
     text = capsys.readouterr().out
     assert "sensor faults (seed 4): dropout 5 %" in text
     (row,) = json.loads(out.read_text())

@@ -40,10 +40,20 @@ SCENE = """
 """
 
 
-def mujoco_exploration(fn: float = 3.0, speed: float = 0.003, duration: float = 1.5, *, mu: float = 0.7,
-                       noise: float = 0.004, seed: int = 0, dt: float = 1e-4, rate: float = 1000.0,
-                       k: float = 2000.0, beta: float = 2.0,
-                       m: float = 0.002) -> tuple[Log, dict[str, np.ndarray]]:  # fmt: skip
+def mujoco_exploration(
+    fn: float = 3.0,
+    speed: float = 0.003,
+    duration: float = 1.5,
+    *,
+    mu: float = 0.7,
+    noise: float = 0.004,
+    seed: int = 0,
+    dt: float = 1e-4,
+    rate: float = 1000.0,
+    k: float = 2000.0,
+    beta: float = 2.0,
+    m: float = 0.002,
+) -> tuple[Log, dict[str, np.ndarray]]:
     """A MuJoCo exploration: pad pressed with ``fn`` (N), base slid at ``speed`` (m/s) over a fixed object.
 
     ft is the force the compliant mount transmits, ``k (x_pad - x_base) + beta (v_pad - v_base)`` (N,
@@ -79,15 +89,31 @@ def mujoco_exploration(fn: float = 3.0, speed: float = 0.003, duration: float = 
         data.qpos[jb], data.qvel[vb] = speed * time, speed
         mujoco.mj_step(model, data)
     rng = np.random.default_rng(seed)
-    log = Log.from_arrays(t, ft + noise * rng.standard_normal(n), fnm + noise * rng.standard_normal(n), base,
-                          source=f"mujoco exploration, fn {fn:g} N, {1e3 * speed:g} mm/s")  # fmt: skip
+    log = Log.from_arrays(
+        t,
+        ft + noise * rng.standard_normal(n),
+        fnm + noise * rng.standard_normal(n),
+        base,
+        source=f"mujoco exploration, fn {fn:g} N, {1e3 * speed:g} mm/s",
+    )
     return log, {"ft": ft, "fn": fnm, "v_rel": v_rel}
 
 
-def coulomb_exploration(fn: float = 3.0, speed: float = 0.003, duration: float = 1.5, *, mu: float = 0.5,
-                        viscous: float = 0.5, eps: float = 1e-4, noise: float = 0.004, seed: int = 0,
-                        rate: float = 1000.0, k: float = 2000.0, beta: float = 2.0,
-                        m: float = 0.002) -> tuple[Log, dict[str, np.ndarray]]:  # fmt: skip
+def coulomb_exploration(
+    fn: float = 3.0,
+    speed: float = 0.003,
+    duration: float = 1.5,
+    *,
+    mu: float = 0.5,
+    viscous: float = 0.5,
+    eps: float = 1e-4,
+    noise: float = 0.004,
+    seed: int = 0,
+    rate: float = 1000.0,
+    k: float = 2000.0,
+    beta: float = 2.0,
+    m: float = 0.002,
+) -> tuple[Log, dict[str, np.ndarray]]:
     """A Coulomb-plus-viscous exploration: the pad on its mount slid over a fixed object by a base ramp.
 
     The pad (mass ``m``, kg) hangs from the base on a spring ``k`` (N/m) and damper ``beta`` (N s/m); the
@@ -103,13 +129,17 @@ def coulomb_exploration(fn: float = 3.0, speed: float = 0.003, duration: float =
         return [v, (-spring - mu * fn * np.tanh(v / eps) - viscous * v) / m]
 
     t = np.arange(int(round(duration * rate)) + 1) / rate
-    sol = solve_ivp(rhs, (0.0, t[-1]), [0.0, 0.0], t_eval=t, method="LSODA", rtol=1e-10, atol=1e-13,
-                    max_step=1e-3)  # fmt: skip
+    sol = solve_ivp(rhs, (0.0, t[-1]), [0.0, 0.0], t_eval=t, method="LSODA", rtol=1e-10, atol=1e-13, max_step=1e-3)
     x, v = sol.y
     base = speed * t
     ft = k * (x - base) + beta * (v - speed)
     fns = np.full(t.size, fn)
     rng = np.random.default_rng(seed)
-    log = Log.from_arrays(t, ft + noise * rng.standard_normal(t.size), fns + noise * rng.standard_normal(t.size),
-                          base, source=f"coulomb exploration, fn {fn:g} N")  # fmt: skip
+    log = Log.from_arrays(
+        t,
+        ft + noise * rng.standard_normal(t.size),
+        fns + noise * rng.standard_normal(t.size),
+        base,
+        source=f"coulomb exploration, fn {fn:g} N",
+    )
     return log, {"ft": ft, "fn": fns, "v_rel": v}

@@ -102,8 +102,9 @@ def test_reported_variance_bounds_the_true_one(family: str, kind: str) -> None:
     assert worst <= 1.0
 
 
-def _irregular_stuck_run(design: _Design, q: tuple[float, float], idx: np.ndarray, noise: float,
-                         seed: int) -> np.ndarray:  # fmt: skip
+def _irregular_stuck_run(
+    design: _Design, q: tuple[float, float], idx: np.ndarray, noise: float, seed: int
+) -> np.ndarray:
     """ft of a stuck contact drawn from the model, each interval sampled exactly: x' = F(dt) x + w(dt)."""
     rng = np.random.default_rng(seed)
     model = design.model

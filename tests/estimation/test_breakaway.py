@@ -58,8 +58,11 @@ def test_no_peak_reads_the_plateau_at_the_onset_of_sliding() -> None:
         plateau = float(true[idx[len(idx) // 2 :]].mean())
         # standard error of the plateau's mean ratio from the sensor's noise (white, noise_t = noise_n)
         sensor = run.scenario.sensor
-        se = math.hypot(sensor.noise_t, plateau * sensor.noise_n) / float(np.mean(run.fn_true)) / math.sqrt(
-            len(idx) // 2)
+        se = (
+            math.hypot(sensor.noise_t, plateau * sensor.noise_n)
+            / float(np.mean(run.fn_true))
+            / math.sqrt(len(idx) // 2)
+        )
         assert not p.peak_resolved
         assert 0 < p.peak_bound and p.peak_excess < p.peak_bound
         assert abs(p.ratio - plateau) < 4 * se

@@ -30,11 +30,17 @@ def _log_uniform(rng: np.random.Generator, lo: float, hi: float) -> float:
 
 def _draw(rng: np.random.Generator) -> tuple[Contact, float]:
     mu_s = float(rng.uniform(0.3, 1.4))
-    contact = Contact(m=_log_uniform(rng, 5e-4, 1e-2), k=_log_uniform(rng, 300.0, 2e4),
-                      beta=_log_uniform(rng, 0.2, 10.0),
-                      M="fixed" if rng.random() < 0.25 else _log_uniform(rng, 0.02, 1.0),
-                      sigma0=_log_uniform(rng, 2e3, 1e7), sigma1=float(rng.uniform(0.0, 600.0)),
-                      sigma2=float(rng.uniform(0.0, 1.0)), mu_s=mu_s, mu_d=0.75 * mu_s)  # fmt: skip
+    contact = Contact(
+        m=_log_uniform(rng, 5e-4, 1e-2),
+        k=_log_uniform(rng, 300.0, 2e4),
+        beta=_log_uniform(rng, 0.2, 10.0),
+        M="fixed" if rng.random() < 0.25 else _log_uniform(rng, 0.02, 1.0),
+        sigma0=_log_uniform(rng, 2e3, 1e7),
+        sigma1=float(rng.uniform(0.0, 600.0)),
+        sigma2=float(rng.uniform(0.0, 1.0)),
+        mu_s=mu_s,
+        mu_d=0.75 * mu_s,
+    )
     return contact, _log_uniform(rng, 100.0, 1e4)
 
 
@@ -48,8 +54,9 @@ def _slip_scenario(contact: Contact, rate: float):  # type: ignore[no-untyped-de
         return doc.replace(contact=contact, sensor=sensor)
     k_eff = contact.k * contact.sigma0 / (contact.k + contact.sigma0)
     speed = max(contact.mu_s * 2.0 / k_eff, 0.005)
-    return doc.replace(contact=contact, sensor=sensor, load=Signal(),
-                       base=Signal((Component("ramp", {"rate": speed, "start": 0.3}),)))  # fmt: skip
+    return doc.replace(
+        contact=contact, sensor=sensor, load=Signal(), base=Signal((Component("ramp", {"rate": speed, "start": 0.3}),))
+    )
 
 
 def _check_contact(contact: Contact, rate: float) -> bool | None:
@@ -86,12 +93,18 @@ def test_many_random_contacts_build_and_find_the_slip() -> None:
     assert len(missed) <= 4, missed
 
 
-@pytest.mark.parametrize(("changes", "rate"), [
-    ({"sigma1": 100.0}, 1000.0),                 # the default contact, a damped pad
-    ({"sigma0": 1e6}, 1000.0), ({"sigma0": 1e7, "sigma1": 300.0, "m": 5e-4}, 1000.0),  # stiff bristles
-    ({}, 250.0), ({"M": "fixed", "sigma1": 300.0}, 250.0), ({"sigma1": 600.0}, 100.0),
-    ({}, 10.0),                                   # a 10 kHz log read as 10 Hz still builds
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("changes", "rate"),
+    [
+        ({"sigma1": 100.0}, 1000.0),  # the default contact, a damped pad
+        ({"sigma0": 1e6}, 1000.0),
+        ({"sigma0": 1e7, "sigma1": 300.0, "m": 5e-4}, 1000.0),  # stiff bristles
+        ({}, 250.0),
+        ({"M": "fixed", "sigma1": 300.0}, 250.0),
+        ({"sigma1": 600.0}, 100.0),
+        ({}, 10.0),  # a 10 kHz log read as 10 Hz still builds
+    ],
+)
 def test_contacts_that_used_to_fail_build(changes: dict, rate: float) -> None:
     design = _Design(Contact(**changes), rate, 0.004, 0.5, DetectorSettings())
     assert np.isfinite(design.cst).all()
@@ -115,10 +128,15 @@ def _responses(model, dt: float, x0: np.ndarray, vb: float, n: int = 300) -> np.
     return out
 
 
-@pytest.mark.parametrize(("contact", "rate"), [
-    (Contact(), 250.0), (Contact(sigma1=100.0), 1000.0), (Contact(M="fixed", sigma1=300.0), 1000.0),
-    (Contact(sigma0=1e7, sigma1=300.0, m=5e-4, M=1.0), 2000.0),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("contact", "rate"),
+    [
+        (Contact(), 250.0),
+        (Contact(sigma1=100.0), 1000.0),
+        (Contact(M="fixed", sigma1=300.0), 1000.0),
+        (Contact(sigma0=1e7, sigma1=300.0, m=5e-4, M=1.0), 2000.0),
+    ],
+)
 def test_reduced_model_keeps_the_dc_gains_and_the_step_response(contact: Contact, rate: float) -> None:
     full = stick_model(contact)
     dt = 1.0 / rate

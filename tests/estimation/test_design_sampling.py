@@ -43,8 +43,13 @@ from slipguard.estimation.stick_model import SampledTable, discretise, reduce_fa
 from slipguard.scenario import Contact
 from slipguard.sim import simulate
 
-CONTACTS = [Contact(), Contact(M="fixed"), Contact(pad="rigid"), Contact(sigma0=1e7, sigma1=0.0, m=5e-4, M=1.0),
-            Contact(sigma1=100.0)]  # fmt: skip
+CONTACTS = [
+    Contact(),
+    Contact(M="fixed"),
+    Contact(pad="rigid"),
+    Contact(sigma0=1e7, sigma1=0.0, m=5e-4, M=1.0),
+    Contact(sigma1=100.0),
+]
 
 
 def _exact(model, dt: float) -> tuple[np.ndarray, ...]:  # type: ignore[no-untyped-def]
@@ -127,8 +132,9 @@ def test_detector_matrices_nominal_exact_others_from_the_table() -> None:
             np.testing.assert_allclose(o[MAT_Q : MAT_Q + m, :m], dm.Q, rtol=1e-9, atol=1e-9 * np.abs(dm.Q).max())
             np.testing.assert_allclose(o[MAT_B0, :m], dm.B[:, 0], rtol=1e-10, atol=1e-13)
             np.testing.assert_allclose(o[MAT_B1, :m], dm.B[:, 1], rtol=1e-10, atol=1e-16)
-            np.testing.assert_allclose(o[MAT_SLIDE : MAT_SLIDE + m, :m], slide, rtol=1e-9,
-                                       atol=1e-9 * np.abs(slide).max())  # fmt: skip
+            np.testing.assert_allclose(
+                o[MAT_SLIDE : MAT_SLIDE + m, :m], slide, rtol=1e-9, atol=1e-9 * np.abs(slide).max()
+            )
 
 
 @pytest.mark.parametrize("contact", CONTACTS)
@@ -168,8 +174,12 @@ def test_detector_band_in_the_kernels_terms_matches_the_composed_table() -> None
         one = np.zeros_like(composed)
         design.fill_one(one, 0, dt)
         rows = slice(0, MAT_BAND_K)  # the sampled model; the composition has no band gain
-        np.testing.assert_allclose(one[:, :, rows], composed[:, :, rows], rtol=1e-12,
-                                   atol=1e-13 * np.abs(composed).max(axis=(2, 3), keepdims=True).max())  # fmt: skip
+        np.testing.assert_allclose(
+            one[:, :, rows],
+            composed[:, :, rows],
+            rtol=1e-12,
+            atol=1e-13 * np.abs(composed).max(axis=(2, 3), keepdims=True).max(),
+        )
         assert (composed[:, 0, MAT_BAND_S, COL_BAND_ON] == 0.0).all()
         _check_band_gain(design, one[:, 0], dt)
         for f, q in enumerate(design.qs):
@@ -225,8 +235,9 @@ def _exact_residuals(log: dict[str, np.ndarray], contact: Contact, intervals: np
                 if on:  # the band gain on exact sampling's F and Q
                     o[MAT_BAND_K, :m], o[MAT_BAND_S, COL_BAND_S] = _band_gain(design, f, F, o[MAT_Q : MAT_Q + m, :m])
                     o[MAT_BAND_S, COL_BAND_TOL] = design.band_eta[f]
-        out[i] = _kernel.step(mats, design.cst, design.par, st, sc, log["ft"][i], log["fn"][i], log["base"][i], k,
-                              dt)[0]  # fmt: skip
+        out[i] = _kernel.step(mats, design.cst, design.par, st, sc, log["ft"][i], log["fn"][i], log["base"][i], k, dt)[
+            0
+        ]
     return out
 
 
@@ -243,8 +254,12 @@ def test_irregular_residuals_equal_the_exact_exponential_path() -> None:
     rng = np.random.default_rng(9)
     dts = 1e-3 * (1.0 + 0.2 * rng.uniform(-1.0, 1.0, n - 1))
     dts[[100, 200]] = [3.7e-3, 0.31e-3]  # a long interval and a short one: outside the band
-    log = {"t": np.concatenate(([0.0], np.cumsum(dts))), "ft": run.ft[a : a + n], "fn": run.fn[a : a + n],
-           "base": run.base[a : a + n]}  # fmt: skip
+    log = {
+        "t": np.concatenate(([0.0], np.cumsum(dts))),
+        "ft": run.ft[a : a + n],
+        "fn": run.fn[a : a + n],
+        "base": run.base[a : a + n],
+    }
     batch = detect(log, run.scenario.contact, mu=0.588, noise=0.004, rate=1000.0)
     assert batch.clock == "irregular" and batch.alarm.any()
     exact = _exact_residuals(log, run.scenario.contact, dts)
@@ -301,14 +316,19 @@ def test_grid_fit_of_a_long_log_refuses_a_wandering_clock_on_its_prefix() -> Non
 
     rng = np.random.default_rng(12)
     n = 5 * GRID_PREFIX
-    for t in (_late(n, rng), _late(n, rng, late=0.3)[np.arange(n) % 997 != 5],  # late stamps, rows missing
-              np.arange(n) * 1e-3 + rng.uniform(-0.2e-3, 0.2e-3, n)):  # fmt: skip
+    for t in (
+        _late(n, rng),
+        _late(n, rng, late=0.3)[np.arange(n) % 997 != 5],  # late stamps, rows missing
+        np.arange(n) * 1e-3 + rng.uniform(-0.2e-3, 0.2e-3, n),
+    ):
         g = fit_grid(t)
         assert g is not None and abs(g.step - 1e-3) < 1e-8
         full = _fit_grid(t, 0.3, drift=True)
         assert full is not None and np.array_equal(g.k, full.k)
-    for t in (np.cumsum(1e-3 * (1.0 + 0.2 * rng.uniform(-1.0, 1.0, n))),  # refused on the prefix
-              np.concatenate([np.arange(n // 2), n // 2 + 0.4 + np.arange(n - n // 2)]) * 1e-3):  # a phase step late
+    for t in (
+        np.cumsum(1e-3 * (1.0 + 0.2 * rng.uniform(-1.0, 1.0, n))),  # refused on the prefix
+        np.concatenate([np.arange(n // 2), n // 2 + 0.4 + np.arange(n - n // 2)]) * 1e-3,
+    ):  # a phase step late
         assert fit_grid(t) is None and _fit_grid(t, 0.3, drift=True) is None
     assert _fit_grid(np.cumsum(1e-3 * (1.0 + 0.2 * rng.uniform(-1.0, 1.0, GRID_PREFIX))), 0.9, drift=False) is None
 
@@ -361,8 +381,10 @@ def test_streaming_takes_the_grid_after_a_run_of_stamps_on_it() -> None:
     np.testing.assert_array_equal(got[:, 2], want[:, 2])
     # and the block API takes the same intervals
     blocks = SlipDetector(c, rate=1000.0, mu=0.588, noise=0.004)
-    parts = [blocks.update_many(run.ft[a : a + 700], run.fn[a : a + 700], None, t[a : a + 700])
-             for a in range(0, len(run), 700)]  # fmt: skip
+    parts = [
+        blocks.update_many(run.ft[a : a + 700], run.fn[a : a + 700], None, t[a : a + 700])
+        for a in range(0, len(run), 700)
+    ]
     np.testing.assert_allclose(np.concatenate([p[0] for p in parts]), got[:, 0], rtol=0, atol=1e-12)
     # a stamp far off the grid: taken as it is, and the grid anchored again there
     det.update(0.8, 2.0, 0.0, t[-1] + 1.45e-3)
@@ -387,6 +409,8 @@ def test_cli_says_when_it_used_the_grid(tmp_path, capsys) -> None:  # type: igno
     assert main(["detect", str(path), "--contact", "ramp-to-slip", "--mu", "0.588", "-o", str(out)]) == 0
     text = capsys.readouterr().out
     assert "clock grid" in text and "stamping noise" in text
-    assert main(["detect", str(path), "--contact", "ramp-to-slip", "--mu", "0.588", "-o", str(out),
-                 "--timing", "stamps"]) == 0  # fmt: skip
+    assert (
+        main(["detect", str(path), "--contact", "ramp-to-slip", "--mu", "0.588", "-o", str(out), "--timing", "stamps"])
+        == 0
+    )
     assert "clock irregular" in capsys.readouterr().out

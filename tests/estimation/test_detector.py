@@ -30,9 +30,10 @@ def shaken():
 
 def _stream(run, mu, noise, times=False, method="kf"):
     det = SlipDetector(run.scenario.contact, rate=run.scenario.sensor.rate, method=method, mu=mu, noise=noise)
-    out = [det.update(f, n, b, t) if times else det.update(f, n, b)
-           for f, n, b, t in zip(run.ft.tolist(), run.fn.tolist(), run.base.tolist(), run.t.tolist(),
-                                 strict=True)]  # fmt: skip
+    out = [
+        det.update(f, n, b, t) if times else det.update(f, n, b)
+        for f, n, b, t in zip(run.ft.tolist(), run.fn.tolist(), run.base.tolist(), run.t.tolist(), strict=True)
+    ]
     r, s, a = (np.array(x) for x in zip(*out, strict=True))
     return r, s, a.astype(bool)
 
@@ -143,12 +144,15 @@ def test_unknown_method_and_bad_mu_are_refused() -> None:
         SlipDetector(contact, rate=1000.0, mu=-1.0, noise=0.004)
 
 
-@pytest.mark.parametrize("bad", [
-    {"t": [0.0, 0.002, 0.001], "ft": [0, 0, 0], "fn": [1, 1, 1]},
-    {"t": [0.0, 0.001, 0.001], "ft": [0, 0, 0], "fn": [1, 1, 1]},
-    {"t": [], "ft": [], "fn": []},
-    {"t": [0.0, 0.001], "ft": [0, 0]},
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "bad",
+    [
+        {"t": [0.0, 0.002, 0.001], "ft": [0, 0, 0], "fn": [1, 1, 1]},
+        {"t": [0.0, 0.001, 0.001], "ft": [0, 0, 0], "fn": [1, 1, 1]},
+        {"t": [], "ft": [], "fn": []},
+        {"t": [0.0, 0.001], "ft": [0, 0]},
+    ],
+)
 def test_bad_logs_are_refused(bad) -> None:
     with pytest.raises(EstimationError):
         detect(bad, load_scenario("ramp-to-slip").contact)
@@ -172,8 +176,9 @@ def test_predictive_cone_rows_extrapolate_the_stuck_model_at_constant_jerk() -> 
     vb = lambda s: c[1] + 2 * c[2] * s + 3 * c[3] * s**2  # noqa: E731
     b = np.array([xb(-j * dt) for j in range(4)])
     for h, T in enumerate(0.01 * np.arange(1, 5) / 4):
-        sol = solve_ivp(lambda s, x: model.A @ x + model.B @ np.array([xb(s), vb(s)]), (0.0, T), x0,
-                        rtol=1e-11, atol=1e-13)  # fmt: skip
+        sol = solve_ivp(
+            lambda s, x: model.A @ x + model.B @ np.array([xb(s), vb(s)]), (0.0, T), x0, rtol=1e-11, atol=1e-13
+        )
         ft = model.C @ sol.y[:, -1] + model.D @ np.array([xb(T), vb(T)])
         assert px[h] @ x0 + pb[h] @ b == pytest.approx(ft, abs=1e-6)
 
@@ -193,6 +198,8 @@ def test_predictive_cone_announces_the_shaken_slips_earlier() -> None:
     run = simulate("hold-shake-slip")
     on = detect(run, run.scenario.contact, mu=0.588).alarm
     off = detect(run, run.scenario.contact, mu=0.588, settings=DetectorSettings(predict_horizon=0.0)).alarm
-    first = lambda a: [float(run.t[np.flatnonzero(a & (run.t >= e.onset - 0.05))[0]] - e.onset)  # noqa: E731
-                       for e in run.events()]  # fmt: skip
+
+    def first(a: np.ndarray) -> list[float]:
+        return [float(run.t[np.flatnonzero(a & (run.t >= e.onset - 0.05))[0]] - e.onset) for e in run.events()]
+
     assert np.median(first(on)) < np.median(first(off)) - 0.01

@@ -83,8 +83,9 @@ def test_a_stuck_contact_under_load_steps_does_not_slide() -> None:
 def test_streaming_equals_batch() -> None:
     run = _dithered("payload-bump")
     res = sg.detect(run, run.scenario.contact, method="dither", noise=0.004)
-    det = sg.SlipDetector(run.scenario.contact, rate=RATE, method="dither", noise=0.004,
-                          dither_frequency=res.dither_frequency)  # fmt: skip
+    det = sg.SlipDetector(
+        run.scenario.contact, rate=RATE, method="dither", noise=0.004, dither_frequency=res.dither_frequency
+    )
     out = np.array([det.update(a, b, 0.0, t) for a, b, t in zip(run.ft, run.fn, run.t, strict=True)])
     np.testing.assert_allclose(out[:, 0], res.residual, atol=1e-9, equal_nan=True)
     np.testing.assert_allclose(out[:, 1], res.statistic, atol=1e-9, equal_nan=True)
@@ -105,8 +106,16 @@ def test_a_lower_bandwidth_is_quieter_and_later() -> None:
     t = np.arange(20000) / RATE
     fn = 2.0 + 0.06 * np.sin(2 * np.pi * 40.0 * t)
     ft = 0.5 + 0.004 * rng.standard_normal(t.size)
-    s2, s6 = (float(np.median(detect_dither(t, ft, fn, Contact(pad="rigid"), RATE, 0.004, 40.0,
-                                            DitherSettings(bandwidth=bw)).sigma[4000:])) for bw in (2.0, 6.0))
+    s2, s6 = (
+        float(
+            np.median(
+                detect_dither(t, ft, fn, Contact(pad="rigid"), RATE, 0.004, 40.0, DitherSettings(bandwidth=bw)).sigma[
+                    4000:
+                ]
+            )
+        )
+        for bw in (2.0, 6.0)
+    )
     assert s6 / s2 == pytest.approx(math.sqrt(6.0 / 2.0), rel=0.1)
 
 
@@ -143,20 +152,33 @@ def test_the_command_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) ->
     log, out = tmp_path / "log.csv", tmp_path / "out.csv"
     _dithered("ramp-to-slip").to_csv(str(log))
     png = tmp_path / "out.png"
-    assert main(["detect", str(log), "--contact", "ramp-to-slip", "--method", "dither", "-o", str(out),
-                 "--plot", str(png)]) == 0
+    assert (
+        main(
+            ["detect", str(log), "--contact", "ramp-to-slip", "--method", "dither", "-o", str(out), "--plot", str(png)]
+        )
+        == 0
+    )
     assert png.stat().st_size > 1000
     said = capsys.readouterr().out
     assert "slip displacement not estimated" in said
     assert "dither at 40.29 Hz, fn amplitude 59.9 mN" in said and "mu_hat 0.599" in said
     header = out.read_text().splitlines()[0].split(",")
-    assert header == ["t", "residual", "statistic", "alarm", "sliding", "slip_velocity", "slip_displacement", "mu_hat",
-                      "mu_std", "tellable"]
+    assert header == [
+        "t",
+        "residual",
+        "statistic",
+        "alarm",
+        "sliding",
+        "slip_velocity",
+        "slip_displacement",
+        "mu_hat",
+        "mu_std",
+        "tellable",
+    ]
     bad = tmp_path / "bad.csv"
     assert main(["detect", str(log), "--contact", "ramp-to-slip", "--dither-frequency", "40", "-o", str(bad)]) == 2
     assert "option of method 'dither'" in capsys.readouterr().err
     assert not bad.exists()
-
 
 
 def _spiked(run: sg.sim.Run, k: int, size: float) -> dict[str, np.ndarray]:
@@ -181,8 +203,13 @@ def test_a_spike_is_an_outlier_not_a_slide(tmp_path: Path, capsys: pytest.Captur
         assert np.count_nonzero(res.sliding != clean.sliding) <= 3, size
     log, out = tmp_path / "spiked.csv", tmp_path / "out.csv"
     spiked = _spiked(run, k, 1000.0)
-    np.savetxt(log, np.column_stack([spiked[c] for c in ("t", "ft", "fn", "base")]), delimiter=",",
-               header="t,ft,fn,base", comments="")  # fmt: skip
+    np.savetxt(
+        log,
+        np.column_stack([spiked[c] for c in ("t", "ft", "fn", "base")]),
+        delimiter=",",
+        header="t,ft,fn,base",
+        comments="",
+    )
     assert main(["detect", str(log), "--contact", "ramp-to-slip", "--method", "dither", "-o", str(out)]) == 0
     assert "sensor faults: 0 lost sample(s), 1 outlier(s), 0 gap(s)" in capsys.readouterr().out
 
@@ -237,8 +264,9 @@ def test_streaming_screens_as_batch() -> None:
     spiked = _spiked(run, 1500, 1000.0)
     res = sg.detect(spiked, run.scenario.contact, method="dither", noise=0.004)
     assert len(res.outliers) == 1
-    det = sg.SlipDetector(run.scenario.contact, rate=RATE, method="dither", noise=0.004,
-                          dither_frequency=res.dither_frequency)  # fmt: skip
+    det = sg.SlipDetector(
+        run.scenario.contact, rate=RATE, method="dither", noise=0.004, dither_frequency=res.dither_frequency
+    )
     out = np.array([det.update(a, b, 0.0, t) for a, b, t in zip(spiked["ft"], run.fn, run.t, strict=True)])
     np.testing.assert_allclose(out[:, 1], res.statistic, atol=1e-9, equal_nan=True)
     np.testing.assert_array_equal(out[:, 2].astype(bool), res.alarm)

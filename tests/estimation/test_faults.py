@@ -104,9 +104,12 @@ def test_a_streaming_pause_restarts_the_filters_and_equals_batch(shaken) -> None
     log = _log(shaken, keep)
     batch = _detect(log, shaken)
     det = SlipDetector(shaken.scenario.contact, rate=1000.0, mu=MU, noise=NOISE)
-    out = [det.update(f, n, b, t) for f, n, b, t in zip(log["ft"].tolist(), log["fn"].tolist(),
-                                                        log["base"].tolist(), log["t"].tolist(),
-                                                        strict=True)]  # fmt: skip
+    out = [
+        det.update(f, n, b, t)
+        for f, n, b, t in zip(
+            log["ft"].tolist(), log["fn"].tolist(), log["base"].tolist(), log["t"].tolist(), strict=True
+        )
+    ]
     np.testing.assert_allclose([o[0] for o in out], batch.residual, rtol=0, atol=1e-9)
     assert det.restarts == 1 and len(batch.restarts) == 1
     assert not any(o[2] for o in out)
@@ -283,8 +286,16 @@ def test_clean_runs_have_no_outliers(name: str) -> None:
 
 
 @pytest.mark.parametrize("noise", [NOISE, None])
-@pytest.mark.parametrize("bad", [(None, 2.0, 0.0, None), ("0.1", 2.0, 0.0, None), (0.1, None, 0.0, None),
-                                 (0.1, 2.0, "x", None), (0.1, 2.0, 0.0, "0.3")])  # fmt: skip
+@pytest.mark.parametrize(
+    "bad",
+    [
+        (None, 2.0, 0.0, None),
+        ("0.1", 2.0, 0.0, None),
+        (0.1, None, 0.0, None),
+        (0.1, 2.0, "x", None),
+        (0.1, 2.0, 0.0, "0.3"),
+    ],
+)
 def test_non_numbers_are_refused_at_the_call_and_the_state_is_kept(steps, noise, bad) -> None:
     contact = steps.scenario.contact
     det = SlipDetector(contact, rate=1000.0, mu=MU, noise=noise)
@@ -298,7 +309,6 @@ def test_non_numbers_are_refused_at_the_call_and_the_state_is_kept(steps, noise,
                 det.update(*bad)
         a, b = det.update(*args), ref.update(*args)
         assert a == b or (math.isnan(a[0]) and math.isnan(b[0]) and a[1:] == b[1:])
-
 
 
 @pytest.mark.parametrize("bad", [np.array(0.1), np.array([0.1]), b"0.1", 1j, [0.1]])
@@ -338,18 +348,21 @@ def test_the_step_entry_point_falls_back_to_the_step_on_arrays_it_was_not_compil
     assert _kernel.step_entry(mats, design.cst, design.par, np.asfortranarray(st), sc) is _kernel._step_late
     assert _kernel.step_entry(mats, design.cst, design.par, st, sc.astype(np.float32)) is _kernel._step_late
 
+
 # --- start-up --------------------------------------------------------------------------------------
 
 
 def _shaken_from_rest(grip: float, amplitude: float, frequency: float):
     sc = load_scenario("hold-shake-noslip")
-    sc = sc.replace(base=Signal((Component("sine", {"amplitude": amplitude, "frequency": frequency}),)),
-                    grip=Signal((Component("constant", {"value": grip}),)), duration=0.5)  # fmt: skip
+    sc = sc.replace(
+        base=Signal((Component("sine", {"amplitude": amplitude, "frequency": frequency}),)),
+        grip=Signal((Component("constant", {"value": grip}),)),
+        duration=0.5,
+    )
     return simulate(sc)
 
 
-@pytest.mark.parametrize(("grip", "amplitude", "frequency", "mu"), [(2.5, 0.008, 3.0, None),
-                                                                    (3.5, 0.004, 6.0, MU)])  # fmt: skip
+@pytest.mark.parametrize(("grip", "amplitude", "frequency", "mu"), [(2.5, 0.008, 3.0, None), (3.5, 0.004, 6.0, MU)])
 def test_a_base_at_full_speed_at_t0_raises_no_alarm_while_the_filters_settle(grip, amplitude, frequency, mu):
     # the base starts at 0.15 m/s with the contact at rest; the contact holds (no ground-truth slip)
     run = _shaken_from_rest(grip, amplitude, frequency)
@@ -384,8 +397,23 @@ def _run_kernel(run, design, cst):
     n = len(run)
     res, stat, alarm, status = np.empty(n), np.empty(n), np.zeros(n, dtype=bool), np.zeros(n, dtype=np.int8)
     kidx = np.zeros(n, dtype=np.int32)
-    _kernel.run(mats, cst, design.par, st, sc, run.ft, run.fn, run.base, kidx, np.array([design.dt]),
-                *design.run_args(False), res, stat, alarm, status)  # fmt: skip
+    _kernel.run(
+        mats,
+        cst,
+        design.par,
+        st,
+        sc,
+        run.ft,
+        run.fn,
+        run.base,
+        kidx,
+        np.array([design.dt]),
+        *design.run_args(False),
+        res,
+        stat,
+        alarm,
+        status,
+    )
     return res
 
 
@@ -419,8 +447,20 @@ def _kernel_outputs(run, design, par):
     st, sc = design.fresh_state()
     n = len(run)
     out = np.empty(n), np.empty(n), np.zeros(n, dtype=bool), np.zeros(n, dtype=np.int8)
-    _kernel.run(mats, design.cst, par, st, sc, run.ft, run.fn, run.base, np.zeros(n, dtype=np.int32),
-                np.array([design.dt]), *design.run_args(False), *out)  # fmt: skip
+    _kernel.run(
+        mats,
+        design.cst,
+        par,
+        st,
+        sc,
+        run.ft,
+        run.fn,
+        run.base,
+        np.zeros(n, dtype=np.int32),
+        np.array([design.dt]),
+        *design.run_args(False),
+        *out,
+    )
     return out, st, sc
 
 
@@ -461,8 +501,10 @@ def test_an_ill_conditioned_modal_form_falls_back_to_the_loop_as_written(monkeyp
     (r, _, a, _), _, _ = _kernel_outputs(run, design, design.par)
     st, sc = design.fresh_state()
     mats = design.mats(np.array([design.dt, design.dt]))
-    one = [_kernel.step(mats, design.cst, design.par, st, sc, f, n, b, 0, design.dt)
-           for f, n, b in zip(run.ft, run.fn, run.base, strict=True)]  # fmt: skip
+    one = [
+        _kernel.step(mats, design.cst, design.par, st, sc, f, n, b, 0, design.dt)
+        for f, n, b in zip(run.ft, run.fn, run.base, strict=True)
+    ]
     np.testing.assert_array_equal(r, [o[0] for o in one])
     np.testing.assert_array_equal(a, [o[2] for o in one])
 

@@ -40,8 +40,9 @@ def _log(name: str, duration: float = 2.0, *, base: bool = True, load: bool = Tr
     r = simulate(scenario)
     keep_base = base and bool(scenario.base.components)
     keep_load = load and bool(scenario.load.components)
-    log = Log.from_arrays(r.t, r.ft, r.fn, r.base if keep_base else None, load=r.load if keep_load else None,
-                          source=name)  # fmt: skip
+    log = Log.from_arrays(
+        r.t, r.ft, r.fn, r.base if keep_base else None, load=r.load if keep_load else None, source=name
+    )
     return log, scenario.contact
 
 
@@ -147,9 +148,13 @@ def test_lost_samples_are_skipped(explore: tuple[Log, Contact]) -> None:
 
 @pytest.mark.parametrize(
     ("free", "needle"),
-    [("", "no free parameter"), ("sigma0,bogus", "unknown parameter 'bogus'"), (("M",), "M cannot be fitted"),
-     ("mu_d,mu_d", "twice")],
-)  # fmt: skip
+    [
+        ("", "no free parameter"),
+        ("sigma0,bogus", "unknown parameter 'bogus'"),
+        (("M",), "M cannot be fitted"),
+        ("mu_d,mu_d", "twice"),
+    ],
+)
 def test_bad_free_sets(explore: tuple[Log, Contact], free: object, needle: str) -> None:
     log, truth = explore
     with pytest.raises(EstimationError, match=needle):

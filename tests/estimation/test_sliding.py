@@ -81,8 +81,9 @@ def test_streaming_and_blocks_equal_the_batch(wet: slipguard.Run) -> None:
 def test_lost_samples_give_no_velocity_and_hold_the_rest(wet: slipguard.Run) -> None:
     ft = wet.ft.copy()
     ft[2000:2005] = np.nan
-    res = slipguard.detect({"t": wet.t, "ft": ft, "fn": wet.fn, "base": wet.base}, wet.scenario.contact, mu=0.588,
-                           sliding=True)
+    res = slipguard.detect(
+        {"t": wet.t, "ft": ft, "fn": wet.fn, "base": wet.base}, wet.scenario.contact, mu=0.588, sliding=True
+    )
     assert np.all(np.isnan(res.slip_velocity[2000:2005]))
     assert res.sliding[2000:2005].all()  # held through the lost samples
     assert np.all(np.diff(res.slip_displacement) >= 0)

@@ -36,7 +36,10 @@ def test_the_committed_module_is_what_the_generator_writes(generator: ModuleType
 
 
 def test_check_reports_a_module_that_drifted(
-    generator: ModuleType, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str],
+    generator: ModuleType,
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
 ) -> None:
     copy = tmp_path / "_unrolled.py"
     copy.write_text(generator.generated_module(), encoding="utf-8")

@@ -75,9 +75,13 @@ def test_force_only_finds_the_abrupt_slips(runs) -> None:
 @pytest.mark.parametrize("changes", [{"k": 0.7}, {"M": 1.3}, {"sigma0": 0.7, "m": 1.3, "beta": 1.3}])
 def test_kf_survives_parameter_errors_of_30_percent(runs, changes) -> None:
     def wrong(c):
-        return c.replace(**{p: getattr(c, p) * f for p, f in changes.items()
-                            if not isinstance(getattr(c, p), str)
-                            and not (c.rigid_pad and p in ("k", "m", "beta"))})  # fmt: skip
+        return c.replace(
+            **{
+                p: getattr(c, p) * f
+                for p, f in changes.items()
+                if not isinstance(getattr(c, p), str) and not (c.rigid_pad and p in ("k", "m", "beta"))
+            }
+        )
 
     s = summarise(evaluate_runs(runs, ("kf",), "mu", contact_of=wrong))
     assert s.detected >= 0.9 * s.events

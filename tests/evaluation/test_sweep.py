@@ -22,8 +22,18 @@ from slipguard.sim import simulate
 #: a 0.5 s run that slips at about 0.3 s (load ramped at 4 N/s on a 2 N grip)
 DOC: dict[str, Any] = {
     "duration": 0.5,
-    "contact": {"m": 0.002, "k": 2000.0, "beta": 2.0, "M": 0.1, "sigma0": 1.0e4, "sigma1": 10.0,
-                "sigma2": 0.1, "mu_s": 0.8, "mu_d": 0.6, "nu0": 1.0e-3},
+    "contact": {
+        "m": 0.002,
+        "k": 2000.0,
+        "beta": 2.0,
+        "M": 0.1,
+        "sigma0": 1.0e4,
+        "sigma1": 10.0,
+        "sigma2": 0.1,
+        "mu_s": 0.8,
+        "mu_d": 0.6,
+        "nu0": 1.0e-3,
+    },
     "sensor": {"rate": 1000.0, "noise_t": 0.004, "noise_n": 0.004, "seed": 7},
     "load": [{"kind": "ramp", "rate": 4.0}],
     "grip": [{"kind": "constant", "value": 2.0}],
@@ -45,21 +55,38 @@ def serial(scenario: Scenario) -> sw.SweepResult:
 # ---------------------------------------------------------------- names and ranges
 
 
-@pytest.mark.parametrize(("name", "dotted"), [("mu_s", "contact.mu_s"), ("contact.mu_s", "contact.mu_s"),
-                                              ("noise_t", "sensor.noise_t"), ("tau", "actuator.tau"),
-                                              ("utilisation", "truth.utilisation"),
-                                              ("duration", "duration")])  # fmt: skip
+@pytest.mark.parametrize(
+    ("name", "dotted"),
+    [
+        ("mu_s", "contact.mu_s"),
+        ("contact.mu_s", "contact.mu_s"),
+        ("noise_t", "sensor.noise_t"),
+        ("tau", "actuator.tau"),
+        ("utilisation", "truth.utilisation"),
+        ("duration", "duration"),
+    ],
+)
 def test_names_resolve_bare_or_dotted(name: str, dotted: str) -> None:
     assert sw.resolve_name(name) == dotted
 
 
 @pytest.mark.parametrize(
     ("spec", "words"),
-    [("foo=1:2:3", "is no such scenario parameter"), ("sensor.mu_s=1:2:3", "no such"), ("mu_s=a:1:3", "not a number"),
-     ("mu_s=0.9:0.5:3", "must be <="), ("mu_s=0:1:3", "outside its range"), ("dropout=0:1:2", "[0, 1)"),
-     ("noise_t=0:1:0", ">= 1"), ("mu_s=0.5:1", "NAME=LO:HI:N"), ("mu_s", "expected NAME=LO:HI:N"),
-     ("delay=0:1:3", "whole numbers"), ("mu_s=0.5:0.5:3", "equal values"), ("utilisation=0.5:1.5:3", "(0, 1]")],
-)  # fmt: skip
+    [
+        ("foo=1:2:3", "is no such scenario parameter"),
+        ("sensor.mu_s=1:2:3", "no such"),
+        ("mu_s=a:1:3", "not a number"),
+        ("mu_s=0.9:0.5:3", "must be <="),
+        ("mu_s=0:1:3", "outside its range"),
+        ("dropout=0:1:2", "[0, 1)"),
+        ("noise_t=0:1:0", ">= 1"),
+        ("mu_s=0.5:1", "NAME=LO:HI:N"),
+        ("mu_s", "expected NAME=LO:HI:N"),
+        ("delay=0:1:3", "whole numbers"),
+        ("mu_s=0.5:0.5:3", "equal values"),
+        ("utilisation=0.5:1.5:3", "(0, 1]"),
+    ],
+)
 def test_bad_vary_is_one_clear_error(spec: str, words: str) -> None:
     with pytest.raises(ScenarioError, match=None) as info:
         sw.parse_vary(spec)
@@ -164,8 +191,9 @@ def increase_only(scenario: Scenario, mu_factor: float = MU_FACTOR) -> Any:
     """A controller factory: the increase-only baseline as the sweep builds it by name."""
     from slipguard.control import IncreaseOnlyGrip
 
-    return IncreaseOnlyGrip(scenario.contact, rate=scenario.sensor.rate, mu=mu_factor * scenario.contact.mu_d,
-                            actuator=scenario.actuator)
+    return IncreaseOnlyGrip(
+        scenario.contact, rate=scenario.sensor.rate, mu=mu_factor * scenario.contact.mu_d, actuator=scenario.actuator
+    )
 
 
 def test_a_controller_factory_gives_the_rows_of_the_same_controller_by_name(scenario: Scenario) -> None:
@@ -177,8 +205,9 @@ def test_a_controller_factory_gives_the_rows_of_the_same_controller_by_name(scen
         res = sw.sweep(base, vary, controller=factory, seed=3, workers=0, progress=False)
         assert res.mode == "control" and res.meta["controller"] == "increase_only"
         assert res.rows == named.rows
-    other = sw.sweep(base, vary, controller=functools.partial(increase_only, mu_factor=0.5), seed=3, workers=0,
-                     progress=False)
+    other = sw.sweep(
+        base, vary, controller=functools.partial(increase_only, mu_factor=0.5), seed=3, workers=0, progress=False
+    )
     assert [r["fn_mean"] for r in other.rows] != [r["fn_mean"] for r in named.rows]  # the factory's mu is used
 
 
@@ -188,35 +217,61 @@ def _bad_controllers(scenario: Scenario) -> dict[str, tuple[Any, str, str]]:
 
     one = increase_only(scenario)
     return {
-        "no-argument": (lambda: one, "kf", "controller: the factory <lambda> is called with one argument, the "
-                                           "point's Scenario, and cannot be"),
-        "not-a-controller": (lambda s: None, "kf", "controller: the factory <lambda> returned NoneType, not a "
-                                                   r"controller \(an object with update"),
-        "the-same-twice": (lambda s: one, "kf", "controller: the factory <lambda> returned the same object twice; "
-                                                "each point needs a fresh controller"),
-        "an-object": (one, "kf", r"controller: a sweep builds a fresh controller for each point, so it takes a name "
-                                 r"\(kf, .*\) or a factory .*, not a controller object \(IncreaseOnlyGrip\)"),
+        "no-argument": (
+            lambda: one,
+            "kf",
+            "controller: the factory <lambda> is called with one argument, the point's Scenario, and cannot be",
+        ),
+        "not-a-controller": (
+            lambda s: None,
+            "kf",
+            "controller: the factory <lambda> returned NoneType, not a "
+            r"controller \(an object with update",
+        ),
+        "the-same-twice": (
+            lambda s: one,
+            "kf",
+            "controller: the factory <lambda> returned the same object twice; each point needs a fresh controller",
+        ),
+        "an-object": (
+            one,
+            "kf",
+            r"controller: a sweep builds a fresh controller for each point, so it takes a name "
+            r"\(kf, .*\) or a factory .*, not a controller object \(IncreaseOnlyGrip\)",
+        ),
         "a-class": (IncreaseOnlyGrip, "kf", r"not a controller class \(IncreaseOnlyGrip\)"),
-        "a-number": (42, "kf", r"controller must be a name \(kf, constant, increase-only, cone\) or a factory "
-                               "called with each point's Scenario that returns a fresh controller; got int"),
-        "a-method": (increase_only, "cone", "method='cone' would be ignored: it sets the detector of a controller "
-                                            "given by name, and controller is a factory"),
+        "a-number": (
+            42,
+            "kf",
+            r"controller must be a name \(kf, constant, increase-only, cone\) or a factory "
+            "called with each point's Scenario that returns a fresh controller; got int",
+        ),
+        "a-method": (
+            increase_only,
+            "cone",
+            "method='cone' would be ignored: it sets the detector of a controller "
+            "given by name, and controller is a factory",
+        ),
     }
 
 
-@pytest.mark.parametrize("case", ["no-argument", "not-a-controller", "the-same-twice", "an-object", "a-class",
-                                  "a-number", "a-method"])
-def test_a_bad_controller_is_refused_before_any_run(scenario: Scenario, case: str,
-                                                     monkeypatch: pytest.MonkeyPatch) -> None:
+@pytest.mark.parametrize(
+    "case", ["no-argument", "not-a-controller", "the-same-twice", "an-object", "a-class", "a-number", "a-method"]
+)
+def test_a_bad_controller_is_refused_before_any_run(
+    scenario: Scenario, case: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
     controller, method, words = _bad_controllers(_closed_loop(scenario))[case]
     monkeypatch.setattr(sw, "_execute", None)  # no run may start
     with pytest.raises(sw.SweepArgumentError, match=words):
-        sw.sweep(_closed_loop(scenario), ["mu_s=0.7:0.9:2"], controller=controller, method=method, workers=0,
-                 progress=False)
+        sw.sweep(
+            _closed_loop(scenario), ["mu_s=0.7:0.9:2"], controller=controller, method=method, workers=0, progress=False
+        )
 
 
 def test_a_factory_that_cannot_be_pickled_is_refused_before_the_cluster_starts(
-    scenario: Scenario, monkeypatch: pytest.MonkeyPatch,
+    scenario: Scenario,
+    monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     import threading
 
@@ -228,8 +283,11 @@ def test_a_factory_that_cannot_be_pickled_is_refused_before_the_cluster_starts(
             return increase_only(s)
 
     monkeypatch.setattr(sw, "_run_dask", None)  # no cluster may start
-    with pytest.raises(sw.SweepArgumentError, match=r"controller: the factory holding_a_lock cannot be pickled for "
-                                                    r"the Dask workers \(TypeError: cannot pickle '_thread.lock'"):
+    with pytest.raises(
+        sw.SweepArgumentError,
+        match=r"controller: the factory holding_a_lock cannot be pickled for "
+        r"the Dask workers \(TypeError: cannot pickle '_thread.lock'",
+    ):
         sw.sweep(_closed_loop(scenario), ["mu_s=0.7:0.9:2"], controller=holding_a_lock, workers=1, progress=False)
     res = sw.sweep(_closed_loop(scenario), ["mu_s=0.7:0.9:2"], controller=holding_a_lock, workers=0, progress=False)
     assert len(res.rows) == 2  # serially it needs no pickling
@@ -254,8 +312,9 @@ def test_result_table_json_and_pandas(serial: sw.SweepResult, tmp_path: Any) -> 
     assert list(df.index) == [0, 1, 2, 3] and "fa_per_min" in df.columns
 
 
-def test_without_dask_it_runs_serially_with_a_warning(monkeypatch: pytest.MonkeyPatch, scenario: Scenario,
-                                                     serial: sw.SweepResult) -> None:  # fmt: skip
+def test_without_dask_it_runs_serially_with_a_warning(
+    monkeypatch: pytest.MonkeyPatch, scenario: Scenario, serial: sw.SweepResult
+) -> None:
     monkeypatch.setattr(sw, "_distributed", lambda: None)
     with pytest.warns(RuntimeWarning, match="slipguard\\[sweep\\]"):
         res = sw.sweep(scenario, VARY, seed=3, workers=2, progress=False)
@@ -272,9 +331,12 @@ def client() -> Any:
     distributed = pytest.importorskip("distributed")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
-                                      silence_logs=40) as cluster,  \
-                distributed.Client(cluster, timeout=60) as c:  # fmt: skip
+        with (
+            distributed.LocalCluster(
+                n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=40
+            ) as cluster,
+            distributed.Client(cluster, timeout=60) as c,
+        ):
             c.wait_for_workers(2, timeout=60)
             yield c
 
@@ -291,8 +353,9 @@ def test_two_dask_workers_give_the_serial_table(client: Any, scenario: Scenario,
     mu_factor = MU_FACTOR
     base = _closed_loop(scenario)
     factory = lambda s: increase_only(s, mu_factor)  # noqa: E731 - a closure, pickled by value
-    on_dask = sw.sweep(base, ["mu_s=0.7:0.9:2"], controller=factory, seed=3, scheduler=client, progress=False,
-                       timeout=TIMEOUT)
+    on_dask = sw.sweep(
+        base, ["mu_s=0.7:0.9:2"], controller=factory, seed=3, scheduler=client, progress=False, timeout=TIMEOUT
+    )
     serially = sw.sweep(base, ["mu_s=0.7:0.9:2"], controller=factory, seed=3, workers=0, progress=False)
     assert on_dask.rows == serially.rows and on_dask.meta["backend"] == "dask"
 
@@ -301,8 +364,9 @@ def test_two_dask_workers_give_the_serial_table(client: Any, scenario: Scenario,
 def test_scheduler_address_and_random_draws(client: Any, scenario: Scenario) -> None:
     vary = ["mu_s=0.7:0.9", "noise_t=0.002:0.006"]
     local = sw.sweep(scenario, vary, samples=4, seed=11, workers=0, progress=False)
-    remote = sw.sweep(scenario, vary, samples=4, seed=11, scheduler=client.scheduler.address, progress=False,
-                      timeout=TIMEOUT)  # fmt: skip
+    remote = sw.sweep(
+        scenario, vary, samples=4, seed=11, scheduler=client.scheduler.address, progress=False, timeout=TIMEOUT
+    )
     assert remote.rows == local.rows and remote.meta["backend"] == "dask"
 
 

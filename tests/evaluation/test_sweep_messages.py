@@ -34,5 +34,7 @@ def test_samples_and_workers_are_named_as_sweep_takes_them() -> None:
 def test_the_command_line_prints_its_flags(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["sweep", "ramp-to-slip", "--vary", "mu_s=0.5:1", "--workers", "0", "--no-progress"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert err == ["slipguard sweep: error: --vary 'mu_s=0.5:1': a grid needs the number of values, NAME=LO:HI:N "
-                   "(LO:HI alone only with --samples)"]  # fmt: skip
+    assert err == [
+        "slipguard sweep: error: --vary 'mu_s=0.5:1': a grid needs the number of values, NAME=LO:HI:N "
+        "(LO:HI alone only with --samples)"
+    ]

@@ -27,8 +27,9 @@ def test_with_mu_hat_given_the_dithered_law_holds_every_object_through_the_fault
     assert np.isfinite(np.asarray(run["fn_cmd"], dtype=float)).all()
 
 
-mujoco_only = pytest.mark.skipif(importlib.util.find_spec("mujoco") is None,
-                                 reason='needs mujoco: pip install "slipguard[mujoco]"')  # fmt: skip
+mujoco_only = pytest.mark.skipif(
+    importlib.util.find_spec("mujoco") is None, reason='needs mujoco: pip install "slipguard[mujoco]"'
+)
 
 
 @mujoco_only

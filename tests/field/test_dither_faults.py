@@ -23,8 +23,15 @@ from slipguard.evaluation.dither_scores import dithered
 from slipguard.evaluation.scores import score_detection
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "field_dither_sliding.py"
-ENGINES = ["lugre", pytest.param("mujoco", marks=pytest.mark.skipif(
-    importlib.util.find_spec("mujoco") is None, reason='needs mujoco: pip install "slipguard[mujoco]"'))]
+ENGINES = [
+    "lugre",
+    pytest.param(
+        "mujoco",
+        marks=pytest.mark.skipif(
+            importlib.util.find_spec("mujoco") is None, reason='needs mujoco: pip install "slipguard[mujoco]"'
+        ),
+    ),
+]
 
 
 def _example() -> ModuleType:
@@ -42,8 +49,10 @@ MU = 0.98 * 0.6  # the kf detector's stand-in mu_hat (mu_d lowered by 2 %)
 
 @pytest.fixture(scope="module", params=ENGINES)
 def runs(request: pytest.FixtureRequest) -> dict[str, sg.sim.Run]:
-    return {name: sg.simulate(dithered(sg.load_scenario(name)), engine=request.param)
-            for name in ("ramp-to-slip", "hold-shake-noslip")}  # fmt: skip
+    return {
+        name: sg.simulate(dithered(sg.load_scenario(name)), engine=request.param)
+        for name in ("ramp-to-slip", "hold-shake-noslip")
+    }
 
 
 def _detect(log: dict[str, np.ndarray], run: sg.sim.Run, method: str) -> sg.DetectionResult:
@@ -112,16 +121,21 @@ def test_the_kf_detector_reports_each_spike_as_an_outlier(runs) -> None:
     run = runs["ramp-to-slip"]
     log, _ = inject(run, "spike")
     res = _detect(log, run, "kf")
-    np.testing.assert_allclose(res.outliers, log["t"][[len(log["t"]) // 5, len(log["t"]) // 2,
-                                                       4 * len(log["t"]) // 5]])  # fmt: skip
+    np.testing.assert_allclose(res.outliers, log["t"][[len(log["t"]) // 5, len(log["t"]) // 2, 4 * len(log["t"]) // 5]])
 
 
 def test_the_command_line_reads_a_faulted_dithered_log_and_says_what_it_met(runs, tmp_path, capsys) -> None:
     run = runs["ramp-to-slip"]
     log, _ = inject(run, "all")
     path = tmp_path / "faulted.csv"
-    np.savetxt(path, np.column_stack([log[c] for c in ("t", "ft", "fn", "base")]), delimiter=",",
-               header="t,ft,fn,base", comments="", fmt="%.10g")  # fmt: skip
+    np.savetxt(
+        path,
+        np.column_stack([log[c] for c in ("t", "ft", "fn", "base")]),
+        delimiter=",",
+        header="t,ft,fn,base",
+        comments="",
+        fmt="%.10g",
+    )
     out = tmp_path / "out.csv"
     assert main(["detect", str(path), "--contact", "ramp-to-slip", "--method", "dither", "-o", str(out)]) == 0
     text = capsys.readouterr().out
@@ -132,19 +146,34 @@ def test_the_command_line_reads_a_faulted_dithered_log_and_says_what_it_met(runs
     assert table["sliding"][-1] == 1
 
 
-@pytest.mark.parametrize(("edit", "expected"), [
-    (lambda lines: lines.__setitem__(102, ",".join([lines[102].split(",")[0], "abc", *lines[102].split(",")[2:]])),
-     "column ft, line 103: 'abc' is not a number"),
-    (lambda lines: lines.__setitem__(slice(None), [",".join(ln.split(",")[:2]) for ln in lines]),
-     "missing column(s) fn"),
-    (lambda lines: lines.__setitem__(501, lines[401]), "times must be strictly increasing"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("edit", "expected"),
+    [
+        (
+            lambda lines: lines.__setitem__(
+                102, ",".join([lines[102].split(",")[0], "abc", *lines[102].split(",")[2:]])
+            ),
+            "column ft, line 103: 'abc' is not a number",
+        ),
+        (
+            lambda lines: lines.__setitem__(slice(None), [",".join(ln.split(",")[:2]) for ln in lines]),
+            "missing column(s) fn",
+        ),
+        (lambda lines: lines.__setitem__(501, lines[401]), "times must be strictly increasing"),
+    ],
+)
 def test_a_malformed_log_is_refused_with_exit_2_and_no_output(runs, tmp_path, capsys, edit, expected) -> None:
     run = runs["ramp-to-slip"]
     log, _ = inject(run, "clean")
     path = tmp_path / "bad.csv"
-    np.savetxt(path, np.column_stack([log[c] for c in ("t", "ft", "fn", "base")]), delimiter=",",
-               header="t,ft,fn,base", comments="", fmt="%.10g")  # fmt: skip
+    np.savetxt(
+        path,
+        np.column_stack([log[c] for c in ("t", "ft", "fn", "base")]),
+        delimiter=",",
+        header="t,ft,fn,base",
+        comments="",
+        fmt="%.10g",
+    )
     lines = path.read_text().splitlines()
     edit(lines)
     path.write_text("\n".join(lines) + "\n")

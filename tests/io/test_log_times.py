@@ -20,8 +20,9 @@ N = 2000
 def _write_csv(path: Path, t: list[str], fn: np.ndarray | None = None) -> Path:
     k = np.arange(len(t))
     fn = 2.0 + 0.001 * k if fn is None else fn
-    rows = [f"{ti},{float(0.01 * ki)!r},{'' if np.isnan(f) else repr(float(f))}"
-            for ti, ki, f in zip(t, k, fn, strict=True)]
+    rows = [
+        f"{ti},{float(0.01 * ki)!r},{'' if np.isnan(f) else repr(float(f))}" for ti, ki, f in zip(t, k, fn, strict=True)
+    ]
     path.write_text("t,ft,fn\n" + "\n".join(rows) + "\n")
     return path
 
@@ -68,8 +69,9 @@ def test_times_of_a_run_are_kept_as_they_are(t0):
 def test_lost_samples_are_counted():
     fn = np.ones(N)
     fn[[3, 40, 41]] = np.nan
-    log = Log.from_arrays(T0_NS + np.arange(N, dtype=np.int64) * 1_000_000, np.zeros(N), fn, time_unit="ns",
-                          source="x.csv")  # fmt: skip
+    log = Log.from_arrays(
+        T0_NS + np.arange(N, dtype=np.int64) * 1_000_000, np.zeros(N), fn, time_unit="ns", source="x.csv"
+    )
     assert log_notes(log) == [
         f"warning: x.csv: 3 lost samples (NaN) of {N}",
         f"note: x.csv: times shifted to start at 0 (first time stamp {T0_NS * 1e-9:.3f} s)",

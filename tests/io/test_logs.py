@@ -104,9 +104,14 @@ def test_csv_lost_sample_is_nan_in_both_forces(tmp_path: Path) -> None:
 def test_csv_simulate_table_extra_columns_ignored(tmp_path: Path) -> None:
     path = tmp_path / "run.csv"
     data = {
-        "t": _t(), "ft": _ft(), "fn": _fn(), "ft_true": _ft(), "load": _ft(),
-        "base": np.zeros(N), "sliding": np.zeros(N, dtype=int),
-    }  # fmt: skip
+        "t": _t(),
+        "ft": _ft(),
+        "fn": _fn(),
+        "ft_true": _ft(),
+        "load": _ft(),
+        "base": np.zeros(N),
+        "sliding": np.zeros(N, dtype=int),
+    }
     write_csv(path, data)
     log = read_log(path)
     assert log.has_base

@@ -78,8 +78,10 @@ def test_cli_outputs_honour_the_umask(tmp_path, umask_027, capsys):
     ("outputs", "expected"),
     [
         ((("-o", "{d}/missing/out.csv"),), "{d}/missing/out.csv: folder {d}/missing does not exist (-o)"),
-        ((("-o", "{d}/out.csv"), ("--plot", "{d}/nope/fig.png")),
-         "{d}/nope/fig.png: folder {d}/nope does not exist (--plot)"),
+        (
+            (("-o", "{d}/out.csv"), ("--plot", "{d}/nope/fig.png")),
+            "{d}/nope/fig.png: folder {d}/nope does not exist (--plot)",
+        ),
         ((("--json", "{d}"),), "{d}: is a folder; expected a file name (--json)"),
         ((("-o", "{d}/out.png"), ("--plot", "{d}/out.png")), "{d}/out.png: the same file as -o (--plot)"),
     ],
@@ -104,12 +106,14 @@ def test_check_outputs_accepts_new_files_and_none(tmp_path):
 
 
 def test_write_rows_writes_text_and_full_precision_floats_byte_for_byte(tmp_path):
-    rows = [{"scenario": "lift-and-shake", "n": 3, "x": 12.0, "y": np.float64(0.1) + 0.2, "first": None},
-            {"scenario": 'a "b", c', "n": np.int64(0), "x": float("nan"), "y": -float("inf"), "lost": True}]
+    rows = [
+        {"scenario": "lift-and-shake", "n": 3, "x": 12.0, "y": np.float64(0.1) + 0.2, "first": None},
+        {"scenario": 'a "b", c', "n": np.int64(0), "x": float("nan"), "y": -float("inf"), "lost": True},
+    ]
     write_rows(tmp_path / "t.csv", ["scenario", "n", "x", "y", "first"], rows)
-    assert (tmp_path / "t.csv").read_bytes() == (b"scenario,n,x,y,first\r\n"
-                                                 b"lift-and-shake,3,12.0,0.30000000000000004,\r\n"
-                                                 b'"a ""b"", c",0,nan,-inf,\r\n')
+    assert (tmp_path / "t.csv").read_bytes() == (
+        b'scenario,n,x,y,first\r\nlift-and-shake,3,12.0,0.30000000000000004,\r\n"a ""b"", c",0,nan,-inf,\r\n'
+    )
     with (tmp_path / "t.csv").open(newline="") as fh:
         back = list(csv.DictReader(fh))
     assert back[1]["scenario"] == 'a "b", c' and float(back[0]["y"]) == 0.1 + 0.2

@@ -41,8 +41,9 @@ def test_steady_state_is_the_fixed_point_of_the_bristles():
 
 #: a stiff, well-damped pad: the steady drag is stable (beta exceeds the Stribeck
 #: slope) and reached quickly (compliance 2e-5 m/N in series)
-DRAG_CONTACT = Contact(m=0.002, k=1e5, beta=50.0, M="fixed", sigma0=1e5, sigma1=10.0, sigma2=0.1,
-                       mu_s=0.8, mu_d=0.6, nu0=1e-3)  # fmt: skip
+DRAG_CONTACT = Contact(
+    m=0.002, k=1e5, beta=50.0, M="fixed", sigma0=1e5, sigma1=10.0, sigma2=0.1, mu_s=0.8, mu_d=0.6, nu0=1e-3
+)
 
 
 @pytest.mark.parametrize(
@@ -125,8 +126,9 @@ CONTACTS = {
     "compliant-free": Contact(),
     "compliant-fixed": Contact(M="fixed"),
     "rigid-free": Contact(pad="rigid"),
-    "stiff-canudas": Contact(m=1.0, k=2.0, beta=0.0, M=1.0, sigma0=1e5, sigma1=math.sqrt(1e5), sigma2=0.4,
-                             mu_s=1.5, mu_d=1.0, nu0=1e-3),
+    "stiff-canudas": Contact(
+        m=1.0, k=2.0, beta=0.0, M=1.0, sigma0=1e5, sigma1=math.sqrt(1e5), sigma2=0.4, mu_s=1.5, mu_d=1.0, nu0=1e-3
+    ),
 }
 
 
@@ -153,8 +155,19 @@ def random_state(rng: np.random.Generator, contact: Contact, regime: str):
     x1 = xb + rng.normal(0, 1e-4)
     x3 = rng.normal(0, 1e-2)
     y = np.array([x1, x2, x3, x4, z])
-    u = np.array([xb, dxb, rng.normal(0, 1.0), rng.normal(0, 2.0), rng.normal(0, 5.0), fn, rng.normal(0, 3.0),
-                  scale, rng.normal(0, 1.0)])  # fmt: skip
+    u = np.array(
+        [
+            xb,
+            dxb,
+            rng.normal(0, 1.0),
+            rng.normal(0, 2.0),
+            rng.normal(0, 5.0),
+            fn,
+            rng.normal(0, 3.0),
+            scale,
+            rng.normal(0, 1.0),
+        ]
+    )
     return y, u, vrel, s
 
 
@@ -202,12 +215,19 @@ def inputs_at(t: float) -> np.ndarray:
     """Smooth inputs with hand-written derivatives: u = [xb, xb', xb'', load, load', fn, fn', scale, scale']."""
     w1, w2, w3, w4 = 2 * math.pi * 3.0, 2 * math.pi * 1.3, 2 * math.pi * 2.0, 2 * math.pi * 0.7
     a = 1e-3
-    return np.array([
-        a * math.sin(w1 * t), a * w1 * math.cos(w1 * t), -a * w1 * w1 * math.sin(w1 * t),
-        0.5 * math.sin(w2 * t), 0.5 * w2 * math.cos(w2 * t),
-        2.0 + math.sin(w3 * t), w3 * math.cos(w3 * t),
-        1.0 + 0.3 * math.sin(w4 * t), 0.3 * w4 * math.cos(w4 * t),
-    ])  # fmt: skip
+    return np.array(
+        [
+            a * math.sin(w1 * t),
+            a * w1 * math.cos(w1 * t),
+            -a * w1 * w1 * math.sin(w1 * t),
+            0.5 * math.sin(w2 * t),
+            0.5 * w2 * math.cos(w2 * t),
+            2.0 + math.sin(w3 * t),
+            w3 * math.cos(w3 * t),
+            1.0 + 0.3 * math.sin(w4 * t),
+            0.3 * w4 * math.cos(w4 * t),
+        ]
+    )
 
 
 @pytest.mark.parametrize("name", CONTACTS)

@@ -57,8 +57,10 @@ def test_the_actuator_law_is_the_compiled_one() -> None:
 
     rng = np.random.default_rng(5)
     for _ in range(300):
-        act = Actuator(tau=float(rng.choice([0.0, rng.uniform(1e-3, 0.05)])),
-                       rate_limit=float(rng.choice([np.inf, rng.uniform(5.0, 200.0)])))  # fmt: skip
+        act = Actuator(
+            tau=float(rng.choice([0.0, rng.uniform(1e-3, 0.05)])),
+            rate_limit=float(rng.choice([np.inf, rng.uniform(5.0, 200.0)])),
+        )
         fn0, cmd, dt = rng.uniform(0, 10), rng.uniform(0, 10), rng.uniform(0, 0.2)
         row = np.array([5.0, 0.0, fn0, cmd, act.tau, act.rate_limit])
         compiled, _, _ = _actuator_row(row, dt)
@@ -72,9 +74,14 @@ def test_a_command_is_clipped_to_the_bounds_and_refused_unless_finite() -> None:
         clip_command(float("nan"), 4, act)
 
 
-@pytest.mark.parametrize("sensor", [Sensor(rate=1000.0, noise_t=0.004, noise_n=0.01, seed=2),
-                                    Sensor(rate=1000.0, noise_t=0.004, delay=3, resolution=0.005, dropout=0.05, seed=9),
-                                    Sensor(rate=500.0)])  # fmt: skip
+@pytest.mark.parametrize(
+    "sensor",
+    [
+        Sensor(rate=1000.0, noise_t=0.004, noise_n=0.01, seed=2),
+        Sensor(rate=1000.0, noise_t=0.004, delay=3, resolution=0.005, dropout=0.05, seed=9),
+        Sensor(rate=500.0),
+    ],
+)
 def test_the_sensor_one_sample_at_a_time_is_the_sensor_of_the_run(sensor: Sensor) -> None:
     rng = np.random.default_rng(1)
     n = 500

@@ -74,7 +74,9 @@ def test_the_sweep_varies_the_same_fields_with_the_same_rules() -> None:
 
 def test_the_rules_between_two_fields_hold_on_construction() -> None:
     assert [(r.key, r.relation, r.other) for r in CROSS_RULES] == [
-        ("contact.mu_d", "<=", "contact.mu_s"), ("actuator.fn_max", ">", "actuator.fn_min")]  # fmt: skip
+        ("contact.mu_d", "<=", "contact.mu_s"),
+        ("actuator.fn_max", ">", "actuator.fn_min"),
+    ]
     with pytest.raises(ScenarioError, match=r"^contact\.mu_d = 0\.9 must be <= contact\.mu_s = 0\.8$"):
         Contact(mu_s=0.8, mu_d=0.9)
     with pytest.raises(ScenarioError, match=r"^actuator\.fn_max = 1\.0 must be > actuator\.fn_min = 2\.0$"):

@@ -17,25 +17,56 @@ PI = math.pi
 # the derivative is the right-hand one at a kink
 HAND: list[tuple[str, Component, list[tuple[float, float, float]]]] = [
     ("constant", Component("constant", {"value": 2.5}), [(-1.0, 2.5, 0.0), (0.0, 2.5, 0.0), (7.0, 2.5, 0.0)]),
-    ("step", Component("step", {"time": 0.3, "value": -2.0}),
-     [(0.0, 0.0, 0.0), (0.2999, 0.0, 0.0), (0.3, -2.0, 0.0), (5.0, -2.0, 0.0)]),
-    ("ramp-default", Component("ramp", {"rate": 1.5}),
-     [(-0.5, 0.0, 0.0), (0.0, 0.0, 1.5), (2.0, 3.0, 1.5), (100.0, 150.0, 1.5)]),
-    ("ramp-window", Component("ramp", {"rate": 2.0, "start": 0.5, "stop": 1.5}),
-     [(0.2, 0.0, 0.0), (0.5, 0.0, 2.0), (1.0, 1.0, 2.0), (1.5, 2.0, 0.0), (3.0, 2.0, 0.0)]),
-    ("ramp-negative", Component("ramp", {"rate": -4.0, "start": 1.0, "stop": 1.25}),
-     [(0.0, 0.0, 0.0), (1.125, -0.5, -4.0), (2.0, -1.0, 0.0)]),
-    ("sine-default", Component("sine", {"amplitude": 3.0, "frequency": 0.25}),
-     # 2*pi*0.25*t = pi/2 * t
-     [(-0.1, 0.0, 0.0), (0.0, 0.0, 3.0 * PI / 2), (1.0, 3.0, 0.0), (2.0, 0.0, -3.0 * PI / 2), (3.0, -3.0, 0.0)]),
-    ("sine-phase-start", Component("sine", {"amplitude": 0.5, "frequency": 2.0, "phase": PI / 6, "start": 0.25}),
-     [(0.1, 0.0, 0.0), (0.25, 0.25, 0.5 * 4 * PI * math.cos(PI / 6)),
-      (0.375, 0.5 * math.cos(PI / 6), -0.5 * 4 * PI * 0.5)]),
-    ("table", Component("table", {"t": (0.0, 1.0, 3.0), "value": (0.0, 2.0, -2.0)}),
-     [(-1.0, 0.0, 0.0), (0.0, 0.0, 2.0), (0.5, 1.0, 2.0), (1.0, 2.0, -2.0), (2.0, 0.0, -2.0), (3.0, -2.0, 0.0),
-      (5.0, -2.0, 0.0)]),
+    (
+        "step",
+        Component("step", {"time": 0.3, "value": -2.0}),
+        [(0.0, 0.0, 0.0), (0.2999, 0.0, 0.0), (0.3, -2.0, 0.0), (5.0, -2.0, 0.0)],
+    ),
+    (
+        "ramp-default",
+        Component("ramp", {"rate": 1.5}),
+        [(-0.5, 0.0, 0.0), (0.0, 0.0, 1.5), (2.0, 3.0, 1.5), (100.0, 150.0, 1.5)],
+    ),
+    (
+        "ramp-window",
+        Component("ramp", {"rate": 2.0, "start": 0.5, "stop": 1.5}),
+        [(0.2, 0.0, 0.0), (0.5, 0.0, 2.0), (1.0, 1.0, 2.0), (1.5, 2.0, 0.0), (3.0, 2.0, 0.0)],
+    ),
+    (
+        "ramp-negative",
+        Component("ramp", {"rate": -4.0, "start": 1.0, "stop": 1.25}),
+        [(0.0, 0.0, 0.0), (1.125, -0.5, -4.0), (2.0, -1.0, 0.0)],
+    ),
+    (
+        "sine-default",
+        Component("sine", {"amplitude": 3.0, "frequency": 0.25}),
+        # 2*pi*0.25*t = pi/2 * t
+        [(-0.1, 0.0, 0.0), (0.0, 0.0, 3.0 * PI / 2), (1.0, 3.0, 0.0), (2.0, 0.0, -3.0 * PI / 2), (3.0, -3.0, 0.0)],
+    ),
+    (
+        "sine-phase-start",
+        Component("sine", {"amplitude": 0.5, "frequency": 2.0, "phase": PI / 6, "start": 0.25}),
+        [
+            (0.1, 0.0, 0.0),
+            (0.25, 0.25, 0.5 * 4 * PI * math.cos(PI / 6)),
+            (0.375, 0.5 * math.cos(PI / 6), -0.5 * 4 * PI * 0.5),
+        ],
+    ),
+    (
+        "table",
+        Component("table", {"t": (0.0, 1.0, 3.0), "value": (0.0, 2.0, -2.0)}),
+        [
+            (-1.0, 0.0, 0.0),
+            (0.0, 0.0, 2.0),
+            (0.5, 1.0, 2.0),
+            (1.0, 2.0, -2.0),
+            (2.0, 0.0, -2.0),
+            (3.0, -2.0, 0.0),
+            (5.0, -2.0, 0.0),
+        ],
+    ),
     ("table-one-point", Component("table", {"t": (1.0,), "value": (0.7,)}), [(0.0, 0.7, 0.0), (2.0, 0.7, 0.0)]),
-]  # fmt: skip
+]
 
 
 @pytest.mark.parametrize(("comp", "points"), [h[1:] for h in HAND], ids=[h[0] for h in HAND])
@@ -60,8 +91,9 @@ def test_compiled_component_by_hand(comp, points):
 
 def test_sine_second_derivative():
     amp, freq, phase, start = 0.4, 3.0, 0.3, 0.1
-    comps, table = pack(Signal((Component("sine", {"amplitude": amp, "frequency": freq, "phase": phase,
-                                                   "start": start}),)))  # fmt: skip
+    comps, table = pack(
+        Signal((Component("sine", {"amplitude": amp, "frequency": freq, "phase": phase, "start": start}),))
+    )
     w = 2 * PI * freq
     for t in np.linspace(0.1, 2.0, 37):
         _, _, d2 = signal_eval(comps, table, t, t)
@@ -70,12 +102,14 @@ def test_sine_second_derivative():
 
 
 def test_derivative_matches_finite_difference_between_kinks():
-    sig = Signal((
-        Component("ramp", {"rate": 2.0, "start": 0.5, "stop": 1.5}),
-        Component("sine", {"amplitude": 0.5, "frequency": 2.0, "phase": 0.3, "start": 0.25}),
-        Component("table", {"t": (0.0, 1.0, 3.0), "value": (0.0, 2.0, -2.0)}),
-        Component("constant", {"value": 1.0}),
-    ))  # fmt: skip
+    sig = Signal(
+        (
+            Component("ramp", {"rate": 2.0, "start": 0.5, "stop": 1.5}),
+            Component("sine", {"amplitude": 0.5, "frequency": 2.0, "phase": 0.3, "start": 0.25}),
+            Component("table", {"t": (0.0, 1.0, 3.0), "value": (0.0, 2.0, -2.0)}),
+            Component("constant", {"value": 1.0}),
+        )
+    )
     t = np.array([0.3, 0.7, 1.2, 1.7, 2.4, 3.3])  # away from every kink
     h = 1e-6
     fd = (sig(t + h) - sig(t - h)) / (2 * h)
@@ -104,15 +138,17 @@ def test_empty_signal_is_its_default():
 
 # --- packing: compiled evaluation equals the numpy one --------------------------------------------
 
-MIXED = Signal((
-    Component("constant", {"value": -0.3}),
-    Component("step", {"time": 0.2, "value": 1.5}),
-    Component("ramp", {"rate": 2.0, "start": 0.1, "stop": 0.6}),
-    Component("ramp", {"rate": -0.5}),
-    Component("sine", {"amplitude": 0.7, "frequency": 4.0, "phase": 1.1, "start": 0.05}),
-    Component("table", {"t": (0.0, 0.3, 0.35, 0.9), "value": (1.0, 1.0, 0.4, 2.0)}),
-    Component("table", {"t": (0.5, 0.55), "value": (0.0, -1.0)}),
-))  # fmt: skip
+MIXED = Signal(
+    (
+        Component("constant", {"value": -0.3}),
+        Component("step", {"time": 0.2, "value": 1.5}),
+        Component("ramp", {"rate": 2.0, "start": 0.1, "stop": 0.6}),
+        Component("ramp", {"rate": -0.5}),
+        Component("sine", {"amplitude": 0.7, "frequency": 4.0, "phase": 1.1, "start": 0.05}),
+        Component("table", {"t": (0.0, 0.3, 0.35, 0.9), "value": (1.0, 1.0, 0.4, 2.0)}),
+        Component("table", {"t": (0.5, 0.55), "value": (0.0, -1.0)}),
+    )
+)
 
 
 def _random_signal(rng: np.random.Generator) -> Signal:
@@ -128,8 +164,17 @@ def _random_signal(rng: np.random.Generator) -> Signal:
             stop = start + rng.uniform(0, 1) if rng.random() < 0.5 else math.inf
             comps.append(Component(kind, {"rate": rng.normal(), "start": start, "stop": stop}))
         elif kind == "sine":
-            comps.append(Component(kind, {"amplitude": rng.normal(), "frequency": rng.uniform(0, 10),
-                                          "phase": rng.uniform(-3, 3), "start": rng.uniform(0, 0.5)}))  # fmt: skip
+            comps.append(
+                Component(
+                    kind,
+                    {
+                        "amplitude": rng.normal(),
+                        "frequency": rng.uniform(0, 10),
+                        "phase": rng.uniform(-3, 3),
+                        "start": rng.uniform(0, 0.5),
+                    },
+                )
+            )
         else:
             n = int(rng.integers(1, 6))
             tt = np.cumsum(rng.uniform(0.01, 0.4, n)) - 0.1
@@ -199,11 +244,13 @@ def test_component_breakpoints(comp, expected):
 
 
 def test_signal_breakpoints_sorted_and_unique():
-    sig = Signal((
-        Component("step", {"time": 0.5, "value": 1.0}),
-        Component("ramp", {"rate": 1.0, "start": 0.2, "stop": 0.5}),
-        Component("table", {"t": (0.1, 0.2), "value": (0.0, 1.0)}),
-    ))  # fmt: skip
+    sig = Signal(
+        (
+            Component("step", {"time": 0.5, "value": 1.0}),
+            Component("ramp", {"rate": 1.0, "start": 0.2, "stop": 0.5}),
+            Component("table", {"t": (0.1, 0.2), "value": (0.0, 1.0)}),
+        )
+    )
     assert sig.breakpoints() == (0.1, 0.2, 0.5)
     assert Signal().breakpoints() == ()
 
@@ -231,8 +278,12 @@ def test_pack_inputs_keeps_each_signal_in_its_slot():
     """The integrator's one input table: each signal's rows, evaluated alone, give that signal."""
     from slipguard.sim.integrator import pack_inputs
 
-    base = Signal((Component("sine", {"amplitude": 1e-3, "frequency": 2.0}),
-                   Component("table", {"t": (0.0, 0.5), "value": (0.0, 1e-3)})))  # fmt: skip
+    base = Signal(
+        (
+            Component("sine", {"amplitude": 1e-3, "frequency": 2.0}),
+            Component("table", {"t": (0.0, 0.5), "value": (0.0, 1e-3)}),
+        )
+    )
     load = Signal((Component("table", {"t": (0.1, 0.2, 0.4), "value": (0.0, 1.0, -1.0)}),))
     grip = MIXED
     mu = Signal(default=1.0)
@@ -256,8 +307,10 @@ def _dense_minimum(signal, t0, t1, n=2_000_001):
         [Component("constant", {"value": 1.0}), Component("sine", {"amplitude": 2.0, "frequency": 3.0, "phase": 0.3})],
         [Component("table", {"t": (0.0, 0.4, 0.9), "value": (1.0, -0.5, 2.0)})],
         [Component("step", {"time": 0.7, "value": -3.0}), Component("ramp", {"rate": 2.0, "start": 0.2, "stop": 0.5})],
-        [Component("sine", {"amplitude": 1.0, "frequency": 7.0, "start": 0.35, "phase": 1.0}),
-         Component("constant", {"value": 0.2})],
+        [
+            Component("sine", {"amplitude": 1.0, "frequency": 7.0, "start": 0.35, "phase": 1.0}),
+            Component("constant", {"value": 0.2}),
+        ],
     ],
 )
 def test_minimum_matches_a_dense_grid(components):

@@ -59,8 +59,12 @@ CASES: list[tuple[str, list[tuple[str, Any]], str, tuple[str, ...]]] = [
     ("unknown-actuator", [("actuator.gain", 1.0)], "actuator.gain", ("is not a key of the format", "tau")),
     ("unknown-truth", [("truth.utilization", 0.9)], "truth.utilization", ("is not a key of the format",)),
     ("unknown-component-key", [("load.0.slope", 1.0)], "load[0].slope", ("is not a key of the format", "rate")),
-    ("unknown-table-key", [("mu_scale", [{"kind": "table", "t": [0.0, 1.0], "value": [1.0, 1.0], "v": 1.0}])],
-     "mu_scale[0].v", ("is not a key of the format",)),
+    (
+        "unknown-table-key",
+        [("mu_scale", [{"kind": "table", "t": [0.0, 1.0], "value": [1.0, 1.0], "v": 1.0}])],
+        "mu_scale[0].v",
+        ("is not a key of the format",),
+    ),
     # --- required keys ----------------------------------------------------------------------
     ("missing-duration", [("duration", DELETE)], "duration", ("is required",)),
     ("missing-contact", [("contact", DELETE)], "[contact]", ("is required",)),
@@ -106,8 +110,12 @@ CASES: list[tuple[str, list[tuple[str, Any]], str, tuple[str, ...]]] = [
     # --- pad --------------------------------------------------------------------------------
     ("pad-value", [("contact.pad", "soft")], "contact.pad = 'soft'", ('"compliant" or "rigid"',)),
     ("pad-not-string", [("contact.pad", 1)], "contact.pad = 1", ('"compliant" or "rigid"',)),
-    ("rigid-and-fixed", [("contact.pad", "rigid"), ("contact.M", "fixed"), ("load", DELETE)],
-     "contact.M", ("rigid", "nothing could move")),
+    (
+        "rigid-and-fixed",
+        [("contact.pad", "rigid"), ("contact.M", "fixed"), ("load", DELETE)],
+        "contact.M",
+        ("rigid", "nothing could move"),
+    ),
     # --- non-numbers ------------------------------------------------------------------------
     ("duration-string", [("duration", "3.0")], "duration = '3.0'", ("must be a number",)),
     ("k-boolean", [("contact.k", True)], "contact.k = True", ("must be a number",)),
@@ -118,12 +126,24 @@ CASES: list[tuple[str, list[tuple[str, Any]], str, tuple[str, ...]]] = [
     ("component-value-string", [("load.0.rate", "1.0")], "load[0].rate = '1.0'", ("must be a number",)),
     ("component-value-boolean", [("grip.0.value", True)], "grip[0].value = True", ("must be a number",)),
     ("component-value-array", [("grip.0.value", [1.0, 2.0])], "grip[0].value = [1.0, 2.0]", ("must be a number",)),
-    ("table-entry-string", [("grip", [{"kind": "table", "t": [0.0, "1"], "value": [1.0, 2.0]}])],
-     "grip[0].t", ("array of finite numbers",)),
-    ("table-entry-boolean", [("grip", [{"kind": "table", "t": [0.0, 1.0], "value": [1.0, True]}])],
-     "grip[0].value", ("array of finite numbers",)),
-    ("table-not-array", [("grip", [{"kind": "table", "t": 0.0, "value": 1.0}])],
-     "grip[0].t", ("array of finite numbers",)),
+    (
+        "table-entry-string",
+        [("grip", [{"kind": "table", "t": [0.0, "1"], "value": [1.0, 2.0]}])],
+        "grip[0].t",
+        ("array of finite numbers",),
+    ),
+    (
+        "table-entry-boolean",
+        [("grip", [{"kind": "table", "t": [0.0, 1.0], "value": [1.0, True]}])],
+        "grip[0].value",
+        ("array of finite numbers",),
+    ),
+    (
+        "table-not-array",
+        [("grip", [{"kind": "table", "t": 0.0, "value": 1.0}])],
+        "grip[0].t",
+        ("array of finite numbers",),
+    ),
     ("actuator-string", [("actuator.tau", "fast")], "actuator.tau = 'fast'", ("must be a number",)),
     ("truth-string", [("truth.merge_gap", "0.02")], "truth.merge_gap = '0.02'", ("must be a number",)),
     ("name-not-string", [("name", 3)], "name = 3", ("must be a string",)),
@@ -144,68 +164,158 @@ CASES: list[tuple[str, list[tuple[str, Any]], str, tuple[str, ...]]] = [
     ("sine-needs-frequency", [("load", [{"kind": "sine", "amplitude": 2.0}])], "load[0].frequency", ("is required",)),
     ("table-needs-t", [("load", [{"kind": "table", "value": [1.0]}])], "load[0].t", ("is required",)),
     ("table-needs-value", [("load", [{"kind": "table", "t": [0.0]}])], "load[0].value", ("is required",)),
-    ("table-t-repeated", [("mu_scale", [{"kind": "table", "t": [0.0, 1.0, 1.0], "value": [1.0, 1.0, 0.7]}])],
-     "mu_scale[0].t", ("strictly increasing",)),
-    ("table-t-decreasing", [("mu_scale", [{"kind": "table", "t": [0.0, 2.0, 1.0], "value": [1.0, 1.0, 0.7]}])],
-     "mu_scale[0].t", ("strictly increasing",)),
-    ("table-length", [("mu_scale", [{"kind": "table", "t": [0.0, 2.0, 2.05], "value": [1.0, 0.7]}])],
-     "mu_scale[0].value", ("expected as many as mu_scale[0].t",)),
+    (
+        "table-t-repeated",
+        [("mu_scale", [{"kind": "table", "t": [0.0, 1.0, 1.0], "value": [1.0, 1.0, 0.7]}])],
+        "mu_scale[0].t",
+        ("strictly increasing",),
+    ),
+    (
+        "table-t-decreasing",
+        [("mu_scale", [{"kind": "table", "t": [0.0, 2.0, 1.0], "value": [1.0, 1.0, 0.7]}])],
+        "mu_scale[0].t",
+        ("strictly increasing",),
+    ),
+    (
+        "table-length",
+        [("mu_scale", [{"kind": "table", "t": [0.0, 2.0, 2.05], "value": [1.0, 0.7]}])],
+        "mu_scale[0].value",
+        ("expected as many as mu_scale[0].t",),
+    ),
     ("table-empty", [("mu_scale", [{"kind": "table", "t": [], "value": []}])], "mu_scale[0].t", ("non-empty",)),
-    ("table-nonfinite", [("grip", [{"kind": "table", "t": [0.0, 1.0], "value": [1.0, math.inf]}])],
-     "grip[0].value", ("finite",)),
-    ("ramp-stop-before-start", [("load", [{"kind": "ramp", "rate": 1.0, "start": 0.3, "stop": 0.2}])],
-     "load[0].stop = 0.2", ("must be >= load[0].start = 0.3",)),
-    ("second-component", [("load", [{"kind": "ramp", "rate": 1.0}, {"kind": "sine", "amplitude": 1.0}])],
-     "load[1].frequency", ("is required",)),
+    (
+        "table-nonfinite",
+        [("grip", [{"kind": "table", "t": [0.0, 1.0], "value": [1.0, math.inf]}])],
+        "grip[0].value",
+        ("finite",),
+    ),
+    (
+        "ramp-stop-before-start",
+        [("load", [{"kind": "ramp", "rate": 1.0, "start": 0.3, "stop": 0.2}])],
+        "load[0].stop = 0.2",
+        ("must be >= load[0].start = 0.3",),
+    ),
+    (
+        "second-component",
+        [("load", [{"kind": "ramp", "rate": 1.0}, {"kind": "sine", "amplitude": 1.0}])],
+        "load[1].frequency",
+        ("is required",),
+    ),
     ("step-in-base", [("base", [{"kind": "step", "time": 0.1, "value": 1e-3}])], "base[0].kind", ("[[base]]",)),
     ("load-on-fixed", [("contact.M", "fixed")], "[[load]]", ("fixed",)),
     ("base-starts-off-zero", [("base", [{"kind": "constant", "value": 1e-3}])], "[[base]]", ("expected 0",)),
-    ("base-sine-phase-at-0", [("base", [{"kind": "sine", "amplitude": 1e-3, "frequency": 1.0, "phase": 1.0}])],
-     "[[base]]", ("expected 0",)),
-    ("base-sine-jumps-at-start", [("base", [{"kind": "sine", "amplitude": 1e-3, "frequency": 1.0,
-                                             "phase": 1.5707963267948966, "start": 0.2}])],
-     "base[0].phase", ("jump", "sin(phase) = 0")),
+    (
+        "base-sine-phase-at-0",
+        [("base", [{"kind": "sine", "amplitude": 1e-3, "frequency": 1.0, "phase": 1.0}])],
+        "[[base]]",
+        ("expected 0",),
+    ),
+    (
+        "base-sine-jumps-at-start",
+        [("base", [{"kind": "sine", "amplitude": 1e-3, "frequency": 1.0, "phase": 1.5707963267948966, "start": 0.2}])],
+        "base[0].phase",
+        ("jump", "sin(phase) = 0"),
+    ),
     # --- rules slipguard adds: runs that cannot be simulated (docs/format.md) -----------------
-    ("run-table-too-big", [("duration", 1e6)], "duration = 1000000.0 s at sensor.rate = 1000.0 Hz",
-     ("134 GiB", "1000000001 rows x 18 columns x 8 bytes", "the limit is 2 GiB")),
-    ("run-table-too-big-rate", [("sensor.rate", 1e9)], "duration = 0.5 s at sensor.rate = 1000000000.0 Hz",
-     ("500000001 rows x 18 columns",)),
-    ("run-table-closed-loop", [("duration", 2e4), ("actuator.tau", 0.0)], "duration = 20000.0",
-     ("20000001 rows x 22 columns", "3.28 GiB")),
+    (
+        "run-table-too-big",
+        [("duration", 1e6)],
+        "duration = 1000000.0 s at sensor.rate = 1000.0 Hz",
+        ("134 GiB", "1000000001 rows x 18 columns x 8 bytes", "the limit is 2 GiB"),
+    ),
+    (
+        "run-table-too-big-rate",
+        [("sensor.rate", 1e9)],
+        "duration = 0.5 s at sensor.rate = 1000000000.0 Hz",
+        ("500000001 rows x 18 columns",),
+    ),
+    (
+        "run-table-closed-loop",
+        [("duration", 2e4), ("actuator.tau", 0.0)],
+        "duration = 20000.0",
+        ("20000001 rows x 22 columns", "3.28 GiB"),
+    ),
     ("nu0-tiny", [("contact.nu0", 1e-300)], "contact.nu0 = 1e-300 m/s", ("smallest Stribeck velocity", "1e-09 m/s")),
     ("grip-negative", [("grip.0.value", -2.0)], "[[grip]]", ("goes down to -2 N at t = 0 s", "expected >= 0")),
-    ("grip-ramp-negative", [("grip", [{"kind": "constant", "value": 1.0}, {"kind": "ramp", "rate": -4.0}])],
-     "[[grip]]", ("goes down to -1 N at t = 0.5 s",)),
-    ("grip-sine-dips", [("grip", [{"kind": "constant", "value": 1.0},
-                                  {"kind": "sine", "amplitude": 1.5, "frequency": 2.0, "start": 0.1}])],
-     "[[grip]]", ("goes down to -0.5 N at t = 0.475 s",)),
-    ("mu_scale-negative", [("mu_scale", [{"kind": "table", "t": [0.0, 0.25], "value": [1.0, -1.0]}])],
-     "[[mu_scale]]", ("goes down to -1 at t = 0.25 s",)),
-    ("mu_scale-constant-negative", [("mu_scale", [{"kind": "constant", "value": -1.0}])],
-     "[[mu_scale]]", ("goes down to -1 at t = 0 s", "a friction coefficient cannot be negative")),
-    ("base-sine-1MHz", [("base", [{"kind": "sine", "amplitude": 1e-6, "frequency": 1e6}])],
-     "base[0].frequency = 1000000.0 Hz", ("Nyquist frequency sensor.rate / 2 = 500.0 Hz",)),
-    ("load-sine-above-nyquist", [("load", [{"kind": "sine", "amplitude": 0.1, "frequency": 500.5}])],
-     "load[0].frequency = 500.5 Hz", ("Nyquist",)),
+    (
+        "grip-ramp-negative",
+        [("grip", [{"kind": "constant", "value": 1.0}, {"kind": "ramp", "rate": -4.0}])],
+        "[[grip]]",
+        ("goes down to -1 N at t = 0.5 s",),
+    ),
+    (
+        "grip-sine-dips",
+        [
+            (
+                "grip",
+                [
+                    {"kind": "constant", "value": 1.0},
+                    {"kind": "sine", "amplitude": 1.5, "frequency": 2.0, "start": 0.1},
+                ],
+            )
+        ],
+        "[[grip]]",
+        ("goes down to -0.5 N at t = 0.475 s",),
+    ),
+    (
+        "mu_scale-negative",
+        [("mu_scale", [{"kind": "table", "t": [0.0, 0.25], "value": [1.0, -1.0]}])],
+        "[[mu_scale]]",
+        ("goes down to -1 at t = 0.25 s",),
+    ),
+    (
+        "mu_scale-constant-negative",
+        [("mu_scale", [{"kind": "constant", "value": -1.0}])],
+        "[[mu_scale]]",
+        ("goes down to -1 at t = 0 s", "a friction coefficient cannot be negative"),
+    ),
+    (
+        "base-sine-1MHz",
+        [("base", [{"kind": "sine", "amplitude": 1e-6, "frequency": 1e6}])],
+        "base[0].frequency = 1000000.0 Hz",
+        ("Nyquist frequency sensor.rate / 2 = 500.0 Hz",),
+    ),
+    (
+        "load-sine-above-nyquist",
+        [("load", [{"kind": "sine", "amplitude": 0.1, "frequency": 500.5}])],
+        "load[0].frequency = 500.5 Hz",
+        ("Nyquist",),
+    ),
     # --- actuator ---------------------------------------------------------------------------
     ("tau-negative", [("actuator.tau", -0.01)], "actuator.tau = -0.01", ("must be >= 0",)),
     ("rate_limit-zero", [("actuator.rate_limit", 0.0)], "actuator.rate_limit = 0.0", ("must be > 0",)),
     ("rate_limit-negative", [("actuator.rate_limit", -10.0)], "actuator.rate_limit = -10.0", ("must be > 0",)),
     ("fn_min-negative", [("actuator.fn_min", -0.5)], "actuator.fn_min = -0.5", ("must be >= 0",)),
-    ("fn_max-equal", [("actuator.fn_min", 2.0), ("actuator.fn_max", 2.0)], "actuator.fn_max = 2.0",
-     ("must be > actuator.fn_min = 2.0",)),
-    ("fn_max-below", [("actuator.fn_min", 2.0), ("actuator.fn_max", 1.0)], "actuator.fn_max = 1.0",
-     ("must be > actuator.fn_min = 2.0",)),
-    ("fn_max-default-below-fn_min", [("actuator.fn_min", 25.0)], "actuator.fn_max = 20.0",
-     ("must be > actuator.fn_min = 25.0",)),
+    (
+        "fn_max-equal",
+        [("actuator.fn_min", 2.0), ("actuator.fn_max", 2.0)],
+        "actuator.fn_max = 2.0",
+        ("must be > actuator.fn_min = 2.0",),
+    ),
+    (
+        "fn_max-below",
+        [("actuator.fn_min", 2.0), ("actuator.fn_max", 1.0)],
+        "actuator.fn_max = 1.0",
+        ("must be > actuator.fn_min = 2.0",),
+    ),
+    (
+        "fn_max-default-below-fn_min",
+        [("actuator.fn_min", 25.0)],
+        "actuator.fn_max = 20.0",
+        ("must be > actuator.fn_min = 25.0",),
+    ),
     # --- truth ------------------------------------------------------------------------------
     ("utilisation-zero", [("truth.utilisation", 0.0)], "truth.utilisation = 0.0", ("(0, 1]",)),
     ("utilisation-above-one", [("truth.utilisation", 1.01)], "truth.utilisation = 1.01", ("(0, 1]",)),
-    ("min_sliding_velocity-negative", [("truth.min_sliding_velocity", -1e-3)], "truth.min_sliding_velocity = -0.001",
-     ("must be >= 0",)),
+    (
+        "min_sliding_velocity-negative",
+        [("truth.min_sliding_velocity", -1e-3)],
+        "truth.min_sliding_velocity = -0.001",
+        ("must be >= 0",),
+    ),
     ("min_event-negative", [("truth.min_event", -0.1)], "truth.min_event = -0.1", ("must be >= 0",)),
     ("merge_gap-negative", [("truth.merge_gap", -0.1)], "truth.merge_gap = -0.1", ("must be >= 0",)),
-]  # fmt: skip
+]
 
 
 @pytest.mark.parametrize(("changes", "key", "fragments"), [c[1:] for c in CASES], ids=[c[0] for c in CASES])
@@ -225,13 +335,15 @@ def test_spec_example_message_verbatim(valid_doc, write_scenario):
 
 def test_signal_as_single_table_is_refused(write_scenario):
     """``[load]`` (one table) instead of ``[[load]]`` must not pass silently as one component."""
-    text = 'duration = 1.0\n[contact]\nM = 0.1\nm = 0.002\nk = 2000.0\nbeta = 2.0\nsigma0 = 1e4\nsigma1 = 10.0\n' \
+    text = (
+        "duration = 1.0\n[contact]\nM = 0.1\nm = 0.002\nk = 2000.0\nbeta = 2.0\nsigma0 = 1e4\nsigma1 = 10.0\n"
         'sigma2 = 0.1\nmu_s = 0.8\nmu_d = 0.6\nnu0 = 1e-3\n[sensor]\nrate = 1000.0\n[load]\nkind = "ramp"\nrate = 1.0\n'
+    )
     expect_error(write_scenario(text, "single.toml"), "[[load]]", "array of tables")
 
 
 def test_invalid_toml(write_scenario):
-    path = write_scenario('duration = 3.0\n[contact\nm = 0.002\n', "bad.toml")
+    path = write_scenario("duration = 3.0\n[contact\nm = 0.002\n", "bad.toml")
     expect_error(path, "not valid TOML")
 
 
@@ -313,8 +425,13 @@ def test_defaults(valid_doc, write_scenario):
     assert s.name == ""
     sensor = s.sensor
     assert (sensor.noise_t, sensor.noise_n, sensor.seed, sensor.resolution, sensor.delay, sensor.dropout) == (
-        0.0, 0.0, 0, 0.0, 0, 0.0,
-    )  # fmt: skip
+        0.0,
+        0.0,
+        0,
+        0.0,
+        0,
+        0.0,
+    )
     assert s.actuator is None
     assert s.truth == Truth(utilisation=0.95, min_sliding_velocity=1.0e-3, min_event=0.005, merge_gap=0.02)
     t = np.linspace(0.0, 0.5, 11)
@@ -338,8 +455,15 @@ def test_empty_actuator_table_is_all_defaults(valid_doc, write_scenario):
 
 
 def test_values_are_read(valid_doc, write_scenario):
-    valid_doc["sensor"] = {"rate": 500, "noise_t": 0.01, "noise_n": 0.02, "seed": 7, "resolution": 0.001,
-                           "delay": 3, "dropout": 0.1}  # fmt: skip
+    valid_doc["sensor"] = {
+        "rate": 500,
+        "noise_t": 0.01,
+        "noise_n": 0.02,
+        "seed": 7,
+        "resolution": 0.001,
+        "delay": 3,
+        "dropout": 0.1,
+    }
     valid_doc["truth"] = {"utilisation": 0.9, "min_sliding_velocity": 2e-3, "min_event": 0.01, "merge_gap": 0.05}
     s = load_scenario(write_scenario(valid_doc))
     assert s.sensor.rate == 500.0 and isinstance(s.sensor.rate, float)

@@ -37,11 +37,20 @@ def _pair(name: str):  # type: ignore[no-untyped-def]
 #: times its figure, under the contract's 1e-3 N.  grip-release is the reference's own floor: Radau moves by
 #: about as much between rtol 1e-9 and 1e-11 there (docs/model.md)
 MEASURED_FT = {
-    "canon-presliding": 4.4e-8, "canon-stick-slip": 3.7e-7, "explore-fn1.5": 5.5e-7, "explore-fn3": 9.0e-7,
-    "explore-fn4.5": 1.2e-6, "grip-release": 3.9e-4, "hold-shake-noslip": 3.0e-6, "hold-shake-slip": 6.5e-6,
-    "lift-and-shake": 5.8e-6, "load-steps-noslip": 1.7e-6, "payload-bump": 8.3e-7, "ramp-to-slip": 3.2e-7,
+    "canon-presliding": 4.4e-8,
+    "canon-stick-slip": 3.7e-7,
+    "explore-fn1.5": 5.5e-7,
+    "explore-fn3": 9.0e-7,
+    "explore-fn4.5": 1.2e-6,
+    "grip-release": 3.9e-4,
+    "hold-shake-noslip": 3.0e-6,
+    "hold-shake-slip": 6.5e-6,
+    "lift-and-shake": 5.8e-6,
+    "load-steps-noslip": 1.7e-6,
+    "payload-bump": 8.3e-7,
+    "ramp-to-slip": 3.2e-7,
     "wet-surface": 7.5e-5,
-}  # fmt: skip
+}
 
 
 def test_every_builtin_has_a_measured_accuracy() -> None:

@@ -140,8 +140,9 @@ def test_small_load_step_is_the_damped_oscillator_of_sigma0_and_sigma1() -> None
     Measured: max |ft - closed form| = 1.9e-5 F (the neglected term, of order rho); tolerance 6e-5 F.
     """
     F = 1e-4
-    scenario = _from("canon-presliding", duration=0.05, sensor={"rate": 20000.0},
-                     load=[{"kind": "constant", "value": F}])  # fmt: skip
+    scenario = _from(
+        "canon-presliding", duration=0.05, sensor={"rate": 20000.0}, load=[{"kind": "constant", "value": F}]
+    )
     run = simulate(scenario)
     c = scenario.contact
     damping = c.sigma1 + c.sigma2
@@ -166,9 +167,14 @@ def test_steady_sliding_force_is_the_stribeck_curve_plus_viscous(speed: float) -
     last 0.2 s; tolerance 2e-12.
     """
     fn = 3.0
-    scenario = _from("explore-fn3", duration=3.0 if speed < 1e-2 else 1.0, sensor={"rate": 1000.0},
-                     base=[{"kind": "ramp", "rate": speed}], grip=[{"kind": "constant", "value": fn}],
-                     contact={"k": 2.0e4, "beta": 5.0, "sigma0": 1.0e5})  # fmt: skip
+    scenario = _from(
+        "explore-fn3",
+        duration=3.0 if speed < 1e-2 else 1.0,
+        sensor={"rate": 1000.0},
+        base=[{"kind": "ramp", "rate": speed}],
+        grip=[{"kind": "constant", "value": fn}],
+        contact={"k": 2.0e4, "beta": 5.0, "sigma0": 1.0e5},
+    )
     c = scenario.contact
     fss = fn * (c.mu_d + (c.mu_s - c.mu_d) * math.exp(-((speed / c.nu0) ** 2))) + c.sigma2 * speed
     run = simulate(scenario)

@@ -33,8 +33,14 @@ def _held(load: Signal, duration: float, pad: str = "compliant", **sensor: float
 
     With ``pad="rigid"`` the pad does not move tangentially: a block on a fixed plane, pressed by 2 N.
     """
-    return Scenario(duration=duration, contact=Contact(pad=pad), sensor=Sensor(**sensor),  # type: ignore[arg-type]
-                    grip=Signal((Component("constant", {"value": FN}),)), load=load, name="test")  # fmt: skip
+    return Scenario(
+        duration=duration,
+        contact=Contact(pad=pad),
+        sensor=Sensor(**sensor),  # type: ignore[arg-type]
+        grip=Signal((Component("constant", {"value": FN}),)),
+        load=load,
+        name="test",
+    )
 
 
 def _ramp_hold(value: float, ramp: float = 0.2) -> Signal:
@@ -219,8 +225,23 @@ def test_evaluate_scores_detectors_and_controllers_on_mujoco_runs(
     import json
 
     out = tmp_path / "scores.json"
-    assert main(["evaluate", "explore-fn3", "--engine", "mujoco", "--methods", "kf,cone", "--setting", "mu",
-                 "--json", str(out)]) == 0  # fmt: skip
+    assert (
+        main(
+            [
+                "evaluate",
+                "explore-fn3",
+                "--engine",
+                "mujoco",
+                "--methods",
+                "kf,cone",
+                "--setting",
+                "mu",
+                "--json",
+                str(out),
+            ]
+        )
+        == 0
+    )
     rows = json.loads(out.read_text())
     assert [r["method"] for r in rows] == ["kf", "cone"]
     assert all(r["events"] == 1 for r in rows)  # the finger slides once over the fixed surface
@@ -233,7 +254,8 @@ def test_evaluate_scores_detectors_and_controllers_on_mujoco_runs(
 
 
 def test_the_example_runs_the_detector_inside_a_users_mujoco_scene(
-    load_example: Callable[[str], ModuleType], capsys: pytest.CaptureFixture[str]) -> None:
+    load_example: Callable[[str], ModuleType], capsys: pytest.CaptureFixture[str]
+) -> None:
     module = load_example("mujoco_detector")
     assert module.main(["--seconds", "3.6"]) == 0
     out = capsys.readouterr().out
@@ -266,7 +288,8 @@ def test_a_fingertip_contact_does_not_glide() -> None:
 @pytest.mark.slow
 @pytest.mark.filterwarnings("ignore:.*friction below the limit:RuntimeWarning")  # the variants without noslip glide
 def test_the_settings_table_shows_noslip_is_what_sticks(
-    load_example: Callable[[str], ModuleType], capsys: pytest.CaptureFixture[str]) -> None:
+    load_example: Callable[[str], ModuleType], capsys: pytest.CaptureFixture[str]
+) -> None:
     module = load_example("mujoco_contact_settings")
     default = module.measure(smj.DEFAULT_SETTINGS)
     assert default["stick_v"] < 1e-12 and default["drift"] < 1e-12

@@ -18,9 +18,12 @@ from slipguard.scenario import Component, Contact, Scenario, Sensor, Signal
 from slipguard.sim import simulate
 
 SETTINGS = settings(
-    max_examples=60, deadline=None, derandomize=True, database=None,
+    max_examples=60,
+    deadline=None,
+    derandomize=True,
+    database=None,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
-)  # fmt: skip
+)
 
 
 def between(lo: float, hi: float) -> st.SearchStrategy[float]:
@@ -77,8 +80,15 @@ def components(draw, kinds: tuple[str, ...], scale: float, duration: float) -> C
         stop = draw(st.one_of(st.just(math.inf), between(start, duration + 0.5)))
         return Component(kind, {"rate": draw(value(scale)) / duration, "start": start, "stop": stop})
     if kind == "sine":
-        return Component(kind, {"amplitude": draw(value(scale)), "frequency": draw(between(0.0, 10.0)),
-                                "phase": draw(between(-math.pi, math.pi)), "start": draw(t_in)})  # fmt: skip
+        return Component(
+            kind,
+            {
+                "amplitude": draw(value(scale)),
+                "frequency": draw(between(0.0, 10.0)),
+                "phase": draw(between(-math.pi, math.pi)),
+                "start": draw(t_in),
+            },
+        )
     n = draw(st.integers(1, 5))
     steps = draw(st.lists(between(0.01, duration), min_size=n, max_size=n))
     t0 = draw(between(-0.1, duration / 2))
@@ -108,11 +118,18 @@ def scenarios(draw, contact=None, grip=None, sensor=None) -> Scenario:
     if grip is None:
         offset = draw(st.one_of(st.just(0.0), between(0.05, 4.0)))
         grip = draw(signals(scale=1.5, duration=duration, offset=offset))
-    mu = draw(st.one_of(
-        st.just(Signal(default=1.0)),
-        signals(kinds=("constant", "step", "ramp", "sine", "table"), scale=0.3, duration=duration, offset=1.0,
-                max_size=2).map(lambda s: Signal(s.components, default=1.0)),
-    ))  # fmt: skip
+    mu = draw(
+        st.one_of(
+            st.just(Signal(default=1.0)),
+            signals(
+                kinds=("constant", "step", "ramp", "sine", "table"),
+                scale=0.3,
+                duration=duration,
+                offset=1.0,
+                max_size=2,
+            ).map(lambda s: Signal(s.components, default=1.0)),
+        )
+    )
     if sensor is None:
         sensor = Sensor(
             rate=draw(st.sampled_from([250.0, 500.0, 1000.0])),
@@ -231,8 +248,12 @@ def test_vanishing_grip_leaves_only_viscous_friction(fn):
     under the load held back only by the viscous term sigma2 v (which does not scale
     with fn): x3 = (L / sigma2) (t - tau (1 - exp(-t / tau))), tau = M / sigma2.
     """
-    s = Scenario(duration=0.5, sensor=Sensor(rate=250.0), grip=Signal((Component("constant", {"value": fn}),)),
-                 load=Signal((Component("constant", {"value": 1.0}),)))  # fmt: skip
+    s = Scenario(
+        duration=0.5,
+        sensor=Sensor(rate=250.0),
+        grip=Signal((Component("constant", {"value": fn}),)),
+        load=Signal((Component("constant", {"value": 1.0}),)),
+    )
     r = simulate(s)
     for name, col in r.data.items():
         assert np.all(np.isfinite(col)), name
@@ -246,8 +267,12 @@ def test_grip_below_contact_floor_is_no_contact(fn):
     from slipguard.model.lugre import CONTACT_FORCE_MIN
 
     assert fn <= CONTACT_FORCE_MIN
-    s = Scenario(duration=0.5, sensor=Sensor(rate=250.0), grip=Signal((Component("constant", {"value": fn}),)),
-                 load=Signal((Component("constant", {"value": 1.0}),)))  # fmt: skip
+    s = Scenario(
+        duration=0.5,
+        sensor=Sensor(rate=250.0),
+        grip=Signal((Component("constant", {"value": fn}),)),
+        load=Signal((Component("constant", {"value": 1.0}),)),
+    )
     r = simulate(s)
     for name, col in r.data.items():
         assert np.all(np.isfinite(col)), name

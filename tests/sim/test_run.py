@@ -16,9 +16,25 @@ from slipguard.sim.truth import cumulative_trapezoid
 
 #: the columns of docs/format.md ("Outputs"), in that order
 SPEC_COLUMNS = [
-    "t", "ft", "fn", "ft_true", "fn_true", "load", "base",
-    "x1", "x2", "x3", "x4", "x5", "v_rel", "rho", "w", "slip_disp", "sliding", "gross_slip",
-]  # fmt: skip
+    "t",
+    "ft",
+    "fn",
+    "ft_true",
+    "fn_true",
+    "load",
+    "base",
+    "x1",
+    "x2",
+    "x3",
+    "x4",
+    "x5",
+    "v_rel",
+    "rho",
+    "w",
+    "slip_disp",
+    "sliding",
+    "gross_slip",
+]
 
 
 def sig(*components: Component) -> Signal:
@@ -65,9 +81,16 @@ def test_sliding_is_zero_or_one(run):
 
 @pytest.mark.parametrize(
     ("duration", "rate", "n"),
-    [(1.0, 1000.0, 1001), (0.3, 1000.0, 301), (0.3005, 1000.0, 301), (0.2999, 1000.0, 300), (0.1, 250.0, 26),
-     (0.7, 30.0, 22), (1.0, 1.0, 2)],
-)  # fmt: skip
+    [
+        (1.0, 1000.0, 1001),
+        (0.3, 1000.0, 301),
+        (0.3005, 1000.0, 301),
+        (0.2999, 1000.0, 300),
+        (0.1, 250.0, 26),
+        (0.7, 30.0, 22),
+        (1.0, 1.0, 2),
+    ],
+)
 def test_sample_times(duration, rate, n):
     s = Scenario(duration=duration, sensor=Sensor(rate=rate), grip=sig(Component("constant", {"value": 1.0})))
     r = simulate(s)
@@ -160,9 +183,13 @@ def test_derived_columns_compliant(run):
 
 def test_derived_columns_rigid_pad():
     c = Contact(pad="rigid")
-    s = Scenario(duration=0.5, contact=c, grip=sig(Component("constant", {"value": 2.0})),
-                 load=sig(Component("sine", {"amplitude": 1.0, "frequency": 3.0})),
-                 mu_scale=sig(Component("table", {"t": (0.0, 0.5), "value": (1.0, 0.5)})))  # fmt: skip
+    s = Scenario(
+        duration=0.5,
+        contact=c,
+        grip=sig(Component("constant", {"value": 2.0})),
+        load=sig(Component("sine", {"amplitude": 1.0, "frequency": 3.0})),
+        mu_scale=sig(Component("table", {"t": (0.0, 0.5), "value": (1.0, 0.5)})),
+    )
     r = simulate(s)
     v = r.x2 - r.x4
     fn_eff = 2.0 * np.interp(r.t, [0.0, 0.5], [1.0, 0.5])

@@ -86,8 +86,9 @@ def test_quantisation_to_nearest_multiple(resolution):
 
 
 def test_quantisation_hand_values():
-    ft, fn = apply_sensor(np.array([0.12, -0.12, 0.149, 0.151, 0.0]), np.array([1.0, 1.04, 1.06, 2.0, 0.0]),
-                          Sensor(resolution=0.1))  # fmt: skip
+    ft, fn = apply_sensor(
+        np.array([0.12, -0.12, 0.149, 0.151, 0.0]), np.array([1.0, 1.04, 1.06, 2.0, 0.0]), Sensor(resolution=0.1)
+    )
     assert_allclose(ft, [0.1, -0.1, 0.1, 0.2, 0.0], rtol=0, atol=1e-15)
     assert_allclose(fn, [1.0, 1.0, 1.1, 2.0, 0.0], rtol=0, atol=1e-15)
 

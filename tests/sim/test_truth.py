@@ -114,7 +114,7 @@ def events_as_samples(events: list[SlipEvent]) -> list[tuple[int, int]]:
         ([(990, 999)], [(990, 999)]),  # to the last
         ([(100, 104)], []),  # lasts 4 ms < min_event
         ([(100, 105)], [(100, 105)]),  # lasts exactly min_event: kept
-        ([(100,100)], []),  # one sample lasts 0 s
+        ([(100, 100)], []),  # one sample lasts 0 s
         ([(100, 150), (160, 200)], [(100, 200)]),  # gap 10 ms < merge_gap: joined
         ([(100, 150), (169, 200)], [(100, 200)]),  # gap 19 ms: joined
         ([(100, 150), (170, 200)], [(100, 150), (170, 200)]),  # gap of exactly merge_gap: not under it

@@ -93,11 +93,19 @@ def format_rows(rows: Sequence[BenchRow]) -> str:
     """
     head = ("benchmark", "value", "unit", "floor (same run)", "x floor", "baseline", "ratio", "target", "met")
     body = [
-        (r.name, _fmt(r.value), r.unit, f"{_fmt(r.floor)} {r.floor_name}".strip(), _fmt(r.vs_floor),
-         f"{_fmt(r.baseline)} {r.baseline_name}".strip(), _fmt(r.ratio),
-         r.target, "-" if r.met is None else ("yes" if r.met else "NO"))
+        (
+            r.name,
+            _fmt(r.value),
+            r.unit,
+            f"{_fmt(r.floor)} {r.floor_name}".strip(),
+            _fmt(r.vs_floor),
+            f"{_fmt(r.baseline)} {r.baseline_name}".strip(),
+            _fmt(r.ratio),
+            r.target,
+            "-" if r.met is None else ("yes" if r.met else "NO"),
+        )
         for r in rows
-    ]  # fmt: skip
+    ]
     widths = [max(len(str(x)) for x in col) for col in zip(head, *body, strict=True)]
     lines = ["  ".join(str(x).ljust(w) for x, w in zip(line, widths, strict=True)) for line in (head, *body)]
     lines.insert(1, "  ".join("-" * w for w in widths))

@@ -130,8 +130,11 @@ def _clocks(d: dict[str, np.ndarray], seed: int = 1) -> dict[str, np.ndarray]:
     keep = np.ones(n, dtype=bool)
     for start in rng.choice(n - 10, size=n // 300, replace=False):
         keep[start + 1 : start + 1 + int(rng.integers(1, 6))] = False
-    return {"stamping noise +-20 %": d["t"] + rng.uniform(0.0, 2e-4, n), "irregular +-20 %": irregular,
-            "long intervals (1 % lost)": np.where(keep, d["t"], np.nan)}  # fmt: skip
+    return {
+        "stamping noise +-20 %": d["t"] + rng.uniform(0.0, 2e-4, n),
+        "irregular +-20 %": irregular,
+        "long intervals (1 % lost)": np.where(keep, d["t"], np.nan),
+    }
 
 
 def _timed_batch(d: dict[str, np.ndarray], contact: Contact, repeat: int) -> float:
@@ -171,15 +174,29 @@ def jitter_rows(quick: bool = False) -> list[BenchRow]:
     contact = Contact()
     repeat = 2 if quick else 3
     rows = []
-    for mode, n, timer in (("batch", 50_000 if quick else 500_000, _timed_batch),
-                           ("streaming", 5_000 if quick else 50_000, _timed_streaming)):  # fmt: skip
+    for mode, n, timer in (
+        ("batch", 50_000 if quick else 500_000, _timed_batch),
+        ("streaming", 5_000 if quick else 50_000, _timed_streaming),
+    ):
         d = _data(n)
         regular = timer(d, contact, repeat)
         for name, t in _clocks(d).items():
             slow = timer(dict(d, t=t), contact, repeat) / regular
-            rows.append(BenchRow(f"detector {mode} jittered/regular, {name}", slow, "x regular", 1e6 * regular,
-                                 f"same log, regular t ({1e6 * regular:.3g} us/sample)", 1.0 / slow,
-                                 "<= 5x regular", slow <= 5.0, 1.0, "regular t", slow))  # fmt: skip
+            rows.append(
+                BenchRow(
+                    f"detector {mode} jittered/regular, {name}",
+                    slow,
+                    "x regular",
+                    1e6 * regular,
+                    f"same log, regular t ({1e6 * regular:.3g} us/sample)",
+                    1.0 / slow,
+                    "<= 5x regular",
+                    slow <= 5.0,
+                    1.0,
+                    "regular t",
+                    slow,
+                )
+            )
     return rows
 
 
@@ -200,14 +217,31 @@ def run(quick: bool = False) -> list[BenchRow]:
     b_rate = _batch(big, contact, repeat) / 1e6
     # the batch floor, same run, same data: an order-6 lfilter over ft (the streaming one is timed with it)
     lf_rate = lfilter_rate(big["ft"], repeat) / 1e6
-    s_floor: _Floor = {"floor": floor_us, "floor_name": "trivial compiled call", "vs_floor": s_us / floor_us,
-               "target": "<= 3x floor", "met": s_us <= 3.0 * floor_us}  # fmt: skip
-    b_floor: _Floor = {"floor": lf_rate, "floor_name": "lfilter order 6, same ft", "vs_floor": lf_rate / b_rate,
-               "target": "<= 4x floor", "met": lf_rate <= 4.0 * b_rate}  # fmt: skip
+    s_floor: _Floor = {
+        "floor": floor_us,
+        "floor_name": "trivial compiled call",
+        "vs_floor": s_us / floor_us,
+        "target": "<= 3x floor",
+        "met": s_us <= 3.0 * floor_us,
+    }
+    b_floor: _Floor = {
+        "floor": lf_rate,
+        "floor_name": "lfilter order 6, same ft",
+        "vs_floor": lf_rate / b_rate,
+        "target": "<= 4x floor",
+        "met": lf_rate <= 4.0 * b_rate,
+    }
     rows = [
-        BenchRow("detector streaming update", s_us, "us/call", numpy_us, "numpy predict/update loop",
-                 numpy_us / s_us, **s_floor),
-    ]  # fmt: skip
+        BenchRow(
+            "detector streaming update",
+            s_us,
+            "us/call",
+            numpy_us,
+            "numpy predict/update loop",
+            numpy_us / s_us,
+            **s_floor,
+        ),
+    ]
     rows += jitter_rows(quick)
     try:
         fp_us = 1e6 * _filterpy(_data(5_000 if quick else 20_000), contact)
@@ -215,8 +249,22 @@ def run(quick: bool = False) -> list[BenchRow]:
         return [*rows, BenchRow("detector batch detect", b_rate, "M samples/s", **b_floor)]
     return [
         *rows,
-        BenchRow("detector streaming update", s_us, "us/call", fp_us, "filterpy KalmanFilter predict+update",
-                 fp_us / s_us, **s_floor),
-        BenchRow("detector batch detect", b_rate, "M samples/s", 1.0 / fp_us, "filterpy KalmanFilter",
-                 b_rate * fp_us, **b_floor),
-    ]  # fmt: skip
+        BenchRow(
+            "detector streaming update",
+            s_us,
+            "us/call",
+            fp_us,
+            "filterpy KalmanFilter predict+update",
+            fp_us / s_us,
+            **s_floor,
+        ),
+        BenchRow(
+            "detector batch detect",
+            b_rate,
+            "M samples/s",
+            1.0 / fp_us,
+            "filterpy KalmanFilter",
+            b_rate * fp_us,
+            **b_floor,
+        ),
+    ]

@@ -86,11 +86,31 @@ def run(quick: bool = False) -> list[BenchRow]:
     duration = log.t[-1] - log.t[0]
     label = f"fit {len(DEFAULT_FREE)} parameters, {duration:g} s explore-fn3 log, {result.nfev} simulations"
     return [
-        BenchRow(label, elapsed, "s", radau, "same fit, Radau simulator (estimated)", radau / elapsed,
-                 "< 30 s", elapsed < 30.0, floor, f"its {result.nfev} simulations alone", elapsed / floor),
-        BenchRow(f"  worst error of the determined ({', '.join(determined)})", 100.0 * worst, "%",
-                 target="<= 5 %", met=bool(worst <= 0.05)),
-        BenchRow(f"  poorly determined: {', '.join(n for n in DEFAULT_FREE if n not in determined) or 'none'}",
-                 float(len(DEFAULT_FREE) - len(determined)), "parameters", target="sigma1 (see docs)",
-                 met=not result.well_determined["sigma1"]),
-    ]  # fmt: skip
+        BenchRow(
+            label,
+            elapsed,
+            "s",
+            radau,
+            "same fit, Radau simulator (estimated)",
+            radau / elapsed,
+            "< 30 s",
+            elapsed < 30.0,
+            floor,
+            f"its {result.nfev} simulations alone",
+            elapsed / floor,
+        ),
+        BenchRow(
+            f"  worst error of the determined ({', '.join(determined)})",
+            100.0 * worst,
+            "%",
+            target="<= 5 %",
+            met=bool(worst <= 0.05),
+        ),
+        BenchRow(
+            f"  poorly determined: {', '.join(n for n in DEFAULT_FREE if n not in determined) or 'none'}",
+            float(len(DEFAULT_FREE) - len(determined)),
+            "parameters",
+            target="sigma1 (see docs)",
+            met=not result.well_determined["sigma1"],
+        ),
+    ]

@@ -96,8 +96,9 @@ def _measure(argv: list[str]) -> tuple[float, float]:
         peak, err = Path(tmp) / "peak", Path(tmp) / "err"
         t0 = time.perf_counter()
         with err.open("w") as fh:
-            code = subprocess.call([sys.executable, "-c", _PEAK, str(peak), *argv], stdout=subprocess.DEVNULL,
-                                   stderr=fh, env=env)  # fmt: skip
+            code = subprocess.call(
+                [sys.executable, "-c", _PEAK, str(peak), *argv], stdout=subprocess.DEVNULL, stderr=fh, env=env
+            )
         wall = time.perf_counter() - t0
         if code != 0:
             msg = f"benchmark command failed: {' '.join(argv[:4])}: {err.read_text().strip()}"
@@ -106,8 +107,19 @@ def _measure(argv: list[str]) -> tuple[float, float]:
 
 
 def _detect(log: Path, out: Path, chunk: str) -> list[str]:
-    return ["slipguard", "detect", str(log), "--contact", "ramp-to-slip",
-            "--mu", "0.588", "-o", str(out), "--chunk-rows", chunk]  # fmt: skip
+    return [
+        "slipguard",
+        "detect",
+        str(log),
+        "--contact",
+        "ramp-to-slip",
+        "--mu",
+        "0.588",
+        "-o",
+        str(out),
+        "--chunk-rows",
+        chunk,
+    ]
 
 
 def _net(big: tuple[float, float], small: tuple[float, float]) -> tuple[float, float]:
@@ -138,19 +150,48 @@ def run(quick: bool = False) -> list[BenchRow]:
         out = folder / "out.csv"
         for chunk in ("0", "300"):  # each path's compiled code loaded (or compiled) once, outside the timings
             _measure(_detect(small, out, chunk))
-        base = _net(_measure(["-c", _BASELINE, str(big), str(out)]),
-                    _measure(["-c", _BASELINE, str(small), str(out)]))  # fmt: skip
+        base = _net(_measure(["-c", _BASELINE, str(big), str(out)]), _measure(["-c", _BASELINE, str(small), str(out)]))
         for label, chunk in (("read whole", "0"), ("in chunks of 250 000 rows", "250000")):
             cost = _net(_measure(_detect(big, out, chunk)), _measure(_detect(small, out, chunk)))
             name = f"detect, {n / 1e6:g} M-row CSV, {label}"
-            rows.append(BenchRow(f"{name}: time", cost[0], "s", base[0], "pyarrow read + write of the same CSV",
-                                 base[0] / cost[0], f"<= {TIME_TARGET:g}x the baseline",
-                                 cost[0] <= TIME_TARGET * base[0], base[0], "pyarrow read + write",
-                                 cost[0] / base[0]))  # fmt: skip
-            rows.append(BenchRow(f"{name}: peak memory", cost[1], "MB", columns_mb, "the log's 4 columns",
-                                 columns_mb / cost[1], f"<= {MEMORY_TARGET:g}x the columns",
-                                 cost[1] <= MEMORY_TARGET * columns_mb, columns_mb, "the columns",
-                                 cost[1] / columns_mb))  # fmt: skip
-        rows.append(BenchRow("pyarrow read + write peak memory (baseline)", base[1], "MB", columns_mb,
-                             "the log's 4 columns", columns_mb / base[1] if base[1] > 0 else None))  # fmt: skip
+            rows.append(
+                BenchRow(
+                    f"{name}: time",
+                    cost[0],
+                    "s",
+                    base[0],
+                    "pyarrow read + write of the same CSV",
+                    base[0] / cost[0],
+                    f"<= {TIME_TARGET:g}x the baseline",
+                    cost[0] <= TIME_TARGET * base[0],
+                    base[0],
+                    "pyarrow read + write",
+                    cost[0] / base[0],
+                )
+            )
+            rows.append(
+                BenchRow(
+                    f"{name}: peak memory",
+                    cost[1],
+                    "MB",
+                    columns_mb,
+                    "the log's 4 columns",
+                    columns_mb / cost[1],
+                    f"<= {MEMORY_TARGET:g}x the columns",
+                    cost[1] <= MEMORY_TARGET * columns_mb,
+                    columns_mb,
+                    "the columns",
+                    cost[1] / columns_mb,
+                )
+            )
+        rows.append(
+            BenchRow(
+                "pyarrow read + write peak memory (baseline)",
+                base[1],
+                "MB",
+                columns_mb,
+                "the log's 4 columns",
+                columns_mb / base[1] if base[1] > 0 else None,
+            )
+        )
     return rows

@@ -36,8 +36,16 @@ def default_contact_run(duration: float = 10.0) -> Scenario:
     grip = Signal((Component("constant", {"value": 2.5}), Component("ramp", {"rate": -0.5, "start": 6.0})))
     load = Signal((Component("ramp", {"rate": 2.0, "stop": 0.4}),))
     base = Signal((Component("sine", {"amplitude": 0.005, "frequency": 2.0, "start": 2.0}),))
-    return Scenario(duration=duration, contact=Contact(), sensor=Sensor(rate=1000.0, noise_t=0.004, noise_n=0.004),
-                    load=load, grip=grip, base=base, name="bench: hold, shake, release", source="<bench>")  # fmt: skip
+    return Scenario(
+        duration=duration,
+        contact=Contact(),
+        sensor=Sensor(rate=1000.0, noise_t=0.004, noise_n=0.004),
+        load=load,
+        grip=grip,
+        base=base,
+        name="bench: hold, shake, release",
+        source="<bench>",
+    )
 
 
 def batch_scenarios(n: int = 200, duration: float = 5.0, seed: int = 0) -> list[Scenario]:
@@ -50,13 +58,29 @@ def batch_scenarios(n: int = 200, duration: float = 5.0, seed: int = 0) -> list[
         load = Signal((Component("ramp", {"rate": hold / rng.uniform(0.2, 1.0), "stop": 1.0}),))
         base = Signal()
         if rng.random() < 0.5:
-            base = Signal((Component("sine", {"amplitude": rng.uniform(0.001, 0.008),
-                                              "frequency": rng.uniform(0.5, 4.0), "start": 1.0}),))  # fmt: skip
+            base = Signal(
+                (
+                    Component(
+                        "sine",
+                        {"amplitude": rng.uniform(0.001, 0.008), "frequency": rng.uniform(0.5, 4.0), "start": 1.0},
+                    ),
+                )
+            )
         mu_s = rng.uniform(0.6, 1.0)
         contact = Contact(mu_s=mu_s, mu_d=mu_s * rng.uniform(0.6, 0.9))
         sensor = Sensor(rate=1000.0, noise_t=0.004, noise_n=0.004, seed=i)
-        out.append(Scenario(duration=duration, contact=contact, sensor=sensor, load=load, grip=grip, base=base,
-                            name=f"batch-{i}", source="<bench>"))  # fmt: skip
+        out.append(
+            Scenario(
+                duration=duration,
+                contact=contact,
+                sensor=sensor,
+                load=load,
+                grip=grip,
+                base=base,
+                name=f"batch-{i}",
+                source="<bench>",
+            )
+        )
     return out
 
 
@@ -107,9 +131,19 @@ def _speed_rows(quick: bool) -> list[BenchRow]:
     err = float(np.max(np.abs(ft - ft_ref)))
     label = f"simulate, {scenario.duration:g} s default contact"
     return [
-        BenchRow(label, ours, "s", radau, "solve_ivp Radau rtol 1e-9", radau / ours, ">= 100x", radau / ours >= 100,
-                 floor, f"its {6 * (info['steps'] + info['rejected']) + info['steps']} model evaluations alone",
-                 ours / floor),
+        BenchRow(
+            label,
+            ours,
+            "s",
+            radau,
+            "solve_ivp Radau rtol 1e-9",
+            radau / ours,
+            ">= 100x",
+            radau / ours >= 100,
+            floor,
+            f"its {6 * (info['steps'] + info['rejected']) + info['steps']} model evaluations alone",
+            ours / floor,
+        ),
         BenchRow("  accuracy: max |ft_true - Radau|", err, "N", target="<= 1e-3 N", met=err <= 1e-3),
     ]
 
@@ -126,9 +160,21 @@ def _batch_rows(quick: bool) -> list[BenchRow]:
     simulate_many(batch, workers=workers)
     parallel = time.perf_counter() - t0
     rate, base = simulated / parallel, simulated / serial
-    return [BenchRow(f"simulate_many, {len(batch)} x 5 s, {workers} threads", rate, "sim-s/s", base,
-                     "same batch on 1 thread", rate / base, ">= 1000 sim-s/s", rate >= 1000,
-                     workers * base, f"1 thread x {workers} (perfect scaling)", workers * base / rate)]  # fmt: skip
+    return [
+        BenchRow(
+            f"simulate_many, {len(batch)} x 5 s, {workers} threads",
+            rate,
+            "sim-s/s",
+            base,
+            "same batch on 1 thread",
+            rate / base,
+            ">= 1000 sim-s/s",
+            rate >= 1000,
+            workers * base,
+            f"1 thread x {workers} (perfect scaling)",
+            workers * base / rate,
+        )
+    ]
 
 
 _MEMORY_CHILD = """
@@ -154,13 +200,27 @@ print(json.dumps({"peak_mib": (peak - before) / 1024, "table_mib": table / 2**20
 
 def _memory_rows(quick: bool) -> list[BenchRow]:
     duration = 60.0 if quick else 600.0
-    out = subprocess.run([sys.executable, "-c", _MEMORY_CHILD, str(duration)], capture_output=True, text=True,
-                         check=True)  # fmt: skip
+    out = subprocess.run(
+        [sys.executable, "-c", _MEMORY_CHILD, str(duration)], capture_output=True, text=True, check=True
+    )
     res = json.loads(out.stdout.strip().splitlines()[-1])
     peak = res["peak_mib"] * 1.048576  # MiB -> MB
     table = res["table_mib"] * 1.048576
-    return [BenchRow(f"peak memory added by a {duration:g} s run at 1 kHz", peak, "MB", table, "its output table",
-                     None, "<= 200 MB", peak <= 200, table, "its output table", peak / table)]  # fmt: skip
+    return [
+        BenchRow(
+            f"peak memory added by a {duration:g} s run at 1 kHz",
+            peak,
+            "MB",
+            table,
+            "its output table",
+            None,
+            "<= 200 MB",
+            peak <= 200,
+            table,
+            "its output table",
+            peak / table,
+        )
+    ]
 
 
 def run(quick: bool = False) -> list[BenchRow]:

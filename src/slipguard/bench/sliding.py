@@ -54,12 +54,21 @@ def run(quick: bool = False) -> list[BenchRow]:
     alone = best_time(lambda: detect(log, contact, mu=0.588, noise=0.004)) / n
     both = best_time(lambda: detect(log, contact, mu=0.588, noise=0.004, sliding=True)) / n
     observer = max(both - alone, 0.0)
-    rows = [BenchRow("sliding observer, batch (its share of detect(sliding=True))", 1e9 * observer, "ns/sample",
-                     baseline=1e9 * both, baseline_name="detect(sliding=True)",
-                     ratio=both / observer if observer else None,
-                     target=f"<= {TARGET:g} x floor", met=None if quick else observer <= TARGET * alone,
-                     floor=1e9 * alone, floor_name="detect() alone",
-                     vs_floor=observer / alone if alone else None)]  # fmt: skip
+    rows = [
+        BenchRow(
+            "sliding observer, batch (its share of detect(sliding=True))",
+            1e9 * observer,
+            "ns/sample",
+            baseline=1e9 * both,
+            baseline_name="detect(sliding=True)",
+            ratio=both / observer if observer else None,
+            target=f"<= {TARGET:g} x floor",
+            met=None if quick else observer <= TARGET * alone,
+            floor=1e9 * alone,
+            floor_name="detect() alone",
+            vs_floor=observer / alone if alone else None,
+        )
+    ]
     m = 20_000 if quick else 100_000
     cols = [log[k][:m].tolist() for k in ("ft", "fn", "base")]
     per = {}
@@ -73,8 +82,17 @@ def run(quick: bool = False) -> list[BenchRow]:
 
         loop()
         per[flag] = best_time(loop) / m
-    rows.append(BenchRow("SlipDetector.update with sliding=True, one sample", 1e6 * per[True], "us",
-                         baseline=1e6 * per[False], baseline_name="sliding=False", ratio=per[False] / per[True],
-                         floor=1e6 * per[False], floor_name="sliding=False",
-                         vs_floor=per[True] / per[False]))  # fmt: skip
+    rows.append(
+        BenchRow(
+            "SlipDetector.update with sliding=True, one sample",
+            1e6 * per[True],
+            "us",
+            baseline=1e6 * per[False],
+            baseline_name="sliding=False",
+            ratio=per[False] / per[True],
+            floor=1e6 * per[False],
+            floor_name="sliding=False",
+            vs_floor=per[True] / per[False],
+        )
+    )
     return rows

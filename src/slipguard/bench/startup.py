@@ -48,8 +48,9 @@ def _children_cpu() -> float:
     return usage.ru_utime + usage.ru_stime
 
 
-def commands_seconds(commands: Sequence[Sequence[str]], cache: Path, folder: Path,
-                     mode: str = "auto") -> tuple[float, float]:  # fmt: skip
+def commands_seconds(
+    commands: Sequence[Sequence[str]], cache: Path, folder: Path, mode: str = "auto"
+) -> tuple[float, float]:
     """Wall and processor time of ``slipguard`` commands run one after the other, each in a new process, s.
 
     Parameters
@@ -71,8 +72,14 @@ def commands_seconds(commands: Sequence[Sequence[str]], cache: Path, folder: Pat
     env = dict(os.environ, NUMBA_CACHE_DIR=str(cache), SLIPGUARD_JIT=mode)
     c0, t0 = _children_cpu(), time.perf_counter()
     for args in commands:
-        subprocess.run([sys.executable, "-m", "slipguard.cli.main", *args], cwd=folder, env=env, check=True,
-                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+        subprocess.run(
+            [sys.executable, "-m", "slipguard.cli.main", *args],
+            cwd=folder,
+            env=env,
+            check=True,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
     return time.perf_counter() - t0, _children_cpu() - c0
 
 
@@ -120,26 +127,76 @@ def run(quick: bool = False) -> list[BenchRow]:
     finally:
         shutil.rmtree(folder, ignore_errors=True)
     name = f"first run, empty compiled-code cache: {label}"
-    rows.append(BenchRow(f"{name}, wall", cold, "s", floor=warm, floor_name="the same, cache warm",
-                         vs_floor=cold / warm, target="<= 3x floor", met=cold <= 3.0 * warm))  # fmt: skip
-    rows.append(BenchRow(f"{name}, processor time", cold_cpu, "s", floor=warm_cpu,
-                         floor_name="the same, cache warm", vs_floor=cold_cpu / warm_cpu, target="<= 3x floor",
-                         met=cold_cpu <= 3.0 * warm_cpu))  # fmt: skip
+    rows.append(
+        BenchRow(
+            f"{name}, wall",
+            cold,
+            "s",
+            floor=warm,
+            floor_name="the same, cache warm",
+            vs_floor=cold / warm,
+            target="<= 3x floor",
+            met=cold <= 3.0 * warm,
+        )
+    )
+    rows.append(
+        BenchRow(
+            f"{name}, processor time",
+            cold_cpu,
+            "s",
+            floor=warm_cpu,
+            floor_name="the same, cache warm",
+            vs_floor=cold_cpu / warm_cpu,
+            target="<= 3x floor",
+            met=cold_cpu <= 3.0 * warm_cpu,
+        )
+    )
     if compiled is not None:
-        rows.append(BenchRow("background compile after that first run (every kernel), processor time",
-                             compiled["cpu"], "s", floor=warm_cpu, floor_name="the first run's commands, cache warm",
-                             vs_floor=compiled["cpu"] / warm_cpu))  # fmt: skip
+        rows.append(
+            BenchRow(
+                "background compile after that first run (every kernel), processor time",
+                compiled["cpu"],
+                "s",
+                floor=warm_cpu,
+                floor_name="the first run's commands, cache warm",
+                vs_floor=compiled["cpu"] / warm_cpu,
+            )
+        )
     if not quick:
-        rows.append(BenchRow(f"{name}, compiling in the process (SLIPGUARD_JIT=compile), wall", inproc, "s",
-                             floor=warm, floor_name="the same, cache warm", vs_floor=inproc / warm))  # fmt: skip
-        rows.append(BenchRow(f"{name}, compiling in the process, processor time", inproc_cpu, "s",
-                             floor=warm_cpu, floor_name="the same, cache warm",
-                             vs_floor=inproc_cpu / warm_cpu))  # fmt: skip
+        rows.append(
+            BenchRow(
+                f"{name}, compiling in the process (SLIPGUARD_JIT=compile), wall",
+                inproc,
+                "s",
+                floor=warm,
+                floor_name="the same, cache warm",
+                vs_floor=inproc / warm,
+            )
+        )
+        rows.append(
+            BenchRow(
+                f"{name}, compiling in the process, processor time",
+                inproc_cpu,
+                "s",
+                floor=warm_cpu,
+                floor_name="the same, cache warm",
+                vs_floor=inproc_cpu / warm_cpu,
+            )
+        )
     repeat = 2 if quick else 5
     floor = _best([sys.executable, "-c", "pass"], repeat)
     for args in (("scenarios",), ("detect", "--help")):
         took = _best([sys.executable, "-m", "slipguard.cli.main", *args], repeat)
-        rows.append(BenchRow(f"start-up: slipguard {' '.join(args)}", took, "s", floor=floor,
-                             floor_name="python -c pass", vs_floor=took / floor,
-                             target="< 1 s", met=took < 1.0))  # fmt: skip
+        rows.append(
+            BenchRow(
+                f"start-up: slipguard {' '.join(args)}",
+                took,
+                "s",
+                floor=floor,
+                floor_name="python -c pass",
+                vs_floor=took / floor,
+                target="< 1 s",
+                met=took < 1.0,
+            )
+        )
     return rows

@@ -41,12 +41,23 @@ BENCHES = ("simulator", "detector", "sliding", "identification", "logs", "startu
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    p = sub.add_parser("bench", help="measure speed and memory against baselines", description=DESCRIPTION,
-                       epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
-    p.add_argument("--quick", action="store_true",
-                   help="shorter runs: a smoke test, targets not checked (default: full runs, targets checked)")
-    p.add_argument("--only", choices=BENCHES,
-                   help="run one group of benchmarks (default: every group whose dependencies are installed)")
+    p = sub.add_parser(
+        "bench",
+        help="measure speed and memory against baselines",
+        description=DESCRIPTION,
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument(
+        "--quick",
+        action="store_true",
+        help="shorter runs: a smoke test, targets not checked (default: full runs, targets checked)",
+    )
+    p.add_argument(
+        "--only",
+        choices=BENCHES,
+        help="run one group of benchmarks (default: every group whose dependencies are installed)",
+    )
     p.add_argument("--json", metavar="FILE", help="also write the rows as JSON (default: printed only)")
     p.set_defaults(func=run)
 

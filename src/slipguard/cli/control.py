@@ -34,33 +34,62 @@ example:
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    p = sub.add_parser("control", help="simulate a scenario with a grip controller in the loop",
-                       description=DESCRIPTION, epilog=EPILOG,
-                       formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
-    p.add_argument("scenario",
-                   help="a closed-loop scenario file or built-in name (with [actuator]; without one, an ideal "
-                        "actuator of 0-20 N is assumed)")  # fmt: skip
+    p = sub.add_parser(
+        "control",
+        help="simulate a scenario with a grip controller in the loop",
+        description=DESCRIPTION,
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument(
+        "scenario",
+        help="a closed-loop scenario file or built-in name (with [actuator]; without one, an ideal "
+        "actuator of 0-20 N is assumed)",
+    )
     g = p.add_mutually_exclusive_group(required=True)
-    g.add_argument("--mu", type=float, metavar="X",
-                   help="friction estimate mu_hat, dimensionless, > 0 (this or --explore is required)")
-    g.add_argument("--explore", nargs="+", metavar="SCENARIO",
-                   help="exploration scenarios that give mu_hat (this or --mu is required); it takes every "
-                        "name after it, so put it last")  # fmt: skip
-    p.add_argument("--controller", choices=CONTROLLER_NAMES, default="kf",
-                   help="grip controller: kf (the residual law, default) or a baseline")
-    p.add_argument("--dither", action="store_true",
-                   help="add a small periodic grip component (docs/dither.md); its amplitude and frequency are "
-                        "chosen from the actuator and the contact unless given below (default: no dither)")
-    p.add_argument("--dither-amplitude", type=float, metavar="N",
-                   help="the dither's amplitude in fn at the contact, N (implies --dither; default 0.06, lowered "
-                        "to half the actuator's rate limit)")  # fmt: skip
-    p.add_argument("--dither-frequency", type=float, metavar="HZ",
-                   help="the dither's frequency, Hz (implies --dither; default: from the actuator's band and the "
-                        "contact's resonances)")  # fmt: skip
-    p.add_argument("-o", "--output", required=True, metavar="TABLE",
-                   help="required: output table, .csv or .parquet")
-    p.add_argument("--plot", metavar="PNG",
-                   help="also draw the run: forces, grip command, utilisation, slip (default: no figure)")
+    g.add_argument(
+        "--mu",
+        type=float,
+        metavar="X",
+        help="friction estimate mu_hat, dimensionless, > 0 (this or --explore is required)",
+    )
+    g.add_argument(
+        "--explore",
+        nargs="+",
+        metavar="SCENARIO",
+        help="exploration scenarios that give mu_hat (this or --mu is required); it takes every "
+        "name after it, so put it last",
+    )
+    p.add_argument(
+        "--controller",
+        choices=CONTROLLER_NAMES,
+        default="kf",
+        help="grip controller: kf (the residual law, default) or a baseline",
+    )
+    p.add_argument(
+        "--dither",
+        action="store_true",
+        help="add a small periodic grip component (docs/dither.md); its amplitude and frequency are "
+        "chosen from the actuator and the contact unless given below (default: no dither)",
+    )
+    p.add_argument(
+        "--dither-amplitude",
+        type=float,
+        metavar="N",
+        help="the dither's amplitude in fn at the contact, N (implies --dither; default 0.06, lowered "
+        "to half the actuator's rate limit)",
+    )
+    p.add_argument(
+        "--dither-frequency",
+        type=float,
+        metavar="HZ",
+        help="the dither's frequency, Hz (implies --dither; default: from the actuator's band and the "
+        "contact's resonances)",
+    )
+    p.add_argument("-o", "--output", required=True, metavar="TABLE", help="required: output table, .csv or .parquet")
+    p.add_argument(
+        "--plot", metavar="PNG", help="also draw the run: forces, grip command, utilisation, slip (default: no figure)"
+    )
     p.set_defaults(func=run)
 
 
@@ -90,10 +119,12 @@ def run(args: argparse.Namespace) -> int:
         run_.plot(args.plot)
     s = control_score(run_, args.controller)
     note = "" if scenario.actuator is not None else " (no [actuator]: ideal actuator, 0-20 N)"
-    print(f"{scenario.label}: controller {args.controller}, mu_hat {mu:.4f}{note}{said}: "
-          f"gross slip {s['slip_mm']:.3f} mm, creep {s['creep_mm']:.3f} mm, fn mean {s['fn_mean']:.3f} N, "
-          f"peak {s['fn_peak']:.3f} N, "
-          f"efficiency {s['efficiency']:.2f}, {'LOST' if s['lost'] else 'held'} -> {out}")  # fmt: skip
+    print(
+        f"{scenario.label}: controller {args.controller}, mu_hat {mu:.4f}{note}{said}: "
+        f"gross slip {s['slip_mm']:.3f} mm, creep {s['creep_mm']:.3f} mm, fn mean {s['fn_mean']:.3f} N, "
+        f"peak {s['fn_peak']:.3f} N, "
+        f"efficiency {s['efficiency']:.2f}, {'LOST' if s['lost'] else 'held'} -> {out}"
+    )
     return 0
 
 

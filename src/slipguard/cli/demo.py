@@ -29,12 +29,20 @@ example:
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    p = sub.add_parser("demo", help=HELP, description=DESCRIPTION, epilog=EPILOG,
-                       formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
-    p.add_argument("-o", "--output", type=Path, default=DEFAULT_FOLDER, metavar="FOLDER",
-                   help=f"output folder, created if missing (default: ./{DEFAULT_FOLDER})")  # fmt: skip
-    p.add_argument("--no-progress", action="store_true",
-                   help="draw no progress bars (default: progress bars on standard error)")
+    p = sub.add_parser(
+        "demo", help=HELP, description=DESCRIPTION, epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    p.add_argument(
+        "-o",
+        "--output",
+        type=Path,
+        default=DEFAULT_FOLDER,
+        metavar="FOLDER",
+        help=f"output folder, created if missing (default: ./{DEFAULT_FOLDER})",
+    )
+    p.add_argument(
+        "--no-progress", action="store_true", help="draw no progress bars (default: progress bars on standard error)"
+    )
     p.set_defaults(func=run)
 
 

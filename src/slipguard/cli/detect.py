@@ -61,36 +61,74 @@ example:
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    p = sub.add_parser("detect", help="detect slip in a recorded force log", description=DESCRIPTION, epilog=EPILOG,
-                       formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    p = sub.add_parser(
+        "detect",
+        help="detect slip in a recorded force log",
+        description=DESCRIPTION,
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     p.add_argument("log", help="the log: CSV, Parquet or ROS 2 bag (folder or .mcap/.db3)")
-    p.add_argument("--contact", required=True, metavar="SCENARIO",
-                   help="required: scenario file or built-in name whose [contact] (the sensor's pad and the object) "
-                        "the detector models")  # fmt: skip
-    p.add_argument("--method", choices=METHODS, default="kf",
-                   help="detector: kf (the model-based Kalman detector, default), a baseline: cone "
-                        "(|ft| >= 0.95 mu_hat fn), highpass, innovation; or dither (a lock-in of ft against a "
-                        "periodic grip: sliding and mu_hat with no --mu, docs/dither.md)")  # fmt: skip
-    p.add_argument("--mu", type=float, metavar="X",
-                   help="friction estimate mu_hat, dimensionless, > 0 (from slipguard explore); left out: force "
-                        "only, no friction-cone term, fewer slips found (the cone method then uses the file's "
-                        "mu_d, an oracle)")  # fmt: skip
-    p.add_argument("--dither-frequency", type=float, metavar="HZ",
-                   help="method dither: the grip dither's frequency, Hz (default: found in fn; docs/dither.md)")
-    p.add_argument("--noise", type=float, metavar="N",
-                   help="noise standard deviation of ft, N (default: estimated from the log)")
-    p.add_argument("-o", "--output", required=True, metavar="TABLE",
-                   help="required: output table, .csv or .parquet (t, residual, statistic, alarm, sliding, "
-                        "slip_velocity, slip_displacement)")  # fmt: skip
-    p.add_argument("--plot", metavar="PNG",
-                   help="also draw forces, residual, statistic and alarms (default: no figure; reads the log whole)")
-    p.add_argument("--timing", choices=("auto", "grid", "stamps"), default="auto",
-                   help="time stamps that jitter: auto uses the regular grid they jitter around when they fit "
-                        "one (stamping noise), else the stamps; grid requires it; stamps takes them as they "
-                        "are (default auto)")  # fmt: skip
-    p.add_argument("--chunk-rows", type=int, metavar="N",
-                   help="read the log N rows at a time (default: in chunks of 250000 above about "
-                        f"{AUTO_CHUNK_ROWS} rows; 0: always whole)")  # fmt: skip
+    p.add_argument(
+        "--contact",
+        required=True,
+        metavar="SCENARIO",
+        help="required: scenario file or built-in name whose [contact] (the sensor's pad and the object) "
+        "the detector models",
+    )
+    p.add_argument(
+        "--method",
+        choices=METHODS,
+        default="kf",
+        help="detector: kf (the model-based Kalman detector, default), a baseline: cone "
+        "(|ft| >= 0.95 mu_hat fn), highpass, innovation; or dither (a lock-in of ft against a "
+        "periodic grip: sliding and mu_hat with no --mu, docs/dither.md)",
+    )
+    p.add_argument(
+        "--mu",
+        type=float,
+        metavar="X",
+        help="friction estimate mu_hat, dimensionless, > 0 (from slipguard explore); left out: force "
+        "only, no friction-cone term, fewer slips found (the cone method then uses the file's "
+        "mu_d, an oracle)",
+    )
+    p.add_argument(
+        "--dither-frequency",
+        type=float,
+        metavar="HZ",
+        help="method dither: the grip dither's frequency, Hz (default: found in fn; docs/dither.md)",
+    )
+    p.add_argument(
+        "--noise", type=float, metavar="N", help="noise standard deviation of ft, N (default: estimated from the log)"
+    )
+    p.add_argument(
+        "-o",
+        "--output",
+        required=True,
+        metavar="TABLE",
+        help="required: output table, .csv or .parquet (t, residual, statistic, alarm, sliding, "
+        "slip_velocity, slip_displacement)",
+    )
+    p.add_argument(
+        "--plot",
+        metavar="PNG",
+        help="also draw forces, residual, statistic and alarms (default: no figure; reads the log whole)",
+    )
+    p.add_argument(
+        "--timing",
+        choices=("auto", "grid", "stamps"),
+        default="auto",
+        help="time stamps that jitter: auto uses the regular grid they jitter around when they fit "
+        "one (stamping noise), else the stamps; grid requires it; stamps takes them as they "
+        "are (default auto)",
+    )
+    p.add_argument(
+        "--chunk-rows",
+        type=int,
+        metavar="N",
+        help="read the log N rows at a time (default: in chunks of 250000 above about "
+        f"{AUTO_CHUNK_ROWS} rows; 0: always whole)",
+    )
     add_log_arguments(p)
     p.set_defaults(func=run)
 
@@ -115,11 +153,18 @@ def run(args: argparse.Namespace) -> int:
     if log.t_start >= EPOCH_MIN:  # lost samples are in the fault report below
         print(f"slipguard detect: {shift_note(log.source, log.t_start)}", file=sys.stderr)
     extra = {} if args.dither_frequency is None else {"dither_frequency": args.dither_frequency}
-    result = detect(log, contact, mu=args.mu, method=args.method, noise=args.noise, timing=args.timing,
-                    sliding=True, **extra)
-    columns = {"t": result.t, "residual": result.residual, "statistic": result.statistic,
-               "alarm": result.alarm.astype("int8"), "sliding": result.sliding.astype("int8"),
-               "slip_velocity": result.slip_velocity, "slip_displacement": result.slip_displacement}  # fmt: skip
+    result = detect(
+        log, contact, mu=args.mu, method=args.method, noise=args.noise, timing=args.timing, sliding=True, **extra
+    )
+    columns = {
+        "t": result.t,
+        "residual": result.residual,
+        "statistic": result.statistic,
+        "alarm": result.alarm.astype("int8"),
+        "sliding": result.sliding.astype("int8"),
+        "slip_velocity": result.slip_velocity,
+        "slip_displacement": result.slip_displacement,
+    }
     if args.method == "dither":
         columns.update({"mu_hat": result.mu_hat, "mu_std": result.mu_std, "tellable": result.tellable.astype("int8")})
     write_table(args.output, columns)
@@ -127,8 +172,10 @@ def run(args: argparse.Namespace) -> int:
         result.plot(args.plot)
     edges = rising_edges(result.alarm)
     first = f", first at t = {result.t[edges[0]]:.3f} s" if edges.size else ""
-    print(f"{args.log}: {len(result)} samples, method {args.method}, noise {1e3 * result.noise:.2f} mN, "
-          f"{edges.size} alarm(s){first} -> {args.output}")  # fmt: skip
+    print(
+        f"{args.log}: {len(result)} samples, method {args.method}, noise {1e3 * result.noise:.2f} mN, "
+        f"{edges.size} alarm(s){first} -> {args.output}"
+    )
     _print_sliding(args.log, result.t, result.sliding, float(result.slip_displacement[-1]))
     _print_clock(args.log, result.clock, result.jitter)
     if args.method == "dither":
@@ -141,9 +188,11 @@ def run(args: argparse.Namespace) -> int:
     if result.fast_modes:
         fastest = max(-lam.real for lam in result.fast_modes)
         dt = float(result.t[-1] - result.t[0]) / max(len(result) - 1, 1)
-        print(f"{args.log}: model reduced: {len(result.fast_modes)} mode(s) of the contact decay faster than the "
-              f"sampling resolves (up to {fastest:.3g} /s, {fastest * dt:.3g} e-folds per sample) and are held "
-              "quasi-static")  # fmt: skip
+        print(
+            f"{args.log}: model reduced: {len(result.fast_modes)} mode(s) of the contact decay faster than the "
+            f"sampling resolves (up to {fastest:.3g} /s, {fastest * dt:.3g} e-folds per sample) and are held "
+            "quasi-static"
+        )
     return 0
 
 
@@ -165,18 +214,24 @@ def _print_dither(log: str, result: Any) -> None:
     told = float(np.mean(result.tellable))
     sliding = result.sliding
     mu = f", mu_hat {np.nanmedian(result.mu_hat):.4f} (median while sliding)" if sliding.any() else ""
-    print(f"{log}: dither at {result.dither_frequency:.4g} Hz, fn amplitude {1e3 * result.dither_amplitude:.3g} mN; "
-          f"sliding told from stuck on {100 * told:.0f} % of the samples, sliding on {int(sliding.sum())}{mu}")
+    print(
+        f"{log}: dither at {result.dither_frequency:.4g} Hz, fn amplitude {1e3 * result.dither_amplitude:.3g} mN; "
+        f"sliding told from stuck on {100 * told:.0f} % of the samples, sliding on {int(sliding.sum())}{mu}"
+    )
     if told < 1.0:
-        print(f"{log}: where tellable = 0 (the lock-in settling, a load step, a ring) fn's variation was too small "
-              "against ft's noise and the force beside the dither frequency to tell: those samples say stuck")
+        print(
+            f"{log}: where tellable = 0 (the lock-in settling, a load step, a ring) fn's variation was too small "
+            "against ft's noise and the force beside the dither frequency to tell: those samples say stuck"
+        )
 
 
 def _print_clock(log: str, clock: str, jitter: float) -> None:
     """Say how the sample times were taken, unless they were regular."""
     if clock == "grid":
-        print(f"{log}: clock grid: the time stamps jitter around a regular grid by up to {1e6 * jitter:.0f} us "
-              "(stamping noise); the grid's times were used (--timing stamps takes the stamps as they are)")
+        print(
+            f"{log}: clock grid: the time stamps jitter around a regular grid by up to {1e6 * jitter:.0f} us "
+            "(stamping noise); the grid's times were used (--timing stamps takes the stamps as they are)"
+        )
     elif clock == "irregular":
         print(f"{log}: clock irregular: the sample times fit no regular grid and were taken as they are")
 
@@ -213,8 +268,15 @@ def _run_chunked(args: argparse.Namespace, contact: Any, chunk_rows: int) -> int
 
     stream = stream_from_args(args.log, args, chunk_rows)
     quiet = not sys.stderr.isatty()  # a progress bar only for a person watching
-    with tqdm(total=estimated_rows(args.log), unit="row", unit_scale=True, file=sys.stderr, leave=False,
-              disable=quiet, desc="check") as bar:  # fmt: skip
+    with tqdm(
+        total=estimated_rows(args.log),
+        unit="row",
+        unit_scale=True,
+        file=sys.stderr,
+        leave=False,
+        disable=quiet,
+        desc="check",
+    ) as bar:
         stream.scan(bar.update)
     if stream.t_start >= EPOCH_MIN:
         print(f"slipguard detect: {shift_note(args.log, stream.t_start)}", file=sys.stderr)
@@ -224,18 +286,36 @@ def _run_chunked(args: argparse.Namespace, contact: Any, chunk_rows: int) -> int
     floor = DetectorSettings().noise_floor
     noise = estimate_noise_blocks(stream.ft_blocks, floor) if args.noise is None else max(float(args.noise), floor)
     extra = {} if args.dither_frequency is None else {"dither_frequency": args.dither_frequency}
-    detector = SlipDetector(contact, rate=nominal_rate(np.diff(stream.first_t)), mu=args.mu, method=args.method,
-                            noise=noise, timing=args.timing, sliding=True, **extra)  # fmt: skip
+    detector = SlipDetector(
+        contact,
+        rate=nominal_rate(np.diff(stream.first_t)),
+        mu=args.mu,
+        method=args.method,
+        noise=noise,
+        timing=args.timing,
+        sliding=True,
+        **extra,
+    )
     edges, first, before = 0, None, False
-    bar = tqdm(total=stream.n, unit="sample", unit_scale=True, file=sys.stderr, leave=False,
-               disable=quiet, desc="detect")  # fmt: skip
+    bar = tqdm(
+        total=stream.n, unit="sample", unit_scale=True, file=sys.stderr, leave=False, disable=quiet, desc="detect"
+    )
     with bar, TableWriter(args.output) as out:
         for chunk in stream.chunks():
             residual, statistic, alarm = detector.update_many(chunk.ft, chunk.fn, chunk.base, chunk.t)
             assert detector.sliding_block is not None  # noqa: S101 - built with sliding=True
             sliding, velocity, disp = detector.sliding_block
-            out.write({"t": chunk.t, "residual": residual, "statistic": statistic, "alarm": alarm.astype("int8"),
-                       "sliding": sliding.astype("int8"), "slip_velocity": velocity, "slip_displacement": disp})
+            out.write(
+                {
+                    "t": chunk.t,
+                    "residual": residual,
+                    "statistic": statistic,
+                    "alarm": alarm.astype("int8"),
+                    "sliding": sliding.astype("int8"),
+                    "slip_velocity": velocity,
+                    "slip_displacement": disp,
+                }
+            )
             rising = np.flatnonzero(alarm & ~np.concatenate(([before], alarm[:-1])))
             if rising.size and first is None:
                 first = float(chunk.t[rising[0]])
@@ -243,12 +323,18 @@ def _run_chunked(args: argparse.Namespace, contact: Any, chunk_rows: int) -> int
             before = bool(alarm[-1])
             bar.update(len(chunk))
     at = f", first at t = {first:.3f} s" if first is not None else ""
-    print(f"{args.log}: {stream.n} samples in chunks of {chunk_rows}, method {args.method}, "
-          f"noise {1e3 * noise:.2f} mN, {edges} alarm(s){at} -> {args.output}")  # fmt: skip
+    print(
+        f"{args.log}: {stream.n} samples in chunks of {chunk_rows}, method {args.method}, "
+        f"noise {1e3 * noise:.2f} mN, {edges} alarm(s){at} -> {args.output}"
+    )
     if detector.clock != "regular":  # chunks are timed online: the grid is taken once 32 stamps in a row fit it
-        print(f"{args.log}: clock {detector.clock} at the last sample (online: the grid is used once the stamps "
-              "stay on it)")  # fmt: skip
+        print(
+            f"{args.log}: clock {detector.clock} at the last sample (online: the grid is used once the stamps "
+            "stay on it)"
+        )
     if args.method == "kf":
-        print(f"{args.log}: sensor faults: {detector.lost} lost sample(s), {detector.outliers} outlier(s), "
-              f"filters restarted {detector.restarts} time(s)")  # fmt: skip
+        print(
+            f"{args.log}: sensor faults: {detector.lost} lost sample(s), {detector.outliers} outlier(s), "
+            f"filters restarted {detector.restarts} time(s)"
+        )
     return 0

@@ -44,32 +44,62 @@ example:
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    p = sub.add_parser("evaluate", help="score the slip detectors (or, with --control, the grip controllers) on "
-                       "simulated scenarios", description=DESCRIPTION, epilog=EPILOG,
-                       formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
-    p.add_argument("suite", nargs="+", metavar="SUITE",
-                   help="scenario files, folders of them, built-in names, or builtin (every built-in scenario)")
-    p.add_argument("--methods", default="kf,cone,highpass,innovation",
-                   help="comma-separated detection methods (default kf,cone,highpass,innovation)")
-    p.add_argument("--setting", choices=(*SETTINGS, "both"), default="both",
-                   help="mu: with the stand-in mu_hat (mu_d lowered by 2 %%), force: force only, "
-                        "or both (default)")  # fmt: skip
+    p = sub.add_parser(
+        "evaluate",
+        help="score the slip detectors (or, with --control, the grip controllers) on simulated scenarios",
+        description=DESCRIPTION,
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument(
+        "suite",
+        nargs="+",
+        metavar="SUITE",
+        help="scenario files, folders of them, built-in names, or builtin (every built-in scenario)",
+    )
+    p.add_argument(
+        "--methods",
+        default="kf,cone,highpass,innovation",
+        help="comma-separated detection methods (default kf,cone,highpass,innovation)",
+    )
+    p.add_argument(
+        "--setting",
+        choices=(*SETTINGS, "both"),
+        default="both",
+        help="mu: with the stand-in mu_hat (mu_d lowered by 2 %%), force: force only, or both (default)",
+    )
     p.add_argument("--json", metavar="PATH", help="also write the scores as JSON (default: printed only)")
-    p.add_argument("--engine", choices=ENGINES, default="lugre",
-                   help="simulate on slipguard's LuGre model (default) or on MuJoCo's contact (slipguard[mujoco]); "
-                        "with --control, MuJoCo's pressing motor is what the controller commands")  # fmt: skip
-    p.add_argument("--dither", action="store_true",
-                   help="add the default grip dither to each scenario and score the dither method (force only, "
-                        "no mu_hat) against kf with mu_hat and the cone with the true mu_d, with its mu_hat "
-                        "against the truth; with --control: the dither's grip cost to the KF law and the law "
-                        "with a dither and no mu_hat (docs/dither.md)")  # fmt: skip
-    p.add_argument("--dither-amplitude", type=float, metavar="N",
-                   help="with --dither: its amplitude in fn, N (default 0.06)")
-    p.add_argument("--dither-frequency", type=float, metavar="HZ",
-                   help="with --dither (not --control): its frequency, Hz (default: from each contact's resonances)")
-    p.add_argument("--dither-bandwidth", type=float, metavar="HZ",
-                   help="with --dither (not --control): the lock-in's corner, Hz (default: a third of the distance "
-                        "to the nearest stuck mode or to half the dither)")  # fmt: skip
+    p.add_argument(
+        "--engine",
+        choices=ENGINES,
+        default="lugre",
+        help="simulate on slipguard's LuGre model (default) or on MuJoCo's contact (slipguard[mujoco]); "
+        "with --control, MuJoCo's pressing motor is what the controller commands",
+    )
+    p.add_argument(
+        "--dither",
+        action="store_true",
+        help="add the default grip dither to each scenario and score the dither method (force only, "
+        "no mu_hat) against kf with mu_hat and the cone with the true mu_d, with its mu_hat "
+        "against the truth; with --control: the dither's grip cost to the KF law and the law "
+        "with a dither and no mu_hat (docs/dither.md)",
+    )
+    p.add_argument(
+        "--dither-amplitude", type=float, metavar="N", help="with --dither: its amplitude in fn, N (default 0.06)"
+    )
+    p.add_argument(
+        "--dither-frequency",
+        type=float,
+        metavar="HZ",
+        help="with --dither (not --control): its frequency, Hz (default: from each contact's resonances)",
+    )
+    p.add_argument(
+        "--dither-bandwidth",
+        type=float,
+        metavar="HZ",
+        help="with --dither (not --control): the lock-in's corner, Hz (default: a third of the distance "
+        "to the nearest stuck mode or to half the dither)",
+    )
     add_control_arguments(p)
     p.set_defaults(func=run)
 

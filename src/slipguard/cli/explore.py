@@ -41,19 +41,40 @@ example:
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    p = sub.add_parser("explore", help="estimate the friction coefficient by exploration", description=DESCRIPTION,
-                       epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
-    p.add_argument("scenarios", nargs="*", metavar="SCENARIO",
-                   help="exploration scenario files or built-in names (explore-fn1.5, explore-fn3, explore-fn4.5)")
-    p.add_argument("--log", nargs="+", default=[], metavar="LOG",
-                   help="recorded exploration logs instead (or as well); put it after the scenarios (default: none)")
-    p.add_argument("--contact", metavar="SCENARIO",
-                   help="scenario giving [contact] for the logs' detector (default: the first scenario's; "
-                        "without any, the force alone confirms the slip)")  # fmt: skip
-    p.add_argument("--json", metavar="PATH",
-                   help="write mu, mu_std, mu_d, mu_d_std and the points as JSON (default: printed only)")
-    p.add_argument("--plot", metavar="PNG",
-                   help="draw each run's forces with its break-away and the fitted lines (default: no figure)")
+    p = sub.add_parser(
+        "explore",
+        help="estimate the friction coefficient by exploration",
+        description=DESCRIPTION,
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument(
+        "scenarios",
+        nargs="*",
+        metavar="SCENARIO",
+        help="exploration scenario files or built-in names (explore-fn1.5, explore-fn3, explore-fn4.5)",
+    )
+    p.add_argument(
+        "--log",
+        nargs="+",
+        default=[],
+        metavar="LOG",
+        help="recorded exploration logs instead (or as well); put it after the scenarios (default: none)",
+    )
+    p.add_argument(
+        "--contact",
+        metavar="SCENARIO",
+        help="scenario giving [contact] for the logs' detector (default: the first scenario's; "
+        "without any, the force alone confirms the slip)",
+    )
+    p.add_argument(
+        "--json", metavar="PATH", help="write mu, mu_std, mu_d, mu_d_std and the points as JSON (default: printed only)"
+    )
+    p.add_argument(
+        "--plot",
+        metavar="PNG",
+        help="draw each run's forces with its break-away and the fitted lines (default: no figure)",
+    )
     add_log_arguments(p)
     p.set_defaults(func=run)
 
@@ -84,13 +105,17 @@ def run(args: argparse.Namespace) -> int:
     for p in est.points:
         announced = f"{p.source}: slip announced at t = {p.t_alarm:.3f} s (|ft|/fn = {p.ratio_alarm:.4f}), "
         if p.peak_resolved:
-            print(f"{announced}static peak (break-away) at t = {p.t:.3f} s: |ft| = {p.ft:.4f} N, fn = {p.fn:.4f} N, "
-                  f"|ft|/fn = {p.ratio:.4f}, {p.peak_excess:.4f} above the plateau {p.ratio_d:.4f} "
-                  f"(noise alone: {p.peak_bound:.4f})")  # fmt: skip
+            print(
+                f"{announced}static peak (break-away) at t = {p.t:.3f} s: |ft| = {p.ft:.4f} N, fn = {p.fn:.4f} N, "
+                f"|ft|/fn = {p.ratio:.4f}, {p.peak_excess:.4f} above the plateau {p.ratio_d:.4f} "
+                f"(noise alone: {p.peak_bound:.4f})"
+            )
         else:
-            print(f"{announced}no static peak above the plateau (largest excess {p.peak_excess:+.4f}, noise alone "
-                  f"reaches {p.peak_bound:.4f}): break-away read at the onset of sliding, t = {p.t:.3f} s, "
-                  f"|ft|/fn = plateau {p.ratio_d:.4f}")  # fmt: skip
+            print(
+                f"{announced}no static peak above the plateau (largest excess {p.peak_excess:+.4f}, noise alone "
+                f"reaches {p.peak_bound:.4f}): break-away read at the onset of sliding, t = {p.t:.3f} s, "
+                f"|ft|/fn = plateau {p.ratio_d:.4f}"
+            )
         print(f"  sliding: {p.evidence}")
     print(f"mu   = {est.mu:.4f} +- {_fmt(est.mu_std)}  (break-away, {len(est.points)} run(s))")
     print(f"mu_d = {est.mu_d:.4f} +- {_fmt(est.mu_d_std)}  (sliding plateau)")

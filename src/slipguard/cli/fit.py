@@ -60,36 +60,78 @@ example:
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    p = sub.add_parser("fit", help="fit contact parameters to a recorded log", description=DESCRIPTION, epilog=EPILOG,
-                       formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
-    p.add_argument("log", help="the log (CSV, Parquet or ROS 2 bag; columns t in s, ft and fn in N, and base in m "
-                               "and/or load in N)")  # fmt: skip
-    p.add_argument("--contact", required=True, metavar="INITIAL",
-                   help="required: scenario file or built-in name whose [contact] is the start and the fixed values")
-    p.add_argument("--free", default=",".join(DEFAULT_FREE),
-                   help=f"comma-separated free parameters, among {', '.join(FITTABLE)} "
-                        f"(default {','.join(DEFAULT_FREE)})")  # fmt: skip
-    p.add_argument("-o", "--output", metavar="TOML",
-                   help="write the scenario with the fitted [contact] (default: the estimates are printed only)")
-    p.add_argument("--replay", action="store_true",
-                   help="with -o: write the log's inputs as table signals instead of INITIAL's (replays the fit; "
-                        "default: INITIAL's inputs)")  # fmt: skip
-    p.add_argument("--report", metavar="PNG",
-                   help="draw measured and simulated ft, and the residual (default: no figure)")
-    p.add_argument("--fn-cutoff", type=float, default=FN_CUTOFF, metavar="HZ",
-                   help=f"zero-phase low-pass on the measured fn, Hz; 0: raw samples (default {FN_CUTOFF:g})")
-    p.add_argument("--starts", type=int, default=3, metavar="N",
-                   help="most starting points (default 3, the others only when the first does not reach the "
-                        "noise; see docs/identification.md)")  # fmt: skip
-    p.add_argument("--keep", choices=KEEP, default="determined",
-                   help="write only the determined parameters, the others at their start (default), or all")
+    p = sub.add_parser(
+        "fit",
+        help="fit contact parameters to a recorded log",
+        description=DESCRIPTION,
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument(
+        "log",
+        help="the log (CSV, Parquet or ROS 2 bag; columns t in s, ft and fn in N, and base in m and/or load in N)",
+    )
+    p.add_argument(
+        "--contact",
+        required=True,
+        metavar="INITIAL",
+        help="required: scenario file or built-in name whose [contact] is the start and the fixed values",
+    )
+    p.add_argument(
+        "--free",
+        default=",".join(DEFAULT_FREE),
+        help=f"comma-separated free parameters, among {', '.join(FITTABLE)} (default {','.join(DEFAULT_FREE)})",
+    )
+    p.add_argument(
+        "-o",
+        "--output",
+        metavar="TOML",
+        help="write the scenario with the fitted [contact] (default: the estimates are printed only)",
+    )
+    p.add_argument(
+        "--replay",
+        action="store_true",
+        help="with -o: write the log's inputs as table signals instead of INITIAL's (replays the fit; "
+        "default: INITIAL's inputs)",
+    )
+    p.add_argument(
+        "--report", metavar="PNG", help="draw measured and simulated ft, and the residual (default: no figure)"
+    )
+    p.add_argument(
+        "--fn-cutoff",
+        type=float,
+        default=FN_CUTOFF,
+        metavar="HZ",
+        help=f"zero-phase low-pass on the measured fn, Hz; 0: raw samples (default {FN_CUTOFF:g})",
+    )
+    p.add_argument(
+        "--starts",
+        type=int,
+        default=3,
+        metavar="N",
+        help="most starting points (default 3, the others only when the first does not reach the "
+        "noise; see docs/identification.md)",
+    )
+    p.add_argument(
+        "--keep",
+        choices=KEEP,
+        default="determined",
+        help="write only the determined parameters, the others at their start (default), or all",
+    )
     g = p.add_mutually_exclusive_group()
-    g.add_argument("--object-mass", type=float, metavar="KG",
-                   help="the object's mass M of the model written, kg (the fit uses INITIAL's M): to detect on a free "
-                        "object with the contact fitted on a held one (default: INITIAL's M)")  # fmt: skip
-    g.add_argument("--object", metavar="CONTACT_FILE",
-                   help="scenario file or built-in name whose [contact] M (a mass in kg or \"fixed\") the model "
-                        "written takes (default: INITIAL's M)")  # fmt: skip
+    g.add_argument(
+        "--object-mass",
+        type=float,
+        metavar="KG",
+        help="the object's mass M of the model written, kg (the fit uses INITIAL's M): to detect on a free "
+        "object with the contact fitted on a held one (default: INITIAL's M)",
+    )
+    g.add_argument(
+        "--object",
+        metavar="CONTACT_FILE",
+        help='scenario file or built-in name whose [contact] M (a mass in kg or "fixed") the model '
+        "written takes (default: INITIAL's M)",
+    )
     add_log_arguments(p)
     p.set_defaults(func=run)
 
@@ -121,8 +163,15 @@ def run(args: argparse.Namespace) -> int:
         print(f"slipguard fit: {note}", file=sys.stderr)
     cutoff = args.fn_cutoff if args.fn_cutoff and args.fn_cutoff > 0 else None
     try:
-        result = fit(log, initial.contact, free=args.free, fn_cutoff=cutoff, starts=args.starts, keep=args.keep,
-                     object_mass=target)  # fmt: skip
+        result = fit(
+            log,
+            initial.contact,
+            free=args.free,
+            fn_cutoff=cutoff,
+            starts=args.starts,
+            keep=args.keep,
+            object_mass=target,
+        )
     except FitRefusedError as exc:
         if exc.result is not None:
             print(f"{log.source}: fit of {', '.join(exc.result.free)} REFUSED, nothing written")

@@ -12,8 +12,14 @@ import re
 __all__ = ["FLAGS", "as_flags"]
 
 #: parameter -> the option of the command line that sets it
-FLAGS = {"time_unit": "--time-unit", "force_unit": "--force-unit", "topic": "--topic", "base_column": "--base-column",
-         "free": "--free", "mu": "--mu"}  # fmt: skip
+FLAGS = {
+    "time_unit": "--time-unit",
+    "force_unit": "--force-unit",
+    "topic": "--topic",
+    "base_column": "--base-column",
+    "free": "--free",
+    "mu": "--mu",
+}
 
 _VALUE = re.compile(r"\b(" + "|".join(FLAGS) + r")='([^']*)'")
 _TUPLE = re.compile(r"\b(" + "|".join(FLAGS) + r")=\(([^)]*)\)")

@@ -22,11 +22,17 @@ def add_log_arguments(parser: argparse.ArgumentParser) -> None:
     group = parser.add_argument_group("reading the log", "CSV, Parquet or ROS 2 bag (see slipguard.io.logs)")
     add = group.add_argument
     add("--topic", help="bag: the geometry_msgs/msg/WrenchStamped topic (default: the bag's only one)")
-    add("--normal", metavar="AXIS",
-        help="bag: force axis and sign giving fn, e.g. --normal=-z (the default; a value starting with - needs =)")
+    add(
+        "--normal",
+        metavar="AXIS",
+        help="bag: force axis and sign giving fn, e.g. --normal=-z (the default; a value starting with - needs =)",
+    )
     add("--tangential", metavar="AXIS", help="bag: force axis and sign giving ft, e.g. --tangential=-x (default x)")
-    add("--base-topic", metavar="TOPIC", help="bag: base position topic (PointStamped, PoseStamped, ...), m "
-        "(default: none, the log has no base column)")
+    add(
+        "--base-topic",
+        metavar="TOPIC",
+        help="bag: base position topic (PointStamped, PoseStamped, ...), m (default: none, the log has no base column)",
+    )
     add("--base-axis", metavar="AXIS", help="bag: component of the base message, e.g. --base-axis=-y (default x)")
     add("--base-column", metavar="NAME", help="CSV/Parquet: base position column, m (default base, optional)")
     add("--force-unit", choices=tuple(FORCE_UNITS), default="N", help="unit of the forces (default N)")
@@ -66,11 +72,18 @@ def stream_from_args(path: str | Path, args: argparse.Namespace, chunk_rows: int
         Not yet scanned.
     """
     p = Path(path)
-    options = {name: getattr(args, name, None) for name in
-               ("topic", "normal", "tangential", "base_topic", "base_axis", "base_column")}  # fmt: skip
+    options = {
+        name: getattr(args, name, None)
+        for name in ("topic", "normal", "tangential", "base_topic", "base_axis", "base_column")
+    }
     time_unit: str = getattr(args, "time_unit", "s")
     options["time_unit"] = time_unit
     kind = _format_of(p)
     _check_options(p, kind, options)
-    return LogStream(p, chunk_rows=chunk_rows, base_column=options["base_column"],
-                     force_unit=getattr(args, "force_unit", "N"), time_unit=time_unit)  # fmt: skip
+    return LogStream(
+        p,
+        chunk_rows=chunk_rows,
+        base_column=options["base_column"],
+        force_unit=getattr(args, "force_unit", "N"),
+        time_unit=time_unit,
+    )

@@ -20,11 +20,19 @@ example:
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    p = sub.add_parser("scenarios", help="list the built-in scenarios", description=DESCRIPTION, epilog=EPILOG,
-                       formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
-    p.add_argument("--show", metavar="NAME",
-                   help="print that built-in scenario's TOML file to standard output (a start for your own) "
-                        "instead of the list (default: the list)")  # fmt: skip
+    p = sub.add_parser(
+        "scenarios",
+        help="list the built-in scenarios",
+        description=DESCRIPTION,
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument(
+        "--show",
+        metavar="NAME",
+        help="print that built-in scenario's TOML file to standard output (a start for your own) "
+        "instead of the list (default: the list)",
+    )
     p.set_defaults(func=run)
 
 

@@ -20,15 +20,28 @@ example:
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    p = sub.add_parser("simulate", help="simulate a scenario, write its table", description=DESCRIPTION,
-                       epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    p = sub.add_parser(
+        "simulate",
+        help="simulate a scenario, write its table",
+        description=DESCRIPTION,
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     p.add_argument("scenario", help="scenario file (TOML) or built-in name (see: slipguard scenarios)")
-    p.add_argument("-o", "--output", required=True, metavar="TABLE",
-                   help="output table, required: .csv, or .parquet (needs pyarrow); times in s, forces in N, "
-                        "positions in m")  # fmt: skip
+    p.add_argument(
+        "-o",
+        "--output",
+        required=True,
+        metavar="TABLE",
+        help="output table, required: .csv, or .parquet (needs pyarrow); times in s, forces in N, positions in m",
+    )
     p.add_argument("--plot", metavar="PNG", help="also draw the forces and the slip (default: no figure)")
-    p.add_argument("--engine", choices=ENGINES, default="lugre",
-                   help="slipguard's LuGre model (default) or MuJoCo's contact (needs slipguard[mujoco])")  # fmt: skip
+    p.add_argument(
+        "--engine",
+        choices=ENGINES,
+        default="lugre",
+        help="slipguard's LuGre model (default) or MuJoCo's contact (needs slipguard[mujoco])",
+    )
     p.set_defaults(func=run)
 
 
@@ -44,6 +57,8 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         result.plot(args.plot)
     events = result.events()
-    print(f"{scenario.label} ({args.engine}): {len(result)} samples, {len(events)} slip event(s), "
-          f"final gross slip {1e3 * result.gross_slip[-1]:.3f} mm -> {args.output}")  # fmt: skip
+    print(
+        f"{scenario.label} ({args.engine}): {len(result)} samples, {len(events)} slip event(s), "
+        f"final gross slip {1e3 * result.gross_slip[-1]:.3f} mm -> {args.output}"
+    )
     return 0

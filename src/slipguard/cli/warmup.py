@@ -35,13 +35,17 @@ example:
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    p = sub.add_parser("warmup", help="compile the kernels now (a first run compiles them otherwise)",
-                       description=DESCRIPTION, epilog=EPILOG,
-                       formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
-    p.add_argument("--jobs", type=int, default=2, metavar="N",
-                   help="processes compiling at once, >= 1 (default 2)")
-    p.add_argument("--quiet", action="store_true",
-                   help="print nothing (default: each group as it compiles, then the times)")
+    p = sub.add_parser(
+        "warmup",
+        help="compile the kernels now (a first run compiles them otherwise)",
+        description=DESCRIPTION,
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("--jobs", type=int, default=2, metavar="N", help="processes compiling at once, >= 1 (default 2)")
+    p.add_argument(
+        "--quiet", action="store_true", help="print nothing (default: each group as it compiles, then the times)"
+    )
     p.set_defaults(func=run)
 
 

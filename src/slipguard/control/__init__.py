@@ -21,15 +21,33 @@ if TYPE_CHECKING:  # pragma: no cover
     from slipguard.control.grip import GripController, GripSettings
     from slipguard.control.registry import CONTROLLERS
 
-__all__ = ["CONTROLLERS", "CONTROLLER_NAMES", "ConeGrip", "ConstantGrip", "Controller", "Dither",
-           "GripController", "GripSettings", "IncreaseOnlyGrip", "check_controller", "default_dither",
-           "make_controller", "resolve_controller"]  # fmt: skip
+__all__ = [
+    "CONTROLLERS",
+    "CONTROLLER_NAMES",
+    "ConeGrip",
+    "ConstantGrip",
+    "Controller",
+    "Dither",
+    "GripController",
+    "GripSettings",
+    "IncreaseOnlyGrip",
+    "check_controller",
+    "default_dither",
+    "make_controller",
+    "resolve_controller",
+]
 
 #: public name -> the module it is imported from on first use
-_LAZY = {"ConeGrip": "slipguard.control.baselines", "ConstantGrip": "slipguard.control.baselines",
-         "IncreaseOnlyGrip": "slipguard.control.baselines", "GripController": "slipguard.control.grip",
-         "GripSettings": "slipguard.control.grip", "CONTROLLERS": "slipguard.control.registry",
-         "Dither": "slipguard.control.dither", "default_dither": "slipguard.control.dither"}  # fmt: skip
+_LAZY = {
+    "ConeGrip": "slipguard.control.baselines",
+    "ConstantGrip": "slipguard.control.baselines",
+    "IncreaseOnlyGrip": "slipguard.control.baselines",
+    "GripController": "slipguard.control.grip",
+    "GripSettings": "slipguard.control.grip",
+    "CONTROLLERS": "slipguard.control.registry",
+    "Dither": "slipguard.control.dither",
+    "default_dither": "slipguard.control.dither",
+}
 
 
 def __getattr__(name: str) -> Any:

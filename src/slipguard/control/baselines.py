@@ -53,8 +53,16 @@ class ConstantGrip:
     """
 
     @positional_deprecated(2, ("rate", "mu", "method", "actuator"))
-    def __init__(self, contact: Contact, *, rate: float, mu: float, method: str = "kf",
-                 actuator: Actuator | None = None, **_: object) -> None:  # fmt: skip
+    def __init__(
+        self,
+        contact: Contact,
+        *,
+        rate: float,
+        mu: float,
+        method: str = "kf",
+        actuator: Actuator | None = None,
+        **_: object,
+    ) -> None:
         self.rate = _check_rate(rate)
         self.mu_hat = check_mu(mu)
         self.actuator = actuator or Actuator()
@@ -88,9 +96,18 @@ class IncreaseOnlyGrip:
     """
 
     @positional_deprecated(2, ("rate", "mu", "method", "actuator", "step", "noise"))
-    def __init__(self, contact: Contact, *, rate: float, mu: float, method: str = "kf",
-                 actuator: Actuator | None = None, step: float = 0.5, noise: float | None = None,
-                 **_: object) -> None:  # fmt: skip
+    def __init__(
+        self,
+        contact: Contact,
+        *,
+        rate: float,
+        mu: float,
+        method: str = "kf",
+        actuator: Actuator | None = None,
+        step: float = 0.5,
+        noise: float | None = None,
+        **_: object,
+    ) -> None:
         from slipguard.estimation.detector import SlipDetector
 
         self.rate = _check_rate(rate)
@@ -141,9 +158,17 @@ class ConeGrip:
     """
 
     @positional_deprecated(2, ("rate", "mu", "method", "actuator", "settings"))
-    def __init__(self, contact: Contact, *, rate: float, mu: float, method: str = "kf",
-                 settings: GripSettings | None = None, actuator: Actuator | None = None,
-                 **_: object) -> None:  # fmt: skip
+    def __init__(
+        self,
+        contact: Contact,
+        *,
+        rate: float,
+        mu: float,
+        method: str = "kf",
+        settings: GripSettings | None = None,
+        actuator: Actuator | None = None,
+        **_: object,
+    ) -> None:
         self.rate = _check_rate(rate)
         self.mu_hat = check_mu(mu)
         self.actuator = actuator or Actuator()

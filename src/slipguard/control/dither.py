@@ -22,9 +22,21 @@ import numpy as np
 from slipguard.errors import EstimationError
 from slipguard.scenario.schema import Actuator, Contact
 
-__all__ = ["Dither", "DEFAULT_AMPLITUDE", "RATE_SHARE", "SAMPLES_PER_PERIOD", "ACTUATOR_MARGIN", "GAP_RATIO",
-           "stuck_modes", "pad_mode", "dither_band", "default_dither", "command_amplitude", "dither_command",
-           "lockin_bandwidth"]
+__all__ = [
+    "Dither",
+    "DEFAULT_AMPLITUDE",
+    "RATE_SHARE",
+    "SAMPLES_PER_PERIOD",
+    "ACTUATOR_MARGIN",
+    "GAP_RATIO",
+    "stuck_modes",
+    "pad_mode",
+    "dither_band",
+    "default_dither",
+    "command_amplitude",
+    "dither_command",
+    "lockin_bandwidth",
+]
 
 #: the default amplitude of the dither at the contact, N (in fn)
 DEFAULT_AMPLITUDE = 0.06
@@ -154,8 +166,7 @@ def command_amplitude(dither: Dither, actuator: Actuator | None) -> float:
     return dither.amplitude * math.hypot(1.0, 2.0 * math.pi * dither.frequency * tau)
 
 
-def default_dither(contact: Contact, actuator: Actuator | None, rate: float,
-                   amplitude: float | None = None) -> Dither:  # fmt: skip
+def default_dither(contact: Contact, actuator: Actuator | None, rate: float, amplitude: float | None = None) -> Dither:
     """The dither chosen from the actuator's band and the contact's resonances (docs/dither.md).
 
     The frequency is the log-centre of the highest stretch of
@@ -192,8 +203,10 @@ def default_dither(contact: Contact, actuator: Actuator | None, rate: float,
     """
     lo, hi = dither_band(contact, actuator, rate)
     if not hi > lo:
-        msg = (f"no dither frequency fits: the actuator's band ends at {lo:.3g} Hz and the sensor rate and the pad "
-               f"allow at most {hi:.3g} Hz; give the dither's frequency")  # fmt: skip
+        msg = (
+            f"no dither frequency fits: the actuator's band ends at {lo:.3g} Hz and the sensor rate and the pad "
+            f"allow at most {hi:.3g} Hz; give the dither's frequency"
+        )
         raise EstimationError(msg)
     f, _, _ = _gap_centre(lo, hi, stuck_modes(contact))
     a = DEFAULT_AMPLITUDE if amplitude is None else float(amplitude)

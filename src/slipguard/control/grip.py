@@ -51,9 +51,28 @@ from slipguard.control.dither import Dither, command_amplitude, default_dither
 from slipguard.errors import EstimationError
 from slipguard.scenario.schema import Actuator, Contact
 
-__all__ = ["GripSettings", "GripController", "lead_time", "tracker_gains", "track", "demand", "grip_target",
-           "release_limit", "mu_on_slip", "sliding_ratio", "is_stuck", "speed_up_command", "WindowMax", "peak_hold",
-           "check_mu", "blind_command", "resume_tracker", "fn_plausible", "ft_plausible", "isolated_jump"]  # fmt: skip
+__all__ = [
+    "GripSettings",
+    "GripController",
+    "lead_time",
+    "tracker_gains",
+    "track",
+    "demand",
+    "grip_target",
+    "release_limit",
+    "mu_on_slip",
+    "sliding_ratio",
+    "is_stuck",
+    "speed_up_command",
+    "WindowMax",
+    "peak_hold",
+    "check_mu",
+    "blind_command",
+    "resume_tracker",
+    "fn_plausible",
+    "ft_plausible",
+    "isolated_jump",
+]
 
 
 # --------------------------------------------------------------------------- pure pieces
@@ -355,8 +374,9 @@ def blind_command(previous: float, safe: float, blind: float, bridge: float, rel
     return release_limit(previous, safe, release_rate, dt)
 
 
-def resume_tracker(level: float, rate: float, z: float, gap: float, bandwidth: float,
-                   bridge: float) -> tuple[float, float]:  # fmt: skip
+def resume_tracker(
+    level: float, rate: float, z: float, gap: float, bandwidth: float, bridge: float
+) -> tuple[float, float]:
     """An alpha-beta tracker's state when a sample ``z`` arrives ``gap`` seconds after the last one.
 
     Within ``bridge`` the tracker predicts across the gap and corrects with
@@ -628,15 +648,27 @@ class GripController:
     """
 
     @positional_deprecated(2, ("rate", "mu", "method", "actuator", "delay", "noise", "settings"))
-    def __init__(self, contact: Contact, *, rate: float, mu: float | None = None, method: str = "kf",
-                 settings: GripSettings | None = None, actuator: Actuator | None = None, delay: int = 0,
-                 noise: float | None = None, dither: Dither | bool | None = None) -> None:  # fmt: skip
+    def __init__(
+        self,
+        contact: Contact,
+        *,
+        rate: float,
+        mu: float | None = None,
+        method: str = "kf",
+        settings: GripSettings | None = None,
+        actuator: Actuator | None = None,
+        delay: int = 0,
+        noise: float | None = None,
+        dither: Dither | bool | None = None,
+    ) -> None:
         if mu is None and not dither:
             msg = "the grip controller needs the friction estimate mu, or a dither (dither=True) to measure it"
             raise EstimationError(msg)
         if method == "dither":
-            msg = ("the controller's detector is method 'kf' or a baseline; it runs the dither's lock-in itself "
-                   "alongside when given dither=")  # fmt: skip
+            msg = (
+                "the controller's detector is method 'kf' or a baseline; it runs the dither's lock-in itself "
+                "alongside when given dither="
+            )
             raise EstimationError(msg)
         self.mu0: float | None = None if mu is None else check_mu(mu)
         if not (math.isfinite(rate) and rate > 0):
@@ -788,8 +820,9 @@ class GripController:
             if self._since * self.dt > self.bridge and (self._since - 1) * self.dt <= self.bridge:
                 self.faults["gaps"] += 1
             s = self.settings
-            self._cmd = blind_command(self._cmd, self.safe_grip(), now - self._t_valid, self.bridge, s.release_rate,
-                                      self.dt)  # fmt: skip
+            self._cmd = blind_command(
+                self._cmd, self.safe_grip(), now - self._t_valid, self.bridge, s.release_rate, self.dt
+            )
         self._cmds.append(self._cmd)
         return self._cmd
 
@@ -820,8 +853,9 @@ class GripController:
             self._level = self._slow = abs(ft)
         elif gap > 1.5 * self.dt:
             self._level, self._rate = resume_tracker(self._level, self._rate, ft, gap, s.bandwidth, self.bridge)
-            self._slow, self._slow_rate = resume_tracker(self._slow, self._slow_rate, ft, gap, s.rate_bandwidth,
-                                                         self.bridge)  # fmt: skip
+            self._slow, self._slow_rate = resume_tracker(
+                self._slow, self._slow_rate, ft, gap, s.rate_bandwidth, self.bridge
+            )
         else:
             self._level, self._rate = track(self._level, self._rate, abs(ft), self.dt, *self.gains)
             self._slow, self._slow_rate = track(self._slow, self._slow_rate, abs(ft), self.dt, *self.slow_gains)
@@ -834,8 +868,9 @@ class GripController:
     def _undo_spike(self, check: tuple[float, ...], ft: float) -> None:
         """The sample after an episode opened: if the opening one was a spike, undo the episode and its trace."""
         level, rate, slow, slow_rate, z, cmd, floor, hold, mu = check
-        if self._pre[4] > 1.5 * self.dt or not isolated_jump(level, rate, z, abs(ft), self.dt,
-                                                             self.settings.spike_jump):  # fmt: skip
+        if self._pre[4] > 1.5 * self.dt or not isolated_jump(
+            level, rate, z, abs(ft), self.dt, self.settings.spike_jump
+        ):
             return
         s = self.settings
         self.episode, self._cmd, self._floor, self._hold, self.mu_hat = False, cmd, floor, hold, mu

@@ -20,15 +20,23 @@ if TYPE_CHECKING:  # pragma: no cover
     from slipguard.scenario.schema import Actuator, Contact, Scenario
 
 # CONTROLLERS is built on first use by the module's __getattr__
-__all__ = ["CONTROLLERS", "CONTROLLER_NAMES", "check_controller", "controller_class", "make_controller",  # noqa: F822
-           "resolve_controller"]  # fmt: skip
+__all__ = [
+    "CONTROLLERS",  # noqa: F822
+    "CONTROLLER_NAMES",
+    "check_controller",
+    "controller_class",
+    "make_controller",
+    "resolve_controller",
+]
 
 #: the controllers by name (the KF law and the three baselines) -> (module, class), imported on first use so that
 #: the command line's parsers can name them without importing numpy
-_CLASSES = {"kf": ("slipguard.control.grip", "GripController"),
-            "constant": ("slipguard.control.baselines", "ConstantGrip"),
-            "increase-only": ("slipguard.control.baselines", "IncreaseOnlyGrip"),
-            "cone": ("slipguard.control.baselines", "ConeGrip")}  # fmt: skip
+_CLASSES = {
+    "kf": ("slipguard.control.grip", "GripController"),
+    "constant": ("slipguard.control.baselines", "ConstantGrip"),
+    "increase-only": ("slipguard.control.baselines", "IncreaseOnlyGrip"),
+    "cone": ("slipguard.control.baselines", "ConeGrip"),
+}
 #: the names of the controllers, in the order the tables list them
 CONTROLLER_NAMES = tuple(_CLASSES)
 
@@ -69,8 +77,9 @@ def check_controller(name: str) -> str:
 
 
 @positional_deprecated(2, ("rate", "mu", "actuator"))
-def make_controller(name: str, contact: Contact, *, rate: float, mu: float | None, actuator: Actuator | None = None,
-                    **kwargs: Any) -> Any:  # fmt: skip
+def make_controller(
+    name: str, contact: Contact, *, rate: float, mu: float | None, actuator: Actuator | None = None, **kwargs: Any
+) -> Any:
     """A fresh controller by name (:data:`CONTROLLER_NAMES`).
 
     Parameters
@@ -91,8 +100,9 @@ def make_controller(name: str, contact: Contact, *, rate: float, mu: float | Non
     return controller_class(name)(contact, rate=rate, mu=mu, actuator=actuator, **kwargs)
 
 
-def resolve_controller(controller: Controller | str, scenario: Scenario, *, mu: float | None = None,
-                       **kwargs: Any) -> Controller:  # fmt: skip
+def resolve_controller(
+    controller: Controller | str, scenario: Scenario, *, mu: float | None = None, **kwargs: Any
+) -> Controller:
     """A controller for one scenario: the object as given, or a fresh one built by name.
 
     Parameters
@@ -120,12 +130,15 @@ def resolve_controller(controller: Controller | str, scenario: Scenario, *, mu: 
             raise EstimationError(msg)
         if controller == "kf" and scenario.sensor.delay:
             kwargs.setdefault("delay", scenario.sensor.delay)
-        built: Controller = make_controller(controller, scenario.contact, rate=scenario.sensor.rate, mu=mu,
-                                            actuator=scenario.actuator, **kwargs)  # fmt: skip
+        built: Controller = make_controller(
+            controller, scenario.contact, rate=scenario.sensor.rate, mu=mu, actuator=scenario.actuator, **kwargs
+        )
         return built
     if not callable(getattr(controller, "update", None)):  # the annotation is not checked at run time
-        msg = (f"a controller must be a name ({', '.join(CONTROLLER_NAMES)}) or an object with update(ft, fn, base), "
-               f"got {type(controller).__name__}")  # fmt: skip
+        msg = (
+            f"a controller must be a name ({', '.join(CONTROLLER_NAMES)}) or an object with update(ft, fn, base), "
+            f"got {type(controller).__name__}"
+        )
         raise EstimationError(msg)
     if mu is not None or kwargs:
         given = ", ".join(["mu"] * (mu is not None) + sorted(kwargs))

@@ -212,8 +212,9 @@ def _innovation_variance(mats: _A, cst: _A, st: _A, sc: _A, f: int, k: int, alar
 
 
 @njit((_R4, _R3, _RV, _A3, _I8, _I8, _F8, nt.boolean, _F8, _F8), cache=True)
-def _tv_update(mats: _A, cst: _A, par: _A, st: _A, f: int, k: int, ft: float, alarmed: bool, e: float,
-               dt: float) -> float:
+def _tv_update(
+    mats: _A, cst: _A, par: _A, st: _A, f: int, k: int, ft: float, alarmed: bool, e: float, dt: float
+) -> float:
     """Time-varying covariance: predict, then a Joseph-form update when ft is finite.
 
     Returns the innovation variance S (negative when the filter may hand
@@ -319,8 +320,20 @@ def _enter_band(mats: _A, cst: _A, st: _A, sc: _A, f: int, k: int) -> None:
 
 
 @njit((_R4, _R3, _RV, _A3, _V, _I8, _I8, _F8, _F8, _F8, nt.boolean, _F8), cache=True)
-def _filter(mats: _A, cst: _A, par: _A, st: _A, sc: _A, f: int, k: int, ft: float, xb: float, vb: float,
-            alarmed: bool, dt: float) -> tuple[float, float]:
+def _filter(
+    mats: _A,
+    cst: _A,
+    par: _A,
+    st: _A,
+    sc: _A,
+    f: int,
+    k: int,
+    ft: float,
+    xb: float,
+    vb: float,
+    alarmed: bool,
+    dt: float,
+) -> tuple[float, float]:
     """Predict and update filter f; returns (innovation N, its variance N^2)."""
     n = st.shape[2]
     tv_i = SC_TV + f
@@ -357,10 +370,20 @@ def _filter(mats: _A, cst: _A, par: _A, st: _A, sc: _A, f: int, k: int, ft: floa
     return e, S
 
 
-
 @njit((_R4, _R3, _RV, _A3, _V, _I8, _F8, _F8, nt.boolean, _F8, nt.boolean), cache=True)
-def _lost(mats: _A, cst: _A, par: _A, st: _A, sc: _A, k: int, xb: float, dt: float, alarmed: bool,
-          status: float, base_ok: bool) -> tuple[float, float, bool]:
+def _lost(
+    mats: _A,
+    cst: _A,
+    par: _A,
+    st: _A,
+    sc: _A,
+    k: int,
+    xb: float,
+    dt: float,
+    alarmed: bool,
+    status: float,
+    base_ok: bool,
+) -> tuple[float, float, bool]:
     """A sample without a usable force: both filters predict and do not update.
 
     ``status`` is the sample's STATUS_ code (lost or outlier).  After
@@ -399,8 +422,9 @@ def _lost(mats: _A, cst: _A, par: _A, st: _A, sc: _A, k: int, xb: float, dt: flo
 
 
 @njit((_R4, _R3, _RV, _A3, _V, _F8, _F8, _F8, _I8, _F8), cache=True)
-def step(mats: _A, cst: _A, par: _A, st: _A, sc: _A, ft: float, fn: float, xb: float, k: int,
-         dt: float) -> tuple[float, float, bool]:
+def step(
+    mats: _A, cst: _A, par: _A, st: _A, sc: _A, ft: float, fn: float, xb: float, k: int, dt: float
+) -> tuple[float, float, bool]:
     """One sample: returns (residual N, statistic, alarm).
 
     ``k`` indexes the interval in ``mats`` (``K_NOMINAL`` or ``K_OWN``) and
@@ -474,10 +498,28 @@ def step(mats: _A, cst: _A, par: _A, st: _A, sc: _A, ft: float, fn: float, xb: f
     sc[SC_LATCH] = 1.0 if alarmed else 0.0
     # the predictive cone: four regularly spaced base samples, the slow filter's posterior
     pred = 0.0
-    if (par[PAR_GATE_MASS] > 0.0 and k == K_NOMINAL and sc[SC_NBASE] >= 3.0
-            and _gate(par[PAR_GATE_MASS], par[PAR_GATE_LIMIT], fn, xb, b1, b2, sc[SC_XB_PREV3])):
-        pred = _predictive(cst, par, ft, fn, xb, b1, b2, sc[SC_XB_PREV3], st[1, ST_X, 0], st[1, ST_X, 1],
-                           st[1, ST_X, 2], st[1, ST_X, 3], st[1, ST_X, 4], st[1, ST_X, 5])  # fmt: skip
+    if (
+        par[PAR_GATE_MASS] > 0.0
+        and k == K_NOMINAL
+        and sc[SC_NBASE] >= 3.0
+        and _gate(par[PAR_GATE_MASS], par[PAR_GATE_LIMIT], fn, xb, b1, b2, sc[SC_XB_PREV3])
+    ):
+        pred = _predictive(
+            cst,
+            par,
+            ft,
+            fn,
+            xb,
+            b1,
+            b2,
+            sc[SC_XB_PREV3],
+            st[1, ST_X, 0],
+            st[1, ST_X, 1],
+            st[1, ST_X, 2],
+            st[1, ST_X, 3],
+            st[1, ST_X, 4],
+            st[1, ST_X, 5],
+        )
     if k == K_NOMINAL:
         sc[SC_XB_PREV3] = b2
         sc[SC_XB_PREV2] = b1
@@ -491,8 +533,9 @@ def step(mats: _A, cst: _A, par: _A, st: _A, sc: _A, ft: float, fn: float, xb: f
     return e1, stat, alarmed or cone
 
 
-def _step_late(mats: _A, cst: _A, par: _A, st: _A, sc: _A, ft: float, fn: float, xb: float, k: int,
-               dt: float) -> tuple[float, float, bool]:
+def _step_late(
+    mats: _A, cst: _A, par: _A, st: _A, sc: _A, ft: float, fn: float, xb: float, k: int, dt: float
+) -> tuple[float, float, bool]:
     """:func:`step` looked up at each call (the interpreted one until a compiled one is swapped in)."""
     return step(mats, cst, par, st, sc, ft, fn, xb, k, dt)
 
@@ -538,10 +581,45 @@ def step_entry(mats: _A, cst: _A, par: _A, st: _A, sc: _A) -> Callable[..., tupl
     return compiled.entry_point  # type: ignore[no-any-return]
 
 
-@njit(nt.int64(_R3, _RV, _A3, _V, _RVA, _RVA, _RVA, nt.Array(nt.int32, 1, "A", readonly=True), _RVA, nt.int64,
-               _F8, _F8, _A3, _VA, _VA, nt.boolean[:]), cache=True)
-def _band_loop(cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx: NDArray[np.int32], dtv: _A, i0: int,
-               lo: float, fseg: float, fband: _A, residual: _A, statistic: _A, alarm: NDArray[np.bool_]) -> int:
+@njit(
+    nt.int64(
+        _R3,
+        _RV,
+        _A3,
+        _V,
+        _RVA,
+        _RVA,
+        _RVA,
+        nt.Array(nt.int32, 1, "A", readonly=True),
+        _RVA,
+        nt.int64,
+        _F8,
+        _F8,
+        _A3,
+        _VA,
+        _VA,
+        nt.boolean[:],
+    ),
+    cache=True,
+)
+def _band_loop(
+    cst: _A,
+    par: _A,
+    st: _A,
+    sc: _A,
+    ft: _A,
+    fn: _A,
+    xb: _A,
+    kidx: NDArray[np.int32],
+    dtv: _A,
+    i0: int,
+    lo: float,
+    fseg: float,
+    fband: _A,
+    residual: _A,
+    statistic: _A,
+    alarm: NDArray[np.bool_],
+) -> int:
     """Samples ``i0, i0 + 1, ..`` while both filters run the band gain; returns the first sample it did not do.
 
     The same numbers as :func:`step` on the band gain (``_filter``'s band
@@ -659,13 +737,65 @@ def _band_loop(cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx: N
     return i
 
 
-
-@njit((_A4, _R3, _RV, _A3, _V, _RVA, _RVA, _RVA, nt.Array(nt.int32, 1, "A", readonly=True), _RVA, _F8, _M,
-             _F8, _A3, _A3, _A3, _A3, _F8, _F8, _A3, _F8, _A3, _VA, _VA, nt.boolean[:], nt.int8[:]), cache=True)
-def run(mats: _A, cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx: NDArray[np.int32], dtv: _A,
-        dt0: float, weights: _A, h: float, poly: _A, fine: _A, coarse: _A, powers: _A, lo: float, seg: float,
-        kband: _A, fseg: float, fband: _A, residual: _A, statistic: _A, alarm: NDArray[np.bool_],
-        status: NDArray[np.int8]) -> None:
+@njit(
+    (
+        _A4,
+        _R3,
+        _RV,
+        _A3,
+        _V,
+        _RVA,
+        _RVA,
+        _RVA,
+        nt.Array(nt.int32, 1, "A", readonly=True),
+        _RVA,
+        _F8,
+        _M,
+        _F8,
+        _A3,
+        _A3,
+        _A3,
+        _A3,
+        _F8,
+        _F8,
+        _A3,
+        _F8,
+        _A3,
+        _VA,
+        _VA,
+        nt.boolean[:],
+        nt.int8[:],
+    ),
+    cache=True,
+)
+def run(
+    mats: _A,
+    cst: _A,
+    par: _A,
+    st: _A,
+    sc: _A,
+    ft: _A,
+    fn: _A,
+    xb: _A,
+    kidx: NDArray[np.int32],
+    dtv: _A,
+    dt0: float,
+    weights: _A,
+    h: float,
+    poly: _A,
+    fine: _A,
+    coarse: _A,
+    powers: _A,
+    lo: float,
+    seg: float,
+    kband: _A,
+    fseg: float,
+    fband: _A,
+    residual: _A,
+    statistic: _A,
+    alarm: NDArray[np.bool_],
+    status: NDArray[np.int8],
+) -> None:
     """:func:`step` over whole arrays; writes the four outputs in place.
 
     ``kidx[i]`` is ``K_NOMINAL`` for a sample at the nominal interval ``dt0`` (s) and ``K_OWN``
@@ -690,8 +820,14 @@ def run(mats: _A, cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx
     slot = math.nan  # the interval whose model is in mats[:, K_OWN]
     whole = True  # whether all of it is (False: its Q rows are stale, the band gain's step does not read them)
     while i < N:
-        if (sc[SC_STARTED] != 0.0 and sc[SC_LATCH] == 0.0 and sc[SC_TV] == 0.0 and sc[SC_TV + 1] == 0.0
-                and sc[SC_SINCE_USED] == 0.0 and kidx[i] == K_NOMINAL):
+        if (
+            sc[SC_STARTED] != 0.0
+            and sc[SC_LATCH] == 0.0
+            and sc[SC_TV] == 0.0
+            and sc[SC_TV + 1] == 0.0
+            and sc[SC_SINCE_USED] == 0.0
+            and kidx[i] == K_NOMINAL
+        ):
             if par[PAR_MODAL] != 0.0:
                 j = _modal_loop(cst, par, st, sc, ft, fn, xb, kidx, dt0, i, residual, statistic, alarm)
             else:
@@ -699,8 +835,13 @@ def run(mats: _A, cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx
             if j > i:
                 i = j
                 continue
-        if (kidx[i] != K_NOMINAL and sc[SC_TV] == SC_BAND and sc[SC_TV + 1] == SC_BAND and sc[SC_LATCH] == 0.0
-                and sc[SC_SINCE_USED] == 0.0):
+        if (
+            kidx[i] != K_NOMINAL
+            and sc[SC_TV] == SC_BAND
+            and sc[SC_TV + 1] == SC_BAND
+            and sc[SC_LATCH] == 0.0
+            and sc[SC_SINCE_USED] == 0.0
+        ):
             sc[SC_MODAL_Z] = 0.0  # the band loop moves the state on (as a step does): ST_Z no longer holds it
             j = _band_loop(cst, par, st, sc, ft, fn, xb, kidx, dtv, i, lo, fseg, fband, residual, statistic, alarm)
             if j > i:
@@ -714,10 +855,16 @@ def run(mats: _A, cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx
             # both filters on the band gain and this sample used by them (no alarm, nothing lost, no outlier
             # test): they read only F', B and the band gains, so the Horner pass skips the Q rows
             a_ft, a_fn = ft[i], fn[i]
-            fast = (sc[SC_TV] == SC_BAND and sc[SC_TV + 1] == SC_BAND and sc[SC_LATCH] == 0.0
-                    and sc[SC_SINCE_USED] == 0.0 and math.isfinite(a_ft) and math.isfinite(a_fn)
-                    and math.isfinite(xb[i])
-                    and not (a_fn > 0.0 and abs(a_ft) > par[PAR_OUTLIER_MU] * a_fn + par[PAR_OUTLIER_MARGIN]))
+            fast = (
+                sc[SC_TV] == SC_BAND
+                and sc[SC_TV + 1] == SC_BAND
+                and sc[SC_LATCH] == 0.0
+                and sc[SC_SINCE_USED] == 0.0
+                and math.isfinite(a_ft)
+                and math.isfinite(a_fn)
+                and math.isfinite(xb[i])
+                and not (a_fn > 0.0 and abs(a_ft) > par[PAR_OUTLIER_MU] * a_fn + par[PAR_OUTLIER_MARGIN])
+            )
             if dt <= par[PAR_MAX_GAP] and (dt != slot or not (fast or whole)):
                 if band_into(mats, K_OWN, dt, lo, seg, kband, fseg, fband, v, not fast):
                     whole = not fast

@@ -27,8 +27,15 @@ from slipguard._jit import njit
 from slipguard.errors import EstimationError
 from slipguard.scenario.schema import Contact
 
-__all__ = ["CONE_FRACTION", "HIGHPASS_CUTOFF", "RANDOM_WALK_Q", "BASELINE_RATE", "band",
-           "batch_baseline", "streaming_baseline"]  # fmt: skip
+__all__ = [
+    "CONE_FRACTION",
+    "HIGHPASS_CUTOFF",
+    "RANDOM_WALK_Q",
+    "BASELINE_RATE",
+    "band",
+    "batch_baseline",
+    "streaming_baseline",
+]
 
 #: the cone baseline alarms at this fraction of mu_hat fn
 CONE_FRACTION = 0.95
@@ -152,32 +159,59 @@ def streaming_baseline(method: str, contact: Contact, rate: float, mu: float | N
 
 
 @njit((_RVA, _RVA, nt.float64, nt.float64, nt.float64[:], nt.float64[:], nt.boolean[:]), cache=True)
-def _run_cone(ft: NDArray[np.float64], fn: NDArray[np.float64], mu: float, sigma: float,
-              res: NDArray[np.float64], stat: NDArray[np.float64], alarm: NDArray[np.bool_]) -> None:
+def _run_cone(
+    ft: NDArray[np.float64],
+    fn: NDArray[np.float64],
+    mu: float,
+    sigma: float,
+    res: NDArray[np.float64],
+    stat: NDArray[np.float64],
+    alarm: NDArray[np.bool_],
+) -> None:
     sc = np.zeros(5)
     for i in range(ft.shape[0]):
         res[i], stat[i], alarm[i] = _cone_step(sc, ft[i], fn[i], mu, sigma)
 
 
 @njit((_RVA, nt.float64, nt.float64, nt.float64, nt.float64[:], nt.float64[:], nt.boolean[:]), cache=True)
-def _run_highpass(ft: NDArray[np.float64], a: float, h: float, s_hp: float,
-                  res: NDArray[np.float64], stat: NDArray[np.float64], alarm: NDArray[np.bool_]) -> None:
+def _run_highpass(
+    ft: NDArray[np.float64],
+    a: float,
+    h: float,
+    s_hp: float,
+    res: NDArray[np.float64],
+    stat: NDArray[np.float64],
+    alarm: NDArray[np.bool_],
+) -> None:
     sc = np.zeros(5)
     for i in range(ft.shape[0]):
         res[i], stat[i], alarm[i] = _highpass_step(sc, ft[i], a, h, s_hp)
 
 
 @njit((_RVA, nt.float64, nt.float64, nt.float64, nt.float64[:], nt.float64[:], nt.boolean[:]), cache=True)
-def _run_innovation(ft: NDArray[np.float64], K: float, S: float, h: float,
-                    res: NDArray[np.float64], stat: NDArray[np.float64], alarm: NDArray[np.bool_]) -> None:
+def _run_innovation(
+    ft: NDArray[np.float64],
+    K: float,
+    S: float,
+    h: float,
+    res: NDArray[np.float64],
+    stat: NDArray[np.float64],
+    alarm: NDArray[np.bool_],
+) -> None:
     sc = np.zeros(5)
     for i in range(ft.shape[0]):
         res[i], stat[i], alarm[i] = _innovation_step(sc, ft[i], K, S, h)
 
 
 def batch_baseline(
-    method: str, t: NDArray[np.float64], ft: NDArray[np.float64], fn: NDArray[np.float64], contact: Contact,
-    rate: float, mu: float | None, sigma: float,
+    method: str,
+    t: NDArray[np.float64],
+    ft: NDArray[np.float64],
+    fn: NDArray[np.float64],
+    contact: Contact,
+    rate: float,
+    mu: float | None,
+    sigma: float,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
     """A baseline over whole arrays: ``(residual, statistic, alarm)``."""
     _jit.for_size(len(t), f"the {method} baseline")

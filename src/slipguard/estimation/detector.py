@@ -133,8 +133,19 @@ from slipguard.scenario.schema import Contact
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
 
-__all__ = ["DetectorSettings", "SlipDetector", "DetectionResult", "detect", "estimate_noise", "estimate_noise_blocks",
-           "cusum_threshold", "METHODS", "fit_grid", "Grid", "TIMINGS"]  # fmt: skip
+__all__ = [
+    "DetectorSettings",
+    "SlipDetector",
+    "DetectionResult",
+    "detect",
+    "estimate_noise",
+    "estimate_noise_blocks",
+    "cusum_threshold",
+    "METHODS",
+    "fit_grid",
+    "Grid",
+    "TIMINGS",
+]
 
 #: what a block of samples gives: residual (N), statistic (-) and alarm per sample
 _Outputs = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]
@@ -426,8 +437,9 @@ def modal_form(c: NDArray[np.float64], m: int, dt: float) -> float:
 class _Design:
     """The packed matrices of both filters for one contact, rate and noise."""
 
-    def __init__(self, contact: Contact, rate: float, noise: float, mu: float | None,
-                 settings: DetectorSettings) -> None:  # fmt: skip
+    def __init__(
+        self, contact: Contact, rate: float, noise: float, mu: float | None, settings: DetectorSettings
+    ) -> None:
         if not rate > 0:
             msg = f"the sample rate must be > 0 Hz, got {rate!r}"
             raise EstimationError(msg)
@@ -462,8 +474,10 @@ class _Design:
             try:
                 P, K, S = steady_state(dm.F, dm.C, dm.Q, R)
             except EstimationError as exc:
-                msg = (f"{exc}; contact {contact} at rate {self.rate:g} Hz: check that rate is the log's sample "
-                       "rate, and the contact's damping (beta, sigma1 + sigma2) and stiffnesses (k, sigma0)")
+                msg = (
+                    f"{exc}; contact {contact} at rate {self.rate:g} Hz: check that rate is the log's sample "
+                    "rate, and the contact's damping (beta, sigma1 + sigma2) and stiffnesses (k, sigma0)"
+                )
                 raise EstimationError(msg) from exc
             post = P - np.outer(K, K) * S
             c = self.cst[f]
@@ -535,10 +549,14 @@ class _Design:
         big[m, m + 1] = big[m + 1, m + 2] = big[m + 2, m + 3] = 1.0  # xb' = vb, vb' = ab, ab' = jb
         out = np.concatenate([model.C, model.D, [0.0, 0.0]])
         # (xb, vb, ab, jb) at sample i of the cubic through the last four samples (backward differences)
-        w = np.array([[1.0, 0.0, 0.0, 0.0],
-                      [11.0 / 6.0 / dt, -3.0 / dt, 1.5 / dt, -1.0 / 3.0 / dt],
-                      [2.0 / dt**2, -5.0 / dt**2, 4.0 / dt**2, -1.0 / dt**2],
-                      [1.0 / dt**3, -3.0 / dt**3, 3.0 / dt**3, -1.0 / dt**3]])  # fmt: skip
+        w = np.array(
+            [
+                [1.0, 0.0, 0.0, 0.0],
+                [11.0 / 6.0 / dt, -3.0 / dt, 1.5 / dt, -1.0 / 3.0 / dt],
+                [2.0 / dt**2, -5.0 / dt**2, 4.0 / dt**2, -1.0 / dt**2],
+                [1.0 / dt**3, -3.0 / dt**3, 3.0 / dt**3, -1.0 / dt**3],
+            ]
+        )
         px, pb = np.zeros((NPRED, m)), np.zeros((NPRED, 4))
         for h in range(NPRED):
             row = out @ expm(big * (horizon * (h + 1) / NPRED))
@@ -562,8 +580,15 @@ class _Design:
             self._cache[key] = discretise(self.model, dt, np.asarray(self.qs[f]))
         return self._cache[key]
 
-    def _recursion(self, c: NDArray[np.float64], F: NDArray[np.float64], B: NDArray[np.float64],
-                   C: NDArray[np.float64], D: NDArray[np.float64], K: NDArray[np.float64]) -> None:  # fmt: skip
+    def _recursion(
+        self,
+        c: NDArray[np.float64],
+        F: NDArray[np.float64],
+        B: NDArray[np.float64],
+        C: NDArray[np.float64],
+        D: NDArray[np.float64],
+        K: NDArray[np.float64],
+    ) -> None:
         """The steady-state filter as one recursion of the posterior state (see ``_kernel``)."""
         m = len(K)
         IKC = np.eye(m) - np.outer(K, C)
@@ -575,8 +600,9 @@ class _Design:
         c[ROW_HB, :2] = C @ B
 
     @staticmethod
-    def _gramian(F: NDArray[np.float64], C: NDArray[np.float64], K: NDArray[np.float64],
-                 post: NDArray[np.float64]) -> NDArray[np.float64]:  # fmt: skip
+    def _gramian(
+        F: NDArray[np.float64], C: NDArray[np.float64], K: NDArray[np.float64], post: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
         """Observability Gramian ``W = sum_j (Phi^j)' H' H Phi^j`` of the steady recursion.
 
         ``Phi = (I - K C) F`` carries the posterior state, ``H = C F``
@@ -679,8 +705,9 @@ class _Design:
     def _band_q(self, b: NDArray[np.float64], table: SampledTable) -> list[NDArray[np.float64]]:
         """Each filter's (and the alarmed) ``Q`` coefficients of band-shaped coefficients ``b``."""
         m = table.m
-        return [sum(w[c] * b[..., m + 2 + c * m : m + 2 + (c + 1) * m] for c in range(table.channels))
-                for w in self.weights]  # fmt: skip
+        return [
+            sum(w[c] * b[..., m + 2 + c * m : m + 2 + (c + 1) * m] for c in range(table.channels)) for w in self.weights
+        ]
 
     #: the band gain's table (docs/detection.md, section 1.3): order of its polynomials, the bound on the
     #: relative interpolation error of F and B that sets its segments, and at most this many segments
@@ -743,11 +770,14 @@ class _Design:
             Qs = self._band_q(E, table)
             return E[..., :m], E[..., m : m + 2], *(0.5 * (q + np.swapaxes(q, -1, -2)) for q in Qs[:2])
 
-        def values(u: NDArray[np.float64], eta: NDArray[np.float64], G: int,
-                   seg: float) -> tuple[NDArray[np.float64], Any]:  # fmt: skip
+        def values(
+            u: NDArray[np.float64], eta: NDArray[np.float64], G: int, seg: float
+        ) -> tuple[NDArray[np.float64], Any]:
             F, B, *Q = exact(u, G, seg)
-            cols = [np.swapaxes(F, -1, -2).reshape(*F.shape[:2], m * m),
-                    np.swapaxes(B, -1, -2).reshape(*B.shape[:2], 2 * m)]
+            cols = [
+                np.swapaxes(F, -1, -2).reshape(*F.shape[:2], m * m),
+                np.swapaxes(B, -1, -2).reshape(*B.shape[:2], 2 * m),
+            ]
             KS = []
             for f in range(2):
                 c = self.cst[f]
@@ -757,13 +787,21 @@ class _Design:
                 S = PC @ C + R
                 KS.append((F, Q[f], PC / S[..., None], S))
                 ones = np.ones_like(S)
-                cols += [PC / S[..., None], ((1.0 + eta[f]) * S)[..., None], ones[..., None],
-                         (eta[f] * ones)[..., None]]  # fmt: skip
+                cols += [
+                    PC / S[..., None],
+                    ((1.0 + eta[f]) * S)[..., None],
+                    ones[..., None],
+                    (eta[f] * ones)[..., None],
+                ]
             return np.concatenate(cols, axis=-1), KS
 
         _, KS = values(nodes, np.zeros(2), G, span / G)
-        eta = np.array([self._band_eta(F.reshape(-1, m, m), Q.reshape(-1, m, m), K.reshape(-1, m), S.reshape(-1), f)
-                        for f, (F, Q, K, S) in enumerate(KS)])  # fmt: skip
+        eta = np.array(
+            [
+                self._band_eta(F.reshape(-1, m, m), Q.reshape(-1, m, m), K.reshape(-1, m), S.reshape(-1), f)
+                for f, (F, Q, K, S) in enumerate(KS)
+            ]
+        )
         V = nodes[:, None] ** np.arange(p + 1)[None, :]
         W = checks[:, None] ** np.arange(p + 1)[None, :]
         while True:  # more segments until every entry (the gains too) meets the tolerance between the nodes
@@ -788,8 +826,9 @@ class _Design:
             self.band_eta[f] = float(eta[f]) if on[f] else math.inf
         return seg, np.ascontiguousarray(out)
 
-    def _band_eta(self, F: NDArray[np.float64], Q: NDArray[np.float64], K: NDArray[np.float64],
-                  S: NDArray[np.float64], f: int) -> float:  # fmt: skip
+    def _band_eta(
+        self, F: NDArray[np.float64], Q: NDArray[np.float64], K: NDArray[np.float64], S: NDArray[np.float64], f: int
+    ) -> float:
         """Filter f's band-gain inflation ``eta``: F, Q, K, S at the band's nodes, in the order of their dt.
 
         ``eta`` bounds the true innovation variance of the band gain's filter
@@ -812,8 +851,10 @@ class _Design:
         run = int(min(1000, max(20, math.ceil(2.0 / max(1.0 - rho * rho, 1e-12)))))
         third = max(count // 3, 1)
         low, high = np.arange(third), np.arange(count - third, count)
-        seqs = [rng.integers(0, count, 2000),
-                np.concatenate([rng.choice(part, run) for _ in range(2) for part in (high, low)])]  # fmt: skip
+        seqs = [
+            rng.integers(0, count, 2000),
+            np.concatenate([rng.choice(part, run) for _ in range(2) for part in (high, low)]),
+        ]
         worst = 0.0
         for seq in seqs:
             P = post.copy()
@@ -895,8 +936,18 @@ _KernelTable = tuple[float, _Arr, _Arr, _Arr, _Arr, float, float, _Arr, float, _
 #: the arguments of :func:`_kernel.run` after ``dtv``: ``dt0`` (s), the weights, the table's arrays
 _RunArgs = tuple[float, _Arr, float, _Arr, _Arr, _Arr, _Arr, float, float, _Arr, float, _Arr]
 #: stand-ins for the table's arrays where no interval needs them (see :meth:`_Design.run_args`)
-_NO_TABLE: _KernelTable = (1.0, np.zeros((1, 1, 1)), np.zeros((1, 1, 1)), np.zeros((2, 1, 1)), np.zeros((1, 1, 1)),
-                           0.0, 0.0, np.zeros((0, 1, 1)), 0.0, np.zeros((0, 1, 1)))
+_NO_TABLE: _KernelTable = (
+    1.0,
+    np.zeros((1, 1, 1)),
+    np.zeros((1, 1, 1)),
+    np.zeros((2, 1, 1)),
+    np.zeros((1, 1, 1)),
+    0.0,
+    0.0,
+    np.zeros((0, 1, 1)),
+    0.0,
+    np.zeros((0, 1, 1)),
+)
 
 
 @lru_cache(maxsize=32)
@@ -915,8 +966,10 @@ def _refuse_non_numbers(ft: object, fn: object, base: object, t: object) -> None
     """Raise TypeError naming the first argument of ``update`` that is not a real number."""
     for name, value in (("ft", ft), ("fn", fn), ("base", base), ("t", t)):
         if (name != "t" or value is not None) and _not_a_number(name, value):
-            msg = (f"SlipDetector.update: {name} must be a real number (NaN for a lost sample), "
-                   f"got {value!r} of type {type(value).__name__}")  # fmt: skip
+            msg = (
+                f"SlipDetector.update: {name} must be a real number (NaN for a lost sample), "
+                f"got {value!r} of type {type(value).__name__}"
+            )
             raise TypeError(msg)
 
 
@@ -1005,15 +1058,18 @@ class _KFEngine:
                 return steps * d0
         else:
             if self.timing == "grid":
-                msg = (f"sample time t = {t!r} is off the regular grid by more than {GRID_TOLERANCE:g} of a step; "
-                       "use timing='stamps' to take the stamps as they are")
+                msg = (
+                    f"sample time t = {t!r} is off the regular grid by more than {GRID_TOLERANCE:g} of a step; "
+                    "use timing='stamps' to take the stamps as they are"
+                )
                 raise EstimationError(msg)
             self.anchor, self.k_prev, self.consistent = t, 0, 0
         self.clock = "regular" if abs(dt - d0) <= 1e-6 * d0 else "irregular"
         return dt
 
-    def block(self, ft: NDArray[np.float64], fn: NDArray[np.float64], xb: NDArray[np.float64],
-              t: NDArray[np.float64] | None) -> _Outputs:  # fmt: skip
+    def block(
+        self, ft: NDArray[np.float64], fn: NDArray[np.float64], xb: NDArray[np.float64], t: NDArray[np.float64] | None
+    ) -> _Outputs:
         """:func:`_kernel.run` over a block, carrying this engine's state (as ``update`` per sample)."""
         d = self.design
         n = len(ft)
@@ -1040,8 +1096,23 @@ class _KFEngine:
         irregular = bool(kidx.any())
         if irregular:
             _check_intervals(dtv[kidx != 0], d)
-        _kernel.run(self.mats, d.cst, d.par, self.st, self.sc, ft, fn, xb, kidx, dtv, *d.run_args(irregular),
-                    residual, statistic, alarm, self.status)  # fmt: skip
+        _kernel.run(
+            self.mats,
+            d.cst,
+            d.par,
+            self.st,
+            self.sc,
+            ft,
+            fn,
+            xb,
+            kidx,
+            dtv,
+            *d.run_args(irregular),
+            residual,
+            statistic,
+            alarm,
+            self.status,
+        )
         self.dt_slot = math.nan  # the run may have written another interval's model into slot 1
         return residual, statistic, alarm
 
@@ -1124,9 +1195,19 @@ class SlipDetector:
     """
 
     @positional_deprecated(2, ("rate", "method", "mu", "noise", "settings", "timing"))
-    def __init__(self, contact: Contact, *, rate: float, mu: float | None = None, method: str = "kf",
-                 settings: Any = None, noise: float | None = None, timing: str = "auto", sliding: bool = False,
-                 dither_frequency: float | None = None) -> None:  # fmt: skip
+    def __init__(
+        self,
+        contact: Contact,
+        *,
+        rate: float,
+        mu: float | None = None,
+        method: str = "kf",
+        settings: Any = None,
+        noise: float | None = None,
+        timing: str = "auto",
+        sliding: bool = False,
+        dither_frequency: float | None = None,
+    ) -> None:
         if method not in METHODS:
             msg = f"unknown detection method {method!r}; expected one of {', '.join(METHODS)}"
             raise EstimationError(msg)
@@ -1260,8 +1341,9 @@ class SlipDetector:
         """
         raise NotImplementedError  # replaced per instance in __init__  # pragma: no cover
 
-    def update_many(self, ft: ArrayLike, fn: ArrayLike, base: ArrayLike | None = None,
-                    t: ArrayLike | None = None) -> _Outputs:  # fmt: skip
+    def update_many(
+        self, ft: ArrayLike, fn: ArrayLike, base: ArrayLike | None = None, t: ArrayLike | None = None
+    ) -> _Outputs:
         """Process a block of consecutive samples, carrying the state to the next call.
 
         The outputs equal calling :meth:`update` on each sample in turn, so a
@@ -1307,8 +1389,9 @@ class SlipDetector:
             slide, velocity, disp = np.zeros(n, dtype=np.bool_), np.zeros(n), np.zeros(n)
         i = 0
         while i < n and (self._buffer is not None or self.method != "kf"):
-            residual[i], statistic[i], alarm[i] = self.update(cols[0][i], cols[1][i], xb[i],
-                                                              None if tt is None else tt[i])  # fmt: skip
+            residual[i], statistic[i], alarm[i] = self.update(
+                cols[0][i], cols[1][i], xb[i], None if tt is None else tt[i]
+            )
             if observer is not None:
                 slide[i], velocity[i], disp[i] = self.sliding, self.slip_velocity, self.slip_displacement
             i += 1
@@ -1325,8 +1408,11 @@ class SlipDetector:
         if observer is not None:
             self.sliding_block = (slide, velocity, disp)
             if n:
-                self.sliding, self.slip_velocity, self.slip_displacement = (bool(slide[-1]), float(velocity[-1]),
-                                                                            float(disp[-1]))  # fmt: skip
+                self.sliding, self.slip_velocity, self.slip_displacement = (
+                    bool(slide[-1]),
+                    float(velocity[-1]),
+                    float(disp[-1]),
+                )
         return residual, statistic, alarm
 
     @property
@@ -1539,8 +1625,16 @@ class DetectionResult:
         return plot_detection_result(self, path)
 
 
-def _arrays(log: Log) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
-                               NDArray[np.float64], tuple[float, float]]:  # fmt: skip
+def _arrays(
+    log: Log,
+) -> tuple[
+    NDArray[np.float64],
+    NDArray[np.float64],
+    NDArray[np.float64],
+    NDArray[np.float64],
+    NDArray[np.float64],
+    tuple[float, float],
+]:
     """The log's columns t, ft, fn, base, its intervals ``np.diff(t)`` and their :func:`_span`, checked."""
     t, ft, fn, base = log.t, log.ft, log.fn, log.base
     if not (t.ndim == ft.ndim == fn.ndim == base.ndim == 1 and len(t) == len(ft) == len(fn) == len(base)):
@@ -1568,8 +1662,9 @@ def _span(dt: NDArray[np.float64]) -> tuple[float, float]:
     return float(dt.min()), float(dt.max())
 
 
-def _intervals(dt: NDArray[np.float64], dt0: float,
-               span: tuple[float, float] | None = None) -> tuple[NDArray[np.int32], NDArray[np.float64]]:  # fmt: skip
+def _intervals(
+    dt: NDArray[np.float64], dt0: float, span: tuple[float, float] | None = None
+) -> tuple[NDArray[np.int32], NDArray[np.float64]]:
     """Per sample, 0 (the nominal interval ``dt0``) or 1 (its own interval), and those intervals, s.
 
     ``dt`` holds the intervals before samples 1, 2, ... (sample 0 has none).
@@ -1616,7 +1711,7 @@ def nominal_rate(dt: NDArray[np.float64]) -> float:
     """The sample rate of a log, Hz: one over the median of its intervals ``dt`` (s)."""
     if len(dt) == 0:
         return 1.0
-    return 1.0 / float(np.median(dt[: 100_000]))
+    return 1.0 / float(np.median(dt[:100_000]))
 
 
 #: stamps whose residuals from a fitted regular grid all stay within this fraction of its step are
@@ -1742,8 +1837,13 @@ def _fit_grid(t: NDArray[np.float64], tolerance: float, drift: bool) -> Grid | N
     return Grid(t0, step, k, jitter)
 
 
-def _clock(t: NDArray[np.float64], dt: NDArray[np.float64], timing: str, rate: float | None,
-           span: tuple[float, float] | None = None) -> tuple[NDArray[np.float64], str, float]:  # fmt: skip
+def _clock(
+    t: NDArray[np.float64],
+    dt: NDArray[np.float64],
+    timing: str,
+    rate: float | None,
+    span: tuple[float, float] | None = None,
+) -> tuple[NDArray[np.float64], str, float]:
     """The intervals the filters use, what the clock is ("regular", "grid", "irregular") and the jitter, s.
 
     On a grid the intervals are whole numbers of its step, or of ``1 / rate``
@@ -1768,8 +1868,10 @@ def _clock(t: NDArray[np.float64], dt: NDArray[np.float64], timing: str, rate: f
     grid = fit_grid(t)
     if grid is None:
         if timing == "grid":
-            msg = (f"the log's times t do not fit a regular grid (within {GRID_TOLERANCE:g} of a step): "
-                   "use timing='stamps' to take them as they are")
+            msg = (
+                f"the log's times t do not fit a regular grid (within {GRID_TOLERANCE:g} of a step): "
+                "use timing='stamps' to take them as they are"
+            )
             raise EstimationError(msg)
         return dt, "irregular", 0.0
     step = grid.step
@@ -1783,9 +1885,19 @@ TIMINGS = ("auto", "grid", "stamps")
 
 
 @positional_deprecated(2, ("method", "mu"))
-def detect(data: Any, contact: Contact, *, rate: float | None = None, mu: float | None = None, method: str = "kf",
-           settings: Any = None, noise: float | None = None, timing: str = "auto",
-           dither_frequency: float | None = None, sliding: bool = False) -> DetectionResult:  # fmt: skip
+def detect(
+    data: Any,
+    contact: Contact,
+    *,
+    rate: float | None = None,
+    mu: float | None = None,
+    method: str = "kf",
+    settings: Any = None,
+    noise: float | None = None,
+    timing: str = "auto",
+    dither_frequency: float | None = None,
+    sliding: bool = False,
+) -> DetectionResult:
     """Run a slip detector over a whole log.
 
     Parameters
@@ -1869,9 +1981,25 @@ def detect(data: Any, contact: Contact, *, rate: float | None = None, mu: float 
         res, stat, alarm = batch_baseline(method, t, ft, fn, contact, rate, mu, sigma)
         status = (~(np.isfinite(ft) & np.isfinite(fn) & np.isfinite(base))).astype(np.int8)
         slide = _sliding(t, dt, ft, fn, base, alarm, status, contact, rate) if sliding else _NO_SLIDING
-        return DetectionResult(t, res, stat, alarm, method, 1.0, ft, fn, sigma, clock, jitter, status=status, rate=rate,
-                               mu=mu, sliding=slide[0], slip_velocity=slide[1],
-                               slip_displacement=slide[2])  # fmt: skip
+        return DetectionResult(
+            t,
+            res,
+            stat,
+            alarm,
+            method,
+            1.0,
+            ft,
+            fn,
+            sigma,
+            clock,
+            jitter,
+            status=status,
+            rate=rate,
+            mu=mu,
+            sliding=slide[0],
+            slip_velocity=slide[1],
+            slip_displacement=slide[2],
+        )
     design = _design(contact, rate, sigma, mu, settings)
     st, sc = design.fresh_state()
     residual, statistic = np.empty(len(t)), np.empty(len(t))
@@ -1883,23 +2011,63 @@ def detect(data: Any, contact: Contact, *, rate: float | None = None, mu: float 
         _check_intervals(dtv[kidx != 0], design)
     # the regular nominal model in slot 0, slot 1 for the irregular intervals (the kernel fills it)
     mats = np.ascontiguousarray(design.mats(np.array([design.dt, design.dt])))
-    _kernel.run(mats, design.cst, design.par, st, sc, ft, fn, base, kidx, dtv, *design.run_args(irregular),
-                residual, statistic, alarm, status)  # fmt: skip
+    _kernel.run(
+        mats,
+        design.cst,
+        design.par,
+        st,
+        sc,
+        ft,
+        fn,
+        base,
+        kidx,
+        dtv,
+        *design.run_args(irregular),
+        residual,
+        statistic,
+        alarm,
+        status,
+    )
     slide = _sliding(t, dt, ft, fn, base, alarm, status, contact, rate) if sliding else _NO_SLIDING
-    return DetectionResult(t, residual, statistic, alarm, method, 1.0, ft, fn, design.noise, clock, jitter,
-                           status=status, rate=rate, fast_modes=design.model.fast, mu=mu,
-                           near=None if mu is None else settings.near,
-                           release=None if mu is None else settings.release, sliding=slide[0],
-                           slip_velocity=slide[1], slip_displacement=slide[2])  # fmt: skip
+    return DetectionResult(
+        t,
+        residual,
+        statistic,
+        alarm,
+        method,
+        1.0,
+        ft,
+        fn,
+        design.noise,
+        clock,
+        jitter,
+        status=status,
+        rate=rate,
+        fast_modes=design.model.fast,
+        mu=mu,
+        near=None if mu is None else settings.near,
+        release=None if mu is None else settings.release,
+        sliding=slide[0],
+        slip_velocity=slide[1],
+        slip_displacement=slide[2],
+    )
 
 
 #: the result's sliding fields when the observer was not run
 _NO_SLIDING = (np.zeros(0, dtype=np.bool_), np.zeros(0), np.zeros(0))
 
 
-def _sliding(t: NDArray[np.float64], dt: NDArray[np.float64], ft: NDArray[np.float64], fn: NDArray[np.float64],
-             base: NDArray[np.float64], alarm: NDArray[np.bool_], status: NDArray[np.int8], contact: Contact,
-             rate: float) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]:  # fmt: skip
+def _sliding(
+    t: NDArray[np.float64],
+    dt: NDArray[np.float64],
+    ft: NDArray[np.float64],
+    fn: NDArray[np.float64],
+    base: NDArray[np.float64],
+    alarm: NDArray[np.bool_],
+    status: NDArray[np.int8],
+    contact: Contact,
+    rate: float,
+) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]:
     """The sliding observer behind the alarm (:mod:`slipguard.estimation.sliding`) over the intervals ``dt`` (s)."""
     from slipguard.estimation.sliding import SlidingObserver
 
@@ -1907,9 +2075,20 @@ def _sliding(t: NDArray[np.float64], dt: NDArray[np.float64], ft: NDArray[np.flo
     return SlidingObserver(contact, rate=rate).update_many(ft, fn, base, alarm, status, steps)
 
 
-def _detect_dither(t: NDArray[np.float64], dt: NDArray[np.float64], ft: NDArray[np.float64], fn: NDArray[np.float64],
-                   base: NDArray[np.float64], contact: Contact, rate: float, sigma: float, clock: str, jitter: float,
-                   settings: Any, frequency: float | None) -> DetectionResult:  # fmt: skip
+def _detect_dither(
+    t: NDArray[np.float64],
+    dt: NDArray[np.float64],
+    ft: NDArray[np.float64],
+    fn: NDArray[np.float64],
+    base: NDArray[np.float64],
+    contact: Contact,
+    rate: float,
+    sigma: float,
+    clock: str,
+    jitter: float,
+    settings: Any,
+    frequency: float | None,
+) -> DetectionResult:
     """Method ``dither`` over a whole log (:mod:`slipguard.estimation.dither`)."""
     from slipguard.estimation.dither import DitherSettings, detect_dither, find_dither
 
@@ -1930,17 +2109,23 @@ def _detect_dither(t: NDArray[np.float64], dt: NDArray[np.float64], ft: NDArray[
         typical = float(np.median(finite)) if finite.size else math.inf
         # the sensor noise's part alone: sigma_t sqrt(pi f_c / rate) / A (docs/dither.md, section 2)
         alone = sigma * math.sqrt(math.pi * res.bandwidth / rate) / amplitude if amplitude > 0 else math.inf
-        head = (f"the grip's variation at {frequency:.4g} Hz is too small to tell sliding from stuck anywhere in the "
-                f"log: fn varies there by {1e3 * amplitude:.3g} mN (median amplitude), the coupling of ft to fn is "
-                f"known to +-{typical:.3g} (median) and {s.b_on:g} must be {s.h:g} of those")  # fmt: skip
+        head = (
+            f"the grip's variation at {frequency:.4g} Hz is too small to tell sliding from stuck anywhere in the "
+            f"log: fn varies there by {1e3 * amplitude:.3g} mN (median amplitude), the coupling of ft to fn is "
+            f"known to +-{typical:.3g} (median) and {s.b_on:g} must be {s.h:g} of those"
+        )
         if s.h * alone <= s.b_on:
-            msg = (f"{head}; against ft's noise of {1e3 * sigma:.3g} mN alone it would be +-{alone:.3g}: what "
-                   "hides the coupling is force ft shows beside that frequency (load steps, a shake, a ring, "
-                   "spikes), which a larger dither does not remove")  # fmt: skip
+            msg = (
+                f"{head}; against ft's noise of {1e3 * sigma:.3g} mN alone it would be +-{alone:.3g}: what "
+                "hides the coupling is force ft shows beside that frequency (load steps, a shake, a ring, "
+                "spikes), which a larger dither does not remove"
+            )
         else:
             need = s.h * alone / s.b_on
-            msg = (f"{head}; ft's noise of {1e3 * sigma:.3g} mN alone allows +-{alone:.3g}: a dither about "
-                   f"{need:.3g} times larger (or a lower lock-in bandwidth) would do")  # fmt: skip
+            msg = (
+                f"{head}; ft's noise of {1e3 * sigma:.3g} mN alone allows +-{alone:.3g}: a dither about "
+                f"{need:.3g} times larger (or a lower lock-in bandwidth) would do"
+            )
         raise EstimationError(msg)
     status = (~(np.isfinite(ft) & np.isfinite(fn) & np.isfinite(base))).astype(np.int8)
     status[res.outlier] = STATUS_OUTLIER  # skipped by the lock-in (docs/dither.md, section 3)
@@ -1949,7 +2134,26 @@ def _detect_dither(t: NDArray[np.float64], dt: NDArray[np.float64], ft: NDArray[
     # not estimated: the sliding observer, told of the slip by the lock-in's late edge, gave 0.021 mm for the
     # dithered ramp-to-slip, whose object slid 12 m (docs/dither.md, section 7)
     velocity = displacement = np.full(len(t), np.nan)
-    return DetectionResult(t, res.amplitude, res.statistic, alarm, "dither", 1.0, ft, fn, sigma, clock,
-                           jitter, status=status, rate=rate, sliding=res.sliding, slip_velocity=velocity,
-                           slip_displacement=displacement, mu_hat=mu_hat, mu_std=res.sigma, tellable=res.tellable,
-                           dither_frequency=float(frequency), dither_amplitude=amplitude)  # fmt: skip
+    return DetectionResult(
+        t,
+        res.amplitude,
+        res.statistic,
+        alarm,
+        "dither",
+        1.0,
+        ft,
+        fn,
+        sigma,
+        clock,
+        jitter,
+        status=status,
+        rate=rate,
+        sliding=res.sliding,
+        slip_velocity=velocity,
+        slip_displacement=displacement,
+        mu_hat=mu_hat,
+        mu_std=res.sigma,
+        tellable=res.tellable,
+        dither_frequency=float(frequency),
+        dither_amplitude=amplitude,
+    )

@@ -40,8 +40,16 @@ from slipguard.control.dither import lockin_bandwidth, pad_mode
 from slipguard.errors import EstimationError
 from slipguard.scenario.schema import Contact
 
-__all__ = ["DitherSettings", "DitherResult", "find_dither", "pad_gain", "lockin", "detect_dither",
-           "DitherEngine", "lockin_noise_gain"]  # fmt: skip
+__all__ = [
+    "DitherSettings",
+    "DitherResult",
+    "find_dither",
+    "pad_gain",
+    "lockin",
+    "detect_dither",
+    "DitherEngine",
+    "lockin_noise_gain",
+]
 
 
 @dataclass(frozen=True)
@@ -128,8 +136,9 @@ def lockin_noise_gain(g: float, order: int) -> float:
     return float(np.sum(h * h))
 
 
-def find_dither(t: NDArray[np.float64], fn: NDArray[np.float64], rate: float,
-                settings: DitherSettings | None = None) -> tuple[float, float]:  # fmt: skip
+def find_dither(
+    t: NDArray[np.float64], fn: NDArray[np.float64], rate: float, settings: DitherSettings | None = None
+) -> tuple[float, float]:
     """The frequency and amplitude of the grip's periodic variation, found in fn.
 
     Welch's periodogram of fn's first difference (a ramp of the grasp is a
@@ -176,9 +185,11 @@ def find_dither(t: NDArray[np.float64], fn: NDArray[np.float64], rate: float,
     k = int(idx[np.argmax(p[idx])])
     ratio = float(p[k] / max(float(np.median(p[idx])), 1e-300))
     if ratio < s.peak_ratio:
-        msg = (f"fn has no periodic component between {s.search_min:g} and {0.45 * rate:g} Hz that stands out "
-               f"(the highest peak, at {f[k]:.3g} Hz, is {ratio:.3g} times the median power, {s.peak_ratio:g} needed): "
-               "the grip does not vary in a way the dither method can read; give dither_frequency if it does")
+        msg = (
+            f"fn has no periodic component between {s.search_min:g} and {0.45 * rate:g} Hz that stands out "
+            f"(the highest peak, at {f[k]:.3g} Hz, is {ratio:.3g} times the median power, {s.peak_ratio:g} needed): "
+            "the grip does not vary in a way the dither method can read; give dither_frequency if it does"
+        )
         raise EstimationError(msg)
     df = float(f[1] - f[0])
     freq = float(f[k])
@@ -188,7 +199,7 @@ def find_dither(t: NDArray[np.float64], fn: NDArray[np.float64], rate: float,
         if den < 0:
             freq += df * float(0.5 * (a - c) / den)
     _, zn = lockin(t[ok], fn[ok], fn[ok], freq, rate, DitherSettings(bandwidth=max(freq / 20.0, 0.5)))
-    amp = 2.0 * float(np.median(np.abs(zn[len(zn) // 4:]))) / abs(1.0 - cmath.exp(-2j * math.pi * freq / rate))
+    amp = 2.0 * float(np.median(np.abs(zn[len(zn) // 4 :]))) / abs(1.0 - cmath.exp(-2j * math.pi * freq / rate))
     return freq, amp
 
 
@@ -210,8 +221,14 @@ def _differences(x: NDArray[np.float64]) -> NDArray[np.float64]:
     return out
 
 
-def lockin(t: NDArray[np.float64], ft: NDArray[np.float64], fn: NDArray[np.float64], frequency: float,
-           rate: float, settings: DitherSettings) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:  # fmt: skip
+def lockin(
+    t: NDArray[np.float64],
+    ft: NDArray[np.float64],
+    fn: NDArray[np.float64],
+    frequency: float,
+    rate: float,
+    settings: DitherSettings,
+) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
     """The demodulated differences of ft and fn at ``frequency``: ``(Z_t, Z_n)`` (N, complex).
 
     For ``x = A cos(w t + phi)`` the settled ``Z`` is ``(A / 2) e^(j phi)
@@ -281,15 +298,16 @@ class DitherResult:
 class _Constants:
     """What one design of the lock-in fixes: gains, pad correction, noise factor, settling samples."""
 
-    def __init__(self, contact: Contact, rate: float, noise: float, frequency: float,
-                 settings: DitherSettings) -> None:  # fmt: skip
+    def __init__(self, contact: Contact, rate: float, noise: float, frequency: float, settings: DitherSettings) -> None:
         if not (math.isfinite(frequency) and 0 < frequency < 0.5 * rate):
             msg = f"the dither frequency must be between 0 and half the rate {rate:g} Hz, got {frequency!r}"
             raise EstimationError(msg)
         if frequency >= 0.5 * pad_mode(contact):
-            msg = (f"a dither at {frequency:.3g} Hz is beyond half the sliding pad's mode "
-                   f"({pad_mode(contact):.3g} Hz): "
-                   "ft does not measure the friction force there")
+            msg = (
+                f"a dither at {frequency:.3g} Hz is beyond half the sliding pad's mode "
+                f"({pad_mode(contact):.3g} Hz): "
+                "ft does not measure the friction force there"
+            )
             raise EstimationError(msg)
         s = settings
         if not (s.outlier_mu > 0 and s.outlier_z > 0):
@@ -347,8 +365,15 @@ def _screen(k: _Constants, ft: NDArray[np.float64], fn: NDArray[np.float64]) -> 
     return out
 
 
-def _decide(k: _Constants, zt: complex, zn: complex, sides: tuple[complex, complex, complex, complex], level: float,
-            was: bool, i: int) -> tuple[float, float, bool, bool, float, float]:  # fmt: skip
+def _decide(
+    k: _Constants,
+    zt: complex,
+    zn: complex,
+    sides: tuple[complex, complex, complex, complex],
+    level: float,
+    was: bool,
+    i: int,
+) -> tuple[float, float, bool, bool, float, float]:
     """One sample's coupling, sigma, sliding, tellable, statistic and amplitude from the lock-in's outputs."""
     s = k.settings
     mag2 = zn.real * zn.real + zn.imag * zn.imag
@@ -370,9 +395,16 @@ def _decide(k: _Constants, zt: complex, zn: complex, sides: tuple[complex, compl
     return b, sigma, sliding, tellable, b / bar, b * amp_n
 
 
-def detect_dither(t: NDArray[np.float64], ft: NDArray[np.float64], fn: NDArray[np.float64], contact: Contact,
-                  rate: float, noise: float, frequency: float,
-                  settings: DitherSettings | None = None) -> DitherResult:  # fmt: skip
+def detect_dither(
+    t: NDArray[np.float64],
+    ft: NDArray[np.float64],
+    fn: NDArray[np.float64],
+    contact: Contact,
+    rate: float,
+    noise: float,
+    frequency: float,
+    settings: DitherSettings | None = None,
+) -> DitherResult:
     """The ``dither`` method over whole arrays (the same numbers as :class:`DitherEngine` sample by sample).
 
     Parameters
@@ -418,8 +450,7 @@ def detect_dither(t: NDArray[np.float64], ft: NDArray[np.float64], fn: NDArray[n
         b, sig, was, tell, stat, amp = _decide(k, complex(zt[i]), complex(zn[i]), four, float(level[i]), was, i)
         out_b[i], out_s[i], sliding[i], tellable[i], out_stat[i], out_amp[i] = b, sig, was, tell, stat, amp
     amp_n = 2.0 * np.abs(zn) / k.diff_gain
-    return DitherResult(out_b, out_s, sliding, tellable, out_stat, out_amp, amp_n, k.frequency, k.bandwidth,
-                        outlier)
+    return DitherResult(out_b, out_s, sliding, tellable, out_stat, out_amp, amp_n, k.frequency, k.bandwidth, outlier)
 
 
 class DitherEngine:
@@ -451,8 +482,9 @@ class DitherEngine:
         Whether the last sample was one.
     """
 
-    def __init__(self, contact: Contact, rate: float, noise: float, frequency: float,
-                 settings: DitherSettings | None = None) -> None:  # fmt: skip
+    def __init__(
+        self, contact: Contact, rate: float, noise: float, frequency: float, settings: DitherSettings | None = None
+    ) -> None:
         self.k = _Constants(contact, rate, noise, frequency, settings or DitherSettings())
         order = self.k.settings.order
         self._z = [[0j] * order for _ in range(6)]
@@ -499,8 +531,9 @@ class DitherEngine:
             outs.append(x)
         self._level += k.gdc * ((ft if math.isfinite(ft) else 0.0) - self._level)
         sides = (outs[2], outs[3], outs[4], outs[5])
-        b, sig, self.sliding, self.tellable, stat, amp = _decide(k, outs[0], outs[1], sides, self._level, self.sliding,
-                                                                 self._i)  # fmt: skip
+        b, sig, self.sliding, self.tellable, stat, amp = _decide(
+            k, outs[0], outs[1], sides, self._level, self.sliding, self._i
+        )
         self._i += 1
         self.b, self.sigma = b, sig
         self.mu_hat = b if self.sliding else math.nan

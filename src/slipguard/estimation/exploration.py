@@ -66,9 +66,20 @@ from slipguard.scenario.schema import Contact
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
 
-__all__ = ["BreakAway", "FrictionEstimate", "ExplorationSettings", "explore", "read_breakaway",
-           "slope_through_origin", "moving_mean", "plot_exploration", "check_plateau", "MU_PLAUSIBLE",
-           "mu_warning", "peak_bound"]  # fmt: skip
+__all__ = [
+    "BreakAway",
+    "FrictionEstimate",
+    "ExplorationSettings",
+    "explore",
+    "read_breakaway",
+    "slope_through_origin",
+    "moving_mean",
+    "plot_exploration",
+    "check_plateau",
+    "MU_PLAUSIBLE",
+    "mu_warning",
+    "peak_bound",
+]
 
 #: friction coefficients outside this range are implausible for a fingertip on an object (warned about)
 MU_PLAUSIBLE = (0.05, 2.5)
@@ -92,10 +103,15 @@ def mu_warning(mu: float | None, what: str = "mu") -> str | None:
     lo, hi = MU_PLAUSIBLE
     if mu is None or not math.isfinite(mu) or lo <= mu <= hi:
         return None
-    side = ("too high: the grip controller will grip too lightly and the cone will alarm too late" if mu > hi
-            else "too low: the grip controller will grip far too hard")  # fmt: skip
-    return (f"{what} = {mu:g} is far outside plausible friction ({lo:g} to {hi:g}); {side}. "
-            f"Check it (an exploration of a run that never slid, or a typo)")  # fmt: skip
+    side = (
+        "too high: the grip controller will grip too lightly and the cone will alarm too late"
+        if mu > hi
+        else "too low: the grip controller will grip far too hard"
+    )
+    return (
+        f"{what} = {mu:g} is far outside plausible friction ({lo:g} to {hi:g}); {side}. "
+        f"Check it (an exploration of a run that never slid, or a typo)"
+    )
 
 
 @dataclass(frozen=True)
@@ -248,15 +264,32 @@ class FrictionEstimate:
 
     def as_dict(self) -> dict[str, Any]:
         """``mu, mu_std, mu_d, mu_d_std`` and ``points`` (``t, ft, fn``, ``peak_resolved``, ...), NaN as None."""
+
         def num(x: float) -> float | None:
             return None if not math.isfinite(x) else float(x)
 
-        return {"mu": num(self.mu), "mu_std": num(self.mu_std), "mu_d": num(self.mu_d),
-                "mu_d_std": num(self.mu_d_std),
-                "points": [{"t": p.t, "ft": p.ft, "fn": p.fn, "t_alarm": p.t_alarm, "ft_d": p.ft_d, "fn_d": p.fn_d,
-                            "source": p.source, "evidence": p.evidence, "peak_resolved": p.peak_resolved,
-                            "peak_excess": num(p.peak_excess), "peak_bound": num(p.peak_bound)}
-                           for p in self.points]}  # fmt: skip
+        return {
+            "mu": num(self.mu),
+            "mu_std": num(self.mu_std),
+            "mu_d": num(self.mu_d),
+            "mu_d_std": num(self.mu_d_std),
+            "points": [
+                {
+                    "t": p.t,
+                    "ft": p.ft,
+                    "fn": p.fn,
+                    "t_alarm": p.t_alarm,
+                    "ft_d": p.ft_d,
+                    "fn_d": p.fn_d,
+                    "source": p.source,
+                    "evidence": p.evidence,
+                    "peak_resolved": p.peak_resolved,
+                    "peak_excess": num(p.peak_excess),
+                    "peak_bound": num(p.peak_bound),
+                }
+                for p in self.points
+            ],
+        }
 
     def plot(self, path: str | Path | None = None) -> Figure:
         """Each run's forces with its break-away, and the fitted lines (:func:`plot_exploration`).
@@ -365,9 +398,17 @@ def _stuck_stiffness(contact: Contact | None) -> float:
     return float(contact.k * contact.sigma0 / (contact.k + contact.sigma0))
 
 
-def _confirm(s: NDArray[np.float64], aft: NDArray[np.float64], base: NDArray[np.float64] | None, start: int,
-             n_hold: int, noise_s: NDArray[np.float64], ks: float, st: ExplorationSettings,
-             min_ft: float) -> int | None:  # fmt: skip
+def _confirm(
+    s: NDArray[np.float64],
+    aft: NDArray[np.float64],
+    base: NDArray[np.float64] | None,
+    start: int,
+    n_hold: int,
+    noise_s: NDArray[np.float64],
+    ks: float,
+    st: ExplorationSettings,
+    min_ft: float,
+) -> int | None:
     """First index >= ``start`` where the ratio is flat at its top for ``n_hold`` samples (None: never)."""
     n = len(s)
     if n <= n_hold:
@@ -393,8 +434,9 @@ def _confirm(s: NDArray[np.float64], aft: NDArray[np.float64], base: NDArray[np.
     return None
 
 
-def _columns(log: Log) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
-                                  NDArray[np.float64] | None]:  # fmt: skip
+def _columns(
+    log: Log,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64] | None]:
     t, ft, fn = log.t, log.ft, log.fn
     if not (t.ndim == ft.ndim == fn.ndim == 1 and len(t) == len(ft) == len(fn)):
         msg = "the exploration log's columns t, ft, fn must be 1-D and of one length"
@@ -408,8 +450,9 @@ def _columns(log: Log) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArra
     return t, ft, fn, base
 
 
-def _announcement(log: Log, t: NDArray[np.float64], contact: Contact | None,
-                  st: ExplorationSettings) -> tuple[int | None, NDArray[np.bool_] | None]:  # fmt: skip
+def _announcement(
+    log: Log, t: NDArray[np.float64], contact: Contact | None, st: ExplorationSettings
+) -> tuple[int | None, NDArray[np.bool_] | None]:
     """Index of the detector's first alarm (None: none, or no detector), and its alarm (None: no detector)."""
     if st.method is None or contact is None:
         return None, None
@@ -446,9 +489,19 @@ def _log_stiffness(aft: NDArray[np.float64], base: NDArray[np.float64], stop: in
     return abs(float(db @ (f - f.mean())) / sbb)
 
 
-def check_plateau(s: NDArray[np.float64], aft: NDArray[np.float64], base: NDArray[np.float64] | None,
-                  window: slice, dt: float, noise_s: float, ks: float, fixed: bool | None,
-                  alarm: NDArray[np.bool_] | None, st: ExplorationSettings, name: str) -> str:  # fmt: skip
+def check_plateau(
+    s: NDArray[np.float64],
+    aft: NDArray[np.float64],
+    base: NDArray[np.float64] | None,
+    window: slice,
+    dt: float,
+    noise_s: float,
+    ks: float,
+    fixed: bool | None,
+    alarm: NDArray[np.bool_] | None,
+    st: ExplorationSettings,
+    name: str,
+) -> str:
     """Check that the contact reached a sliding plateau over ``window``; say what shows it.
 
     A plateau is a ratio that is steady over at least ``st.plateau`` s (no
@@ -496,18 +549,22 @@ def check_plateau(s: NDArray[np.float64], aft: NDArray[np.float64], base: NDArra
     n = int(np.isfinite(seg).sum())
     length = n * dt
     if length < st.plateau:
-        msg = (f"{name}: not an exploration: the slip lasts {length:.3f} s after it is announced, "
-               f"shorter than a sliding plateau of {st.plateau:g} s (slide longer)")  # fmt: skip
+        msg = (
+            f"{name}: not an exploration: the slip lasts {length:.3f} s after it is announced, "
+            f"shorter than a sliding plateau of {st.plateau:g} s (slide longer)"
+        )
         raise EstimationError(msg)
     first, last = _thirds(seg)
     mean = float(np.nanmean(seg))
     if abs(last - first) > max(st.steady * mean, 6.0 * noise_s):
         how = "rises" if last > first else "falls"
-        msg = (f"{name}: not an exploration: |ft|/fn never settles on a sliding plateau; over the slip's last "
-               f"{length:.2f} s it {how} from {first:.3f} to {last:.3f} (more than {100 * st.steady:g} %). "
-               f"A slip that accelerates (a load ramped to gross slip: the sliding speed, and with it the viscous "
-               f"friction, grows) gives no friction coefficient; slide the finger at a steady speed, or fit mu_d "
-               f"and sigma2 to the log (fit with free=('mu_d', 'sigma2'))")  # fmt: skip
+        msg = (
+            f"{name}: not an exploration: |ft|/fn never settles on a sliding plateau; over the slip's last "
+            f"{length:.2f} s it {how} from {first:.3f} to {last:.3f} (more than {100 * st.steady:g} %). "
+            f"A slip that accelerates (a load ramped to gross slip: the sliding speed, and with it the viscous "
+            f"friction, grows) gives no friction coefficient; slide the finger at a steady speed, or fit mu_d "
+            f"and sigma2 to the log (fit with free=('mu_d', 'sigma2'))"
+        )
         raise EstimationError(msg)
     kin = ""
     if base is not None and fixed is not False:
@@ -516,20 +573,28 @@ def check_plateau(s: NDArray[np.float64], aft: NDArray[np.float64], base: NDArra
         f_first, f_last = _thirds(aft[window])
         force = float(np.nanmean(aft[window]))
         if path > 0 and net < st.monotonic * path:
-            kin = (f"the base moved back and forth over the plateau (net travel {1e3 * net:.3g} mm of a "
-                   f"{1e3 * path:.3g} mm path): a shake, not a slide")  # fmt: skip
+            kin = (
+                f"the base moved back and forth over the plateau (net travel {1e3 * net:.3g} mm of a "
+                f"{1e3 * path:.3g} mm path): a shake, not a slide"
+            )
         elif not math.isfinite(ks):
             kin = "the pad's stuck stiffness is unknown (no contact given and no loading seen in the log)"
         elif ks * net < st.beyond * force:
-            kin = (f"the base travelled {1e3 * net:.3g} mm over the plateau, less than {st.beyond:g} of the "
-                   f"pad's elastic deflection at {force:.3g} N "
-                   f"({1e3 * force / ks:.3g} mm at {ks:.4g} N/m)")  # fmt: skip
+            kin = (
+                f"the base travelled {1e3 * net:.3g} mm over the plateau, less than {st.beyond:g} of the "
+                f"pad's elastic deflection at {force:.3g} N "
+                f"({1e3 * force / ks:.3g} mm at {ks:.4g} N/m)"
+            )
         elif abs(f_last - f_first) >= st.follow * ks * net:
-            kin = (f"|ft| follows the base over the plateau ({abs(f_last - f_first):.3g} N for "
-                   f"{1e3 * net:.3g} mm): the pad is stuck")  # fmt: skip
+            kin = (
+                f"|ft| follows the base over the plateau ({abs(f_last - f_first):.3g} N for "
+                f"{1e3 * net:.3g} mm): the pad is stuck"
+            )
         else:
-            return (f"the base travelled {1e3 * net:.3g} mm over the {length:.2f} s plateau (a stuck pad would have "
-                    f"added {ks * net:.3g} N) with |ft| flat and |ft|/fn steady at {mean:.4f}")  # fmt: skip
+            return (
+                f"the base travelled {1e3 * net:.3g} mm over the {length:.2f} s plateau (a stuck pad would have "
+                f"added {ks * net:.3g} N) with |ft| flat and |ft|/fn steady at {mean:.4f}"
+            )
     elif base is None:
         kin = "no base motion is recorded"
     else:
@@ -541,14 +606,17 @@ def check_plateau(s: NDArray[np.float64], aft: NDArray[np.float64], base: NDArra
         det = f"; the detector's alarm is on over only {100 * on:.0f} % of it"
     else:
         det = "; no detector ran (give the contact)"
-    msg = (f"{name}: not an exploration: nothing shows the contact sliding over the plateau where |ft|/fn = "
-           f"{mean:.4f}: {kin}{det}. A steady ratio alone may be a held load (nothing slid); an exploration "
-           f"slides the finger over a fixed object with the base position recorded")  # fmt: skip
+    msg = (
+        f"{name}: not an exploration: nothing shows the contact sliding over the plateau where |ft|/fn = "
+        f"{mean:.4f}: {kin}{det}. A steady ratio alone may be a held load (nothing slid); an exploration "
+        f"slides the finger over a fixed object with the base position recorded"
+    )
     raise EstimationError(msg)
 
 
-def read_breakaway(log: Any, contact: Contact | None = None, settings: ExplorationSettings | None = None,
-                   source: str = "") -> tuple[BreakAway, dict[str, Any]]:  # fmt: skip
+def read_breakaway(
+    log: Any, contact: Contact | None = None, settings: ExplorationSettings | None = None, source: str = ""
+) -> tuple[BreakAway, dict[str, Any]]:
     """The break-away point and sliding plateau of one exploration run.
 
     Parameters
@@ -594,15 +662,18 @@ def read_breakaway(log: Any, contact: Contact | None = None, settings: Explorati
     moving = base is not None and float(np.ptp(base)) > 0
     alarm, alarms = _announcement(Log._viewed(t, ft, fn, base, name), t, contact, st)
     ks = _stuck_stiffness(contact)
-    confirmed = _confirm(s, ft_s, base if moving else None, 0 if alarm is None else alarm, n_hold, noise_s, ks, st,
-                         min_ft)  # fmt: skip
+    confirmed = _confirm(
+        s, ft_s, base if moving else None, 0 if alarm is None else alarm, n_hold, noise_s, ks, st, min_ft
+    )
     if confirmed is None and alarm is not None:
         # a Stribeck drop: after the alarm the ratio falls from its peak, so the flat top came before it
         confirmed = _confirm(s, ft_s, base if moving else None, 0, n_hold, noise_s, ks, st, min_ft)
     if confirmed is None:
         when = "" if alarm is None else f" after the detector's alarm at t = {t[alarm]:.3f} s"
-        msg = (f"{name}: no break-away: |ft|/fn never stops climbing{when} (the contact did not slip; "
-               f"slide further, or load harder)")  # fmt: skip
+        msg = (
+            f"{name}: no break-away: |ft|/fn never stops climbing{when} (the contact did not slip; "
+            f"slide further, or load harder)"
+        )
         raise EstimationError(msg)
     i_a = confirmed if alarm is None else min(alarm, confirmed)
     sw = np.where(np.isfinite(s), s, -np.inf)
@@ -616,8 +687,9 @@ def read_breakaway(log: Any, contact: Contact | None = None, settings: Explorati
         assert base is not None  # noqa: S101 - narrowing for typing
         ks = _log_stiffness(ft_s, base, i_a, float(np.nanmean(ft_s[half])))
     fixed = None if contact is None else contact.fixed_object
-    evidence = check_plateau(s, ft_s, base if moving else None, half, dt, float(np.nanmedian(noise_s[half])), ks,
-                             fixed, alarms, st, name)  # fmt: skip
+    evidence = check_plateau(
+        s, ft_s, base if moving else None, half, dt, float(np.nanmedian(noise_s[half])), ks, fixed, alarms, st, name
+    )
     ft_d, fn_d = float(np.nanmean(aft[half])), float(np.nanmean(fnc[half]))
     plateau = ft_d / fn_d
     n_plateau = int(np.isfinite(s[half]).sum())
@@ -637,9 +709,21 @@ def read_breakaway(log: Any, contact: Contact | None = None, settings: Explorati
         i_break = int(reached[0]) if reached.size else i_a
         fn_b = float(fn_s[i_break]) if math.isfinite(float(fn_s[i_break])) else fn_d
         ft_b = plateau * fn_b
-    point = BreakAway(t=float(t[i_break]), ft=ft_b, fn=fn_b, t_alarm=float(t[i_a]), ratio_alarm=float(s[i_a]),
-                      ft_d=ft_d, fn_d=fn_d, t_end=float(t[i_end]), source=name, evidence=evidence,
-                      peak_resolved=bool(resolved), peak_excess=excess, peak_bound=delta)  # fmt: skip
+    point = BreakAway(
+        t=float(t[i_break]),
+        ft=ft_b,
+        fn=fn_b,
+        t_alarm=float(t[i_a]),
+        ratio_alarm=float(s[i_a]),
+        ft_d=ft_d,
+        fn_d=fn_d,
+        t_end=float(t[i_end]),
+        source=name,
+        evidence=evidence,
+        peak_resolved=bool(resolved),
+        peak_excess=excess,
+        peak_bound=delta,
+    )
     trace = {"t": t, "ft": ft, "fn": fn, "ratio": s, "source": name}
     return point, trace
 
@@ -664,8 +748,9 @@ def _as_log(item: Any) -> tuple[Any, Contact | None, str]:
     return item, contact, name
 
 
-def explore(data: Iterable[Any] | Any, contact: Contact | None = None, *,
-            settings: ExplorationSettings | None = None) -> FrictionEstimate:  # fmt: skip
+def explore(
+    data: Iterable[Any] | Any, contact: Contact | None = None, *, settings: ExplorationSettings | None = None
+) -> FrictionEstimate:
     """Estimate the friction coefficients from exploration runs.
 
     Parameters
@@ -701,8 +786,9 @@ def explore(data: Iterable[Any] | Any, contact: Contact | None = None, *,
     traces: list[dict[str, Any]] = []
     for k, item in enumerate(items):
         log, own, name = _as_log(item)
-        point, trace = read_breakaway(log, contact if contact is not None else own, settings,
-                                      name if name != "log" else f"log {k + 1}")  # fmt: skip
+        point, trace = read_breakaway(
+            log, contact if contact is not None else own, settings, name if name != "log" else f"log {k + 1}"
+        )
         points.append(point)
         traces.append(trace)
     mu, mu_std = slope_through_origin([p.fn for p in points], [p.ft for p in points])

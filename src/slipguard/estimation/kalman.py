@@ -66,15 +66,18 @@ def steady_state(
         # a lightly damped mode near the unit circle defeats the Schur method's reordering: doubling
         P = _solve(F, C, Q, R, scale, doubling=True)
     if P is None:
-        msg = ("the Riccati equation of the filter has no stabilising solution: the model sampled at this rate "
-               "is not detectable from ft")
+        msg = (
+            "the Riccati equation of the filter has no stabilising solution: the model sampled at this rate "
+            "is not detectable from ft"
+        )
         raise EstimationError(msg)
     S = float(C @ P @ C + R)
     return P, P @ C / S, S
 
 
-def _doubling(F: NDArray[np.float64], C: NDArray[np.float64], Q: NDArray[np.float64], R: float,
-              iterations: int = 200) -> NDArray[np.float64]:  # fmt: skip
+def _doubling(
+    F: NDArray[np.float64], C: NDArray[np.float64], Q: NDArray[np.float64], R: float, iterations: int = 200
+) -> NDArray[np.float64]:
     """The prior covariance by the structured doubling algorithm (each step doubles the horizon).
 
     For ``P = A' P A - A' P B (R + B' P B)^-1 B' P A + Q`` with ``A = F'``,
@@ -99,8 +102,14 @@ def _doubling(F: NDArray[np.float64], C: NDArray[np.float64], Q: NDArray[np.floa
     return H
 
 
-def _solve(F: NDArray[np.float64], C: NDArray[np.float64], Q: NDArray[np.float64], R: float,
-           d: NDArray[np.floating[Any]], doubling: bool = False) -> NDArray[np.float64] | None:  # fmt: skip
+def _solve(
+    F: NDArray[np.float64],
+    C: NDArray[np.float64],
+    Q: NDArray[np.float64],
+    R: float,
+    d: NDArray[np.floating[Any]],
+    doubling: bool = False,
+) -> NDArray[np.float64] | None:
     """The stabilising prior covariance in the realisation ``x = diag(d) z``, checked; None if it fails."""
     Fz, Cz, Qz = F * d[None, :] / d[:, None], C * d, Q / np.outer(d, d)
     Qz = 0.5 * (Qz + Qz.T)
@@ -130,7 +139,10 @@ def _solve(F: NDArray[np.float64], C: NDArray[np.float64], Q: NDArray[np.float64
 
 @numba.njit(cache=True)
 def predict(
-    x: NDArray[np.float64], P: NDArray[np.float64], F: NDArray[np.float64], Bu: NDArray[np.float64],
+    x: NDArray[np.float64],
+    P: NDArray[np.float64],
+    F: NDArray[np.float64],
+    Bu: NDArray[np.float64],
     Q: NDArray[np.float64],
 ) -> None:
     """Time update in place: ``x <- F x + Bu``, ``P <- F P F' + Q``."""

@@ -110,10 +110,31 @@ S_N = 39
 R_N = 7
 
 
-@njit((nt.float64[::1], nt.float64[::1], nt.float64[:, ::1], nt.float64, nt.float64, nt.float64, nt.float64,
-       nt.boolean, nt.int64), cache=True)  # fmt: skip
-def _step(c: NDArray[np.float64], s: NDArray[np.float64], ring: NDArray[np.float64], ft: float, fn: float,
-          xb: float, dt: float, alarm: bool, status: int) -> tuple[bool, float, float]:  # fmt: skip
+@njit(
+    (
+        nt.float64[::1],
+        nt.float64[::1],
+        nt.float64[:, ::1],
+        nt.float64,
+        nt.float64,
+        nt.float64,
+        nt.float64,
+        nt.boolean,
+        nt.int64,
+    ),
+    cache=True,
+)
+def _step(
+    c: NDArray[np.float64],
+    s: NDArray[np.float64],
+    ring: NDArray[np.float64],
+    ft: float,
+    fn: float,
+    xb: float,
+    dt: float,
+    alarm: bool,
+    status: int,
+) -> tuple[bool, float, float]:
     """One sample of the observer: ``(sliding, velocity m/s, displacement m)``."""
     k, beta, m, M, rigid = c[0], c[1], c[2], c[3], c[4] != 0.0
     vmin = c[8]
@@ -139,8 +160,12 @@ def _step(c: NDArray[np.float64], s: NDArray[np.float64], ring: NDArray[np.float
         # differ in their last bits, which changes none of them beyond 1e-9 of itself)
         s[29] = dt
         s[30] = math.exp(-dt * k / beta) if beta > 0.0 else 0.0
-        s[31], s[32], s[33], s[34] = (math.exp(-dt / c[5]), math.exp(-dt / c[10]), math.exp(-dt / c[11]),
-                                      math.exp(-dt / c[6]))  # fmt: skip
+        s[31], s[32], s[33], s[34] = (
+            math.exp(-dt / c[5]),
+            math.exp(-dt / c[10]),
+            math.exp(-dt / c[11]),
+            math.exp(-dt / c[6]),
+        )
         s[35], s[36] = 1.0 / dt, 1.0 / (dt * dt)
         s[37] = (1.0 - s[34]) / (s[34] * dt)
     inv_dt = s[35]
@@ -303,33 +328,83 @@ def _step(c: NDArray[np.float64], s: NDArray[np.float64], ring: NDArray[np.float
 _RF = nt.Array(nt.float64, 1, "A", readonly=True)  # read only here (a writable array converts to it)
 
 
-@njit((nt.float64[::1], nt.float64[::1], nt.float64[:, ::1], _RF, _RF, _RF, _RF,
-       nt.Array(nt.boolean, 1, "A", readonly=True), nt.Array(nt.int8, 1, "A", readonly=True), nt.boolean[::1],
-       nt.float64[::1], nt.float64[::1]), cache=True)  # fmt: skip
-def _run(c: NDArray[np.float64], s: NDArray[np.float64], ring: NDArray[np.float64], ft: NDArray[np.float64],
-         fn: NDArray[np.float64], xb: NDArray[np.float64], dt: NDArray[np.float64], alarm: NDArray[np.bool_],
-         status: NDArray[np.int8], sliding: NDArray[np.bool_], velocity: NDArray[np.float64],
-         displacement: NDArray[np.float64]) -> None:  # fmt: skip
+@njit(
+    (
+        nt.float64[::1],
+        nt.float64[::1],
+        nt.float64[:, ::1],
+        _RF,
+        _RF,
+        _RF,
+        _RF,
+        nt.Array(nt.boolean, 1, "A", readonly=True),
+        nt.Array(nt.int8, 1, "A", readonly=True),
+        nt.boolean[::1],
+        nt.float64[::1],
+        nt.float64[::1],
+    ),
+    cache=True,
+)
+def _run(
+    c: NDArray[np.float64],
+    s: NDArray[np.float64],
+    ring: NDArray[np.float64],
+    ft: NDArray[np.float64],
+    fn: NDArray[np.float64],
+    xb: NDArray[np.float64],
+    dt: NDArray[np.float64],
+    alarm: NDArray[np.bool_],
+    status: NDArray[np.int8],
+    sliding: NDArray[np.bool_],
+    velocity: NDArray[np.float64],
+    displacement: NDArray[np.float64],
+) -> None:
     """:func:`_step` over a block (``dt[i]``: the interval before sample i, s)."""
     for i in range(ft.shape[0]):
-        sliding[i], velocity[i], displacement[i] = _step(c, s, ring, ft[i], fn[i], xb[i], dt[i], alarm[i],
-                                                         int(status[i]))  # fmt: skip
+        sliding[i], velocity[i], displacement[i] = _step(
+            c, s, ring, ft[i], fn[i], xb[i], dt[i], alarm[i], int(status[i])
+        )
 
 
 def _constants(contact: Contact, rate: float, settings: SlidingSettings) -> tuple[NDArray[np.float64], int]:
     """The kernel's constants and the ring's length (samples) for a contact at ``rate`` (Hz)."""
     st = settings
-    if not (rate > 0 and st.velocity_tau > 0 and st.load_tau > 0 and st.lookback >= 0 and st.min_velocity > 0
-            and 0 < st.stick_drop < 1 and min(st.stick_tau) > 0 and st.jolt > 0):  # fmt: skip
-        msg = ("the sliding observer needs rate > 0, velocity_tau, load_tau, min_velocity and stick_tau > 0, "
-               f"lookback >= 0, 0 < stick_drop < 1 and jolt > 0; got rate {rate!r} and {settings}")
+    if not (
+        rate > 0
+        and st.velocity_tau > 0
+        and st.load_tau > 0
+        and st.lookback >= 0
+        and st.min_velocity > 0
+        and 0 < st.stick_drop < 1
+        and min(st.stick_tau) > 0
+        and st.jolt > 0
+    ):
+        msg = (
+            "the sliding observer needs rate > 0, velocity_tau, load_tau, min_velocity and stick_tau > 0, "
+            f"lookback >= 0, 0 < stick_drop < 1 and jolt > 0; got rate {rate!r} and {settings}"
+        )
         raise EstimationError(msg)
     rigid = contact.rigid_pad
-    c = np.array([0.0 if rigid else contact.k, 0.0 if rigid else contact.beta, 0.0 if rigid else contact.m,
-                  0.0 if contact.fixed_object else contact.object_mass, 1.0 if rigid else 0.0, st.velocity_tau,
-                  st.load_tau, 0.0, st.min_velocity, st.stick_drop, st.stick_tau[0], st.stick_tau[1],
-                  st.jolt, 0.0 if rigid else 1.0 / contact.k, 0.0 if rigid else contact.beta / contact.k,
-                  0.0 if contact.fixed_object else 1.0 / contact.object_mass])  # fmt: skip
+    c = np.array(
+        [
+            0.0 if rigid else contact.k,
+            0.0 if rigid else contact.beta,
+            0.0 if rigid else contact.m,
+            0.0 if contact.fixed_object else contact.object_mass,
+            1.0 if rigid else 0.0,
+            st.velocity_tau,
+            st.load_tau,
+            0.0,
+            st.min_velocity,
+            st.stick_drop,
+            st.stick_tau[0],
+            st.stick_tau[1],
+            st.jolt,
+            0.0 if rigid else 1.0 / contact.k,
+            0.0 if rigid else contact.beta / contact.k,
+            0.0 if contact.fixed_object else 1.0 / contact.object_mass,
+        ]
+    )
     n = int(round(st.lookback * rate)) + 1
     c[7] = n - 1
     return c, n
@@ -366,8 +441,9 @@ class SlidingObserver:
         self._ring = np.zeros((n, R_N))
         self._dt = 1.0 / self.rate
 
-    def update(self, ft: float, fn: float, base: float, alarm: bool, status: int = 0,
-               dt: float | None = None) -> tuple[bool, float, float]:  # fmt: skip
+    def update(
+        self, ft: float, fn: float, base: float, alarm: bool, status: int = 0, dt: float | None = None
+    ) -> tuple[bool, float, float]:
         """Process one sample (see the class notes).
 
         Parameters
@@ -392,13 +468,28 @@ class SlidingObserver:
         displacement : float
             Slip displacement since the start, m.
         """
-        on, v, d = _step(self._c, self._s, self._ring, float(ft), float(fn), float(base),
-                         self._dt if dt is None else float(dt), bool(alarm), int(status))  # fmt: skip
+        on, v, d = _step(
+            self._c,
+            self._s,
+            self._ring,
+            float(ft),
+            float(fn),
+            float(base),
+            self._dt if dt is None else float(dt),
+            bool(alarm),
+            int(status),
+        )
         return bool(on), float(v), float(d)
 
-    def update_many(self, ft: ArrayLike, fn: ArrayLike, base: ArrayLike, alarm: ArrayLike,
-                    status: ArrayLike | None = None,
-                    dt: ArrayLike | None = None) -> _Sliding:  # fmt: skip
+    def update_many(
+        self,
+        ft: ArrayLike,
+        fn: ArrayLike,
+        base: ArrayLike,
+        alarm: ArrayLike,
+        status: ArrayLike | None = None,
+        dt: ArrayLike | None = None,
+    ) -> _Sliding:
         """:meth:`update` over a block of consecutive samples, carrying the state.
 
         Parameters
@@ -437,10 +528,18 @@ class SlidingObserver:
         return sliding, velocity, displacement
 
 
-def estimate_sliding(t: ArrayLike, ft: ArrayLike, fn: ArrayLike, base: ArrayLike, alarm: ArrayLike,
-                     contact: Contact, *, rate: float | None = None, status: ArrayLike | None = None,
-                     settings: SlidingSettings | None = None,
-                     ) -> _Sliding:  # fmt: skip
+def estimate_sliding(
+    t: ArrayLike,
+    ft: ArrayLike,
+    fn: ArrayLike,
+    base: ArrayLike,
+    alarm: ArrayLike,
+    contact: Contact,
+    *,
+    rate: float | None = None,
+    status: ArrayLike | None = None,
+    settings: SlidingSettings | None = None,
+) -> _Sliding:
     """The sliding observer over a whole log (what :func:`slipguard.detect` adds to its result).
 
     Parameters
@@ -480,8 +579,9 @@ def estimate_sliding(t: ArrayLike, ft: ArrayLike, fn: ArrayLike, base: ArrayLike
     return observer.update_many(ft, fn, base, alarm, status, dt)
 
 
-def residual_sliding(t: ArrayLike, residual: ArrayLike, alarm: ArrayLike, base: ArrayLike,
-                     contact: Contact) -> _Sliding:  # fmt: skip
+def residual_sliding(
+    t: ArrayLike, residual: ArrayLike, alarm: ArrayLike, base: ArrayLike, contact: Contact
+) -> _Sliding:
     """The baseline the observer is measured against: the alarm as the sliding state, the residual integrated.
 
     While the alarm is on, a free object's relative velocity is taken as

@@ -221,8 +221,9 @@ def _van_loan(model: StickModel, dt: float, qc: NDArray[np.float64]) -> tuple[ND
     return e[:n, :n], e[:n, n:], ev[n:, n:].T @ ev[:n, n:]
 
 
-def _compose(a: tuple[NDArray[np.float64], ...], b: tuple[NDArray[np.float64], ...],
-             ta: float) -> tuple[NDArray[np.float64], ...]:  # fmt: skip
+def _compose(
+    a: tuple[NDArray[np.float64], ...], b: tuple[NDArray[np.float64], ...], ta: float
+) -> tuple[NDArray[np.float64], ...]:
     """The sampled model over ``ta + tb`` from those over ``ta`` (first) and ``tb``.
 
     ``F = Fb Fa``, ``B = Fb Ba + Bb [[1, ta], [0, 1]]`` (the base has moved
@@ -338,8 +339,16 @@ def reduce_fast(model: StickModel, dt: float, limit: float = FAST_LIMIT) -> Stic
     D = model.D - model.C @ Vf @ (A22i @ WfB + A22i @ A22i @ shift)
     A = M @ A11 @ Minv
     states = tuple(model.states[i] for i in keep)
-    return StickModel(A, M @ Ws @ model.B, M @ Ws @ model.G, model.C @ Vs @ Minv, D, states,
-                      states.index(model.states[model.load_index]), tuple(complex(v) for v in lam[is_fast]))
+    return StickModel(
+        A,
+        M @ Ws @ model.B,
+        M @ Ws @ model.G,
+        model.C @ Vs @ Minv,
+        D,
+        states,
+        states.index(model.states[model.load_index]),
+        tuple(complex(v) for v in lam[is_fast]),
+    )
 
 
 _Arr = NDArray[np.float64]
@@ -466,8 +475,10 @@ class SampledTable:
 
         def bound(seg: float, p: int) -> float:
             theta, phi = 0.5 * nz * seg, na * seg
-            return max(theta ** (p + 1) / math.factorial(p + 1) * math.exp(theta),
-                       phi**p / math.factorial(p + 1) * math.exp(phi))  # fmt: skip
+            return max(
+                theta ** (p + 1) / math.factorial(p + 1) * math.exp(theta),
+                phi**p / math.factorial(p + 1) * math.exp(phi),
+            )
 
         # the lowest order from BAND_ORDER up whose segments number at most BAND_MAX
         for p in range(self.BAND_ORDER, self.BAND_ORDER_MAX + 1):
@@ -551,8 +562,11 @@ class SampledTable:
         else:
             E = sampled(float(dt), *self.args())
         m = self.m
-        return E[:, :m], E[:, m : m + 2], np.stack([E[:, m + 2 + i * m : m + 2 + (i + 1) * m]
-                                                     for i in range(self.channels)])  # fmt: skip
+        return (
+            E[:, :m],
+            E[:, m : m + 2],
+            np.stack([E[:, m + 2 + i * m : m + 2 + (i + 1) * m] for i in range(self.channels)]),
+        )
 
 
 def _pack(entry: tuple[NDArray[np.float64], ...]) -> NDArray[np.float64]:

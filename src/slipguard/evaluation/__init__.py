@@ -3,5 +3,13 @@
 from slipguard.evaluation.scores import DetectionScore, rising_edges, score_detection
 from slipguard.evaluation.suite import evaluate, evaluate_runs, expand_suite, format_table, summarise
 
-__all__ = ["DetectionScore", "evaluate", "evaluate_runs", "expand_suite", "format_table", "rising_edges",
-           "score_detection", "summarise"]  # fmt: skip
+__all__ = [
+    "DetectionScore",
+    "evaluate",
+    "evaluate_runs",
+    "expand_suite",
+    "format_table",
+    "rising_edges",
+    "score_detection",
+    "summarise",
+]

@@ -32,8 +32,18 @@ from slipguard.sim import Run
 from slipguard.sim.closed_loop import SensorFaults
 from slipguard.sim.truth import LOST_MM
 
-__all__ = ["LOST_MM", "EXPLORATION", "least_grip", "control_score", "closed_loop_run", "evaluate_control",
-           "oracle_slip", "format_control_table", "friction_estimate", "with_delay"]  # fmt: skip
+__all__ = [
+    "LOST_MM",
+    "EXPLORATION",
+    "least_grip",
+    "control_score",
+    "closed_loop_run",
+    "evaluate_control",
+    "oracle_slip",
+    "format_control_table",
+    "friction_estimate",
+    "with_delay",
+]
 
 #: the public exploration scenarios that give mu_hat by default
 EXPLORATION = ("explore-fn1.5", "explore-fn3", "explore-fn4.5")
@@ -43,7 +53,8 @@ def least_grip(run: Run) -> NDArray[np.float64]:
     """The least normal force that holds the transmitted force, ``|ft_true| / (mu_d mu_scale(t))``, N."""
     sc = run.scenario
     least: NDArray[np.float64] = np.abs(np.asarray(run.data["ft_true"], dtype=float)) / (
-        sc.contact.mu_d * sc.mu_scale(run.data["t"]))
+        sc.contact.mu_d * sc.mu_scale(run.data["t"])
+    )
     return least
 
 
@@ -66,14 +77,21 @@ def control_score(run: Run, controller: str) -> dict[str, Any]:
     fn = np.asarray(run.data["fn_true"], dtype=float)
     slip = 1e3 * float(run.data["gross_slip"][-1])
     least = float(np.mean(least_grip(run)))
-    return {"scenario": run.scenario.label, "controller": controller, "slip_mm": slip,
-            "creep_mm": 1e3 * float(run.data["slip_disp"][-1]), "fn_mean": float(np.mean(fn)),
-            "fn_peak": float(np.max(fn)), "efficiency": float(np.mean(fn)) / least if least > 0 else math.inf,
-            "lost": bool(slip > LOST_MM)}  # fmt: skip
+    return {
+        "scenario": run.scenario.label,
+        "controller": controller,
+        "slip_mm": slip,
+        "creep_mm": 1e3 * float(run.data["slip_disp"][-1]),
+        "fn_mean": float(np.mean(fn)),
+        "fn_peak": float(np.max(fn)),
+        "efficiency": float(np.mean(fn)) / least if least > 0 else math.inf,
+        "lost": bool(slip > LOST_MM),
+    }
 
 
-def friction_estimate(mu: float | None = None, explore_items: Sequence[str | Path] | None = None,
-                      engine: str = "lugre") -> float:  # fmt: skip
+def friction_estimate(
+    mu: float | None = None, explore_items: Sequence[str | Path] | None = None, engine: str = "lugre"
+) -> float:
     """mu_hat: the given one, or the exploration of ``explore_items`` (default :data:`EXPLORATION`).
 
     Parameters
@@ -109,9 +127,16 @@ def with_delay(scenario: Scenario, delay: int | None) -> Scenario:
     return dataclasses.replace(scenario, sensor=dataclasses.replace(scenario.sensor, delay=delay))
 
 
-def closed_loop_run(scenario: Scenario | str | Path, controller: Controller | str, mu: float | None = None, *,
-                    engine: str = "lugre", faults: SensorFaults | None = None, delay: int | None = None,
-                    **kwargs: Any) -> Run:  # fmt: skip
+def closed_loop_run(
+    scenario: Scenario | str | Path,
+    controller: Controller | str,
+    mu: float | None = None,
+    *,
+    engine: str = "lugre",
+    faults: SensorFaults | None = None,
+    delay: int | None = None,
+    **kwargs: Any,
+) -> Run:
     """Simulate a scenario with a controller (one given by name knows the actuator and the sensor's delay).
 
     Parameters
@@ -197,8 +222,12 @@ def oracle_slip(scenario: Scenario | str | Path, mu: float) -> dict[str, Any]:
     i0 = int(sliding[0])
     oracle = _Oracle(GripController(sc.contact, rate=sc.sensor.rate, mu=mu, actuator=act), i0, act.fn_max)
     run = simulate(sc, controller=oracle)
-    return {"scenario": sc.label, "onset": float(first.data["t"][i0]),
-            "slip_mm": 1e3 * float(run.data["gross_slip"][-1]), "kf_slip_mm": kf}  # fmt: skip
+    return {
+        "scenario": sc.label,
+        "onset": float(first.data["t"][i0]),
+        "slip_mm": 1e3 * float(run.data["gross_slip"][-1]),
+        "kf_slip_mm": kf,
+    }
 
 
 def _closed_loop(scenarios: Iterable[Scenario]) -> list[Scenario]:
@@ -209,10 +238,15 @@ def _closed_loop(scenarios: Iterable[Scenario]) -> list[Scenario]:
     return out
 
 
-def evaluate_control(suite: Iterable[str | Path | Scenario], controllers: Sequence[str] = ("kf", "increase-only",
-                     "cone", "constant"), mu: float | None = None,
-                     explore_items: Sequence[str | Path] | None = None, engine: str = "lugre",
-                     faults: SensorFaults | None = None, delay: int | None = None) -> list[dict[str, Any]]:  # fmt: skip
+def evaluate_control(
+    suite: Iterable[str | Path | Scenario],
+    controllers: Sequence[str] = ("kf", "increase-only", "cone", "constant"),
+    mu: float | None = None,
+    explore_items: Sequence[str | Path] | None = None,
+    engine: str = "lugre",
+    faults: SensorFaults | None = None,
+    delay: int | None = None,
+) -> list[dict[str, Any]]:
     """Score every controller on every closed-loop scenario of a suite.
 
     Parameters
@@ -255,30 +289,42 @@ def evaluate_control(suite: Iterable[str | Path | Scenario], controllers: Sequen
         for c in controllers:
             run = closed_loop_run(sc, c, mu_hat, engine=engine, faults=faults)
             row = control_score(run, c)
-            row.update(mu_hat=mu_hat, delay=sc.sensor.delay, lost_samples=run.stats.get("lost", 0),
-                       spikes=run.stats.get("spikes", 0))  # fmt: skip
+            row.update(
+                mu_hat=mu_hat,
+                delay=sc.sensor.delay,
+                lost_samples=run.stats.get("lost", 0),
+                spikes=run.stats.get("spikes", 0),
+            )
             rows.append(row)
     return rows
 
 
 def format_control_table(rows: Sequence[dict[str, Any]], faults: SensorFaults | None = None) -> str:
     """Per scenario and controller: slip, creep, mean and peak fn, efficiency, lost (and the faults injected)."""
-    head = (f"{'scenario':18s} {'controller':14s} {'slip mm':>8s} {'creep mm':>9s} {'fn mean':>8s} "
-            f"{'fn peak':>8s} {'effic.':>7s} {'lost':>5s}")  # fmt: skip
+    head = (
+        f"{'scenario':18s} {'controller':14s} {'slip mm':>8s} {'creep mm':>9s} {'fn mean':>8s} "
+        f"{'fn peak':>8s} {'effic.':>7s} {'lost':>5s}"
+    )
     lines = [head, "-" * len(head)]
     for r in rows:
-        lines.append(f"{r['scenario']:18s} {r['controller']:14s} {r['slip_mm']:8.3f} {r['creep_mm']:9.3f} "
-                     f"{r['fn_mean']:8.3f} {r['fn_peak']:8.3f} {r['efficiency']:7.2f} "
-                     f"{'yes' if r['lost'] else 'no':>5s}")  # fmt: skip
+        lines.append(
+            f"{r['scenario']:18s} {r['controller']:14s} {r['slip_mm']:8.3f} {r['creep_mm']:9.3f} "
+            f"{r['fn_mean']:8.3f} {r['fn_peak']:8.3f} {r['efficiency']:7.2f} "
+            f"{'yes' if r['lost'] else 'no':>5s}"
+        )
     if rows:
-        lines.append(f"mu_hat = {rows[0].get('mu_hat', math.nan):.4f}; slip = final gross slip (scored), creep = "
-                     f"final slip_disp; efficiency = mean fn / mean |ft_true|/(mu_d mu_scale)")  # fmt: skip
+        lines.append(
+            f"mu_hat = {rows[0].get('mu_hat', math.nan):.4f}; slip = final gross slip (scored), creep = "
+            f"final slip_disp; efficiency = mean fn / mean |ft_true|/(mu_d mu_scale)"
+        )
         f = faults or SensorFaults()
         if f.any or any(r.get("delay", 0) for r in rows):
             lost = sorted({int(r.get("lost_samples", 0)) for r in rows})
             spikes = sorted({int(r.get("spikes", 0)) for r in rows})
-            lines.append(f"sensor faults (seed {f.seed}): dropout {100 * f.dropout:g} %, {f.gap_rate:g} gaps/s of "
-                         f"{1e3 * f.gap_length:g} ms, spikes {100 * f.spike_rate:g} % of +-{f.spike_size:g} N, delay "
-                         f"{sorted({int(r.get('delay', 0)) for r in rows})} samples; lost samples per run "
-                         f"{lost[0]}-{lost[-1]}, spikes per run {spikes[0]}-{spikes[-1]}")  # fmt: skip
+            lines.append(
+                f"sensor faults (seed {f.seed}): dropout {100 * f.dropout:g} %, {f.gap_rate:g} gaps/s of "
+                f"{1e3 * f.gap_length:g} ms, spikes {100 * f.spike_rate:g} % of +-{f.spike_size:g} N, delay "
+                f"{sorted({int(r.get('delay', 0)) for r in rows})} samples; lost samples per run "
+                f"{lost[0]}-{lost[-1]}, spikes per run {spikes[0]}-{spikes[-1]}"
+            )
     return "\n".join(lines)

@@ -57,8 +57,9 @@ def dithered(scenario: Scenario, amplitude: float | None = None, frequency: floa
     else:
         d = Dither(DEFAULT_AMPLITUDE if amplitude is None else amplitude, frequency)
     sine = Component("sine", {"amplitude": d.amplitude, "frequency": d.frequency})
-    return scenario.replace(grip=Signal((*scenario.grip.components, sine), scenario.grip.default),
-                            name=f"{scenario.label} (dithered)")  # fmt: skip
+    return scenario.replace(
+        grip=Signal((*scenario.grip.components, sine), scenario.grip.default), name=f"{scenario.label} (dithered)"
+    )
 
 
 def _mu_scores(run: Any, sliding: np.ndarray, mu_hat: np.ndarray) -> dict[str, float]:
@@ -67,8 +68,11 @@ def _mu_scores(run: Any, sliding: np.ndarray, mu_hat: np.ndarray) -> dict[str, f
     if not both.any():
         return {"mu_samples": 0, "mu_within": float("nan"), "mu_err_median": float("nan")}
     err = np.abs(mu_hat[both] / truth[both] - 1.0)
-    return {"mu_samples": int(both.sum()), "mu_within": float(np.mean(err <= MU_TOLERANCE)),
-            "mu_err_median": float(np.median(err))}  # fmt: skip
+    return {
+        "mu_samples": int(both.sum()),
+        "mu_within": float(np.mean(err <= MU_TOLERANCE)),
+        "mu_err_median": float(np.median(err)),
+    }
 
 
 def _sigma_stuck(run: Any, res: Any) -> float:
@@ -77,8 +81,12 @@ def _sigma_stuck(run: Any, res: Any) -> float:
     return float(np.median(res.mu_std[stuck])) if stuck.any() else float("nan")
 
 
-def evaluate_dithered(suite: Iterable[str | Path], amplitude: float | None = None, frequency: float | None = None,
-                      bandwidth: float | None = None) -> list[dict[str, Any]]:  # fmt: skip
+def evaluate_dithered(
+    suite: Iterable[str | Path],
+    amplitude: float | None = None,
+    frequency: float | None = None,
+    bandwidth: float | None = None,
+) -> list[dict[str, Any]]:
     """Simulate the dithered suite and score ``dither`` (force only) against ``kf`` (mu_hat) and the true cone.
 
     Parameters
@@ -123,11 +131,20 @@ def evaluate_dithered(suite: Iterable[str | Path], amplitude: float | None = Non
         except EstimationError as exc:
             rows.append({"scenario": label, "method": "dither", "refused": str(exc)})
         else:
-            rows.append({"scenario": label, "method": "dither", **score_detection(run.t, res.alarm, events).as_dict(),
-                         **_mu_scores(run, res.sliding, res.mu_hat), "frequency": res.dither_frequency,
-                         "sigma_stuck": _sigma_stuck(run, res)})  # fmt: skip
-        for method, mu, name in (("kf", MU_FACTOR * contact.mu_d, "kf (mu_hat)"),
-                                 ("cone", contact.mu_d, "cone (true mu_d)")):  # fmt: skip
+            rows.append(
+                {
+                    "scenario": label,
+                    "method": "dither",
+                    **score_detection(run.t, res.alarm, events).as_dict(),
+                    **_mu_scores(run, res.sliding, res.mu_hat),
+                    "frequency": res.dither_frequency,
+                    "sigma_stuck": _sigma_stuck(run, res),
+                }
+            )
+        for method, mu, name in (
+            ("kf", MU_FACTOR * contact.mu_d, "kf (mu_hat)"),
+            ("cone", contact.mu_d, "cone (true mu_d)"),
+        ):
             res = detect(log, contact, mu=mu, method=method)
             rows.append({"scenario": label, "method": name, **score_detection(run.t, res.alarm, events).as_dict()})
     return rows
@@ -137,8 +154,10 @@ def format_dithered(rows: Sequence[dict[str, Any]]) -> str:
     """The table of :func:`evaluate_dithered`: per scenario and method, then totals."""
     from slipguard.evaluation.suite import summarise
 
-    head = (f"{'scenario':20s} {'method':17s} {'events':>6s} {'found':>5s} {'med ms':>7s} {'p95 ms':>7s} "
-            f"{'FA/min':>7s} {'mu<5%':>6s} {'mu err':>7s} {'sigma_b':>7s}")  # fmt: skip
+    head = (
+        f"{'scenario':20s} {'method':17s} {'events':>6s} {'found':>5s} {'med ms':>7s} {'p95 ms':>7s} "
+        f"{'FA/min':>7s} {'mu<5%':>6s} {'mu err':>7s} {'sigma_b':>7s}"
+    )
     lines = ["dithered scenarios: dither (force only, no mu_hat) against kf (mu_hat) and the cone (true mu_d)", head]
 
     def ms(d: Sequence[float], q: float) -> str:
@@ -151,11 +170,16 @@ def format_dithered(rows: Sequence[dict[str, Any]]) -> str:
         s = summarise([r])
         mu = ""
         if "mu_within" in r:
-            mu = f" {100 * r['mu_within']:5.0f}% {100 * r['mu_err_median']:6.1f}%" if r["mu_samples"] else \
-                f" {'-':>6s} {'-':>7s}"  # fmt: skip
+            mu = (
+                f" {100 * r['mu_within']:5.0f}% {100 * r['mu_err_median']:6.1f}%"
+                if r["mu_samples"]
+                else f" {'-':>6s} {'-':>7s}"
+            )
             mu += f" {r['sigma_stuck']:7.4f}"
-        lines.append(f"{r['scenario']:20s} {r['method']:17s} {s.events:6d} {s.detected:5d} {ms(s.delays, 50):>7s} "
-                     f"{ms(s.delays, 95):>7s} {s.false_alarm_rate:7.2f}{mu}")  # fmt: skip
+        lines.append(
+            f"{r['scenario']:20s} {r['method']:17s} {s.events:6d} {s.detected:5d} {ms(s.delays, 50):>7s} "
+            f"{ms(s.delays, 95):>7s} {s.false_alarm_rate:7.2f}{mu}"
+        )
     for m in dict.fromkeys(str(r["method"]) for r in rows):
         scored = [r for r in rows if r["method"] == m and "refused" not in r]
         if not scored:
@@ -166,8 +190,10 @@ def format_dithered(rows: Sequence[dict[str, Any]]) -> str:
             n = sum(int(r["mu_samples"]) for r in scored)
             within = sum(r["mu_within"] * r["mu_samples"] for r in scored if r["mu_samples"]) / n if n else float("nan")
             mu = f" {100 * within:5.0f}%"
-        lines.append(f"{'TOTAL':20s} {m:17s} {s.events:6d} {s.detected:5d} {ms(s.delays, 50):>7s} "
-                     f"{ms(s.delays, 95):>7s} {s.false_alarm_rate:7.2f}{mu}")  # fmt: skip
+        lines.append(
+            f"{'TOTAL':20s} {m:17s} {s.events:6d} {s.detected:5d} {ms(s.delays, 50):>7s} "
+            f"{ms(s.delays, 95):>7s} {s.false_alarm_rate:7.2f}{mu}"
+        )
     refused = [r for r in rows if "refused" in r]
     if refused:
         lines.append(f"({len(refused)} scenario(s) refused by the dither method: not in the totals)")
@@ -198,24 +224,30 @@ def grip_cost(scenarios: Sequence[str | Path | Scenario], mu: float) -> list[dic
     for item in scenarios:
         sc = item if isinstance(item, Scenario) else load_scenario(item)
         variants: tuple[tuple[str, float | None, dict[str, Any]], ...] = (
-            ("kf", mu, {}), ("kf + dither", mu, {"dither": True}), ("kf + dither, no mu", None, {"dither": True}))
+            ("kf", mu, {}),
+            ("kf + dither", mu, {"dither": True}),
+            ("kf + dither, no mu", None, {"dither": True}),
+        )
         for label, m, extra in variants:
             run = closed_loop_run(sc, "kf", m, **extra)
             mh = np.asarray(run["mu_hat"], dtype=float)
-            rows.append({"scenario": sc.label, "variant": label, **control_score(run, "kf"),
-                         "mu_hat": float(mh[-1])})  # fmt: skip
+            rows.append({"scenario": sc.label, "variant": label, **control_score(run, "kf"), "mu_hat": float(mh[-1])})
     return rows
 
 
 def format_grip_cost(rows: Sequence[dict[str, Any]]) -> str:
     """The table of :func:`grip_cost`, with the dither's extra mean grip and slip against ``kf``."""
     base = {r["scenario"]: r for r in rows if r["variant"] == "kf"}
-    lines = ["grip cost of the dither (closed loop, KF law)",
-             f"{'scenario':16s} {'variant':19s} {'slip mm':>8s} {'fn mean':>8s} {'+fn N':>7s} {'+slip mm':>8s} "
-             f"{'eff.':>5s} {'mu_hat':>7s} lost"]  # fmt: skip
+    lines = [
+        "grip cost of the dither (closed loop, KF law)",
+        f"{'scenario':16s} {'variant':19s} {'slip mm':>8s} {'fn mean':>8s} {'+fn N':>7s} {'+slip mm':>8s} "
+        f"{'eff.':>5s} {'mu_hat':>7s} lost",
+    ]
     for r in rows:
         b = base[r["scenario"]]
-        lines.append(f"{r['scenario']:16s} {r['variant']:19s} {r['slip_mm']:8.3f} {r['fn_mean']:8.3f} "
-                     f"{r['fn_mean'] - b['fn_mean']:+7.3f} {r['slip_mm'] - b['slip_mm']:+8.3f} {r['efficiency']:5.2f} "
-                     f"{r['mu_hat']:7.4f} {'yes' if r['lost'] else 'no'}")  # fmt: skip
+        lines.append(
+            f"{r['scenario']:16s} {r['variant']:19s} {r['slip_mm']:8.3f} {r['fn_mean']:8.3f} "
+            f"{r['fn_mean'] - b['fn_mean']:+7.3f} {r['slip_mm'] - b['slip_mm']:+8.3f} {r['efficiency']:5.2f} "
+            f"{r['mu_hat']:7.4f} {'yes' if r['lost'] else 'no'}"
+        )
     return "\n".join(lines)

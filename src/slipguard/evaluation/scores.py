@@ -25,8 +25,16 @@ from numpy.typing import ArrayLike, NDArray
 from slipguard.errors import EstimationError
 from slipguard.sim.truth import SlipEvent
 
-__all__ = ["DetectionScore", "score_detection", "rising_edges", "EARLY", "LATE", "SlidingScore", "score_sliding",
-           "pool_sliding"]  # fmt: skip
+__all__ = [
+    "DetectionScore",
+    "score_detection",
+    "rising_edges",
+    "EARLY",
+    "LATE",
+    "SlidingScore",
+    "score_sliding",
+    "pool_sliding",
+]
 
 #: how long before an event's onset an alarm still counts as its detection, s
 EARLY = 0.05
@@ -65,8 +73,13 @@ class DetectionScore:
 
     def as_dict(self) -> dict[str, object]:
         """The fields, delays in seconds, as plain Python values."""
-        return {"events": self.events, "detected": self.detected, "delays": list(self.delays),
-                "false_alarms": self.false_alarms, "minutes": self.minutes}  # fmt: skip
+        return {
+            "events": self.events,
+            "detected": self.detected,
+            "delays": list(self.delays),
+            "false_alarms": self.false_alarms,
+            "minutes": self.minutes,
+        }
 
 
 def rising_edges(alarm: ArrayLike) -> NDArray[np.intp]:
@@ -168,13 +181,25 @@ class SlidingScore:
 
     def as_dict(self) -> dict[str, object]:
         """The counts and figures as plain Python values (the errors by their median)."""
-        return {"samples": self.samples, "agree": self.agree, "sliding": self.sliding, "covered": self.covered,
-                "velocity_error_median": self.velocity_error, "displacement": self.displacement,
-                "true_displacement": self.true_displacement}  # fmt: skip
+        return {
+            "samples": self.samples,
+            "agree": self.agree,
+            "sliding": self.sliding,
+            "covered": self.covered,
+            "velocity_error_median": self.velocity_error,
+            "displacement": self.displacement,
+            "true_displacement": self.true_displacement,
+        }
 
 
-def score_sliding(sliding: ArrayLike, velocity: ArrayLike, displacement: ArrayLike, true_sliding: ArrayLike,
-                  v_rel: ArrayLike, gross_slip: ArrayLike) -> SlidingScore:  # fmt: skip
+def score_sliding(
+    sliding: ArrayLike,
+    velocity: ArrayLike,
+    displacement: ArrayLike,
+    true_sliding: ArrayLike,
+    v_rel: ArrayLike,
+    gross_slip: ArrayLike,
+) -> SlidingScore:
     """Score an estimated sliding state, velocity and displacement against a run's ground truth.
 
     Parameters
@@ -208,8 +233,15 @@ def score_sliding(sliding: ArrayLike, velocity: ArrayLike, displacement: ArrayLi
     err = np.where(np.isfinite(err), err, 1.0)
     final = float(disp[np.isfinite(disp)][-1]) if np.isfinite(disp).any() else 0.0
     gross = float(np.asarray(gross_slip, dtype=float)[-1]) if truth.size else 0.0
-    return SlidingScore(int(truth.size), int(np.count_nonzero(est == truth)), int(truth.sum()),
-                        int(np.count_nonzero(est & truth)), err, final, gross)  # fmt: skip
+    return SlidingScore(
+        int(truth.size),
+        int(np.count_nonzero(est == truth)),
+        int(truth.sum()),
+        int(np.count_nonzero(est & truth)),
+        err,
+        final,
+        gross,
+    )
 
 
 def pool_sliding(scores: Sequence[SlidingScore]) -> SlidingScore:
@@ -225,7 +257,12 @@ def pool_sliding(scores: Sequence[SlidingScore]) -> SlidingScore:
     SlidingScore
     """
     errors = [s.velocity_errors for s in scores]
-    return SlidingScore(sum(s.samples for s in scores), sum(s.agree for s in scores),
-                        sum(s.sliding for s in scores), sum(s.covered for s in scores),
-                        np.concatenate(errors) if errors else np.zeros(0),
-                        sum(s.displacement for s in scores), sum(s.true_displacement for s in scores))  # fmt: skip
+    return SlidingScore(
+        sum(s.samples for s in scores),
+        sum(s.agree for s in scores),
+        sum(s.sliding for s in scores),
+        sum(s.covered for s in scores),
+        np.concatenate(errors) if errors else np.zeros(0),
+        sum(s.displacement for s in scores),
+        sum(s.true_displacement for s in scores),
+    )

@@ -27,8 +27,17 @@ from slipguard.evaluation.scores import DetectionScore, SlidingScore, pool_slidi
 from slipguard.scenario import Contact, Scenario, builtin_names, load_scenario
 from slipguard.sim import Run, simulate_many
 
-__all__ = ["MU_FACTOR", "SETTINGS", "expand_suite", "evaluate_runs", "evaluate", "summarise", "format_table",
-           "format_sliding_table", "json_rows"]  # fmt: skip
+__all__ = [
+    "MU_FACTOR",
+    "SETTINGS",
+    "expand_suite",
+    "evaluate_runs",
+    "evaluate",
+    "summarise",
+    "format_table",
+    "format_sliding_table",
+    "json_rows",
+]
 
 #: the stand-in friction estimate is mu_d times this (2 % low)
 MU_FACTOR = 0.98
@@ -62,8 +71,11 @@ def _label(method: str, setting: str) -> str:
 
 
 def evaluate_runs(
-    runs: Sequence[Run], methods: Sequence[str] = SUITE_METHODS, setting: str = "mu",
-    contact_of: Callable[[Contact], Contact] | None = None, settings: DetectorSettings | None = None,
+    runs: Sequence[Run],
+    methods: Sequence[str] = SUITE_METHODS,
+    setting: str = "mu",
+    contact_of: Callable[[Contact], Contact] | None = None,
+    settings: DetectorSettings | None = None,
 ) -> list[dict[str, object]]:
     """Score every method on every run.
 
@@ -106,8 +118,12 @@ def evaluate_runs(
         for method in methods:
             result = detect(log, given, mu=mu, method=method, settings=settings, sliding=True)
             score = score_detection(run.t, result.alarm, events)
-            row: dict[str, object] = {"scenario": run.scenario.label, "method": _label(method, setting),
-                                      "setting": setting, **score.as_dict()}  # fmt: skip
+            row: dict[str, object] = {
+                "scenario": run.scenario.label,
+                "method": _label(method, setting),
+                "setting": setting,
+                **score.as_dict(),
+            }
             row["sliding"] = score_sliding(result.sliding, result.slip_velocity, result.slip_displacement, *truth)
             if method == "kf":
                 from slipguard.estimation.sliding import residual_sliding
@@ -119,7 +135,9 @@ def evaluate_runs(
 
 
 def evaluate(
-    suite: Iterable[str | Path], methods: Sequence[str] = SUITE_METHODS, settings_list: Sequence[str] = SETTINGS,
+    suite: Iterable[str | Path],
+    methods: Sequence[str] = SUITE_METHODS,
+    settings_list: Sequence[str] = SETTINGS,
     engine: str = "lugre",
 ) -> list[dict[str, object]]:
     """Simulate a suite and score every method in every setting (see :func:`evaluate_runs`).
@@ -155,9 +173,13 @@ def evaluate(
 def summarise(rows: Sequence[Mapping[str, Any]]) -> DetectionScore:
     """One score summed over rows (delays pooled)."""
     delays: list[float] = [d for r in rows for d in r["delays"]]
-    return DetectionScore(sum(int(r["events"]) for r in rows), sum(int(r["detected"]) for r in rows),
-                          delays, sum(int(r["false_alarms"]) for r in rows),
-                          sum(float(r["minutes"]) for r in rows))  # fmt: skip
+    return DetectionScore(
+        sum(int(r["events"]) for r in rows),
+        sum(int(r["detected"]) for r in rows),
+        delays,
+        sum(int(r["false_alarms"]) for r in rows),
+        sum(float(r["minutes"]) for r in rows),
+    )
 
 
 def _ms(delays: Sequence[float], q: float) -> str:
@@ -165,8 +187,10 @@ def _ms(delays: Sequence[float], q: float) -> str:
 
 
 def _line(name: str, method: str, s: DetectionScore) -> str:
-    return (f"{name:24s} {method:14s} {s.events:6d} {s.detected:5d} {_ms(s.delays, 50):>7s} "
-            f"{_ms(s.delays, 95):>7s} {s.false_alarm_rate:8.2f}")  # fmt: skip
+    return (
+        f"{name:24s} {method:14s} {s.events:6d} {s.detected:5d} {_ms(s.delays, 50):>7s} "
+        f"{_ms(s.delays, 95):>7s} {s.false_alarm_rate:8.2f}"
+    )
 
 
 def format_table(rows: Sequence[dict[str, object]], setting: str) -> str:
@@ -191,9 +215,11 @@ def _pct(x: float) -> str:
 def _sliding_line(name: str, estimator: str, s: SlidingScore) -> str:
     err = s.displacement_error
     rel = f"{100.0 * err / s.true_displacement:+.1f}" if s.true_displacement > 0 else "-"
-    return (f"{name:24s} {estimator:12s} {s.samples:7d} {s.sliding:7d} {_pct(s.agreement):>6s} "
-            f"{_pct(s.coverage):>6s} {_pct(s.velocity_error):>7s} {1e3 * s.displacement:11.3f} "
-            f"{1e3 * s.true_displacement:11.3f} {rel:>7s}")  # fmt: skip
+    return (
+        f"{name:24s} {estimator:12s} {s.samples:7d} {s.sliding:7d} {_pct(s.agreement):>6s} "
+        f"{_pct(s.coverage):>6s} {_pct(s.velocity_error):>7s} {1e3 * s.displacement:11.3f} "
+        f"{1e3 * s.true_displacement:11.3f} {rel:>7s}"
+    )
 
 
 def format_sliding_table(rows: Sequence[Mapping[str, Any]], setting: str, method: str = "kf") -> str:
@@ -205,8 +231,10 @@ def format_sliding_table(rows: Sequence[Mapping[str, Any]], setting: str, method
     displacement estimated and true (mm) and its error (% of the true).
     """
     rows = [r for r in rows if r["setting"] == setting and r["method"] == method and "sliding" in r]
-    head = (f"{'scenario':24s} {'estimator':12s} {'samples':>7s} {'sliding':>7s} {'agree%':>6s} {'cover%':>6s} "
-            f"{'|dv|/v%':>7s} {'disp mm':>11s} {'true mm':>11s} {'err%':>7s}")  # fmt: skip
+    head = (
+        f"{'scenario':24s} {'estimator':12s} {'samples':>7s} {'sliding':>7s} {'agree%':>6s} {'cover%':>6s} "
+        f"{'|dv|/v%':>7s} {'disp mm':>11s} {'true mm':>11s} {'err%':>7s}"
+    )
     title = "with mu_hat = 0.98 mu_d" if setting == "mu" else "force only (no mu_hat)"
     lines = [f"# sliding state, velocity and displacement behind the {method} alarm, {title}", head, "-" * len(head)]
     names = [("sliding", "observer"), ("sliding_baseline", "baseline")]

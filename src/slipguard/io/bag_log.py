@@ -132,5 +132,13 @@ def _log_from_bag(
     hint = "is the normal axis or its sign wrong (--normal), or the sensor not tared?"
     ctx = _Context(str(path), lambda i: f"message {i + 1} ({_stamp_text(int(stamps[i]))})", labels, hint)
     t = (stamps - stamps[0]).astype(float) * 1e-9
-    return _build(t, _axis_values(forces, t_axis), _axis_values(forces, n_axis), base, ctx, force_unit, "s",
-                  t_start=float(stamps[0]) * 1e-9)  # fmt: skip
+    return _build(
+        t,
+        _axis_values(forces, t_axis),
+        _axis_values(forces, n_axis),
+        base,
+        ctx,
+        force_unit,
+        "s",
+        t_start=float(stamps[0]) * 1e-9,
+    )

@@ -234,9 +234,13 @@ def _arrow_options(index: Mapping[str, int], width: int, block_size: int | None)
         read = pcsv.ReadOptions(column_names=names, skip_rows=1, block_size=block_size)
     parse = pcsv.ParseOptions()
     wanted = [f"c{index[name]}" for name in index]
-    convert = pcsv.ConvertOptions(include_columns=wanted, column_types={c: pa.float64() for c in wanted},
-                                  null_values=[""], strings_can_be_null=False,
-                                  quoted_strings_can_be_null=False)  # fmt: skip
+    convert = pcsv.ConvertOptions(
+        include_columns=wanted,
+        column_types={c: pa.float64() for c in wanted},
+        null_values=[""],
+        strings_can_be_null=False,
+        quoted_strings_can_be_null=False,
+    )
     return read, parse, convert
 
 
@@ -286,8 +290,9 @@ def _arrow_csv(path: Path, index: Mapping[str, int], width: int) -> dict[str, ND
 
     read, parse, convert = _arrow_options(index, width, None)
     try:
-        table = pcsv.read_csv(path, read_options=read, parse_options=parse, convert_options=convert,
-                              memory_pool=_pool())
+        table = pcsv.read_csv(
+            path, read_options=read, parse_options=parse, convert_options=convert, memory_pool=_pool()
+        )
     except (pa.ArrowException, OSError):
         raise _Fallback from None
     if table.num_rows == 0:
@@ -309,8 +314,9 @@ def _arrow_csv_batches(path: Path, index: Mapping[str, int], width: int) -> Iter
     complete = _ends_complete(path)
     previous: dict[str, NDArray[np.float64]] | None = None
     try:
-        reader = pcsv.open_csv(path, read_options=read, parse_options=parse, convert_options=convert,
-                                memory_pool=_pool())
+        reader = pcsv.open_csv(
+            path, read_options=read, parse_options=parse, convert_options=convert, memory_pool=_pool()
+        )
         for batch in reader:
             if batch.num_rows == 0:
                 continue
@@ -322,7 +328,6 @@ def _arrow_csv_batches(path: Path, index: Mapping[str, int], width: int) -> Iter
     if previous is None or (not complete and _last_row_has_null(previous)):
         raise _Fallback
     yield previous
-
 
 
 def _csv_chunks(path: Path, base_column: str, rows: int, python: bool) -> Iterator[dict[str, NDArray[np.float64]]]:
@@ -351,6 +356,7 @@ def _rechunk(parts: Iterator[dict[str, NDArray[np.float64]]], rows: int) -> Iter
             count -= rows
     if count:
         yield {name: np.concatenate([p[name] for p in buffer]) for name in buffer[0]}
+
 
 def _read_csv(path: Path, base_column: str) -> tuple[dict[str, NDArray[np.float64]], Callable[[int], str]]:
     """Columns t, ft, fn (and base, load when present) and how to name a row (its file line)."""

@@ -147,9 +147,17 @@ class Log:
             raise LogError(msg)
 
     @classmethod
-    def _owned(cls, t: NDArray[np.float64], ft: NDArray[np.float64], fn: NDArray[np.float64],
-               base: NDArray[np.float64], source: str, has_base: bool,
-               load: NDArray[np.float64] | None, t_start: float = 0.0) -> Log:  # fmt: skip
+    def _owned(
+        cls,
+        t: NDArray[np.float64],
+        ft: NDArray[np.float64],
+        fn: NDArray[np.float64],
+        base: NDArray[np.float64],
+        source: str,
+        has_base: bool,
+        load: NDArray[np.float64] | None,
+        t_start: float = 0.0,
+    ) -> Log:
         """A log of float arrays the caller hands over (made read-only, not copied)."""
         log = object.__new__(cls)
         for name, value in (("t", t), ("ft", ft), ("fn", fn), ("base", base), ("load", load)):
@@ -162,8 +170,15 @@ class Log:
         return log
 
     @classmethod
-    def _viewed(cls, t: ArrayLike, ft: ArrayLike, fn: ArrayLike, base: ArrayLike | None, source: str,
-                load: ArrayLike | None = None) -> Log:  # fmt: skip
+    def _viewed(
+        cls,
+        t: ArrayLike,
+        ft: ArrayLike,
+        fn: ArrayLike,
+        base: ArrayLike | None,
+        source: str,
+        load: ArrayLike | None = None,
+    ) -> Log:
         """A log of read-only views of the caller's columns (float arrays are not copied; values not checked)."""
 
         def view(values: ArrayLike) -> NDArray[np.float64]:
@@ -171,8 +186,9 @@ class Log:
 
         t_v = view(t)
         base_v = np.zeros_like(t_v) if base is None else view(base)
-        return cls._owned(t_v, view(ft), view(fn), base_v, source, base is not None,
-                          None if load is None else view(load))  # fmt: skip
+        return cls._owned(
+            t_v, view(ft), view(fn), base_v, source, base is not None, None if load is None else view(load)
+        )
 
     @classmethod
     def from_arrays(
@@ -287,8 +303,10 @@ def as_log(data: Any, source: str | None = None) -> Log:
     elif any(hasattr(data, name) for name in ("t", "ft", "fn")):
         columns = {name: getattr(data, name, None) for name in _COLUMNS}
     else:
-        msg = (f"expected a log: a slipguard Log (slipguard.io.logs.read_log, Log.from_arrays), a simulated Run, "
-               f"or a mapping or table with columns t, ft, fn (base, load optional); got {type(data).__name__}")
+        msg = (
+            f"expected a log: a slipguard Log (slipguard.io.logs.read_log, Log.from_arrays), a simulated Run, "
+            f"or a mapping or table with columns t, ft, fn (base, load optional); got {type(data).__name__}"
+        )
         raise TypeError(msg)
     name = "<arrays>" if source is None else source
     for key in ("t", "ft", "fn"):

@@ -112,9 +112,14 @@ def read_log(
     p = Path(path)
     kind = _format_of(p)
     options = {
-        "topic": topic, "normal": normal, "tangential": tangential, "base_topic": base_topic,
-        "base_axis": base_axis, "base_column": base_column, "time_unit": time_unit,
-    }  # fmt: skip
+        "topic": topic,
+        "normal": normal,
+        "tangential": tangential,
+        "base_topic": base_topic,
+        "base_axis": base_axis,
+        "base_column": base_column,
+        "time_unit": time_unit,
+    }
     _check_options(p, kind, options)
     if kind == "bag":
         return _log_from_bag(

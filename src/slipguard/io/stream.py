@@ -198,8 +198,15 @@ class LogStream:
         (and, from :meth:`scan` and :meth:`chunks`, any broken rule).
     """
 
-    def __init__(self, path: str | Path, *, chunk_rows: int = CHUNK_ROWS, base_column: str | None = None,
-                 force_unit: str = "N", time_unit: str = "s") -> None:  # fmt: skip
+    def __init__(
+        self,
+        path: str | Path,
+        *,
+        chunk_rows: int = CHUNK_ROWS,
+        base_column: str | None = None,
+        force_unit: str = "N",
+        time_unit: str = "s",
+    ) -> None:
         self.path = Path(path)
         self.kind = _format_of(self.path)
         if self.kind == "bag":

@@ -13,8 +13,16 @@ from numpy.typing import NDArray
 
 from slipguard.errors import SlipguardError
 
-__all__ = ["write_csv", "write_rows", "write_parquet", "write_table", "atomic_path", "temp_beside", "TableWriter",
-           "check_outputs"]
+__all__ = [
+    "write_csv",
+    "write_rows",
+    "write_parquet",
+    "write_table",
+    "atomic_path",
+    "temp_beside",
+    "TableWriter",
+    "check_outputs",
+]
 
 
 def _umask() -> int:
@@ -123,7 +131,6 @@ def write_csv(path: str | Path, data: Mapping[str, NDArray[Any]]) -> None:
         pcsv.write_csv(table, fh, pcsv.WriteOptions(include_header=False))
 
 
-
 def _field(value: Any) -> str:
     """One field of :func:`write_rows`: a float in its shortest round-trip form, None empty, anything else its str."""
     if value is None:
@@ -161,6 +168,7 @@ def write_rows(path: str | Path, columns: Sequence[str], rows: Iterable[Mapping[
         writer.writerow(columns)
         for row in rows:
             writer.writerow([_field(row.get(c)) for c in columns])
+
 
 def write_parquet(path: str | Path, data: Mapping[str, NDArray[Any]]) -> None:
     """Write columns as Parquet.

@@ -15,6 +15,17 @@ from slipguard.model.contact import contact_stribeck, tangential_force, tangenti
 from slipguard.model.lugre import CONTACT_FORCE_MIN, bristle_rate, friction_force, steady_state_friction, stribeck
 from slipguard.model.sensor import OnlineSensor, apply_sensor
 
-__all__ = ["CONTACT_FORCE_MIN", "OnlineSensor", "actuator_force", "apply_sensor", "bristle_rate", "clip_command",
-           "contact_stribeck", "friction_force", "steady_state_friction", "stribeck", "tangential_force",
-           "tangential_force_at"]  # fmt: skip
+__all__ = [
+    "CONTACT_FORCE_MIN",
+    "OnlineSensor",
+    "actuator_force",
+    "apply_sensor",
+    "bristle_rate",
+    "clip_command",
+    "contact_stribeck",
+    "friction_force",
+    "steady_state_friction",
+    "stribeck",
+    "tangential_force",
+    "tangential_force_at",
+]

@@ -43,8 +43,9 @@ def contact_stribeck(contact: Contact, v: ArrayLike, f_lim: ArrayLike) -> NDArra
     return np.where(touching, s, 0.0)
 
 
-def tangential_force(contact: Contact, x: NDArray[np.float64], base: ArrayLike, dbase: ArrayLike,
-                     f_lim: ArrayLike) -> NDArray[np.float64]:  # fmt: skip
+def tangential_force(
+    contact: Contact, x: NDArray[np.float64], base: ArrayLike, dbase: ArrayLike, f_lim: ArrayLike
+) -> NDArray[np.float64]:
     """The true tangential force the sensor reads, ``ft_true`` of format v1, N.
 
     A compliant pad reads its spring and damper, ``k (x1 - xb) + beta (x2 -

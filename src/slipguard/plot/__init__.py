@@ -38,6 +38,23 @@ from slipguard.plot.style import (
     styled,
 )
 
-__all__ = ["ALARM_MIN_WIDTH", "STYLE", "Style", "draw_measured", "drawn", "label_panel", "legend_right", "new_figure",
-           "plot_detection", "plot_detection_result", "plot_exploration", "plot_fit", "plot_run", "save",
-           "shade_alarms", "shade_events", "style", "styled"]  # fmt: skip
+__all__ = [
+    "ALARM_MIN_WIDTH",
+    "STYLE",
+    "Style",
+    "draw_measured",
+    "drawn",
+    "label_panel",
+    "legend_right",
+    "new_figure",
+    "plot_detection",
+    "plot_detection_result",
+    "plot_exploration",
+    "plot_fit",
+    "plot_run",
+    "save",
+    "shade_alarms",
+    "shade_events",
+    "style",
+    "styled",
+]

@@ -62,24 +62,58 @@ def _draw_limits(ax: Axes, result: DetectionResult) -> None:
     if result.near is not None:
         lines.append((result.near, ":", 1.1, rf"alarm may rise: $|f_t|$ = {result.near:g} $\hat\mu\,f_n$"))
     if result.release is not None:
-        lines.append((result.release, "-.", 0.9,
-                      rf"latched alarm may release: $|f_t|$ < {result.release:g} $\hat\mu\,f_n$"))  # fmt: skip
+        lines.append(
+            (result.release, "-.", 0.9, rf"latched alarm may release: $|f_t|$ < {result.release:g} $\hat\mu\,f_n$")
+        )
     for level, ls, lw, label in lines:
         for k, sign in enumerate(_sides(np.asarray(result.ft, dtype=float))):
-            ax.plot(result.t, sign * level * mu * fn, color=red, ls=ls, lw=lw, alpha=0.9 if level == 1.0 else 0.7,
-                    label=label if k == 0 else None)  # fmt: skip
+            ax.plot(
+                result.t,
+                sign * level * mu * fn,
+                color=red,
+                ls=ls,
+                lw=lw,
+                alpha=0.9 if level == 1.0 else 0.7,
+                label=label if k == 0 else None,
+            )
 
 
-def _spans(ax: Axes, t: NDArray[np.float64], on: NDArray[np.bool_], lo: float, hi: float, color: str,
-           label: str, hatch: str | None = None) -> None:  # fmt: skip
+def _spans(
+    ax: Axes,
+    t: NDArray[np.float64],
+    on: NDArray[np.bool_],
+    lo: float,
+    hi: float,
+    color: str,
+    label: str,
+    hatch: str | None = None,
+) -> None:
     """Shade the spans where ``on`` holds, between the axis fractions ``lo`` and ``hi`` of the panel's height."""
     if on.any():
-        ax.fill_between(t, lo, hi, where=on, transform=ax.get_xaxis_transform(), color=color, alpha=0.3, lw=0,
-                        hatch=hatch, label=label, step="mid", zorder=0)  # fmt: skip
+        ax.fill_between(
+            t,
+            lo,
+            hi,
+            where=on,
+            transform=ax.get_xaxis_transform(),
+            color=color,
+            alpha=0.3,
+            lw=0,
+            hatch=hatch,
+            label=label,
+            step="mid",
+            zorder=0,
+        )
 
 
-def _draw_sliding(ax: Axes, t: NDArray[np.float64], sliding: NDArray[np.bool_], velocity: NDArray[np.float64],
-                  true_sliding: NDArray[Any] | None = None, v_rel: NDArray[Any] | None = None) -> None:  # fmt: skip
+def _draw_sliding(
+    ax: Axes,
+    t: NDArray[np.float64],
+    sliding: NDArray[np.bool_],
+    velocity: NDArray[np.float64],
+    true_sliding: NDArray[Any] | None = None,
+    v_rel: NDArray[Any] | None = None,
+) -> None:
     """|slip velocity| on a log axis, the estimated sliding shaded (upper half) beside the true one (lower half)."""
     c = STYLE.color
     floor = 1e-4
@@ -87,11 +121,21 @@ def _draw_sliding(ax: Axes, t: NDArray[np.float64], sliding: NDArray[np.bool_], 
         vt = np.abs(np.asarray(v_rel, dtype=float))
         ax.plot(t, np.where(vt >= floor, vt, np.nan), color=c("v_rel"), lw=3.0, alpha=0.55, label="|v_rel| (truth)")
     v = np.abs(np.asarray(velocity, dtype=float))
-    ax.plot(t, np.where(v >= floor, v, np.nan), color=c("sliding"), lw=1.1, ls="--", zorder=3,
-            label="|slip velocity| (estimated)")  # fmt: skip
+    ax.plot(
+        t,
+        np.where(v >= floor, v, np.nan),
+        color=c("sliding"),
+        lw=1.1,
+        ls="--",
+        zorder=3,
+        label="|slip velocity| (estimated)",
+    )
     ax.set_yscale("log")
-    top = max(float(np.nanmax(v, initial=0.0)), float(np.nanmax(np.abs(v_rel), initial=0.0)) if v_rel is not None
-              else 0.0, 1e-2)  # fmt: skip
+    top = max(
+        float(np.nanmax(v, initial=0.0)),
+        float(np.nanmax(np.abs(v_rel), initial=0.0)) if v_rel is not None else 0.0,
+        1e-2,
+    )
     ax.set_ylim(floor, 2.0 * top)
     if true_sliding is not None:
         _spans(ax, t, np.asarray(true_sliding).astype(bool), 0.0, 0.5, c("slip"), "sliding (truth): lower half")
@@ -109,8 +153,10 @@ def _draw_result(result: DetectionResult) -> Figure:
     title = f"slip detection, method {result.method}: {alarms}\nnoise {1e3 * result.noise:.2f} mN, {mu}"
     frequency = getattr(result, "dither_frequency", None)
     if result.method == "dither" and frequency is not None:
-        title += (f", dither at {float(frequency):.4g} Hz, "
-                  f"{1e3 * float(getattr(result, 'dither_amplitude', 0.0) or 0.0):.3g} mN in fn")  # fmt: skip
+        title += (
+            f", dither at {float(frequency):.4g} Hz, "
+            f"{1e3 * float(getattr(result, 'dither_amplitude', 0.0) or 0.0):.3g} mN in fn"
+        )
     sliding = np.asarray(result.sliding, dtype=bool)
     # (the dither's sliding is its alarm, shaded; it has no slip velocity)
     slides = len(sliding) == len(result.t) and len(sliding) > 0 and result.method != "dither"
@@ -155,12 +201,22 @@ def _draw_dither(ax: Axes, result: Any, mu_hat: NDArray[np.float64]) -> None:
     std = np.asarray(result.mu_std, dtype=float)
     ax.plot(t, mu_hat, color=c("residual"), lw=1.0, label=r"$\hat\mu$ = b while sliding")
     ok = np.isfinite(mu_hat) & np.isfinite(std)
-    ax.fill_between(t, mu_hat - std, mu_hat + std, where=ok, color=c("residual"), alpha=0.3, lw=0,
-                    label=r"$\pm\sigma_b$")  # fmt: skip
+    ax.fill_between(
+        t, mu_hat - std, mu_hat + std, where=ok, color=c("residual"), alpha=0.3, lw=0, label=r"$\pm\sigma_b$"
+    )
     untold = ~np.asarray(result.tellable, dtype=bool)
     if untold.any():
-        ax.fill_between(t, 0.0, 1.0, where=untold, transform=ax.get_xaxis_transform(), color="0.8", alpha=0.5,
-                        lw=0, label="not tellable")  # fmt: skip
+        ax.fill_between(
+            t,
+            0.0,
+            1.0,
+            where=untold,
+            transform=ax.get_xaxis_transform(),
+            color="0.8",
+            alpha=0.5,
+            lw=0,
+            label="not tellable",
+        )
     finite = mu_hat[np.isfinite(mu_hat)]
     ax.set_ylim(0.0, max(1.2 * float(finite.max()), 0.2) if finite.size else 1.0)
     ax.set_ylabel("friction coefficient (–)")
@@ -197,14 +253,14 @@ def plot_detection_result(result: DetectionResult, path: str | Path | None = Non
 # --------------------------------------------------------------------------- a detector's output on a run
 
 
-
 def _draw_alarms(ax: Axes, t: NDArray[np.float64], alarm: NDArray[Any]) -> None:
     """Alarm spans shaded across a panel (:func:`shade_alarms`)."""
     shade_alarms(ax, t, alarm)
 
 
-def _draw_detection_forces(ax: Axes, run: Run, mu: float | None, near: float | None = None,
-                           release: float | None = None) -> None:  # fmt: skip
+def _draw_detection_forces(
+    ax: Axes, run: Run, mu: float | None, near: float | None = None, release: float | None = None
+) -> None:
     """Forces of a detection figure: measured and true ft, fn, the friction limit mu*fn and the hysteresis, N."""
     t, d, c = run.data["t"], run.data, STYLE.color
     draw_measured(ax, t, d["ft"], d["ft_true"])
@@ -213,16 +269,26 @@ def _draw_detection_forces(ax: Axes, run: Run, mu: float | None, near: float | N
         fn = np.maximum(np.asarray(d["fn_true"], dtype=float), 0.0)
         ax.plot(t, mu * fn, color=c("limit"), lw=1.0, ls="--", label=rf"$\pm\mu\,f_n$, $\mu$ = {mu:.3g}")
         ax.plot(t, -mu * fn, color=c("limit"), lw=1.0, ls="--")
-        for level, ls, text in ((near, ":", "alarm may rise: $|f_t|$ = {:g} $\\mu\\,f_n$"),
-                                (release, "-.", "latched alarm may release: $|f_t|$ < {:g} $\\mu\\,f_n$")):
+        for level, ls, text in (
+            (near, ":", "alarm may rise: $|f_t|$ = {:g} $\\mu\\,f_n$"),
+            (release, "-.", "latched alarm may release: $|f_t|$ < {:g} $\\mu\\,f_n$"),
+        ):
             if level is not None:
                 ax.plot(t, level * mu * fn, color=c("limit"), lw=0.9, ls=ls, alpha=0.7, label=text.format(level))
                 ax.plot(t, -level * mu * fn, color=c("limit"), lw=0.9, ls=ls, alpha=0.7)
     ax.set_ylabel("force (N)")
 
 
-def _draw_signal(ax: Axes, t: NDArray[np.float64], values: NDArray[Any], alarm: NDArray[Any], *, label: str,
-                 ylabel: str, threshold: float | None) -> None:  # fmt: skip
+def _draw_signal(
+    ax: Axes,
+    t: NDArray[np.float64],
+    values: NDArray[Any],
+    alarm: NDArray[Any],
+    *,
+    label: str,
+    ylabel: str,
+    threshold: float | None,
+) -> None:
     """A detector's residual or statistic, its threshold, and the alarm strip."""
     ax.plot(t, values, color=STYLE.color("residual"), lw=1.0, label=label)
     if threshold is not None:
@@ -239,13 +305,24 @@ def _check_lengths(n: int, **arrays: NDArray[Any] | None) -> None:
             raise ValueError(msg)
 
 
-def _draw_detection(run: Run, residual: NDArray[Any], alarm: NDArray[Any], statistic: NDArray[Any] | None,
-                    mu: float | None, threshold: float | None, unit: str, title: str | None,
-                    near: float | None = None, release: float | None = None, sliding: NDArray[Any] | None = None,
-                    slip_velocity: NDArray[Any] | None = None) -> Figure:  # fmt: skip
+def _draw_detection(
+    run: Run,
+    residual: NDArray[Any],
+    alarm: NDArray[Any],
+    statistic: NDArray[Any] | None,
+    mu: float | None,
+    threshold: float | None,
+    unit: str,
+    title: str | None,
+    near: float | None = None,
+    release: float | None = None,
+    sliding: NDArray[Any] | None = None,
+    slip_velocity: NDArray[Any] | None = None,
+) -> Figure:
     t = run.data["t"]
-    _check_lengths(len(t), residual=residual, alarm=alarm, statistic=statistic, sliding=sliding,
-                   slip_velocity=slip_velocity)  # fmt: skip
+    _check_lengths(
+        len(t), residual=residual, alarm=alarm, statistic=statistic, sliding=sliding, slip_velocity=slip_velocity
+    )
     if (sliding is None) != (slip_velocity is None):
         msg = "give sliding and slip_velocity together"
         raise ValueError(msg)
@@ -253,14 +330,22 @@ def _draw_detection(run: Run, residual: NDArray[Any], alarm: NDArray[Any], stati
     fig, axes = new_figure(n, title=title or f"{run.scenario.label}: slip detection")
     _draw_detection_forces(axes[0], run, mu, near, release)
     texts = ["forces", "residual and alarms"]
-    _draw_signal(axes[1], t, residual, alarm, label="residual", ylabel=f"residual ({unit})",
-                 threshold=threshold if statistic is None else None)  # fmt: skip
+    _draw_signal(
+        axes[1],
+        t,
+        residual,
+        alarm,
+        label="residual",
+        ylabel=f"residual ({unit})",
+        threshold=threshold if statistic is None else None,
+    )
     if statistic is not None:
         _draw_signal(axes[2], t, statistic, alarm, label="statistic", ylabel="statistic (–)", threshold=threshold)
         texts.append("detection statistic and alarms")
     if sliding is not None and slip_velocity is not None:
-        _draw_sliding(axes[-1], t, np.asarray(sliding).astype(bool), slip_velocity, run.data["sliding"],
-                      run.data["v_rel"])  # fmt: skip
+        _draw_sliding(
+            axes[-1], t, np.asarray(sliding).astype(bool), slip_velocity, run.data["sliding"], run.data["v_rel"]
+        )
         texts.append("sliding, estimated beside the truth, and its velocity")
     events = run.events()
     shade_alarms(axes[0], t, alarm)  # where the eye goes first, as in the residual and statistic panels
@@ -275,10 +360,20 @@ def _draw_detection(run: Run, residual: NDArray[Any], alarm: NDArray[Any], stati
 
 
 def plot_detection(
-    run: Run, residual: ArrayLike, alarm: ArrayLike, *, statistic: ArrayLike | None = None,
-    threshold: float | None = None, mu: float | None = None, unit: str = "N", title: str | None = None,
-    path: str | Path | None = None, near: float | None = None, release: float | None = None,
-    sliding: ArrayLike | None = None, slip_velocity: ArrayLike | None = None,
+    run: Run,
+    residual: ArrayLike,
+    alarm: ArrayLike,
+    *,
+    statistic: ArrayLike | None = None,
+    threshold: float | None = None,
+    mu: float | None = None,
+    unit: str = "N",
+    title: str | None = None,
+    path: str | Path | None = None,
+    near: float | None = None,
+    release: float | None = None,
+    sliding: ArrayLike | None = None,
+    slip_velocity: ArrayLike | None = None,
 ) -> Figure:
     """Draw a detector's output on a run, the ground-truth slip events shaded.
 
@@ -339,5 +434,6 @@ def plot_detection(
     stat = None if statistic is None else np.asarray(statistic, dtype=float)
     slide = None if sliding is None else np.asarray(sliding, dtype=float)
     vel = None if slip_velocity is None else np.asarray(slip_velocity, dtype=float)
-    return drawn(lambda: _draw_detection(run, res, on, stat, mu, threshold, unit, title, near, release, slide, vel),
-                 path)  # fmt: skip
+    return drawn(
+        lambda: _draw_detection(run, res, on, stat, mu, threshold, unit, title, near, release, slide, vel), path
+    )

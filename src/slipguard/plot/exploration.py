@@ -41,8 +41,12 @@ def _crossings(ax: Axes, ann: Annotation, margin: float) -> int:
         xy = line.get_transform().transform(np.column_stack([np.asarray(v, dtype=float) for v in line.get_data()]))
         pad = margin + (0.5 * line.get_markersize() if line.get_marker() not in (None, "", "None") else 0.0)
         pad *= fig.dpi / 72.0
-        inside = ((xy[:, 0] >= box.x0 - pad) & (xy[:, 0] <= box.x1 + pad)
-                  & (xy[:, 1] >= box.y0 - pad) & (xy[:, 1] <= box.y1 + pad))  # fmt: skip
+        inside = (
+            (xy[:, 0] >= box.x0 - pad)
+            & (xy[:, 0] <= box.x1 + pad)
+            & (xy[:, 1] >= box.y0 - pad)
+            & (xy[:, 1] <= box.y1 + pad)
+        )
         hits += int(np.count_nonzero(inside))
     return hits
 
@@ -78,24 +82,59 @@ def _draw_exploration(est: FrictionEstimate) -> Figure:
         ax_t.plot(t, fn, color=c("fn"), lw=1.0, alpha=0.7, label="fn measured" if k == 0 else None)
         # the announcement on the curve (the knee, where the contact lets go) and the sliding plateau
         i = int(np.clip(np.searchsorted(t, p.t_alarm), 0, len(t) - 1))
-        ax_t.plot([p.t_alarm], [p.ratio_alarm * fn[i]], "v", color=c("alarm"), ms=6,
-                  label="slip announced" if k == 0 else None)  # fmt: skip
+        ax_t.plot(
+            [p.t_alarm],
+            [p.ratio_alarm * fn[i]],
+            "v",
+            color=c("alarm"),
+            ms=6,
+            label="slip announced" if k == 0 else None,
+        )
         on = (t >= 0.5 * (p.t_alarm + p.t_end)) & (t <= p.t_end)
         if on.any():
-            ax_t.plot(t[on], np.full(on.sum(), p.ft_d), color=c("ft_true"), lw=1.0, ls="--",
-                      label="sliding plateau (mean)" if k == 0 else None)  # fmt: skip
+            ax_t.plot(
+                t[on],
+                np.full(on.sum(), p.ft_d),
+                color=c("ft_true"),
+                lw=1.0,
+                ls="--",
+                label="sliding plateau (mean)" if k == 0 else None,
+            )
         no_peak = not p.peak_resolved
         first_of_kind = no_peak not in flat
         flat.append(no_peak)
-        ax_t.plot([p.t], [p.ft], "s" if no_peak else "o", color=c("limit"), mfc="none", mew=1.3, ms=6,
-                  label=("break-away: onset of sliding (no static peak)" if no_peak
-                         else "break-away: static peak") if first_of_kind else None)  # fmt: skip
+        ax_t.plot(
+            [p.t],
+            [p.ft],
+            "s" if no_peak else "o",
+            color=c("limit"),
+            mfc="none",
+            mew=1.3,
+            ms=6,
+            label=("break-away: onset of sliding (no static peak)" if no_peak else "break-away: static peak")
+            if first_of_kind
+            else None,
+        )
         if no_peak:
-            plateau_labels.append(ax_t.annotate(f"{p.ratio:.3f} = plateau", (p.t, p.ft), textcoords="offset points",
-                                                xytext=LABEL_OFFSETS[0], ha="left", fontsize=7))  # fmt: skip
+            plateau_labels.append(
+                ax_t.annotate(
+                    f"{p.ratio:.3f} = plateau",
+                    (p.t, p.ft),
+                    textcoords="offset points",
+                    xytext=LABEL_OFFSETS[0],
+                    ha="left",
+                    fontsize=7,
+                )
+            )
         else:
-            ax_t.annotate(f"peak {p.ratio:.3f}, plateau {p.ratio_d:.3f}", (p.t, p.ft), textcoords="offset points",
-                          xytext=(-4, 5), ha="right", fontsize=7)  # fmt: skip
+            ax_t.annotate(
+                f"peak {p.ratio:.3f}, plateau {p.ratio_d:.3f}",
+                (p.t, p.ft),
+                textcoords="offset points",
+                xytext=(-4, 5),
+                ha="right",
+                fontsize=7,
+            )
     ax_t.set_xlabel("time (s)")
     ax_t.set_ylabel("force (N)")
     label_panel(ax_t, 0, "each run's forces, the slip announced, the sliding plateau")
@@ -103,20 +142,36 @@ def _draw_exploration(est: FrictionEstimate) -> Figure:
     fn = np.array([p.fn for p in est.points])
     x = np.linspace(0.0, 1.15 * float(fn.max()), 50)
     ax_fit.plot([p.fn for p in est.points], [p.ft for p in est.points], "o", color=c("limit"), label="break-away")
-    ax_fit.plot([p.fn_d for p in est.points], [p.ft_d for p in est.points], "s", color=c("ft"), mfc="none",
-                label="sliding plateau")  # fmt: skip
+    ax_fit.plot(
+        [p.fn_d for p in est.points],
+        [p.ft_d for p in est.points],
+        "s",
+        color=c("ft"),
+        mfc="none",
+        label="sliding plateau",
+    )
     mu_text = rf"$\hat\mu$ = {_pm(est.mu, est.mu_std)}"
     mu_d_text = rf"$\hat\mu_d$ = {_pm(est.mu_d, est.mu_d_std)}"
     ax_fit.plot(x, est.mu * x, color=c("limit"), lw=1.0, label=mu_text)
     ax_fit.plot(x, est.mu_d * x, color=c("ft"), lw=1.0, ls="--", label=mu_d_text)
     gap = (est.mu - est.mu_d) / est.mu_d if est.mu_d else math.inf
     if flat and all(flat):
-        ax_fit.annotate("no run shows a static peak above its plateau beyond the noise:\neach break-away is read "
-                        r"at the onset of sliding, at the plateau's ratio ($\hat\mu = \hat\mu_d$)",
-                        (0.02, 0.95), xycoords="axes fraction", va="top", fontsize=STYLE.legend_size)  # fmt: skip
+        ax_fit.annotate(
+            "no run shows a static peak above its plateau beyond the noise:\neach break-away is read "
+            r"at the onset of sliding, at the plateau's ratio ($\hat\mu = \hat\mu_d$)",
+            (0.02, 0.95),
+            xycoords="axes fraction",
+            va="top",
+            fontsize=STYLE.legend_size,
+        )
     elif abs(gap) < 0.02:
-        ax_fit.annotate(f"the two lines differ by {100 * gap:+.2f} %: see (c)", (0.02, 0.95),
-                        xycoords="axes fraction", va="top", fontsize=STYLE.legend_size)  # fmt: skip
+        ax_fit.annotate(
+            f"the two lines differ by {100 * gap:+.2f} %: see (c)",
+            (0.02, 0.95),
+            xycoords="axes fraction",
+            va="top",
+            fontsize=STYLE.legend_size,
+        )
     ax_fit.set_xlabel("normal force fn (N)")
     ax_fit.set_ylabel("|ft| (N)")
     ax_fit.set_xlim(left=0.0)
@@ -129,8 +184,14 @@ def _draw_exploration(est: FrictionEstimate) -> Figure:
         if math.isfinite(std) and std > 0:
             ax_r.axhspan(mu - std, mu + std, color=color, alpha=0.12, lw=0)
     ax_r.plot(fn, [p.ratio for p in est.points], "o", color=c("limit"), label=r"break-away, $\hat\mu$ ± 1σ")
-    ax_r.plot([p.fn_d for p in est.points], [p.ratio_d for p in est.points], "s", color=c("ft"), mfc="none",
-              label=r"sliding plateau, $\hat\mu_d$ ± 1σ")  # fmt: skip
+    ax_r.plot(
+        [p.fn_d for p in est.points],
+        [p.ratio_d for p in est.points],
+        "s",
+        color=c("ft"),
+        mfc="none",
+        label=r"sliding plateau, $\hat\mu_d$ ± 1σ",
+    )
     ax_r.set_xlim(ax_fit.get_xlim())
     ax_r.set_xlabel("normal force fn (N)")
     ax_r.set_ylabel("|ft| / fn (–)")

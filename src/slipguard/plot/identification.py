@@ -34,8 +34,13 @@ def _draw_fit(fit: FitResult) -> Figure:
     twin.set_ylim(lo - (pad if lo < 0 else 0.0), hi + pad)
     label_panel(ax, 0, "tangential force, measured and simulated")
     legend_right(ax, extra=[twin])
-    ax_r.plot(fit.t, fit.measured - fit.simulated, color=STYLE.color("residual"), lw=0.8,
-              label=f"residual, RMS {1e3 * fit.rms:.3g} mN")  # fmt: skip
+    ax_r.plot(
+        fit.t,
+        fit.measured - fit.simulated,
+        color=STYLE.color("residual"),
+        lw=0.8,
+        label=f"residual, RMS {1e3 * fit.rms:.3g} mN",
+    )
     ax_r.axhline(0.0, color=STYLE.color("threshold"), lw=0.6)
     ax_r.set_ylabel("measured − simulated (N)")
     ax_r.set_xlabel("time t (s)")

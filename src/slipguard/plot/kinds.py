@@ -212,4 +212,3 @@ class FitLike(Protocol):
     @property
     def rms(self) -> float:
         """Root mean square of the residual, N."""
-

@@ -29,7 +29,6 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["plot_run"]
 
 
-
 def _limit(run: Run) -> NDArray[np.float64]:
     """The kinetic friction limit mu_d * fn_true * mu_scale(t), N (0 without contact)."""
     sc = run.scenario
@@ -112,8 +111,10 @@ def _friction_text(run: Run) -> str:
         return text if len(t) == 0 or abs(scale[0] - 1.0) <= 1e-9 else f"{text} (× mu_scale {scale[0]:.3g})"
     moved = np.flatnonzero(np.abs(scale - scale[0]) > 0.01 * abs(scale[0]))
     start, end = float(t[moved[0]]), float(scale[-1])
-    return (f"{text} at start\nfriction changes: from t = {start:.2f} s mu_scale {scale[0]:.3g} → {end:.3g}, "
-            f"so $\\mu_s$ = {c.mu_s * end:.3g}, $\\mu_d$ = {c.mu_d * end:.3g} at the end")
+    return (
+        f"{text} at start\nfriction changes: from t = {start:.2f} s mu_scale {scale[0]:.3g} → {end:.3g}, "
+        f"so $\\mu_s$ = {c.mu_s * end:.3g}, $\\mu_d$ = {c.mu_d * end:.3g} at the end"
+    )
 
 
 def _mark_lost(ax: Axes, run: Run) -> Any:
@@ -130,22 +131,34 @@ def _mark_lost(ax: Axes, run: Run) -> Any:
     if not final_mm > LOST_MM:
         return None
     amount = f"{final_mm / 1e3:.3g} m" if final_mm >= 1e3 else f"{final_mm:.3g} mm"
-    return ax.text(0.5, 0.96, f"OBJECT LOST: final gross slip {amount} (> {LOST_MM:g} mm)", transform=ax.transAxes,
-                   ha="center", va="top", color="white", fontsize=STYLE.label_size, fontweight="bold",
-                   bbox={"boxstyle": "round,pad=0.3", "fc": STYLE.color("alarm"), "ec": "none"}, zorder=5,
-                   gid="object-lost")  # fmt: skip
+    return ax.text(
+        0.5,
+        0.96,
+        f"OBJECT LOST: final gross slip {amount} (> {LOST_MM:g} mm)",
+        transform=ax.transAxes,
+        ha="center",
+        va="top",
+        color="white",
+        fontsize=STYLE.label_size,
+        fontweight="bold",
+        bbox={"boxstyle": "round,pad=0.3", "fc": STYLE.color("alarm"), "ec": "none"},
+        zorder=5,
+        gid="object-lost",
+    )
 
 
 def _draw_run(run: Run) -> Figure:
     title = _title(run)
-    fig, (forces, util, vel) = new_figure(3, title=title, height=STYLE.row_height * 3 + STYLE.title_height
-                                          * (1.0 + 0.5 * max(title.count("\n") - 1, 0)))  # fmt: skip
+    fig, (forces, util, vel) = new_figure(
+        3, title=title, height=STYLE.row_height * 3 + STYLE.title_height * (1.0 + 0.5 * max(title.count("\n") - 1, 0))
+    )
     events = run.events()
     _draw_forces(forces, run)
     _draw_utilisation(util, run)
     twin = _draw_velocity(vel, run)
-    for i, (ax, text) in enumerate(((forces, "forces"), (util, "friction utilisation"),
-                                    (vel, "sliding velocity and slip"))):  # fmt: skip
+    for i, (ax, text) in enumerate(
+        ((forces, "forces"), (util, "friction utilisation"), (vel, "sliding velocity and slip"))
+    ):
         shade_events(ax, events, label="slip event (truth)" if i == 0 else None)
         if "alarm" in run.data:
             shade_alarms(ax, run.data["t"], run.data["alarm"], label="alarm (detector)" if i == 0 else None)

@@ -41,8 +41,21 @@ if TYPE_CHECKING:  # pragma: no cover
 
     from slipguard.sim.truth import SlipEvent
 
-__all__ = ["ALARM_MIN_WIDTH", "STYLE", "Style", "draw_measured", "drawn", "label_panel", "legend_right", "new_figure",
-           "save", "shade_alarms", "shade_events", "style", "styled"]  # fmt: skip
+__all__ = [
+    "ALARM_MIN_WIDTH",
+    "STYLE",
+    "Style",
+    "draw_measured",
+    "drawn",
+    "label_panel",
+    "legend_right",
+    "new_figure",
+    "save",
+    "shade_alarms",
+    "shade_events",
+    "style",
+    "styled",
+]
 
 P = ParamSpec("P")
 R = TypeVar("R")
@@ -190,8 +203,9 @@ def new_figure(
         raise ValueError(msg)
     if height is None:
         height = STYLE.row_height * nrows + (STYLE.title_height if title else 0.0)
-    fig, axes = plt.subplots(nrows, 1, sharex=sharex, squeeze=False, figsize=(STYLE.width, height),
-                             layout="constrained")  # fmt: skip
+    fig, axes = plt.subplots(
+        nrows, 1, sharex=sharex, squeeze=False, figsize=(STYLE.width, height), layout="constrained"
+    )
     if title:
         fig.suptitle(title)
     return fig, list(axes[:, 0])
@@ -232,8 +246,15 @@ def shade_events(ax: Axes, events: Iterable[SlipEvent], *, label: str | None = "
     bands = []
     for i, event in enumerate(events):
         # an event of one sample would have no width: give it at least a hairline
-        band = ax.axvspan(event.onset, event.end, color=STYLE.color("slip"), alpha=_SLIP_ALPHA, lw=0.8,
-                          label=label if i == 0 else None, zorder=0)  # fmt: skip
+        band = ax.axvspan(
+            event.onset,
+            event.end,
+            color=STYLE.color("slip"),
+            alpha=_SLIP_ALPHA,
+            lw=0.8,
+            label=label if i == 0 else None,
+            zorder=0,
+        )
         bands.append(band)
     return bands
 
@@ -285,15 +306,32 @@ def shade_alarms(ax: Axes, t: ArrayLike, alarm: ArrayLike, *, label: str | None 
         if hi - lo < least:
             mid = 0.5 * (lo + hi)
             lo, hi = mid - 0.5 * least, mid + 0.5 * least
-        band = ax.axvspan(lo, hi, facecolor=(*red, 0.12), edgecolor=(*red, 0.6), hatch="//", lw=0.8,
-                          label=label if i == 0 else None, zorder=0.5, gid="alarm")  # fmt: skip
+        band = ax.axvspan(
+            lo,
+            hi,
+            facecolor=(*red, 0.12),
+            edgecolor=(*red, 0.6),
+            hatch="//",
+            lw=0.8,
+            label=label if i == 0 else None,
+            zorder=0.5,
+            gid="alarm",
+        )
         band.set_hatch_linewidth(0.6)
         bands.append(band)
     return bands
 
 
-def draw_measured(ax: Axes, t: ArrayLike, measured: ArrayLike, true: ArrayLike | None, *, quantity: str = "ft",
-                  name: str = "ft", true_label: str | None = None) -> None:  # fmt: skip
+def draw_measured(
+    ax: Axes,
+    t: ArrayLike,
+    measured: ArrayLike,
+    true: ArrayLike | None,
+    *,
+    quantity: str = "ft",
+    name: str = "ft",
+    true_label: str | None = None,
+) -> None:
     """A measured signal as a translucent halo, and the true one as a thin solid line on top.
 
     Parameters
@@ -313,8 +351,15 @@ def draw_measured(ax: Axes, t: ArrayLike, measured: ArrayLike, true: ArrayLike |
     true_label : str, optional
         Legend label of the true line (default ``"<name> true"``).
     """
-    ax.plot(t, measured, color=STYLE.color(quantity), lw=_MEASURED_LW, alpha=_MEASURED_ALPHA,
-            solid_capstyle="butt", label=f"{name} measured")  # fmt: skip
+    ax.plot(
+        t,
+        measured,
+        color=STYLE.color(quantity),
+        lw=_MEASURED_LW,
+        alpha=_MEASURED_ALPHA,
+        solid_capstyle="butt",
+        label=f"{name} measured",
+    )
     if true is not None:
         ax.plot(t, true, color=STYLE.color(f"{quantity}_true"), lw=1.0, label=true_label or f"{name} true")
 
@@ -344,8 +389,14 @@ def legend_right(ax: Axes, *, extra: Sequence[Axes] = ()) -> Any:
         handles += h
         labels += lab
     shift = ScaledTranslation(STYLE.legend_gap, 0.0, ax.figure.dpi_scale_trans)
-    return ax.legend(handles, labels, loc="upper left", bbox_to_anchor=(1.0, 1.0),
-                     bbox_transform=ax.transAxes + shift, borderaxespad=0.0)  # fmt: skip
+    return ax.legend(
+        handles,
+        labels,
+        loc="upper left",
+        bbox_to_anchor=(1.0, 1.0),
+        bbox_transform=ax.transAxes + shift,
+        borderaxespad=0.0,
+    )
 
 
 def save(fig: Figure, path: str | Path, *, dpi: int | None = None) -> Path:

@@ -109,19 +109,19 @@ def _contact(c: _Checker, doc: dict[str, Any]) -> Contact:
     c.unknown(table, _CONTACT_KEYS, "contact")
     pad = table.get("pad", "compliant")
     if pad not in ("compliant", "rigid"):
-        raise c.fail("contact.pad", f"= {pad!r} must be \"compliant\" or \"rigid\"")
+        raise c.fail("contact.pad", f'= {pad!r} must be "compliant" or "rigid"')
     M = table.get("M")
     if M is None:
         raise c.fail("contact.M", "is required")
     if isinstance(M, str):
         if M != "fixed":
-            raise c.fail("contact.M", f"= {M!r} must be a number > 0 or \"fixed\"")
+            raise c.fail("contact.M", f'= {M!r} must be a number > 0 or "fixed"')
     else:
         M = c.number(table, "M", "contact")
         if not M > 0:
-            raise c.fail("contact.M", f"= {M!r} must be > 0 or \"fixed\"")
+            raise c.fail("contact.M", f'= {M!r} must be > 0 or "fixed"')
     if pad == "rigid" and M == "fixed":
-        raise c.fail("contact.M", "= \"fixed\" cannot go with contact.pad = \"rigid\": nothing could move")
+        raise c.fail("contact.M", '= "fixed" cannot go with contact.pad = "rigid": nothing could move')
     values: dict[str, float] = {}
     defaults = Contact()
     for key in ("m", "k", "beta", "sigma0", "sigma1", "sigma2", "mu_s", "mu_d", "nu0"):
@@ -159,7 +159,7 @@ def _component(c: _Checker, item: Any, where: str, signal: str) -> Component:
     if not isinstance(kind, str) or kind not in KINDS:
         raise c.fail(f"{where}.kind", f"= {kind!r} must be one of {', '.join(KINDS)}")
     if kind == "step" and signal == "base":
-        raise c.fail(f"{where}.kind", "= \"step\" is refused in [[base]]: a position cannot jump")
+        raise c.fail(f"{where}.kind", '= "step" is refused in [[base]]: a position cannot jump')
     required, optional = KINDS[kind]
     c.unknown(item, {"kind", *required, *optional}, where)
     if kind == "table":
@@ -179,8 +179,10 @@ def _table(c: _Checker, item: dict[str, Any], where: str) -> dict[str, float | t
         if key not in item:
             raise c.fail(f"{where}.{key}", "is required")
         value = item[key]
-        ok = isinstance(value, list) and value and all(
-            isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in value
+        ok = (
+            isinstance(value, list)
+            and value
+            and all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in value)
         )
         if not ok:
             raise c.fail(f"{where}.{key}", f"= {value!r} must be a non-empty array of finite numbers")
@@ -355,7 +357,7 @@ def parse_scenario(doc: dict[str, Any], source: str = "<scenario>") -> Scenario:
     _check_size(c, duration, sensor.rate, actuator is not None)
     signals = {key: _signal(c, doc, key) for key in _SIGNALS}
     if contact.fixed_object and signals["load"].components:
-        raise c.fail("[[load]]", "is refused with contact.M = \"fixed\": a fixed object takes no load")
+        raise c.fail("[[load]]", 'is refused with contact.M = "fixed": a fixed object takes no load')
     _check_signals(c, signals, duration, sensor.rate, actuator is not None)
     return Scenario(
         duration=duration,

@@ -93,8 +93,13 @@ class Range:
         dict
             ``lo``, ``hi``, ``lo_closed``, ``hi_closed``, ``integer``.
         """
-        return {"lo": self.lo, "hi": self.hi, "lo_closed": self.lo_closed, "hi_closed": self.hi_closed,
-                "integer": self.integer}  # fmt: skip
+        return {
+            "lo": self.lo,
+            "hi": self.hi,
+            "lo_closed": self.lo_closed,
+            "hi_closed": self.hi_closed,
+            "integer": self.integer,
+        }
 
 
 _POSITIVE = Range(0.0, math.inf, False, True)

@@ -84,13 +84,13 @@ class Contact:
 
     def __post_init__(self) -> None:
         if self.pad not in ("compliant", "rigid"):
-            msg = f"contact.pad = {self.pad!r} must be \"compliant\" or \"rigid\""
+            msg = f'contact.pad = {self.pad!r} must be "compliant" or "rigid"'
             raise ScenarioError(msg)
         if isinstance(self.M, str) and self.M != "fixed":
-            msg = f"contact.M = {self.M!r} must be a number > 0 or \"fixed\""
+            msg = f'contact.M = {self.M!r} must be a number > 0 or "fixed"'
             raise ScenarioError(msg)
         if self.M == "fixed" and self.pad == "rigid":
-            msg = "contact.M = \"fixed\" cannot go with contact.pad = \"rigid\": nothing could move"
+            msg = 'contact.M = "fixed" cannot go with contact.pad = "rigid": nothing could move'
             raise ScenarioError(msg)
         _validate("contact", self)
 

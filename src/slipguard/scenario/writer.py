@@ -64,17 +64,35 @@ def scenario_toml(scenario: Scenario) -> str:
     lines.append(f"duration = {_toml_value(scenario.duration)}")
     lines += _toml_table("[contact]", _contact_items(scenario.contact))
     s = scenario.sensor
-    lines += _toml_table("[sensor]", {"rate": s.rate, "noise_t": s.noise_t, "noise_n": s.noise_n, "seed": s.seed,
-                                      "resolution": s.resolution, "delay": s.delay, "dropout": s.dropout})  # fmt: skip
+    lines += _toml_table(
+        "[sensor]",
+        {
+            "rate": s.rate,
+            "noise_t": s.noise_t,
+            "noise_n": s.noise_n,
+            "seed": s.seed,
+            "resolution": s.resolution,
+            "delay": s.delay,
+            "dropout": s.dropout,
+        },
+    )
     for key in ("load", "grip", "base", "mu_scale"):
         for comp in getattr(scenario, key).components:
             lines += _toml_table(f"[[{key}]]", {"kind": comp.kind, **comp.params})
     if scenario.actuator is not None:
         a = scenario.actuator
-        lines += _toml_table("[actuator]", {"tau": a.tau, "rate_limit": a.rate_limit, "fn_min": a.fn_min,
-                                            "fn_max": a.fn_max})  # fmt: skip
+        lines += _toml_table(
+            "[actuator]", {"tau": a.tau, "rate_limit": a.rate_limit, "fn_min": a.fn_min, "fn_max": a.fn_max}
+        )
     tr = scenario.truth
     if tr != Truth():  # the ground-truth labelling's defaults need no table (the loader fills them in)
-        lines += _toml_table("[truth]", {"utilisation": tr.utilisation, "min_sliding_velocity": tr.min_sliding_velocity,
-                                         "min_event": tr.min_event, "merge_gap": tr.merge_gap})  # fmt: skip
+        lines += _toml_table(
+            "[truth]",
+            {
+                "utilisation": tr.utilisation,
+                "min_sliding_velocity": tr.min_sliding_velocity,
+                "min_event": tr.min_event,
+                "merge_gap": tr.merge_gap,
+            },
+        )
     return "\n".join(lines) + "\n"

@@ -99,8 +99,9 @@ class SensorFaults:
         return self.dropout > 0 or (self.gap_rate > 0 and self.gap_length > 0) or self.spike_rate > 0
 
 
-def fault_masks(faults: SensorFaults, n: int,
-                rate: float) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]:  # fmt: skip
+def fault_masks(
+    faults: SensorFaults, n: int, rate: float
+) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]:
     """Which of ``n`` samples are lost, and the spike added to ft and fn (N), for a feed at ``rate`` Hz.
 
     One generator, ``numpy.random.default_rng(faults.seed)``, draws in this
@@ -146,8 +147,10 @@ class _Sensor(OnlineSensor):
         self.spike_n: NDArray[np.float64] | None = None
         if faults is not None and faults.any:
             lost, self.spike_t, self.spike_n = fault_masks(faults, n, s.rate)
-            self.injected = {"lost": int(np.count_nonzero(lost & ~self.lost)),
-                             "spikes": int(np.count_nonzero(self.spike_t[~self.lost]))}  # fmt: skip
+            self.injected = {
+                "lost": int(np.count_nonzero(lost & ~self.lost)),
+                "spikes": int(np.count_nonzero(self.spike_t[~self.lost])),
+            }
             self.lost = self.lost | lost
         else:
             self.injected = {"lost": 0, "spikes": 0}
@@ -169,8 +172,13 @@ class _Inputs:
         self.scale = scenario.mu_scale(t)
 
 
-def simulate_closed_loop(scenario: Scenario, controller: Controller, *, tol: Tolerance = DEFAULT_TOLERANCE,
-                         faults: SensorFaults | None = None) -> Run:  # fmt: skip
+def simulate_closed_loop(
+    scenario: Scenario,
+    controller: Controller,
+    *,
+    tol: Tolerance = DEFAULT_TOLERANCE,
+    faults: SensorFaults | None = None,
+) -> Run:
     """Simulate a scenario with ``controller`` commanding the normal force.
 
     Parameters
@@ -214,8 +222,9 @@ def simulate_closed_loop(scenario: Scenario, controller: Controller, *, tol: Tol
     inputs = _Inputs(scenario, t)
     k_break = 0
     for i in range(n):
-        ft_true[i] = tangential_force_at(c, y, float(inputs.base[i]), float(inputs.dbase[i]),
-                                         float(fn_true[i] * inputs.scale[i]))  # fmt: skip
+        ft_true[i] = tangential_force_at(
+            c, y, float(inputs.base[i]), float(inputs.dbase[i]), float(fn_true[i] * inputs.scale[i])
+        )
         ft_meas[i], fn_meas[i] = sensor.read(i, ft_true, fn_true)
         command = clip_command(float(controller.update(ft_meas[i], fn_meas[i], float(inputs.base[i]))), i, act)
         record["fn_cmd"][i] = command

@@ -52,27 +52,33 @@ __all__ = ["pack_contact", "pack_inputs", "integrate", "signal_eval", "rhs_jac"]
 
 # RODAS4 coefficients (Hairer & Wanner 1996, transformed form of rodas.f)
 _GAMMA = 0.25
-_A = np.array([
-    [0.0, 0.0, 0.0, 0.0, 0.0],
-    [1.544, 0.0, 0.0, 0.0, 0.0],
-    [0.9466785280815826, 0.2557011698983284, 0.0, 0.0, 0.0],
-    [3.314825187068521, 2.896124015972201, 0.9986419139977817, 0.0, 0.0],
-    [1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950, 0.0],
-])  # fmt: skip
-_C = np.array([
-    [0.0, 0.0, 0.0, 0.0, 0.0],
-    [-5.6688, 0.0, 0.0, 0.0, 0.0],
-    [-2.430093356833875, -0.2063599157091915, 0.0, 0.0, 0.0],
-    [-0.1073529058151375, -9.594562251023355, -20.47028614809616, 0.0, 0.0],
-    [7.496443313967647, -10.24680431464352, -33.99990352819905, 11.70890893206160, 0.0],
-    [8.083246795921522, -7.981132988064893, -31.52159432874371, 16.31930543123136, -6.058818238834054],
-])  # fmt: skip
+_A = np.array(
+    [
+        [0.0, 0.0, 0.0, 0.0, 0.0],
+        [1.544, 0.0, 0.0, 0.0, 0.0],
+        [0.9466785280815826, 0.2557011698983284, 0.0, 0.0, 0.0],
+        [3.314825187068521, 2.896124015972201, 0.9986419139977817, 0.0, 0.0],
+        [1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950, 0.0],
+    ]
+)
+_C = np.array(
+    [
+        [0.0, 0.0, 0.0, 0.0, 0.0],
+        [-5.6688, 0.0, 0.0, 0.0, 0.0],
+        [-2.430093356833875, -0.2063599157091915, 0.0, 0.0, 0.0],
+        [-0.1073529058151375, -9.594562251023355, -20.47028614809616, 0.0, 0.0],
+        [7.496443313967647, -10.24680431464352, -33.99990352819905, 11.70890893206160, 0.0],
+        [8.083246795921522, -7.981132988064893, -31.52159432874371, 16.31930543123136, -6.058818238834054],
+    ]
+)
 _CT = np.array([0.0, 0.386, 0.21, 0.63, 1.0, 1.0])
 _DT = np.array([0.25, -0.1043, 0.1035, -0.0362, 0.0, 0.0])
-_H = np.array([
-    [10.12623508344586, -7.487995877610167, -34.80091861555747, -7.992771707568823, 1.025137723295662, 0.0],
-    [-0.6762803392801253, 6.087714651680015, 16.43084320892478, 24.76722511418386, -6.594389125716872, 0.0],
-])  # fmt: skip
+_H = np.array(
+    [
+        [10.12623508344586, -7.487995877610167, -34.80091861555747, -7.992771707568823, 1.025137723295662, 0.0],
+        [-0.6762803392801253, 6.087714651680015, 16.43084320892478, 24.76722511418386, -6.594389125716872, 0.0],
+    ]
+)
 _NS = 5  # states
 
 # One explicit signature per compiled function: each compiles once (at import,
@@ -154,8 +160,9 @@ def _after(tt: _Arr, t: float) -> int:
 
 
 @njit((_RVA, _RVA, _F8, _F8), cache=True, nogil=True)
-def _eval_row(row: NDArray[np.float64], table: NDArray[np.float64], t: float,
-              tseg: float) -> tuple[float, float, float]:
+def _eval_row(
+    row: NDArray[np.float64], table: NDArray[np.float64], t: float, tseg: float
+) -> tuple[float, float, float]:
     """Value, first and second derivative of one packed component at ``t``."""
     code = int(row[0])
     if code == CODE_CONSTANT:
@@ -195,8 +202,9 @@ def _eval_row(row: NDArray[np.float64], table: NDArray[np.float64], t: float,
 
 
 @njit((_RMA, _RVA, _F8, _F8), cache=True, nogil=True)
-def signal_eval(comps: NDArray[np.float64], table: NDArray[np.float64], t: float,
-                tseg: float) -> tuple[float, float, float]:
+def signal_eval(
+    comps: NDArray[np.float64], table: NDArray[np.float64], t: float, tseg: float
+) -> tuple[float, float, float]:
     """Value, first and second time derivative of a packed signal at ``t``.
 
     ``comps`` and ``table`` are what :func:`slipguard.scenario.signals.pack`
@@ -426,9 +434,25 @@ def _solve(a: _Arr, piv: _Piv, b: _Arr) -> None:
 
 
 @njit((_F8, _F8, _F8, _V, _RVA, _RMA, _RVA, _V, _M, _V, _V, _M, _IV, _M, _V, _V, _V), cache=True, nogil=True)
-def _rodas4_step(t: float, h: float, tseg: float, y: _Arr, p: _Arr, rows: _Arr, table: _Arr, f0: _Arr, jac: _Arr,
-                 tv: _Arr, u: _Arr, w: _Arr, piv: _Piv, stages: _Arr, ytmp: _Arr, ftmp: _Arr,
-                 scratch: _Arr) -> None:
+def _rodas4_step(
+    t: float,
+    h: float,
+    tseg: float,
+    y: _Arr,
+    p: _Arr,
+    rows: _Arr,
+    table: _Arr,
+    f0: _Arr,
+    jac: _Arr,
+    tv: _Arr,
+    u: _Arr,
+    w: _Arr,
+    piv: _Piv,
+    stages: _Arr,
+    ytmp: _Arr,
+    ftmp: _Arr,
+    scratch: _Arr,
+) -> None:
     """One RODAS4 step from (t, y): fills ``stages`` (6, n); returns nothing.
 
     ``f0``, ``jac`` and ``tv`` are f, its Jacobian and its time derivative at

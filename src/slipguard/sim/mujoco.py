@@ -76,8 +76,17 @@ if TYPE_CHECKING:  # pragma: no cover
     from slipguard.control.protocol import Controller
     from slipguard.sim.closed_loop import SensorFaults
 
-__all__ = ["MujocoSettings", "DEFAULT_SETTINGS", "GLIDE_LIMIT", "MIN_VERSION", "require_mujoco", "build_mjcf",
-           "build_model", "pad_forces", "simulate_mujoco"]  # fmt: skip
+__all__ = [
+    "MujocoSettings",
+    "DEFAULT_SETTINGS",
+    "GLIDE_LIMIT",
+    "MIN_VERSION",
+    "require_mujoco",
+    "build_mjcf",
+    "build_model",
+    "pad_forces",
+    "simulate_mujoco",
+]
 
 #: the oldest MuJoCo this module's tests pass with (3.1.6, 3.2.0 and 4.1.0 pass; 3.0.0 and 3.1.0 do not:
 #: their contact forces read back as zero)
@@ -120,8 +129,10 @@ def require_mujoco() -> ModuleType:
         msg = f'the MuJoCo engine needs the mujoco package (>= {MIN_VERSION}): pip install "slipguard[mujoco]" ({exc})'
         raise MujocoUnavailable(msg) from exc
     if _version(mujoco.__version__) < _version(MIN_VERSION):
-        msg = (f"mujoco {mujoco.__version__} is too old; the MuJoCo engine needs >= {MIN_VERSION}: "
-               'pip install "slipguard[mujoco]"')
+        msg = (
+            f"mujoco {mujoco.__version__} is too old; the MuJoCo engine needs >= {MIN_VERSION}: "
+            'pip install "slipguard[mujoco]"'
+        )
         raise MujocoUnavailable(msg)
     module: ModuleType = mujoco  # mujoco has no type information (see pyproject.toml)
     return module
@@ -243,16 +254,21 @@ def build_mjcf(scenario: Scenario, settings: MujocoSettings = DEFAULT_SETTINGS, 
     joint_damper = settings.damper == "joint"
     damping = f' damping="{c.beta:.12g}"' if joint_damper else ""
     integrator = "implicitfast" if joint_damper else "Euler"
-    pad_x = (f'<joint name="pad_x" type="slide" axis="1 0 0" armature="{_RIGID_ARMATURE:g}"/>' if rigid else
-             f'<joint name="pad_x" type="slide" axis="1 0 0" stiffness="{c.k:.12g}"{damping}/>')  # fmt: skip
+    pad_x = (
+        f'<joint name="pad_x" type="slide" axis="1 0 0" armature="{_RIGID_ARMATURE:g}"/>'
+        if rigid
+        else f'<joint name="pad_x" type="slide" axis="1 0 0" stiffness="{c.k:.12g}"{damping}/>'
+    )
     hx, hy, hz = _OBJECT_HALF
     surface = f'type="box" size="{hx:g} {hy:g} {hz:g}" pos="0 0 {-hz:g}"'
     if c.fixed_object:
         obj = f'<geom name="object" {surface} contype="0" conaffinity="0"/>'
     else:
-        obj = (f'<body name="object"><joint name="object_x" type="slide" axis="1 0 0"/>'
-               f'<inertial pos="0 0 0" mass="{float(c.M):.12g}" diaginertia="1 1 1"/>'
-               f'<geom name="object" {surface} contype="0" conaffinity="0"/></body>')  # fmt: skip
+        obj = (
+            f'<body name="object"><joint name="object_x" type="slide" axis="1 0 0"/>'
+            f'<inertial pos="0 0 0" mass="{float(c.M):.12g}" diaginertia="1 1 1"/>'
+            f'<geom name="object" {surface} contype="0" conaffinity="0"/></body>'
+        )
     pad_mass = 1.0e-3 if rigid else c.m
     return f"""<mujoco model="slipguard-{scenario.label}">
   <option timestep="{dt:.12g}" gravity="0 0 0" integrator="{integrator}" cone="elliptic"
@@ -278,8 +294,9 @@ def build_mjcf(scenario: Scenario, settings: MujocoSettings = DEFAULT_SETTINGS, 
 """
 
 
-def build_model(scenario: Scenario | str | Path, settings: MujocoSettings = DEFAULT_SETTINGS,
-                timestep: float | None = None) -> Any:  # fmt: skip
+def build_model(
+    scenario: Scenario | str | Path, settings: MujocoSettings = DEFAULT_SETTINGS, timestep: float | None = None
+) -> Any:
     """The compiled MuJoCo model of a scenario's scene (``mujoco.MjModel``).
 
     Parameters
@@ -296,8 +313,9 @@ def build_model(scenario: Scenario | str | Path, settings: MujocoSettings = DEFA
     return mujoco.MjModel.from_xml_string(build_mjcf(sc, settings, timestep))
 
 
-def pad_forces(model: Any, data: Any, geom: int | str, tangent: ArrayLike, normal: ArrayLike,
-               frame: str = "world") -> tuple[float, float]:  # fmt: skip
+def pad_forces(
+    model: Any, data: Any, geom: int | str, tangent: ArrayLike, normal: ArrayLike, frame: str = "world"
+) -> tuple[float, float]:
     """The tangential and normal force that the contacts of a MuJoCo scene put on one geom.
 
     Sums ``mujoco.mj_contactForce`` over every active contact that involves
@@ -435,9 +453,13 @@ class _Scene:
         return pad_forces(self.model, self.data, self.pad_geom, (1.0, 0.0, 0.0), (0.0, 0.0, 1.0))
 
 
-def simulate_mujoco(scenario: Scenario | str | Path, *, controller: Controller | None = None,
-                    settings: MujocoSettings = DEFAULT_SETTINGS,
-                    faults: SensorFaults | None = None) -> Run:  # fmt: skip
+def simulate_mujoco(
+    scenario: Scenario | str | Path,
+    *,
+    controller: Controller | None = None,
+    settings: MujocoSettings = DEFAULT_SETTINGS,
+    faults: SensorFaults | None = None,
+) -> Run:
     """Simulate a scenario on MuJoCo's contact, in open loop or with a grip controller.
 
     ``slipguard.simulate(scenario, engine="mujoco")`` calls this with the
@@ -539,11 +561,14 @@ def simulate_mujoco(scenario: Scenario | str | Path, *, controller: Controller |
         data["mu_hat"] = record["mu_hat"]
     glide = _glide(data, sc)
     if glide > GLIDE_LIMIT:
-        warnings.warn(f"{sc.label}: on MuJoCo the contact moved {1e3 * glide:.3g} mm with its friction below the "
-                      f"limit (rho < {sc.truth.utilisation:g}), which a Coulomb contact cannot: "
-                      f"{_glide_cause(settings, scene)}; "
-                      "its slip figures are not those of Coulomb friction (docs/foreign-contacts.md)",
-                      RuntimeWarning, stacklevel=2)  # fmt: skip
+        warnings.warn(
+            f"{sc.label}: on MuJoCo the contact moved {1e3 * glide:.3g} mm with its friction below the "
+            f"limit (rho < {sc.truth.utilisation:g}), which a Coulomb contact cannot: "
+            f"{_glide_cause(settings, scene)}; "
+            "its slip figures are not those of Coulomb friction (docs/foreign-contacts.md)",
+            RuntimeWarning,
+            stacklevel=2,
+        )
     injected = sensor.injected if sensor is not None else {}
     return Run(sc, data, {"steps": n * n_sub, "substeps": n_sub, **injected, "glide_um": int(round(1e6 * glide))})
 
@@ -554,8 +579,10 @@ def _glide_cause(settings: MujocoSettings, scene: _Scene) -> str:
     if settings.damper == "joint":
         return "the implicitly integrated joint damper leaves the noslip solver a slip"
     cap = settings.friction_reference * scene.mu0 * float(scene.sc.grip(0.0)) / scene.m_t
-    return (f"MuJoCo's friction reference was capped at about {cap:.3g} m/s^2 (friction_reference * mu fn / m_t) "
-            "to keep the normal force, too little for this contact's masses to stop a slide")
+    return (
+        f"MuJoCo's friction reference was capped at about {cap:.3g} m/s^2 (friction_reference * mu fn / m_t) "
+        "to keep the normal force, too little for this contact's masses to stop a slide"
+    )
 
 
 #: relative motion with the friction below its limit beyond which a run is flagged, m
@@ -569,17 +596,31 @@ def _glide(data: dict[str, NDArray[Any]], sc: Scenario) -> float:
     return float(cumulative_trapezoid(v * gliding, np.asarray(data["t"], dtype=float))[-1])
 
 
-def _columns(sc: Scenario, t: NDArray[np.float64], x: NDArray[np.float64], ft_true: NDArray[np.float64],
-             fn_true: NDArray[np.float64], f_fric: NDArray[np.float64], mu: NDArray[np.float64],
-             measured: tuple[NDArray[np.float64], NDArray[np.float64]]) -> dict[str, NDArray[Any]]:  # fmt: skip
+def _columns(
+    sc: Scenario,
+    t: NDArray[np.float64],
+    x: NDArray[np.float64],
+    ft_true: NDArray[np.float64],
+    fn_true: NDArray[np.float64],
+    f_fric: NDArray[np.float64],
+    mu: NDArray[np.float64],
+    measured: tuple[NDArray[np.float64], NDArray[np.float64]],
+) -> dict[str, NDArray[Any]]:
     """The output columns of format v1 from the sampled MuJoCo states and contact forces."""
     v = x[:, 1] - x[:, 3]
     limit = mu * fn_true
     touching = limit > 1e-9
     rho = np.where(touching, np.abs(f_fric) / np.where(touching, limit, 1.0), 1.0)
     sliding = sliding_flags(rho, v, sc.truth)
-    data: dict[str, NDArray[Any]] = {"t": t, "ft": measured[0], "fn": measured[1], "ft_true": ft_true,
-                                     "fn_true": fn_true, "load": sc.load(t), "base": sc.base(t)}  # fmt: skip
+    data: dict[str, NDArray[Any]] = {
+        "t": t,
+        "ft": measured[0],
+        "fn": measured[1],
+        "ft_true": ft_true,
+        "fn_true": fn_true,
+        "load": sc.load(t),
+        "base": sc.base(t),
+    }
     for i in range(5):
         data[f"x{i + 1}"] = x[:, i]
     data["v_rel"] = v

@@ -24,8 +24,18 @@ from slipguard.sim.integrator import integrate, pack_contact, pack_inputs
 from slipguard.sim.run import Run
 from slipguard.sim.truth import cumulative_trapezoid, sliding_flags, utilisation_and_sliding_velocity
 
-__all__ = ["DEFAULT_TOLERANCE", "H_MAX", "Tolerance", "check_engine", "fill_prescribed", "input_breakpoints",
-           "integrate_states", "output_columns", "sample_times", "simulate_open_loop"]  # fmt: skip
+__all__ = [
+    "DEFAULT_TOLERANCE",
+    "H_MAX",
+    "Tolerance",
+    "check_engine",
+    "fill_prescribed",
+    "input_breakpoints",
+    "integrate_states",
+    "output_columns",
+    "sample_times",
+    "simulate_open_loop",
+]
 
 
 @dataclass(frozen=True)
@@ -137,8 +147,15 @@ def output_columns(
     ft, fn = apply_sensor(ft_true, fn_true, scenario.sensor) if measured is None else measured
     rho, w = utilisation_and_sliding_velocity(v, x[:, 4], s, c.sigma0)
     sliding = sliding_flags(rho, w, scenario.truth)
-    data: dict[str, NDArray[Any]] = {"t": t, "ft": ft, "fn": fn, "ft_true": ft_true, "fn_true": fn_true,
-                                "load": scenario.load(t), "base": base}  # fmt: skip
+    data: dict[str, NDArray[Any]] = {
+        "t": t,
+        "ft": ft,
+        "fn": fn,
+        "ft_true": ft_true,
+        "fn_true": fn_true,
+        "load": scenario.load(t),
+        "base": base,
+    }
     for i in range(5):
         data[f"x{i + 1}"] = x[:, i]
     data["v_rel"] = v

@@ -90,8 +90,12 @@ def _on_piece(signal: Signal, t: float, t_mid: float) -> tuple[float, float]:
 
 def _breakpoints(scenario: Scenario, t_end: float) -> list[float]:
     """Sorted times in (0, t_end) where an input or its derivative jumps, then t_end."""
-    points = {b for sig in (scenario.base, scenario.load, scenario.grip, scenario.mu_scale)
-              for b in sig.breakpoints() if 0.0 < b < t_end}  # fmt: skip
+    points = {
+        b
+        for sig in (scenario.base, scenario.load, scenario.grip, scenario.mu_scale)
+        for b in sig.breakpoints()
+        if 0.0 < b < t_end
+    }
     return [*sorted(points), t_end]
 
 
@@ -143,14 +147,20 @@ def _rhs(scenario: Scenario, t_mid: float) -> Callable[[float, NDArray[np.float6
 
 def _base_at(scenario: Scenario, t: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """xb and xb' at the output times (xb' from the right at a kink), m and m/s."""
-    xb = np.array([sum(float(c.value(ti)) for c in scenario.base.components) for ti in t]) if scenario.base.components \
-        else np.zeros(len(t))  # fmt: skip
+    xb = (
+        np.array([sum(float(c.value(ti)) for c in scenario.base.components) for ti in t])
+        if scenario.base.components
+        else np.zeros(len(t))
+    )
     dxb = np.array([sum(_slope(c, float(ti)) for c in scenario.base.components) for ti in t])
     return xb, dxb
 
 
 def reference_states(
-    scenario: Scenario, t: NDArray[np.float64] | None = None, rtol: float = 1e-9, atol: float = 1e-12,
+    scenario: Scenario,
+    t: NDArray[np.float64] | None = None,
+    rtol: float = 1e-9,
+    atol: float = 1e-12,
     method: Method = "Radau",
 ) -> NDArray[np.float64]:
     """States x1..x5 at ``t``, integrated by ``solve_ivp``, restarted at every input discontinuity.
@@ -233,8 +243,15 @@ def reference_columns(scenario: Scenario, t: NDArray[np.float64], x: NDArray[np.
     w = np.where(contact, c.sigma0 * np.abs(v) * z / s, v)
     sliding = ((rho >= scenario.truth.utilisation) & (np.abs(w) >= scenario.truth.min_sliding_velocity)).astype(np.int8)
     ft, fn = apply_sensor(ft_true, fn_true, scenario.sensor)
-    data: dict[str, NDArray[Any]] = {"t": t, "ft": ft, "fn": fn, "ft_true": ft_true, "fn_true": fn_true,
-                                "load": scenario.load(t), "base": xb}  # fmt: skip
+    data: dict[str, NDArray[Any]] = {
+        "t": t,
+        "ft": ft,
+        "fn": fn,
+        "ft_true": ft_true,
+        "fn_true": fn_true,
+        "load": scenario.load(t),
+        "base": xb,
+    }
     for i in range(5):
         data[f"x{i + 1}"] = x[:, i]
     data["v_rel"], data["rho"], data["w"] = v, rho, w

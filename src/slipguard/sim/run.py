@@ -22,9 +22,25 @@ __all__ = ["Run", "COLUMNS", "CLOSED_LOOP_COLUMNS"]
 
 #: the output columns of format v1, in order
 COLUMNS = (
-    "t", "ft", "fn", "ft_true", "fn_true", "load", "base",
-    "x1", "x2", "x3", "x4", "x5", "v_rel", "rho", "w", "slip_disp", "sliding", "gross_slip",
-)  # fmt: skip
+    "t",
+    "ft",
+    "fn",
+    "ft_true",
+    "fn_true",
+    "load",
+    "base",
+    "x1",
+    "x2",
+    "x3",
+    "x4",
+    "x5",
+    "v_rel",
+    "rho",
+    "w",
+    "slip_disp",
+    "sliding",
+    "gross_slip",
+)
 #: the columns a closed-loop run adds
 CLOSED_LOOP_COLUMNS = ("fn_cmd", "residual", "alarm", "mu_hat")
 

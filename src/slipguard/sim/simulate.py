@@ -34,13 +34,28 @@ if TYPE_CHECKING:  # pragma: no cover
     from slipguard.control.protocol import Controller
 
 # the open-loop helpers stay importable from here (they were defined here before slipguard.sim.open_loop)
-__all__ = ["DEFAULT_TOLERANCE", "ENGINES", "Tolerance", "check_engine", "fill_prescribed", "input_breakpoints",
-           "integrate_states", "output_columns", "sample_times", "simulate", "simulate_many"]  # fmt: skip
+__all__ = [
+    "DEFAULT_TOLERANCE",
+    "ENGINES",
+    "Tolerance",
+    "check_engine",
+    "fill_prescribed",
+    "input_breakpoints",
+    "integrate_states",
+    "output_columns",
+    "sample_times",
+    "simulate",
+    "simulate_many",
+]
 
 
 def simulate(
-    scenario: Scenario | str | Path, *, controller: Controller | str | None = None, mu: float | None = None,
-    tol: Tolerance = DEFAULT_TOLERANCE, engine: str = "lugre",
+    scenario: Scenario | str | Path,
+    *,
+    controller: Controller | str | None = None,
+    mu: float | None = None,
+    tol: Tolerance = DEFAULT_TOLERANCE,
+    engine: str = "lugre",
 ) -> Run:
     """Simulate a scenario, in open loop or with a grip controller in the loop.
 
@@ -92,7 +107,10 @@ def simulate(
 
 
 def simulate_many(
-    scenarios: Iterable[Scenario | str | Path], *, workers: int | None = None, tol: Tolerance = DEFAULT_TOLERANCE,
+    scenarios: Iterable[Scenario | str | Path],
+    *,
+    workers: int | None = None,
+    tol: Tolerance = DEFAULT_TOLERANCE,
     engine: str = "lugre",
 ) -> list[Run]:
     """Simulate a batch of scenarios on threads (the integrator releases the GIL).

@@ -12,8 +12,14 @@ from numpy.typing import NDArray
 
 from slipguard.scenario.schema import Truth
 
-__all__ = ["LOST_MM", "SlipEvent", "utilisation_and_sliding_velocity", "sliding_flags", "slip_events",
-           "cumulative_trapezoid"]  # fmt: skip
+__all__ = [
+    "LOST_MM",
+    "SlipEvent",
+    "utilisation_and_sliding_velocity",
+    "sliding_flags",
+    "slip_events",
+    "cumulative_trapezoid",
+]
 
 #: a held object is lost when its final gross slip exceeds this, mm (docs/format.md)
 LOST_MM = 5.0

@@ -111,8 +111,16 @@ def fit_scenario(log: Log | Any, contact: Contact, *, fn_cutoff: float | None = 
     base = _table(t, np.asarray(log.base - log.base[0])) if log.has_base else Signal()
     load = _table(t, np.asarray(log.load)) if _uses_load(log, contact) else Signal()
     name = f"replay of {log.source}"
-    return Scenario(duration=float(t[-1]), contact=contact, sensor=Sensor(rate=log.rate), grip=grip, base=base,
-                    load=load, name=name, source="<fit>")  # fmt: skip
+    return Scenario(
+        duration=float(t[-1]),
+        contact=contact,
+        sensor=Sensor(rate=log.rate),
+        grip=grip,
+        base=base,
+        load=load,
+        name=name,
+        source="<fit>",
+    )
 
 
 def _uses_load(log: Log, contact: Contact) -> bool:
@@ -123,16 +131,22 @@ def _check_columns(log: Log, contact: Contact) -> None:
     """The log has the inputs that move this contact."""
     if contact.fixed_object:
         if log.load is not None and np.any(log.load != 0):
-            msg = (f"{log.source}: the log has a nonzero load column but the contact's object is fixed "
-                   f"(M = \"fixed\"): a load on a fixed object is an error; give the object's mass M")  # fmt: skip
+            msg = (
+                f"{log.source}: the log has a nonzero load column but the contact's object is fixed "
+                f'(M = "fixed"): a load on a fixed object is an error; give the object\'s mass M'
+            )
             raise EstimationError(msg)
         if not log.has_base:
-            msg = (f"{log.source}: no base column; a fixed object (M = \"fixed\") moves only through the base, "
-                   f"so the log must record the base position (column base, or base_column='NAME')")  # fmt: skip
+            msg = (
+                f'{log.source}: no base column; a fixed object (M = "fixed") moves only through the base, '
+                f"so the log must record the base position (column base, or base_column='NAME')"
+            )
             raise EstimationError(msg)
     elif not (log.has_base or log.load is not None):
-        msg = (f"{log.source}: neither a base nor a load column; the model needs the input that drove the "
-               f"contact (column base, m, or column load, N)")  # fmt: skip
+        msg = (
+            f"{log.source}: neither a base nor a load column; the model needs the input that drove the "
+            f"contact (column base, m, or column load, N)"
+        )
         raise EstimationError(msg)
     if not np.any(np.nan_to_num(log.fn) > 0):
         msg = f"{log.source}: fn is never positive: the pad never touches the object, nothing to fit"
@@ -184,8 +198,10 @@ class _Coordinates:
     def build(cls, free: tuple[str, ...], start: Contact) -> _Coordinates:
         for name in free:
             if not getattr(start, name) > 0:
-                msg = (f"contact.{name} = {getattr(start, name)!r} cannot start a fit (it is fitted in "
-                       f"log coordinates); give a positive first guess")  # fmt: skip
+                msg = (
+                    f"contact.{name} = {getattr(start, name)!r} cannot start a fit (it is fitted in "
+                    f"log coordinates); give a positive first guess"
+                )
                 raise EstimationError(msg)
         return cls(free, start, "mu_s" in free and "mu_d" in free)
 
@@ -241,7 +257,7 @@ def _check_free(free: Sequence[str] | str, contact: Contact) -> tuple[str, ...]:
         raise EstimationError(msg)
     for name in names:
         if name == "M":
-            msg = "M cannot be fitted (it is fixed, a mass or \"fixed\"); free some of " + ", ".join(FITTABLE)
+            msg = 'M cannot be fitted (it is fixed, a mass or "fixed"); free some of ' + ", ".join(FITTABLE)
             raise EstimationError(msg)
         if name not in FITTABLE:
             msg = f"unknown parameter {name!r} in the free set; expected some of {', '.join(FITTABLE)}"
@@ -259,8 +275,9 @@ def _check_free(free: Sequence[str] | str, contact: Contact) -> tuple[str, ...]:
 class _Problem:
     """Residuals and their forward-difference Jacobian (columns on threads)."""
 
-    def __init__(self, replay: Scenario, coords: _Coordinates, measured: NDArray[np.float64],
-                 tol: Tolerance, workers: int) -> None:  # fmt: skip
+    def __init__(
+        self, replay: Scenario, coords: _Coordinates, measured: NDArray[np.float64], tol: Tolerance, workers: int
+    ) -> None:
         self.replay = replay
         self.coords = coords
         self.t = np.asarray(replay.grip.components[0].params["t"], dtype=float)

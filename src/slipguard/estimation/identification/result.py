@@ -138,9 +138,11 @@ class FitResult:
             else:
                 fate = f"-> NOT written: kept at its start {getattr(self.contact, name):.6g}"
             lines.append(f"{name:<{width}} = {value:.6g} +/- {se:.3g} ({rel_text})  {verdict}  {fate}")
-        lines.append(f"residual RMS {self.rms:.4g} N of the model written (all free parameters at their "
-                     f"estimates: {self.rms_all:.4g} N), ft noise level {self.noise:.3g} N, over {self.n_samples} "
-                     f"samples; {self.nfev} simulations, {self.elapsed:.2f} s")  # fmt: skip
+        lines.append(
+            f"residual RMS {self.rms:.4g} N of the model written (all free parameters at their "
+            f"estimates: {self.rms_all:.4g} N), ft noise level {self.noise:.3g} N, over {self.n_samples} "
+            f"samples; {self.nfev} simulations, {self.elapsed:.2f} s"
+        )
         lines += [f"note: {n}" for n in self.notes]
         lines += [f"warning: {w}" for w in self.warnings]
         return "\n".join(lines)

@@ -176,15 +176,22 @@ def fit(
     for k, x0 in enumerate(_starts(coords, starts, seed)):
         # the first fit gets the whole budget; the extra starts probe for rival minima (unless the first
         # reaches the noise with every parameter determined), with half of it each
-        sols.append(_solve(rough, coords, max_nfev if k == 0 else max(1, max_nfev // 2),
-                           _sliding_stage(rough, coords, x0)))  # fmt: skip
-        if (k == 0 and starts > 1 and _reached_noise(sols[0], n, noise)
-                and all(_assess(rough, coords, sols).good.values())):
+        sols.append(
+            _solve(rough, coords, max_nfev if k == 0 else max(1, max_nfev // 2), _sliding_stage(rough, coords, x0))
+        )
+        if (
+            k == 0
+            and starts > 1
+            and _reached_noise(sols[0], n, noise)
+            and all(_assess(rough, coords, sols).good.values())
+        ):
             # the rival check (rule 5) can only demote a parameter; with every one determined by rules 1-4 at
             # the noise there is no other minimum to look for (measured: on a load ramp with sigma0, sigma1, nu0
             # poorly determined, a single start also called mu_s determined, 26 % off)
-            notes.append(f"the first start reached the noise (RMS {_rms(sols[0], n):.3g} N) with every parameter "
-                         f"determined: the {starts - 1} other start(s) were not needed")  # fmt: skip
+            notes.append(
+                f"the first start reached the noise (RMS {_rms(sols[0], n):.3g} N) with every parameter "
+                f"determined: the {starts - 1} other start(s) were not needed"
+            )
             break
     if rough is not problem:
         best = min(range(len(sols)), key=lambda i: float(sols[i].cost))
@@ -198,17 +205,24 @@ def fit(
         written, sub, extra = _refit_determined(replay, measured, tol, workers, coords, full, max_nfev, notes)
         nfev += extra
     else:
-        written, sub, limits, extra = _bound_scan(replay, measured, tol, workers, coords, full, max_nfev, noise,
-                                                  notes)  # fmt: skip
+        written, sub, limits, extra = _bound_scan(replay, measured, tol, workers, coords, full, max_nfev, noise, notes)
         nfev += extra
     result = _result(data, problem, coords, full, sub, written, keep, nfev, noise, notes, object_mass, limits)
     result = _with_elapsed(result, time.perf_counter() - t_start)
     return _handover_checks(data, result, refuse)
 
 
-def _bound_scan(replay: Scenario, measured: NDArray[np.float64], tol: Tolerance, workers: int,
-                coords: _Coordinates, full: _Assessed, max_nfev: int, noise: float,
-                notes: list[str]) -> tuple[tuple[str, ...], _Assessed, dict[str, float], int]:  # fmt: skip
+def _bound_scan(
+    replay: Scenario,
+    measured: NDArray[np.float64],
+    tol: Tolerance,
+    workers: int,
+    coords: _Coordinates,
+    full: _Assessed,
+    max_nfev: int,
+    noise: float,
+    notes: list[str],
+) -> tuple[tuple[str, ...], _Assessed, dict[str, float], int]:
     """With ``keep="all"``: the parameters that ran to a bound moved off it, a decade at a time from their start.
 
     The log bounds such a parameter from one side only (sigma0 at 1e3 times
@@ -236,8 +250,7 @@ def _bound_scan(replay: Scenario, measured: NDArray[np.float64], tol: Tolerance,
         if rest:
             sub_coords = _Coordinates.build(rest, base)
             problem = _Problem(replay.replace(contact=base), sub_coords, measured, tol, max(1, min(workers, len(rest))))
-            trial = _assess(problem, sub_coords, [_solve(problem, sub_coords, max(1, max_nfev // 3),
-                                                         sub_coords.x0())])  # fmt: skip
+            trial = _assess(problem, sub_coords, [_solve(problem, sub_coords, max(1, max_nfev // 3), sub_coords.x0())])
             nfev += problem.nfev
             rms = trial.rms
         else:
@@ -246,13 +259,16 @@ def _bound_scan(replay: Scenario, measured: NDArray[np.float64], tol: Tolerance,
             nfev += 1
         tried.append(f"{', '.join(f'{n} = {v:.3g}' for n, v in limits.items())}: RMS {rms:.3g} N")
         if rms <= target:
-            notes.append(f"{', '.join(at)} ran to a bound: moved from the start a decade at a time towards the "
-                         f"estimate, {', '.join(rest) or 'nothing'} refitted ({'; '.join(tried)}), written at the "
-                         f"first that fits to within 20 % of the full fit ({full.rms:.3g} N); the log bounds it "
-                         f"from one side only")  # fmt: skip
+            notes.append(
+                f"{', '.join(at)} ran to a bound: moved from the start a decade at a time towards the "
+                f"estimate, {', '.join(rest) or 'nothing'} refitted ({'; '.join(tried)}), written at the "
+                f"first that fits to within 20 % of the full fit ({full.rms:.3g} N); the log bounds it "
+                f"from one side only"
+            )
             return coords.free, trial, limits, nfev
-    notes.append(f"{', '.join(at)} ran to a bound and no decade short of it fits ({'; '.join(tried)}): "
-                 f"left at the start")  # fmt: skip
+    notes.append(
+        f"{', '.join(at)} ran to a bound and no decade short of it fits ({'; '.join(tried)}): left at the start"
+    )
     return rest, full, {}, nfev
 
 
@@ -294,8 +310,10 @@ def _mu_start(log: Log, contact: Contact, names: tuple[str, ...], notes: list[st
     if "mu_s" in names:
         mu_s = max(mu_d * contact.mu_s / contact.mu_d, float(point.ratio))
     mu_d = min(mu_d, mu_s)
-    notes.append(f"start: mu_d = {mu_d:.4g} from the log's sliding plateau (given {contact.mu_d:.4g})"
-                 + (f", mu_s = {mu_s:.4g} (given {contact.mu_s:.4g})" if "mu_s" in names else ""))  # fmt: skip
+    notes.append(
+        f"start: mu_d = {mu_d:.4g} from the log's sliding plateau (given {contact.mu_d:.4g})"
+        + (f", mu_s = {mu_s:.4g} (given {contact.mu_s:.4g})" if "mu_s" in names else "")
+    )
     return contact.replace(mu_d=mu_d, mu_s=mu_s)
 
 
@@ -340,8 +358,16 @@ def _sliding_stage(problem: _Problem, coords: _Coordinates, x0: NDArray[np.float
     if "mu_d" in first and "mu_s" not in coords.free:
         hi[first.index("mu_d")] = math.log(start.mu_s / start.mu_d)
     step = np.full(len(first), _DIFF_STEP)  # the relative step of each coordinate
-    sol = least_squares(residuals, np.zeros(len(first)), bounds=(np.full(len(first), math.log(_TINY)), hi),
-                        method="trf", diff_step=step, max_nfev=20 * len(first), xtol=1e-6, ftol=1e-8)  # fmt: skip
+    sol = least_squares(
+        residuals,
+        np.zeros(len(first)),
+        bounds=(np.full(len(first), math.log(_TINY)), hi),
+        method="trf",
+        diff_step=step,
+        max_nfev=20 * len(first),
+        xtol=1e-6,
+        ftol=1e-8,
+    )
     lo, hi_all = coords.bounds()
     return np.clip(coords.encode(contact(sol.x)), lo, hi_all)
 
@@ -352,8 +378,18 @@ def _solve(problem: _Problem, coords: _Coordinates, max_nfev: int, start: NDArra
     lo, hi = coords.bounds()
     x0 = np.clip(start, lo, hi)
     try:
-        sol = least_squares(problem.residuals, x0, jac=problem.jacobian, bounds=(lo, hi), method="trf",
-                            x_scale=1.0, max_nfev=max_nfev, xtol=_XTOL, ftol=_FTOL, gtol=_GTOL)  # fmt: skip
+        sol = least_squares(
+            problem.residuals,
+            x0,
+            jac=problem.jacobian,
+            bounds=(lo, hi),
+            method="trf",
+            x_scale=1.0,
+            max_nfev=max_nfev,
+            xtol=_XTOL,
+            ftol=_FTOL,
+            gtol=_GTOL,
+        )
     except (ValueError, np.linalg.LinAlgError) as exc:
         msg = f"the fit failed: {exc}"
         raise EstimationError(msg) from exc
@@ -363,9 +399,16 @@ def _solve(problem: _Problem, coords: _Coordinates, max_nfev: int, start: NDArra
     return sol
 
 
-def _refit_determined(replay: Scenario, measured: NDArray[np.float64], tol: Tolerance, workers: int,
-                      coords: _Coordinates, full: _Assessed, max_nfev: int,
-                      notes: list[str]) -> tuple[tuple[str, ...], _Assessed, int]:  # fmt: skip
+def _refit_determined(
+    replay: Scenario,
+    measured: NDArray[np.float64],
+    tol: Tolerance,
+    workers: int,
+    coords: _Coordinates,
+    full: _Assessed,
+    max_nfev: int,
+    notes: list[str],
+) -> tuple[tuple[str, ...], _Assessed, int]:
     """The determined parameters refitted with the others at their start, until no more fall out.
 
     Returns the names written, their assessment and the simulations it took.
@@ -405,9 +448,20 @@ def _refit_determined(replay: Scenario, measured: NDArray[np.float64], tol: Tole
     return kept, sub, nfev
 
 
-def _result(log: Log, problem: _Problem, coords: _Coordinates, full: _Assessed, sub: _Assessed,
-            written: tuple[str, ...], keep: str, nfev: int, noise: float, notes: list[str],
-            object_mass: float | str | None, limits: dict[str, float]) -> FitResult:  # fmt: skip
+def _result(
+    log: Log,
+    problem: _Problem,
+    coords: _Coordinates,
+    full: _Assessed,
+    sub: _Assessed,
+    written: tuple[str, ...],
+    keep: str,
+    nfev: int,
+    noise: float,
+    notes: list[str],
+    object_mass: float | str | None,
+    limits: dict[str, float],
+) -> FitResult:
     names = coords.free
     est, se, good, why = dict(full.est), dict(full.se), dict(full.good), dict(full.why)
     for name, reason in full.fell.items():
@@ -430,19 +484,41 @@ def _result(log: Log, problem: _Problem, coords: _Coordinates, full: _Assessed, 
         value = float(getattr(contact, name))
         if name in written and not MU_PLAUSIBLE[0] <= value <= MU_PLAUSIBLE[1]:
             why_not = "" if good[name] else f" ({why[name]})"
-            warnings.append(f"{name} = {value:.4g} written is far outside plausible friction ({MU_PLAUSIBLE[0]:g} "
-                            f"to {MU_PLAUSIBLE[1]:g}){why_not}")  # fmt: skip
+            warnings.append(
+                f"{name} = {value:.4g} written is far outside plausible friction ({MU_PLAUSIBLE[0]:g} "
+                f"to {MU_PLAUSIBLE[1]:g}){why_not}"
+            )
     if noise > 0 and rms > MISFIT_RATIO * noise:
-        warnings.append(f"the residual RMS {rms:.3g} N is {rms / noise:.2g} x the noise of ft ({noise:.3g} N): a "
-                        f"local minimum (start elsewhere) or a model that cannot reproduce this log; "
-                        f"the standard errors are not to be trusted")  # fmt: skip
+        warnings.append(
+            f"the residual RMS {rms:.3g} N is {rms / noise:.2g} x the noise of ft ({noise:.3g} N): a "
+            f"local minimum (start elsewhere) or a model that cannot reproduce this log; "
+            f"the standard errors are not to be trusted"
+        )
     return FitResult(
-        contact=contact, estimates={k: est[k] for k in names}, std_errors=se, well_determined=good,
-        rms=rms, n_samples=int(problem.valid.sum()), simulated=simulated, t=np.asarray(log.t, dtype=float),
-        measured=np.asarray(log.ft, dtype=float), fn=problem.replay.grip(problem.t), start=coords.start,
-        correlation=corr, reasons=why, free=names, nfev=nfev, elapsed=0.0,
+        contact=contact,
+        estimates={k: est[k] for k in names},
+        std_errors=se,
+        well_determined=good,
+        rms=rms,
+        n_samples=int(problem.valid.sum()),
+        simulated=simulated,
+        t=np.asarray(log.t, dtype=float),
+        measured=np.asarray(log.ft, dtype=float),
+        fn=problem.replay.grip(problem.t),
+        start=coords.start,
+        correlation=corr,
+        reasons=why,
+        free=names,
+        nfev=nfev,
+        elapsed=0.0,
         message=str(getattr(full.sol, "message", "")),
-        inputs=problem.replay.replace(contact=contact), source=log.source, noise=noise, warnings=tuple(warnings),
-        written=written, keep=keep, rms_all=full.rms, notes=tuple(notes),
+        inputs=problem.replay.replace(contact=contact),
+        source=log.source,
+        noise=noise,
+        warnings=tuple(warnings),
+        written=written,
+        keep=keep,
+        rms_all=full.rms,
+        notes=tuple(notes),
         noise_n=white_noise_std(np.asarray(log.fn, dtype=float)),
-    )  # fmt: skip
+    )

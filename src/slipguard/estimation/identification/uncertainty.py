@@ -73,8 +73,9 @@ def _covariance(jac: NDArray[np.float64], s2: float) -> NDArray[np.float64]:
     return cov
 
 
-def _verdicts(free: tuple[str, ...], est: dict[str, float], se: dict[str, float],
-              corr: NDArray[np.float64]) -> tuple[dict[str, bool], dict[str, str]]:  # fmt: skip
+def _verdicts(
+    free: tuple[str, ...], est: dict[str, float], se: dict[str, float], corr: NDArray[np.float64]
+) -> tuple[dict[str, bool], dict[str, str]]:
     """Well determined or not, and why not, per parameter.
 
     Poorly determined: a null Jacobian direction; a relative standard error
@@ -107,8 +108,14 @@ def _verdicts(free: tuple[str, ...], est: dict[str, float], se: dict[str, float]
     return {n: not why[n] for n in free}, why
 
 
-def _rivals(problem: _Problem, coords: _Coordinates, sols: list[OptimizeResult], best: OptimizeResult, s2: float,
-            se: dict[str, float]) -> dict[str, str]:
+def _rivals(
+    problem: _Problem,
+    coords: _Coordinates,
+    sols: list[OptimizeResult],
+    best: OptimizeResult,
+    s2: float,
+    se: dict[str, float],
+) -> dict[str, str]:
     """Parameters on which another fit of as good a cost disagrees by more than two standard errors."""
     from scipy.stats import chi2
 
@@ -125,8 +132,10 @@ def _rivals(problem: _Problem, coords: _Coordinates, sols: list[OptimizeResult],
         for name in coords.free:
             gap = abs(values[name] - est[name])
             if name not in found and gap > 2.0 * se[name]:
-                found[name] = (f"another start fits as well (delta chi2 = {delta:.2g} <= {limit:.3g}) with "
-                               f"{name} = {values[name]:.4g}, {gap / se[name]:.3g} standard errors away")  # fmt: skip
+                found[name] = (
+                    f"another start fits as well (delta chi2 = {delta:.2g} <= {limit:.3g}) with "
+                    f"{name} = {values[name]:.4g}, {gap / se[name]:.3g} standard errors away"
+                )
     return found
 
 
@@ -172,8 +181,17 @@ def _assess(problem: _Problem, coords: _Coordinates, sols: list[OptimizeResult])
     warnings = []
     if sol.status == 0:
         warnings.append(f"the optimiser stopped at its evaluation limit ({sol.message})")
-    return _Assessed(sol, np.asarray(sol.x, dtype=float), {k: est[k] for k in names}, se, corr, good, why,
-                     math.sqrt(float(r @ r) / n), warnings)  # fmt: skip
+    return _Assessed(
+        sol,
+        np.asarray(sol.x, dtype=float),
+        {k: est[k] for k in names},
+        se,
+        corr,
+        good,
+        why,
+        math.sqrt(float(r @ r) / n),
+        warnings,
+    )
 
 
 def _at_bounds(coords: _Coordinates, x: NDArray[np.float64]) -> dict[str, str]:
@@ -184,8 +202,9 @@ def _at_bounds(coords: _Coordinates, x: NDArray[np.float64]) -> dict[str, str]:
     for i, name in enumerate(coords.free):
         if coords.ratio and name == "mu_d" and hi[i] - x[i] < _AT_BOUND:
             # mu_d = mu_s: no Stribeck drop in the log; it is mu_s that the log then does not determine
-            out.setdefault("mu_s", f"ran to its bound mu_s = mu_d ({values['mu_d']:.4g}): the log shows no "
-                                   f"Stribeck drop")  # fmt: skip
+            out.setdefault(
+                "mu_s", f"ran to its bound mu_s = mu_d ({values['mu_d']:.4g}): the log shows no Stribeck drop"
+            )
         elif name == "mu_d" and hi[i] - x[i] < _AT_BOUND:
             out[name] = f"ran to its bound mu_d <= mu_s (the fixed mu_s = {coords.start.mu_s:.4g}): free mu_s too"
         elif name == "mu_s" and "mu_d" not in coords.free and x[i] - lo[i] < _AT_BOUND:
@@ -193,8 +212,10 @@ def _at_bounds(coords: _Coordinates, x: NDArray[np.float64]) -> dict[str, str]:
         elif hi[i] - x[i] < _AT_BOUND or x[i] - lo[i] < _AT_BOUND:
             side, bound = ("upper", hi[i]) if hi[i] - x[i] < _AT_BOUND else ("lower", lo[i])
             limit = coords._origin(name) * math.exp(float(bound))
-            out[name] = (f"ran to its {side} bound {limit:.4g} (the fit allows {_TINY:g} to {1 / _TINY:g} times "
-                         f"its start): the log does not hold it")  # fmt: skip
+            out[name] = (
+                f"ran to its {side} bound {limit:.4g} (the fit allows {_TINY:g} to {1 / _TINY:g} times "
+                f"its start): the log does not hold it"
+            )
     return out
 
 
@@ -208,14 +229,20 @@ def _family_hint(log: Log, start: Contact) -> str:
     """Why a model might not reproduce the log, and what to try."""
     has_load = log.load is not None and bool(np.any(np.nan_to_num(log.load) != 0))
     if start.fixed_object:
-        return ("the start's object is fixed (M = \"fixed\"): if the object was free (held, lifted, loaded), "
-                "start from a contact with its mass M and give the log's load")  # fmt: skip
+        return (
+            'the start\'s object is fixed (M = "fixed"): if the object was free (held, lifted, loaded), '
+            "start from a contact with its mass M and give the log's load"
+        )
     if log.has_base and not has_load:
-        return (f"the start's object is free (M = {start.M:g} kg) but the log has a base and no load: if the "
-                f"finger slid over a fixed (held) object, start from a contact with M = \"fixed\" "
-                f"(e.g. --contact explore-fn3; use --object-mass to detect on a free object later)")  # fmt: skip
-    return (f"check the object's mass (M = {start.M:g} kg in the start) and the load's sign and units; "
-            f"an object held fixed needs M = \"fixed\"")  # fmt: skip
+        return (
+            f"the start's object is free (M = {start.M:g} kg) but the log has a base and no load: if the "
+            f'finger slid over a fixed (held) object, start from a contact with M = "fixed" '
+            f"(e.g. --contact explore-fn3; use --object-mass to detect on a free object later)"
+        )
+    return (
+        f"check the object's mass (M = {start.M:g} kg in the start) and the load's sign and units; "
+        f'an object held fixed needs M = "fixed"'
+    )
 
 
 def _handover_checks(log: Log, result: FitResult, refuse: bool) -> FitResult:
@@ -223,14 +250,16 @@ def _handover_checks(log: Log, result: FitResult, refuse: bool) -> FitResult:
     problems: list[str] = []
     ft = np.asarray(log.ft, dtype=float)
     signal = float(np.sqrt(np.nanmean(ft**2)))
-    rule = (f"refused above {MISFIT_REFUSE:g} x the noise and {100 * MISFIT_SIGNAL:g} % of the RMS of ft "
-            f"({signal:.3g} N)")  # fmt: skip
+    rule = (
+        f"refused above {MISFIT_REFUSE:g} x the noise and {100 * MISFIT_SIGNAL:g} % of the RMS of ft ({signal:.3g} N)"
+    )
     if _misfit(result.rms_all, result.noise, ft):
         problems.append(
             f"{log.source}: the fit does not reproduce the log: residual RMS {result.rms_all:.3g} N, "
             f"{result.rms_all / result.noise:.3g} x the noise of ft ({result.noise:.3g} N), "
             f"{100 * result.rms_all / signal:.2g} % of ft; {rule}. A wrong model family (a free object fitted as "
-            f"fixed or the reverse) or a wrong object mass: {_family_hint(log, result.start)}")  # fmt: skip
+            f"fixed or the reverse) or a wrong object mass: {_family_hint(log, result.start)}"
+        )
     elif _misfit(result.rms, result.noise, ft):
         dropped = [n for n in result.free if n not in result.written]
         problems.append(
@@ -240,18 +269,23 @@ def _handover_checks(log: Log, result: FitResult, refuse: bool) -> FitResult:
             f"{result.rms_all:.3g} N: the log needs what it cannot pin down ("
             + "; ".join(f"{n}: {result.reasons[n]}" for n in dropped)
             + "). Start from a contact nearer those estimates, fix them at values you trust (leave them out of "
-              "--free), or --keep all (writes every estimate, one that ran to a bound moved off it to the first "
-              "decade from its start that fits)")  # fmt: skip
+            "--free), or --keep all (writes every estimate, one that ran to a bound moved off it to the first "
+            "decade from its start that fits)"
+        )
     elif not result.written:
-        problems.append(f"{log.source}: none of the free parameters ({', '.join(result.free)}) is determined by "
-                        f"this log, so there is nothing to write; the reasons: "
-                        + "; ".join(f"{n}: {result.reasons[n]}" for n in result.free)
-                        + " (--keep all writes the estimates anyway)")  # fmt: skip
+        problems.append(
+            f"{log.source}: none of the free parameters ({', '.join(result.free)}) is determined by "
+            f"this log, so there is nothing to write; the reasons: "
+            + "; ".join(f"{n}: {result.reasons[n]}" for n in result.free)
+            + " (--keep all writes the estimates anyway)"
+        )
     else:
         failure = _detector_failure(result.contact, log)
         if failure:
-            problems.append(f"{log.source}: the fitted model builds no slip detector ({failure}); "
-                            f"fix the parameters it names, free fewer, or --keep determined")  # fmt: skip
+            problems.append(
+                f"{log.source}: the fitted model builds no slip detector ({failure}); "
+                f"fix the parameters it names, free fewer, or --keep determined"
+            )
     if not problems:
         return _with_notes(result, "the model written builds a slip detector (checked)")
     if refuse:
@@ -262,8 +296,9 @@ def _handover_checks(log: Log, result: FitResult, refuse: bool) -> FitResult:
 def _with_notes(result: FitResult, note: str | None = None, warnings: list[str] | None = None) -> FitResult:
     from dataclasses import replace
 
-    return replace(result, notes=result.notes + ((note,) if note else ()),
-                   warnings=result.warnings + tuple(warnings or ()))  # fmt: skip
+    return replace(
+        result, notes=result.notes + ((note,) if note else ()), warnings=result.warnings + tuple(warnings or ())
+    )
 
 
 def _detector_failure(contact: Contact, log: Log) -> str:

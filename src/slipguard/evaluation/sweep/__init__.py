@@ -78,9 +78,23 @@ from slipguard.evaluation.sweep.spec import (
 )
 from slipguard.scenario import Scenario, load_scenario
 
-__all__ = ["SweepArgumentError", "ARGUMENT_NAMES", "Vary", "SweepResult", "sweep", "parse_vary", "resolve_name",
-           "sweep_points", "point_scenarios", "run_point", "PARAMETERS", "MAX_POINTS", "CONTROL_COLUMNS",
-           "DETECTION_COLUMNS", "ControllerFactory"]  # fmt: skip
+__all__ = [
+    "SweepArgumentError",
+    "ARGUMENT_NAMES",
+    "Vary",
+    "SweepResult",
+    "sweep",
+    "parse_vary",
+    "resolve_name",
+    "sweep_points",
+    "point_scenarios",
+    "run_point",
+    "PARAMETERS",
+    "MAX_POINTS",
+    "CONTROL_COLUMNS",
+    "DETECTION_COLUMNS",
+    "ControllerFactory",
+]
 
 
 def _check_mode(scenario: Scenario, method: str, controller: object) -> None:
@@ -103,8 +117,10 @@ def _check_mode(scenario: Scenario, method: str, controller: object) -> None:
     what = "a factory called with each point's Scenario that returns a fresh controller"
     if callable(getattr(controller, "update", None)):  # a controller, or a controller's class
         kind = "class" if isinstance(controller, type) else "object"
-        msg = (f"controller: a sweep builds a fresh controller for each point, so it takes a name ({names}) or "
-               f"{what}, not a controller {kind} ({controller_label(controller)})")
+        msg = (
+            f"controller: a sweep builds a fresh controller for each point, so it takes a name ({names}) or "
+            f"{what}, not a controller {kind} ({controller_label(controller)})"
+        )
         raise SweepArgumentError(msg)
     if not callable(controller):
         msg = f"controller must be a name ({names}) or {what}; got {type(controller).__name__}"
@@ -112,22 +128,28 @@ def _check_mode(scenario: Scenario, method: str, controller: object) -> None:
     try:
         inspect.signature(controller).bind(scenario)
     except TypeError as exc:
-        msg = (f"controller: the factory {controller_label(controller)} is called with one argument, the point's "
-               f"Scenario, and cannot be ({exc})")
+        msg = (
+            f"controller: the factory {controller_label(controller)} is called with one argument, the point's "
+            f"Scenario, and cannot be ({exc})"
+        )
         raise SweepArgumentError(msg) from exc
     except ValueError:  # a callable whose signature cannot be read: it is tried at the first point
         pass
     if method != "kf":
-        msg = (f"method={method!r} would be ignored: it sets the detector of a controller given by name, and "
-               "controller is a factory, which builds its own")
+        msg = (
+            f"method={method!r} would be ignored: it sets the detector of a controller given by name, and "
+            "controller is a factory, which builds its own"
+        )
         raise SweepArgumentError(msg)
 
 
 def _check_factory(factory: ControllerFactory, scenario: Scenario) -> None:
     """Build the first point's controller twice, before any work: a controller each time, a fresh one each time."""
     if built_controller(factory, scenario) is built_controller(factory, scenario):
-        msg = (f"controller: the factory {controller_label(factory)} returned the same object twice; each point "
-               "needs a fresh controller (a controller keeps the state of the run it commands)")
+        msg = (
+            f"controller: the factory {controller_label(factory)} returned the same object twice; each point "
+            "needs a fresh controller (a controller keeps the state of the run it commands)"
+        )
         raise SweepArgumentError(msg)
 
 
@@ -138,14 +160,22 @@ def _check_picklable(factory: ControllerFactory) -> None:
     try:
         cloudpickle.dumps(factory)
     except Exception as exc:  # whatever stops the pickler, reported with its reason
-        msg = (f"controller: the factory {controller_label(factory)} cannot be pickled for the Dask workers "
-               f"({type(exc).__name__}: {exc}); make it picklable, or run the sweep serially with workers=0")
+        msg = (
+            f"controller: the factory {controller_label(factory)} cannot be pickled for the Dask workers "
+            f"({type(exc).__name__}: {exc}); make it picklable, or run the sweep serially with workers=0"
+        )
         raise SweepArgumentError(msg) from exc
 
 
-def _execute(scenarios: Sequence[Scenario], method: str, controller: str | ControllerFactory | None, progress: bool,
-             scheduler: Any, workers: int | None,
-             timeout: float | None) -> tuple[list[dict[str, Any]], dict[str, Any], list[str]]:  # fmt: skip
+def _execute(
+    scenarios: Sequence[Scenario],
+    method: str,
+    controller: str | ControllerFactory | None,
+    progress: bool,
+    scheduler: Any,
+    workers: int | None,
+    timeout: float | None,
+) -> tuple[list[dict[str, Any]], dict[str, Any], list[str]]:
     notes: list[str] = []
     if workers == 0 and scheduler is None:
         return _run_serial(scenarios, method, controller, progress), {"backend": "serial", "workers": 0}, notes
@@ -254,7 +284,16 @@ def sweep(
     clamped = any("mu_d clamped" in n for n in notes)
     rows = _rows(points, scenarios, scores, clamped)
     label = None if controller is None else controller_label(controller)
-    meta = {"scenario": base.label, "method": method, "controller": label, "samples": samples, "seed": seed,
-            "points": len(points), "common_noise": common_noise, "seconds": seconds, **info}  # fmt: skip
+    meta = {
+        "scenario": base.label,
+        "method": method,
+        "controller": label,
+        "samples": samples,
+        "seed": seed,
+        "points": len(points),
+        "common_noise": common_noise,
+        "seconds": seconds,
+        **info,
+    }
     mode = "detection" if controller is None else "control"
     return SweepResult([v.name for v in items], rows, mode, meta, notes + more)

@@ -19,8 +19,15 @@ from slipguard.evaluation.sweep.result import CONTROL_COLUMNS
 from slipguard.evaluation.sweep.spec import SweepArgumentError
 from slipguard.scenario import Scenario
 
-__all__ = ["run_point", "warm_up", "local_cluster", "CONNECT_TIMEOUT", "ControllerFactory", "controller_label",
-           "built_controller"]
+__all__ = [
+    "run_point",
+    "warm_up",
+    "local_cluster",
+    "CONNECT_TIMEOUT",
+    "ControllerFactory",
+    "controller_label",
+    "built_controller",
+]
 
 #: how long to wait for a scheduler or the cluster to start, s
 CONNECT_TIMEOUT = 60.0
@@ -60,8 +67,10 @@ def built_controller(factory: ControllerFactory, scenario: Scenario) -> Controll
     """
     built = factory(scenario)
     if not callable(getattr(built, "update", None)):
-        msg = (f"controller: the factory {controller_label(factory)} returned {type(built).__name__}, not a "
-               "controller (an object with update(ft, fn, base))")
+        msg = (
+            f"controller: the factory {controller_label(factory)} returned {type(built).__name__}, not a "
+            "controller (an object with update(ft, fn, base))"
+        )
         raise SweepArgumentError(msg)
     return built
 
@@ -77,9 +86,14 @@ def _detection_scores(scenario: Scenario, method: str) -> dict[str, Any]:
     result = detect(log, scenario.contact, mu=MU_FACTOR * scenario.contact.mu_d, method=method)
     score = score_detection(run.t, result.alarm, run.events())
     median = 1e3 * float(np.median(score.delays)) if score.delays else None
-    return {"events": score.events, "detected": score.detected, "delay_median_ms": median,
-            "false_alarms": score.false_alarms, "fa_per_min": score.false_alarm_rate,
-            "minutes": score.minutes}  # fmt: skip
+    return {
+        "events": score.events,
+        "detected": score.detected,
+        "delay_median_ms": median,
+        "false_alarms": score.false_alarms,
+        "fa_per_min": score.false_alarm_rate,
+        "minutes": score.minutes,
+    }
 
 
 def _control_scores(scenario: Scenario, controller: str | ControllerFactory, method: str) -> dict[str, Any]:
@@ -115,8 +129,9 @@ def warm_up(method: str = "kf", controller: str | ControllerFactory | None = Non
     return time.perf_counter() - t0
 
 
-def run_point(index: int, scenario: Scenario, method: str = "kf",
-              controller: str | ControllerFactory | None = None) -> dict[str, Any]:
+def run_point(
+    index: int, scenario: Scenario, method: str = "kf", controller: str | ControllerFactory | None = None
+) -> dict[str, Any]:
     """Simulate and score one point (what each Dask task runs).
 
     Parameters
@@ -157,8 +172,9 @@ def _progress_bar(total: int, enabled: bool) -> Any:
     return tqdm(total=total, desc="sweep", unit="run", disable=not enabled, leave=False)
 
 
-def _run_serial(scenarios: Sequence[Scenario], method: str, controller: str | ControllerFactory | None,
-                progress: bool) -> list[dict[str, Any]]:  # fmt: skip
+def _run_serial(
+    scenarios: Sequence[Scenario], method: str, controller: str | ControllerFactory | None, progress: bool
+) -> list[dict[str, Any]]:
     out = []
     with _progress_bar(len(scenarios), progress) as bar:
         for i, s in enumerate(scenarios):
@@ -167,8 +183,14 @@ def _run_serial(scenarios: Sequence[Scenario], method: str, controller: str | Co
     return out
 
 
-def _gather(client: Any, scenarios: Sequence[Scenario], method: str, controller: str | ControllerFactory | None,
-            progress: bool, timeout: float | None) -> tuple[list[dict[str, Any]], float, float]:  # fmt: skip
+def _gather(
+    client: Any,
+    scenarios: Sequence[Scenario],
+    method: str,
+    controller: str | ControllerFactory | None,
+    progress: bool,
+    timeout: float | None,
+) -> tuple[list[dict[str, Any]], float, float]:
     """The scores of every point on a cluster, the seconds the workers took to warm up and to compute."""
     from distributed import as_completed
 
@@ -193,9 +215,15 @@ def _gather(client: Any, scenarios: Sequence[Scenario], method: str, controller:
     return [r for r in rows if r is not None], t1 - t0, time.perf_counter() - t1
 
 
-def _run_dask(scenarios: Sequence[Scenario], method: str, controller: str | ControllerFactory | None, progress: bool,
-              scheduler: Any, workers: int | None,
-              timeout: float | None) -> tuple[list[dict[str, Any]], dict[str, Any]]:  # fmt: skip
+def _run_dask(
+    scenarios: Sequence[Scenario],
+    method: str,
+    controller: str | ControllerFactory | None,
+    progress: bool,
+    scheduler: Any,
+    workers: int | None,
+    timeout: float | None,
+) -> tuple[list[dict[str, Any]], dict[str, Any]]:
     distributed = _distributed()
     t0 = time.perf_counter()
     if hasattr(scheduler, "submit"):  # an existing distributed.Client
@@ -219,8 +247,7 @@ def _run_dask(scenarios: Sequence[Scenario], method: str, controller: str | Cont
 def _timing(t0: float, spent: Sequence[float], n: int) -> dict[str, Any]:
     warm, compute = spent
     total = time.perf_counter() - t0
-    return {"workers": n, "startup_seconds": total - warm - compute, "warmup_seconds": warm,
-            "compute_seconds": compute}  # fmt: skip
+    return {"workers": n, "startup_seconds": total - warm - compute, "warmup_seconds": warm, "compute_seconds": compute}
 
 
 @contextlib.contextmanager
@@ -235,8 +262,13 @@ def local_cluster(workers: int) -> Iterator[Any]:
     distributed = _distributed()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)  # "port in use": harmless, another cluster's dashboard
-        cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                           dashboard_address=None, silence_logs=logging.CRITICAL)  # fmt: skip
+        cluster = distributed.LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=logging.CRITICAL,
+        )
     with cluster, distributed.Client(cluster, timeout=CONNECT_TIMEOUT) as client:
         client.wait_for_workers(workers, timeout=CONNECT_TIMEOUT)
         yield client

@@ -55,8 +55,13 @@ class SweepResult:
 
     def to_json(self, path: str | Path | None = None) -> str:
         """The result as JSON text (``parameters, mode, meta, notes, rows``); also written to ``path``."""
-        doc = {"parameters": self.parameters, "mode": self.mode, "meta": self.meta, "notes": self.notes,
-               "rows": self.rows}  # fmt: skip
+        doc = {
+            "parameters": self.parameters,
+            "mode": self.mode,
+            "meta": self.meta,
+            "notes": self.notes,
+            "rows": self.rows,
+        }
         text = json.dumps(doc, indent=1, default=_json_default) + "\n"
         if path is not None:
             Path(path).write_text(text, encoding="utf-8")
@@ -115,8 +120,12 @@ def _json_default(x: Any) -> Any:
     raise TypeError(msg)
 
 
-def _rows(points: Sequence[Mapping[str, float]], scenarios: Sequence[Scenario], scores: Sequence[dict[str, Any]],
-          clamped: bool) -> list[dict[str, Any]]:  # fmt: skip
+def _rows(
+    points: Sequence[Mapping[str, float]],
+    scenarios: Sequence[Scenario],
+    scores: Sequence[dict[str, Any]],
+    clamped: bool,
+) -> list[dict[str, Any]]:
     rows = []
     for values, s, sc in zip(points, scenarios, scores, strict=True):
         row: dict[str, Any] = {"index": sc["index"]}

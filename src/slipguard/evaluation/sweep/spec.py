@@ -19,8 +19,17 @@ from slipguard.scenario import Actuator, Scenario
 from slipguard.scenario.loader import check_simulable
 from slipguard.scenario.rules import FIELDS, cross_failures
 
-__all__ = ["SweepArgumentError", "ARGUMENT_NAMES", "Vary", "parse_vary", "resolve_name", "sweep_points",
-           "point_scenarios", "PARAMETERS", "MAX_POINTS"]  # fmt: skip
+__all__ = [
+    "SweepArgumentError",
+    "ARGUMENT_NAMES",
+    "Vary",
+    "parse_vary",
+    "resolve_name",
+    "sweep_points",
+    "point_scenarios",
+    "PARAMETERS",
+    "MAX_POINTS",
+]
 
 #: how messages name the arguments of :func:`~slipguard.evaluation.sweep.sweep` (markers, worded on raising)
 _ARG = {name: f"\x1f{name}\x1f" for name in ("vary", "samples", "workers", "scheduler")}
@@ -119,8 +128,10 @@ def resolve_name(name: str, spec: str | None = None) -> str:
     if len(matches) == 1:
         return matches[0]
     names = ", ".join(sorted(p.split(".")[-1] for p in PARAMETERS))
-    msg = (f"{_ARG['vary']} {spec or name!r}: {key!r} is no such scenario parameter; expected one of {names} "
-           "(or dotted, e.g. contact.mu_s)")
+    msg = (
+        f"{_ARG['vary']} {spec or name!r}: {key!r} is no such scenario parameter; expected one of {names} "
+        "(or dotted, e.g. contact.mu_s)"
+    )
     raise SweepArgumentError(msg)
 
 
@@ -156,8 +167,10 @@ def parse_vary(spec: str, *, samples: bool = False) -> Vary:
         v = _number(parts[0], spec)
         return _checked(Vary(dotted, v, v, 1), spec)
     if len(parts) == 2 and not samples:
-        msg = (f"{_ARG['vary']} {spec!r}: a grid needs the number of values, NAME=LO:HI:N (LO:HI alone only with "
-               f"{_ARG['samples']})")
+        msg = (
+            f"{_ARG['vary']} {spec!r}: a grid needs the number of values, NAME=LO:HI:N (LO:HI alone only with "
+            f"{_ARG['samples']})"
+        )
         raise SweepArgumentError(msg)
     if len(parts) not in (2, 3):
         msg = f"{_ARG['vary']} {spec!r}: expected NAME=LO:HI:N, e.g. mu_s=0.5:1.0:6"
@@ -187,12 +200,15 @@ def _checked(v: Vary, spec: str) -> Vary:
     rule = FIELDS[v.name]
     for end in (v.lo, v.hi):
         if not rule.contains(end):
-            msg = (f"{_ARG['vary']} {spec!r}: {v.name} = {end:g} is outside its range; {v.name} must be "
-                   f"{rule.interval()}")
+            msg = (
+                f"{_ARG['vary']} {spec!r}: {v.name} = {end:g} is outside its range; {v.name} must be {rule.interval()}"
+            )
             raise SweepArgumentError(msg)
     if rule.integer and v.n > 1 and not np.all(np.linspace(v.lo, v.hi, v.n) % 1 == 0):
-        msg = (f"{_ARG['vary']} {spec!r}: {v.name} takes whole numbers, but linspace({v.lo:g}, {v.hi:g}, {v.n}) "
-               "does not give whole numbers; choose N so that (HI - LO) / (N - 1) is whole")  # fmt: skip
+        msg = (
+            f"{_ARG['vary']} {spec!r}: {v.name} takes whole numbers, but linspace({v.lo:g}, {v.hi:g}, {v.n}) "
+            "does not give whole numbers; choose N so that (HI - LO) / (N - 1) is whole"
+        )
         raise SweepArgumentError(msg)
     return v
 
@@ -293,8 +309,9 @@ def _apply(scenario: Scenario, values: Mapping[str, float], index: int) -> tuple
     return out, notes
 
 
-def _cross_rules(section: str, merged: dict[str, Any], values: Mapping[str, float], index: int,
-                 notes: list[str]) -> dict[str, Any]:  # fmt: skip
+def _cross_rules(
+    section: str, merged: dict[str, Any], values: Mapping[str, float], index: int, notes: list[str]
+) -> dict[str, Any]:
     """A section's fields with the rules between two of them held: mu_d clamped to a varied mu_s, else an error."""
     numbers = {k: v for k, v in merged.items() if isinstance(v, (int, float))}
     for rule in cross_failures(section, numbers):
@@ -313,8 +330,9 @@ def _point_text(values: Mapping[str, float]) -> str:
     return ", ".join(f"{k.split('.')[-1]}={v:g}" for k, v in values.items())
 
 
-def point_scenarios(scenario: Scenario, points: Sequence[Mapping[str, float]], seed: int = 0,
-                    common_noise: bool = False) -> tuple[list[Scenario], list[str]]:  # fmt: skip
+def point_scenarios(
+    scenario: Scenario, points: Sequence[Mapping[str, float]], seed: int = 0, common_noise: bool = False
+) -> tuple[list[Scenario], list[str]]:
     """The scenario of every point, in index order, and the notes (clamped values).
 
     Parameters
