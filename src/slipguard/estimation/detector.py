@@ -1438,7 +1438,10 @@ class SlipDetector:
 
     @property
     def outliers(self) -> int:
-        """Samples rejected so far as outliers and treated as lost (``kf`` only)."""
+        """Samples rejected so far as outliers and treated as lost (``kf``; ``dither``: its spike screen's)."""
+        engine = getattr(self, "engine", None)
+        if self.method == "dither" and engine is not None:
+            return int(engine.outliers)
         return self._count(SC_OUTLIERS)
 
     @property

@@ -365,6 +365,16 @@ def _screen(k: _Constants, ft: NDArray[np.float64], fn: NDArray[np.float64]) -> 
     return out
 
 
+def _held_level(ft: NDArray[np.float64], g: float) -> NDArray[np.float64]:
+    """ft's level (a first-order low-pass of gain ``g``) over usable samples, held across lost ones (0 before any)."""
+    ok = np.isfinite(ft)
+    if ok.all():
+        return np.asarray(lfilter([g], [1.0, -(1.0 - g)], ft), dtype=np.float64)
+    used = lfilter([g], [1.0, -(1.0 - g)], ft[ok]) if ok.any() else np.zeros(0)
+    last = np.cumsum(ok) - 1  # the index among the usable samples of the last one up to each sample
+    return np.where(last >= 0, np.concatenate((used, [0.0]))[last], 0.0)
+
+
 def _decide(
     k: _Constants,
     zt: complex,
@@ -439,8 +449,7 @@ def detect_dither(
     for w in k.ws:
         es = np.exp(-1j * w * t)
         side += [_cascade(ut * es, k.g, s.order), _cascade(un * es, k.g, s.order)]
-    held = np.where(np.isfinite(ft), ft, 0.0)
-    level = lfilter([k.gdc], [1.0, -(1.0 - k.gdc)], held)
+    level = _held_level(ft, k.gdc)
     n = len(t)
     out_b, out_s, out_stat, out_amp = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
     sliding, tellable = np.zeros(n, dtype=np.bool_), np.zeros(n, dtype=np.bool_)
@@ -529,7 +538,8 @@ class DitherEngine:
                 chain[j] = chain[j] + g * (x - chain[j])
                 x = chain[j]
             outs.append(x)
-        self._level += k.gdc * ((ft if math.isfinite(ft) else 0.0) - self._level)
+        if math.isfinite(ft):  # (a lost sample or an outlier brings no level: held, not pulled to 0)
+            self._level += k.gdc * (ft - self._level)
         sides = (outs[2], outs[3], outs[4], outs[5])
         b, sig, self.sliding, self.tellable, stat, amp = _decide(
             k, outs[0], outs[1], sides, self._level, self.sliding, self._i
