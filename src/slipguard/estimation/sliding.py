@@ -110,6 +110,365 @@ S_N = 39
 R_N = 7
 
 
+#: the kernel's constants and state as it holds them: tuples of floats, so that the compiled loop keeps them in
+#: registers (in arrays every state variable was a load and a store per sample: the compiler must take the state,
+#: the ring and the outputs as possibly the same memory)
+_CT = nt.UniTuple(nt.float64, C_N)
+_ST = nt.UniTuple(nt.float64, S_N)
+
+
+@njit((nt.float64[::1],), cache=True, inline="always")
+def _constants_of(c: NDArray[np.float64]) -> tuple[float, ...]:
+    """The constants array as the tuple :func:`_advance` takes."""
+    return (c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8], c[9], c[10], c[11], c[12], c[13], c[14], c[15])
+
+
+@njit((nt.float64[::1],), cache=True, inline="always")
+def _load(s: NDArray[np.float64]) -> tuple[float, ...]:
+    """The state array as the tuple :func:`_advance` takes."""
+    return (
+        s[0],
+        s[1],
+        s[2],
+        s[3],
+        s[4],
+        s[5],
+        s[6],
+        s[7],
+        s[8],
+        s[9],
+        s[10],
+        s[11],
+        s[12],
+        s[13],
+        s[14],
+        s[15],
+        s[16],
+        s[17],
+        s[18],
+        s[19],
+        s[20],
+        s[21],
+        s[22],
+        s[23],
+        s[24],
+        s[25],
+        s[26],
+        s[27],
+        s[28],
+        s[29],
+        s[30],
+        s[31],
+        s[32],
+        s[33],
+        s[34],
+        s[35],
+        s[36],
+        s[37],
+        s[38],
+    )
+
+
+@njit((nt.float64[::1], _ST), cache=True, inline="always")
+def _store(s: NDArray[np.float64], st: tuple[float, ...]) -> None:
+    """Write the state tuple back into the state array."""
+    for i in range(S_N):
+        s[i] = st[i]
+
+
+@njit(
+    (_CT, nt.float64[:, ::1], _ST, nt.float64, nt.float64, nt.float64, nt.float64, nt.boolean, nt.int64),
+    cache=True,
+    inline="always",
+)
+def _advance(
+    c: tuple[float, ...],
+    ring: NDArray[np.float64],
+    st: tuple[float, ...],
+    ft: float,
+    fn: float,
+    xb: float,
+    dt: float,
+    alarm: bool,
+    status: int,
+) -> tuple[tuple[float, ...], bool, float, float]:
+    """One sample of the observer: ``(state, sliding, velocity m/s, displacement m)`` (the layout of ``S_N``)."""
+    (
+        started,
+        xb1,
+        vb,
+        e,
+        ft_prev,
+        edl,
+        s1,
+        s2,
+        mode,
+        x4,
+        direc,
+        alarm_prev,
+        blocked,
+        uf,
+        us,
+        disp,
+        v_prev,
+        sl_prev,
+        rpos,
+        rcount,
+        nb,
+        mtime,
+        least,
+        dtime,
+        xb2,
+        xb3,
+        since,
+        calm_t,
+        lfast,
+        cdt,
+        a_pad,
+        a_vel,
+        a_f,
+        a_s,
+        a_l,
+        inv_dt,
+        inv_dt2,
+        tfac,
+        lost,
+    ) = st
+    k, beta, m, M, rigid = c[0], c[1], c[2], c[3], c[4] != 0.0
+    vmin = c[8]
+    on_out, v_out = False, 0.0
+    usable = (status == 0 or status == 3) and not (math.isnan(ft) or math.isnan(fn) or math.isnan(xb))
+    if not usable:
+        # a lost sample: hold everything, report no velocity; its interval goes to the next usable sample
+        lost += dt
+        on_out, v_out = sl_prev != 0.0, math.nan
+    elif status == 3 or started == 0.0:
+        # (re)start: the contact at rest, stuck, the measured force all load
+        dt += lost
+        lost = 0.0
+        started, xb1, vb, nb = 1.0, xb, 0.0, 1.0
+        e = 0.0 if rigid else ft / k
+        ft_prev, edl = ft, 0.0
+        s1 = s2 = lfast = ft
+        mode, x4, direc, alarm_prev, blocked = 0.0, 0.0, 0.0, 1.0 if alarm else 0.0, 0.0
+        uf = us = 0.0
+        v_prev, sl_prev, rpos, rcount, since, calm_t = 0.0, 0.0, 0.0, 0.0, 0.0, math.inf
+    else:
+        dt += lost
+        lost = 0.0
+        if abs(dt - cdt) > 1e-9 * dt:
+            # the low-passes' coefficients over this interval (once for a regular log: the intervals of
+            # t = i / rate differ in their last bits, which changes none of them beyond 1e-9 of itself)
+            cdt = dt
+            a_pad = math.exp(-dt * k / beta) if beta > 0.0 else 0.0
+            a_vel, a_f, a_s, a_l = (
+                math.exp(-dt / c[5]),
+                math.exp(-dt / c[10]),
+                math.exp(-dt / c[11]),
+                math.exp(-dt / c[6]),
+            )
+            inv_dt, inv_dt2 = 1.0 / dt, 1.0 / (dt * dt)
+            tfac = (1.0 - a_l) / (a_l * dt)
+        # the base's velocity and acceleration (backward differences)
+        # (second order, at this sample: a backward difference of first order lags by half a sample, which on
+        # a base shaken at 3 Hz over 8 mm is 1.4 mm/s of velocity)
+        if nb >= 3.0:
+            vb = (1.5 * xb - 2.0 * xb1 + 0.5 * xb2) * inv_dt
+            ab = (2.0 * xb - 5.0 * xb1 + 4.0 * xb2 - xb3) * inv_dt2
+        elif nb >= 2.0:
+            vb = (1.5 * xb - 2.0 * xb1 + 0.5 * xb2) * inv_dt
+            ab = (xb - 2.0 * xb1 + xb2) * inv_dt2
+        else:
+            vb = (xb - xb1) * inv_dt
+            ab = 0.0
+        xb3, xb2, xb1 = xb2, xb1, xb
+        nb = min(nb + 1.0, 3.0)
+        # the pad: deflection e from beta e' + k e = ft (exact for ft linear over the interval), its rate low-passed
+        if rigid:
+            edot = 0.0
+        else:
+            e_prev = e
+            if beta > 0.0:
+                u0, u1 = ft_prev * c[13], ft * c[13]
+                lag = c[14] * (u1 - u0) * inv_dt  # tau times the slope, tau = beta / k
+                e = a_pad * (e_prev - u0 + lag) + u1 - lag
+            else:
+                e = ft * c[13]
+            edot = (e - e_prev) * inv_dt
+        ft_prev = ft
+        ed_prev = edl
+        edl = a_vel * edl + (1.0 - a_vel) * edot
+        x2 = vb + edl
+        a2 = ab + (edl - ed_prev) * inv_dt
+        g = -ft - m * a2  # friction on the object (rigid pad: m = 0)
+        fixed = M == 0.0
+        # utilisation of the friction, fast and slow
+        util = abs(g) / fn if fn > 0.0 else 0.0
+        uf = a_f * uf + (1.0 - a_f) * util
+        # the stuck load's level and trend (Brown's double exponential smoothing), only while stuck
+        calm_t = 0.0 if abs(ab) >= c[12] else calm_t + dt
+        y = 0.0 if fixed else M * a2 - g  # the load, were the object stuck to the pad
+        # measured only while the detector says stuck, and not just after a jolt of the base (the pad's rate is
+        # low-passed, and a jolt may set the object creeping)
+        calm = calm_t >= 4.0 * c[5] and not alarm
+        if calm:
+            lfast = a_f * lfast + (1.0 - a_f) * y
+        if mode == 0.0:
+            if calm:
+                s1 = a_l * s1 + (1.0 - a_l) * y
+                s2 = a_l * s2 + (1.0 - a_l) * s1
+            level = 2.0 * s1 - s2
+            trend = (s1 - s2) * tfac
+        else:
+            level = trend = 0.0  # not used: the sliding mode's load is held
+        # the ring of the last samples (for the replay at an alarm)
+        nring = ring.shape[0]
+        pos = int(rpos)
+        ring[pos, 0], ring[pos, 1], ring[pos, 2], ring[pos, 3], ring[pos, 4], ring[pos, 5] = (
+            dt,
+            g,
+            x2,
+            level,
+            trend,
+            util,
+        )
+        ring[pos, 6] = 1.0 if calm_t >= 4.0 * c[5] else 0.0
+        rpos = float(pos + 1) if pos + 1 < nring else 0.0
+        rcount = min(rcount + 1.0, float(nring))
+        since += dt
+        rising = alarm and alarm_prev == 0.0
+        if not alarm:
+            blocked = 0.0
+        alarm_prev = 1.0 if alarm else 0.0
+        added = 0.0
+        entered = False
+        settled = fixed or since >= 2.0 * c[6]  # a free object's load trend needs two of its time constants
+        if mode == 0.0 and alarm and settled and (rising or blocked == 0.0):
+            # into the sliding mode, from the ring's oldest sample (lookback before now)
+            mode, direc, mtime, least, dtime = 1.0, 0.0, 0.0, 0.0, 0.0
+            entered = True
+            count = int(rcount)
+            for j in range(count - 1):  # not from inside a jolt: the pad's rate lags it
+                if ring[(pos - j) % nring, 6] == 0.0:
+                    count = max(j, 1)
+                    break
+            first = (pos - count + 1) % nring
+            load0, rate0 = ring[first, 3], ring[first, 4]
+            x4 = ring[first, 2]
+            elapsed = 0.0
+            v = 0.0
+            for j in range(1, count):
+                r = (first + j) % nring
+                h = ring[r, 0]
+                elapsed += h
+                if not fixed:
+                    x4 += h * (ring[r, 1] + load0 + rate0 * elapsed) / M
+                vj = ring[r, 2] - (0.0 if fixed else x4)
+                if direc == 0.0 and abs(vj) >= vmin and vj * ring[r, 1] > 0.0:
+                    direc = 1.0 if vj > 0.0 else -1.0
+                    us, least, dtime = ring[r, 5], 0.0, 0.0
+                elif direc != 0.0:
+                    dtime += h
+                    us = a_s * us + (1.0 - a_s) * ring[r, 5]
+                    if dtime > c[11]:
+                        if least == 0.0:
+                            us = ring[r, 5]  # the level starts once the break-away's transient is over
+                        least = us if least == 0.0 else min(least, us)
+                if abs(vj) >= vmin and direc != 0.0:
+                    added += h * 0.5 * (abs(vj) + abs(v))
+                v = vj
+            mtime = elapsed
+            s1, s2 = load0, rate0  # the sliding mode's load: level and trend at its start
+            v_prev = v
+        elif mode != 0.0:
+            mtime += dt
+            load = s1 + s2 * mtime
+            if not fixed:
+                x4 += dt * (g + load) * c[15]
+        if mode == 0.0:
+            v_prev = 0.0
+            sl_prev = 0.0
+        else:
+            v = x2 - (0.0 if fixed else x4)
+            if direc == 0.0 and abs(v) >= vmin and v * g > 0.0:
+                # a slip starts the way the friction points (g has the sign of x2 - x4 while sliding)
+                direc = 1.0 if v > 0.0 else -1.0
+                us, least, dtime = uf, 0.0, 0.0
+            elif direc != 0.0 and not entered:
+                dtime += dt
+                us = a_s * us + (1.0 - a_s) * uf  # the utilisation's level while sliding
+                if dtime > c[11]:
+                    if least == 0.0:
+                        us = uf  # the level starts once the break-away's transient is over
+                    least = us if least == 0.0 else min(least, us)
+            stuck = direc != 0.0 and v * direc <= 0.0  # back through zero: the object caught up with the pad
+            stuck = stuck or (direc != 0.0 and uf < (1.0 - c[9]) * least)  # the friction fell below its sliding level
+            if not alarm and direc == 0.0:
+                stuck = True  # the alarm fell before any sliding built up
+            if stuck:
+                mode, direc, v_prev, sl_prev = 0.0, 0.0, 0.0, 0.0
+                # a free object slides again only at a new alarm (its velocity is integrated from a load held
+                # since before it); a fixed one's velocity is the pad's, measured, so it may start again at once
+                blocked = 1.0 if alarm and not fixed else 0.0
+                s1 = s2 = lfast  # the load trend starts again from the stuck contact's load (fast low-pass)
+                disp += added
+            else:
+                on = abs(v) >= vmin and direc != 0.0
+                if on and sl_prev != 0.0:
+                    added += dt * 0.5 * (abs(v) + abs(v_prev))
+                elif on:
+                    added += dt * abs(v)
+                disp += added
+                v_prev = v
+                sl_prev = 1.0 if on else 0.0
+                # no velocity until a slip has started the way the friction points: an estimate against it means
+                # the load the contact was left with is not the one it has (it changed as the slip began), and is
+                # not reported
+                on_out, v_out = on, v if direc != 0.0 else 0.0
+    out = (
+        started,
+        xb1,
+        vb,
+        e,
+        ft_prev,
+        edl,
+        s1,
+        s2,
+        mode,
+        x4,
+        direc,
+        alarm_prev,
+        blocked,
+        uf,
+        us,
+        disp,
+        v_prev,
+        sl_prev,
+        rpos,
+        rcount,
+        nb,
+        mtime,
+        least,
+        dtime,
+        xb2,
+        xb3,
+        since,
+        calm_t,
+        lfast,
+        cdt,
+        a_pad,
+        a_vel,
+        a_f,
+        a_s,
+        a_l,
+        inv_dt,
+        inv_dt2,
+        tfac,
+        lost,
+    )
+    return out, on_out, v_out, disp
+
+
 @njit(
     (
         nt.float64[::1],
@@ -135,194 +494,10 @@ def _step(
     alarm: bool,
     status: int,
 ) -> tuple[bool, float, float]:
-    """One sample of the observer: ``(sliding, velocity m/s, displacement m)``."""
-    k, beta, m, M, rigid = c[0], c[1], c[2], c[3], c[4] != 0.0
-    vmin = c[8]
-    usable = (status == 0 or status == 3) and not (math.isnan(ft) or math.isnan(fn) or math.isnan(xb))
-    if not usable:
-        # a lost sample: hold everything, report no velocity; its interval goes to the next usable sample
-        s[38] += dt
-        return s[17] != 0.0, math.nan, s[15]
-    dt += s[38]
-    s[38] = 0.0
-    if status == 3 or s[0] == 0.0:
-        # (re)start: the contact at rest, stuck, the measured force all load
-        s[0], s[1], s[2], s[20] = 1.0, xb, 0.0, 1.0
-        s[3] = 0.0 if rigid else ft / k
-        s[4], s[5] = ft, 0.0
-        s[6] = s[7] = s[28] = ft
-        s[8], s[9], s[10], s[11], s[12] = 0.0, 0.0, 0.0, 1.0 if alarm else 0.0, 0.0
-        s[13] = s[14] = 0.0
-        s[16], s[17], s[18], s[19], s[26], s[27] = 0.0, 0.0, 0.0, 0.0, 0.0, math.inf
-        return False, 0.0, s[15]
-    if abs(dt - s[29]) > 1e-9 * dt:
-        # the low-passes' coefficients over this interval (once for a regular log: the intervals of t = i / rate
-        # differ in their last bits, which changes none of them beyond 1e-9 of itself)
-        s[29] = dt
-        s[30] = math.exp(-dt * k / beta) if beta > 0.0 else 0.0
-        s[31], s[32], s[33], s[34] = (
-            math.exp(-dt / c[5]),
-            math.exp(-dt / c[10]),
-            math.exp(-dt / c[11]),
-            math.exp(-dt / c[6]),
-        )
-        s[35], s[36] = 1.0 / dt, 1.0 / (dt * dt)
-        s[37] = (1.0 - s[34]) / (s[34] * dt)
-    inv_dt = s[35]
-    # the base's velocity and acceleration (backward differences)
-    # (second order, at this sample: a backward difference of first order lags by half a sample, which on
-    # a base shaken at 3 Hz over 8 mm is 1.4 mm/s of velocity)
-    x1, x2b, x3 = s[1], s[24], s[25]
-    if s[20] >= 3.0:
-        vb = (1.5 * xb - 2.0 * x1 + 0.5 * x2b) * inv_dt
-        ab = (2.0 * xb - 5.0 * x1 + 4.0 * x2b - x3) * s[36]
-    elif s[20] >= 2.0:
-        vb = (1.5 * xb - 2.0 * x1 + 0.5 * x2b) * inv_dt
-        ab = (xb - 2.0 * x1 + x2b) * s[36]
-    else:
-        vb = (xb - x1) * inv_dt
-        ab = 0.0
-    s[25], s[24], s[1], s[2] = x2b, x1, xb, vb
-    s[20] = min(s[20] + 1.0, 3.0)
-    # the pad: deflection e from beta e' + k e = ft (exact for ft linear over the interval), its rate low-passed
-    if rigid:
-        edot = 0.0
-    else:
-        e_prev = s[3]
-        if beta > 0.0:
-            u0, u1 = s[4] * c[13], ft * c[13]
-            lag = c[14] * (u1 - u0) * inv_dt  # tau times the slope, tau = beta / k
-            e = s[30] * (e_prev - u0 + lag) + u1 - lag
-        else:
-            e = ft * c[13]
-        s[3] = e
-        edot = (e - e_prev) * inv_dt
-    s[4] = ft
-    lv = s[31]
-    ed_prev = s[5]
-    s[5] = lv * s[5] + (1.0 - lv) * edot
-    x2 = vb + s[5]
-    a2 = ab + (s[5] - ed_prev) * inv_dt
-    g = -ft - m * a2  # friction on the object (rigid pad: m = 0)
-    fixed = M == 0.0
-    # utilisation of the friction, fast and slow
-    util = abs(g) / fn if fn > 0.0 else 0.0
-    lf, ls = s[32], s[33]
-    s[13] = lf * s[13] + (1.0 - lf) * util
-    # the stuck load's level and trend (Brown's double exponential smoothing), only while stuck
-    ll = s[34]
-    s[27] = 0.0 if abs(ab) >= c[12] else s[27] + dt
-    y = 0.0 if fixed else M * a2 - g  # the load, were the object stuck to the pad
-    # measured only while the detector says stuck, and not just after a jolt of the base (the pad's rate is
-    # low-passed, and a jolt may set the object creeping)
-    calm = s[27] >= 4.0 * c[5] and not alarm
-    if calm:
-        s[28] = lf * s[28] + (1.0 - lf) * y
-    if s[8] == 0.0:
-        if calm:
-            s[6] = ll * s[6] + (1.0 - ll) * y
-            s[7] = ll * s[7] + (1.0 - ll) * s[6]
-        level = 2.0 * s[6] - s[7]
-        trend = (s[6] - s[7]) * s[37]
-    else:
-        level = trend = 0.0  # not used: the sliding mode's load is held
-    # the ring of the last samples (for the replay at an alarm)
-    nring = ring.shape[0]
-    pos = int(s[18])
-    ring[pos, 0], ring[pos, 1], ring[pos, 2], ring[pos, 3], ring[pos, 4], ring[pos, 5] = dt, g, x2, level, trend, util
-    ring[pos, 6] = 1.0 if s[27] >= 4.0 * c[5] else 0.0
-    s[18] = float((pos + 1) % nring)
-    s[19] = min(s[19] + 1.0, float(nring))
-    s[26] += dt
-    rising = alarm and s[11] == 0.0
-    if not alarm:
-        s[12] = 0.0
-    s[11] = 1.0 if alarm else 0.0
-    added = 0.0
-    entered = False
-    settled = fixed or s[26] >= 2.0 * c[6]  # a free object's load trend needs two of its time constants
-    if s[8] == 0.0 and alarm and settled and (rising or s[12] == 0.0):
-        # into the sliding mode, from the ring's oldest sample (lookback before now)
-        s[8], s[10], s[21], s[22], s[23] = 1.0, 0.0, 0.0, 0.0, 0.0
-        entered = True
-        count = int(s[19])
-        for j in range(count - 1):  # not from inside a jolt: the pad's rate lags it
-            if ring[(pos - j) % nring, 6] == 0.0:
-                count = max(j, 1)
-                break
-        first = (pos - count + 1) % nring
-        load0, rate0 = ring[first, 3], ring[first, 4]
-        x4 = ring[first, 2]
-        elapsed = 0.0
-        v = 0.0
-        for j in range(1, count):
-            r = (first + j) % nring
-            h = ring[r, 0]
-            elapsed += h
-            if not fixed:
-                x4 += h * (ring[r, 1] + load0 + rate0 * elapsed) / M
-            vj = ring[r, 2] - (0.0 if fixed else x4)
-            if s[10] == 0.0 and abs(vj) >= vmin and vj * ring[r, 1] > 0.0:
-                s[10] = 1.0 if vj > 0.0 else -1.0
-                s[14], s[22], s[23] = ring[r, 5], 0.0, 0.0
-            elif s[10] != 0.0:
-                s[23] += h
-                s[14] = ls * s[14] + (1.0 - ls) * ring[r, 5]
-                if s[23] > c[11]:
-                    if s[22] == 0.0:
-                        s[14] = ring[r, 5]  # the level starts once the break-away's transient is over
-                    s[22] = s[14] if s[22] == 0.0 else min(s[22], s[14])
-            if abs(vj) >= vmin and s[10] != 0.0:
-                added += h * 0.5 * (abs(vj) + abs(v))
-            v = vj
-        s[9] = x4
-        s[21] = elapsed
-        s[6], s[7] = load0, rate0  # the sliding mode's load: level and trend at its start
-        s[16] = v
-    elif s[8] != 0.0:
-        s[21] += dt
-        load = s[6] + s[7] * s[21]
-        if not fixed:
-            s[9] += dt * (g + load) * c[15]
-    if s[8] == 0.0:
-        s[16] = 0.0
-        s[17] = 0.0
-        return False, 0.0, s[15]
-    v = x2 - (0.0 if fixed else s[9])
-    if s[10] == 0.0 and abs(v) >= vmin and v * g > 0.0:
-        # a slip starts the way the friction points (g has the sign of x2 - x4 while sliding)
-        s[10] = 1.0 if v > 0.0 else -1.0
-        s[14], s[22], s[23] = s[13], 0.0, 0.0
-    elif s[10] != 0.0 and not entered:
-        s[23] += dt
-        s[14] = ls * s[14] + (1.0 - ls) * s[13]  # the utilisation's level while sliding
-        if s[23] > c[11]:
-            if s[22] == 0.0:
-                s[14] = s[13]  # the level starts once the break-away's transient is over
-            s[22] = s[14] if s[22] == 0.0 else min(s[22], s[14])
-    stuck = s[10] != 0.0 and v * s[10] <= 0.0  # back through zero: the object caught up with the pad
-    stuck = stuck or (s[10] != 0.0 and s[13] < (1.0 - c[9]) * s[22])  # the friction fell below its sliding level
-    if not alarm and s[10] == 0.0:
-        stuck = True  # the alarm fell before any sliding built up
-    if stuck:
-        s[8], s[10], s[16], s[17] = 0.0, 0.0, 0.0, 0.0
-        # a free object slides again only at a new alarm (its velocity is integrated from a load held since before
-        # it); a fixed one's velocity is the pad's, measured, so it may start again at once
-        s[12] = 1.0 if alarm and not fixed else 0.0
-        s[6] = s[7] = s[28]  # the load trend starts again from the stuck contact's load (fast low-pass)
-        s[15] += added
-        return False, 0.0, s[15]
-    on = abs(v) >= vmin and s[10] != 0.0
-    if on and s[17] != 0.0:
-        added += dt * 0.5 * (abs(v) + abs(s[16]))
-    elif on:
-        added += dt * abs(v)
-    s[15] += added
-    s[16] = v
-    s[17] = 1.0 if on else 0.0
-    # no velocity until a slip has started the way the friction points: an estimate against it means the load
-    # the contact was left with is not the one it has (it changed as the slip began), and is not reported
-    return on, v if s[10] != 0.0 else 0.0, s[15]
+    """One sample of the observer on its state array: ``(sliding, velocity m/s, displacement m)``."""
+    st, on, v, d = _advance(_constants_of(c), ring, _load(s), ft, fn, xb, dt, alarm, status)
+    _store(s, st)
+    return on, v, d
 
 
 _RF = nt.Array(nt.float64, 1, "A", readonly=True)  # read only here (a writable array converts to it)
@@ -359,11 +534,14 @@ def _run(
     velocity: NDArray[np.float64],
     displacement: NDArray[np.float64],
 ) -> None:
-    """:func:`_step` over a block (``dt[i]``: the interval before sample i, s)."""
+    """:func:`_advance` over a block (``dt[i]``: the interval before sample i, s), the state held in locals."""
+    cst = _constants_of(c)
+    st = _load(s)
     for i in range(ft.shape[0]):
-        sliding[i], velocity[i], displacement[i] = _step(
-            c, s, ring, ft[i], fn[i], xb[i], dt[i], alarm[i], int(status[i])
+        st, sliding[i], velocity[i], displacement[i] = _advance(
+            cst, ring, st, ft[i], fn[i], xb[i], dt[i], alarm[i], int(status[i])
         )
+    _store(s, st)
 
 
 def _constants(contact: Contact, rate: float, settings: SlidingSettings) -> tuple[NDArray[np.float64], int]:
