@@ -56,3 +56,35 @@ def test_steady_gain_is_the_limit_of_the_time_varying_filter(sampled) -> None:
 def test_zero_measurement_noise_is_refused(sampled) -> None:
     with pytest.raises(EstimationError, match="> 0"):
         steady_state(sampled.F, sampled.C, sampled.Q, 0.0)
+
+
+def test_the_steps_compile_without_copies_inside_the_products(sampled) -> None:
+    """``discretise`` returns F as a block of a larger exponential (a view, numba layout 'A').
+
+    The steps copy it to a contiguous array once, before their products; had
+    they not, numba would warn at compile time that ``@`` is faster on
+    contiguous arrays (and copy inside each product).  Compiled afresh here
+    (the cached dispatchers would not warn again), with the same numbers as a
+    contiguous F, to the bit.
+    """
+    import warnings
+
+    import numba
+    from numba.core.errors import NumbaPerformanceWarning
+
+    from slipguard.estimation import kalman
+
+    assert not sampled.F.flags.c_contiguous  # the case that warned
+    n = sampled.F.shape[0]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", NumbaPerformanceWarning)
+        fresh_predict = numba.njit(kalman.predict.py_func)
+        fresh_update = numba.njit(kalman.update_joseph.py_func)
+        out = []
+        for F in (sampled.F, np.ascontiguousarray(sampled.F)):
+            x, P = np.linspace(0.0, 1e-4, n), np.eye(n) * 1e-6
+            fresh_predict(x, P, F, sampled.B @ np.array([1e-3, 1e-2]), sampled.Q)
+            fresh_update(x, P, 0.5, float(sampled.C @ x), sampled.C, 0.004**2)
+            out.append((x, P))
+    np.testing.assert_array_equal(out[0][0], out[1][0])
+    np.testing.assert_array_equal(out[0][1], out[1][1])

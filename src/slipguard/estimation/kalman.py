@@ -145,8 +145,15 @@ def predict(
     Bu: NDArray[np.float64],
     Q: NDArray[np.float64],
 ) -> None:
-    """Time update in place: ``x <- F x + Bu``, ``P <- F P F' + Q``."""
+    """Time update in place: ``x <- F x + Bu``, ``P <- F P F' + Q``.
+
+    ``F`` may be a view (a block of a larger matrix, as
+    :func:`~slipguard.estimation.stick_model.discretise` returns it): it is
+    copied to a contiguous array first, which the matrix products need
+    (numba otherwise copies it inside each product, and warns).
+    """
     n = x.shape[0]
+    F = np.ascontiguousarray(F)
     xn = F @ x + Bu
     Pn = F @ P @ F.T + Q
     for i in range(n):
