@@ -236,3 +236,112 @@ def test_chunked_progress_only_on_a_terminal(log_csv: Path, tmp_path: Path, monk
     assert main(args) == 0
     shown = terminal.getvalue()
     assert "check:" in shown and "detect:" in shown and "/3.50k" in shown and "sample/s" in shown
+
+
+# ---------------------------------------------------------------- the report, one shot and in chunks
+
+
+def _faulty_log(path: Path) -> Path:
+    """load-steps-noslip with lost samples, a NaN row, a spike and eight stretches of missing rows."""
+    from slipguard.io.tables import write_parquet
+
+    run = simulate("load-steps-noslip")
+    ft, fn = run.ft.copy(), run.fn.copy()
+    ft[[300, 301, 302]] = np.nan  # three lost samples: a gap from 0.299 to 0.303 s
+    ft[1700] = fn[1700] = np.nan  # a NaN row: from 1.699 to 1.701 s
+    ft[900] = 1000.0  # an impossible spike: an outlier, not a gap
+    keep = (run.t < 1.2) | (run.t > 1.5)  # 0.3 s of missing rows: from 1.199 to 1.501 s
+    for start in (2.0, 2.2, 2.4, 2.6, 2.8):  # five more of 5 ms: from start - 0.001 to start + 0.005 s
+        keep &= ~((run.t > start - 1e-9) & (run.t < start + 0.0045))
+    t, ft, fn = run.t[keep], ft[keep], fn[keep]
+    if path.suffix == ".parquet":
+        write_parquet(path, {"t": t, "ft": ft, "fn": fn})
+    else:
+        rows = [["t", "ft", "fn"]] + [
+            [a, "" if b != b else b, "" if c != c else c] for a, b, c in zip(t, ft, fn, strict=True)
+        ]
+        _write(path, rows)
+    return path
+
+
+def _report(out: str, log: Path) -> list[str]:
+    """The lines after the head line, but the clock line (one shot fits the grid to the whole log, chunks online)."""
+    lines = out.splitlines()
+    assert lines[0].startswith(f"{log}: ")
+    return [line for line in lines[1:] if not line.startswith(f"{log}: clock")]
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".parquet"])
+def test_chunked_detect_prints_the_one_shot_faults_and_gaps(tmp_path: Path, capsys, suffix: str) -> None:
+    log = _faulty_log(tmp_path / f"faulty{suffix}")
+    args = ["detect", str(log), "--contact", "load-steps-noslip", "--mu", "0.588"]
+    assert main([*args, "-o", str(tmp_path / "whole.csv"), "--chunk-rows", "0"]) == 0
+    whole = _report(capsys.readouterr().out, log)
+    # the truth, from the construction: each fault once, the first five gaps listed, the rest counted
+    expected = [
+        "sensor faults: 4 lost sample(s), 1 outlier(s), 8 gap(s) (longest 302.0 ms at t = 1.199 s), "
+        "filters restarted 1 time(s)",
+        "  gap at t = 0.299 s, 4.0 ms without data",
+        "  gap at t = 1.199 s, 302.0 ms without data",
+        "  gap at t = 1.699 s, 2.0 ms without data",
+        "  gap at t = 1.999 s, 6.0 ms without data",
+        "  gap at t = 2.199 s, 6.0 ms without data",
+        "  ... and 3 more gap(s)",
+    ]
+    assert whole[1:] == [f"{log}: {expected[0]}", *expected[1:]]
+    assert whole[0] == f"{log}: sliding 0 time(s), 0.000 s in all, slip displacement 0.000 mm (estimated)"
+    a = _table(tmp_path / "whole.csv")
+    for rows in ("7", "301", "1000"):  # boundaries inside the lost run, the missing rows, a gap
+        out = tmp_path / f"parts{rows}.csv"
+        assert main([*args, "-o", str(out), "--chunk-rows", rows]) == 0
+        assert _report(capsys.readouterr().out, log) == whole
+        b = _table(out)
+        np.testing.assert_array_equal(a["alarm"], b["alarm"])
+        np.testing.assert_array_equal(a["sliding"], b["sliding"])
+        np.testing.assert_allclose(b["residual"], a["residual"], rtol=0, atol=1e-9, equal_nan=True)
+
+
+def _dithered_log(path: Path) -> tuple[Path, float]:
+    """ramp-to-slip with the default grip dither, five lost samples, a spike and 50 ms of missing rows."""
+    from slipguard.control.dither import default_dither
+    from slipguard.io.tables import write_csv
+    from slipguard.scenario import load_scenario
+    from slipguard.scenario.signals import Component, Signal
+
+    sc = load_scenario("ramp-to-slip")
+    d = default_dither(sc.contact, None, sc.sensor.rate, 0.06)
+    sine = Component("sine", {"amplitude": d.amplitude, "frequency": d.frequency})
+    run = simulate(sc.replace(grip=Signal((*sc.grip.components, sine), sc.grip.default)))
+    ft = run.ft.copy()
+    ft[500:505] = np.nan
+    ft[2000] = 500.0
+    keep = (run.t < 1.0) | (run.t > 1.05)
+    write_csv(path, {"t": run.t[keep], "ft": ft[keep], "fn": run.fn[keep]})
+    return path, d.frequency
+
+
+def test_chunked_dither_writes_the_one_shot_columns_and_report(tmp_path: Path, capsys) -> None:
+    log, frequency = _dithered_log(tmp_path / "dithered.csv")
+    args = [
+        "detect",
+        str(log),
+        "--contact",
+        "ramp-to-slip",
+        "--method",
+        "dither",
+        "--dither-frequency",
+        repr(frequency),
+    ]
+    assert main([*args, "-o", str(tmp_path / "whole.csv"), "--chunk-rows", "0"]) == 0
+    whole = _report(capsys.readouterr().out, log)
+    assert main([*args, "-o", str(tmp_path / "parts.csv"), "--chunk-rows", "900"]) == 0
+    assert _report(capsys.readouterr().out, log) == whole
+    assert f"{log}: sensor faults: 5 lost sample(s), 1 outlier(s), 2 gap(s) (longest 52.0 ms at t = 0.999 s)" in whole
+    assert any(line.startswith(f"{log}: dither at ") and "mu_hat 0.59" in line for line in whole)
+    a, b = _table(tmp_path / "whole.csv"), _table(tmp_path / "parts.csv")
+    assert list(a) == list(b) and list(a)[-3:] == ["mu_hat", "mu_std", "tellable"]
+    for flag in ("alarm", "sliding", "tellable"):
+        np.testing.assert_array_equal(a[flag], b[flag])
+    assert a["sliding"].any() and not a["tellable"].all()
+    for name in ("residual", "statistic", "mu_hat", "mu_std", "slip_velocity"):
+        np.testing.assert_allclose(b[name], a[name], rtol=0, atol=1e-9, equal_nan=True)

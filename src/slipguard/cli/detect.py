@@ -147,7 +147,6 @@ def run(args: argparse.Namespace) -> int:
     if chunk_rows:
         return _run_chunked(args, contact, chunk_rows)
     from slipguard.estimation.detector import detect
-    from slipguard.evaluation.scores import rising_edges
 
     log = log_from_args(args.log, args)
     if log.t_start >= EPOCH_MIN:  # lost samples are in the fault report below
@@ -170,59 +169,121 @@ def run(args: argparse.Namespace) -> int:
     write_table(args.output, columns)
     if args.plot:
         result.plot(args.plot)
-    edges = rising_edges(result.alarm)
-    first = f", first at t = {result.t[edges[0]]:.3f} s" if edges.size else ""
-    print(
-        f"{args.log}: {len(result)} samples, method {args.method}, noise {1e3 * result.noise:.2f} mN, "
-        f"{edges.size} alarm(s){first} -> {args.output}"
-    )
-    _print_sliding(args.log, result.t, result.sliding, float(result.slip_displacement[-1]))
-    _print_clock(args.log, result.clock, result.jitter)
+    report = _Report(result.rate)
+    report.add(result.t, result.alarm, result.sliding, result.slip_displacement, result.status)
     if args.method == "dither":
-        _print_dither(args.log, result)
-    print(f"{args.log}: sensor faults: {result.faults()}")
-    for start, length in result.gaps[:5].tolist():
-        print(f"  gap at t = {start:.3f} s, {1e3 * length:.1f} ms without data")
-    if len(result.gaps) > 5:
-        print(f"  ... and {len(result.gaps) - 5} more gap(s)")
-    if result.fast_modes:
-        fastest = max(-lam.real for lam in result.fast_modes)
-        dt = float(result.t[-1] - result.t[0]) / max(len(result) - 1, 1)
-        print(
-            f"{args.log}: model reduced: {len(result.fast_modes)} mode(s) of the contact decay faster than the "
-            f"sampling resolves (up to {fastest:.3g} /s, {fastest * dt:.3g} e-folds per sample) and are held "
-            "quasi-static"
-        )
+        report.add_dither(result.mu_hat, result.tellable)
+        report.fn_amplitude = result.dither_amplitude or 0.0
+    report.print_head(args, f"{len(result)} samples", result.noise)
+    _print_clock(args.log, result.clock, result.jitter)
+    report.print_rest(args, result.fast_modes, result.dither_frequency)
     return 0
 
 
-def _print_sliding(log: str, t: Any, sliding: Any, displacement: float) -> None:
-    """Say how long the contact was estimated to slide, and how far."""
-    import numpy as np
+class _Report:
+    """What ``detect`` prints after the table, gathered over the log in one block or in chunks alike.
 
-    on = np.asarray(sliding, dtype=bool)
-    spans = int(np.count_nonzero(on & ~np.concatenate(([False], on[:-1]))))
-    dt = float(t[-1] - t[0]) / max(len(t) - 1, 1)
-    how_far = "not estimated" if np.isnan(displacement) else f"{1e3 * displacement:.3f} mm (estimated)"
-    print(f"{log}: sliding {spans} time(s), {on.sum() * dt:.3f} s in all, slip displacement {how_far}")
+    The alarms (how many, the first), the sliding state (how many times, how
+    long, how far), the sensor faults (:class:`~slipguard.estimation.faults.FaultTally`)
+    and, for the dither method, what it could tell: one-shot and chunked
+    runs print the same lines from the same counts.
+    """
 
+    def __init__(self, rate: float) -> None:
+        from slipguard.estimation.faults import FaultTally
 
-def _print_dither(log: str, result: Any) -> None:
-    """What the dither method read: the frequency, fn's amplitude there, where it could tell, mu_hat while sliding."""
-    import numpy as np
+        self.faults = FaultTally(rate)
+        self.n, self.t_first, self.t_last = 0, 0.0, 0.0
+        self.edges, self.alarm_before = 0, False
+        self.first_alarm: float | None = None
+        self.spans, self.sliding_samples, self.sliding_before = 0, 0, False
+        self.displacement = float("nan")
+        self.tellable = 0
+        self.mu_sliding: list[Any] = []
+        self.fn_amplitude = 0.0
 
-    told = float(np.mean(result.tellable))
-    sliding = result.sliding
-    mu = f", mu_hat {np.nanmedian(result.mu_hat):.4f} (median while sliding)" if sliding.any() else ""
-    print(
-        f"{log}: dither at {result.dither_frequency:.4g} Hz, fn amplitude {1e3 * result.dither_amplitude:.3g} mN; "
-        f"sliding told from stuck on {100 * told:.0f} % of the samples, sliding on {int(sliding.sum())}{mu}"
-    )
-    if told < 1.0:
+    def add(self, t: Any, alarm: Any, sliding: Any, displacement: Any, status: Any) -> None:
+        """The next block: times (s), alarm and sliding (bool), slip displacement (m), status codes."""
+        import numpy as np
+
+        if not len(t):
+            return
+        if not self.n:
+            self.t_first = float(t[0])
+        self.n += len(t)
+        self.t_last = float(t[-1])
+        rising = np.flatnonzero(alarm & ~np.concatenate(([self.alarm_before], alarm[:-1])))
+        if rising.size and self.first_alarm is None:
+            self.first_alarm = float(t[rising[0]])
+        self.edges += int(rising.size)
+        self.alarm_before = bool(alarm[-1])
+        on = np.asarray(sliding, dtype=bool)
+        self.spans += int(np.count_nonzero(on & ~np.concatenate(([self.sliding_before], on[:-1]))))
+        self.sliding_samples += int(on.sum())
+        self.sliding_before = bool(on[-1])
+        self.displacement = float(displacement[-1])
+        self.faults.add(t, status)
+
+    def add_dither(self, mu_hat: Any, tellable: Any) -> None:
+        """The dither method's block: mu_hat (NaN while stuck) and whether it could tell (bool)."""
+        import numpy as np
+
+        self.tellable += int(np.count_nonzero(tellable))
+        finite = mu_hat[np.isfinite(mu_hat)]
+        if finite.size:
+            self.mu_sliding.append(np.array(finite))
+
+    def print_head(self, args: argparse.Namespace, samples: str, noise: float) -> None:
+        """The summary line: samples, method, noise, alarms."""
+        first = f", first at t = {self.first_alarm:.3f} s" if self.first_alarm is not None else ""
         print(
-            f"{log}: where tellable = 0 (the lock-in settling, a load step, a ring) fn's variation was too small "
-            "against ft's noise and the force beside the dither frequency to tell: those samples say stuck"
+            f"{args.log}: {samples}, method {args.method}, noise {1e3 * noise:.2f} mN, "
+            f"{self.edges} alarm(s){first} -> {args.output}"
         )
+        dt = (self.t_last - self.t_first) / max(self.n - 1, 1)
+        d = self.displacement
+        how_far = "not estimated" if d != d else f"{1e3 * d:.3f} mm (estimated)"
+        print(
+            f"{args.log}: sliding {self.spans} time(s), {self.sliding_samples * dt:.3f} s in all, "
+            f"slip displacement {how_far}"
+        )
+
+    def print_rest(self, args: argparse.Namespace, fast_modes: Any, dither_frequency: float | None) -> None:
+        """The dither's reading, the sensor faults with the first gaps, and a reduced model."""
+        if args.method == "dither":
+            self._print_dither(args.log, dither_frequency)
+        faults = self.faults
+        print(f"{args.log}: sensor faults: {faults.summary()}")
+        for start, length in faults.gaps.tolist():
+            print(f"  gap at t = {start:.3f} s, {1e3 * length:.1f} ms without data")
+        if faults.total_gaps > len(faults.gaps):
+            print(f"  ... and {faults.total_gaps - len(faults.gaps)} more gap(s)")
+        if fast_modes:
+            fastest = max(-lam.real for lam in fast_modes)
+            dt = (self.t_last - self.t_first) / max(self.n - 1, 1)
+            print(
+                f"{args.log}: model reduced: {len(fast_modes)} mode(s) of the contact decay faster than the "
+                f"sampling resolves (up to {fastest:.3g} /s, {fastest * dt:.3g} e-folds per sample) and are held "
+                "quasi-static"
+            )
+
+    def _print_dither(self, log: str, frequency: float | None) -> None:
+        """What the dither method read: the frequency, fn's amplitude there, where it could tell, mu_hat."""
+        import numpy as np
+
+        told = self.tellable / max(self.n, 1)
+        mu = ""
+        if self.sliding_samples:
+            mu = f", mu_hat {np.median(np.concatenate(self.mu_sliding)):.4f} (median while sliding)"
+        print(
+            f"{log}: dither at {frequency:.4g} Hz, fn amplitude {1e3 * self.fn_amplitude:.3g} mN; "
+            f"sliding told from stuck on {100 * told:.0f} % of the samples, sliding on {self.sliding_samples}{mu}"
+        )
+        if told < 1.0:
+            print(
+                f"{log}: where tellable = 0 (the lock-in settling, a load step, a ring) fn's variation was too "
+                "small against ft's noise and the force beside the dither frequency to tell: those samples say stuck"
+            )
 
 
 def _print_clock(log: str, clock: str, jitter: float) -> None:
@@ -286,27 +347,35 @@ def _run_chunked(args: argparse.Namespace, contact: Any, chunk_rows: int) -> int
     floor = DetectorSettings().noise_floor
     noise = estimate_noise_blocks(stream.ft_blocks, floor) if args.noise is None else max(float(args.noise), floor)
     extra = {} if args.dither_frequency is None else {"dither_frequency": args.dither_frequency}
+    rate = nominal_rate(np.diff(stream.first_t))
+    dither = args.method == "dither"
     detector = SlipDetector(
         contact,
-        rate=nominal_rate(np.diff(stream.first_t)),
+        rate=rate,
         mu=args.mu,
         method=args.method,
         noise=noise,
         timing=args.timing,
-        sliding=True,
+        sliding=not dither,  # the dither method's sliding state is its lock-in's (as in one shot)
         **extra,
     )
-    edges, first, before = 0, None, False
+    report = _Report(rate)
+    amplitudes: list[Any] = []
     bar = tqdm(
         total=stream.n, unit="sample", unit_scale=True, file=sys.stderr, leave=False, disable=quiet, desc="detect"
     )
     with bar, TableWriter(args.output) as out:
         for chunk in stream.chunks():
-            residual, statistic, alarm = detector.update_many(chunk.ft, chunk.fn, chunk.base, chunk.t)
-            assert detector.sliding_block is not None  # noqa: S101 - built with sliding=True
-            sliding, velocity, disp = detector.sliding_block
-            out.write(
-                {
+            base = np.zeros(len(chunk)) if chunk.base is None else chunk.base
+            if dither:
+                columns, status, amplitude = _dither_chunk(detector, chunk.t, chunk.ft, chunk.fn, base)
+                report.add_dither(columns["mu_hat"], columns["tellable"])
+                amplitudes.append(amplitude)
+            else:
+                residual, statistic, alarm = detector.update_many(chunk.ft, chunk.fn, base, chunk.t)
+                assert detector.sliding_block is not None  # noqa: S101 - built with sliding=True
+                sliding, velocity, disp = detector.sliding_block
+                columns = {
                     "t": chunk.t,
                     "residual": residual,
                     "statistic": statistic,
@@ -315,26 +384,68 @@ def _run_chunked(args: argparse.Namespace, contact: Any, chunk_rows: int) -> int
                     "slip_velocity": velocity,
                     "slip_displacement": disp,
                 }
-            )
-            rising = np.flatnonzero(alarm & ~np.concatenate(([before], alarm[:-1])))
-            if rising.size and first is None:
-                first = float(chunk.t[rising[0]])
-            edges += rising.size
-            before = bool(alarm[-1])
+                if args.method == "kf":
+                    status = detector.engine.status.copy()  # this block's: 0 used, 1 lost, 2 outlier, 3 start
+                else:  # the baselines: lost where a value is not finite, as their batch form says
+                    status = (~(np.isfinite(chunk.ft) & np.isfinite(chunk.fn) & np.isfinite(base))).astype(np.int8)
+            report.add(chunk.t, columns["alarm"].astype(bool), columns["sliding"], columns["slip_displacement"], status)
+            out.write(columns)
             bar.update(len(chunk))
-    at = f", first at t = {first:.3f} s" if first is not None else ""
-    print(
-        f"{args.log}: {stream.n} samples in chunks of {chunk_rows}, method {args.method}, "
-        f"noise {1e3 * noise:.2f} mN, {edges} alarm(s){at} -> {args.output}"
-    )
+        if dither:
+            if not report.tellable:
+                msg = (
+                    f"the grip's variation at {args.dither_frequency:.4g} Hz is too small to tell sliding from "
+                    "stuck anywhere in the log (tellable nowhere): no table written; --chunk-rows 0 says by how "
+                    "much"
+                )
+                raise EstimationError(msg)
+            every = np.concatenate(amplitudes)
+            settled = every[np.isfinite(every)]
+            report.fn_amplitude = float(np.median(settled)) if settled.size else 0.0
+    report.print_head(args, f"{stream.n} samples in chunks of {chunk_rows}", noise)
     if detector.clock != "regular":  # chunks are timed online: the grid is taken once 32 stamps in a row fit it
         print(
             f"{args.log}: clock {detector.clock} at the last sample (online: the grid is used once the stamps "
             "stay on it)"
         )
-    if args.method == "kf":
-        print(
-            f"{args.log}: sensor faults: {detector.lost} lost sample(s), {detector.outliers} outlier(s), "
-            f"filters restarted {detector.restarts} time(s)"
-        )
+    fast = detector.engine.design.model.fast if args.method == "kf" else ()
+    report.print_rest(args, fast, args.dither_frequency)
     return 0
+
+
+def _dither_chunk(detector: Any, t: Any, ft: Any, fn: Any, base: Any) -> tuple[dict[str, Any], Any, Any]:
+    """Method dither over one chunk, sample by sample: the one-shot columns, the status codes, fn's amplitude (N)."""
+    import numpy as np
+
+    from slipguard.estimation._layout import STATUS_LOST, STATUS_OUTLIER
+
+    n = len(t)
+    residual, statistic, mu_hat, mu_std, amplitude = (np.empty(n) for _ in range(5))
+    sliding, tellable = np.zeros(n, dtype=np.bool_), np.zeros(n, dtype=np.bool_)
+    status = np.zeros(n, dtype=np.int8)
+    engine, update = detector.engine, detector.update
+    for i in range(n):
+        residual[i], statistic[i], sliding[i] = update(ft[i], fn[i], base[i], t[i])
+        mu_hat[i], mu_std[i], tellable[i], amplitude[i] = (
+            engine.mu_hat,
+            engine.sigma,
+            engine.tellable,
+            engine.fn_amplitude,
+        )
+        if engine.outlier:
+            status[i] = STATUS_OUTLIER
+    status[~(np.isfinite(ft) & np.isfinite(fn) & np.isfinite(base))] = STATUS_LOST
+    nan = np.full(n, np.nan)  # velocity and displacement are not estimated by this method (as in one shot)
+    columns = {
+        "t": t,
+        "residual": residual,
+        "statistic": statistic,
+        "alarm": sliding.astype("int8"),
+        "sliding": sliding.astype("int8"),
+        "slip_velocity": nan,
+        "slip_displacement": nan,
+        "mu_hat": mu_hat,
+        "mu_std": mu_std,
+        "tellable": tellable.astype("int8"),
+    }
+    return columns, status, amplitude

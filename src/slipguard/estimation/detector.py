@@ -1600,14 +1600,12 @@ class DetectionResult:
 
     def faults(self) -> str:
         """One line on the sensor faults met: lost samples, outliers, gaps and restarts."""
-        gaps, outliers, restarts = self.gaps, self.outliers, self.restarts
-        text = f"{self.lost} lost sample(s), {len(outliers)} outlier(s), {len(gaps)} gap(s)"
-        if len(gaps):
-            k = int(np.argmax(gaps[:, 1]))
-            text += f" (longest {1e3 * gaps[k, 1]:.1f} ms at t = {gaps[k, 0]:.3f} s)"
-        if len(restarts):
-            text += f", filters restarted {len(restarts)} time(s)"
-        return text
+        from slipguard.estimation.faults import fault_line
+
+        gaps = self.gaps
+        k = int(np.argmax(gaps[:, 1])) if len(gaps) else 0
+        longest = (float(gaps[k, 0]), float(gaps[k, 1])) if len(gaps) else None
+        return fault_line(self.lost, len(self.outliers), len(gaps), longest, len(self.restarts))
 
     def __iter__(self) -> Iterator[NDArray[Any]]:
         return iter((self.residual, self.statistic, self.alarm))

@@ -553,3 +553,8 @@ class DitherEngine:
     def frequency(self) -> float:
         """The dither frequency, Hz."""
         return self.k.frequency
+
+    @property
+    def fn_amplitude(self) -> float:
+        """fn's amplitude at the dither frequency after the last sample, N (``DitherResult.fn_amplitude``)."""
+        return 2.0 * abs(self._z[1][-1]) / self.k.diff_gain
