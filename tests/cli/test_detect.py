@@ -345,3 +345,11 @@ def test_chunked_dither_writes_the_one_shot_columns_and_report(tmp_path: Path, c
     assert a["sliding"].any() and not a["tellable"].all()
     for name in ("residual", "statistic", "mu_hat", "mu_std", "slip_velocity"):
         np.testing.assert_allclose(b[name], a[name], rtol=0, atol=1e-9, equal_nan=True)
+
+
+def test_chunked_dither_on_a_log_without_a_dither_leaves_no_output(log_csv: Path, tmp_path: Path, capsys) -> None:
+    out = tmp_path / "o.csv"
+    args = ["detect", str(log_csv), "--contact", "ramp-to-slip", "--method", "dither", "--dither-frequency", "40"]
+    assert main([*args, "-o", str(out), "--chunk-rows", "1000"]) == 2
+    assert "too small to tell sliding from stuck anywhere" in capsys.readouterr().err
+    assert not out.exists() and list(tmp_path.iterdir()) == []
