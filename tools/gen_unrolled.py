@@ -37,13 +37,14 @@ from slipguard.estimation._layout import (
     ROW_H,
     ROW_HB,
     ROW_K,
-    ROW_MB0,
-    ROW_MB1,
+    ROW_MB,
     ROW_MD,
     ROW_MH,
     ROW_MHB,
     ROW_MO,
+    ROW_MPB,
     ROW_MPX,
+    ROW_MU,
     ROW_MV,
     ROW_MVI,
     ROW_PB,
@@ -177,11 +178,15 @@ def _loop_source(n: int, modal: bool = False) -> str:
     not latch, so it stays on this path.  Returns the index of the next sample.
 
     ``modal``: ``_modal_loop``, the same loop with both filters in their modal
-    form (the ``ROW_M`` rows): the state enters as ``z = V^-1 s`` and leaves
-    as ``s = V z``; each modal state costs 4 products a sample instead of 10,
-    and the residuals differ from the loop as written by rounding only (the
-    modal form is used only where ``V`` is well conditioned, ``MODAL_COND``).
-    It leaves ``z`` in the rows ``ST_Z`` and sets ``SC_MODAL_Z``; the next
+    form (the ``ROW_M`` rows), each modal state shifted by its ``xb`` term:
+    the state enters as ``w = V^-1 s - mu xb_prev`` and leaves as ``s = V (w
+    + mu xb)``; each modal state costs 3 products a sample instead of 10
+    (its block, ``xb_prev``; ``ft``'s coefficient is 1), the innovation 8,
+    nothing is divided, and the residuals differ from the loop as written by
+    rounding only (the modal form is used only where ``V`` is well
+    conditioned, ``MODAL_COND``).  It indexes the arrays with an unsigned
+    copy of ``i`` (no wrap-around of negative indices to compute).  It
+    leaves ``w`` in the rows ``ST_Z`` and sets ``SC_MODAL_Z``; the next
     block starts from them (no round trip through ``s``), so a log detected
     in blocks gives the numbers of one block to the bit.
     """
@@ -197,16 +202,18 @@ def _loop_source(n: int, modal: bool = False) -> str:
                 L += [
                     f"    MD{a}_{i} = cst[{a}, {ROW_MD}, {i}]",
                     f"    MO{a}_{i} = cst[{a}, {ROW_MO}, {i}]",
-                    f"    MB0{a}_{i} = cst[{a}, {ROW_MB0}, {i}]",
-                    f"    MB1{a}_{i} = cst[{a}, {ROW_MB1}, {i}]",
+                    f"    MB{a}_{i} = cst[{a}, {ROW_MB}, {i}]",
+                    f"    MU{a}_{i} = cst[{a}, {ROW_MU}, {i}]",
                     f"    MH{a}_{i} = cst[{a}, {ROW_MH}, {i}]",
                 ]
-            L += [f"    MHB{a}_{j} = cst[{a}, {ROW_MHB}, {j}]" for j in range(3)]
+            L += [f"    MHB{a}_{j} = cst[{a}, {ROW_MHB}, {j}]" for j in range(2)]
             L.append("    if sc[SC_MODAL_Z] != 0.0:  # where the last block left it: the same numbers as one block")
             L += [f"        z{a}_{i} = st[{a}, {ST_Z}, {i}]" for i in range(n)]
             L.append("    else:")
             L += [
-                f"        z{a}_{i} = " + _tree([f"cst[{a}, {ROW_MVI + i}, {j}] * s{a}_{j}" for j in range(n)])
+                f"        z{a}_{i} = "
+                + _tree([f"cst[{a}, {ROW_MVI + i}, {j}] * s{a}_{j}" for j in range(n)])
+                + f" - MU{a}_{i} * sc[SC_XB_PREV]"
                 for i in range(n)
             ]
             continue
@@ -224,7 +231,7 @@ def _loop_source(n: int, modal: bool = False) -> str:
     cone = ROW_MPX if modal else ROW_PX
     for h in range(NPRED):  # the predictive cone's coefficients (its rows from ``cone``), as _predictive reads them
         L += [f"    PX{j}_{h} = cst[1, {cone + j}, {h}]" for j in range(n)]
-        L += [f"    PB{j}_{h} = cst[1, {ROW_PB + j}, {h}]" for j in range(4)]
+        L += [f"    PB{j}_{h} = cst[1, {ROW_MPB if modal and j == 0 else ROW_PB + j}, {h}]" for j in range(4)]
     L += [
         "    near = par[PAR_NEAR]",
         "    mu = par[PAR_MU]",
@@ -255,26 +262,33 @@ def _loop_source(n: int, modal: bool = False) -> str:
         "    stat = sc[SC_STAT]",
         "    cone = sc[SC_CONE] != 0.0",
         "    while i < N:",
-        "        f_t = ft[i]",
-        "        f_n = fn[i]",
-        "        x_b = xb[i]",
-        "        if kidx[i] != K_NOMINAL or not (math.isfinite(f_t) and math.isfinite(f_n) and math.isfinite(x_b)):",
+    ]
+    # the modal loop indexes with an unsigned copy of i (no wrap-around of negative indices to compute)
+    ix = "k" if modal else "i"
+    if modal:
+        L.append("        k = np.uint64(i)")
+    L += [
+        f"        f_t = ft[{ix}]",
+        f"        f_n = fn[{ix}]",
+        f"        x_b = xb[{ix}]",
+        f"        if kidx[{ix}] != K_NOMINAL or not (math.isfinite(f_t) and math.isfinite(f_n)"
+        " and math.isfinite(x_b)):",
         "            break",
         "        if f_n > 0.0 and abs(f_t) > omu * f_n + omm:",
         "            break",
-        "        vb = (x_b - xb_prev) / dt",
     ]
+    if not modal:
+        L.append("        vb = (x_b - xb_prev) / dt")
     for a in range(2):
         if modal:
             L.append(
                 f"        e{a} = f_t - ("
                 + _tree([f"MH{a}_{j} * z{a}_{j}" for j in range(n)])
-                + f" + ((MHB{a}_0 * xb_prev + MHB{a}_1 * vb) + MHB{a}_2 * x_b))"
+                + f" + (MHB{a}_0 * xb_prev + MHB{a}_1 * x_b))"
             )
-            # ft's coefficient is 1 (each modal state is scaled so: modal_form)
+            # the state shifted by its xb term, ft's coefficient 1 (modal_form)
             L += [
-                f"        t{a}_{i} = (MD{a}_{i} * z{a}_{i} + MO{a}_{i} * z{a}_{i ^ 1}) + ((MB0{a}_{i} * xb_prev"
-                f" + MB1{a}_{i} * vb) + f_t)"
+                f"        t{a}_{i} = (MD{a}_{i} * z{a}_{i} + MO{a}_{i} * z{a}_{i ^ 1}) + (MB{a}_{i} * xb_prev + f_t)"
                 for i in range(n)
             ]
             L += [f"        z{a}_{i} = t{a}_{i}" for i in range(n)]
@@ -329,18 +343,19 @@ def _loop_source(n: int, modal: bool = False) -> str:
         "        nb = min(nb + 1.0, 3.0)",
         "        stat = max(stat, pred)",
         "        cone = pred >= 1.0",
-        "        residual[i] = e1",
-        "        statistic[i] = stat",
-        "        alarm[i] = on or cone",
+        f"        residual[{ix}] = e1",
+        f"        statistic[{ix}] = stat",
+        f"        alarm[{ix}] = on or cone",
         "        i += 1",
         "        if on:",
         "            sc[SC_LATCH] = 1.0",
         "            break",
     ]
     for a in range(2):
-        if modal:
+        if modal:  # s = V z, z = w + mu xb
+            L += [f"    u{a}_{i} = z{a}_{i} + MU{a}_{i} * xb_prev" for i in range(n)]
             L += [
-                f"    st[{a}, {ST_X}, {j}] = " + _tree([f"cst[{a}, {ROW_MV + j}, {i}] * z{a}_{i}" for i in range(n)])
+                f"    st[{a}, {ST_X}, {j}] = " + _tree([f"cst[{a}, {ROW_MV + j}, {i}] * u{a}_{i}" for i in range(n)])
                 for j in range(n)
             ]
             L += [f"    st[{a}, {ST_Z}, {i}] = z{a}_{i}" for i in range(n)]
@@ -402,11 +417,11 @@ def generated_module() -> str:
         "Do not edit: change the generator (tools/gen_unrolled.py, in the repository) and run it; the slots\n"
         'and rows it reads are named in :mod:`slipguard.estimation._layout`.\n"""\n\n'
         "# ruff: noqa\n# fmt: off\nfrom __future__ import annotations\n\n"
-        "import math\nfrom typing import TYPE_CHECKING\n\nfrom numba import types as nt\n\n"
+        "import math\nfrom typing import TYPE_CHECKING\n\nimport numpy as np\nfrom numba import types as nt\n\n"
         "from slipguard._jit import njit\nfrom slipguard.estimation._layout import (\n"
         f"    {_names()},\n)\n\n"
         "if TYPE_CHECKING:  # the annotations, for mypy (numba compiles to the signatures of the decorators)\n"
-        "    import numpy as np\n    from numpy.typing import NDArray\n\n    _A = NDArray[np.float64]\n\n"
+        "    from numpy.typing import NDArray\n\n    _A = NDArray[np.float64]\n\n"
         "# one explicit signature each (compiled once, at import, or loaded from the cache);\n"
         '# no inline="always": LLVM inlines the small callees when it links them\n'
         '# ("R": read only here; a writable array converts to it)\n'
@@ -414,9 +429,10 @@ def generated_module() -> str:
         '_RV = nt.Array(nt.float64, 1, "C", readonly=True)\n_RM = nt.Array(nt.float64, 2, "C", readonly=True)\n'
         '_R3 = nt.Array(nt.float64, 3, "C", readonly=True)\n_RVA = nt.Array(nt.float64, 1, "A", readonly=True)\n\n'
     )
+    # the log's columns and the outputs contiguous (detect passes them so): no stride to multiply by
     loop_sig = (
-        '(_R3, _RV, _A3, _V, _RVA, _RVA, _RVA, nt.Array(nt.int32, 1, "A", readonly=True), _F8, nt.int64,'
-        " _VA, _VA, nt.boolean[:])"
+        '(_R3, _RV, _A3, _V, _RV, _RV, _RV, nt.Array(nt.int32, 1, "A", readonly=True), _F8, nt.int64,'
+        " _V, _V, nt.boolean[::1])"
     )
     parts = [
         ("@njit((_RM, _RM, _V, _V, _F8, _F8, _F8), cache=True)\n", _predict_source(NMAX)),

@@ -468,9 +468,9 @@ def _kernel_outputs(run, design, par):
 def test_the_modal_loop_equals_the_loop_as_written(name: str) -> None:
     """The batch loop's modal form against the steady recursion as written, every built-in scenario.
 
-    Both with mu_hat 0.98 mu_d (the predictive cone on where the object is free) and without.  Measured:
-    residuals within 3.8e-14 N (hold-shake-slip), the statistic within 5.2e-12, the same alarms and states;
-    tolerance 1e-10 N.
+    Both with mu_hat 0.98 mu_d (the predictive cone on where the object is free) and without.  Measured
+    (the modal state shifted by its xb term): residuals within 8.3e-14 N (hold-shake-slip), the statistic
+    within 1.5e-11, the same alarms and states; tolerance 1e-10 N.
     """
     run = simulate(name)
     contact = run.scenario.contact

@@ -114,9 +114,9 @@ __all__ = [
     "ROW_V",
     "ROW_MD",
     "ROW_MO",
-    "ROW_MB0",
-    "ROW_MB1",
-    "ROW_MK",
+    "ROW_MB",
+    "ROW_MU",
+    "ROW_MPB",
     "ROW_MH",
     "ROW_MHB",
     "ROW_MV",
@@ -244,16 +244,19 @@ ROW_W = ROW_PB + 4
 #: states themselves (``ROW_V``, ones and zeros)
 ROW_U = ROW_W + NMAX
 ROW_V = ROW_U + 1
-#: the steady recursion in a modal form (the batch loop's, where ``PAR_MODAL`` is set): ``s = V z`` with
-#: ``V^-1 Phi V`` block diagonal in 2x2 blocks (states ``2b, 2b + 1``: a complex pair, or two real modes,
-#: or one and a padding state), so ``z_i+ = md_i z_i + mo_i z_(i^1) + mb0_i xb_prev + mb1_i vb + mk_i ft``
-#: and ``e = ft - (mh . z + (mhb0 xb_prev + mhb1 vb) + mhb2 xb)``.  Each row holds one coefficient per
-#: modal state (column), ``ROW_MHB`` its three in columns 0-2
-ROW_MD = ROW_V + 1  # the coefficient of z_i in z_i+
-ROW_MO = ROW_MD + 1  # the coefficient of the block partner z_(i^1) in z_i+
-ROW_MB0, ROW_MB1, ROW_MK = ROW_MO + 1, ROW_MO + 2, ROW_MO + 3  # the inputs xb_prev, vb and ft (1: each state scaled so)
-ROW_MH = ROW_MK + 1  # the innovation's coefficients of z
-ROW_MHB = ROW_MH + 1  # its coefficients of xb_prev, vb and xb
+#: the steady recursion in a modal form (the batch loop's, where ``PAR_MODAL`` is set): ``s = V (w + mu xb)``
+#: with ``V^-1 Phi V`` block diagonal in 2x2 blocks (states ``2b, 2b + 1``: a complex pair, or two real modes,
+#: or one and a padding state), the modal state shifted by its ``xb`` term (see ``modal_form`` in
+#: ``detector.py``), so ``w_i+ = md_i w_i + mo_i w_(i^1) + mb_i xb_prev + ft`` and
+#: ``e = ft - (mh . w + (mhb0 xb_prev + mhb1 xb))``.  Each row holds one coefficient per modal state
+#: (column), ``ROW_MHB`` its two in columns 0-1, ``ROW_MPB`` one per horizon
+ROW_MD = ROW_V + 1  # the coefficient of w_i in w_i+
+ROW_MO = ROW_MD + 1  # the coefficient of the block partner w_(i^1) in w_i+
+ROW_MB = ROW_MO + 1  # the coefficient of xb_prev (ft's is 1: each modal state is scaled so)
+ROW_MU = ROW_MO + 2  # the shift: z = w + mu xb (z = V^-1 s, the modal state before the shift)
+ROW_MPB = ROW_MO + 3  # the predictive cone's coefficient of xb[i] at each horizon (column h), with w for z
+ROW_MH = ROW_MPB + 1  # the innovation's coefficients of w
+ROW_MHB = ROW_MH + 1  # its coefficients of xb_prev and xb
 ROW_MV = ROW_MHB + 1  # NMAX rows: V, cst[f, ROW_MV + j, i] = V[j, i] (s = V z)
 ROW_MVI = ROW_MV + NMAX  # NMAX rows: V^-1 (z = V^-1 s)
 ROW_MPX = ROW_MVI + NMAX  # NMAX rows, cst[1] only: the predictive cone's ROW_PX in the modal states (V' px)

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING
 
+import numpy as np
 from numba import types as nt
 
 from slipguard._jit import njit
@@ -39,7 +40,6 @@ from slipguard.estimation._layout import (
 )
 
 if TYPE_CHECKING:  # the annotations, for mypy (numba compiles to the signatures of the decorators)
-    import numpy as np
     from numpy.typing import NDArray
 
     _A = NDArray[np.float64]
@@ -118,7 +118,7 @@ def _steady1(cst: _A, st: _A, f: int, ft: float, xb_prev: float, xb: float, vb: 
     return e0
 
 
-@njit((_R3, _RV, _A3, _V, _RVA, _RVA, _RVA, nt.Array(nt.int32, 1, "A", readonly=True), _F8, nt.int64, _VA, _VA, nt.boolean[:]), cache=True)
+@njit((_R3, _RV, _A3, _V, _RV, _RV, _RV, nt.Array(nt.int32, 1, "A", readonly=True), _F8, nt.int64, _V, _V, nt.boolean[::1]), cache=True)
 def _steady_loop(cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx: NDArray[np.int32], dt: float, i0: int, residual: _A, statistic: _A, alarm: NDArray[np.bool_]) -> int:
     s0_0 = st[0, 6, 0]
     s0_1 = st[0, 6, 1]
@@ -433,7 +433,7 @@ def _steady_loop(cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx:
     return i
 
 
-@njit((_R3, _RV, _A3, _V, _RVA, _RVA, _RVA, nt.Array(nt.int32, 1, "A", readonly=True), _F8, nt.int64, _VA, _VA, nt.boolean[:]), cache=True)
+@njit((_R3, _RV, _A3, _V, _RV, _RV, _RV, nt.Array(nt.int32, 1, "A", readonly=True), _F8, nt.int64, _V, _V, nt.boolean[::1]), cache=True)
 def _modal_loop(cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx: NDArray[np.int32], dt: float, i0: int, residual: _A, statistic: _A, alarm: NDArray[np.bool_]) -> int:
     s0_0 = st[0, 6, 0]
     s0_1 = st[0, 6, 1]
@@ -443,37 +443,36 @@ def _modal_loop(cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx: 
     s0_5 = st[0, 6, 5]
     MD0_0 = cst[0, 47, 0]
     MO0_0 = cst[0, 48, 0]
-    MB00_0 = cst[0, 49, 0]
-    MB10_0 = cst[0, 50, 0]
+    MB0_0 = cst[0, 49, 0]
+    MU0_0 = cst[0, 50, 0]
     MH0_0 = cst[0, 52, 0]
     MD0_1 = cst[0, 47, 1]
     MO0_1 = cst[0, 48, 1]
-    MB00_1 = cst[0, 49, 1]
-    MB10_1 = cst[0, 50, 1]
+    MB0_1 = cst[0, 49, 1]
+    MU0_1 = cst[0, 50, 1]
     MH0_1 = cst[0, 52, 1]
     MD0_2 = cst[0, 47, 2]
     MO0_2 = cst[0, 48, 2]
-    MB00_2 = cst[0, 49, 2]
-    MB10_2 = cst[0, 50, 2]
+    MB0_2 = cst[0, 49, 2]
+    MU0_2 = cst[0, 50, 2]
     MH0_2 = cst[0, 52, 2]
     MD0_3 = cst[0, 47, 3]
     MO0_3 = cst[0, 48, 3]
-    MB00_3 = cst[0, 49, 3]
-    MB10_3 = cst[0, 50, 3]
+    MB0_3 = cst[0, 49, 3]
+    MU0_3 = cst[0, 50, 3]
     MH0_3 = cst[0, 52, 3]
     MD0_4 = cst[0, 47, 4]
     MO0_4 = cst[0, 48, 4]
-    MB00_4 = cst[0, 49, 4]
-    MB10_4 = cst[0, 50, 4]
+    MB0_4 = cst[0, 49, 4]
+    MU0_4 = cst[0, 50, 4]
     MH0_4 = cst[0, 52, 4]
     MD0_5 = cst[0, 47, 5]
     MO0_5 = cst[0, 48, 5]
-    MB00_5 = cst[0, 49, 5]
-    MB10_5 = cst[0, 50, 5]
+    MB0_5 = cst[0, 49, 5]
+    MU0_5 = cst[0, 50, 5]
     MH0_5 = cst[0, 52, 5]
     MHB0_0 = cst[0, 53, 0]
     MHB0_1 = cst[0, 53, 1]
-    MHB0_2 = cst[0, 53, 2]
     if sc[SC_MODAL_Z] != 0.0:  # where the last block left it: the same numbers as one block
         z0_0 = st[0, 16, 0]
         z0_1 = st[0, 16, 1]
@@ -482,12 +481,12 @@ def _modal_loop(cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx: 
         z0_4 = st[0, 16, 4]
         z0_5 = st[0, 16, 5]
     else:
-        z0_0 = (((cst[0, 60, 0] * s0_0 + cst[0, 60, 1] * s0_1) + (cst[0, 60, 2] * s0_2 + cst[0, 60, 3] * s0_3)) + (cst[0, 60, 4] * s0_4 + cst[0, 60, 5] * s0_5))
-        z0_1 = (((cst[0, 61, 0] * s0_0 + cst[0, 61, 1] * s0_1) + (cst[0, 61, 2] * s0_2 + cst[0, 61, 3] * s0_3)) + (cst[0, 61, 4] * s0_4 + cst[0, 61, 5] * s0_5))
-        z0_2 = (((cst[0, 62, 0] * s0_0 + cst[0, 62, 1] * s0_1) + (cst[0, 62, 2] * s0_2 + cst[0, 62, 3] * s0_3)) + (cst[0, 62, 4] * s0_4 + cst[0, 62, 5] * s0_5))
-        z0_3 = (((cst[0, 63, 0] * s0_0 + cst[0, 63, 1] * s0_1) + (cst[0, 63, 2] * s0_2 + cst[0, 63, 3] * s0_3)) + (cst[0, 63, 4] * s0_4 + cst[0, 63, 5] * s0_5))
-        z0_4 = (((cst[0, 64, 0] * s0_0 + cst[0, 64, 1] * s0_1) + (cst[0, 64, 2] * s0_2 + cst[0, 64, 3] * s0_3)) + (cst[0, 64, 4] * s0_4 + cst[0, 64, 5] * s0_5))
-        z0_5 = (((cst[0, 65, 0] * s0_0 + cst[0, 65, 1] * s0_1) + (cst[0, 65, 2] * s0_2 + cst[0, 65, 3] * s0_3)) + (cst[0, 65, 4] * s0_4 + cst[0, 65, 5] * s0_5))
+        z0_0 = (((cst[0, 60, 0] * s0_0 + cst[0, 60, 1] * s0_1) + (cst[0, 60, 2] * s0_2 + cst[0, 60, 3] * s0_3)) + (cst[0, 60, 4] * s0_4 + cst[0, 60, 5] * s0_5)) - MU0_0 * sc[SC_XB_PREV]
+        z0_1 = (((cst[0, 61, 0] * s0_0 + cst[0, 61, 1] * s0_1) + (cst[0, 61, 2] * s0_2 + cst[0, 61, 3] * s0_3)) + (cst[0, 61, 4] * s0_4 + cst[0, 61, 5] * s0_5)) - MU0_1 * sc[SC_XB_PREV]
+        z0_2 = (((cst[0, 62, 0] * s0_0 + cst[0, 62, 1] * s0_1) + (cst[0, 62, 2] * s0_2 + cst[0, 62, 3] * s0_3)) + (cst[0, 62, 4] * s0_4 + cst[0, 62, 5] * s0_5)) - MU0_2 * sc[SC_XB_PREV]
+        z0_3 = (((cst[0, 63, 0] * s0_0 + cst[0, 63, 1] * s0_1) + (cst[0, 63, 2] * s0_2 + cst[0, 63, 3] * s0_3)) + (cst[0, 63, 4] * s0_4 + cst[0, 63, 5] * s0_5)) - MU0_3 * sc[SC_XB_PREV]
+        z0_4 = (((cst[0, 64, 0] * s0_0 + cst[0, 64, 1] * s0_1) + (cst[0, 64, 2] * s0_2 + cst[0, 64, 3] * s0_3)) + (cst[0, 64, 4] * s0_4 + cst[0, 64, 5] * s0_5)) - MU0_4 * sc[SC_XB_PREV]
+        z0_5 = (((cst[0, 65, 0] * s0_0 + cst[0, 65, 1] * s0_1) + (cst[0, 65, 2] * s0_2 + cst[0, 65, 3] * s0_3)) + (cst[0, 65, 4] * s0_4 + cst[0, 65, 5] * s0_5)) - MU0_5 * sc[SC_XB_PREV]
     s1_0 = st[1, 6, 0]
     s1_1 = st[1, 6, 1]
     s1_2 = st[1, 6, 2]
@@ -496,37 +495,36 @@ def _modal_loop(cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx: 
     s1_5 = st[1, 6, 5]
     MD1_0 = cst[1, 47, 0]
     MO1_0 = cst[1, 48, 0]
-    MB01_0 = cst[1, 49, 0]
-    MB11_0 = cst[1, 50, 0]
+    MB1_0 = cst[1, 49, 0]
+    MU1_0 = cst[1, 50, 0]
     MH1_0 = cst[1, 52, 0]
     MD1_1 = cst[1, 47, 1]
     MO1_1 = cst[1, 48, 1]
-    MB01_1 = cst[1, 49, 1]
-    MB11_1 = cst[1, 50, 1]
+    MB1_1 = cst[1, 49, 1]
+    MU1_1 = cst[1, 50, 1]
     MH1_1 = cst[1, 52, 1]
     MD1_2 = cst[1, 47, 2]
     MO1_2 = cst[1, 48, 2]
-    MB01_2 = cst[1, 49, 2]
-    MB11_2 = cst[1, 50, 2]
+    MB1_2 = cst[1, 49, 2]
+    MU1_2 = cst[1, 50, 2]
     MH1_2 = cst[1, 52, 2]
     MD1_3 = cst[1, 47, 3]
     MO1_3 = cst[1, 48, 3]
-    MB01_3 = cst[1, 49, 3]
-    MB11_3 = cst[1, 50, 3]
+    MB1_3 = cst[1, 49, 3]
+    MU1_3 = cst[1, 50, 3]
     MH1_3 = cst[1, 52, 3]
     MD1_4 = cst[1, 47, 4]
     MO1_4 = cst[1, 48, 4]
-    MB01_4 = cst[1, 49, 4]
-    MB11_4 = cst[1, 50, 4]
+    MB1_4 = cst[1, 49, 4]
+    MU1_4 = cst[1, 50, 4]
     MH1_4 = cst[1, 52, 4]
     MD1_5 = cst[1, 47, 5]
     MO1_5 = cst[1, 48, 5]
-    MB01_5 = cst[1, 49, 5]
-    MB11_5 = cst[1, 50, 5]
+    MB1_5 = cst[1, 49, 5]
+    MU1_5 = cst[1, 50, 5]
     MH1_5 = cst[1, 52, 5]
     MHB1_0 = cst[1, 53, 0]
     MHB1_1 = cst[1, 53, 1]
-    MHB1_2 = cst[1, 53, 2]
     if sc[SC_MODAL_Z] != 0.0:  # where the last block left it: the same numbers as one block
         z1_0 = st[1, 16, 0]
         z1_1 = st[1, 16, 1]
@@ -535,19 +533,19 @@ def _modal_loop(cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx: 
         z1_4 = st[1, 16, 4]
         z1_5 = st[1, 16, 5]
     else:
-        z1_0 = (((cst[1, 60, 0] * s1_0 + cst[1, 60, 1] * s1_1) + (cst[1, 60, 2] * s1_2 + cst[1, 60, 3] * s1_3)) + (cst[1, 60, 4] * s1_4 + cst[1, 60, 5] * s1_5))
-        z1_1 = (((cst[1, 61, 0] * s1_0 + cst[1, 61, 1] * s1_1) + (cst[1, 61, 2] * s1_2 + cst[1, 61, 3] * s1_3)) + (cst[1, 61, 4] * s1_4 + cst[1, 61, 5] * s1_5))
-        z1_2 = (((cst[1, 62, 0] * s1_0 + cst[1, 62, 1] * s1_1) + (cst[1, 62, 2] * s1_2 + cst[1, 62, 3] * s1_3)) + (cst[1, 62, 4] * s1_4 + cst[1, 62, 5] * s1_5))
-        z1_3 = (((cst[1, 63, 0] * s1_0 + cst[1, 63, 1] * s1_1) + (cst[1, 63, 2] * s1_2 + cst[1, 63, 3] * s1_3)) + (cst[1, 63, 4] * s1_4 + cst[1, 63, 5] * s1_5))
-        z1_4 = (((cst[1, 64, 0] * s1_0 + cst[1, 64, 1] * s1_1) + (cst[1, 64, 2] * s1_2 + cst[1, 64, 3] * s1_3)) + (cst[1, 64, 4] * s1_4 + cst[1, 64, 5] * s1_5))
-        z1_5 = (((cst[1, 65, 0] * s1_0 + cst[1, 65, 1] * s1_1) + (cst[1, 65, 2] * s1_2 + cst[1, 65, 3] * s1_3)) + (cst[1, 65, 4] * s1_4 + cst[1, 65, 5] * s1_5))
+        z1_0 = (((cst[1, 60, 0] * s1_0 + cst[1, 60, 1] * s1_1) + (cst[1, 60, 2] * s1_2 + cst[1, 60, 3] * s1_3)) + (cst[1, 60, 4] * s1_4 + cst[1, 60, 5] * s1_5)) - MU1_0 * sc[SC_XB_PREV]
+        z1_1 = (((cst[1, 61, 0] * s1_0 + cst[1, 61, 1] * s1_1) + (cst[1, 61, 2] * s1_2 + cst[1, 61, 3] * s1_3)) + (cst[1, 61, 4] * s1_4 + cst[1, 61, 5] * s1_5)) - MU1_1 * sc[SC_XB_PREV]
+        z1_2 = (((cst[1, 62, 0] * s1_0 + cst[1, 62, 1] * s1_1) + (cst[1, 62, 2] * s1_2 + cst[1, 62, 3] * s1_3)) + (cst[1, 62, 4] * s1_4 + cst[1, 62, 5] * s1_5)) - MU1_2 * sc[SC_XB_PREV]
+        z1_3 = (((cst[1, 63, 0] * s1_0 + cst[1, 63, 1] * s1_1) + (cst[1, 63, 2] * s1_2 + cst[1, 63, 3] * s1_3)) + (cst[1, 63, 4] * s1_4 + cst[1, 63, 5] * s1_5)) - MU1_3 * sc[SC_XB_PREV]
+        z1_4 = (((cst[1, 64, 0] * s1_0 + cst[1, 64, 1] * s1_1) + (cst[1, 64, 2] * s1_2 + cst[1, 64, 3] * s1_3)) + (cst[1, 64, 4] * s1_4 + cst[1, 64, 5] * s1_5)) - MU1_4 * sc[SC_XB_PREV]
+        z1_5 = (((cst[1, 65, 0] * s1_0 + cst[1, 65, 1] * s1_1) + (cst[1, 65, 2] * s1_2 + cst[1, 65, 3] * s1_3)) + (cst[1, 65, 4] * s1_4 + cst[1, 65, 5] * s1_5)) - MU1_5 * sc[SC_XB_PREV]
     PX0_0 = cst[1, 66, 0]
     PX1_0 = cst[1, 67, 0]
     PX2_0 = cst[1, 68, 0]
     PX3_0 = cst[1, 69, 0]
     PX4_0 = cst[1, 70, 0]
     PX5_0 = cst[1, 71, 0]
-    PB0_0 = cst[1, 35, 0]
+    PB0_0 = cst[1, 51, 0]
     PB1_0 = cst[1, 36, 0]
     PB2_0 = cst[1, 37, 0]
     PB3_0 = cst[1, 38, 0]
@@ -557,7 +555,7 @@ def _modal_loop(cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx: 
     PX3_1 = cst[1, 69, 1]
     PX4_1 = cst[1, 70, 1]
     PX5_1 = cst[1, 71, 1]
-    PB0_1 = cst[1, 35, 1]
+    PB0_1 = cst[1, 51, 1]
     PB1_1 = cst[1, 36, 1]
     PB2_1 = cst[1, 37, 1]
     PB3_1 = cst[1, 38, 1]
@@ -567,7 +565,7 @@ def _modal_loop(cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx: 
     PX3_2 = cst[1, 69, 2]
     PX4_2 = cst[1, 70, 2]
     PX5_2 = cst[1, 71, 2]
-    PB0_2 = cst[1, 35, 2]
+    PB0_2 = cst[1, 51, 2]
     PB1_2 = cst[1, 36, 2]
     PB2_2 = cst[1, 37, 2]
     PB3_2 = cst[1, 38, 2]
@@ -577,7 +575,7 @@ def _modal_loop(cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx: 
     PX3_3 = cst[1, 69, 3]
     PX4_3 = cst[1, 70, 3]
     PX5_3 = cst[1, 71, 3]
-    PB0_3 = cst[1, 35, 3]
+    PB0_3 = cst[1, 51, 3]
     PB1_3 = cst[1, 36, 3]
     PB2_3 = cst[1, 37, 3]
     PB3_3 = cst[1, 38, 3]
@@ -608,34 +606,34 @@ def _modal_loop(cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx: 
     stat = sc[SC_STAT]
     cone = sc[SC_CONE] != 0.0
     while i < N:
-        f_t = ft[i]
-        f_n = fn[i]
-        x_b = xb[i]
-        if kidx[i] != K_NOMINAL or not (math.isfinite(f_t) and math.isfinite(f_n) and math.isfinite(x_b)):
+        k = np.uint64(i)
+        f_t = ft[k]
+        f_n = fn[k]
+        x_b = xb[k]
+        if kidx[k] != K_NOMINAL or not (math.isfinite(f_t) and math.isfinite(f_n) and math.isfinite(x_b)):
             break
         if f_n > 0.0 and abs(f_t) > omu * f_n + omm:
             break
-        vb = (x_b - xb_prev) / dt
-        e0 = f_t - ((((MH0_0 * z0_0 + MH0_1 * z0_1) + (MH0_2 * z0_2 + MH0_3 * z0_3)) + (MH0_4 * z0_4 + MH0_5 * z0_5)) + ((MHB0_0 * xb_prev + MHB0_1 * vb) + MHB0_2 * x_b))
-        t0_0 = (MD0_0 * z0_0 + MO0_0 * z0_1) + ((MB00_0 * xb_prev + MB10_0 * vb) + f_t)
-        t0_1 = (MD0_1 * z0_1 + MO0_1 * z0_0) + ((MB00_1 * xb_prev + MB10_1 * vb) + f_t)
-        t0_2 = (MD0_2 * z0_2 + MO0_2 * z0_3) + ((MB00_2 * xb_prev + MB10_2 * vb) + f_t)
-        t0_3 = (MD0_3 * z0_3 + MO0_3 * z0_2) + ((MB00_3 * xb_prev + MB10_3 * vb) + f_t)
-        t0_4 = (MD0_4 * z0_4 + MO0_4 * z0_5) + ((MB00_4 * xb_prev + MB10_4 * vb) + f_t)
-        t0_5 = (MD0_5 * z0_5 + MO0_5 * z0_4) + ((MB00_5 * xb_prev + MB10_5 * vb) + f_t)
+        e0 = f_t - ((((MH0_0 * z0_0 + MH0_1 * z0_1) + (MH0_2 * z0_2 + MH0_3 * z0_3)) + (MH0_4 * z0_4 + MH0_5 * z0_5)) + (MHB0_0 * xb_prev + MHB0_1 * x_b))
+        t0_0 = (MD0_0 * z0_0 + MO0_0 * z0_1) + (MB0_0 * xb_prev + f_t)
+        t0_1 = (MD0_1 * z0_1 + MO0_1 * z0_0) + (MB0_1 * xb_prev + f_t)
+        t0_2 = (MD0_2 * z0_2 + MO0_2 * z0_3) + (MB0_2 * xb_prev + f_t)
+        t0_3 = (MD0_3 * z0_3 + MO0_3 * z0_2) + (MB0_3 * xb_prev + f_t)
+        t0_4 = (MD0_4 * z0_4 + MO0_4 * z0_5) + (MB0_4 * xb_prev + f_t)
+        t0_5 = (MD0_5 * z0_5 + MO0_5 * z0_4) + (MB0_5 * xb_prev + f_t)
         z0_0 = t0_0
         z0_1 = t0_1
         z0_2 = t0_2
         z0_3 = t0_3
         z0_4 = t0_4
         z0_5 = t0_5
-        e1 = f_t - ((((MH1_0 * z1_0 + MH1_1 * z1_1) + (MH1_2 * z1_2 + MH1_3 * z1_3)) + (MH1_4 * z1_4 + MH1_5 * z1_5)) + ((MHB1_0 * xb_prev + MHB1_1 * vb) + MHB1_2 * x_b))
-        t1_0 = (MD1_0 * z1_0 + MO1_0 * z1_1) + ((MB01_0 * xb_prev + MB11_0 * vb) + f_t)
-        t1_1 = (MD1_1 * z1_1 + MO1_1 * z1_0) + ((MB01_1 * xb_prev + MB11_1 * vb) + f_t)
-        t1_2 = (MD1_2 * z1_2 + MO1_2 * z1_3) + ((MB01_2 * xb_prev + MB11_2 * vb) + f_t)
-        t1_3 = (MD1_3 * z1_3 + MO1_3 * z1_2) + ((MB01_3 * xb_prev + MB11_3 * vb) + f_t)
-        t1_4 = (MD1_4 * z1_4 + MO1_4 * z1_5) + ((MB01_4 * xb_prev + MB11_4 * vb) + f_t)
-        t1_5 = (MD1_5 * z1_5 + MO1_5 * z1_4) + ((MB01_5 * xb_prev + MB11_5 * vb) + f_t)
+        e1 = f_t - ((((MH1_0 * z1_0 + MH1_1 * z1_1) + (MH1_2 * z1_2 + MH1_3 * z1_3)) + (MH1_4 * z1_4 + MH1_5 * z1_5)) + (MHB1_0 * xb_prev + MHB1_1 * x_b))
+        t1_0 = (MD1_0 * z1_0 + MO1_0 * z1_1) + (MB1_0 * xb_prev + f_t)
+        t1_1 = (MD1_1 * z1_1 + MO1_1 * z1_0) + (MB1_1 * xb_prev + f_t)
+        t1_2 = (MD1_2 * z1_2 + MO1_2 * z1_3) + (MB1_2 * xb_prev + f_t)
+        t1_3 = (MD1_3 * z1_3 + MO1_3 * z1_2) + (MB1_3 * xb_prev + f_t)
+        t1_4 = (MD1_4 * z1_4 + MO1_4 * z1_5) + (MB1_4 * xb_prev + f_t)
+        t1_5 = (MD1_5 * z1_5 + MO1_5 * z1_4) + (MB1_5 * xb_prev + f_t)
         z1_0 = t1_0
         z1_1 = t1_1
         z1_2 = t1_2
@@ -670,31 +668,43 @@ def _modal_loop(cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx: 
         nb = min(nb + 1.0, 3.0)
         stat = max(stat, pred)
         cone = pred >= 1.0
-        residual[i] = e1
-        statistic[i] = stat
-        alarm[i] = on or cone
+        residual[k] = e1
+        statistic[k] = stat
+        alarm[k] = on or cone
         i += 1
         if on:
             sc[SC_LATCH] = 1.0
             break
-    st[0, 6, 0] = (((cst[0, 54, 0] * z0_0 + cst[0, 54, 1] * z0_1) + (cst[0, 54, 2] * z0_2 + cst[0, 54, 3] * z0_3)) + (cst[0, 54, 4] * z0_4 + cst[0, 54, 5] * z0_5))
-    st[0, 6, 1] = (((cst[0, 55, 0] * z0_0 + cst[0, 55, 1] * z0_1) + (cst[0, 55, 2] * z0_2 + cst[0, 55, 3] * z0_3)) + (cst[0, 55, 4] * z0_4 + cst[0, 55, 5] * z0_5))
-    st[0, 6, 2] = (((cst[0, 56, 0] * z0_0 + cst[0, 56, 1] * z0_1) + (cst[0, 56, 2] * z0_2 + cst[0, 56, 3] * z0_3)) + (cst[0, 56, 4] * z0_4 + cst[0, 56, 5] * z0_5))
-    st[0, 6, 3] = (((cst[0, 57, 0] * z0_0 + cst[0, 57, 1] * z0_1) + (cst[0, 57, 2] * z0_2 + cst[0, 57, 3] * z0_3)) + (cst[0, 57, 4] * z0_4 + cst[0, 57, 5] * z0_5))
-    st[0, 6, 4] = (((cst[0, 58, 0] * z0_0 + cst[0, 58, 1] * z0_1) + (cst[0, 58, 2] * z0_2 + cst[0, 58, 3] * z0_3)) + (cst[0, 58, 4] * z0_4 + cst[0, 58, 5] * z0_5))
-    st[0, 6, 5] = (((cst[0, 59, 0] * z0_0 + cst[0, 59, 1] * z0_1) + (cst[0, 59, 2] * z0_2 + cst[0, 59, 3] * z0_3)) + (cst[0, 59, 4] * z0_4 + cst[0, 59, 5] * z0_5))
+    u0_0 = z0_0 + MU0_0 * xb_prev
+    u0_1 = z0_1 + MU0_1 * xb_prev
+    u0_2 = z0_2 + MU0_2 * xb_prev
+    u0_3 = z0_3 + MU0_3 * xb_prev
+    u0_4 = z0_4 + MU0_4 * xb_prev
+    u0_5 = z0_5 + MU0_5 * xb_prev
+    st[0, 6, 0] = (((cst[0, 54, 0] * u0_0 + cst[0, 54, 1] * u0_1) + (cst[0, 54, 2] * u0_2 + cst[0, 54, 3] * u0_3)) + (cst[0, 54, 4] * u0_4 + cst[0, 54, 5] * u0_5))
+    st[0, 6, 1] = (((cst[0, 55, 0] * u0_0 + cst[0, 55, 1] * u0_1) + (cst[0, 55, 2] * u0_2 + cst[0, 55, 3] * u0_3)) + (cst[0, 55, 4] * u0_4 + cst[0, 55, 5] * u0_5))
+    st[0, 6, 2] = (((cst[0, 56, 0] * u0_0 + cst[0, 56, 1] * u0_1) + (cst[0, 56, 2] * u0_2 + cst[0, 56, 3] * u0_3)) + (cst[0, 56, 4] * u0_4 + cst[0, 56, 5] * u0_5))
+    st[0, 6, 3] = (((cst[0, 57, 0] * u0_0 + cst[0, 57, 1] * u0_1) + (cst[0, 57, 2] * u0_2 + cst[0, 57, 3] * u0_3)) + (cst[0, 57, 4] * u0_4 + cst[0, 57, 5] * u0_5))
+    st[0, 6, 4] = (((cst[0, 58, 0] * u0_0 + cst[0, 58, 1] * u0_1) + (cst[0, 58, 2] * u0_2 + cst[0, 58, 3] * u0_3)) + (cst[0, 58, 4] * u0_4 + cst[0, 58, 5] * u0_5))
+    st[0, 6, 5] = (((cst[0, 59, 0] * u0_0 + cst[0, 59, 1] * u0_1) + (cst[0, 59, 2] * u0_2 + cst[0, 59, 3] * u0_3)) + (cst[0, 59, 4] * u0_4 + cst[0, 59, 5] * u0_5))
     st[0, 16, 0] = z0_0
     st[0, 16, 1] = z0_1
     st[0, 16, 2] = z0_2
     st[0, 16, 3] = z0_3
     st[0, 16, 4] = z0_4
     st[0, 16, 5] = z0_5
-    st[1, 6, 0] = (((cst[1, 54, 0] * z1_0 + cst[1, 54, 1] * z1_1) + (cst[1, 54, 2] * z1_2 + cst[1, 54, 3] * z1_3)) + (cst[1, 54, 4] * z1_4 + cst[1, 54, 5] * z1_5))
-    st[1, 6, 1] = (((cst[1, 55, 0] * z1_0 + cst[1, 55, 1] * z1_1) + (cst[1, 55, 2] * z1_2 + cst[1, 55, 3] * z1_3)) + (cst[1, 55, 4] * z1_4 + cst[1, 55, 5] * z1_5))
-    st[1, 6, 2] = (((cst[1, 56, 0] * z1_0 + cst[1, 56, 1] * z1_1) + (cst[1, 56, 2] * z1_2 + cst[1, 56, 3] * z1_3)) + (cst[1, 56, 4] * z1_4 + cst[1, 56, 5] * z1_5))
-    st[1, 6, 3] = (((cst[1, 57, 0] * z1_0 + cst[1, 57, 1] * z1_1) + (cst[1, 57, 2] * z1_2 + cst[1, 57, 3] * z1_3)) + (cst[1, 57, 4] * z1_4 + cst[1, 57, 5] * z1_5))
-    st[1, 6, 4] = (((cst[1, 58, 0] * z1_0 + cst[1, 58, 1] * z1_1) + (cst[1, 58, 2] * z1_2 + cst[1, 58, 3] * z1_3)) + (cst[1, 58, 4] * z1_4 + cst[1, 58, 5] * z1_5))
-    st[1, 6, 5] = (((cst[1, 59, 0] * z1_0 + cst[1, 59, 1] * z1_1) + (cst[1, 59, 2] * z1_2 + cst[1, 59, 3] * z1_3)) + (cst[1, 59, 4] * z1_4 + cst[1, 59, 5] * z1_5))
+    u1_0 = z1_0 + MU1_0 * xb_prev
+    u1_1 = z1_1 + MU1_1 * xb_prev
+    u1_2 = z1_2 + MU1_2 * xb_prev
+    u1_3 = z1_3 + MU1_3 * xb_prev
+    u1_4 = z1_4 + MU1_4 * xb_prev
+    u1_5 = z1_5 + MU1_5 * xb_prev
+    st[1, 6, 0] = (((cst[1, 54, 0] * u1_0 + cst[1, 54, 1] * u1_1) + (cst[1, 54, 2] * u1_2 + cst[1, 54, 3] * u1_3)) + (cst[1, 54, 4] * u1_4 + cst[1, 54, 5] * u1_5))
+    st[1, 6, 1] = (((cst[1, 55, 0] * u1_0 + cst[1, 55, 1] * u1_1) + (cst[1, 55, 2] * u1_2 + cst[1, 55, 3] * u1_3)) + (cst[1, 55, 4] * u1_4 + cst[1, 55, 5] * u1_5))
+    st[1, 6, 2] = (((cst[1, 56, 0] * u1_0 + cst[1, 56, 1] * u1_1) + (cst[1, 56, 2] * u1_2 + cst[1, 56, 3] * u1_3)) + (cst[1, 56, 4] * u1_4 + cst[1, 56, 5] * u1_5))
+    st[1, 6, 3] = (((cst[1, 57, 0] * u1_0 + cst[1, 57, 1] * u1_1) + (cst[1, 57, 2] * u1_2 + cst[1, 57, 3] * u1_3)) + (cst[1, 57, 4] * u1_4 + cst[1, 57, 5] * u1_5))
+    st[1, 6, 4] = (((cst[1, 58, 0] * u1_0 + cst[1, 58, 1] * u1_1) + (cst[1, 58, 2] * u1_2 + cst[1, 58, 3] * u1_3)) + (cst[1, 58, 4] * u1_4 + cst[1, 58, 5] * u1_5))
+    st[1, 6, 5] = (((cst[1, 59, 0] * u1_0 + cst[1, 59, 1] * u1_1) + (cst[1, 59, 2] * u1_2 + cst[1, 59, 3] * u1_3)) + (cst[1, 59, 4] * u1_4 + cst[1, 59, 5] * u1_5))
     st[1, 16, 0] = z1_0
     st[1, 16, 1] = z1_1
     st[1, 16, 2] = z1_2

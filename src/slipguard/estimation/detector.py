@@ -88,14 +88,14 @@ from slipguard.estimation._layout import (
     ROW_H,
     ROW_HB,
     ROW_K,
-    ROW_MB0,
-    ROW_MB1,
+    ROW_MB,
     ROW_MD,
     ROW_MH,
     ROW_MHB,
-    ROW_MK,
     ROW_MO,
+    ROW_MPB,
     ROW_MPX,
+    ROW_MU,
     ROW_MV,
     ROW_MVI,
     ROW_P,
@@ -354,7 +354,11 @@ def modal_form(c: NDArray[np.float64], m: int, dt: float) -> float:
     real block ``[[a, b], [-b, a]]`` of the states ``vr, vi`` (the real and
     imaginary parts of its eigenvector), two real modes a diagonal block.
     Each modal state is scaled so that ``ft`` enters it with coefficient 1.
-    The batch loop then costs 4 products a modal state rather than 10; it is
+    With ``vb = (xb - xb_prev) / dt`` its inputs are ``xb_prev``, ``xb``
+    and ``ft``; shifted by its ``xb`` term, ``w = z - gamma xb``, it keeps
+    two, ``w+ = A w + delta xb_prev + ft`` with ``delta = A gamma + beta``.
+    The batch loop then costs 3 products a modal state rather than 10 (and
+    no division), the innovation 8 rather than 12; it is
     used only when ``V`` is well conditioned, measured with its columns of
     unit length in coordinates scaled by the steady posterior standard
     deviations (where the states are of one size), when ``V^-1 Phi V``
@@ -377,7 +381,7 @@ def modal_form(c: NDArray[np.float64], m: int, dt: float) -> float:
         rows are then left zero).
     """
     phi = c[ROW_PHI : ROW_PHI + m, :m].T
-    for r in (ROW_MD, ROW_MO, ROW_MB0, ROW_MB1, ROW_MK, ROW_MH, ROW_MHB):
+    for r in (ROW_MD, ROW_MO, ROW_MB, ROW_MU, ROW_MPB, ROW_MH, ROW_MHB):
         c[r] = 0.0
     c[ROW_MV : ROW_MPX + NMAX] = 0.0
     # in coordinates scaled by the posterior standard deviations (the states span ten decades in their units)
@@ -424,13 +428,25 @@ def modal_form(c: NDArray[np.float64], m: int, dt: float) -> float:
     idx = np.arange(m)
     c[ROW_MD, :m] = A[idx, idx]
     c[ROW_MO, :m] = [A[i, i ^ 1] if (i ^ 1) < m else 0.0 for i in range(m)]
-    # the dense recursion's inputs with xb = xb_prev + dt vb; ft's coefficients are 1 (ROW_MK, for the record)
-    c[ROW_MB0, :m], c[ROW_MB1, :m], c[ROW_MK, :m] = Vi @ (g0 + gx), Vi @ (g1 + dt * gx), 1.0
-    c[ROW_MH, :m] = c[ROW_H, :m] @ V
-    c[ROW_MHB, :3] = [c[ROW_HB, 0], c[ROW_HB, 1] + c[ROW_DSR, COL_D1], c[ROW_DSR, COL_D0]]
+    # with vb = (xb - xb_prev) / dt: z+ = A z + beta xb_prev + gamma xb + ft; shifted, w = z - gamma xb:
+    # w+ = A w + delta xb_prev + ft (ft's coefficients are 1)
+    beta, gamma = Vi @ (g0 - g1 / dt), Vi @ (g1 / dt + gx)
+    Ab = np.zeros((m, m))
+    Ab[idx, idx] = c[ROW_MD, :m]
+    for i in range(m):
+        if (i ^ 1) < m:
+            Ab[i, i ^ 1] = c[ROW_MO, i]
+    c[ROW_MB, :m] = Ab @ gamma + beta
+    c[ROW_MU, :m] = gamma
+    H = c[ROW_H, :m] @ V
+    hv = c[ROW_HB, 1] + c[ROW_DSR, COL_D1]  # the innovation's coefficient of vb
+    c[ROW_MH, :m] = H
+    c[ROW_MHB, :2] = [H @ gamma + c[ROW_HB, 0] - hv / dt, c[ROW_DSR, COL_D0] + hv / dt]
     c[ROW_MV : ROW_MV + m, :m] = V
     c[ROW_MVI : ROW_MVI + m, :m] = Vi
-    c[ROW_MPX : ROW_MPX + m, :NPRED] = V.T @ c[ROW_PX : ROW_PX + m, :NPRED]
+    px = V.T @ c[ROW_PX : ROW_PX + m, :NPRED]
+    c[ROW_MPX : ROW_MPX + m, :NPRED] = px
+    c[ROW_MPB, :NPRED] = c[ROW_PB, :NPRED] + gamma @ px
     return cond
 
 
@@ -1073,6 +1089,11 @@ class _KFEngine:
         """:func:`_kernel.run` over a block, carrying this engine's state (as ``update`` per sample)."""
         d = self.design
         n = len(ft)
+        ft, fn, xb = (
+            np.ascontiguousarray(ft),
+            np.ascontiguousarray(fn),
+            np.ascontiguousarray(xb),
+        )  # as the kernel takes them
         _jit.for_size(n, "detection")
         if t is None:
             kidx, dtv = np.zeros(n, dtype=np.int32), np.zeros(1)
@@ -1636,8 +1657,11 @@ def _arrays(
     NDArray[np.float64],
     tuple[float, float],
 ]:
-    """The log's columns t, ft, fn, base, its intervals ``np.diff(t)`` and their :func:`_span`, checked."""
-    t, ft, fn, base = log.t, log.ft, log.fn, log.base
+    """The log's columns t, ft, fn, base, its intervals ``np.diff(t)`` and their :func:`_span`, checked.
+
+    The columns are contiguous (copied where they are not), as the kernel takes them.
+    """
+    t, ft, fn, base = (np.ascontiguousarray(x) for x in (log.t, log.ft, log.fn, log.base))
     if not (t.ndim == ft.ndim == fn.ndim == base.ndim == 1 and len(t) == len(ft) == len(fn) == len(base)):
         msg = "the log's columns t, ft, fn, base must be 1-D and of one length"
         raise EstimationError(msg)
