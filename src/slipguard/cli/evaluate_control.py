@@ -29,8 +29,8 @@ def add_control_arguments(parser: argparse.ArgumentParser) -> None:
         "--controllers",
         default="kf,increase-only,cone,constant",
         metavar="LIST",
-        help="comma-separated grip controllers, among kf, increase-only, cone, constant "
-        "(default kf,increase-only,cone,constant)",
+        help="comma-separated grip controllers, among kf, kf-velocity (the KF law with its term on the estimated "
+        "sliding velocity, docs/control.md), increase-only, cone, constant (default kf,increase-only,cone,constant)",
     )
     g.add_argument(
         "--mu",

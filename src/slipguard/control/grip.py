@@ -72,6 +72,8 @@ __all__ = [
     "fn_plausible",
     "ft_plausible",
     "isolated_jump",
+    "velocity_grip",
+    "VelocityGripController",
 ]
 
 
@@ -432,6 +434,45 @@ def isolated_jump(before: float, rate: float, z: float, z_next: float, dt: float
     return abs(z - (before + rate * dt)) > jump and abs(z_next - (before + 2.0 * rate * dt)) < 0.5 * jump
 
 
+def velocity_grip(velocity: float, mass: float, stop_time: float, mu: float, delta: float, cap: float) -> float:
+    """Grip to add while the contact slides at ``velocity``, so that the slide stops within ``stop_time``, N.
+
+    A free object sliding at ``v`` relative to the pad stops within ``T``
+    when the friction exceeds the load by ``M |v| / T`` (a constant
+    deceleration ``|v| / T``).  The friction rises by ``mu`` per newton of
+    grip, so the grip must rise by ``M |v| / (mu T)`` above what holds the
+    load, with the law's margin ``(1 + delta)``.  The force margin is
+    bounded by ``cap`` (N: the load held before the slip, so that an
+    estimate gone wild asks at most for a friction of twice the load)::
+
+        (1 + delta) * min(M |v| / T, cap) / mu
+
+    The gain is ``(1 + delta) M / (mu T)`` N per m/s.  Exactly 0.0 when
+    ``v`` is 0 or NaN, or when the inputs cannot give a number (a fixed or
+    massless object, ``T`` or ``mu`` not > 0).
+
+    Parameters
+    ----------
+    velocity : float
+        Estimated relative sliding velocity, m/s (its magnitude is used).
+    mass : float
+        Object mass M, kg.
+    stop_time : float
+        Time T in which the slide is to stop, s.
+    mu : float
+        Friction coefficient the grip acts through.
+    delta : float
+        Margin of the grip law.
+    cap : float
+        Largest force margin asked for, N.
+    """
+    if not (
+        math.isfinite(velocity) and velocity != 0.0 and math.isfinite(mass) and mass > 0 and stop_time > 0 and mu > 0
+    ):
+        return 0.0
+    return (1.0 + delta) * min(mass * abs(velocity) / stop_time, max(cap, 0.0)) / mu
+
+
 def fn_plausible(fn: float, lo: float, hi: float, rel: float, tol: float) -> bool:
     """Whether a measured normal force can come from an actuator last seen between ``lo`` and ``hi``.
 
@@ -555,6 +596,20 @@ class GripSettings:
         than this from the tracker's prediction (N) while the next sample is
         back within half of it of the trend before, was a spike: the episode
         is undone at that next sample (:func:`isolated_jump`).
+    velocity_term : bool
+        Close the loop on the sliding observer's velocity estimate
+        (:mod:`slipguard.estimation.sliding`): while a slip episode is open
+        and the observer, started at this slip, says the contact slides at
+        ``v`` (m/s), the command gets :func:`velocity_grip` on top (N), the
+        grip that stops the slide within ``stop_time``: ``(1 + delta)
+        min(M |v| / T, F_hold) / mu``, with ``mu = min(mu_hat, |ft| / fn)``
+        (a sliding contact transmits ``mu fn``).  Off by default:
+        measured in docs/control.md ("A term on the sliding velocity"), it
+        lowers the slip on one public run at a grip cost there.
+    stop_time : float, optional
+        The time T in which the velocity term asks the slide to stop, s
+        (default: the lead time, :func:`lead_time`: how long the command
+        takes to become grip).
     """
 
     delta: float = 0.2
@@ -582,6 +637,8 @@ class GripSettings:
     outlier_tol: float = 0.5
     spike_max: int = 3
     spike_jump: float = 0.25
+    velocity_term: bool = False
+    stop_time: float | None = None
 
 
 class GripController:
@@ -636,6 +693,11 @@ class GripController:
         samples longer than the bridge), ``restarts`` (detector restarts
         after a gap longer than ``reinit_gap``) and ``late`` (samples whose
         time was not after the latest one, ignored).
+    slip_velocity : float
+        With ``settings.velocity_term``: the sliding observer's velocity
+        estimate at the last usable sample, m/s (0 while stuck).
+    velocity_boost : float
+        The grip the velocity term added to the last command, N (0 when off).
 
     Notes
     -----
@@ -690,6 +752,17 @@ class GripController:
         self.alarm = False
         self.episode = False
         self.faults = {"lost": 0, "outliers": 0, "gaps": 0, "restarts": 0, "late": 0}
+        # the velocity term (settings.velocity_term): its estimate, its grip, the tick the observer's present sliding
+        # stretch began and the tick the present slip episode opened; a stretch that began more than the observer's
+        # lookback (plus a sample) before the episode is not this slip's
+        self.slip_velocity, self.velocity_boost = 0.0, 0.0
+        self._slide_tick, self._open_tick, self._sliding_was = -1, 0, False
+        self._stop = self.lead if s.stop_time is None else float(s.stop_time)
+        self._fresh = 0
+        if s.velocity_term:
+            from slipguard.estimation.sliding import SlidingSettings
+
+            self._fresh = int(round(SlidingSettings().lookback * self.rate)) + 1
         self._n_esc = max(int(round(s.escalate * self.rate)), 1)
         self._n_min = max(int(round(s.min_episode * self.rate)), 1)
         self._level, self._rate = math.nan, 0.0
@@ -756,7 +829,14 @@ class GripController:
     def _new_detector(self) -> Any:
         from slipguard.estimation.detector import SlipDetector
 
-        return SlipDetector(self.contact, rate=self.rate, mu=self.mu0, method=self.method, noise=self._noise)
+        return SlipDetector(
+            self.contact,
+            rate=self.rate,
+            mu=self.mu0,
+            method=self.method,
+            noise=self._noise,
+            sliding=self.settings.velocity_term,
+        )
 
     # -- the sensor feed
 
@@ -842,6 +922,11 @@ class GripController:
         residual, _, alarm = self.detector.update(ft, fn, base, now - self.delay * self.dt)
         onset = bool(alarm) and not self.alarm
         self.residual, self.alarm = float(residual), bool(alarm)
+        if self.settings.velocity_term:
+            on = bool(self.detector.sliding)
+            if on and not self._sliding_was:
+                self._slide_tick = self._tick
+            self._sliding_was, self.slip_velocity = on, float(self.detector.slip_velocity)
         act, s = self.actuator, self.settings
         if math.isnan(self._fn_start):
             self._fn_start = min(max(fn, act.fn_min), act.fn_max)
@@ -891,6 +976,7 @@ class GripController:
         """A slip announced: remember the load, raise the grip at once."""
         s = self.settings
         if not self.episode:
+            self._open_tick = self._tick
             self.episode, self._age, self._short = True, 0, 0
             self._mu_before, self._readings = self.mu_hat, []
             self._hold = max(self._hold, self._peak)
@@ -957,7 +1043,38 @@ class GripController:
         target = grip_target(need, self.mu_hat, s.delta, act.fn_min, act.fn_max)
         if math.isnan(self.residual) and math.isfinite(self._fn_start):
             target = max(target, self._fn_start)  # the detector is still learning the noise: hold the grasp
+        if s.velocity_term:
+            return self._velocity_term(max(target, self._floor))
         return max(target, self._floor)
+
+    def _observed(self) -> bool:
+        """Whether the velocity term's observer says that this slip slides now (``settings.velocity_term``)."""
+        return (
+            self.settings.velocity_term
+            and self.episode
+            and self._sliding_was
+            and self._slide_tick >= self._open_tick - self._fresh
+            and self._mu_known
+        )
+
+    def _velocity_term(self, target: float) -> float:
+        """``target`` (N) raised by :func:`velocity_grip` while this slip's sliding is estimated (docs/control.md)."""
+        self.velocity_boost = 0.0
+        if not self._observed():
+            return target
+        if self.contact.fixed_object:
+            return target  # a driven finger's slide is not stopped by friction on an object that cannot move
+        s = self.settings
+        # while it slides the contact transmits |ft| = mu fn: the coefficient the grip acts through now (mu_hat may
+        # be that of a surface that just turned slippery, relearned only once a window shows the ratio)
+        mu = self.mu_hat
+        if self._fn_valid > 0 and math.isfinite(self._level):
+            mu = min(mu, max(abs(self._level) / self._fn_valid, s.mu_floor))
+        extra = velocity_grip(self.slip_velocity, self.contact.object_mass, self._stop, mu, s.delta, self._hold)
+        if extra == 0.0:
+            return target
+        self.velocity_boost = extra
+        return min(target + extra, self.actuator.fn_max)
 
     def update(self, ft: float, fn: float, base: float = 0.0, t: float | None = None) -> float:
         """One sample: the normal force command, N.
@@ -1030,3 +1147,28 @@ class GripController:
             self._cmd = release_limit(self._cmd, target, self.settings.release_rate, self.dt)
         self._cmds.append(self._cmd)
         return self._cmd
+
+
+class VelocityGripController(GripController):
+    """:class:`GripController` with its velocity term on (``settings.velocity_term``; controller ``kf-velocity``).
+
+    The term and its measurement are in docs/control.md ("A term on the
+    sliding velocity").
+
+    Parameters
+    ----------
+    contact : Contact
+        The contact's model parameters (for the detector and its sliding observer).
+    settings : GripSettings, optional
+        Gains of the law (default :class:`GripSettings`), used with ``velocity_term=True``.
+    **kwargs
+        The other parameters of :class:`GripController` (``rate`` in Hz, ``mu``,
+        ``actuator``, ``delay`` in samples, ...).
+    """
+
+    def __init__(self, contact: Contact, *, settings: GripSettings | None = None, **kwargs: Any) -> None:
+        import dataclasses
+
+        super().__init__(
+            contact, settings=dataclasses.replace(settings or GripSettings(), velocity_term=True), **kwargs
+        )

@@ -29,16 +29,19 @@ __all__ = [
     "resolve_controller",
 ]
 
-#: the controllers by name (the KF law and the three baselines) -> (module, class), imported on first use so that
-#: the command line's parsers can name them without importing numpy
+#: the controllers by name (the KF law, the KF law with its velocity term, and the three baselines) -> (module,
+#: class), imported on first use so that the command line's parsers can name them without importing numpy
 _CLASSES = {
     "kf": ("slipguard.control.grip", "GripController"),
+    "kf-velocity": ("slipguard.control.grip", "VelocityGripController"),
     "constant": ("slipguard.control.baselines", "ConstantGrip"),
     "increase-only": ("slipguard.control.baselines", "IncreaseOnlyGrip"),
     "cone": ("slipguard.control.baselines", "ConeGrip"),
 }
 #: the names of the controllers, in the order the tables list them
 CONTROLLER_NAMES = tuple(_CLASSES)
+#: the controllers that are the KF law (told the sensor's delay; may measure mu with a dither)
+_KF_LAWS = ("kf", "kf-velocity")
 
 
 def __getattr__(name: str) -> Any:
@@ -125,10 +128,10 @@ def resolve_controller(
     """
     if isinstance(controller, str):
         check_controller(controller)
-        if mu is None and not (controller == "kf" and kwargs.get("dither")):
+        if mu is None and not (controller in _KF_LAWS and kwargs.get("dither")):
             msg = f"the controller {controller!r} is given by name, so it needs the friction estimate mu"
             raise EstimationError(msg)
-        if controller == "kf" and scenario.sensor.delay:
+        if controller in _KF_LAWS and scenario.sensor.delay:
             kwargs.setdefault("delay", scenario.sensor.delay)
         built: Controller = make_controller(
             controller, scenario.contact, rate=scenario.sensor.rate, mu=mu, actuator=scenario.actuator, **kwargs
