@@ -243,7 +243,7 @@ def _bad_controllers(scenario: Scenario) -> dict[str, tuple[Any, str, str]]:
         "a-number": (
             42,
             "kf",
-            r"controller must be a name \(kf, constant, increase-only, cone\) or a factory "
+            r"controller must be a name \(kf, kf-velocity, constant, increase-only, cone\) or a factory "
             "called with each point's Scenario that returns a fresh controller; got int",
         ),
         "a-method": (
