@@ -129,3 +129,11 @@ def test_lost_samples_leave_the_term_finite_and_bounded() -> None:
     out = ctl.update(math.nan, math.nan, 0.0)
     assert math.isfinite(out) and ctl.faults["lost"] == lost + 1
     assert ctl.velocity_boost == boost  # a lost sample changes nothing of the term
+
+
+def test_the_bench_times_both_controllers() -> None:
+    from slipguard.bench.control import run
+
+    (row,) = run(quick=True)
+    assert row.value > 0 and row.floor is not None and row.floor > 0
+    assert row.vs_floor == pytest.approx(row.value / row.floor)

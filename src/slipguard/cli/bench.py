@@ -37,7 +37,7 @@ example:
   slipguard bench --quick --only detector"""
 
 #: benchmark modules of slipguard.bench, in the order they run
-BENCHES = ("simulator", "detector", "sliding", "identification", "logs", "startup")
+BENCHES = ("simulator", "detector", "sliding", "control", "identification", "logs", "startup")
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
