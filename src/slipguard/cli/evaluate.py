@@ -9,10 +9,11 @@ stand-in friction estimate (mu_d lowered by 2 %) and force only.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 from pathlib import Path
 
-from slipguard.cli.evaluate_control import add_control_arguments, run_control_cli
+from slipguard.cli.evaluate_control import add_control_arguments, faults_from_args, run_control_cli
 from slipguard.engines import ENGINES
 from slipguard.errors import EstimationError
 from slipguard.evaluation.suite import SETTINGS, evaluate, format_sliding_table, format_table, json_rows
@@ -22,7 +23,10 @@ DESCRIPTION = """\
 Simulate each scenario (files, folders, built-in names, or builtin for all
 of them), give the detectors only t, ft, fn, base, score them against the
 ground truth (docs/format.md) and print one table per setting: with the
-stand-in friction estimate (mu_d lowered by 2 %) and force only.  Columns:
+stand-in friction estimate (mu_d lowered by 2 %) and force only.  With
+--dropout, --gaps or --spikes the detectors see those sensor faults (lost
+samples NaN, spikes added to ft and fn) and are scored against the true
+slips all the same.  Columns:
 events found, median and 95th-percentile delay (ms, negative: before the
 slip), false alarms per minute.  Then, per setting, the sliding state,
 velocity and displacement estimated behind the kf alarm (docs/detection.md,
@@ -125,23 +129,44 @@ def run(args: argparse.Namespace) -> int:
         if v is not None and flag != "dither_amplitude" and getattr(args, "control", False):
             msg = f"{name} is an option of the dithered detection (--dither without --control)"
             raise EstimationError(msg)
+    control = getattr(args, "control", False)
+    faults = faults_from_args(args)
+    if args.dither and (faults is not None or args.delay is not None):
+        msg = (
+            "--dropout, --gaps, --spikes and --delay are not injected into the dithered runs "
+            "(--dither): leave them out, or score the detectors or controllers without --dither"
+        )
+        raise EstimationError(msg)
     if args.dither:
         return _run_dither(args)
-    if getattr(args, "control", False):
+    if control:
         return run_control_cli(args)
+    for flag, given in (
+        ("--delay", args.delay is not None),
+        ("--mu", args.mu is not None),
+        ("--explore", args.explore),
+    ):
+        if given:
+            msg = (
+                f"{flag} is an option of --control (the closed loop); the detectors are scored with each "
+                "scenario's mu_d lowered by 2 % and with no sensor delay"
+            )
+            raise EstimationError(msg)
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
     if not methods:
         msg = "--methods is empty"
         raise EstimationError(msg)
     settings = SETTINGS if args.setting == "both" else (args.setting,)
-    rows = evaluate(args.suite, methods, settings, engine=args.engine)
+    rows = evaluate(args.suite, methods, settings, engine=args.engine, faults=faults)
     if args.engine != "lugre":
         print(f"# runs simulated on {args.engine} (docs/foreign-contacts.md)\n")
-    print("\n\n".join(format_table(rows, s) for s in settings))
+    print("\n\n".join(format_table(rows, s, faults) for s in settings))
     behind = "kf" if "kf" in methods else methods[0]
     print("\n\n" + "\n\n".join(format_sliding_table(rows, s, _label_of(behind, s)) for s in settings))
     if args.json:
-        Path(args.json).write_text(json.dumps(json_rows(rows), indent=1) + "\n", encoding="utf-8")
+        extra = {} if faults is None else {"faults": dataclasses.asdict(faults)}
+        out = [{**r, **extra} for r in json_rows(rows)]
+        Path(args.json).write_text(json.dumps(out, indent=1) + "\n", encoding="utf-8")
     return 0
 
 

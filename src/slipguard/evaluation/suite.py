@@ -26,6 +26,7 @@ from slipguard.estimation.methods import SUITE_METHODS
 from slipguard.evaluation.scores import DetectionScore, SlidingScore, pool_sliding, score_detection, score_sliding
 from slipguard.scenario import Contact, Scenario, builtin_names, load_scenario
 from slipguard.sim import Run, simulate_many
+from slipguard.sim.closed_loop import SensorFaults, fault_masks
 
 __all__ = [
     "MU_FACTOR",
@@ -34,6 +35,7 @@ __all__ = [
     "evaluate_runs",
     "evaluate",
     "summarise",
+    "faulty_log",
     "format_table",
     "format_sliding_table",
     "json_rows",
@@ -70,12 +72,44 @@ def _label(method: str, setting: str) -> str:
     return "cone (oracle)" if method == "cone" and setting == "force" else method
 
 
+def faulty_log(run: Run, faults: SensorFaults | None = None) -> tuple[dict[str, Any], int, int]:
+    """What the detectors are given of a run: ``t, ft, fn, base``, with sensor faults injected into the forces.
+
+    Lost samples (dropouts and gaps) are NaN in ft and fn, spikes are added
+    to both (:func:`~slipguard.sim.closed_loop.fault_masks`, drawn from
+    ``faults.seed`` at the scenario's sensor rate, as in the closed loop);
+    the base, which the robot knows, and the ground truth are untouched.
+
+    Parameters
+    ----------
+    run : Run
+        A simulated run.
+    faults : SensorFaults, optional
+        The faults (default: none).
+
+    Returns
+    -------
+    log : dict
+        Columns ``t`` (s), ``ft``, ``fn`` (N) and ``base`` (m).
+    lost, spikes : int
+        How many samples were lost, and spiked.
+    """
+    log: dict[str, Any] = {"t": run.t, "ft": run.ft, "fn": run.fn, "base": run.base}
+    if faults is None or not faults.any:
+        return log, 0, 0
+    lost, spike_t, spike_n = fault_masks(faults, len(run.t), run.scenario.sensor.rate)
+    log["ft"] = np.where(lost, np.nan, run.ft + spike_t)
+    log["fn"] = np.where(lost, np.nan, run.fn + spike_n)
+    return log, int(lost.sum()), int(np.count_nonzero(spike_t))
+
+
 def evaluate_runs(
     runs: Sequence[Run],
     methods: Sequence[str] = SUITE_METHODS,
     setting: str = "mu",
     contact_of: Callable[[Contact], Contact] | None = None,
     settings: DetectorSettings | None = None,
+    faults: SensorFaults | None = None,
 ) -> list[dict[str, object]]:
     """Score every method on every run.
 
@@ -92,12 +126,16 @@ def evaluate_runs(
         parameter errors); default: the true one.
     settings : DetectorSettings, optional
         Tuning of ``kf``.
+    faults : SensorFaults, optional
+        Sensor faults injected into what the detectors see (:func:`faulty_log`);
+        the alarms are scored against the run's true slips all the same.
 
     Returns
     -------
     list of dict
         Per scenario and method: ``scenario, method, setting, events,
-        detected, delays (s), false_alarms, minutes``, and ``sliding``: the
+        detected, delays (s), false_alarms, minutes``, ``lost_samples`` and
+        ``spikes`` (the faults injected), and ``sliding``: the
         :class:`~slipguard.evaluation.scores.SlidingScore` of the sliding
         observer behind the method's alarm; for ``kf`` also
         ``sliding_baseline``, that of the residual integrator
@@ -110,7 +148,7 @@ def evaluate_runs(
     for run in runs:
         contact = run.scenario.contact
         given = contact if contact_of is None else contact_of(contact)
-        log = {"t": run.t, "ft": run.ft, "fn": run.fn, "base": run.base}
+        log, lost, spikes = faulty_log(run, faults)
         mu = MU_FACTOR * contact.mu_d if setting == "mu" else None
         events = run.events()
         d = run.data
@@ -123,6 +161,8 @@ def evaluate_runs(
                 "method": _label(method, setting),
                 "setting": setting,
                 **score.as_dict(),
+                "lost_samples": lost,
+                "spikes": spikes,
             }
             row["sliding"] = score_sliding(result.sliding, result.slip_velocity, result.slip_displacement, *truth)
             if method == "kf":
@@ -139,6 +179,7 @@ def evaluate(
     methods: Sequence[str] = SUITE_METHODS,
     settings_list: Sequence[str] = SETTINGS,
     engine: str = "lugre",
+    faults: SensorFaults | None = None,
 ) -> list[dict[str, object]]:
     """Simulate a suite and score every method in every setting (see :func:`evaluate_runs`).
 
@@ -153,6 +194,8 @@ def evaluate(
     engine : {"lugre", "mujoco"}
         The simulator of the runs (:func:`slipguard.simulate`); the detectors
         are given the scenario's contact either way.
+    faults : SensorFaults, optional
+        Sensor faults injected into what the detectors see (:func:`faulty_log`).
 
     Returns
     -------
@@ -166,7 +209,7 @@ def evaluate(
     runs = simulate_many(expand_suite(suite), engine=engine)
     rows: list[dict[str, object]] = []
     for setting in settings_list:
-        rows.extend(evaluate_runs(runs, methods, setting))
+        rows.extend(evaluate_runs(runs, methods, setting, faults=faults))
     return rows
 
 
@@ -193,8 +236,8 @@ def _line(name: str, method: str, s: DetectionScore) -> str:
     )
 
 
-def format_table(rows: Sequence[dict[str, object]], setting: str) -> str:
-    """The table of one setting: per scenario and method, then a total per method."""
+def format_table(rows: Sequence[dict[str, object]], setting: str, faults: SensorFaults | None = None) -> str:
+    """The table of one setting: per scenario and method, then a total per method (and the faults injected)."""
     rows = [r for r in rows if r["setting"] == setting]
     title = "with mu_hat = 0.98 mu_d" if setting == "mu" else "force only (no mu_hat)"
     head = f"{'scenario':24s} {'method':14s} {'events':>6s} {'found':>5s} {'med ms':>7s} {'p95 ms':>7s} {'FA/min':>8s}"
@@ -205,6 +248,15 @@ def format_table(rows: Sequence[dict[str, object]], setting: str) -> str:
     lines.append("-" * len(head))
     for m in methods:
         lines.append(_line("TOTAL", m, summarise([r for r in rows if r["method"] == m])))
+    if faults is not None and faults.any and rows:
+        lost = sorted({int(str(r.get("lost_samples", 0))) for r in rows})
+        spikes = sorted({int(str(r.get("spikes", 0))) for r in rows})
+        lines.append(
+            f"sensor faults in what the detectors see (seed {faults.seed}): dropout {100 * faults.dropout:g} %, "
+            f"{faults.gap_rate:g} gaps/s of {1e3 * faults.gap_length:g} ms, spikes {100 * faults.spike_rate:g} % "
+            f"of +-{faults.spike_size:g} N; lost samples per run {lost[0]}-{lost[-1]}, spikes per run "
+            f"{spikes[0]}-{spikes[-1]}"
+        )
     return "\n".join(lines)
 
 
