@@ -152,9 +152,12 @@ def run(args: argparse.Namespace) -> int:
     if log.t_start >= EPOCH_MIN:  # lost samples are in the fault report below
         print(f"slipguard detect: {shift_note(log.source, log.t_start)}", file=sys.stderr)
     extra = {} if args.dither_frequency is None else {"dither_frequency": args.dither_frequency}
-    result = detect(
-        log, contact, mu=args.mu, method=args.method, noise=args.noise, timing=args.timing, sliding=True, **extra
-    )
+    try:
+        result = detect(
+            log, contact, mu=args.mu, method=args.method, noise=args.noise, timing=args.timing, sliding=True, **extra
+        )
+    except EstimationError as exc:  # what the log's data make impossible: say which file
+        raise _of_file(args.log, exc) from exc
     columns = {
         "t": result.t,
         "residual": result.residual,
@@ -175,7 +178,7 @@ def run(args: argparse.Namespace) -> int:
         report.add_dither(result.mu_hat, result.tellable)
         report.fn_amplitude = result.dither_amplitude or 0.0
     report.print_head(args, f"{len(result)} samples", result.noise)
-    _print_clock(args.log, result.clock, result.jitter)
+    _print_clock(args.log, result.clock, result.jitter, result.rate)
     report.print_rest(args, result.fast_modes, result.dither_frequency)
     return 0
 
@@ -286,9 +289,20 @@ class _Report:
             )
 
 
-def _print_clock(log: str, clock: str, jitter: float) -> None:
+def _of_file(log: str, exc: EstimationError) -> EstimationError:
+    """The detector's refusal of a log's data, prefixed with the log's name (once)."""
+    text = str(exc)
+    return exc if text.startswith(f"{log}:") else EstimationError(f"{log}: {text}")
+
+
+def _print_clock(log: str, clock: str, jitter: float, rate: float = 0.0) -> None:
     """Say how the sample times were taken, unless they were regular."""
-    if clock == "grid":
+    if clock == "grid" and rate > 0 and jitter <= 1e-6 / rate:
+        print(
+            f"{log}: clock grid: the time stamps lie on a regular grid (within {1e9 * jitter:.0f} ns) with rows "
+            "missing; the grid's intervals were used"
+        )
+    elif clock == "grid":
         print(
             f"{log}: clock grid: the time stamps jitter around a regular grid by up to {1e6 * jitter:.0f} us "
             "(stamping noise); the grid's times were used (--timing stamps takes the stamps as they are)"
@@ -394,9 +408,9 @@ def _run_chunked(args: argparse.Namespace, contact: Any, chunk_rows: int) -> int
         if dither:
             if not report.tellable:
                 msg = (
-                    f"the grip's variation at {args.dither_frequency:.4g} Hz is too small to tell sliding from "
-                    "stuck anywhere in the log (tellable nowhere): no table written; --chunk-rows 0 says by how "
-                    "much"
+                    f"{args.log}: the grip's variation at {args.dither_frequency:.4g} Hz is too small to tell "
+                    "sliding from stuck anywhere in the log (tellable nowhere): no table written; --chunk-rows 0 "
+                    "says by how much"
                 )
                 raise EstimationError(msg)
             every = np.concatenate(amplitudes)

@@ -17,7 +17,7 @@ import math
 import sys
 from pathlib import Path
 
-from slipguard.cli.log_args import add_log_arguments, log_from_args
+from slipguard.cli.log_args import add_log_arguments, log_from_args, without_impossible_forces
 from slipguard.errors import EstimationError
 from slipguard.io.logs import log_notes
 from slipguard.io.tables import check_outputs
@@ -85,6 +85,7 @@ def _fmt(x: float) -> str:
 
 def run(args: argparse.Namespace) -> int:
     check_outputs(("--json", args.json), ("--plot", args.plot))
+    from slipguard.estimation.detector import DetectorSettings
     from slipguard.estimation.exploration import explore, mu_warning
     from slipguard.scenario import load_scenario
     from slipguard.sim import simulate
@@ -95,13 +96,28 @@ def run(args: argparse.Namespace) -> int:
     scenarios = [load_scenario(s) for s in args.scenarios]
     contact = load_scenario(args.contact).contact if args.contact else None
     items: list[object] = [simulate(s) for s in scenarios]
-    logs = [log_from_args(path, args) for path in args.log]
-    for note in (note for log in logs for note in log_notes(log)):
-        print(f"slipguard explore: {note}", file=sys.stderr)
+    logs = []
+    for path in args.log:
+        log = log_from_args(path, args)
+        notes = log_notes(log)  # the samples lost in the file, before the spikes are
+        log, spikes = without_impossible_forces(log)
+        for note in (*notes, *spikes):
+            print(f"slipguard explore: {note}", file=sys.stderr)
+        logs.append(log)
     items += logs
     if contact is None and args.log and scenarios:
         contact = scenarios[0].contact
     est = explore(items, contact)
+    starts = {log.source: float(log.t[0]) for log in logs}
+    settle = DetectorSettings().settle
+    for p in est.points:
+        if p.source in starts and p.t_alarm - starts[p.source] < settle:
+            print(
+                f"slipguard explore: warning: {p.source}: the slip is announced at t = {p.t_alarm:.3f} s, within "
+                f"the log's first {1e3 * settle:.0f} ms: the log may start after the break-away (the contact "
+                "already sliding), which it then cannot show; its break-away reads the start of the log",
+                file=sys.stderr,
+            )
     for p in est.points:
         announced = f"{p.source}: slip announced at t = {p.t_alarm:.3f} s (|ft|/fn = {p.ratio_alarm:.4f}), "
         if p.peak_resolved:

@@ -25,10 +25,12 @@ import argparse
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
-from slipguard.cli.log_args import add_log_arguments, log_from_args
+from slipguard.cli.log_args import add_log_arguments, log_from_args, without_impossible_forces
 from slipguard.errors import SlipguardError
 from slipguard.estimation.identification import DEFAULT_FREE, FITTABLE, FN_CUTOFF, KEEP, FitRefusedError, fit
+from slipguard.estimation.identification.uncertainty import MISFIT_REFUSE
 from slipguard.io.logs import log_notes
 from slipguard.io.tables import atomic_path, check_outputs, temp_beside
 from slipguard.scenario import load_scenario
@@ -153,13 +155,44 @@ def _object(args: argparse.Namespace) -> float | str | None:
     return None
 
 
+#: a log whose ft over its first samples exceeds this many times its noise starts under load
+LOADED_START = 20.0
+
+
+def _loaded_start(log: Any, noise: float) -> str | None:
+    """Why a log that starts under load cannot be replayed from rest, or None when it starts unloaded.
+
+    The fit replays the log from a contact at rest (no bristle deflection,
+    no pad compression, the object still), so its ft starts at 0; a log
+    whose first samples already carry a tangential force many times its
+    noise (recorded after the grip was loaded, or cut from a longer log)
+    misfits from its first sample on, whatever the parameters.
+    """
+    import numpy as np
+
+    used = np.flatnonzero(np.isfinite(log.ft))[:5]
+    if not used.size or not noise > 0:
+        return None
+    ft0 = float(np.median(log.ft[used]))
+    if abs(ft0) <= LOADED_START * noise:
+        return None
+    return (
+        f"{log.source}: column ft: the log starts under load, ft = {ft0:.3g} N at t = {float(log.t[used[0]]):.3f} s "
+        f"({abs(ft0) / noise:.0f} x the noise of ft), where the fit's replay starts from a contact at rest "
+        f"(ft = 0); expected a log recorded from before the contact is loaded (|ft| within {LOADED_START:g} x "
+        "the noise at its start)"
+    )
+
+
 def run(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     _check_outputs(args)
     initial = load_scenario(args.contact)
     target = _object(args)
     log = log_from_args(args.log, args)
-    for note in log_notes(log):
+    notes = log_notes(log)  # the samples lost in the file, before the spikes are
+    log, spikes = without_impossible_forces(log)
+    for note in (*notes, *spikes):
         print(f"slipguard fit: {note}", file=sys.stderr)
     cutoff = args.fn_cutoff if args.fn_cutoff and args.fn_cutoff > 0 else None
     try:
@@ -177,6 +210,14 @@ def run(args: argparse.Namespace) -> int:
             print(f"{log.source}: fit of {', '.join(exc.result.free)} REFUSED, nothing written")
             print(exc.result.summary())
             print(f"elapsed {time.perf_counter() - t0:.2f} s")
+            loaded = _loaded_start(log, exc.result.noise)
+            if loaded and exc.result.rms_all > MISFIT_REFUSE * exc.result.noise:
+                r = exc.result
+                msg = (
+                    f"{loaded}: the fit does not reproduce the log (residual RMS {r.rms_all:.3g} N, "
+                    f"{r.rms_all / r.noise:.3g} x the noise of ft), nothing written"
+                )
+                raise FitRefusedError(msg, r) from exc
         raise
     text = result.to_scenario_toml(None if args.replay else initial)
     report_tmp = None

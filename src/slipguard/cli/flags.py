@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import re
 
-__all__ = ["FLAGS", "as_flags"]
+__all__ = ["FLAGS", "BARE", "as_flags"]
 
 #: parameter -> the option of the command line that sets it
 FLAGS = {
@@ -21,7 +21,11 @@ FLAGS = {
     "mu": "--mu",
 }
 
+#: parameters a library message may name bare ("give dither_frequency"), spelled as their option
+BARE = {"dither_frequency": "--dither-frequency"}
+
 _VALUE = re.compile(r"\b(" + "|".join(FLAGS) + r")='([^']*)'")
+_BARE = re.compile(r"\b(" + "|".join(BARE) + r")\b")
 _TUPLE = re.compile(r"\b(" + "|".join(FLAGS) + r")=\(([^)]*)\)")
 
 
@@ -37,7 +41,8 @@ def as_flags(message: str) -> str:
     -------
     str
         ``time_unit='ms'`` as ``--time-unit ms``, ``free=('mu_d', 'sigma2')``
-        as ``--free mu_d,sigma2``; the rest unchanged.
+        as ``--free mu_d,sigma2``, a bare ``dither_frequency`` as
+        ``--dither-frequency``; the rest unchanged.
     """
 
     def listed(m: re.Match[str]) -> str:
@@ -45,4 +50,5 @@ def as_flags(message: str) -> str:
         return f"{FLAGS[m.group(1)]} {','.join(items)}"
 
     message = _TUPLE.sub(listed, message)
-    return _VALUE.sub(lambda m: f"{FLAGS[m.group(1)]} {m.group(2)}", message)
+    message = _VALUE.sub(lambda m: f"{FLAGS[m.group(1)]} {m.group(2)}", message)
+    return _BARE.sub(lambda m: BARE[m.group(1)], message)

@@ -9,7 +9,7 @@ from slipguard.io.log_model import FORCE_UNITS, TIME_UNITS, Log
 from slipguard.io.reader import _check_options, _format_of, read_log
 from slipguard.io.stream import CHUNK_ROWS, LogStream
 
-__all__ = ["add_log_arguments", "log_from_args", "stream_from_args"]
+__all__ = ["add_log_arguments", "log_from_args", "stream_from_args", "without_impossible_forces"]
 
 
 def add_log_arguments(parser: argparse.ArgumentParser) -> None:
@@ -87,3 +87,51 @@ def stream_from_args(path: str | Path, args: argparse.Namespace, chunk_rows: int
         force_unit=getattr(args, "force_unit", "N"),
         time_unit=time_unit,
     )
+
+
+def without_impossible_forces(log: Log) -> tuple[Log, list[str]]:
+    """The log with every sample whose ft no contact can carry left out as lost, and the warning to print.
+
+    The detector's force bound (docs/detection.md, section 10): ``|ft| >
+    outlier_mu fn + outlier_z sigma`` (``outlier_mu`` = 3, ``outlier_z`` =
+    10, ``sigma`` the noise of ft measured in the log) is beyond any
+    friction coefficient; where ``fn <= 0`` (no contact) there is no bound,
+    as in the detector.  ``fit`` and ``explore`` compare the model or the
+    friction cone with every sample, so one such spike (+50 N on a 3 N
+    grip) would dominate the fit's residual or break the exploration's
+    plateau; they leave these samples out as lost samples, as the detector
+    does, and say so.
+
+    Parameters
+    ----------
+    log : Log
+        The log.
+
+    Returns
+    -------
+    log : Log
+        The same log, or a copy with those samples NaN in ft and fn.
+    notes : list of str
+        ``"warning: LOG: 3 sample(s) beyond any friction ... left out as lost"``
+        naming their times (the first five), or empty.
+    """
+    import dataclasses
+
+    import numpy as np
+
+    from slipguard.estimation.detector import DetectorSettings, estimate_noise
+
+    s = DetectorSettings()
+    sigma = estimate_noise(log.ft, s.noise_floor)
+    with np.errstate(invalid="ignore"):
+        bad = (log.fn > 0) & (np.abs(log.ft) > s.outlier_mu * log.fn + s.outlier_z * sigma)  # no fn: no bound
+    if not bad.any():
+        return log, []
+    times = log.t[bad]
+    shown = ", ".join(f"{x:.3f}" for x in times[:5]) + (f" and {times.size - 5} more" if times.size > 5 else "")
+    note = (
+        f"warning: {log.source}: {times.size} sample(s) with |ft| beyond any friction (> {s.outlier_mu:g} fn + "
+        f"{s.outlier_z:g} x the noise of ft, {1e3 * sigma:.2f} mN; spikes) at t = {shown} s: left out as lost samples"
+    )
+    ft, fn = np.where(bad, np.nan, log.ft), np.where(bad, np.nan, log.fn)
+    return dataclasses.replace(log, ft=ft, fn=fn), [note]
