@@ -19,7 +19,11 @@ __all__ = ["add_control_arguments", "faults_from_args", "run_control_cli"]
 
 def add_control_arguments(parser: argparse.ArgumentParser) -> None:
     """The flags of ``evaluate --control`` (the mode itself: :func:`run_control_cli`)."""
-    g = parser.add_argument_group("grip control (--control)")
+    g = parser.add_argument_group(
+        "grip control (--control)",
+        "the sensor faults (--dropout, --gaps, --gap-length, --spikes, --spike-size, --seed) also go into what "
+        "the detectors see without --control",
+    )
     g.add_argument(
         "--control",
         action="store_true",
