@@ -5,12 +5,8 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
-from typing import TYPE_CHECKING
 
-if TYPE_CHECKING:  # numpy is imported where it is used: `slipguard bench --help` starts without it
-    from numpy.typing import ArrayLike
-
-__all__ = ["BenchRow", "best_time", "format_rows", "trivial_step", "lfilter_rate"]
+__all__ = ["BenchRow", "best_time", "format_rows", "trivial_step"]
 
 
 @dataclass(frozen=True)
@@ -132,21 +128,3 @@ def trivial_step() -> Callable[[float, float, float], tuple[float, float, bool]]
 
     trivial(0.0, 0.0, 0.0)
     return trivial
-
-
-def lfilter_rate(x: ArrayLike, repeat: int = 3) -> float:
-    """Samples per second of ``scipy.signal.lfilter`` of order 6 over ``x`` (the batch detector's floor).
-
-    Parameters
-    ----------
-    x : array_like
-        The samples (the batch benchmark's ``ft``).
-    repeat : int
-        Timed passes; the best is kept.
-    """
-    import numpy as np
-    from scipy.signal import butter, lfilter
-
-    b, a = butter(6, 0.1)
-    samples = np.asarray(x, dtype=np.float64)
-    return len(samples) / best_time(lambda: lfilter(b, a, samples), repeat)

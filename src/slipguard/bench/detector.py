@@ -6,7 +6,9 @@ filterpy's KalmanFilter (streaming and batch), and against its floor, the
 least the same work could cost, also timed in the same run: a trivial compiled
 call per sample (streaming, timed in turns with the detector, block by
 block on the same samples), scipy's ``lfilter`` of order 6 over the same
-array (batch). ``slipguard bench`` calls :func:`run`. Targets: a streaming
+array (batch, timed in turns with ``detect``, call by call, and quoted as
+the median of the pairs' ratios with their range). ``slipguard bench``
+calls :func:`run`. Targets: a streaming
 call within 3x its floor, the batch path within 4x.  The "jittered/regular" rows time the same
 log with irregular time stamps against its regular times, batch and
 streaming (issue 11: at most a few times the regular path): stamping noise
@@ -22,7 +24,7 @@ from typing import TypedDict
 
 import numpy as np
 
-from slipguard.bench.common import BenchRow, lfilter_rate, trivial_step
+from slipguard.bench.common import BenchRow, trivial_step
 from slipguard.estimation.detector import SlipDetector, detect
 from slipguard.estimation.kalman import steady_state
 from slipguard.estimation.stick_model import discretise, stick_model
@@ -111,14 +113,32 @@ def _streaming(d: dict[str, np.ndarray], contact: Contact, repeat: int, block: i
     return best, floor
 
 
-def _batch(d: dict[str, np.ndarray], contact: Contact, repeat: int) -> float:
-    detect(d, contact, mu=0.588, noise=0.004)  # compile
-    best = np.inf
+def _batch(d: dict[str, np.ndarray], contact: Contact, repeat: int) -> tuple[float, float, np.ndarray]:
+    """Samples per second of ``detect`` and of its floor, an order-6 ``lfilter`` over the same ``ft``, in turns.
+
+    Each of ``repeat`` rounds times one ``detect`` call and then one
+    ``lfilter`` call, so that the two see the same moment of a shared
+    machine's load.  Returns the rates of the median times and each round's
+    ratio (``detect``'s time over the ``lfilter``'s), whose median the row
+    quotes with their range.
+    """
+    from scipy.signal import butter, lfilter
+
+    b, a = butter(6, 0.1)
+    ft = np.asarray(d["ft"], dtype=np.float64)
+    detect(d, contact, mu=0.588, noise=0.004)  # compiled or loaded before timing
+    lfilter(b, a, ft)
+    det, flo = [], []
     for _ in range(repeat):
         t0 = time.perf_counter()
         detect(d, contact, mu=0.588, noise=0.004)
-        best = min(best, time.perf_counter() - t0)
-    return len(d["t"]) / best
+        t1 = time.perf_counter()
+        lfilter(b, a, ft)
+        t2 = time.perf_counter()
+        det.append(t1 - t0)
+        flo.append(t2 - t1)
+    n = len(ft)
+    return n / float(np.median(det)), n / float(np.median(flo)), np.array(det) / np.array(flo)
 
 
 def _clocks(d: dict[str, np.ndarray], seed: int = 1) -> dict[str, np.ndarray]:
@@ -214,9 +234,9 @@ def run(quick: bool = False) -> list[BenchRow]:
     repeat = 2 if quick else 5
     s_us, floor_us = (1e6 * x for x in _streaming(small, contact, repeat))
     numpy_us = 1e6 * _numpy_loop(_data(5_000 if quick else 20_000), contact)
-    b_rate = _batch(big, contact, repeat) / 1e6
-    # the batch floor, same run, same data: an order-6 lfilter over ft (the streaming one is timed with it)
-    lf_rate = lfilter_rate(big["ft"], repeat) / 1e6
+    # the batch floor, same run, same data, in turns with it: an order-6 lfilter over ft
+    b_rate, lf_rate, ratios = _batch(big, contact, 9 if not quick else 3)
+    b_rate, lf_rate, b_vs = b_rate / 1e6, lf_rate / 1e6, float(np.median(ratios))
     s_floor: _Floor = {
         "floor": floor_us,
         "floor_name": "trivial compiled call",
@@ -226,10 +246,11 @@ def run(quick: bool = False) -> list[BenchRow]:
     }
     b_floor: _Floor = {
         "floor": lf_rate,
-        "floor_name": "lfilter order 6, same ft",
-        "vs_floor": lf_rate / b_rate,
+        "floor_name": f"lfilter order 6, same ft, in turns (x floor: median of {len(ratios)}, "
+        f"{ratios.min():.2f}-{ratios.max():.2f})",
+        "vs_floor": b_vs,
         "target": "<= 4x floor",
-        "met": lf_rate <= 4.0 * b_rate,
+        "met": b_vs <= 4.0,
     }
     rows = [
         BenchRow(

@@ -134,6 +134,28 @@ _RVA = nt.Array(nt.float64, 1, "A", readonly=True)
 _M = nt.float64[:, ::1]
 
 
+@njit((_RV,), cache=True)
+def interval_span(t: _A) -> tuple[float, float]:
+    """The smallest and largest interval ``t[i] - t[i - 1]`` of a log's times ``t`` (s), in one pass.
+
+    No array of the intervals is made.  ``(1, 1)`` for fewer than two
+    times, NaN for both where an interval is NaN: the numbers of
+    ``np.diff(t).min()`` and ``.max()`` (``detector._span``).
+    """
+    n = t.shape[0]
+    if n < 2:
+        return 1.0, 1.0
+    lo = math.inf
+    hi = -math.inf
+    for i in range(1, n):
+        d = t[i] - t[i - 1]
+        if d != d:
+            return math.nan, math.nan
+        lo = min(lo, d)
+        hi = max(hi, d)
+    return lo, hi
+
+
 @njit((_R3, _RV, _A3, _I8, _F8, _F8), cache=True)
 def _start(cst: _A, par: _A, st: _A, f: int, ft: float, xb: float) -> None:
     n = st.shape[2]

@@ -1654,12 +1654,16 @@ def _arrays(
     NDArray[np.float64],
     NDArray[np.float64],
     NDArray[np.float64],
-    NDArray[np.float64],
+    NDArray[np.float64] | None,
     tuple[float, float],
 ]:
     """The log's columns t, ft, fn, base, its intervals ``np.diff(t)`` and their :func:`_span`, checked.
 
-    The columns are contiguous (copied where they are not), as the kernel takes them.
+    The columns are contiguous (copied where they are not), as the kernel takes them.  The span is
+    measured in one compiled pass over ``t``; where it shows the intervals regular (within 1e-6 of each
+    other, :func:`_clock`'s first test) they are not computed and ``dt`` is None (:func:`_steps` makes
+    them where they are needed): a long regular log is read once for them rather than written and read
+    three times.
     """
     t, ft, fn, base = (np.ascontiguousarray(x) for x in (log.t, log.ft, log.fn, log.base))
     if not (t.ndim == ft.ndim == fn.ndim == base.ndim == 1 and len(t) == len(ft) == len(fn) == len(base)):
@@ -1668,12 +1672,23 @@ def _arrays(
     if len(t) == 0:
         msg = "the log is empty"
         raise EstimationError(msg)
-    dt = np.diff(t)
-    span = _span(dt)
+    if hasattr(_kernel.interval_span, "py_func"):  # compiled: one pass, no array of intervals
+        span = _kernel.interval_span(t)
+        dt = None if span[1] - span[0] <= 1e-6 * span[0] else np.diff(t)
+    else:  # interpreted: numpy's passes are the faster
+        dt = np.diff(t)
+        span = _span(dt)
     if not (np.isfinite(t[0]) and np.isfinite(t[-1]) and span[0] > 0):
         msg = "the log's times t must be finite and strictly increasing"
         raise EstimationError(msg)
     return t, ft, fn, base, dt, span
+
+
+def _steps(t: NDArray[np.float64], dt: NDArray[np.float64] | None, limit: int | None = None) -> NDArray[np.float64]:
+    """The intervals ``dt`` of ``t`` (s), computed where :func:`_arrays` left them out (None); the first ``limit``."""
+    if dt is None:
+        return np.diff(t if limit is None else t[: limit + 1])
+    return dt if limit is None else dt[:limit]
 
 
 def _span(dt: NDArray[np.float64]) -> tuple[float, float]:
@@ -1688,14 +1703,26 @@ def _span(dt: NDArray[np.float64]) -> tuple[float, float]:
 
 
 def _intervals(
-    dt: NDArray[np.float64], dt0: float, span: tuple[float, float] | None = None
+    dt: NDArray[np.float64] | None,
+    dt0: float,
+    span: tuple[float, float] | None = None,
+    t: NDArray[np.float64] | None = None,
 ) -> tuple[NDArray[np.int32], NDArray[np.float64]]:
     """Per sample, 0 (the nominal interval ``dt0``) or 1 (its own interval), and those intervals, s.
 
-    ``dt`` holds the intervals before samples 1, 2, ... (sample 0 has none).
-    A log without irregular intervals gets a one-entry ``dtv``.  ``span``:
-    ``dt``'s :func:`_span`, if known.
+    ``dt`` holds the intervals before samples 1, 2, ... (sample 0 has none),
+    or is None: those of ``t``, not computed (:func:`_arrays`; ``span`` then
+    given).  A log without irregular intervals gets a one-entry ``dtv``.
+    ``span``: ``dt``'s :func:`_span`, if known.
     """
+    if dt is None:
+        if span is None or t is None:
+            msg = "_intervals: intervals not computed need their times t and their span"
+            raise TypeError(msg)
+        lo, hi = span
+        if len(t) < 2 or (hi - dt0 <= 1e-6 * dt0 and dt0 - lo <= 1e-6 * dt0):
+            return np.zeros(len(t), dtype=np.int32), np.array([dt0])
+        dt = np.diff(t)  # a rate other than the log's own: every interval its own
     kidx = np.zeros(len(dt) + 1, dtype=np.int32)
     lo, hi = _span(dt) if span is None else span
     if len(dt) == 0 or (hi - dt0 <= 1e-6 * dt0 and dt0 - lo <= 1e-6 * dt0):
@@ -1864,23 +1891,24 @@ def _fit_grid(t: NDArray[np.float64], tolerance: float, drift: bool) -> Grid | N
 
 def _clock(
     t: NDArray[np.float64],
-    dt: NDArray[np.float64],
+    dt: NDArray[np.float64] | None,
     timing: str,
     rate: float | None,
     span: tuple[float, float] | None = None,
-) -> tuple[NDArray[np.float64], str, float]:
+) -> tuple[NDArray[np.float64] | None, str, float]:
     """The intervals the filters use, what the clock is ("regular", "grid", "irregular") and the jitter, s.
 
     On a grid the intervals are whole numbers of its step, or of ``1 / rate``
     when a rate is given and the step is within ``GRID_RATE`` of it (the
     fitted step of a few thousand jittered stamps is uncertain to about
     1e-6 of itself; a crystal clock is within 1e-4 of its nominal rate).
-    ``span``: ``dt``'s :func:`_span`, if known.
+    ``span``: ``dt``'s :func:`_span`, if known.  ``dt`` None: intervals
+    :func:`_arrays` found regular by their span and did not compute.
     """
     if timing not in TIMINGS:
         msg = f"unknown timing {timing!r}; expected one of {', '.join(TIMINGS)}"
         raise EstimationError(msg)
-    if len(dt) == 0:
+    if dt is None or len(dt) == 0:
         return dt, "regular", 0.0
     lo, hi = _span(dt) if span is None else span
     if hi - lo <= 1e-6 * lo:  # then every interval is within 1e-6 of the median: no median needed
@@ -1987,7 +2015,8 @@ def detect(
         msg = f"unknown detection method {method!r}; expected one of {', '.join(METHODS)}"
         raise EstimationError(msg)
     if method == "dither":
-        dt, clock, jitter = _clock(t, dt, timing, rate, span)
+        dt, clock, jitter = _clock(t, _steps(t, dt), timing, rate, span)
+        dt = _steps(t, dt)
         rate = nominal_rate(dt) if rate is None else float(rate)
         floor = DetectorSettings().noise_floor
         sigma = estimate_noise(ft, floor) if noise is None else max(float(noise), floor)
@@ -1998,14 +2027,14 @@ def detect(
     settings = settings or DetectorSettings()
     steps = dt
     dt, clock, jitter = _clock(t, dt, timing, rate, span)
-    rate = nominal_rate(dt) if rate is None else float(rate)
+    rate = nominal_rate(_steps(t, dt, 100_000)) if rate is None else float(rate)
     sigma = estimate_noise(ft, settings.noise_floor) if noise is None else max(float(noise), settings.noise_floor)
     if method != "kf":
         from slipguard.estimation.baselines import batch_baseline
 
         res, stat, alarm = batch_baseline(method, t, ft, fn, contact, rate, mu, sigma)
         status = (~(np.isfinite(ft) & np.isfinite(fn) & np.isfinite(base))).astype(np.int8)
-        slide = _sliding(t, dt, ft, fn, base, alarm, status, contact, rate) if sliding else _NO_SLIDING
+        slide = _sliding(t, _steps(t, dt), ft, fn, base, alarm, status, contact, rate) if sliding else _NO_SLIDING
         return DetectionResult(
             t,
             res,
@@ -2030,8 +2059,8 @@ def detect(
     residual, statistic = np.empty(len(t)), np.empty(len(t))
     alarm = np.zeros(len(t), dtype=np.bool_)
     status = np.zeros(len(t), dtype=np.int8)
-    kidx, dtv = _intervals(dt, design.dt, span if dt is steps else None)  # the grid's are other intervals
-    irregular = bool(kidx.any())
+    kidx, dtv = _intervals(dt, design.dt, span if dt is steps else None, t)  # the grid's are other intervals
+    irregular = len(dtv) > 1 and bool(kidx.any())  # one entry: none (no need to read kidx)
     if irregular:
         _check_intervals(dtv[kidx != 0], design)
     # the regular nominal model in slot 0, slot 1 for the irregular intervals (the kernel fills it)
@@ -2053,7 +2082,7 @@ def detect(
         alarm,
         status,
     )
-    slide = _sliding(t, dt, ft, fn, base, alarm, status, contact, rate) if sliding else _NO_SLIDING
+    slide = _sliding(t, _steps(t, dt), ft, fn, base, alarm, status, contact, rate) if sliding else _NO_SLIDING
     return DetectionResult(
         t,
         residual,
