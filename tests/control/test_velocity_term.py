@@ -137,3 +137,19 @@ def test_the_bench_times_both_controllers() -> None:
     (row,) = run(quick=True)
     assert row.value > 0 and row.floor is not None and row.floor > 0
     assert row.vs_floor == pytest.approx(row.value / row.floor)
+
+
+def test_a_slide_that_contradicts_mu_hat_lowers_it_to_a_safe_bound() -> None:
+    # wet-surface with 5 % of samples lost (seed 3): no |ft|/fn window reads the new surface in the episode. The grip
+    # held the load by mu_hat at the onset and yet the slide outlasted the boost: at the episode's close mu_hat drops to
+    # F_hold / fn_stop, a lower bound of the true coefficient (0.6 * 0.45), so the release does not let the object go
+    sc, rec, run = _run("wet-surface", GripSettings(velocity_term=True), faults=SensorFaults(dropout=0.05, seed=3))
+    mu_true = sc.contact.mu_d * float(sc.mu_scale(np.asarray([3.0]))[0])
+    ctl = rec.inner
+    assert ctl.mu_hat < 0.6 and ctl.mu_hat <= mu_true
+    assert run.data["gross_slip"][-1] < 1e-3  # held (lost without the bound: 3.2 m)
+    # where the slip is what mu_hat expects of the grip, or the slide ended within the boost, mu_hat stays
+    for name in ("hold-shake-slip", "lift-and-shake"):
+        _, rec, run = _run(name, GripSettings(velocity_term=True))
+        assert max(rec.boosts) > 0  # the term acted there
+        assert rec.inner.mu_hat == MU

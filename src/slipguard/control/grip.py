@@ -603,7 +603,9 @@ class GripSettings:
         ``v`` (m/s), the command gets :func:`velocity_grip` on top (N), the
         grip that stops the slide within ``stop_time``: ``(1 + delta)
         min(M |v| / T, F_hold) / mu``, with ``mu = min(mu_hat, |ft| / fn)``
-        (a sliding contact transmits ``mu fn``).  Off by default:
+        (a sliding contact transmits ``mu fn``); at the episode's close a
+        mu_hat that the slide contradicts is lowered to the bound it gives
+        (``GripController._confirm_mu``).  Off by default:
         measured in docs/control.md ("A term on the sliding velocity"), it
         lowers the slip on one public run at a grip cost there.
     stop_time : float, optional
@@ -757,6 +759,10 @@ class GripController:
         # lookback (plus a sample) before the episode is not this slip's
         self.slip_velocity, self.velocity_boost = 0.0, 0.0
         self._slide_tick, self._open_tick, self._sliding_was = -1, 0, False
+        # what the episode's slide tells of mu_hat (_confirm_mu): the grip and load at its onset, whether the term
+        # acted, the grip at the last sample the observer said this slip slides
+        self._fn_open = self._hold_open = self._fn_slide = math.nan
+        self._acted = False
         self._stop = self.lead if s.stop_time is None else float(s.stop_time)
         self._fresh = 0
         if s.velocity_term:
@@ -982,6 +988,7 @@ class GripController:
             self._hold = max(self._hold, self._peak)
             if ft != 0:
                 self._sign = math.copysign(1.0, ft)
+            self._fn_open, self._hold_open, self._fn_slide, self._acted = fn, self._hold, math.nan, False
         self._floor = max(self._floor, min((1.0 + s.boost) * fn, self.actuator.fn_max))
 
     def _read_ratio(self) -> float:
@@ -1028,6 +1035,8 @@ class GripController:
         if stuck and short:
             self._hold = abs(self._level)  # the load itself fell: the contact holds what it carries now
         if not self.alarm and self._age >= self._n_min and (not short or stuck):
+            if s.velocity_term:
+                self._confirm_mu()
             self.episode, self._floor, self._hold = False, 0.0, 0.0  # stuck again: |ft| is the load
 
     def _target(self) -> float:
@@ -1057,6 +1066,29 @@ class GripController:
             and self._mu_known
         )
 
+    def _confirm_mu(self) -> None:
+        """At the close of an episode whose slide the velocity term saw: a mu_hat the slide contradicts is lowered.
+
+        If the grip at the onset held the load by mu_hat (``mu_hat fn >=
+        F_hold``) and yet the contact slid on past the episode's boost
+        (``fn_stop >= (1 + boost) fn_onset``), mu_hat is wrong; when no window
+        read the new coefficient, the grip that stopped the slide tells a
+        lower bound of it: the slide stopped, so the friction exceeded the
+        load, ``mu fn_stop >= F_hold``, fn_stop the grip at the last sample
+        the observer said the contact slides.  mu_hat becomes at most
+        ``F_hold / fn_stop``: the release then holds the load at the grip
+        that stopped the slide (with the margin), instead of returning to
+        what the contradicted mu_hat asks for.
+        """
+        s = self.settings
+        if not (self._acted and not self._readings and self._fn_slide > 0 and self._hold_open > 0):
+            return
+        if not self._mu_before * self._fn_open >= self._hold_open:
+            return  # the slip is what mu_hat expects of that grip: nothing contradicts it
+        if not self._fn_slide >= (1.0 + s.boost) * self._fn_open:
+            return  # the slide did not outlast the episode's boost: its end tells nothing of a new surface
+        self.mu_hat = min(self.mu_hat, max(self._hold_open / self._fn_slide, s.mu_floor))
+
     def _velocity_term(self, target: float) -> float:
         """``target`` (N) raised by :func:`velocity_grip` while this slip's sliding is estimated (docs/control.md)."""
         self.velocity_boost = 0.0
@@ -1070,10 +1102,11 @@ class GripController:
         mu = self.mu_hat
         if self._fn_valid > 0 and math.isfinite(self._level):
             mu = min(mu, max(abs(self._level) / self._fn_valid, s.mu_floor))
+        self._fn_slide = self._fn_valid
         extra = velocity_grip(self.slip_velocity, self.contact.object_mass, self._stop, mu, s.delta, self._hold)
         if extra == 0.0:
             return target
-        self.velocity_boost = extra
+        self.velocity_boost, self._acted = extra, True
         return min(target + extra, self.actuator.fn_max)
 
     def update(self, ft: float, fn: float, base: float = 0.0, t: float | None = None) -> float:
