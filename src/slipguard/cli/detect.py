@@ -278,11 +278,20 @@ class _Report:
         mu = ""
         if self.sliding_samples:
             mu = f", mu_hat {np.median(np.concatenate(self.mu_sliding)):.4f} (median while sliding)"
+        said = f"dither at {frequency:.4g} Hz, fn amplitude {1e3 * self.fn_amplitude:.3g} mN"
+        aperiodic = frequency is not None and not np.isfinite(frequency)
+        if aperiodic:  # no periodic component: the coupling of the grip's aperiodic variation (docs/dither.md, 8)
+            said = f"no dither in fn; its aperiodic variation, {1e3 * self.fn_amplitude:.3g} mN rms (median)"
         print(
-            f"{log}: dither at {frequency:.4g} Hz, fn amplitude {1e3 * self.fn_amplitude:.3g} mN; "
-            f"sliding told from stuck on {100 * told:.0f} % of the samples, sliding on {self.sliding_samples}{mu}"
+            f"{log}: {said}; sliding told from stuck on {100 * told:.0f} % of the samples, "
+            f"sliding on {self.sliding_samples}{mu}"
         )
-        if told < 1.0:
+        if told < 1.0 and aperiodic:
+            print(
+                f"{log}: where tellable = 0 fn's variation beyond the load's drift was too small against ft's "
+                "noise to tell (a steady grip, a straight ramp, a window with lost samples): those samples say stuck"
+            )
+        elif told < 1.0:
             print(
                 f"{log}: where tellable = 0 (the lock-in settling, a load step, a ring) fn's variation was too "
                 "small against ft's noise and the force beside the dither frequency to tell: those samples say stuck"

@@ -1553,7 +1553,11 @@ class DetectionResult:
         (``h mu_std <= b_on``, docs/dither.md).
     dither_frequency, dither_amplitude : float or None
         Method ``dither``: the frequency (Hz) demodulated at, and the
-        median amplitude of fn there (N).
+        median amplitude of fn there (N).  NaN Hz when the coupling was fit
+        to the grip's aperiodic variation (no periodic component in fn, or
+        ``settings=CouplingSettings(...)``; docs/dither.md, section 8): the
+        amplitude is then fn's median rms variation over the window beyond
+        the load's drift (N).
 
     Attributes
     ----------
@@ -2144,14 +2148,29 @@ def _detect_dither(
     frequency: float | None,
 ) -> DetectionResult:
     """Method ``dither`` over a whole log (:mod:`slipguard.estimation.dither`)."""
+    from slipguard.estimation.coupling import CouplingSettings
     from slipguard.estimation.dither import DitherSettings, detect_dither, find_dither
 
-    if settings is not None and not isinstance(settings, DitherSettings):
-        msg = f"method 'dither' takes settings=DitherSettings(...), got {type(settings).__name__}"
+    if settings is not None and not isinstance(settings, (DitherSettings, CouplingSettings)):
+        msg = (
+            "method 'dither' takes settings=DitherSettings(...) or CouplingSettings(...), "
+            f"got {type(settings).__name__}"
+        )
         raise EstimationError(msg)
+    if isinstance(settings, CouplingSettings):
+        if frequency is not None:
+            msg = "dither_frequency goes with the periodic lock-in, not with settings=CouplingSettings(...)"
+            raise EstimationError(msg)
+        return _detect_coupling(t, ft, fn, base, rate, sigma, clock, jitter, settings, None)
     s = settings or DitherSettings()
     if frequency is None:
-        frequency, _ = find_dither(t, fn, rate, s)
+        try:
+            frequency, _ = find_dither(t, fn, rate, s)
+        except EstimationError as exc:  # no periodic component: the grip's aperiodic variation (docs/dither.md, 8)
+            aperiodic = CouplingSettings(
+                b_on=s.b_on, b_off=s.b_off, h=s.h, outlier_mu=s.outlier_mu, outlier_z=s.outlier_z
+            )
+            return _detect_coupling(t, ft, fn, base, rate, sigma, clock, jitter, aperiodic, str(exc))
     elif not (isinstance(frequency, (int, float)) and math.isfinite(frequency) and frequency > 0):
         msg = f"dither_frequency must be a finite number > 0 Hz, got {frequency!r}"
         raise EstimationError(msg)
@@ -2209,5 +2228,67 @@ def _detect_dither(
         mu_std=res.sigma,
         tellable=res.tellable,
         dither_frequency=float(frequency),
+        dither_amplitude=amplitude,
+    )
+
+
+def _detect_coupling(
+    t: NDArray[np.float64],
+    ft: NDArray[np.float64],
+    fn: NDArray[np.float64],
+    base: NDArray[np.float64],
+    rate: float,
+    sigma: float,
+    clock: str,
+    jitter: float,
+    settings: Any,
+    why: str | None,
+) -> DetectionResult:
+    """Method ``dither`` on the grip's aperiodic variation (:mod:`slipguard.estimation.coupling`).
+
+    ``why``: the periodic search's reason for finding no dither (None: the aperiodic fit was asked for).
+    """
+    from slipguard.estimation.coupling import least_excitation, window_coupling
+    from slipguard.noise import white_noise_std
+
+    noise_n = white_noise_std(fn, DetectorSettings().noise_floor)
+    res = window_coupling(ft, fn, rate, sigma, noise_n, settings)
+    known = np.isfinite(res.fn_amplitude)
+    amplitude = float(np.median(res.fn_amplitude[known])) if known.any() else 0.0
+    if not res.tellable.any():
+        top = float(np.max(res.fn_amplitude[known])) if known.any() else 0.0
+        need = least_excitation(sigma, res.samples, settings)
+        head = f"{why}; " if why else ""
+        msg = (
+            f"{head}the grip's aperiodic variation is too small to tell sliding from stuck anywhere in the log: "
+            f"over windows of {settings.window:g} s, fn varies beyond a degree-{settings.drift} drift of the load by "
+            f"at most {1e3 * top:.3g} mN rms (median {1e3 * amplitude:.3g} mN); against ft's noise of "
+            f"{1e3 * sigma:.3g} mN the coupling needs at least {1e3 * need:.3g} mN"
+        )
+        raise EstimationError(msg)
+    status = (~(np.isfinite(ft) & np.isfinite(fn) & np.isfinite(base))).astype(np.int8)
+    status[res.outlier] = STATUS_OUTLIER
+    nan = np.full(len(t), np.nan)
+    return DetectionResult(
+        t,
+        res.amplitude,
+        res.statistic,
+        res.sliding.copy(),
+        "dither",
+        1.0,
+        ft,
+        fn,
+        sigma,
+        clock,
+        jitter,
+        status=status,
+        rate=rate,
+        sliding=res.sliding,
+        slip_velocity=nan,
+        slip_displacement=nan.copy(),
+        mu_hat=np.where(res.sliding, res.b, np.nan),
+        mu_std=res.sigma,
+        tellable=res.tellable,
+        dither_frequency=math.nan,
         dither_amplitude=amplitude,
     )

@@ -152,7 +152,7 @@ def _draw_result(result: DetectionResult) -> Figure:
     mu = "no friction estimate" if result.mu is None else rf"$\hat\mu$ = {result.mu:.3g}"
     title = f"slip detection, method {result.method}: {alarms}\nnoise {1e3 * result.noise:.2f} mN, {mu}"
     frequency = getattr(result, "dither_frequency", None)
-    if result.method == "dither" and frequency is not None:
+    if result.method == "dither" and frequency is not None and np.isfinite(float(frequency)):
         title += (
             f", dither at {float(frequency):.4g} Hz, "
             f"{1e3 * float(getattr(result, 'dither_amplitude', 0.0) or 0.0):.3g} mN in fn"
