@@ -1,4 +1,4 @@
-"""``slipguard control SCENARIO (--mu X | --explore SCENARIO...) [--controller C] -o run.csv [--plot run.png]``.
+"""``slipguard control SCENARIO (--mu X | --explore SCENARIO...) [--controller C] [--engine E] -o run.csv``.
 
 Simulate a closed-loop scenario with a grip controller (docs/control.md):
 ``kf`` (the residual law) or a baseline (``constant``, ``increase-only``,
@@ -14,6 +14,7 @@ import sys
 from typing import Any
 
 from slipguard.control.registry import CONTROLLER_NAMES
+from slipguard.engines import ENGINES
 from slipguard.io.tables import check_outputs
 
 #: plain-text description of ``slipguard control --help``
@@ -30,7 +31,8 @@ and whether the object was held or lost."""
 EPILOG = """\
 example:
   slipguard control lift-and-shake --mu 0.588 -o cl.csv --plot cl.png
-  slipguard control lift-and-shake -o cl.csv --explore explore-fn1.5 explore-fn3 explore-fn4.5"""
+  slipguard control lift-and-shake -o cl.csv --explore explore-fn1.5 explore-fn3 explore-fn4.5
+  slipguard control payload-bump --mu 0.6 --dither --engine mujoco -o cl.csv"""
 
 
 def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -86,6 +88,13 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         help="the dither's frequency, Hz (implies --dither; default: from the actuator's band and the "
         "contact's resonances)",
     )
+    p.add_argument(
+        "--engine",
+        choices=ENGINES,
+        default="lugre",
+        help="simulate on slipguard's LuGre model (default) or on MuJoCo's contact (slipguard[mujoco]), whose "
+        "pressing motor is what the controller commands; --explore's scenarios run on the same engine",
+    )
     p.add_argument("-o", "--output", required=True, metavar="TABLE", help="required: output table, .csv or .parquet")
     p.add_argument(
         "--plot", metavar="PNG", help="also draw the run: forces, grip command, utilisation, slip (default: no figure)"
@@ -98,8 +107,12 @@ def run(args: argparse.Namespace) -> int:
     from slipguard.evaluation.control_scores import closed_loop_run, control_score, friction_estimate
     from slipguard.scenario import load_scenario
 
+    if args.engine == "mujoco":
+        from slipguard.sim.mujoco import require_mujoco
+
+        require_mujoco()  # (before any run: the error names the package and its install command)
     scenario = load_scenario(args.scenario)
-    mu = friction_estimate(args.mu, args.explore) if args.mu is not None else friction_estimate(None, args.explore)
+    mu = friction_estimate(args.mu, args.explore, args.engine)
     from slipguard.estimation.exploration import mu_warning
 
     if warning := mu_warning(mu, "--mu" if args.mu is not None else "the exploration's mu_hat"):
@@ -109,7 +122,7 @@ def run(args: argparse.Namespace) -> int:
         dither = _dither(args, scenario)
         extra["dither"] = dither
         said = f", dither {dither.amplitude:.3g} N at {dither.frequency:.3g} Hz"
-    run_ = closed_loop_run(scenario, args.controller, mu, **extra)
+    run_ = closed_loop_run(scenario, args.controller, mu, engine=args.engine, **extra)
     out = str(args.output)
     if out.endswith(".parquet"):
         run_.to_parquet(out)
@@ -119,6 +132,8 @@ def run(args: argparse.Namespace) -> int:
         run_.plot(args.plot)
     s = control_score(run_, args.controller)
     note = "" if scenario.actuator is not None else " (no [actuator]: ideal actuator, 0-20 N)"
+    if args.engine != "lugre":
+        note += f" on {args.engine}"
     print(
         f"{scenario.label}: controller {args.controller}, mu_hat {mu:.4f}{note}{said}: "
         f"gross slip {s['slip_mm']:.3f} mm, creep {s['creep_mm']:.3f} mm, fn mean {s['fn_mean']:.3f} N, "

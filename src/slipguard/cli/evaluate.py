@@ -174,9 +174,11 @@ def _run_dither(args: argparse.Namespace) -> int:
     """``evaluate SUITE --dither [--control]``: the dithered suite's detection table, or the dither's grip cost."""
     from slipguard.evaluation import dither_scores as ds
 
-    if args.engine != "lugre":
-        msg = "--dither is scored on the lugre engine only"
-        raise EstimationError(msg)
+    if args.engine == "mujoco":
+        from slipguard.sim.mujoco import require_mujoco
+
+        require_mujoco()  # (before any run: the error names the package and its install command)
+    head = "" if args.engine == "lugre" else f"# runs simulated on {args.engine} (docs/foreign-contacts.md)\n\n"
     if getattr(args, "control", False):
         from slipguard.evaluation.control_scores import friction_estimate
         from slipguard.evaluation.suite import expand_suite
@@ -185,12 +187,14 @@ def _run_dither(args: argparse.Namespace) -> int:
         if not closed:
             msg = "no closed-loop scenario (with an [actuator]) among the given ones"
             raise EstimationError(msg)
-        mu = friction_estimate(args.mu, args.explore)
-        rows = ds.grip_cost(closed, mu)
-        print(f"mu_hat {mu:.4f} for the runs given one\n" + ds.format_grip_cost(rows))
+        mu = friction_estimate(args.mu, args.explore, args.engine)
+        rows = ds.grip_cost(closed, mu, args.engine)
+        print(f"{head}mu_hat {mu:.4f} for the runs given one\n" + ds.format_grip_cost(rows))
     else:
-        rows = ds.evaluate_dithered(args.suite, args.dither_amplitude, args.dither_frequency, args.dither_bandwidth)
-        print(ds.format_dithered(rows))
+        rows = ds.evaluate_dithered(
+            args.suite, args.dither_amplitude, args.dither_frequency, args.dither_bandwidth, args.engine
+        )
+        print(head + ds.format_dithered(rows))
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=1) + "\n", encoding="utf-8")
     return 0

@@ -86,6 +86,7 @@ def evaluate_dithered(
     amplitude: float | None = None,
     frequency: float | None = None,
     bandwidth: float | None = None,
+    engine: str = "lugre",
 ) -> list[dict[str, Any]]:
     """Simulate the dithered suite and score ``dither`` (force only) against ``kf`` (mu_hat) and the true cone.
 
@@ -99,6 +100,9 @@ def evaluate_dithered(
         The dither's frequency, Hz (default: the rule's, per scenario).
     bandwidth : float, optional
         The lock-in's corner, Hz (default: the rule's).
+    engine : {"lugre", "mujoco"}
+        The simulator (:func:`slipguard.simulate`; MuJoCo's contact, the
+        dither chosen from the scenario's contact as on LuGre).
 
     Returns
     -------
@@ -122,7 +126,7 @@ def evaluate_dithered(
             scenarios.append(dithered(sc, amplitude, frequency))
         except EstimationError as exc:
             rows.append({"scenario": sc.label, "method": "dither", "refused": str(exc)})
-    for run in simulate_many(scenarios):
+    for run in simulate_many(scenarios, engine=engine):
         label = run.scenario.label.removesuffix(" (dithered)")
         contact, events = run.scenario.contact, run.events()
         log = {"t": run.t, "ft": run.ft, "fn": run.fn, "base": run.base}
@@ -200,7 +204,7 @@ def format_dithered(rows: Sequence[dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
-def grip_cost(scenarios: Sequence[str | Path | Scenario], mu: float) -> list[dict[str, Any]]:
+def grip_cost(scenarios: Sequence[str | Path | Scenario], mu: float, engine: str = "lugre") -> list[dict[str, Any]]:
     """What the dither costs the KF law in closed loop, and the law with a dither and no mu_hat.
 
     Parameters
@@ -209,6 +213,8 @@ def grip_cost(scenarios: Sequence[str | Path | Scenario], mu: float) -> list[dic
         Closed-loop scenarios (with an ``[actuator]``).
     mu : float
         mu_hat of the runs that are given one.
+    engine : {"lugre", "mujoco"}
+        The simulator the controller commands (:func:`~slipguard.evaluation.control_scores.closed_loop_run`).
 
     Returns
     -------
@@ -229,7 +235,7 @@ def grip_cost(scenarios: Sequence[str | Path | Scenario], mu: float) -> list[dic
             ("kf + dither, no mu", None, {"dither": True}),
         )
         for label, m, extra in variants:
-            run = closed_loop_run(sc, "kf", m, **extra)
+            run = closed_loop_run(sc, "kf", m, engine=engine, **extra)
             mh = np.asarray(run["mu_hat"], dtype=float)
             rows.append({"scenario": sc.label, "variant": label, **control_score(run, "kf"), "mu_hat": float(mh[-1])})
     return rows
