@@ -1008,12 +1008,14 @@ class GripController:
             # a reading needs the detector's word that the contact slides now: a stuck contact whose
             # load happens to rise with the grip shows the same window.  With a dither the alarm's word counts
             # only once the lock-in has settled (its coupling is a number): before, the dither's swing of fn passes
-            # the window's excitation test with nothing to check that ft follows it (docs/dither.md, section 5)
+            # the window's excitation test with nothing to check that ft follows it; and only while the lock-in
+            # cannot tell: one that can, and says stuck, overrules it (docs/dither.md, section 5)
             lk = self.lockin
             told = (
                 self.alarm
                 if self.dither is None
-                else lk is not None and (lk.sliding or (self.alarm and math.isfinite(lk.b)))
+                else lk is not None
+                and (lk.sliding or (self.alarm and math.isfinite(lk.b) and not lk.tellable))
             )
             ratio = sliding_ratio(self._ft_win, self._fn_win, s.steady, s.excite) if told else math.nan
             if math.isnan(ratio) and told and lk is not None and lk.sliding:
