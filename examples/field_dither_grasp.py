@@ -94,7 +94,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         try:
             res = sg.detect(run, sc.contact, method="dither")
         except EstimationError as exc:
-            print(f"{name:16s} refused: {str(exc).split('; ', 1)[-1]}")
+            text = str(exc)
+            print(f"{name:16s} refused: {text[text.find('the grip') :]}")
             continue
         truth = np.asarray(run["sliding"]).astype(bool)
         told = res.tellable
