@@ -95,12 +95,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             res = sg.detect(run, sc.contact, method="dither")
         except EstimationError as exc:
             text = str(exc)
-            print(f"{name:16s} refused: {text[text.find('the grip') :]}")
+            own = text[text.find("the grip's aperiodic") :]
+            print(f"{name:16s} refused: {own}")
             continue
         truth = np.asarray(run["sliding"]).astype(bool)
         told = res.tellable
         agree = float(np.mean(res.sliding[told] == truth[told])) if told.any() else float("nan")
-        both = res.sliding & truth
+        both = res.sliding & truth & np.isfinite(res.mu_hat)  # (mu_hat is NaN where it cannot tell)
         mu = res.mu_hat[both] / (sc.contact.mu_d * sc.mu_scale(run.t)[both])
         mu_med = f"{sc.contact.mu_d * float(np.median(mu)):7.4f}" if mu.size else f"{'-':>7s}"
         within = f"{100 * float(np.mean(np.abs(mu - 1) <= MU_TOLERANCE)):5.0f}%" if mu.size else f"{'-':>6s}"
@@ -110,7 +111,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             f"{name:16s} {100 * told.mean():7.0f}% {100 * agree:6.1f}% {mu_med} {within} "
             f"{int((res.sliding & ~truth).sum()):9d} {s.events:6d} {s.detected:5d} {delay}"
         )
-    print("(* where tellable; mu_hat: the median while the method says sliding and the contact slides)")
+    print("(* where tellable; mu_hat: the median where the method gives one and the contact slides)")
     return 0
 
 

@@ -110,7 +110,7 @@ def test_a_sliding_finger_whose_grasp_tightens_reads_mu() -> None:
     mu = res.mu_hat[told]
     assert float(np.median(mu)) == pytest.approx(MU_D, rel=0.02)
     assert np.mean(np.abs(mu / MU_D - 1) < 0.05) > 0.9
-    assert np.all(np.isnan(res.mu_hat[~res.sliding]))
+    assert np.all(np.isnan(res.mu_hat[~(res.sliding & told)]))  # NaN where it cannot tell
     assert score_detection(run.t, res.alarm, run.events()).false_alarms == 0
 
 

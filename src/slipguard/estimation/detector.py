@@ -2286,7 +2286,9 @@ def _detect_coupling(
         sliding=res.sliding,
         slip_velocity=nan,
         slip_displacement=nan.copy(),
-        mu_hat=np.where(res.sliding, res.b, np.nan),
+        # (a window that says sliding before it can tell, b >= h sigma > b_on, as a kink enters or leaves it,
+        # reads b up to 70 % off: its mu_hat is NaN, its alarm stands)
+        mu_hat=np.where(res.sliding & res.tellable, res.b, np.nan),
         mu_std=res.sigma,
         tellable=res.tellable,
         dither_frequency=math.nan,
