@@ -154,6 +154,18 @@ def test_a_load_that_ramps_with_the_grip_is_not_coupling() -> None:
     assert r0.sliding.any()
 
 
+def test_a_load_bend_beside_the_grip_bend_raises_no_alarm() -> None:
+    # built-in grip-release without a dither: its load ramp ends at 0.4 s, its grip ramp starts at 0.5 s; a window
+    # holding both read b = 0.4 +- 0.075 on the stuck object (2 false alarms) until only tellable windows may slide
+    run = sg.simulate("grip-release")
+    res = sg.detect(run, run.scenario.contact, method="dither")
+    truth = np.asarray(run["sliding"]).astype(bool)
+    assert not (res.sliding & ~truth).any()
+    assert score_detection(run.t, res.alarm, run.events()).false_alarms == 0
+    assert np.all(res.sliding <= res.tellable)
+    assert np.all(np.isnan(res.statistic[~res.tellable]))
+
+
 def test_a_grasp_too_steady_to_tell_is_flagged_and_refused() -> None:
     # a 5 mN grip change: nowhere tellable; no coupling is claimed, and detect refuses with the figures
     run = _sliding_grasp(rise=0.005)

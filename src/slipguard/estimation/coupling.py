@@ -20,9 +20,12 @@ beside the polynomial, the sums over the window's usable samples), and
 with ``RSS`` the window's residual at ``b_hat`` (what ft does that neither
 the drift nor the coupling explain) floored at what the sensors' noise alone
 leaves; the second term is what the uncertainty of fn's noise part of ``S``
-does to ``b_hat``.  The decision is the lock-in's: the contact slides while ``b >=
-max(b_on, h sigma_b)``, and until ``b`` falls below ``b_off``; where ``h
-sigma_b > b_on`` the grip's variation is too small to tell (``tellable`` 0).
+does to ``b_hat``.  Where ``h sigma_b > b_on`` the grip's variation is too
+small to tell (``tellable`` 0) and the sample says stuck; where it can tell,
+the contact slides from ``b >= b_on`` until ``b`` falls below ``b_off``.
+(Unlike the lock-in, a window that cannot tell never says sliding, however
+large ``b``: the window that holds a bend of the load the drift polynomial
+leaves reads it as coupling, with a residual that makes it untellable.)
 Against the sensor noise alone that is where fn's variation beyond the drift,
 rms over the window, is below ``h sigma_t / (b_on sqrt(n))``
 (:func:`least_excitation`: 11.3 mN for 4 mN of noise over 200 samples).
@@ -127,11 +130,11 @@ class CouplingResult:
     sigma : ndarray
         Its standard deviation (``inf`` where ``b`` is NaN).
     sliding : ndarray of bool
-        Whether the contact slides.
+        Whether the contact slides (only where tellable).
     tellable : ndarray of bool
         Whether the grip's variation resolves ``b_on`` (``h sigma <= b_on``).
     statistic : ndarray
-        ``b / max(b_on, h sigma)``: sliding starts at 1.
+        ``b / b_on`` where tellable (sliding starts at 1), NaN where not.
     amplitude : ndarray
         The ft variation that follows fn, rms over the window, N (``b`` times ``fn_amplitude``).
     fn_amplitude : ndarray
@@ -295,14 +298,16 @@ def window_coupling(
     fn_amp = np.where(good, np.sqrt(safe / np.maximum(count, 1)), np.nan)
     sliding = np.zeros(n_all, dtype=np.bool_)
     tellable = good & (s.h * sigma <= s.b_on)
-    bar = np.maximum(s.b_on, s.h * sigma)
-    statistic = np.where(good, b / bar, np.nan)
+    statistic = np.where(tellable, b / s.b_on, np.nan)
     was = False
     for i in range(n_all):  # (the hysteresis: one pass, the streaming rule)
-        if not good[i]:
+        # only a window that can tell says sliding: one that cannot holds a load's bend that the drift
+        # polynomial leaves and that the fit takes for coupling (grip-release: the load's ramp ends 0.1 s before
+        # the grip's starts, and b read 0.4 +- 0.075 on the stuck object)
+        if not tellable[i]:
             was = False
         else:
             bi = float(b[i])
-            was = bi >= float(bar[i]) or (was and bi >= s.b_off and bool(tellable[i]))
+            was = bi >= s.b_on or (was and bi >= s.b_off)
         sliding[i] = was
     return CouplingResult(b, sigma, sliding, tellable, statistic, b * fn_amp, fn_amp, outlier, w_len)
