@@ -1014,8 +1014,7 @@ class GripController:
             told = (
                 self.alarm
                 if self.dither is None
-                else lk is not None
-                and (lk.sliding or (self.alarm and math.isfinite(lk.b) and not lk.tellable))
+                else lk is not None and (lk.sliding or (self.alarm and math.isfinite(lk.b) and not lk.tellable))
             )
             ratio = sliding_ratio(self._ft_win, self._fn_win, s.steady, s.excite) if told else math.nan
             if math.isnan(ratio) and told and lk is not None and lk.sliding:
