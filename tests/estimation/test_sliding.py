@@ -133,3 +133,72 @@ def test_a_fixed_object_slides_again_at_once_after_a_false_stick() -> None:
     res = slipguard.detect({"t": run.t, "ft": ft, "fn": fn, "base": run.base}, sc.contact, mu=0.588, sliding=True)
     truth = np.asarray(run.data["sliding"]).astype(bool)
     assert (res.sliding & truth).sum() > 0.9 * truth.sum()
+
+
+@pytest.fixture(scope="module")
+def ramp() -> slipguard.Run:
+    return slipguard.simulate("ramp-to-slip")
+
+
+@pytest.fixture(scope="module")
+def ramp_clean(ramp: slipguard.Run) -> slipguard.DetectionResult:
+    return _detect(ramp)
+
+
+def _velocity_error(v: np.ndarray, v_rel: np.ndarray, where: np.ndarray) -> float:
+    """Median |v - v_rel| / |v_rel| over ``where``, a missing estimate counted as 100 % (as evaluate scores it)."""
+    err = np.abs(v[where] - v_rel[where]) / np.abs(v_rel[where])
+    return float(np.median(np.where(np.isfinite(err), err, 1.0)))
+
+
+def _cut(run: slipguard.Run, start: float, length: float) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    """The run's log without the rows of ``[start, start + length)`` (a gap), and which rows it keeps."""
+    keep = ~((run.t > start) & (run.t < start + length - 1e-9))
+    return {c: np.asarray(run.data[c], dtype=float)[keep] for c in ("t", "ft", "fn", "base")}, keep
+
+
+@pytest.mark.parametrize("length", [0.02, 0.1, 0.3])
+@pytest.mark.parametrize("before", [0.3, 0.15, 0.08])
+def test_a_restart_before_the_onset_keeps_the_velocity(
+    ramp: slipguard.Run, ramp_clean: slipguard.DetectionResult, length: float, before: float
+) -> None:
+    # a gap that restarts the filters, ending `before` s before the slip: the load's 1 N/s trend is learnt afresh
+    # (it was taken as 0 at the restart: 26 % median velocity error with a gap ending 0.16 s before, 73 % 0.08 s)
+    truth = ramp.data["sliding"].astype(bool)
+    v_rel = np.asarray(ramp.data["v_rel"])
+    onset = float(ramp.t[truth][0])
+    clean = ramp_clean
+    log, keep = _cut(ramp, onset - before - length, length)
+    contact = ramp.scenario.contact
+    res = slipguard.detect(log, contact, mu=0.98 * contact.mu_d, sliding=True)
+    assert res.restarts.size == 1
+    sl = truth[keep]
+    assert (
+        _velocity_error(res.slip_velocity, v_rel[keep], sl) <= _velocity_error(clean.slip_velocity, v_rel, truth) + 0.02
+    )
+    assert (res.sliding & sl).sum() >= 0.99 * sl.sum()
+    assert abs(res.slip_displacement[-1] - clean.slip_displacement[-1]) < 0.05 * clean.slip_displacement[-1]
+
+
+@pytest.mark.parametrize("length", [0.02, 0.1, 0.3])
+@pytest.mark.parametrize("start", [1.56, 2.26])
+def test_a_slide_is_carried_across_a_gap(
+    ramp: slipguard.Run, ramp_clean: slipguard.DetectionResult, length: float, start: float
+) -> None:
+    # a gap inside the slide: the observer used to start again as stuck and lose the slide (0 % covered after it);
+    # it carries the object across the gap on the friction and load it had
+    truth = ramp.data["sliding"].astype(bool)
+    v_rel = np.asarray(ramp.data["v_rel"])
+    clean = ramp_clean
+    log, keep = _cut(ramp, start, length)
+    contact = ramp.scenario.contact
+    res = slipguard.detect(log, contact, mu=0.98 * contact.mu_d, sliding=True)
+    assert res.restarts.size == 1
+    after = truth[keep] & (log["t"] >= start + length)
+    was = _velocity_error(clean.slip_velocity[keep], v_rel[keep], after)
+    assert _velocity_error(res.slip_velocity, v_rel[keep], after) <= was + 0.02
+    assert (res.sliding & after).sum() >= 0.99 * after.sum()
+    assert abs(res.slip_displacement[-1] - clean.slip_displacement[-1]) < 0.05 * clean.slip_displacement[-1]
+    # the first sample after the gap has no velocity yet (the pad's filters start again there)
+    first = int(np.searchsorted(log["t"], start + length - 1e-9))
+    assert np.isnan(res.slip_velocity[first]) and res.sliding[first]

@@ -21,7 +21,14 @@ The observer uses equations (1)-(3) of the contact with the measured forces:
 - once the alarm rises the object is integrated on its own,
   ``M x4' = g + L``, with the load held on the trend it had ``lookback``
   seconds before the alarm (the alarm may come after the onset; the samples
-  since are replayed), so ``v = x2 - x4``.  On a fixed object ``v = x2``.
+  since are replayed), so ``v = x2 - x4``.  On a fixed object ``v = x2``;
+- after a (re)start of the filters (a gap) the load is learnt afresh: for
+  ``HANDOVER`` load_tau a line is fitted to it by least squares with
+  Brown's weights and no prior (a start taken as a level with no trend would
+  take a ramp's trend for 0 and learn it over several load_tau), then
+  Brown's smoothing carries on from the fit.  A slide under way at a
+  restart is carried across the gap: the object integrated over it on the
+  friction it last had and the load held.
 
 It sticks again where the estimated velocity returns through zero (the
 object caught up with the pad), or where the friction force falls clearly
@@ -105,9 +112,15 @@ C_N = 16
 #   26 time since the (re)start, s, 27 time since the base last jolted, s, 28 the stuck load, fast low-pass,
 #   29 the interval the coefficients 30-34 are for, s (pad, velocity, fast and slow utilisation, load),
 #   35 1 / dt, 36 1 / dt^2, 37 the load trend's factor, 38 the intervals of lost samples since the last usable one, s
-S_N = 39
+#   39-43 the fresh load fit's weighted sums (weights, their ages and squared ages, load, age times load),
+#   44 time since the fresh load fit began, s (inf: Brown's smoothing holds the load),
+#   45 the interval of a gap a slide was carried across, s, not yet in the displacement
+S_N = 46
 # ring rows: dt, g, x2, L, r, util, calm (1: not just after a jolt of the base)
 R_N = 7
+#: the load fitted afresh after a (re)start hands over to Brown's smoothing this many load_tau after it began
+#: (the fit's weights are Brown's, so by then the two agree to within exp(-6) of the history missing)
+HANDOVER = 6.0
 
 
 #: the kernel's constants and state as it holds them: tuples of floats, so that the compiled loop keeps them in
@@ -166,6 +179,13 @@ def _load(s: NDArray[np.float64]) -> tuple[float, ...]:
         s[36],
         s[37],
         s[38],
+        s[39],
+        s[40],
+        s[41],
+        s[42],
+        s[43],
+        s[44],
+        s[45],
     )
 
 
@@ -233,6 +253,13 @@ def _advance(
         inv_dt2,
         tfac,
         lost,
+        w0,
+        w1,
+        w2,
+        y0,
+        y1,
+        fresh,
+        bridge,
     ) = st
     k, beta, m, M, rigid = c[0], c[1], c[2], c[3], c[4] != 0.0
     vmin = c[8]
@@ -242,6 +269,23 @@ def _advance(
         # a lost sample: hold everything, report no velocity; its interval goes to the next usable sample
         lost += dt
         on_out, v_out = sl_prev != 0.0, math.nan
+    elif status == 3 and started != 0.0 and mode != 0.0 and direc != 0.0:
+        # the filters restart inside a slide: it goes on across the gap.  The object is integrated over the gap on
+        # the friction it last had and the load held; the pad's filters start again as at a start (its velocity is
+        # known again from the next sample on)
+        dt += lost
+        lost = 0.0
+        last = int(rpos) - 1 if rpos >= 1.0 else ring.shape[0] - 1
+        if M != 0.0:
+            x4 += dt * (ring[last, 1] + s1 + s2 * (mtime + 0.5 * dt)) * c[15]
+        mtime += dt
+        bridge += dt
+        xb1, vb, nb = xb, 0.0, 1.0
+        e = 0.0 if rigid else ft / k
+        ft_prev, edl = ft, 0.0
+        alarm_prev, blocked = 1.0 if alarm else 0.0, 0.0
+        rpos, rcount, since, calm_t = 0.0, 0.0, 0.0, math.inf
+        on_out, v_out = sl_prev != 0.0, math.nan
     elif status == 3 or started == 0.0:
         # (re)start: the contact at rest, stuck, the measured force all load
         dt += lost
@@ -250,6 +294,7 @@ def _advance(
         e = 0.0 if rigid else ft / k
         ft_prev, edl = ft, 0.0
         s1 = s2 = lfast = ft
+        w0 = w1 = w2 = y0 = y1 = fresh = bridge = 0.0  # the load learnt afresh: no prior on its level or trend
         mode, x4, direc, alarm_prev, blocked = 0.0, 0.0, 0.0, 1.0 if alarm else 0.0, 0.0
         uf = us = 0.0
         v_prev, sl_prev, rpos, rcount, since, calm_t = 0.0, 0.0, 0.0, 0.0, 0.0, math.inf
@@ -313,7 +358,32 @@ def _advance(
         calm = calm_t >= 4.0 * c[5] and not alarm
         if calm:
             lfast = a_f * lfast + (1.0 - a_f) * y
-        if mode == 0.0:
+        if mode == 0.0 and fresh < HANDOVER * c[6]:
+            # a load learnt afresh (after a (re)start): the line fitted to it by least squares with Brown's weights
+            # exp(-age / load_tau), over the samples since, without a prior; Brown's smoothing started at the
+            # first load with no trend would take the trend as 0 and learn it over several load_tau (on a 1 N/s
+            # ramp 0.82 N/s 0.17 s after a restart: the slide's velocity 26 % low)
+            w2 = a_l * (w2 + dt * (2.0 * w1 + dt * w0))
+            w1 = a_l * (w1 + dt * w0)
+            y1 = a_l * (y1 + dt * y0)
+            w0 = a_l * w0
+            y0 = a_l * y0
+            if calm:
+                w0 += 1.0
+                y0 += y
+            fresh += dt
+            det = w0 * w2 - w1 * w1
+            if det > 1e-12 * w0 * w2:
+                level = (y0 * w2 - y1 * w1) / det
+                trend = (w1 * y0 - w0 * y1) / det  # the fit is level - trend * age
+            elif w0 > 0.0:
+                level, trend = y0 / w0, 0.0
+            else:
+                level, trend = lfast, 0.0
+            # Brown's state for this level and trend, which it carries on from at the handover
+            s1 = level - trend / tfac
+            s2 = s1 - trend / tfac
+        elif mode == 0.0:
             if calm:
                 s1 = a_l * s1 + (1.0 - a_l) * y
                 s2 = a_l * s2 + (1.0 - a_l) * s1
@@ -342,7 +412,9 @@ def _advance(
         alarm_prev = 1.0 if alarm else 0.0
         added = 0.0
         entered = False
-        settled = fixed or since >= 2.0 * c[6]  # a free object's load trend needs two of its time constants
+        # a free object's load trend needs one of its time constants of data (fitted afresh since the (re)start,
+        # it has no bias to wait out, only its noise)
+        settled = fixed or since >= c[6]
         if mode == 0.0 and alarm and settled and (rising or blocked == 0.0):
             # into the sliding mode, from the ring's oldest sample (lookback before now)
             mode, direc, mtime, least, dtime = 1.0, 0.0, 0.0, 0.0, 0.0
@@ -397,9 +469,12 @@ def _advance(
             elif direc != 0.0 and not entered:
                 dtime += dt
                 us = a_s * us + (1.0 - a_s) * uf  # the utilisation's level while sliding
-                if dtime > c[11]:
+                # the level starts once the break-away's transient is over: slow_tau after the slide's start
+                # (the replayed one), not after the direction was set, which may be later (on hold-shake-slip
+                # 37 ms, after the true slide had ended: 85 samples of a false slide, 45 now)
+                if mtime > c[11]:
                     if least == 0.0:
-                        us = uf  # the level starts once the break-away's transient is over
+                        us = uf
                     least = us if least == 0.0 else min(least, us)
             stuck = direc != 0.0 and v * direc <= 0.0  # back through zero: the object caught up with the pad
             stuck = stuck or (direc != 0.0 and uf < (1.0 - c[9]) * least)  # the friction fell below its sliding level
@@ -410,15 +485,18 @@ def _advance(
                 # a free object slides again only at a new alarm (its velocity is integrated from a load held
                 # since before it); a fixed one's velocity is the pad's, measured, so it may start again at once
                 blocked = 1.0 if alarm and not fixed else 0.0
+                bridge = 0.0
                 s1 = s2 = lfast  # the load trend starts again from the stuck contact's load (fast low-pass)
+                fresh = math.inf  # and Brown's smoothing holds it from here
                 disp += added
             else:
                 on = abs(v) >= vmin and direc != 0.0
                 if on and sl_prev != 0.0:
-                    added += dt * 0.5 * (abs(v) + abs(v_prev))
+                    added += (dt + bridge) * 0.5 * (abs(v) + abs(v_prev))
                 elif on:
                     added += dt * abs(v)
                 disp += added
+                bridge = 0.0
                 v_prev = v
                 sl_prev = 1.0 if on else 0.0
                 # no velocity until a slip has started the way the friction points: an estimate against it means
@@ -465,6 +543,13 @@ def _advance(
         inv_dt2,
         tfac,
         lost,
+        w0,
+        w1,
+        w2,
+        y0,
+        y1,
+        fresh,
+        bridge,
     )
     return out, on_out, v_out, disp
 
