@@ -203,3 +203,20 @@ def test_the_kf_sliding_estimate_follows_the_slide_through_jitter_and_a_moving_s
     truth = np.asarray(run["sliding"])[keep].astype(bool)
     assert (res.sliding & truth).sum() / truth.sum() > 0.99
     assert np.mean(res.sliding == truth) > 0.99
+
+
+@pytest.mark.parametrize("fault", ["gap", "all"])
+def test_the_kf_sliding_estimate_keeps_the_velocity_through_a_restart_before_the_slide(runs, fault: str) -> None:
+    # the 300 ms gap restarts the filters 0.08 s (MuJoCo) to 0.16 s (LuGre) before the slide; measured before the
+    # observer learnt the load's trend afresh and let a new slip follow a stuck one within the alarm: median
+    # velocity error 29 % (LuGre) and 58 % (MuJoCo, 94.4 % covered), with all the faults MuJoCo's slide not covered
+    run = runs["ramp-to-slip"]
+    log, keep = inject(run, fault)
+    res = _detect(log, run, "kf")
+    truth = np.asarray(run["sliding"])[keep].astype(bool)
+    v_rel = np.asarray(run["v_rel"], dtype=float)[keep]
+    assert (res.sliding & truth).sum() / truth.sum() > 0.99
+    err = np.abs(res.slip_velocity[truth] - v_rel[truth]) / np.abs(v_rel[truth])
+    assert np.median(np.where(np.isfinite(err), err, 1.0)) < 0.05
+    gross = float(np.asarray(run["gross_slip"])[-1])
+    assert abs(float(res.slip_displacement[-1]) - gross) < 0.03 * gross

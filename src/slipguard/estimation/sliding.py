@@ -105,7 +105,7 @@ class SlidingSettings:
 C_N = 16
 # state s: 0 started, 1 xb_prev, 2 vb, 3 e, 4 ft_prev, 5 edot_lp, 6 S1, 7 S2, 8 mode (0 stuck, 1 slide),
 #   9 x4 (object velocity), 10 direction (0 until |v| first reaches min_velocity), 11 alarm_prev,
-#   12 blocked (re-stuck while the alarm stays on), 13 util fast, 14 util slow, 15 displacement,
+#   12 spare (unused), 13 util fast, 14 util slow, 15 displacement,
 #   16 v_prev, 17 sliding_prev, 18 ring position, 19 samples in ring, 20 vb known, 21 mode time, s,
 #   22 least slow utilisation since the guard (0: none yet), 23 time since the direction was set, s,
 #   24, 25 the base two and three samples before (s[20] counts the base samples held, up to 3),
@@ -226,7 +226,7 @@ def _advance(
         x4,
         direc,
         alarm_prev,
-        blocked,
+        spare,
         uf,
         us,
         disp,
@@ -283,7 +283,7 @@ def _advance(
         xb1, vb, nb = xb, 0.0, 1.0
         e = 0.0 if rigid else ft / k
         ft_prev, edl = ft, 0.0
-        alarm_prev, blocked = 1.0 if alarm else 0.0, 0.0
+        alarm_prev = 1.0 if alarm else 0.0
         rpos, rcount, since, calm_t = 0.0, 0.0, 0.0, math.inf
         on_out, v_out = sl_prev != 0.0, math.nan
     elif status == 3 or started == 0.0:
@@ -295,7 +295,7 @@ def _advance(
         ft_prev, edl = ft, 0.0
         s1 = s2 = lfast = ft
         w0 = w1 = w2 = y0 = y1 = fresh = bridge = 0.0  # the load learnt afresh: no prior on its level or trend
-        mode, x4, direc, alarm_prev, blocked = 0.0, 0.0, 0.0, 1.0 if alarm else 0.0, 0.0
+        mode, x4, direc, alarm_prev = 0.0, 0.0, 0.0, 1.0 if alarm else 0.0
         uf = us = 0.0
         v_prev, sl_prev, rpos, rcount, since, calm_t = 0.0, 0.0, 0.0, 0.0, 0.0, math.inf
     else:
@@ -390,7 +390,8 @@ def _advance(
             level = 2.0 * s1 - s2
             trend = (s1 - s2) * tfac
         else:
-            level = trend = 0.0  # not used: the sliding mode's load is held
+            # the sliding mode's load, held: what a new slip starts from if this one sticks while the alarm stays on
+            level, trend = s1 + s2 * (mtime + dt), s2
         # the ring of the last samples (for the replay at an alarm)
         nring = ring.shape[0]
         pos = int(rpos)
@@ -406,16 +407,13 @@ def _advance(
         rpos = float(pos + 1) if pos + 1 < nring else 0.0
         rcount = min(rcount + 1.0, float(nring))
         since += dt
-        rising = alarm and alarm_prev == 0.0
-        if not alarm:
-            blocked = 0.0
         alarm_prev = 1.0 if alarm else 0.0
         added = 0.0
         entered = False
         # a free object's load trend needs one of its time constants of data (fitted afresh since the (re)start,
         # it has no bias to wait out, only its noise)
         settled = fixed or since >= c[6]
-        if mode == 0.0 and alarm and settled and (rising or blocked == 0.0):
+        if mode == 0.0 and alarm and settled:
             # into the sliding mode, from the ring's oldest sample (lookback before now)
             mode, direc, mtime, least, dtime = 1.0, 0.0, 0.0, 0.0, 0.0
             entered = True
@@ -482,11 +480,19 @@ def _advance(
                 stuck = True  # the alarm fell before any sliding built up
             if stuck:
                 mode, direc, v_prev, sl_prev = 0.0, 0.0, 0.0, 0.0
-                # a free object slides again only at a new alarm (its velocity is integrated from a load held
-                # since before it); a fixed one's velocity is the pad's, measured, so it may start again at once
-                blocked = 1.0 if alarm and not fixed else 0.0
                 bridge = 0.0
-                s1 = s2 = lfast  # the load trend starts again from the stuck contact's load (fast low-pass)
+                if alarm and not fixed:
+                    # stuck while the alarm stays on: the load is not measured until it falls, so a new slip (the
+                    # alarm still on) starts from the load this one held, as it is now (level and trend, as
+                    # Brown's state).  Before, a free object's new slip waited for a new alarm: on MuJoCo's dithered
+                    # ramp-to-slip a micro-slip 20 ms before the slide, caught by the replay and stuck, left the
+                    # whole slide unfollowed after a restart (0.1 % covered, 99.2 % now)
+                    level = s1 + s2 * mtime
+                    s1 = level - s2 / tfac
+                    s2 = s1 - s2 / tfac
+                    rcount = 1.0  # and from here, where the object is known to move with the pad, not before
+                else:
+                    s1 = s2 = lfast  # the load trend starts again from the stuck contact's load (fast low-pass)
                 fresh = math.inf  # and Brown's smoothing holds it from here
                 disp += added
             else:
@@ -516,7 +522,7 @@ def _advance(
         x4,
         direc,
         alarm_prev,
-        blocked,
+        spare,
         uf,
         us,
         disp,
