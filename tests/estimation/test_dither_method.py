@@ -161,7 +161,7 @@ def test_the_command_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) ->
     assert png.stat().st_size > 1000
     said = capsys.readouterr().out
     assert "slip displacement not estimated" in said
-    assert "dither at 40.29 Hz, fn amplitude 59.9 mN" in said and "mu_hat 0.599" in said
+    assert "dither at 40.29 Hz, fn amplitude 59.9 mN" in said and "mu_hat 0.5979" in said
     header = out.read_text().splitlines()[0].split(",")
     assert header == [
         "t",

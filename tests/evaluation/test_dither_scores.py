@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from slipguard.cli.main import main
@@ -44,3 +45,39 @@ def test_a_given_frequency_and_corner_are_used(capsys: pytest.CaptureFixture[str
     assert "goes with --dither" in capsys.readouterr().err
     assert main(["evaluate", "--control", "payload-bump", "--dither", "--dither-frequency", "30", "--mu", "0.6"]) == 2
     assert "without --control" in capsys.readouterr().err
+
+
+def test_the_answerable_events_follow_the_matched_filter_bound() -> None:
+    import slipguard as sg
+    from slipguard.estimation.dither import coupling_model, pad_gain, two_component_factor
+    from slipguard.evaluation.dither_scores import answerable, dithered
+
+    run = sg.simulate(dithered(sg.load_scenario("hold-shake-slip")))
+    events = run.events()
+    at60 = answerable(run, 40.3, 0.06, 0.004, 0.131)
+    at150 = answerable(run, 40.3, 0.15, 0.004, 0.131)
+    assert len(at60) == len(events) == 9
+    # the bound is linear in the amplitude and the first event (4-13 ms) ends before the lock-in settles
+    for (_, a), (_, b) in zip(at60, at150, strict=True):
+        assert b == pytest.approx(2.5 * a, rel=1e-12)
+    assert events[0].end < 0.131 and at60[0][1] > two_component_factor(4.0) and not at60[0][0]
+    # the closed form on one event: A sqrt(sum |H G_pad|^2 / 2) / sigma_t
+    ev = events[3]
+    m = (run.t >= ev.onset) & (run.t <= ev.end)
+    c, v = run.scenario.contact, abs(run.v_rel[m])
+    s = c.mu_d + (c.mu_s - c.mu_d) * np.exp(-((v / c.nu0) ** 2))
+    h = coupling_model(s, v, run.fn_true[m], c, 40.3) * pad_gain(c, 40.3)
+    assert at60[3][1] == pytest.approx(0.06 * np.sqrt(np.sum(np.abs(h) ** 2) / 2) / 0.004, rel=1e-12)
+    # the micro-slides of a few mm/s for tens of ms are below the bound at 60 mN: measured 8 of the 9
+    assert sum(not a for a, _ in at60) >= 7
+
+
+def test_the_table_says_what_the_dither_answers() -> None:
+    from slipguard.evaluation.dither_scores import format_dithered
+
+    rows = evaluate_dithered(["explore-fn3"])
+    d = next(r for r in rows if r["method"] == "dither")
+    # a slow slide (3 mm/s): found from the complex coupling, its speed read, its mu_hat not claimed
+    assert (d["detected"], d["answerable"], d["answerable_found"]) == (1, 1, 1)
+    assert d["v_samples"] > 0.9 * d["said_sliding"] and d["v_err_median"] < 0.15 and d["mu_samples"] == 0
+    assert "1/1" in format_dithered(rows)

@@ -100,7 +100,8 @@ def test_jittered_stamps_take_the_grid_and_the_dither_reads_as_on_the_clean_log(
     res = _detect(log, run, "dither")
     assert res.clock == "grid" and 1.5e-4 < res.jitter < 2.5e-4  # (the fitted grid may sit a little off)
     assert abs(int(res.sliding.sum()) - int(clean.sliding.sum())) <= 10
-    both = res.sliding & clean.sliding
+    both = res.sliding & clean.sliding & np.isfinite(res.mu_hat) & np.isfinite(clean.mu_hat)
+    assert both.sum() > 0.9 * min(res.sliding.sum(), clean.sliding.sum())
     assert np.median(np.abs(res.mu_hat[both] - clean.mu_hat[both])) < 2e-3
 
 

@@ -32,8 +32,10 @@ def _mu_errors(run: sg.sim.Run, res: sg.DetectionResult) -> np.ndarray:
     truth = np.asarray(run["sliding"]).astype(bool)
     mu = run.scenario.contact.mu_d * run.scenario.mu_scale(run.t)  # the pair's coefficient (MujocoSettings.mu)
     both = res.sliding & truth
-    assert np.isfinite(res.mu_hat[both]).all()
-    return np.abs(res.mu_hat[both] / mu[both] - 1.0)
+    # NaN where the complex coupling does not know mu to a 1/h part (the first few samples of a slide)
+    known = both & np.isfinite(res.mu_hat)
+    assert known.sum() >= 0.85 * both.sum()  # (measured 88-97 %)
+    return np.abs(res.mu_hat[known] / mu[known] - 1.0)
 
 
 def test_the_slip_is_found_and_mu_hat_reads_mujocos_friction_coefficient(ramp) -> None:
@@ -61,8 +63,8 @@ def test_a_friction_drop_is_measured_while_the_object_slides() -> None:
 
 
 def test_a_slow_coulomb_slide_is_seen_where_lugres_bristles_hide_it() -> None:
-    # explore-fn3 slides at 3 mm/s: on LuGre the bristles filter the coupling away (no slip found); MuJoCo's
-    # contact has none, so the lock-in reads mu_d
+    # explore-fn3 slides at 3 mm/s: on LuGre the bristles turn the coupling into quadrature (read from the complex
+    # coupling, docs/dither.md section 1); MuJoCo's contact has none, so the lock-in reads mu_d in phase
     run = _run("explore-fn3")
     res = sg.detect(run, run.scenario.contact, method="dither")
     score = score_detection(run.t, res.alarm, run.events())

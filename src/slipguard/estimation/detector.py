@@ -1535,18 +1535,24 @@ class DetectionResult:
     slip_velocity : ndarray
         The estimated relative sliding velocity ``x2 - x4`` (pad minus
         object, the format's ``v_rel``), m/s: 0 while stuck, NaN at lost
-        samples.  Empty: not estimated; NaN with method ``dither``.
+        samples.  Empty: not estimated.  With method ``dither``, the speed
+        the complex coupling says while sliding where it knows it to a ``1 /
+        h`` part (a slow slide), NaN where it does not (a fast one).
     slip_displacement : ndarray
         The estimated slip displacement since the first sample,
         ``integral |slip_velocity| dt`` while sliding, m.  Empty: not
-        estimated; NaN with method ``dither``.
+        estimated; with method ``dither``, NaN from the first sliding
+        sample whose speed is unknown.
     mu_hat : ndarray
-        Method ``dither``: the live friction estimate, the coupling ``b`` of
-        ``ft = a + b fn`` at the dither frequency while sliding, NaN
-        otherwise (empty for the other methods).
+        Method ``dither``: the live friction estimate while sliding, the
+        friction coefficient the complex coupling of ft to fn at the dither
+        frequency says (the in-phase coupling ``b`` of ``ft = a + b fn`` for a
+        fast slide), where it knows it to ``b_on / h``; NaN otherwise (empty
+        for the other methods).
     mu_std : ndarray
-        Method ``dither``: the standard deviation of that coupling, per
-        sample (inf before the lock-in settles).
+        Method ``dither``: the standard deviation of mu_hat where it is
+        given, elsewhere that of the in-phase coupling (inf before the
+        lock-in settles).
     tellable : ndarray of bool
         Method ``dither``: whether the grip's variation at the dither
         frequency is large enough to tell sliding from stuck there
@@ -2202,11 +2208,15 @@ def _detect_dither(
         raise EstimationError(msg)
     status = (~(np.isfinite(ft) & np.isfinite(fn) & np.isfinite(base))).astype(np.int8)
     status[res.outlier] = STATUS_OUTLIER  # skipped by the lock-in (docs/dither.md, section 3)
-    mu_hat = np.where(res.sliding, res.b, np.nan)
     alarm = res.sliding.copy()
-    # not estimated: the sliding observer, told of the slip by the lock-in's late edge, gave 0.021 mm for the
-    # dithered ramp-to-slip, whose object slid 12 m (docs/dither.md, section 7)
-    velocity = displacement = np.full(len(t), np.nan)
+    # the complex coupling's readings (docs/dither.md, sections 1 and 3): mu_hat where a slide says its friction
+    # coefficient, the slip velocity where it says its speed (a slow slide), NaN where the reading cannot tell
+    mu_hat = res.mu_hat
+    mu_std = np.where(np.isfinite(res.mu_hat), res.mu_hat_std, res.sigma)
+    velocity = np.where(status == 1, np.nan, res.slip_velocity)
+    # the displacement integrates |v| while sliding; from the first sliding sample whose speed is unknown it is too
+    step = np.abs(velocity) * np.diff(t, prepend=t[0]) if len(t) else np.zeros(0)
+    displacement = np.cumsum(np.where(res.sliding, step, 0.0))
     return DetectionResult(
         t,
         res.amplitude,
@@ -2225,7 +2235,7 @@ def _detect_dither(
         slip_velocity=velocity,
         slip_displacement=displacement,
         mu_hat=mu_hat,
-        mu_std=res.sigma,
+        mu_std=mu_std,
         tellable=res.tellable,
         dither_frequency=float(frequency),
         dither_amplitude=amplitude,

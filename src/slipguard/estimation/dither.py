@@ -19,6 +19,17 @@ contact slides while ``b >= max(b_on, h sigma_b)``, and until ``b`` falls
 below ``b_off``.  Where ``h sigma_b > b_on`` the grip's variation is too
 small to tell (flagged per sample; a log where it is everywhere is refused).
 
+A slow slide (``w T >> 1``, ``T = mu fn / (sigma0 |v|)``) couples ft to fn
+mostly in quadrature.  The whole complex coupling, ``q = c K`` with
+``K = (1 + sigma2 Y) / (1 + j w sigma1 / sigma0)`` (``Y``: the mobility of the
+pad and the object), is ``mu / (1 + j w T)`` while sliding, so
+``1 / q = (1 + j w T) / mu`` gives both the friction coefficient
+``mu = 1 / Re(1/q)`` and the slip speed ``|v| = w fn / (sigma0 Im(1/q))``
+(:func:`invert_coupling`).  A slide is also read where ``|q|`` stands ``h2``
+of its standard deviations above 0 (``h2``: the two-component test as
+unlikely on noise as ``h`` is on one) with ``mu`` between ``b_on`` and
+``mu_max`` and ``|v| >= v_on`` (docs/dither.md, sections 1 and 3).
+
 A sample whose ft no contact could carry (``|ft| > outlier_mu fn + outlier_z
 sigma_t``) and that jumps from the last used ft by more than ``outlier_z``
 standard deviations of a difference (``outlier_z sqrt(2) sigma_t``) is an
@@ -33,7 +44,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 from scipy.signal import lfilter, welch
 
 from slipguard.control.dither import lockin_bandwidth, pad_mode
@@ -49,6 +60,10 @@ __all__ = [
     "detect_dither",
     "DitherEngine",
     "lockin_noise_gain",
+    "coupling_gain",
+    "coupling_model",
+    "invert_coupling",
+    "two_component_factor",
 ]
 
 
@@ -84,6 +99,22 @@ class DitherSettings:
         outlier, skipped by the lock-in (``inf``: no screening).
     outlier_z : float
         See ``outlier_mu``, in standard deviations of ft's noise.
+    quadrature : bool
+        Also read a slide from the whole complex coupling (a slow slide couples
+        in quadrature, docs/dither.md section 1); False: the in-phase ``b`` alone.
+    v_on : float
+        The slowest slip speed read as sliding from the complex coupling, m/s
+        (slower is creep or presliding).
+    v_off : float
+        A slide read from the complex coupling ends below this speed, m/s.
+    mu_max : float
+        The largest friction coefficient a complex reading may say (larger:
+        not friction; the in-phase rule is not bounded).
+    lag_min : float
+        A slip speed is read only where the coupling lags fn by at least
+        ``atan(lag_min)`` (``w T >= lag_min``): a smaller lag is within what
+        an error of the contact model (its pad, a contact without bristles)
+        makes, and a faster slide's speed is not resolved anyway.
     """
 
     bandwidth: float | None = None
@@ -96,6 +127,11 @@ class DitherSettings:
     peak_ratio: float = 100.0
     outlier_mu: float = 3.0
     outlier_z: float = 10.0
+    quadrature: bool = True
+    v_on: float = 1.0e-3
+    v_off: float = 5.0e-4
+    mu_max: float = 3.0
+    lag_min: float = 0.5
 
 
 def pad_gain(contact: Contact, frequency: float) -> complex:
@@ -116,6 +152,133 @@ def pad_gain(contact: Contact, frequency: float) -> complex:
     w = 2.0 * math.pi * frequency
     num = complex(contact.k, w * contact.beta)
     return num / (num - contact.m * w * w)
+
+
+def _mobility(contact: Contact, frequency: float) -> complex:
+    """``Y``: the slip velocity the friction force takes back, ``dv = -Y dF`` (m/(N s)), pad and object."""
+    w = 2.0 * math.pi * frequency
+    y = 0j
+    if not contact.rigid_pad:
+        y += 1j * w / complex(contact.k - contact.m * w * w, w * contact.beta)
+    if not contact.fixed_object:
+        y += 1.0 / (1j * w * contact.object_mass)
+    return y
+
+
+def coupling_gain(contact: Contact, frequency: float) -> complex:
+    """``K = (1 + sigma2 Y) / (1 + j w sigma1 / sigma0)``: the pad-corrected coupling times K is ``mu / (1 + j w T)``.
+
+    Linearised about a steady slide at speed ``|v|`` (docs/dither.md,
+    section 1), the friction force answers fn as ``dF/dfn = mu (1 + j w
+    sigma1/sigma0) / (1 + j w T) / (1 + sigma2 Y)``, ``T = mu fn / (sigma0
+    |v|)``, where ``Y`` is the mobility of the sliding pad (``j w / (k - m
+    w^2 + j w beta)``) plus the object's (``1 / (j w M)``): the slip
+    velocity the force itself takes back.  The slope of the Stribeck curve is
+    left out (it matters only within a few ``nu0``).
+
+    Parameters
+    ----------
+    contact : Contact
+        The contact's parameters.
+    frequency : float
+        The dither frequency, Hz.
+
+    Returns
+    -------
+    complex
+        K (dimensionless).
+    """
+    w = 2.0 * math.pi * frequency
+    return (1.0 + contact.sigma2 * _mobility(contact, frequency)) / complex(1.0, w * contact.sigma1 / contact.sigma0)
+
+
+def coupling_model(
+    mu: ArrayLike, speed: ArrayLike, fn: ArrayLike, contact: Contact, frequency: float
+) -> NDArray[np.complex128]:
+    """The coupling ``dF/dfn`` of a steady slide (pad-corrected: what the lock-in's ``c / G_pad`` reads).
+
+    ``mu (1 + j w sigma1/sigma0) / ((1 + j w T) (1 + sigma2 Y))``, ``T = mu fn /
+    (sigma0 |v|)`` (:func:`coupling_gain`); 0 for a stuck contact (speed 0).
+
+    Parameters
+    ----------
+    mu : array_like
+        Friction coefficient at the slip speed.
+    speed : array_like
+        Slip speed ``|v|``, m/s (>= 0).
+    fn : array_like
+        Normal force, N (> 0).
+    contact : Contact
+        The contact's parameters.
+    frequency : float
+        The dither frequency, Hz.
+
+    Returns
+    -------
+    ndarray of complex
+        The coupling (dimensionless).
+    """
+    m, v, n = (np.asarray(x, dtype=float) for x in (mu, speed, fn))
+    w = 2.0 * math.pi * frequency
+    with np.errstate(divide="ignore", invalid="ignore"):
+        wt = np.where(v > 0, w * m * n / (contact.sigma0 * np.where(v > 0, v, 1.0)), np.inf)
+        q = np.where(v > 0, m / (1.0 + 1j * wt), 0j)
+    return np.asarray(q / coupling_gain(contact, frequency), dtype=np.complex128)
+
+
+def invert_coupling(
+    c: ArrayLike, fn: ArrayLike, contact: Contact, frequency: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The friction coefficient and the slip speed a sliding contact's complex coupling says (closed form).
+
+    With ``q = c K`` (:func:`coupling_gain`) equal to ``mu / (1 + j w T)``,
+    ``1/q = 1/mu + j w fn / (sigma0 |v|)``: ``mu = 1 / Re(1/q)`` and ``|v| =
+    w fn / (sigma0 Im(1/q))``.  The inverse of :func:`coupling_model`.  A
+    reading with ``Re(1/q) <= 0`` has no friction coefficient (NaN), one with
+    ``Im(1/q) <= 0`` slides faster than the coupling resolves (speed inf).
+
+    Parameters
+    ----------
+    c : array_like of complex
+        The pad-corrected coupling (``c / G_pad`` of the lock-in, with ft's sign).
+    fn : array_like
+        Normal force, N (> 0).
+    contact : Contact
+        The contact's parameters.
+    frequency : float
+        The dither frequency, Hz.
+
+    Returns
+    -------
+    mu : ndarray
+        Friction coefficient.
+    speed : ndarray
+        Slip speed, m/s.
+    """
+    q = np.asarray(c, dtype=np.complex128) * coupling_gain(contact, frequency)
+    n = np.asarray(fn, dtype=float)
+    w = 2.0 * math.pi * frequency
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv = 1.0 / q
+        mu = np.where(inv.real > 0, 1.0 / inv.real, np.nan)
+        speed = np.where(inv.imag > 0, w * n / (contact.sigma0 * inv.imag), np.inf)
+    speed = np.where(np.isfinite(inv.imag), speed, np.nan)
+    return np.asarray(mu, dtype=float), np.asarray(speed, dtype=float)
+
+
+def two_component_factor(h: float) -> float:
+    """``h2``: the magnitude of a complex Gaussian reading (two components of unit deviation) as rare as ``h`` on one.
+
+    ``P(|z| > h2) = exp(-h2^2 / 2)`` equals the one-sided ``P(x > h)``:
+    ``h2 = sqrt(-2 ln Q(h))`` (4.55 for ``h = 4``).
+
+    Parameters
+    ----------
+    h : float
+        Standard deviations of the one-component test (> 0).
+    """
+    tail = 0.5 * math.erfc(h / math.sqrt(2.0))
+    return math.sqrt(-2.0 * math.log(tail))
 
 
 def lockin_noise_gain(g: float, order: int) -> float:
@@ -281,6 +444,26 @@ class DitherResult:
         The lock-in's corner, Hz.
     outlier : ndarray of bool
         The samples skipped as outliers (ft beyond what fn allows and far from the last used ft).
+    coupling : ndarray of complex
+        The whole pad-corrected coupling ``c / G_pad`` with ft's sign (``b`` is its real part).
+    mu : ndarray
+        The friction coefficient the complex coupling says (:func:`invert_coupling`; NaN where it says none).
+    mu_std : ndarray
+        Its standard deviation.
+    speed : ndarray
+        The slip speed ``|v|`` the complex coupling says, m/s (inf: faster than it resolves).
+    speed_std : ndarray
+        Its standard deviation, m/s.
+    ft_sign : ndarray
+        The sign of ft's level (the slip velocity ``v_rel`` has the opposite sign).
+    mu_hat : ndarray
+        ``mu`` while sliding where known to ``b_on / h``, NaN otherwise.
+    mu_hat_std : ndarray
+        Its standard deviation (inf where NaN).
+    slip_velocity : ndarray
+        While sliding, ``v_rel`` (m/s) from ``speed`` where known to a ``1 / h``
+        part and the coupling lags by ``lag_min`` at least, NaN otherwise; 0
+        while stuck.
     """
 
     b: NDArray[np.float64]
@@ -293,6 +476,15 @@ class DitherResult:
     frequency: float
     bandwidth: float
     outlier: NDArray[np.bool_] = field(default_factory=lambda: np.zeros(0, dtype=np.bool_))
+    coupling: NDArray[np.complex128] = field(default_factory=lambda: np.zeros(0, dtype=np.complex128))
+    mu: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+    mu_std: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+    speed: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+    speed_std: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+    ft_sign: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+    mu_hat: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+    mu_hat_std: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+    slip_velocity: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
 
 
 class _Constants:
@@ -332,6 +524,20 @@ class _Constants:
         self.settle = int(math.ceil(3.0 * s.order / (2.0 * math.pi * self.bandwidth * dt)))
         self.ws = tuple(2.0 * math.pi * f for f in self.sides)
         self.gdc = 1.0 - math.exp(-2.0 * math.pi * self.bandwidth * dt)
+        # the complex coupling (docs/dither.md, section 1): q = c K = mu / (1 + j w T)
+        if not (0.0 < s.v_off <= s.v_on and s.mu_max > s.b_on):
+            msg = (
+                f"v_off and v_on must satisfy 0 < v_off <= v_on (m/s) and mu_max > b_on, got v_off {s.v_off!r}, "
+                f"v_on {s.v_on!r}, mu_max {s.mu_max!r}"
+            )
+            raise EstimationError(msg)
+        self.gain = coupling_gain(contact, frequency)
+        self.gain_abs = abs(self.gain)
+        self.h2 = two_component_factor(s.h)
+        # Im(1/q) = w fn / (sigma0 |v|): |v| >= v_on is Im(1/q) <= fn * kappa_on
+        self.kappa_on = self.w / (contact.sigma0 * s.v_on)
+        self.kappa_off = self.w / (contact.sigma0 * s.v_off)
+        self.sigma0 = contact.sigma0
 
 
 def _is_outlier(k: _Constants, ft: float, fn: float, last: float) -> bool:
@@ -375,34 +581,89 @@ def _held_level(ft: NDArray[np.float64], g: float) -> NDArray[np.float64]:
     return np.where(last >= 0, np.concatenate((used, [0.0]))[last], 0.0)
 
 
+class _Sample:
+    """One sample's reading (:func:`_decide`)."""
+
+    __slots__ = (
+        "amp",
+        "b",
+        "c",
+        "lags",
+        "mu",
+        "mu_std",
+        "sigma",
+        "sign",
+        "sliding",
+        "speed",
+        "speed_std",
+        "stat",
+        "tellable",
+    )
+
+    def __init__(self) -> None:
+        self.b, self.sigma, self.sliding, self.tellable = math.nan, math.inf, False, False
+        self.stat, self.amp, self.c, self.sign = math.nan, math.nan, complex(math.nan, math.nan), 1.0
+        self.mu, self.mu_std, self.speed, self.speed_std = math.nan, math.inf, math.nan, math.inf
+        self.lags = False
+
+
 def _decide(
     k: _Constants,
     zt: complex,
     zn: complex,
     sides: tuple[complex, complex, complex, complex],
     level: float,
+    level_n: float,
     was: bool,
     i: int,
-) -> tuple[float, float, bool, bool, float, float]:
-    """One sample's coupling, sigma, sliding, tellable, statistic and amplitude from the lock-in's outputs."""
+) -> _Sample:
+    """One sample's coupling, sigma, sliding, tellable, statistic, amplitude and complex reading."""
     s = k.settings
+    out = _Sample()
     mag2 = zn.real * zn.real + zn.imag * zn.imag
     if mag2 <= 0.0 or i < k.settle:
-        return math.nan, math.inf, False, False, math.nan, math.nan
-    c = zt * zn.conjugate() / mag2
+        return out
+    raw = zt * zn.conjugate() / mag2
     sign = -1.0 if level < 0 else 1.0
-    b = (c / k.pad).real * sign
+    c = raw / k.pad * sign
+    b = (raw / k.pad).real * sign
     mag = math.sqrt(mag2)
     # what ft does beside the dither that the coupling does not explain (rms of the two sides)
-    lo = abs(sides[0] - c * k.pad_sides[0] * sides[1]) * k.side_scale[0]
-    hi = abs(sides[2] - c * k.pad_sides[1] * sides[3]) * k.side_scale[1]
+    lo = abs(sides[0] - raw * k.pad_sides[0] * sides[1]) * k.side_scale[0]
+    hi = abs(sides[2] - raw * k.pad_sides[1] * sides[3]) * k.side_scale[1]
     unexplained = math.sqrt(0.5 * (lo * lo + hi * hi))
     sigma = math.hypot(k.noise_z, unexplained / math.sqrt(2.0)) / (mag * abs(k.pad))
     bar = max(s.b_on, s.h * sigma)
     tellable = s.h * sigma <= s.b_on
-    sliding = b >= bar or (was and b >= s.b_off and tellable)
-    amp_n = 2.0 * mag / k.diff_gain
-    return b, sigma, sliding, tellable, b / bar, b * amp_n
+    stat = b / bar
+    # the whole coupling: q = mu / (1 + j w T), 1/q = 1/mu + j w fn / (sigma0 |v|)
+    q = c * k.gain
+    aq2 = q.real * q.real + q.imag * q.imag
+    sq = sigma * k.gain_abs  # (each component's deviation)
+    fn_level = abs(level_n)
+    keep_slow = False
+    if aq2 > 0.0 and math.isfinite(aq2):
+        inv = 1.0 / q
+        eps = sq / aq2  # deviation of each component of 1/q
+        out.mu = 1.0 / inv.real if inv.real > 0 else math.nan
+        out.mu_std = out.mu * out.mu * eps if inv.real > 0 else math.inf
+        out.speed = k.w * fn_level / (k.sigma0 * inv.imag) if inv.imag > 0 else math.inf
+        out.speed_std = out.speed * eps / inv.imag if inv.imag > 0 else math.inf
+        out.lags = -q.imag >= s.lag_min * q.real  # (the phase of q is -atan(w T))
+        if s.quadrature:
+            # a friction coefficient in [b_on, mu_max] within 2 of Re(1/q)'s deviations (a slow slide knows it
+            # poorly), and a speed of at least v_on
+            aq, tol = math.sqrt(aq2), 2.0 * eps
+            lo_r = 1.0 / s.mu_max - tol
+            if lo_r <= inv.real <= 1.0 / s.b_on + tol and inv.imag <= fn_level * k.kappa_on:
+                stat = max(stat, aq / (k.h2 * sq))
+            keep_slow = (
+                aq >= 0.5 * k.h2 * sq and lo_r <= inv.real <= 1.0 / s.b_off + tol and inv.imag <= fn_level * k.kappa_off
+            )
+    sliding = stat >= 1.0 or (was and tellable and (b >= s.b_off or keep_slow))
+    out.b, out.sigma, out.sliding, out.tellable, out.stat, out.c, out.sign = b, sigma, sliding, tellable, stat, c, sign
+    out.amp = b * 2.0 * mag / k.diff_gain
+    return out
 
 
 def detect_dither(
@@ -450,16 +711,91 @@ def detect_dither(
         es = np.exp(-1j * w * t)
         side += [_cascade(ut * es, k.g, s.order), _cascade(un * es, k.g, s.order)]
     level = _held_level(ft, k.gdc)
+    level_n = _held_level(fn, k.gdc)
     n = len(t)
     out_b, out_s, out_stat, out_amp = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
     sliding, tellable = np.zeros(n, dtype=np.bool_), np.zeros(n, dtype=np.bool_)
+    coupling = np.empty(n, dtype=np.complex128)
+    mu, mu_std, speed, speed_std, sign = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    lags = np.zeros(n, dtype=np.bool_)
     was = False
     for i in range(n):
         four = (complex(side[0][i]), complex(side[1][i]), complex(side[2][i]), complex(side[3][i]))
-        b, sig, was, tell, stat, amp = _decide(k, complex(zt[i]), complex(zn[i]), four, float(level[i]), was, i)
-        out_b[i], out_s[i], sliding[i], tellable[i], out_stat[i], out_amp[i] = b, sig, was, tell, stat, amp
+        r = _decide(k, complex(zt[i]), complex(zn[i]), four, float(level[i]), float(level_n[i]), was, i)
+        was = r.sliding
+        out_b[i], out_s[i], sliding[i], tellable[i], out_stat[i], out_amp[i] = (
+            r.b,
+            r.sigma,
+            r.sliding,
+            r.tellable,
+            r.stat,
+            r.amp,
+        )
+        coupling[i], mu[i], mu_std[i], speed[i], speed_std[i], sign[i], lags[i] = (
+            r.c,
+            r.mu,
+            r.mu_std,
+            r.speed,
+            r.speed_std,
+            r.sign,
+            r.lags,
+        )
     amp_n = 2.0 * np.abs(zn) / k.diff_gain
-    return DitherResult(out_b, out_s, sliding, tellable, out_stat, out_amp, amp_n, k.frequency, k.bandwidth, outlier)
+    mu_hat, mu_hat_std, velocity = _readings(k, sliding, mu, mu_std, speed, speed_std, sign, lags)
+    return DitherResult(
+        out_b,
+        out_s,
+        sliding,
+        tellable,
+        out_stat,
+        out_amp,
+        amp_n,
+        k.frequency,
+        k.bandwidth,
+        outlier,
+        coupling,
+        mu,
+        mu_std,
+        speed,
+        speed_std,
+        sign,
+        mu_hat,
+        mu_hat_std,
+        velocity,
+    )
+
+
+def _readings(
+    k: _Constants,
+    sliding: ArrayLike,
+    mu: ArrayLike,
+    mu_std: ArrayLike,
+    speed: ArrayLike,
+    speed_std: ArrayLike,
+    sign: ArrayLike,
+    lags: ArrayLike,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """What the method says per sample: ``mu_hat`` and its deviation, and the slip velocity ``v_rel`` (m/s).
+
+    ``mu_hat`` while sliding where the complex coupling knows it to ``b_on /
+    h`` (a slow slide says its speed well and its friction coefficient
+    poorly), NaN otherwise; its deviation there, else inf.  The velocity
+    while sliding where known to a ``1 / h`` part and the coupling lags by
+    ``lag_min`` at least (NaN otherwise; a fast slide says its friction
+    coefficient and not its speed), 0 stuck; its sign is the opposite of
+    ft's.
+    """
+    s = k.settings
+    on = np.asarray(sliding, dtype=bool)
+    m, ms = np.asarray(mu, dtype=float), np.asarray(mu_std, dtype=float)
+    v, vs = np.asarray(speed, dtype=float), np.asarray(speed_std, dtype=float)
+    known = on & np.isfinite(m) & (s.h * ms <= s.b_on)
+    mu_hat = np.where(known, m, np.nan)
+    std = np.where(known, ms, np.inf)
+    with np.errstate(invalid="ignore"):
+        fast = on & np.isfinite(v) & (s.h * vs <= v) & np.asarray(lags, dtype=bool)
+    velocity = np.where(on, np.where(fast, -np.asarray(sign, dtype=float) * v, np.nan), 0.0)
+    return mu_hat, std, velocity
 
 
 class DitherEngine:
@@ -484,7 +820,16 @@ class DitherEngine:
     sliding, tellable : bool
         The last sample's state (module docstring).
     mu_hat : float
-        ``b`` while sliding, NaN otherwise.
+        While sliding, the friction coefficient the complex coupling says
+        (:func:`invert_coupling`) where it is known to ``b_on / h``, NaN
+        otherwise.
+    mu_std : float
+        Its standard deviation.
+    coupling : complex
+        The last pad-corrected complex coupling (``b`` its real part).
+    slip_velocity : float
+        While sliding, the slip velocity ``v_rel`` the complex coupling says,
+        m/s, where it is known to a ``1 / h`` part (NaN otherwise); 0 stuck.
     outliers : int
         Samples skipped so far as outliers (module docstring).
     outlier : bool
@@ -499,8 +844,10 @@ class DitherEngine:
         self._z = [[0j] * order for _ in range(6)]
         self._last_t, self._last_n = math.nan, math.nan
         self._level = 0.0
+        self._level_n = 0.0
         self._i = 0
         self.b, self.sigma, self.sliding, self.tellable, self.mu_hat = math.nan, math.inf, False, False, math.nan
+        self.mu_std, self.coupling, self.slip_velocity = math.inf, complex(math.nan, math.nan), 0.0
         self.clock = "regular"
         self.outliers, self.outlier = 0, False
 
@@ -540,14 +887,15 @@ class DitherEngine:
             outs.append(x)
         if math.isfinite(ft):  # (a lost sample or an outlier brings no level: held, not pulled to 0)
             self._level += k.gdc * (ft - self._level)
+        if math.isfinite(fn):
+            self._level_n += k.gdc * (fn - self._level_n)
         sides = (outs[2], outs[3], outs[4], outs[5])
-        b, sig, self.sliding, self.tellable, stat, amp = _decide(
-            k, outs[0], outs[1], sides, self._level, self.sliding, self._i
-        )
+        r = _decide(k, outs[0], outs[1], sides, self._level, self._level_n, self.sliding, self._i)
         self._i += 1
-        self.b, self.sigma = b, sig
-        self.mu_hat = b if self.sliding else math.nan
-        return amp, stat, self.sliding
+        self.sliding, self.tellable, self.b, self.sigma, self.coupling = r.sliding, r.tellable, r.b, r.sigma, r.c
+        mu, mu_std, velocity = _readings(k, r.sliding, r.mu, r.mu_std, r.speed, r.speed_std, r.sign, r.lags)
+        self.mu_hat, self.mu_std, self.slip_velocity = float(mu), float(mu_std), float(velocity)
+        return r.amp, r.stat, self.sliding
 
     @property
     def frequency(self) -> float:

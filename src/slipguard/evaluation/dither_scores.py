@@ -4,8 +4,12 @@ Each scenario gets the default dither (:func:`slipguard.control.dither.default_d
 an ideal actuator: in open loop the grip signal is the normal force) as one
 more ``[[grip]]`` sine; the run is scored against its ground truth with
 
-- ``dither``: force only, no friction estimate; its mu_hat is scored while
-  it says sliding and the contact truly slides, against ``mu_d * mu_scale``;
+- ``dither``: force only, no friction estimate; its mu_hat and slip velocity
+  are scored while it says sliding and the contact truly slides, against
+  ``mu_d * mu_scale`` and ``v_rel``; and its found-rate again on the events
+  it can physically answer (:func:`answerable`: the slide gives the dither's
+  coupling a matched-filter signal-to-noise of at least ``h2`` and ends after
+  the lock-in has settled), as an extra column beside the plain one;
 - ``kf``: the Kalman detector with the stand-in mu_hat (mu_d lowered by 2 %);
 - ``cone (true mu_d)``: the friction cone with the contact's true mu_d.
 
@@ -26,7 +30,15 @@ from slipguard.errors import EstimationError
 from slipguard.scenario import Scenario
 from slipguard.scenario.signals import Component, Signal
 
-__all__ = ["MU_TOLERANCE", "dithered", "evaluate_dithered", "format_dithered", "grip_cost", "format_grip_cost"]
+__all__ = [
+    "MU_TOLERANCE",
+    "answerable",
+    "dithered",
+    "evaluate_dithered",
+    "format_dithered",
+    "grip_cost",
+    "format_grip_cost",
+]
 
 #: mu_hat counts as right within this relative error of the truth
 MU_TOLERANCE = 0.05
@@ -62,17 +74,76 @@ def dithered(scenario: Scenario, amplitude: float | None = None, frequency: floa
     )
 
 
-def _mu_scores(run: Any, sliding: np.ndarray, mu_hat: np.ndarray) -> dict[str, float]:
+def _mu_scores(run: Any, sliding: np.ndarray, mu_hat: np.ndarray, velocity: np.ndarray) -> dict[str, float]:
     truth = run.scenario.contact.mu_d * run.scenario.mu_scale(run.t)
-    both = sliding & np.asarray(run["sliding"]).astype(bool) & np.isfinite(mu_hat)
-    if not both.any():
-        return {"mu_samples": 0, "mu_within": float("nan"), "mu_err_median": float("nan")}
-    err = np.abs(mu_hat[both] / truth[both] - 1.0)
-    return {
-        "mu_samples": int(both.sum()),
-        "mu_within": float(np.mean(err <= MU_TOLERANCE)),
-        "mu_err_median": float(np.median(err)),
-    }
+    said = sliding & np.asarray(run["sliding"]).astype(bool)
+    both = said & np.isfinite(mu_hat)
+    out: dict[str, float] = {"said_sliding": int(said.sum()), "mu_samples": int(both.sum())}
+    if both.any():
+        err = np.abs(mu_hat[both] / truth[both] - 1.0)
+        out.update(mu_within=float(np.mean(err <= MU_TOLERANCE)), mu_err_median=float(np.median(err)))
+    else:
+        out.update(mu_within=float("nan"), mu_err_median=float("nan"))
+    v_rel = np.asarray(run["v_rel"], dtype=float)
+    fast = said & np.isfinite(velocity) & (v_rel != 0)
+    out["v_samples"] = int(fast.sum())
+    out["v_err_median"] = float(np.median(np.abs(velocity[fast] / v_rel[fast] - 1.0))) if fast.any() else float("nan")
+    return out
+
+
+def answerable(
+    run: Any, frequency: float, amplitude: float, noise: float, settle: float, h: float = 4.0
+) -> list[tuple[bool, float]]:
+    """Which of a run's slip events the dither can physically answer, and the signal-to-noise bound of each.
+
+    A slide at speed ``|v|`` couples ft to the dither as
+    :func:`~slipguard.estimation.dither.coupling_model` (times ``G_pad``),
+    ``H``; the ft it adds is ``Re(H A e^(j w t))``.  Against white sensor
+    noise ``sigma_t``, no detector of that signal does better than the
+    matched filter, whose signal-to-noise over the event is ``A
+    sqrt(sum_k |H_k|^2 / 2) / sigma_t`` (the sum over the event's samples,
+    from the truth's ``v_rel`` and ``fn``).  An event is answerable when that
+    bound reaches ``h2`` (:func:`~slipguard.estimation.dither.two_component_factor`
+    of ``h``: the complex test's threshold) and it ends after the lock-in has
+    settled (``settle`` s from the first sample).  Force that is not
+    friction (a jolt, a ring) is not counted: the bound is the best case.
+
+    Parameters
+    ----------
+    run : Run
+        The simulated run (its truth).
+    frequency : float
+        The dither frequency, Hz.
+    amplitude : float
+        The dither's amplitude in fn, N.
+    noise : float
+        ft's noise standard deviation, N.
+    settle : float
+        The lock-in's settling time, s.
+    h : float
+        The method's one-component threshold (``DitherSettings.h``).
+
+    Returns
+    -------
+    list of (bool, float)
+        Per event: answerable, and the signal-to-noise bound.
+    """
+    from slipguard.estimation.dither import coupling_model, pad_gain, two_component_factor
+
+    c = run.scenario.contact
+    t = np.asarray(run.t, dtype=float)
+    v = np.abs(np.asarray(run["v_rel"], dtype=float))
+    fn = np.asarray(run["fn_true"], dtype=float)
+    lam = np.asarray(run.scenario.mu_scale(t), dtype=float)
+    h2 = two_component_factor(h)
+    out = []
+    for ev in run.events():
+        m = (t >= ev.onset) & (t <= ev.end) & (fn > 0)
+        s = lam[m] * (c.mu_d + (c.mu_s - c.mu_d) * np.exp(-((v[m] / c.nu0) ** 2)))
+        big_h = coupling_model(s, v[m], fn[m], c, frequency) * pad_gain(c, frequency)
+        snr = amplitude * float(np.sqrt(0.5 * np.sum(np.abs(big_h) ** 2))) / noise if noise > 0 else float("inf")
+        out.append((bool(snr >= h2 and ev.end >= t[0] + settle), snr))
+    return out
 
 
 def _sigma_stuck(run: Any, res: Any) -> float:
@@ -108,11 +179,17 @@ def evaluate_dithered(
     -------
     list of dict
         Per scenario and method: ``scenario, method, events, detected,
-        delays (s), false_alarms, minutes`` and for ``dither`` ``mu_samples,
-        mu_within, mu_err_median, sigma_stuck`` (the median ``mu_std``
-        where the contact is truly stuck and the lock-in can tell); a scenario no dither fits, or whose
-        dither cannot tell, has a row with ``refused`` (the reason).
+        delays (s), false_alarms, minutes`` and for ``dither``
+        ``said_sliding`` (samples it says sliding where the contact slides),
+        ``mu_samples`` (those with a mu_hat), ``mu_within, mu_err_median``,
+        ``v_samples`` (those with a slip velocity), ``v_err_median``,
+        ``sigma_stuck`` (the median ``mu_std`` where the contact is truly
+        stuck and the lock-in can tell), ``answerable``,
+        ``answerable_found`` and ``snr_bound`` (per event, :func:`answerable`);
+        a scenario no dither fits, or whose dither cannot tell, has a row
+        with ``refused`` (the reason).
     """
+    from slipguard.control.dither import lockin_bandwidth
     from slipguard.estimation.detector import detect
     from slipguard.estimation.dither import DitherSettings
     from slipguard.evaluation.scores import score_detection
@@ -135,14 +212,23 @@ def evaluate_dithered(
         except EstimationError as exc:
             rows.append({"scenario": label, "method": "dither", "refused": str(exc)})
         else:
+            score = score_detection(run.t, res.alarm, events)
+            s = DitherSettings(bandwidth=bandwidth)
+            corner = lockin_bandwidth(contact, res.dither_frequency) if bandwidth is None else bandwidth
+            settle = 3.0 * s.order / (2.0 * np.pi * corner)
+            ans = answerable(run, res.dither_frequency, res.dither_amplitude, res.noise, settle, s.h)
+            answered = [score_detection(run.t, res.alarm, [ev]).detected == 1 for ev in events]
             rows.append(
                 {
                     "scenario": label,
                     "method": "dither",
-                    **score_detection(run.t, res.alarm, events).as_dict(),
-                    **_mu_scores(run, res.sliding, res.mu_hat),
+                    **score.as_dict(),
+                    **_mu_scores(run, res.sliding, res.mu_hat, res.slip_velocity),
                     "frequency": res.dither_frequency,
                     "sigma_stuck": _sigma_stuck(run, res),
+                    "answerable": sum(a for a, _ in ans),
+                    "answerable_found": sum(a and f for (a, _), f in zip(ans, answered, strict=True)),
+                    "snr_bound": [x for _, x in ans],
                 }
             )
         for method, mu, name in (
@@ -160,9 +246,18 @@ def format_dithered(rows: Sequence[dict[str, Any]]) -> str:
 
     head = (
         f"{'scenario':20s} {'method':17s} {'events':>6s} {'found':>5s} {'med ms':>7s} {'p95 ms':>7s} "
-        f"{'FA/min':>7s} {'mu<5%':>6s} {'mu err':>7s} {'sigma_b':>7s}"
+        f"{'FA/min':>7s} {'mu<5%':>6s} {'mu err':>7s} {'sigma_b':>7s} {'mu kn':>6s} {'v err':>6s} {'v kn':>5s} "
+        f"{'ans':>5s}"
     )
-    lines = ["dithered scenarios: dither (force only, no mu_hat) against kf (mu_hat) and the cone (true mu_d)", head]
+    lines = [
+        "dithered scenarios: dither (force only, no mu_hat) against kf (mu_hat) and the cone (true mu_d)",
+        "(mu kn / v kn: share of the samples said and truly sliding with a mu_hat / a slip velocity; v err: its "
+        "median relative error; ans: events found / events the dither can physically answer)",
+        head,
+    ]
+
+    def share(a: float, b: float) -> str:
+        return f"{100 * a / b:5.0f}%" if b else f"{'-':>6s}"
 
     def ms(d: Sequence[float], q: float) -> str:
         return f"{1e3 * float(np.percentile(d, q)):.0f}" if len(d) else "-"
@@ -180,6 +275,10 @@ def format_dithered(rows: Sequence[dict[str, Any]]) -> str:
                 else f" {'-':>6s} {'-':>7s}"
             )
             mu += f" {r['sigma_stuck']:7.4f}"
+            v_err = f"{100 * r['v_err_median']:5.1f}%" if r["v_samples"] else f"{'-':>6s}"
+            mu += f" {share(r['mu_samples'], r['said_sliding'])} {v_err}"
+            mu += f" {share(r['v_samples'], r['said_sliding']).strip():>5s}"
+            mu += f" {str(r['answerable_found']) + '/' + str(r['answerable']):>5s}"
         lines.append(
             f"{r['scenario']:20s} {r['method']:17s} {s.events:6d} {s.detected:5d} {ms(s.delays, 50):>7s} "
             f"{ms(s.delays, 95):>7s} {s.false_alarm_rate:7.2f}{mu}"
@@ -193,7 +292,11 @@ def format_dithered(rows: Sequence[dict[str, Any]]) -> str:
         if m == "dither":
             n = sum(int(r["mu_samples"]) for r in scored)
             within = sum(r["mu_within"] * r["mu_samples"] for r in scored if r["mu_samples"]) / n if n else float("nan")
-            mu = f" {100 * within:5.0f}%"
+            said = sum(int(r["said_sliding"]) for r in scored)
+            nv = sum(int(r["v_samples"]) for r in scored)
+            ans = f"{sum(r['answerable_found'] for r in scored)}/{sum(r['answerable'] for r in scored)}"
+            mu = f" {100 * within:5.0f}%" if n else f" {'-':>6s}"
+            mu += f" {'':7s} {'':7s} {share(n, said)} {'':6s} {share(nv, said).strip():>5s} {ans:>5s}"
         lines.append(
             f"{'TOTAL':20s} {m:17s} {s.events:6d} {s.detected:5d} {ms(s.delays, 50):>7s} "
             f"{ms(s.delays, 95):>7s} {s.false_alarm_rate:7.2f}{mu}"
