@@ -179,14 +179,21 @@ def test_the_stream_reads_as_the_batch() -> None:
     contact, f = run.scenario.contact, 19.94
     batch = detect_dither(run.t, run.ft, run.fn, contact, RATE, 0.004, f)
     eng = DitherEngine(contact, RATE, 0.004, f)
-    mu, v, on = np.empty(len(run.t)), np.empty(len(run.t)), np.zeros(len(run.t), dtype=bool)
+    n = len(run.t)
+    mu, v, d, std, on = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.zeros(n, dtype=bool)
     for i, (t, ft, fn) in enumerate(zip(run.t, run.ft, run.fn, strict=True)):
         on[i] = eng.update(float(ft), float(fn), 0.0, float(t))[2]
-        mu[i], v[i] = eng.mu_hat, eng.slip_velocity
+        mu[i], v[i], d[i], std[i] = eng.mu_hat, eng.slip_velocity, eng.slip_displacement, eng.mu_std
     np.testing.assert_array_equal(on, batch.sliding)
     np.testing.assert_allclose(v, batch.slip_velocity, rtol=1e-9, atol=1e-12)
     np.testing.assert_allclose(mu, batch.mu_hat, rtol=1e-9, atol=1e-12)
     assert on.any()
+    # and the one-shot result's columns, the displacement integrated alike (finite: the slide's speed is read)
+    res = sg.detect(run, contact, method="dither", dither_frequency=f, noise=0.004)
+    np.testing.assert_allclose(d, res.slip_displacement, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(std, res.mu_std, rtol=1e-9, atol=1e-12)
+    true_slip = float(np.sum(np.abs(run.v_rel[on])) / RATE)
+    assert res.slip_displacement[-1] == pytest.approx(true_slip, rel=0.15)
 
 
 def test_the_coupling_gain_is_one_for_a_bare_contact() -> None:

@@ -443,30 +443,31 @@ def _dither_chunk(detector: Any, t: Any, ft: Any, fn: Any, base: Any) -> tuple[d
     from slipguard.estimation._layout import STATUS_LOST, STATUS_OUTLIER
 
     n = len(t)
-    residual, statistic, mu_hat, mu_std, amplitude = (np.empty(n) for _ in range(5))
+    residual, statistic, mu_hat, mu_std, amplitude, velocity, disp = (np.empty(n) for _ in range(7))
     sliding, tellable = np.zeros(n, dtype=np.bool_), np.zeros(n, dtype=np.bool_)
     status = np.zeros(n, dtype=np.int8)
     engine, update = detector.engine, detector.update
     for i in range(n):
         residual[i], statistic[i], sliding[i] = update(ft[i], fn[i], base[i], t[i])
-        mu_hat[i], mu_std[i], tellable[i], amplitude[i] = (
+        mu_hat[i], mu_std[i], tellable[i], amplitude[i], velocity[i], disp[i] = (
             engine.mu_hat,
-            engine.sigma,
+            engine.mu_std,
             engine.tellable,
             engine.fn_amplitude,
+            engine.slip_velocity,
+            engine.slip_displacement,
         )
         if engine.outlier:
             status[i] = STATUS_OUTLIER
     status[~(np.isfinite(ft) & np.isfinite(fn) & np.isfinite(base))] = STATUS_LOST
-    nan = np.full(n, np.nan)  # velocity and displacement are not estimated by this method (as in one shot)
     columns = {
         "t": t,
         "residual": residual,
         "statistic": statistic,
         "alarm": sliding.astype("int8"),
         "sliding": sliding.astype("int8"),
-        "slip_velocity": nan,
-        "slip_displacement": nan,
+        "slip_velocity": velocity,
+        "slip_displacement": disp,
         "mu_hat": mu_hat,
         "mu_std": mu_std,
         "tellable": tellable.astype("int8"),

@@ -1537,12 +1537,14 @@ class DetectionResult:
         object, the format's ``v_rel``), m/s: 0 while stuck, NaN at lost
         samples.  Empty: not estimated.  With method ``dither``, the speed
         the complex coupling says while sliding where it knows it to a ``1 /
-        h`` part (a slow slide), NaN where it does not (a fast one).
+        h`` part (a slow slide), NaN where it does not (a fast one); the
+        lock-in's window reads through a lost sample.
     slip_displacement : ndarray
         The estimated slip displacement since the first sample,
         ``integral |slip_velocity| dt`` while sliding, m.  Empty: not
-        estimated; with method ``dither``, NaN from the first sliding
-        sample whose speed is unknown.
+        estimated; with method ``dither``, the complex coupling's speed
+        integrated (noisy samples too), NaN from the first sliding sample
+        where it does not resolve the speed (a fast slide).
     mu_hat : ndarray
         Method ``dither``: the live friction estimate while sliding, the
         friction coefficient the complex coupling of ft to fn at the dither
@@ -2213,9 +2215,10 @@ def _detect_dither(
     # coefficient, the slip velocity where it says its speed (a slow slide), NaN where the reading cannot tell
     mu_hat = res.mu_hat
     mu_std = np.where(np.isfinite(res.mu_hat), res.mu_hat_std, res.sigma)
-    velocity = np.where(status == 1, np.nan, res.slip_velocity)
-    # the displacement integrates |v| while sliding; from the first sliding sample whose speed is unknown it is too
-    step = np.abs(velocity) * np.diff(t, prepend=t[0]) if len(t) else np.zeros(0)
+    # (the window's reading, through a lost sample too); the displacement integrates the slide's speed, NaN from
+    # the first sliding sample where the coupling does not resolve it (DitherEngine does the same sample by sample)
+    velocity = res.slip_velocity
+    step = res.slide_speed * np.diff(t, prepend=t[0]) if len(t) else np.zeros(0)
     displacement = np.cumsum(np.where(res.sliding, step, 0.0))
     return DetectionResult(
         t,

@@ -464,6 +464,10 @@ class DitherResult:
         While sliding, ``v_rel`` (m/s) from ``speed`` where known to a ``1 / h``
         part and the coupling lags by ``lag_min`` at least, NaN otherwise; 0
         while stuck.
+    slide_speed : ndarray
+        The speed a slide's displacement integrates, m/s: ``speed`` while
+        sliding wherever the coupling lags by ``lag_min`` (noisy samples
+        too), NaN where it does not, 0 stuck.
     """
 
     b: NDArray[np.float64]
@@ -485,6 +489,7 @@ class DitherResult:
     mu_hat: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
     mu_hat_std: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
     slip_velocity: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+    slide_speed: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
 
 
 class _Constants:
@@ -762,6 +767,7 @@ def detect_dither(
         mu_hat,
         mu_hat_std,
         velocity,
+        _slide_speed(sliding, speed, lags),
     )
 
 
@@ -798,6 +804,18 @@ def _readings(
     return mu_hat, std, velocity
 
 
+def _slide_speed(sliding: ArrayLike, speed: ArrayLike, lags: ArrayLike) -> NDArray[np.float64]:
+    """The speed a slide's displacement integrates, m/s.
+
+    The inverse's speed wherever the coupling lags by ``lag_min`` (noisy
+    samples too: the integral averages them), NaN where it does not (a fast
+    slide), 0 stuck.
+    """
+    on, v = np.asarray(sliding, dtype=bool), np.asarray(speed, dtype=float)
+    read = np.asarray(lags, dtype=bool) & np.isfinite(v)
+    return np.where(on, np.where(read, v, np.nan), 0.0)
+
+
 class DitherEngine:
     """The ``dither`` method one sample at a time: ``update(ft, fn, base=0.0, t=None) -> (residual, statistic, alarm)``.
 
@@ -824,12 +842,17 @@ class DitherEngine:
         (:func:`invert_coupling`) where it is known to ``b_on / h``, NaN
         otherwise.
     mu_std : float
-        Its standard deviation.
+        Its standard deviation where it is given, else that of ``b``.
     coupling : complex
         The last pad-corrected complex coupling (``b`` its real part).
     slip_velocity : float
         While sliding, the slip velocity ``v_rel`` the complex coupling says,
         m/s, where it is known to a ``1 / h`` part (NaN otherwise); 0 stuck.
+    slip_displacement : float
+        ``integral |slip_velocity| dt`` while sliding since the first sample,
+        m: the inverse's speed wherever the coupling lags by ``lag_min``
+        (noisy samples too), NaN from the first sliding sample where it does
+        not (a fast slide).
     outliers : int
         Samples skipped so far as outliers (module docstring).
     outlier : bool
@@ -848,6 +871,7 @@ class DitherEngine:
         self._i = 0
         self.b, self.sigma, self.sliding, self.tellable, self.mu_hat = math.nan, math.inf, False, False, math.nan
         self.mu_std, self.coupling, self.slip_velocity = math.inf, complex(math.nan, math.nan), 0.0
+        self.slip_displacement, self._t_prev = 0.0, math.nan
         self.clock = "regular"
         self.outliers, self.outlier = 0, False
 
@@ -894,7 +918,12 @@ class DitherEngine:
         self._i += 1
         self.sliding, self.tellable, self.b, self.sigma, self.coupling = r.sliding, r.tellable, r.b, r.sigma, r.c
         mu, mu_std, velocity = _readings(k, r.sliding, r.mu, r.mu_std, r.speed, r.speed_std, r.sign, r.lags)
-        self.mu_hat, self.mu_std, self.slip_velocity = float(mu), float(mu_std), float(velocity)
+        self.mu_hat, self.slip_velocity = float(mu), float(velocity)
+        self.mu_std = float(mu_std) if math.isfinite(self.mu_hat) else r.sigma
+        if r.sliding:  # (as detect: the step from the previous sample's time)
+            step = 0.0 if math.isnan(self._t_prev) else now - self._t_prev
+            self.slip_displacement += float(_slide_speed(True, r.speed, r.lags)) * step
+        self._t_prev = now
         return r.amp, r.stat, self.sliding
 
     @property
