@@ -202,3 +202,33 @@ def test_the_coupling_gain_is_one_for_a_bare_contact() -> None:
     assert coupling_gain(c, 40.0) == 1.0
     with pytest.raises(sg.errors.EstimationError, match="v_off and v_on"):
         detect_dither(np.arange(10) / RATE, np.zeros(10), np.ones(10), c, RATE, 0.004, 40.0, DitherSettings(v_off=2e-3))
+
+
+@pytest.mark.parametrize(
+    ("coupling", "slides"),
+    [(-0.08j, True), (0.08j, False), (0.05 + 0j, False), (-0.08 + 0j, False), (0.3 - 0.05j, True)],
+)
+def test_only_a_coupling_a_slide_can_make_is_read_as_one(coupling: complex, slides: bool) -> None:
+    # a bare contact (rigid pad, no sigma1, no sigma2: K = G_pad = 1), the coupling imposed: ft = 1 + Re(q A e^(jwt))
+    # for fn = 2 + Re(A e^(jwt)), 4 mN of noise.  -0.08j lags: a slow slide at w fn / (sigma0 12.5) = 2.0 mm/s.
+    # +0.08j leads fn (no slide does), 0.05 in phase is half b_on, -0.08 is no friction: none is a slide
+    contact = Contact(pad="rigid", M=0.5, sigma1=0.0, sigma2=0.0)
+    f, a = 40.0, 0.06
+    rng = np.random.default_rng(7)
+    t = np.arange(3000) / RATE
+    phasor = a * np.exp(2j * np.pi * f * t)
+    fn = 2.0 + phasor.real + 0.004 * rng.standard_normal(t.size)
+    ft = 1.0 + (coupling * phasor).real + 0.004 * rng.standard_normal(t.size)
+    res = detect_dither(t, ft, fn, contact, RATE, 0.004, f)
+    late = t > 0.5
+    assert res.tellable[late].mean() > 0.9
+    if slides:
+        assert res.sliding[late].mean() > 0.95
+        if coupling.real == 0:
+            speed = 2 * np.pi * f * 2.0 / (contact.sigma0 * abs(1 / coupling))
+            assert np.nanmedian(-res.slip_velocity[late]) == pytest.approx(speed, rel=0.1)
+            assert np.isnan(res.mu_hat[late]).all()  # its mu is not known to b_on / h
+        else:
+            assert np.nanmedian(res.mu_hat[late]) == pytest.approx(abs(coupling) ** 2 / coupling.real, rel=0.05)
+    else:
+        assert not res.sliding.any()

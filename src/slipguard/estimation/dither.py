@@ -28,7 +28,9 @@ pad and the object), is ``mu / (1 + j w T)`` while sliding, so
 (:func:`invert_coupling`).  A slide is also read where ``|q|`` stands ``h2``
 of its standard deviations above 0 (``h2``: the two-component test as
 unlikely on noise as ``h`` is on one) with ``mu`` between ``b_on`` and
-``mu_max`` and ``|v| >= v_on`` (docs/dither.md, sections 1 and 3).
+``mu_max`` and a coupling that does not lead fn (these two within two of
+the reading's deviations), and ``|v| >= v_on`` (docs/dither.md, sections 1
+and 3).
 
 A sample whose ft no contact could carry (``|ft| > outlier_mu fn + outlier_z
 sigma_t``) and that jumps from the last used ft by more than ``outlier_z``
@@ -656,14 +658,17 @@ def _decide(
         out.speed_std = out.speed * eps / inv.imag if inv.imag > 0 else math.inf
         out.lags = -q.imag >= s.lag_min * q.real  # (the phase of q is -atan(w T))
         if s.quadrature:
-            # a friction coefficient in [b_on, mu_max] within 2 of Re(1/q)'s deviations (a slow slide knows it
-            # poorly), and a speed of at least v_on
+            # a friction coefficient of at least b_on (as the in-phase rule) and at most mu_max, a lag w T >= 0
+            # (the coupling of a slide never leads fn), the last two within 2 of 1/q's deviations (a slow slide
+            # knows its mu poorly, a fast one its lag), and a speed of at least v_on
             aq, tol = math.sqrt(aq2), 2.0 * eps
             lo_r = 1.0 / s.mu_max - tol
-            if lo_r <= inv.real <= 1.0 / s.b_on + tol and inv.imag <= fn_level * k.kappa_on:
+            if lo_r <= inv.real <= 1.0 / s.b_on and -tol <= inv.imag <= fn_level * k.kappa_on:
                 stat = max(stat, aq / (k.h2 * sq))
             keep_slow = (
-                aq >= 0.5 * k.h2 * sq and lo_r <= inv.real <= 1.0 / s.b_off + tol and inv.imag <= fn_level * k.kappa_off
+                aq >= 0.5 * k.h2 * sq
+                and lo_r <= inv.real <= 1.0 / s.b_off
+                and -tol <= inv.imag <= fn_level * k.kappa_off
             )
     sliding = stat >= 1.0 or (was and tellable and (b >= s.b_off or keep_slow))
     out.b, out.sigma, out.sliding, out.tellable, out.stat, out.c, out.sign = b, sigma, sliding, tellable, stat, c, sign
