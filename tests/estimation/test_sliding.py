@@ -202,3 +202,19 @@ def test_a_slide_is_carried_across_a_gap(
     # the first sample after the gap has no velocity yet (the pad's filters start again there)
     first = int(np.searchsorted(log["t"], start + length - 1e-9))
     assert np.isnan(res.slip_velocity[first]) and res.sliding[first]
+
+
+def test_streaming_carries_a_slide_across_a_gap_as_the_batch(ramp: slipguard.Run) -> None:
+    contact = ramp.scenario.contact
+    log, _ = _cut(ramp, 1.56, 0.1)
+    res = slipguard.detect(log, contact, mu=0.98 * contact.mu_d, sliding=True)
+    det = slipguard.SlipDetector(contact, rate=1000.0, mu=0.98 * contact.mu_d, noise=res.noise, sliding=True)
+    got = []
+    for t, ft, fn, xb in zip(log["t"], log["ft"], log["fn"], log["base"], strict=True):
+        det.update(ft, fn, xb, t=t)
+        got.append((det.sliding, det.slip_velocity, det.slip_displacement))
+    assert det.restarts == 1
+    s, v, d = (np.array(c) for c in zip(*got, strict=True))
+    np.testing.assert_array_equal(s, res.sliding)
+    np.testing.assert_allclose(v, res.slip_velocity, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(d, res.slip_displacement, rtol=0, atol=1e-9)

@@ -1288,10 +1288,9 @@ class SlipDetector:
 
     def _with_sliding(self, inner: Any) -> Any:
         """``inner`` (an update), followed by the sliding observer on the same sample."""
-        from slipguard.estimation.sliding import _step
-
         observer, dt0 = self._observer, 1.0 / self.rate
         c, st, ring = observer._c, observer._s, observer._ring
+        _step = observer._step  # the compiled step's entry point (sliding.step_entry)
         sc = self.engine.sc if self.method == "kf" else None  # the detector's scalars: the sample's status
         isfinite = math.isfinite
 

@@ -44,6 +44,7 @@ It needs no friction estimate: the sliding friction is read from the forces
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -126,8 +127,8 @@ HANDOVER = 6.0
 #: the kernel's constants and state as it holds them: tuples of floats, so that the compiled loop keeps them in
 #: registers (in arrays every state variable was a load and a store per sample: the compiler must take the state,
 #: the ring and the outputs as possibly the same memory)
-_CT = nt.UniTuple(nt.float64, C_N)
-_ST = nt.UniTuple(nt.float64, S_N)
+_CT = nt.UniTuple(nt.float64, C_N)  # type: ignore[no-untyped-call]
+_ST = nt.UniTuple(nt.float64, S_N)  # type: ignore[no-untyped-call]
 
 
 @njit((nt.float64[::1],), cache=True, inline="always")
@@ -591,6 +592,61 @@ def _step(
     return on, v, d
 
 
+def _step_late(
+    c: NDArray[np.float64],
+    s: NDArray[np.float64],
+    ring: NDArray[np.float64],
+    ft: float,
+    fn: float,
+    xb: float,
+    dt: float,
+    alarm: bool,
+    status: int,
+) -> tuple[bool, float, float]:
+    """:func:`_step` looked up at each call (the interpreted one until a compiled one is swapped in)."""
+    return _step(c, s, ring, ft, fn, xb, dt, alarm, status)
+
+
+def step_entry(
+    c: NDArray[np.float64], s: NDArray[np.float64], ring: NDArray[np.float64]
+) -> Callable[..., tuple[bool, float, float]]:
+    """The observer's step for these three arrays, called without numba's dispatcher where it is compiled.
+
+    The dispatcher works out the numba type of each of the step's nine
+    arguments on every call; the compiled overload's entry point only
+    unboxes them (a streaming update with the observer: 1.64 against
+    2.20 us a call on the bench machine under load).  The arrays' types
+    are checked here, once, against the signature; the caller passes Python
+    floats for ``ft``, ``fn``, ``xb`` and ``dt``, a bool for ``alarm`` and
+    an int for ``status``.
+
+    Parameters
+    ----------
+    c, s, ring : ndarray
+        The observer's constants, state and ring (float64, C-contiguous;
+        dimensionless: their entries have their own units).
+
+    Returns
+    -------
+    callable
+        ``f(c, s, ring, ft, fn, xb, dt, alarm, status)`` returning
+        ``(sliding, velocity m/s, displacement m)``: the compiled entry
+        point, or, where the step is interpreted or an array does not match
+        the signature, a function that calls the module's step.
+    """
+    overloads = getattr(_step, "overloads", None)
+    if not overloads or len(overloads) != 1:
+        return _step_late
+    import numba
+
+    ((signature, compiled),) = overloads.items()
+    for array, declared in zip((c, s, ring), signature[:3], strict=True):
+        found = numba.typeof(array)  # type: ignore[no-untyped-call]
+        if declared not in (found, found.copy(readonly=True)):
+            return _step_late
+    return compiled.entry_point  # type: ignore[no-any-return]
+
+
 _RF = nt.Array(nt.float64, 1, "A", readonly=True)  # read only here (a writable array converts to it)
 
 
@@ -709,6 +765,7 @@ class SlidingObserver:
         self._s = np.zeros(S_N)
         self._ring = np.zeros((n, R_N))
         self._dt = 1.0 / self.rate
+        self._step = step_entry(self._c, self._s, self._ring)
 
     def update(
         self, ft: float, fn: float, base: float, alarm: bool, status: int = 0, dt: float | None = None
@@ -737,7 +794,7 @@ class SlidingObserver:
         displacement : float
             Slip displacement since the start, m.
         """
-        on, v, d = _step(
+        on, v, d = self._step(
             self._c,
             self._s,
             self._ring,
