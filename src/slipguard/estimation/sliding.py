@@ -470,7 +470,7 @@ def _advance(
                 us = a_s * us + (1.0 - a_s) * uf  # the utilisation's level while sliding
                 # the level starts once the break-away's transient is over: slow_tau after the slide's start
                 # (the replayed one), not after the direction was set, which may be later (on hold-shake-slip
-                # 37 ms, after the true slide had ended: 85 samples of a false slide, 45 now)
+                # 43 ms after the alarm, after the true slide had ended: 85 samples of a false slide, 56 now)
                 if mtime > c[11]:
                     if least == 0.0:
                         us = uf
