@@ -53,6 +53,8 @@ def _probe(*args: str) -> dict[str, object]:
         ("demo", "--help"),
         ("warmup", "--help"),
         ("bench", "--help"),
+        ("fit", "--help"),
+        ("explore", "--help"),
     ],
 )
 def test_light_commands_import_no_compiler(args: tuple[str, ...]) -> None:

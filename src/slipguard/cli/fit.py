@@ -29,8 +29,7 @@ from typing import Any
 
 from slipguard.cli.log_args import add_log_arguments, log_from_args, without_impossible_forces
 from slipguard.errors import SlipguardError
-from slipguard.estimation.identification import DEFAULT_FREE, FITTABLE, FN_CUTOFF, KEEP, FitRefusedError, fit
-from slipguard.estimation.identification.uncertainty import MISFIT_REFUSE
+from slipguard.estimation.identification._names import DEFAULT_FREE, FITTABLE, FN_CUTOFF, KEEP
 from slipguard.io.logs import log_notes
 from slipguard.io.tables import atomic_path, check_outputs, temp_beside
 from slipguard.scenario import load_scenario
@@ -185,6 +184,8 @@ def _loaded_start(log: Any, noise: float) -> str | None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from slipguard.estimation.identification import MISFIT_REFUSE, FitRefusedError, fit
+
     t0 = time.perf_counter()
     _check_outputs(args)
     initial = load_scenario(args.contact)

@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from slipguard.errors import EstimationError
+from slipguard.estimation.identification._names import DEFAULT_FREE, FITTABLE, FN_CUTOFF
 from slipguard.io.log_model import Log, as_log
 from slipguard.model.contact import tangential_force
 from slipguard.scenario.schema import Contact, Scenario, Sensor
@@ -27,12 +28,6 @@ from slipguard.sim.simulate import DEFAULT_TOLERANCE, Tolerance, integrate_state
 
 __all__ = ["FITTABLE", "DEFAULT_FREE", "FN_CUTOFF", "smooth_fn", "fit_scenario", "simulate_ft"]
 
-#: parameters that may be fitted (M is fixed, a number or "fixed")
-FITTABLE = ("m", "k", "beta", "sigma0", "sigma1", "sigma2", "mu_s", "mu_d", "nu0")
-#: the default free set: the friction parameters of the LuGre model
-DEFAULT_FREE = ("sigma0", "sigma1", "mu_s", "mu_d", "nu0")
-#: default cut-off of the zero-phase low-pass applied to the measured fn, Hz
-FN_CUTOFF = 50.0
 #: the pad's parameters, unused with a rigid pad
 _PAD = ("m", "k", "beta")
 #: forward-difference step of the Jacobian in the log coordinates (a relative change)

@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 
 from slipguard._api import positional_deprecated
 from slipguard.errors import EstimationError
+from slipguard.estimation.identification._names import KEEP
 from slipguard.estimation.identification.problem import (
     _DIFF_STEP,
     _TINY,
@@ -50,8 +51,6 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = ["fit", "KEEP", "START_SPREAD"]
 
-#: what a fit writes: only the determined parameters (the others at their start), or all of them
-KEEP = ("determined", "all")
 #: the optimiser's stopping tolerances: a relative change of the cost below _FTOL changes chi^2 by less
 #: than 1e-6 n, a relative step below _XTOL is far below the smallest relative standard error measured (6e-5)
 _FTOL, _XTOL, _GTOL = 1e-6, 1e-6, 1e-8
