@@ -212,7 +212,9 @@ def mu_on_slip(mu_hat: float, ratio: float, tol: float, floor: float) -> float:
     return max(ratio, floor)
 
 
-def sliding_ratio(ft: Sequence[float], fn: Sequence[float], steady: float, excite: float) -> float:
+def sliding_ratio(
+    ft: Sequence[float], fn: Sequence[float], steady: float, excite: float, max_slope: float = math.inf
+) -> float:
     """|ft|/fn over a short window if it shows a sliding contact, else NaN.
 
     A sliding contact transmits ``|ft| = mu fn`` whatever fn does; a stuck one
@@ -233,6 +235,11 @@ def sliding_ratio(ft: Sequence[float], fn: Sequence[float], steady: float, excit
         Largest relative spread of the ratio.
     excite : float
         Smallest relative change of fn.
+    max_slope : float
+        Largest slope of log|ft| on log fn (default: no bound).  A sliding
+        contact's is 1; a stuck one's under a load that rises while fn
+        settles is larger (|ft| outruns fn, its ratio climbs within
+        ``steady``).
 
     Returns
     -------
@@ -260,7 +267,8 @@ def sliding_ratio(ft: Sequence[float], fn: Sequence[float], steady: float, excit
     ln = [math.log(b) for b in fn]
     mf, mn = sum(lf) / n, sum(ln) / n
     var = sum((b - mn) ** 2 for b in ln)
-    if sum((a - mf) * (b - mn) for a, b in zip(lf, ln, strict=True)) < 0.5 * var:
+    cov = sum((a - mf) * (b - mn) for a, b in zip(lf, ln, strict=True))
+    if cov < 0.5 * var or cov > max_slope * var:
         return math.nan
     return mean
 
@@ -269,7 +277,10 @@ def is_stuck(ft: Sequence[float], fn: Sequence[float], steady: float, excite: fl
     """Whether a window shows a stuck contact: fn changed by ``excite`` (relative), |ft| by less than ``steady``.
 
     The complement of :func:`sliding_ratio`: stuck, the transmitted force is
-    the load and ignores the grip.
+    the load and ignores the grip.  So a window that :func:`sliding_ratio`
+    reads as sliding (|ft| moving with fn, its ratio steady) is not stuck,
+    even when |ft| changed by less than ``steady``: a contact sliding at a
+    grip that rose 2-3 % changes |ft| by as much, and both tests pass.
 
     Parameters
     ----------
@@ -284,7 +295,9 @@ def is_stuck(ft: Sequence[float], fn: Sequence[float], steady: float, excite: fl
         return False
     mags = [abs(x) for x in ft]
     hi_n, hi_t = max(fn), max(mags)
-    return hi_n > 0 and hi_n - min(fn) >= excite * hi_n and hi_t - min(mags) <= 2.0 * steady * hi_t
+    if not (hi_n > 0 and hi_n - min(fn) >= excite * hi_n and hi_t - min(mags) <= 2.0 * steady * hi_t):
+        return False
+    return math.isnan(sliding_ratio(ft, fn, steady, excite))
 
 
 def speed_up_command(target: float, fn: float, gain: float, fn_max: float) -> float:
@@ -522,6 +535,12 @@ def ft_plausible(ft: float, fn: float, mu: float, ratio: float, tol: float) -> b
 
 #: with no mu_hat yet, a reading |ft| > outlier_ratio * this * fn + outlier_tol is a spike (no contact is that sticky)
 UNKNOWN_MU_BOUND = 2.0
+#: a slip episode's deficit is the word that the contact slides once every fn of the window is within this
+#: (relative) of the held command: the grip has settled where the law holds it (while the boost ramps fn towards
+#: it, fn is 10-50 % below it)
+SETTLED = 0.05
+#: ... and where |ft| moves with fn, the slope of log|ft| on log fn at most this (1 sliding; a factor 2 for noise)
+DEFICIT_SLOPE = 2.0
 #: the dither's coupling is taken as mu_hat while its standard deviation is at most this fraction of it
 DITHER_READING = 0.05
 
@@ -1017,6 +1036,13 @@ class GripController:
                 else lk is not None and (lk.sliding or (self.alarm and math.isfinite(lk.b) and not lk.tellable))
             )
             ratio = sliding_ratio(self._ft_win, self._fn_win, s.steady, s.excite) if told else math.nan
+            # Without a dither the lasting deficit is that word too once the grip has settled at the held command
+            # (the window's fn within SETTLED of it): the contact transmits less than the load it held at a grip the
+            # law no longer moves, so it still slides (a slide slowed by the boost's grip is too smooth to keep the
+            # alarm up, and the window is then its only reading of mu).  While fn still ramps, or where |ft|
+            # outruns fn (a slope above DEFICIT_SLOPE), a stuck contact under a shaken load follows it by chance
+            if self.dither is None and not told and self._settled():
+                ratio = sliding_ratio(self._ft_win, self._fn_win, s.steady, s.excite, DEFICIT_SLOPE)
             if math.isnan(ratio) and told and lk is not None and lk.sliding:
                 ratio = self._read_ratio()  # the lock-in's sliding edge: half a dither period, whatever its phase
             if math.isfinite(ratio):
@@ -1039,6 +1065,13 @@ class GripController:
             if s.velocity_term:
                 self._confirm_mu()
             self.episode, self._floor, self._hold = False, 0.0, 0.0  # stuck again: |ft| is the load
+
+    def _settled(self) -> bool:
+        """Whether the grip has settled at the held command: every fn of the window within ``SETTLED`` of it."""
+        cmd, fn = self._cmd, self._fn_win
+        if not (math.isfinite(cmd) and cmd > 0 and len(fn) == fn.maxlen and all(math.isfinite(x) for x in fn)):
+            return False
+        return all(abs(x - cmd) <= SETTLED * cmd for x in fn)
 
     def _target(self) -> float:
         """The grip the law asks for now, N."""
