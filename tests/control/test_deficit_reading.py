@@ -22,7 +22,7 @@ from slipguard.sim.truth import LOST_MM
 MU = 0.6
 STEADY, EXCITE = 0.03, 0.02
 
-# the window of that run at 1.563-1.567 s: sliding at |ft|/fn = 0.27 (the truth: 0.6 * 0.45), fn up 2.4 %
+# the window of that run at 1.563-1.567 s: sliding at |ft|/fn = 0.27 (the truth: 0.6 * 0.45), fn up 2.3 %
 SLIDING_FT = [0.624, 0.627, 0.638, 0.644, 0.646]
 SLIDING_FN = [2.336, 2.344, 2.362, 2.375, 2.391]
 
@@ -53,7 +53,7 @@ def _run(name: str, faults: SensorFaults | None) -> tuple:
 
 
 def test_the_sliding_window_of_the_lost_run_is_not_stuck() -> None:
-    # both tests passed on it: |ft| changed by 3.4 % (< 2 steady) while fn changed by 2.4 % (> excite)
+    # both tests passed on it: |ft| changed by 3.4 % (< 2 steady) while fn changed by 2.3 % (> excite)
     assert sliding_ratio(SLIDING_FT, SLIDING_FN, STEADY, EXCITE) == pytest.approx(0.269, abs=1e-3)
     assert not is_stuck(SLIDING_FT, SLIDING_FN, STEADY, EXCITE)
 

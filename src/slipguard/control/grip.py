@@ -536,8 +536,8 @@ def ft_plausible(ft: float, fn: float, mu: float, ratio: float, tol: float) -> b
 #: with no mu_hat yet, a reading |ft| > outlier_ratio * this * fn + outlier_tol is a spike (no contact is that sticky)
 UNKNOWN_MU_BOUND = 2.0
 #: a slip episode's deficit is the word that the contact slides once every fn of the window is within this
-#: (relative) of the held command: the grip has settled where the law holds it (while the boost ramps fn towards
-#: it, fn is 10-50 % below it)
+#: (relative) of the held command: the grip has settled where the law holds it (while the boost still ramps fn
+#: towards it, fn is more than 5 % below it)
 SETTLED = 0.05
 #: ... and where |ft| moves with fn, the slope of log|ft| on log fn at most this (1 sliding; a factor 2 for noise)
 DEFICIT_SLOPE = 2.0
