@@ -12,6 +12,8 @@ target: docs/control.md ("A term on the sliding velocity") quotes the ratio.
 
 from __future__ import annotations
 
+from functools import partial
+
 from slipguard.bench.common import BenchRow, best_time
 from slipguard.control.grip import GripController, GripSettings
 from slipguard.evaluation.control_scores import closed_loop_run
@@ -55,7 +57,7 @@ def run(quick: bool = False) -> list[BenchRow]:
     per = {False: float("inf"), True: float("inf")}
     for _ in range(repeat):  # alternating, so that a change of the machine's load falls on both
         for on in (False, True):
-            per[on] = min(per[on], best_time(lambda on=on: loop(on), repeat=1) / n)
+            per[on] = min(per[on], best_time(partial(loop, on), repeat=1) / n)
     return [
         BenchRow(
             "GripController.update with velocity_term=True, one sample",

@@ -214,9 +214,13 @@ def evaluate_dithered(
         else:
             score = score_detection(run.t, res.alarm, events)
             s = DitherSettings(bandwidth=bandwidth)
-            corner = lockin_bandwidth(contact, res.dither_frequency) if bandwidth is None else bandwidth
+            freq, amp = res.dither_frequency, res.dither_amplitude
+            if freq is None or amp is None:  # method dither always reports both
+                msg = f"{label}: the dither method returned no dither frequency or amplitude"
+                raise EstimationError(msg)
+            corner = lockin_bandwidth(contact, freq) if bandwidth is None else bandwidth
             settle = 3.0 * s.order / (2.0 * np.pi * corner)
-            ans = answerable(run, res.dither_frequency, res.dither_amplitude, res.noise, settle, s.h)
+            ans = answerable(run, freq, amp, res.noise, settle, s.h)
             answered = [score_detection(run.t, res.alarm, [ev]).detected == 1 for ev in events]
             rows.append(
                 {
