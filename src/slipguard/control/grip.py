@@ -64,6 +64,7 @@ __all__ = [
     "sliding_ratio",
     "is_stuck",
     "speed_up_command",
+    "release_slide",
     "WindowMax",
     "peak_hold",
     "check_mu",
@@ -298,6 +299,63 @@ def is_stuck(ft: Sequence[float], fn: Sequence[float], steady: float, excite: fl
     if not (hi_n > 0 and hi_n - min(fn) >= excite * hi_n and hi_t - min(mags) <= 2.0 * steady * hi_t):
         return False
     return math.isnan(sliding_ratio(ft, fn, steady, excite))
+
+
+#: how far from 1 the slope of log|ft| on log fn may be in the release test (:func:`release_slide`)
+RELEASE_SLOPE = 0.15
+#: noise widths by which the detector's residual must oppose ft for the release test (GripController._released)
+RELEASE_RESIDUAL = 10.0
+
+
+def release_slide(
+    ft: Sequence[float], fn: Sequence[float], mu_hat: float, tol: float, steady: float, drop: float
+) -> float:
+    """|ft|/fn of a contact the falling grip shows sliding, else NaN.
+
+    The law lowers the grip when |ft| falls.  A stuck contact transmits its
+    load whatever fn does; a sliding one transmits ``mu fn``, so on a surface
+    that turned slippery without a break-away (a Coulomb contact, no
+    Stribeck drop for the detector to see) |ft| falls, the grip follows it,
+    and |ft| falls with the grip: the release itself is the excitation.  The
+    window shows that slide when fn fell over it by at least ``drop``
+    (relative, first sample to last), |ft| moved with fn (:func:`sliding_ratio`
+    with ``steady`` and ``drop``) and the ratio is more than ``tol``
+    (relative) below ``mu_hat``.
+
+    Parameters
+    ----------
+    ft, fn : sequence of float
+        The window's measured forces, N (a NaN voids it).
+    mu_hat : float
+        Present friction estimate.
+    tol : float
+        Relative drop below ``mu_hat`` that counts as a new surface.
+    steady : float
+        Largest relative spread of the ratio.
+    drop : float
+        Smallest relative fall of fn over the window.
+
+    Returns
+    -------
+    float
+        The mean ratio, or NaN when the window does not show that slide.
+    """
+    if len(fn) < 2 or not (math.isfinite(fn[0]) and math.isfinite(fn[-1]) and fn[-1] <= (1.0 - drop) * fn[0]):
+        return math.nan
+    ratio = sliding_ratio(ft, fn, steady, drop)
+    if not (math.isfinite(ratio) and math.isfinite(mu_hat) and ratio < (1.0 - tol) * mu_hat):
+        return math.nan
+    # sliding, |ft| = mu fn: proportional, the slope of log|ft| on log fn is 1.  A stuck contact whose load falls
+    # and whose grip trails it by the actuator's lag has |ft| falling relatively faster (slope above 1), or,
+    # under a shake's envelope, slower (below 1)
+    lf = [math.log(abs(a)) for a in ft]
+    ln = [math.log(b) for b in fn]
+    n = len(lf)
+    mf, mn = sum(lf) / n, sum(ln) / n
+    slope = sum((a - mf) * (b - mn) for a, b in zip(lf, ln, strict=True)) / sum((b - mn) ** 2 for b in ln)
+    if abs(slope - 1.0) > RELEASE_SLOPE:
+        return math.nan
+    return ratio
 
 
 def speed_up_command(target: float, fn: float, gain: float, fn_max: float) -> float:
@@ -631,6 +689,12 @@ class GripSettings:
         The time T in which the velocity term asks the slide to stop, s
         (default: the lead time, :func:`lead_time`: how long the command
         takes to become grip).
+    release_window : float
+        Length of the release test's window, s (:func:`release_slide`): while
+        the grip falls, a contact whose |ft| falls with it, at a steady
+        ``|ft| / fn`` well below mu_hat, slides though no alarm rose.
+    release_drop : float
+        Relative fall of fn over that window needed for the test.
     """
 
     delta: float = 0.2
@@ -660,6 +724,8 @@ class GripSettings:
     spike_jump: float = 0.25
     velocity_term: bool = False
     stop_time: float | None = None
+    release_window: float = 0.015
+    release_drop: float = 0.07
 
 
 class GripController:
@@ -829,6 +895,11 @@ class GripController:
         self._ft_read: deque[float] = deque(maxlen=self._read_n)
         self._fn_read: deque[float] = deque(maxlen=self._read_n)
         self._dither_readings: list[float] = []  # its mu readings in the present sliding stretch
+        # the release test's window (release_slide): the grip's fall as the excitation that tells a slide
+        n_rel = max(int(round(s.release_window * self.rate)), 2)
+        self._ft_rel: deque[float] = deque(maxlen=n_rel)
+        self._fn_rel: deque[float] = deque(maxlen=n_rel)
+        self._r_rel: deque[float] = deque(maxlen=n_rel)  # the detector's residuals there, N
 
     @property
     def _mu_known(self) -> bool:
@@ -917,6 +988,9 @@ class GripController:
         self._fn_win.append(math.nan)
         self._ft_read.append(math.nan)
         self._fn_read.append(math.nan)
+        self._ft_rel.append(math.nan)
+        self._fn_rel.append(math.nan)
+        self._r_rel.append(math.nan)
         self._envelope.push(math.nan)
         self._levels.append(math.nan)
         if math.isnan(self._level):  # nothing known of the grasp yet
@@ -959,6 +1033,9 @@ class GripController:
         self._fn_win.append(fn)
         self._ft_read.append(ft)
         self._fn_read.append(fn)
+        self._ft_rel.append(ft)
+        self._fn_rel.append(fn)
+        self._r_rel.append(self.residual)
         if math.isnan(self._level):
             self._level = self._slow = abs(ft)
         elif gap > 1.5 * self.dt:
@@ -1072,6 +1149,35 @@ class GripController:
         if not (math.isfinite(cmd) and cmd > 0 and len(fn) == fn.maxlen and all(math.isfinite(x) for x in fn)):
             return False
         return all(abs(x - cmd) <= SETTLED * cmd for x in fn)
+
+    def _released(self) -> float:
+        """Outside a slip episode, the falling grip's reading of a slide no alarm announced, else NaN.
+
+        :func:`release_slide` over the usable samples of the last
+        ``release_window`` seconds (at most two lost ones), while the
+        detector says the stuck model does not explain the fall of |ft|:
+        somewhere in the window its residual opposed ft by more than
+        ``RELEASE_RESIDUAL`` noise widths.  A shaken stuck object's ft, with
+        its grip trailing it, is explained (docs/foreign-contacts.md, section 6).
+        """
+        n = self._fn_rel.maxlen or 0
+        if self.episode or not self._mu_known or len(self._fn_rel) < n:
+            return math.nan
+        noise = getattr(self.detector, "noise", None)
+        if noise is None:
+            return math.nan
+        rows = [
+            (a, b, r) for a, b, r in zip(self._ft_rel, self._fn_rel, self._r_rel, strict=True) if math.isfinite(a + b)
+        ]
+        if len(rows) < n - 2:
+            return math.nan
+        sign = math.copysign(1.0, rows[-1][0])
+        if not min((r * sign for _, _, r in rows if math.isfinite(r)), default=math.inf) < -RELEASE_RESIDUAL * noise:
+            return math.nan
+        s = self.settings
+        return release_slide(
+            [a for a, _, _ in rows], [b for _, b, _ in rows], self.mu_hat, s.tol, s.steady, s.release_drop
+        )
 
     def _target(self) -> float:
         """The grip the law asks for now, N."""
@@ -1195,11 +1301,17 @@ class GripController:
                 onset = True  # the lock-in reads the contact sliding: a slip the force-only alarm may have missed
         if check is not None:
             self._undo_spike(check, ft)
+        released = self._released()
+        onset = onset or math.isfinite(released)
         if onset:
             level, rate, slow, slow_rate, gap = self._pre
             if not self.episode and gap <= 1.5 * self.dt:
                 self._check = (level, rate, slow, slow_rate, abs(ft), self._cmd, self._floor, self._hold, self.mu_hat)
             self._open(ft, fn)
+            if math.isfinite(released):  # the release's window is this slip's reading
+                self._readings.append(released)
+                st = self.settings
+                self.mu_hat = mu_on_slip(self._mu_before, median(self._readings), st.tol, st.mu_floor)
         if self.episode:
             self._during(ft, fn)
         target = self._target()
