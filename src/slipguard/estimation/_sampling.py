@@ -20,6 +20,8 @@ pass over both filters' packed matrices (or, for the band gain's step, over
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 from numba import types as nt
 
@@ -38,6 +40,11 @@ from slipguard.estimation._layout import (
 
 __all__ = ["compose", "sampled", "sampled_into", "fill", "band_into", "gain_states", "build"]
 
+if TYPE_CHECKING:  # the annotations, for mypy (numba compiles to the signatures of the decorators)
+    from numpy.typing import NDArray
+
+    _A = NDArray[np.float64]
+
 # one explicit signature per function, as in the detector's kernel: each compiles once
 _F8 = nt.float64
 _M = nt.float64[:, ::1]
@@ -46,7 +53,7 @@ _T4 = nt.float64[:, :, :, ::1]
 
 
 @njit((_M, _F8, _M, _M, _M), cache=True)
-def compose(Ea, ta, Eb, E, tmp):  # type: ignore[no-untyped-def]  # numba kernel: typed by its signature
+def compose(Ea: _A, ta: float, Eb: _A, E: _A, tmp: _A) -> None:
     """Write into ``E`` the entry over ``ta + tb`` from ``Ea`` (over ``ta``) and ``Eb`` (over ``tb``).
 
     ``E`` must not alias the inputs; ``tmp`` is an (m, m) work array.
@@ -85,7 +92,7 @@ def compose(Ea, ta, Eb, E, tmp):  # type: ignore[no-untyped-def]  # numba kernel
 
 
 @njit((_F8, _F8, _T, _T, _T, _T, _M, _M, _M), cache=True)
-def sampled_into(dt, h, poly, fine, coarse, powers, E, E2, tmp):  # type: ignore[no-untyped-def]  # numba kernel: typed by its signature
+def sampled_into(dt: float, h: float, poly: _A, fine: _A, coarse: _A, powers: _A, E: _A, E2: _A, tmp: _A) -> None:
     """The entry over ``dt`` (s) into ``E`` (``E2``, ``tmp``: work arrays).
 
     ``dt = q T + j1 H + j2 h + eps`` with ``h`` the fine table's step,
@@ -140,7 +147,7 @@ def sampled_into(dt, h, poly, fine, coarse, powers, E, E2, tmp):  # type: ignore
 
 
 @njit((_F8, _F8, _T, _T, _T, _T), cache=True)
-def sampled(dt, h, poly, fine, coarse, powers):  # type: ignore[no-untyped-def]  # numba kernel: typed by its signature
+def sampled(dt: float, h: float, poly: _A, fine: _A, coarse: _A, powers: _A) -> _A:
     """The packed entry ``F | B | Q_0 | ..`` over ``dt`` (s) (see :func:`sampled_into`)."""
     m, w = poly.shape[1], poly.shape[2]
     E = np.empty((m, w))
@@ -149,7 +156,7 @@ def sampled(dt, h, poly, fine, coarse, powers):  # type: ignore[no-untyped-def] 
 
 
 @njit((nt.float64[:, :, :, ::1], nt.int64, nt.float64[::1], _M, _F8, _T, _T, _T, _T), cache=True)
-def fill(mats, k0, dts, weights, h, poly, fine, coarse, powers):  # type: ignore[no-untyped-def]  # numba kernel: typed by its signature
+def fill(mats: _A, k0: int, dts: _A, weights: _A, h: float, poly: _A, fine: _A, coarse: _A, powers: _A) -> None:
     """Write the packed ``F' | Q | B | slide Q`` of both filters for ``dts`` into ``mats[:, k0:]``.
 
     ``weights[f, c]`` is filter f's spectral density on noise channel c
@@ -184,7 +191,7 @@ def fill(mats, k0, dts, weights, h, poly, fine, coarse, powers):  # type: ignore
 
 
 @njit(nt.int64(nt.int64), cache=True)
-def gain_states(L):  # type: ignore[no-untyped-def]  # numba kernel: typed by its signature
+def gain_states(L: int) -> int:
     """The model's state count m of a band gain table with ``L`` entries per coefficient (see :func:`band_into`)."""
     m = 1
     while m * m + 2 * m + 2 * (m + 3) < L:
@@ -193,7 +200,9 @@ def gain_states(L):  # type: ignore[no-untyped-def]  # numba kernel: typed by it
 
 
 @njit((_T4, nt.int64, _F8, _F8, _F8, _T, _F8, _T, nt.float64[::1], nt.boolean), cache=True)
-def band_into(mats, k, dt, lo, seg, kband, fseg, fband, v, full):  # type: ignore[no-untyped-def]  # numba kernel: typed by its signature
+def band_into(
+    mats: _A, k: int, dt: float, lo: float, seg: float, kband: _A, fseg: float, fband: _A, v: _A, full: bool
+) -> bool:
     """Write both filters' packed matrices for ``dt`` (s) into ``mats[:, k]`` from the jitter band, if it holds ``dt``.
 
     ``fband[j, :, e]`` (segments of ``fseg`` s from ``lo``) holds the
@@ -279,7 +288,7 @@ def band_into(mats, k, dt, lo, seg, kband, fseg, fband, v, full):  # type: ignor
 
 
 @njit((_M, _F8, _T, _T, _T), cache=True)
-def build(step, h, fine, coarse, powers):  # type: ignore[no-untyped-def]  # numba kernel: typed by its signature
+def build(step: _A, h: float, fine: _A, coarse: _A, powers: _A) -> None:
     """Fill the tables from the exact entry ``step`` over ``h`` (s): multiples, then doublings.
 
     ``fine[j]`` is the entry over ``j h`` (``fine[0]`` the identity, set by
