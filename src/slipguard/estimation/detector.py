@@ -1096,7 +1096,7 @@ class _KFEngine:
         )  # as the kernel takes them
         _jit.for_size(n, "detection")
         if t is None:
-            kidx, dtv = np.zeros(n, dtype=np.int32), np.zeros(1)
+            kidx, dtv = _all_nominal(n), np.zeros(1)
         else:
             first = math.isnan(self.t_prev)
             steps = np.diff(t) if first else np.diff(t, prepend=self.t_prev)
@@ -1112,7 +1112,7 @@ class _KFEngine:
                 kidx, dtv = np.ascontiguousarray(kidx[1:]), np.ascontiguousarray(dtv[1:])
             self.t_prev = float(t[-1])
         residual, statistic = np.empty(n), np.empty(n)
-        alarm = np.zeros(n, dtype=np.bool_)
+        alarm = np.empty(n, dtype=np.bool_)  # the kernel writes every sample's
         self.status = np.zeros(n, dtype=np.int8)
         irregular = bool(kidx.any())
         if irregular:
@@ -1732,14 +1732,19 @@ def _intervals(
             raise TypeError(msg)
         lo, hi = span
         if len(t) < 2 or (hi - dt0 <= 1e-6 * dt0 and dt0 - lo <= 1e-6 * dt0):
-            return np.zeros(len(t), dtype=np.int32), np.array([dt0])
+            return _all_nominal(len(t)), np.array([dt0])
         dt = np.diff(t)  # a rate other than the log's own: every interval its own
-    kidx = np.zeros(len(dt) + 1, dtype=np.int32)
     lo, hi = _span(dt) if span is None else span
     if len(dt) == 0 or (hi - dt0 <= 1e-6 * dt0 and dt0 - lo <= 1e-6 * dt0):
-        return kidx, np.array([dt0])
+        return _all_nominal(len(dt) + 1), np.array([dt0])
+    kidx = np.zeros(len(dt) + 1, dtype=np.int32)
     kidx[1:] = np.where(np.abs(dt - dt0) > 1e-6 * dt0, K_OWN, K_NOMINAL)
     return kidx, np.concatenate(([dt0], dt))
+
+
+def _all_nominal(n: int) -> NDArray[np.int32]:
+    """``n`` samples' ``K_NOMINAL``, as a read-only view of one entry (nothing allocated or read per sample)."""
+    return np.broadcast_to(np.full(1, K_NOMINAL, dtype=np.int32), (n,))
 
 
 def _check_intervals(dts: NDArray[np.float64], design: _Design) -> None:
@@ -2068,7 +2073,7 @@ def detect(
     design = _design(contact, rate, sigma, mu, settings)
     st, sc = design.fresh_state()
     residual, statistic = np.empty(len(t)), np.empty(len(t))
-    alarm = np.zeros(len(t), dtype=np.bool_)
+    alarm = np.empty(len(t), dtype=np.bool_)  # the kernel writes every sample's
     status = np.zeros(len(t), dtype=np.int8)
     kidx, dtv = _intervals(dt, design.dt, span if dt is steps else None, t)  # the grid's are other intervals
     irregular = len(dtv) > 1 and bool(kidx.any())  # one entry: none (no need to read kidx)
