@@ -12,6 +12,11 @@ Usage, from the repository's root::
 
     python tools/gen_unrolled.py          # rewrite src/slipguard/estimation/_unrolled.py
     python tools/gen_unrolled.py --check  # exit status 1 if the committed module differs
+
+numba's cache of ``_kernel.run`` holds the generated loops it was compiled
+with and is invalidated by a change of ``_kernel.py`` only: after
+regenerating, delete ``src/slipguard/estimation/__pycache__/*.nb[ic]`` (or
+touch ``_kernel.py``), or a cached ``run`` keeps calling the old loops.
 """
 
 from __future__ import annotations
