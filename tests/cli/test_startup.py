@@ -1,8 +1,9 @@
 """Start-up: light commands import no compiler, the package imports lazily, the cache has a home, warmup works.
 
 Nothing here is timed (speed is in ``slipguard bench``): the tests check what
-makes start-up fast, that ``numba``, ``scipy`` and ``matplotlib`` are not
-imported by commands that do not need them.
+makes start-up fast, that ``numba``, ``scipy``, ``matplotlib``, ``pyarrow``,
+``dask`` and ``mujoco`` are not imported by commands that do not need them,
+nor by any command's parse step (its ``--help``, its argument errors).
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from slipguard import _cache
 from slipguard.bench.common import BenchRow, format_rows
 from slipguard.cli.main import COMMANDS, HELP, build_parser
 
-HEAVY = ("numba", "scipy", "matplotlib", "pyarrow", "dask")
+HEAVY = ("numba", "scipy", "matplotlib", "pyarrow", "dask", "mujoco")
 
 _PROBE = f"""
 import contextlib, io, json, sys
@@ -61,6 +62,30 @@ def test_light_commands_import_no_compiler(args: tuple[str, ...]) -> None:
     res = _probe(*args)
     assert res["status"] == 0
     assert res["loaded"] == []
+
+
+_PARSE_PROBE = f"""
+import contextlib, io, json, sys
+from slipguard.cli.main import build_parser, main
+statuses = []
+for argv in ([sys.argv[1], "--help"], [sys.argv[1], "--bogus"]):
+    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+        try:
+            statuses.append(main(argv))
+        except SystemExit as exc:
+            statuses.append(exc.code)
+build_parser()  # every command's own sub-parser: every command module imported
+print(json.dumps({{"status": statuses, "loaded": sorted(m for m in {HEAVY!r} if m in sys.modules)}}))
+"""
+
+
+@pytest.mark.parametrize("name", COMMANDS)
+def test_no_commands_parse_step_imports_a_heavy_module(name: str) -> None:
+    # the command's --help (exit 0), an unknown option (exit 2, argparse's message), and then every command's
+    # parser built: the heavy modules are imported inside each command's run, never to parse its line
+    out = subprocess.run([sys.executable, "-c", _PARSE_PROBE, name], capture_output=True, text=True, check=True)
+    res = json.loads(out.stdout.strip().splitlines()[-1])
+    assert res == {"status": [0, 2], "loaded": []}
 
 
 def test_import_slipguard_is_lazy_and_complete() -> None:

@@ -16,7 +16,7 @@ from pathlib import Path
 from slipguard.cli.evaluate_control import add_control_arguments, faults_from_args, run_control_cli
 from slipguard.engines import ENGINES
 from slipguard.errors import EstimationError
-from slipguard.evaluation.suite import SETTINGS, evaluate, format_sliding_table, format_table, json_rows
+from slipguard.evaluation.names import SETTINGS
 
 #: plain-text description of ``slipguard evaluate --help``
 DESCRIPTION = """\
@@ -114,6 +114,7 @@ def _label_of(method: str, setting: str) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    from slipguard.evaluation.suite import evaluate, format_sliding_table, format_table, json_rows
     from slipguard.io.tables import check_outputs
 
     check_outputs(("--json", args.json))

@@ -9,10 +9,13 @@ import argparse
 import dataclasses
 import json
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from slipguard.errors import EstimationError
-from slipguard.evaluation.control_scores import EXPLORATION, evaluate_control, format_control_table
-from slipguard.sim.closed_loop import SensorFaults
+from slipguard.evaluation.names import EXPLORATION
+
+if TYPE_CHECKING:
+    from slipguard.sim.closed_loop import SensorFaults
 
 __all__ = ["add_control_arguments", "faults_from_args", "run_control_cli"]
 
@@ -80,6 +83,8 @@ def add_control_arguments(parser: argparse.ArgumentParser) -> None:
 
 def faults_from_args(args: argparse.Namespace) -> SensorFaults | None:
     """The :class:`SensorFaults` of ``evaluate --control``'s flags, or None when none is asked for."""
+    from slipguard.sim.closed_loop import SensorFaults
+
     faults = SensorFaults(
         dropout=args.dropout,
         gap_rate=args.gaps,
@@ -93,6 +98,9 @@ def faults_from_args(args: argparse.Namespace) -> SensorFaults | None:
 
 def run_control_cli(args: argparse.Namespace) -> int:
     """``slipguard evaluate --control SUITE... [--json out.json]``: print the table, write the rows."""
+    from slipguard.evaluation.control_scores import evaluate_control, format_control_table
+    from slipguard.sim.closed_loop import SensorFaults
+
     controllers = [c.strip() for c in str(args.controllers).split(",") if c.strip()]
     if not controllers:
         msg = "no controllers given; expected one name or more, separated by commas"

@@ -27,6 +27,7 @@ from numpy.typing import NDArray
 
 from slipguard.control.protocol import Controller
 from slipguard.errors import ScenarioError
+from slipguard.evaluation.names import EXPLORATION
 from slipguard.scenario import Scenario
 from slipguard.sim import Run
 from slipguard.sim.closed_loop import SensorFaults
@@ -44,9 +45,6 @@ __all__ = [
     "friction_estimate",
     "with_delay",
 ]
-
-#: the public exploration scenarios that give mu_hat by default
-EXPLORATION = ("explore-fn1.5", "explore-fn3", "explore-fn4.5")
 
 
 def least_grip(run: Run) -> NDArray[np.float64]:

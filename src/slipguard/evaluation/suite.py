@@ -23,6 +23,7 @@ import numpy as np
 from slipguard.errors import EstimationError, ScenarioError
 from slipguard.estimation.detector import METHODS, DetectorSettings, detect
 from slipguard.estimation.methods import SUITE_METHODS
+from slipguard.evaluation.names import SETTINGS
 from slipguard.evaluation.scores import DetectionScore, SlidingScore, pool_sliding, score_detection, score_sliding
 from slipguard.scenario import Contact, Scenario, builtin_names, load_scenario
 from slipguard.sim import Run, simulate_many
@@ -43,8 +44,6 @@ __all__ = [
 
 #: the stand-in friction estimate is mu_d times this (2 % low)
 MU_FACTOR = 0.98
-#: the evaluation settings
-SETTINGS = ("mu", "force")
 
 
 def expand_suite(items: Iterable[str | Path]) -> list[Scenario]:
