@@ -16,9 +16,6 @@ import importlib
 import json
 from pathlib import Path
 
-from slipguard.bench.common import BenchRow, format_rows
-from slipguard.io.tables import atomic_path, check_outputs
-
 #: plain-text description of ``slipguard bench --help``
 DESCRIPTION = """\
 Measure the speed and memory of the simulator, the detector, the
@@ -74,6 +71,9 @@ def _available() -> list[str]:
 
 
 def run(args: argparse.Namespace) -> int:
+    from slipguard.bench.common import BenchRow, format_rows
+    from slipguard.io.tables import atomic_path, check_outputs
+
     check_outputs(("--json", args.json))
     rows: list[BenchRow] = []
     for name in [args.only] if args.only else _available():

@@ -15,7 +15,6 @@ from typing import Any
 
 from slipguard.control.registry import CONTROLLER_NAMES
 from slipguard.engines import ENGINES
-from slipguard.io.tables import check_outputs
 
 #: plain-text description of ``slipguard control --help``
 DESCRIPTION = """\
@@ -103,6 +102,8 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
 
 
 def run(args: argparse.Namespace) -> int:
+    from slipguard.io.tables import check_outputs
+
     check_outputs(("-o", args.output), ("--plot", args.plot))
     from slipguard.evaluation.control_scores import closed_loop_run, control_score, friction_estimate
     from slipguard.scenario import load_scenario

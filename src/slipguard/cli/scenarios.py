@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import argparse
 
-from slipguard.scenario import builtin_names, load_scenario
-
 #: plain-text description of ``slipguard scenarios --help``
 DESCRIPTION = """\
 List the built-in scenarios: name, duration (s), open or closed loop (closed
@@ -37,6 +35,8 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
 
 
 def run(args: argparse.Namespace) -> int:
+    from slipguard.scenario import builtin_names, load_scenario
+
     if args.show:
         from slipguard.scenario.loader import resolve
 

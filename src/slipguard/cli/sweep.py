@@ -24,7 +24,6 @@ import sys
 from slipguard.control.registry import CONTROLLER_NAMES
 from slipguard.errors import ScenarioError, SlipguardError
 from slipguard.estimation.methods import METHODS
-from slipguard.io.tables import check_outputs
 
 #: plain-text description of ``slipguard sweep --help``
 DESCRIPTION = """\
@@ -118,6 +117,7 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
 
 def run(args: argparse.Namespace) -> int:
     from slipguard.evaluation.sweep import SweepArgumentError, parse_vary, sweep
+    from slipguard.io.tables import check_outputs
 
     check_outputs(("--json", args.json))
     if not args.vary:
