@@ -262,6 +262,7 @@ def _loop_source(n: int, modal: bool = False) -> str:
         "    pon = pg > 0.0",
         "    omu = par[PAR_OUTLIER_MU]",
         "    omm = par[PAR_OUTLIER_MARGIN]",
+        "    f_r = sc[SC_FN_USED]",
         "    i = i0",
         "    N = ft.shape[0]",
         "    stat = sc[SC_STAT]",
@@ -279,8 +280,9 @@ def _loop_source(n: int, modal: bool = False) -> str:
         f"        if kidx[{ix}] != K_NOMINAL or not (math.isfinite(f_t) and math.isfinite(f_n)"
         " and math.isfinite(x_b)):",
         "            break",
-        "        if f_n > 0.0 and abs(f_t) > omu * f_n + omm:",
+        "        if f_r > 0.0 and abs(f_t) > omu * max(min(f_n, f_r), 0.0) + omm:",
         "            break",
+        "        f_r = f_n",
     ]
     if not modal:
         L.append("        vb = (x_b - xb_prev) / dt")
@@ -398,6 +400,7 @@ _GENERATED_NAMES = (
     "PAR_OUTLIER_MARGIN",
     "PAR_OUTLIER_MU",
     "SC_CONE",
+    "SC_FN_USED",
     "SC_G_FAST",
     "SC_G_SLOW",
     "SC_LATCH",

@@ -274,9 +274,10 @@ def test_outliers_stream_as_in_batch(steps) -> None:
     assert det.outliers == 2
 
 
-@pytest.mark.parametrize("name", ["hold-shake-slip", "canon-stick-slip", "grip-release"])
+@pytest.mark.parametrize("name", builtin_names())
 def test_clean_runs_have_no_outliers(name: str) -> None:
-    # mu_s up to 1.5, a 1 kg pad, a grip released to slip: nothing of it is an outlier
+    # mu_s up to 1.5, a 1 kg pad, a grip released to slip, load steps, a shaken base: nothing of it is an
+    # outlier (their largest one-sample changes: ft 0.29 N, fn 0.023 N)
     run = simulate(name)
     result = detect(run, run.scenario.contact, mu=0.98 * run.scenario.contact.mu_d)
     assert len(result.outliers) == 0 and result.lost == 0 and len(result.gaps) == 0
@@ -518,3 +519,63 @@ def test_handing_back_changes_the_residuals_by_less_than_the_tolerance(shaken) -
     d = a - b
     assert 0 < np.abs(d).max() < 0.01 * NOISE
     assert math.sqrt(np.sum(d**2)) < 0.1 * NOISE
+
+
+# --- spikes on both forces -------------------------------------------------------------------------
+
+#: samples of a run given a spike on ft and fn at once, with each of the four sign pairs
+_BOTH = {700: (10.0, 10.0), 1300: (-10.0, 10.0), 1900: (10.0, -10.0), 2500: (-10.0, -10.0)}
+
+
+def _spiked_both(run):
+    ft, fn = run.ft.copy(), run.fn.copy()
+    for k, (st, sn) in _BOTH.items():
+        ft[k] += st
+        fn[k] += sn
+    return ft, fn
+
+
+@pytest.mark.parametrize("name", ["load-steps-noslip", "ramp-to-slip", "wet-surface"])
+def test_a_spike_on_both_forces_is_an_outlier_and_the_alarms_are_the_clean_ones(name: str) -> None:
+    # +-10 N on ft and fn together: a fn lifted with ft (or dropped to <= 0) cannot widen the force
+    # bound for itself, which takes the smaller of this fn and the last used one; before, all four
+    # were data and each raised an alarm
+    run = simulate(name)
+    clean = _detect(_log(run), run)
+    ft, fn = _spiked_both(run)
+    result = _detect(_log(run, ft=ft, fn=fn), run)
+    np.testing.assert_allclose(result.outliers, run.t[list(_BOTH)])
+    assert result.lost == 0 and len(result.gaps) == 0 and len(result.restarts) == 0
+    np.testing.assert_allclose(run.t[rising_edges(result.alarm)], run.t[rising_edges(clean.alarm)], atol=0.005)
+    assert result.alarm.sum() == pytest.approx(clean.alarm.sum(), abs=5)
+
+
+def test_spikes_on_both_forces_stream_as_in_batch(steps) -> None:
+    ft, fn = _spiked_both(steps)
+    batch = _detect(_log(steps, ft=ft, fn=fn), steps)
+    det = SlipDetector(steps.scenario.contact, rate=1000.0, mu=MU, noise=NOISE)
+    out = [det.update(f, n) for f, n in zip(ft.tolist(), fn.tolist(), strict=True)]
+    np.testing.assert_allclose([o[0] for o in out], batch.residual, rtol=0, atol=1e-9, equal_nan=True)
+    np.testing.assert_array_equal([o[2] for o in out], batch.alarm)
+    assert det.outliers == len(_BOTH)
+
+
+@pytest.mark.parametrize(("step", "slips"), [(10.0, False), (-2.5, True)])
+def test_a_real_grip_step_in_one_sample_is_not_screened(step: float, slips: bool) -> None:
+    # an ideal actuator steps the grip (3 N) by +10 N or to 0.5 N between two samples, under load: at
+    # +10 N the contact holds and ft does not jump; at 0.5 N the object slides at once.  No sample is an
+    # outlier, and the alarm is the slip's alone
+    sc = load_scenario("load-steps-noslip")
+    grip = Signal((Component("constant", {"value": 3.0}), Component("step", {"time": 1.0, "value": step})))
+    run = simulate(sc.replace(grip=grip))
+    k = int(np.argmax(np.abs(np.diff(run.fn)))) + 1
+    assert abs(run.fn[k] - run.fn[k - 1]) > 0.9 * abs(step)
+    result = _detect(_log(run), run)
+    assert len(result.outliers) == 0 and result.lost == 0
+    events = run.events()
+    assert bool(events) == slips
+    if slips:
+        on = run.t[rising_edges(result.alarm)]
+        assert len(on) and events[0].onset - 0.005 <= on[0] <= events[0].onset + 0.05
+    else:
+        assert not result.alarm.any()

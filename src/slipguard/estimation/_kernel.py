@@ -78,6 +78,7 @@ from slipguard.estimation._layout import (
     SC_BAND,
     SC_CONE,
     SC_FIRST_INTERVAL,
+    SC_FN_USED,
     SC_G_FAST,
     SC_G_SLOW,
     SC_LATCH,
@@ -476,6 +477,7 @@ def step(
             sc[SC_XB_PREV] = xb
             return math.nan, 0.0, False
         _restart(cst, par, st, sc, ft, xb)
+        sc[SC_FN_USED] = fn
         return 0.0, 0.0, False
     alarmed = sc[SC_LATCH] != 0.0
     if not usable:
@@ -486,13 +488,17 @@ def step(
     if sc[SC_FIRST_INTERVAL] != 0.0:
         _moving_start(cst, st, vb)
         sc[SC_FIRST_INTERVAL] = 0.0
-    if fn > 0.0 and abs(ft) > par[PAR_OUTLIER_MU] * fn + par[PAR_OUTLIER_MARGIN]:
-        # beyond what the normal force allows: an outlier if the fast filter cannot explain it either
+    fref = sc[SC_FN_USED]
+    if fref > 0.0 and abs(ft) > par[PAR_OUTLIER_MU] * max(min(fn, fref), 0.0) + par[PAR_OUTLIER_MARGIN]:
+        # beyond what the normal force allows: an outlier if the fast filter cannot explain it either.  The
+        # bound takes the smaller of this fn and the last used one: a spike that lifts fn with ft (or drops
+        # it to <= 0) cannot widen the bound for itself
         e = ft - _predict(mats[0, k], cst[0], st[0, ST_X], st[0, ST_XP], sc[SC_XB_PREV], xb, vb)
         if abs(e) > par[PAR_OUTLIER_Z] * math.sqrt(_innovation_variance(mats, cst, st, sc, 0, k, alarmed)):
             return _lost(mats, cst, par, st, sc, k, xb, dt, alarmed, float(STATUS_OUTLIER), True)
     sc[SC_STATUS] = STATUS_USED
     sc[SC_SINCE_USED] = 0.0
+    sc[SC_FN_USED] = fn
     if k == K_NOMINAL and not alarmed and sc[SC_TV] == 0.0 and sc[SC_TV + 1] == 0.0:
         # the two filters' steady steps (one compiled function; the compiler inlines both calls)
         e0 = _steady1(cst, st, 0, ft, sc[SC_XB_PREV], xb, vb)
@@ -675,6 +681,7 @@ def _band_loop(
     caps = 2.0 * par[PAR_H + 1]
     omu = par[PAR_OUTLIER_MU]
     omm = par[PAR_OUTLIER_MARGIN]
+    f_r = sc[SC_FN_USED]  # the normal force at the last used sample (the outlier bound, as in step)
     gp0, gm0 = sc[SC_G_FAST], sc[SC_G_FAST + 1]
     gp1, gm1 = sc[SC_G_SLOW], sc[SC_G_SLOW + 1]
     xb_prev = sc[SC_XB_PREV]
@@ -691,7 +698,7 @@ def _band_loop(
         dt = dtv[i]
         if kidx[i] == K_NOMINAL or not (math.isfinite(f_t) and math.isfinite(f_n) and math.isfinite(x_b)):
             break
-        if f_n > 0.0 and abs(f_t) > omu * f_n + omm:
+        if f_r > 0.0 and abs(f_t) > omu * max(min(f_n, f_r), 0.0) + omm:
             break
         if not dt >= lo:
             break
@@ -707,6 +714,7 @@ def _band_loop(
                 v[e] = v[e] * d + c[q, e]
         if v[o0 + m + 1] == 0.0 or v[o1 + m + 1] == 0.0:
             break  # no band gain here (not met while both filters are on it)
+        f_r = f_n  # this sample is used
         vb = (x_b - xb_prev) / dt
         # both filters' predictions in one pass over F' and B (each summed in _predict's order), then the updates
         acc0 = D00 * x_b + D01 * vb
@@ -855,6 +863,7 @@ def run(
             else:
                 j = _steady_loop(cst, par, st, sc, ft, fn, xb, kidx, dt0, i, residual, statistic, alarm)
             if j > i:
+                sc[SC_FN_USED] = fn[j - 1]  # every sample the loop did was used
                 i = j
                 continue
         if (
@@ -867,6 +876,7 @@ def run(
             sc[SC_MODAL_Z] = 0.0  # the band loop moves the state on (as a step does): ST_Z no longer holds it
             j = _band_loop(cst, par, st, sc, ft, fn, xb, kidx, dtv, i, lo, fseg, fband, residual, statistic, alarm)
             if j > i:
+                sc[SC_FN_USED] = fn[j - 1]  # every sample the loop did was used
                 i = j
                 slot = math.nan  # the loop wrote nothing into mats[:, K_OWN]
                 continue
@@ -885,7 +895,10 @@ def run(
                 and math.isfinite(a_ft)
                 and math.isfinite(a_fn)
                 and math.isfinite(xb[i])
-                and not (a_fn > 0.0 and abs(a_ft) > par[PAR_OUTLIER_MU] * a_fn + par[PAR_OUTLIER_MARGIN])
+                and not (
+                    sc[SC_FN_USED] > 0.0
+                    and abs(a_ft) > par[PAR_OUTLIER_MU] * max(min(a_fn, sc[SC_FN_USED]), 0.0) + par[PAR_OUTLIER_MARGIN]
+                )
             )
             if dt <= par[PAR_MAX_GAP] and (dt != slot or not (fast or whole)):
                 if band_into(mats, K_OWN, dt, lo, seg, kband, fseg, fband, v, not fast):

@@ -41,6 +41,7 @@ __all__ = [
     "SC_STARTS",
     "SC_SINCE_START",
     "SC_CONE",
+    "SC_FN_USED",
     # par: the parameters
     "PAR_KAPPA",
     "PAR_H",
@@ -157,7 +158,9 @@ SC_OUTLIERS = 18  # count of outliers (treated as lost)
 SC_STARTS = 19  # count of (re)starts of the filters
 SC_SINCE_START = 20  # time since the last start, s (counted up to PAR_SETTLE)
 SC_CONE = 21  # 1.0 while the predictive cone's alarm was on at the last used sample (held through lost ones)
-N_SC = 22
+# the normal force at the last used sample (or the start), N: the outlier bound takes the smaller of it and fn
+SC_FN_USED = 22
+N_SC = 23
 
 # --- par: the detector's parameters (a read-only float64 vector, built by ``_Design``)
 PAR_KAPPA = 0  # the CUSUM's drift kappa, standard deviations

@@ -28,6 +28,7 @@ from slipguard.estimation._layout import (
     PAR_OUTLIER_MARGIN,
     PAR_OUTLIER_MU,
     SC_CONE,
+    SC_FN_USED,
     SC_G_FAST,
     SC_G_SLOW,
     SC_LATCH,
@@ -334,6 +335,7 @@ def _steady_loop(cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx:
     pon = pg > 0.0
     omu = par[PAR_OUTLIER_MU]
     omm = par[PAR_OUTLIER_MARGIN]
+    f_r = sc[SC_FN_USED]
     i = i0
     N = ft.shape[0]
     stat = sc[SC_STAT]
@@ -344,8 +346,9 @@ def _steady_loop(cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx:
         x_b = xb[i]
         if kidx[i] != K_NOMINAL or not (math.isfinite(f_t) and math.isfinite(f_n) and math.isfinite(x_b)):
             break
-        if f_n > 0.0 and abs(f_t) > omu * f_n + omm:
+        if f_r > 0.0 and abs(f_t) > omu * max(min(f_n, f_r), 0.0) + omm:
             break
+        f_r = f_n
         vb = (x_b - xb_prev) / dt
         e0 = f_t - ((((H0_0 * s0_0 + H0_1 * s0_1) + (H0_2 * s0_2 + H0_3 * s0_3)) + (H0_4 * s0_4 + H0_5 * s0_5)) + ((HB0_0 * xb_prev + HB0_1 * vb) + (D0_0 * x_b + D0_1 * vb)))
         t0_0 = (((P0_0_0 * s0_0 + P0_1_0 * s0_1) + (P0_2_0 * s0_2 + P0_3_0 * s0_3)) + (P0_4_0 * s0_4 + P0_5_0 * s0_5)) + ((G00_0 * xb_prev + G10_0 * vb) + (GX0_0 * x_b + K0_0 * f_t))
@@ -601,6 +604,7 @@ def _modal_loop(cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx: 
     pon = pg > 0.0
     omu = par[PAR_OUTLIER_MU]
     omm = par[PAR_OUTLIER_MARGIN]
+    f_r = sc[SC_FN_USED]
     i = i0
     N = ft.shape[0]
     stat = sc[SC_STAT]
@@ -612,8 +616,9 @@ def _modal_loop(cst: _A, par: _A, st: _A, sc: _A, ft: _A, fn: _A, xb: _A, kidx: 
         x_b = xb[k]
         if kidx[k] != K_NOMINAL or not (math.isfinite(f_t) and math.isfinite(f_n) and math.isfinite(x_b)):
             break
-        if f_n > 0.0 and abs(f_t) > omu * f_n + omm:
+        if f_r > 0.0 and abs(f_t) > omu * max(min(f_n, f_r), 0.0) + omm:
             break
+        f_r = f_n
         e0 = f_t - ((((MH0_0 * z0_0 + MH0_1 * z0_1) + (MH0_2 * z0_2 + MH0_3 * z0_3)) + (MH0_4 * z0_4 + MH0_5 * z0_5)) + (MHB0_0 * xb_prev + MHB0_1 * x_b))
         t0_0 = (MD0_0 * z0_0 + MO0_0 * z0_1) + (MB0_0 * xb_prev + f_t)
         t0_1 = (MD0_1 * z0_1 + MO0_1 * z0_0) + (MB0_1 * xb_prev + f_t)
