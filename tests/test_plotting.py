@@ -423,3 +423,22 @@ def test_exploration_figure_prints_enough_digits_and_separates_the_fits(runs: di
     for text in texts:
         box = text.get_window_extent(renderer).transformed(forces.transData.inverted())
         assert not any(box.y0 <= level <= box.y1 for level in levels), (text.get_text(), box, levels)
+
+
+def test_dither_figure_shows_a_slow_slides_speed_and_no_nan_text() -> None:
+    import slipguard as sg
+    from slipguard.evaluation.dither_scores import dithered
+
+    # a slow slide (explore-fn3, 4 mm/s): the dither tells its speed but not its friction
+    d = dithered(sg.load_scenario("explore-fn3"), 0.06, None)
+    res = sg.detect(sg.simulate(d), d.contact, method="dither")
+    fig = res.plot()
+    assert len([ax for ax in fig.axes if ax.get_title(loc="left")]) == 4
+    labels = [h.get_label() for ax in fig.axes for h in ax.get_legend_handles_labels()[0]]
+    assert any("unknown (too slow)" in lab for lab in labels)
+    # a fast slide's speed is not told throughout: its displacement is said unknown, never printed as nan
+    d = dithered(sg.load_scenario("ramp-to-slip"), 0.06, None)
+    res = sg.detect(sg.simulate(d), d.contact, method="dither")
+    titles = [ax.get_title(loc="left") for ax in res.plot().axes]
+    assert not any("nan" in text for text in titles)
+    plt.close("all")

@@ -158,8 +158,11 @@ def _draw_result(result: DetectionResult) -> Figure:
             f"{1e3 * float(getattr(result, 'dither_amplitude', 0.0) or 0.0):.3g} mN in fn"
         )
     sliding = np.asarray(result.sliding, dtype=bool)
-    # (the dither's sliding is its alarm, shaded; it has no slip velocity)
-    slides = len(sliding) == len(result.t) and len(sliding) > 0 and result.method != "dither"
+    # the dither's sliding is its alarm, shaded; its velocity panel only where the coupling's phase told a speed
+    velocity = np.asarray(getattr(result, "slip_velocity", ()), dtype=np.float64)
+    slides = len(sliding) == len(result.t) and len(sliding) > 0
+    if result.method == "dither":
+        slides = slides and len(velocity) == len(sliding) and bool(np.isfinite(velocity).any())
     fig, axes = new_figure(4 if slides else 3, title=title)
     ax_f, ax_r, ax_s = axes[:3]
     t = result.t
@@ -186,9 +189,10 @@ def _draw_result(result: DetectionResult) -> Figure:
         label_panel(ax, i, text)
         legend_right(ax)
     if slides:
-        _draw_sliding(axes[3], t, sliding, np.asarray(result.slip_velocity, dtype=np.float64))
+        _draw_sliding(axes[3], t, sliding, velocity)
         disp = float(np.asarray(result.slip_displacement, dtype=np.float64)[-1])
-        label_panel(axes[3], 3, f"sliding and its velocity (slip displacement {1e3 * disp:.3g} mm)")
+        told = f"slip displacement {1e3 * disp:.3g} mm" if np.isfinite(disp) else "slip displacement not known"
+        label_panel(axes[3], 3, f"sliding and its velocity ({told})")
         legend_right(axes[3])
     if len(t):
         axes[-1].set_xlim(float(t[0]), float(t[-1]))
@@ -205,6 +209,19 @@ def _draw_dither(ax: Axes, result: Any, mu_hat: NDArray[np.float64]) -> None:
         t, mu_hat - std, mu_hat + std, where=ok, color=c("residual"), alpha=0.3, lw=0, label=r"$\pm\sigma_b$"
     )
     untold = ~np.asarray(result.tellable, dtype=bool)
+    speed_only = np.asarray(result.sliding, dtype=bool) & ~np.isfinite(mu_hat) & ~untold
+    if speed_only.any():  # a slow slide: the coupling's phase gives its speed, not the friction
+        ax.fill_between(
+            t,
+            0.0,
+            1.0,
+            where=speed_only,
+            transform=ax.get_xaxis_transform(),
+            color=c("residual"),
+            alpha=0.12,
+            lw=0,
+            label=r"sliding, $\hat\mu$ unknown (too slow)",
+        )
     if untold.any():
         ax.fill_between(
             t,
@@ -233,7 +250,9 @@ def plot_detection_result(result: DetectionResult, path: str | Path | None = Non
     the spans where the grip's variation could not tell); (c) the statistic
     with its threshold; (d) when the result holds them, the estimated slip
     velocity's magnitude (m/s, log axis) with the estimated sliding shaded
-    (not for ``dither``).  Alarm spans are shaded (hatched red) in the
+    (for ``dither`` only where the coupling told a speed; there panel (b)
+    also shades the sliding whose friction could not be read, a slide too
+    slow for the dither).  Alarm spans are shaded (hatched red) in the
     first three panels.
 
     Parameters
