@@ -442,3 +442,25 @@ def test_dither_figure_shows_a_slow_slides_speed_and_no_nan_text() -> None:
     titles = [ax.get_title(loc="left") for ax in res.plot().axes]
     assert not any("nan" in text for text in titles)
     plt.close("all")
+
+
+def test_a_grasp_without_a_dither_is_not_drawn_as_a_lock_in() -> None:
+    import slipguard as sg
+    from slipguard.scenario.signals import Component, Signal
+
+    # a held object whose grip is let go at 1 N/s (no periodic component): the aperiodic coupling fit
+    grip = Signal(
+        (
+            Component("constant", {"value": 2.5}),
+            Component("ramp", {"rate": -1.0, "start": 1.0, "stop": 2.9}),
+        ),
+        0.0,
+    )
+    sc = sg.load_scenario("ramp-to-slip").replace(duration=3.3, grip=grip)
+    res = sg.detect(sg.simulate(sc), sc.contact, method="dither")
+    fig = res.plot()
+    titles = [ax.get_title(loc="left") for ax in fig.axes]
+    assert any("no dither in fn" in text for text in titles)
+    assert not any("lock-in" in text for text in titles)
+    assert "no dither in fn" in fig.get_suptitle()
+    plt.close("all")

@@ -157,6 +157,8 @@ def _draw_result(result: DetectionResult) -> Figure:
             f", dither at {float(frequency):.4g} Hz, "
             f"{1e3 * float(getattr(result, 'dither_amplitude', 0.0) or 0.0):.3g} mN in fn"
         )
+    elif result.method == "dither":
+        title += ", no dither in fn: the grip's own variation"
     sliding = np.asarray(result.sliding, dtype=bool)
     # the dither's sliding is its alarm, shaded; its velocity panel only where the coupling's phase told a speed
     velocity = np.asarray(getattr(result, "slip_velocity", ()), dtype=np.float64)
@@ -175,7 +177,12 @@ def _draw_result(result: DetectionResult) -> Figure:
     mu_hat = np.asarray(getattr(result, "mu_hat", ()), dtype=float)
     if result.method == "dither" and len(mu_hat) == len(t):
         _draw_dither(ax_r, result, mu_hat)
-        texts[1] = r"$\hat\mu$ from the dither's lock-in (the coupling of ft to fn while sliding)"
+        periodic = frequency is not None and bool(np.isfinite(float(frequency)))
+        texts[1] = (
+            r"$\hat\mu$ from the dither's lock-in (the coupling of ft to fn while sliding)"
+            if periodic
+            else r"$\hat\mu$ from the coupling of ft to fn over sliding windows (no dither in fn)"
+        )
     else:
         ax_r.plot(t, result.residual, color=c("residual"), lw=0.7, label="residual")
         ax_r.axhline(0.0, color=c("threshold"), lw=0.6)
